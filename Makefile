@@ -1,0 +1,41 @@
+# The two commands of the README:
+#   make lab    open the course (JupyterLab on notebooks/)
+#   make test   run every test: the library tests, then every notebook under nbval
+# Both create the virtual environment .venv when it is missing.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV ?= .venv
+BIN := $(VENV)/bin
+# The CPU build of torch; install it before the package so pip does not resolve a CUDA build.
+TORCH_SPEC ?= torch==2.13.0
+STAMP := $(VENV)/.installed
+# Headless rendering for tests: off-screen EGL, static images in notebooks.
+HEADLESS := VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow PYVISTA_OFF_SCREEN=true \
+	PYVISTA_JUPYTER_BACKEND=static MPLBACKEND=Agg PYTHONWARNINGS=ignore
+PYTEST_WORKERS ?= 2
+
+.PHONY: lab test test-lib test-notebooks test-browser env clean-env
+
+env: $(STAMP)
+
+$(STAMP): pyproject.toml tools/package.json
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	npm install --prefix tools --no-audit --no-fund --loglevel=error
+	@touch $(STAMP)
+
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks/
+
+test: test-lib test-notebooks
+
+test-lib: $(STAMP)
+	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) tests
+
+test-notebooks: $(STAMP)
+	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --nbval -p no:cacheprovider notebooks
+
+clean-env:
+	rm -rf $(VENV)

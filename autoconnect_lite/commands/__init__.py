@@ -1,0 +1,1 @@
+"""Subcommands of ``autoconnect-lite``; one module each (see :mod:`autoconnect_lite.cli`)."""
