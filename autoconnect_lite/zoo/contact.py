@@ -1,0 +1,78 @@
+"""Near contact: where the Euclidean-nearest bone is not the bone that moves a vertex.
+
+Joint ``j``'s handle (DESIGN §7) is the union of its bones, the segments from ``j`` to each
+child; a leaf's handle is its own point. A vertex is in **near contact** when the joint
+whose handle is nearest to it does not influence it in the ground truth (weight < 0.05):
+the torso skin beside an arm that hangs against it, the inner thigh beside the other leg,
+body skin under a curled tail or a folded wing. These are the vertices that a
+nearest-bone skinning gets wrong, and that the skinning lessons fix.
+
+Explained in lesson 00 and lesson 05.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..character import Character
+from ..skeleton import Skeleton
+
+#: A joint influences a vertex when its weight reaches this (DESIGN §7).
+INFLUENCE_THRESHOLD = 0.05
+
+
+def handle_distances(points, skeleton: Skeleton) -> np.ndarray:
+    """Distance from every point to every joint's handle (DESIGN §7).
+
+    Parameters
+    ----------
+    points : (N, 3) array of float
+    skeleton : Skeleton with J joints
+
+    Returns
+    -------
+    (N, J) array of float64
+        Distance to the nearest of joint ``j``'s bones, or to the joint itself for a leaf.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    joints = skeleton.joints
+    out = np.linalg.norm(p[:, None, :] - joints[None, :, :], axis=2)  # leaves: the point
+    bones = skeleton.bones
+    if len(bones):
+        a = joints[bones[:, 0]]
+        ab = joints[bones[:, 1]] - a  # (B, 3)
+        ll = np.maximum((ab * ab).sum(axis=1), 1e-24)
+        ap = p[:, None, :] - a[None]  # (N, B, 3)
+        t = np.clip((ap * ab[None]).sum(axis=2) / ll, 0.0, 1.0)
+        dist = np.linalg.norm(ap - t[..., None] * ab[None], axis=2)  # (N, B)
+        has_bones = np.zeros(skeleton.n_joints, dtype=bool)
+        has_bones[bones[:, 0]] = True
+        out[:, has_bones] = np.inf
+        np.minimum.at(out.T, bones[:, 0], dist.T)
+    return out
+
+
+def near_contact_mask(character: Character, tolerance: float = 1e-6) -> np.ndarray:
+    """Vertices whose Euclidean-nearest handle belongs to a joint that does not move them.
+
+    Parameters
+    ----------
+    character : Character
+        V vertices, J joints, ground-truth weights.
+    tolerance : float
+        Handles within this distance of the nearest count as nearest too (a vertex beyond
+        a limb's tip is equally near the tip joint and the last bone).
+
+    Returns
+    -------
+    (V,) array of bool
+    """
+    dist = handle_distances(character.vertices, character.skeleton)
+    influences = character.weights >= INFLUENCE_THRESHOLD
+    nearest = dist <= dist.min(axis=1, keepdims=True) + tolerance
+    return ~(nearest & influences).any(axis=1)
+
+
+def near_contact_share(character: Character) -> float:
+    """Fraction of the vertices in near contact (see :func:`near_contact_mask`)."""
+    return float(near_contact_mask(character).mean())

@@ -1,0 +1,129 @@
+"""Body parts the family builders share: trunks of ellipsoids, limbs, tails, heads, wings.
+
+Every function adds joints and primitives to a :class:`~autoconnect_lite.zoo.builder.RigBuilder`
+and returns the indices of the joints it added. Angles are in radians.
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..builder import RigBuilder, Z, frame_from, rotation, unit
+
+
+def trunk(builder: RigBuilder, joints, widths, heights, side=None) -> None:
+    """Dress a chain of joints with ellipsoids, one per bone ``joints[i] -> joints[i+1]``.
+
+    Parameters
+    ----------
+    builder : RigBuilder
+    joints : sequence of int
+        n consecutive joints of a chain.
+    widths, heights : (n - 1,) arrays
+        Half-width (across, in the plane of ``side``) and half-height of each ellipsoid;
+        the half-length reaches a little past both joints so the pieces overlap.
+    side : (3,) array, optional
+        Direction of the width (default: perpendicular to the bone and to z).
+    """
+    for i in range(len(joints) - 1):
+        a, b = builder.position(joints[i]), builder.position(joints[i + 1])
+        axis = b - a
+        length = float(np.linalg.norm(axis))
+        across = np.cross(unit(axis), Z) if side is None else np.asarray(side, float)
+        if np.linalg.norm(across) < 1e-6:
+            across = np.array([1.0, 0.0, 0.0])
+        rot = frame_from(axis, across)
+        builder.ellipsoid(
+            joints[i], (a + b) / 2, [0.5 * length + 0.6 * min(widths[i], heights[i]),
+                                     widths[i], heights[i]], rot
+        )
+
+
+def limb(builder: RigBuilder, names, parent: int, start, directions, lengths, radii,
+         connect: bool = True) -> list[int]:
+    """A limb: joint ``names[0]`` at ``start`` then one joint per segment direction.
+
+    Parameters
+    ----------
+    names : sequence of str
+        n + 1 names: the limb's first joint and the end of each of its n segments.
+    parent : int
+        The joint the limb hangs from.
+    start : (3,) array
+        Position of the first joint.
+    directions : (n, 3) array
+        Direction of each segment (normalized here).
+    lengths : (n,) array
+    radii : (n + 1,) array
+        Thickness at each of the limb's joints.
+    connect : bool
+        Dress the bone from ``parent`` to the first joint too (with ``radii[0]``).
+
+    Returns
+    -------
+    list of int
+        The n + 1 new joints.
+    """
+    pts = [np.asarray(start, dtype=np.float64)]
+    for d, length in zip(directions, lengths):
+        pts.append(pts[-1] + length * unit(d))
+    radii = np.asarray(radii, dtype=np.float64)
+    if connect:
+        radii = np.concatenate([[radii[0]], radii])
+    return builder.chain(names, parent, np.stack(pts), radii, connect=connect)
+
+
+def curled_chain(start, direction, length: float, n: int, curl: float, axis, rng,
+                 wobble: float = 0.0) -> np.ndarray:
+    """(n + 1, 3) points of a chain of total ``length`` that curls by ``curl`` radians in
+    all, more towards its tip (a tail, a tentacle), with optional random ``wobble``."""
+    seg = np.full(n, length / n)
+    weights = np.linspace(0.5, 1.5, n)
+    bends = curl * weights / weights.sum() + wobble * rng.normal(size=n) / np.sqrt(n)
+    bends[0] *= 0.5
+    return _bend(start, direction, seg, bends, axis)
+
+
+def _bend(start, direction, lengths, bends, axis) -> np.ndarray:
+    pts = [np.asarray(start, dtype=np.float64)]
+    d = unit(direction)
+    for length, bend in zip(lengths, bends):
+        d = rotation(axis, bend) @ d
+        pts.append(pts[-1] + length * d)
+    return np.stack(pts)
+
+
+def tapered(r0: float, r1: float, n: int) -> np.ndarray:
+    """(n,) radii tapering linearly from ``r0`` to ``r1``."""
+    return np.linspace(r0, r1, n)
+
+
+def head(builder: RigBuilder, parent: int, base, direction, length: float, radii,
+         name: str = "head") -> int:
+    """A head: joint ``name`` at ``base`` and a leaf ``{name}_end`` ``length`` further along
+    ``direction``, dressed by an ellipsoid of semi-axes ``radii`` (along, across, up)."""
+    base = np.asarray(base, dtype=np.float64)
+    d = unit(direction)
+    h = builder.joint(name, base, parent)
+    end = builder.joint(f"{name}_end", base + length * d, h)
+    across = np.cross(d, Z)
+    if np.linalg.norm(across) < 1e-6:
+        across = np.array([1.0, 0.0, 0.0])
+    builder.ellipsoid(h, base + 0.5 * length * d, radii, frame_from(d, across))
+    builder.bone(h, end, min(radii[1:]) * 0.6, min(radii[1:]) * 0.4)
+    return h
+
+
+def panel(builder: RigBuilder, owner: int, a, b, chord, thickness: float, trailing) -> None:
+    """A flat panel (a wing's feathers or membrane, a fin) along the bone ``a -> b``,
+    extending ``chord`` towards ``trailing``: an ellipsoid flattened to ``thickness``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    axis = b - a
+    half = 0.5 * float(np.linalg.norm(axis))
+    t = np.asarray(trailing, float)
+    t = t - (t @ unit(axis)) * unit(axis)
+    rot = frame_from(axis, t)
+    center = (a + b) / 2 + 0.45 * chord * rot[:, 1]
+    builder.ellipsoid(owner, center, [half * 1.1, 0.55 * chord, thickness], rot)
