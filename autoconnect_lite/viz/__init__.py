@@ -1,0 +1,79 @@
+"""3D viewers (pyvista) and widgets (ipywidgets) of the course, plus the 2D tree drawing.
+
+What there is
+-------------
+- :func:`show_character`: mesh + skeleton (joint spheres, bone tubes, coloured by level,
+  root larger and red). :func:`show_skeleton`: a skeleton alone.
+- :func:`compare_skeletons`: prediction vs ground truth, ``layout="overlay"`` (orange vs
+  blue) or ``"side_by_side"`` (two linked views).
+- :func:`show_weights`: the weight map of one joint; :func:`weight_picker`: the same with a
+  ``Dropdown`` of joint names.
+- :func:`pose_player`: a frame slider (and play button) over a (T, J, 3, 3) pose sequence,
+  posed with :func:`autoconnect_lite.lbs.linear_blend_skinning`.
+- :func:`gallery`: a grid of characters.
+- :func:`draw_tree`: the tree in 2D with matplotlib, levels as rows, canonical child order.
+
+The 3D viewers return a :class:`View` (display it as a cell's last expression; ``.image()``
+gives the pixels); the two widgets return ``ipywidgets.VBox`` subclasses.
+
+Backend (chosen from the environment, never in the notebook)
+------------------------------------------------------------
+``AUTOCONNECT_VIEWER=static`` forces static images (the fallback when an interactive viewer
+stays blank), ``AUTOCONNECT_VIEWER=interactive`` forces trame. Otherwise
+``PYVISTA_JUPYTER_BACKEND=static`` or ``PYVISTA_OFF_SCREEN=true`` (CI, nbval) give static
+images, and a Jupyter kernel gets the interactive trame viewer (mode from
+``PYVISTA_JUPYTER_BACKEND``: ``trame`` by default, ``server`` or ``client``). Rendering is
+always off-screen (a 600x400 window); on a headless Linux machine set
+``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` (or run under ``xvfb-run``).
+
+What a browser sees (for the end-to-end test)
+---------------------------------------------
+- Static mode, plain view: the cell output is an ``<img>`` (``image/png``,
+  600x400 by default) inside ``.jp-OutputArea-output``.
+- Static mode, widgets (:func:`weight_picker`, :func:`pose_player`): an ipywidgets
+  ``.widget-vbox`` holding the control (``.widget-dropdown`` with a ``<select>``, or
+  ``.widget-play`` + ``.widget-slider``) above an ipywidgets ``.widget-image`` ``<img>``
+  whose PNG ``src`` (a ``blob:`` URL) is replaced on every change.
+- Interactive mode: the view is an ``<iframe class="pyvista">`` (an anywidget) whose page is
+  served by a trame server that the kernel starts on a free loopback port
+  (``http://localhost:PORT/index.html?ui=...``). Inside it, mode ``trame`` starts with
+  server-side rendering: the picture is a JPEG stream drawn in an ``<img>`` of the remote
+  view; switching the toggle in its menu, or mode ``client``, gives vtk.js with a WebGL
+  ``<canvas>``. The widgets put their control above that iframe; a change re-renders in
+  the kernel and pushes the new picture.
+"""
+
+from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
+from .tree2d import TreeDrawing, draw_tree, tree_layout
+from .viewers import (
+    WeightMapScene,
+    compare_skeletons,
+    gallery,
+    joint_index,
+    show_character,
+    show_skeleton,
+    show_weights,
+)
+from .widgets import PosePlayer, WeightPicker, pose_player, weight_picker
+
+__all__ = [
+    "VIEWER_ENV",
+    "WINDOW_SIZE",
+    "PosePlayer",
+    "TreeDrawing",
+    "View",
+    "WeightMapScene",
+    "WeightPicker",
+    "compare_skeletons",
+    "draw_tree",
+    "gallery",
+    "joint_index",
+    "new_plotter",
+    "pose_player",
+    "show_character",
+    "show_skeleton",
+    "show_weights",
+    "tree_layout",
+    "viewer_mode",
+    "weight_picker",
+]

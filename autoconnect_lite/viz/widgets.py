@@ -1,0 +1,159 @@
+"""Viewers with controls: a joint picker over weight maps, a player over a pose sequence.
+
+Both are ``ipywidgets.VBox`` es (a control above a view). They work in both backends: in
+static mode a change re-renders a PNG into an ``ipywidgets.Image``; in interactive mode it
+updates the trame viewer. Changing the control's value from Python (``picker.dropdown.value
+= "spine"``, ``player.slider.value = 5``) does the same as a click.
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import ipywidgets
+import numpy as np
+
+from ..character import Character
+from ..lbs import linear_blend_skinning, posed_joints
+from . import scene
+from .backend import WINDOW_SIZE, View, new_plotter
+from .viewers import WeightMapScene, _check_character, draw_character
+
+
+class WeightPicker(ipywidgets.VBox):
+    """A ``Dropdown`` of joint names above the weight map of the joint chosen.
+
+    Parameters
+    ----------
+    character : Character
+    joint : int or str, optional
+        Joint shown first; the first joint below the root (the root when alone) by default.
+    window_size : (width, height)
+
+    Attributes
+    ----------
+    dropdown : ipywidgets.Dropdown
+        Its options are the joint names; its value the joint shown.
+    scene : WeightMapScene
+    view : View
+    """
+
+    def __init__(self, character: Character, joint=None, window_size=WINDOW_SIZE):
+        character = _check_character(character)
+        sk = character.skeleton
+        if joint is None:
+            joint = sk.bfs_order[1] if sk.n_joints > 1 else sk.root
+        self.scene = WeightMapScene(character, joint, window_size=window_size)
+        self.view: View = self.scene.view
+        self.dropdown = ipywidgets.Dropdown(
+            options=list(sk.names), value=sk.names[self.scene.joint], description="joint"
+        )
+        self.dropdown.observe(self._on_change, names="value")
+        super().__init__([self.dropdown, self.view.widget])
+
+    def _on_change(self, change) -> None:
+        self.scene.set_joint(change["new"])
+
+    @property
+    def joint(self) -> int:
+        """Index of the joint shown."""
+        return self.scene.joint
+
+
+def weight_picker(character: Character, joint=None, window_size=WINDOW_SIZE) -> WeightPicker:
+    """A joint picker (``Dropdown`` of joint names) over the character's weight maps.
+
+    See :class:`WeightPicker`.
+    """
+    return WeightPicker(character, joint, window_size)
+
+
+class PosePlayer(ipywidgets.VBox):
+    """A frame slider (and a play button) over a character posed by linear blend skinning.
+
+    Frame ``t`` shows ``linear_blend_skinning(vertices, skeleton, weights, poses[t])`` and
+    the posed skeleton. Posed vertices are computed when a frame is first shown and kept.
+
+    Parameters
+    ----------
+    character : Character
+    poses : (T, J, 3, 3) array of float
+        Local joint rotations of every frame (e.g. ``lbs.swing_animation`` or
+        ``lbs.animation``).
+    interval_ms : int
+        Time between frames when playing.
+    window_size : (width, height)
+
+    Attributes
+    ----------
+    slider : ipywidgets.IntSlider
+        The frame shown.
+    play : ipywidgets.Play
+        Steps the slider.
+    view : View
+    """
+
+    def __init__(self, character: Character, poses, interval_ms: int = 120,
+                 window_size=WINDOW_SIZE):
+        self.character = _check_character(character)
+        sk = character.skeleton
+        poses = np.asarray(poses, dtype=np.float64)
+        if poses.ndim != 4 or poses.shape[1:] != (sk.n_joints, 3, 3) or len(poses) == 0:
+            raise ValueError(
+                f"poses must have shape (T, J, 3, 3) = (T, {sk.n_joints}, 3, 3) with T >= 1, "
+                f"got {poses.shape}"
+            )
+        if not np.isfinite(poses).all():
+            raise ValueError("poses contain NaN or inf")
+        self.poses = poses
+        self._cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        plotter = new_plotter(window_size=window_size)
+        self.surface, self.geometry = draw_character(plotter, character, mesh_opacity=0.6)
+        self._size = scene.extent_of(character.vertices, sk.joints)
+        # frame the camera on every frame's joints, so the character stays in view
+        reach = np.concatenate([posed_joints(sk, p) for p in poses[:: max(1, len(poses) // 8)]])
+        scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints, reach]))
+        self.view = View(plotter)
+        self.slider = ipywidgets.IntSlider(value=0, min=0, max=len(poses) - 1,
+                                           description="frame", continuous_update=True)
+        self.play = ipywidgets.Play(value=0, min=0, max=len(poses) - 1, interval=interval_ms,
+                                    description="play")
+        ipywidgets.jslink((self.play, "value"), (self.slider, "value"))
+        self.slider.observe(self._on_change, names="value")
+        self._show(0, refresh=False)
+        super().__init__([ipywidgets.HBox([self.play, self.slider]), self.view.widget])
+
+    def frame(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """Posed (V, 3) vertices and (J, 3) joints of frame ``t``."""
+        t = int(t)
+        if not 0 <= t < len(self.poses):
+            raise IndexError(f"frame {t} is out of range for {len(self.poses)} frames")
+        if t not in self._cache:
+            ch = self.character
+            self._cache[t] = (
+                linear_blend_skinning(ch.vertices, ch.skeleton, ch.weights, self.poses[t]),
+                posed_joints(ch.skeleton, self.poses[t]),
+            )
+        return self._cache[t]
+
+    def _show(self, t: int, refresh: bool = True) -> None:
+        vertices, joints = self.frame(t)
+        self.surface.points = vertices
+        new = scene.skeleton_geometry(self.character.skeleton, joints=joints, size=self._size)
+        self.geometry.joints.copy_from(new.joints)
+        if self.geometry.bones.n_points:
+            self.geometry.bones.copy_from(new.bones)
+        if refresh:
+            self.view.refresh()
+
+    def _on_change(self, change) -> None:
+        self._show(change["new"])
+
+
+def pose_player(character: Character, poses, interval_ms: int = 120,
+                window_size=WINDOW_SIZE) -> PosePlayer:
+    """A pose/animation player: a slider over the frames of a (T, J, 3, 3) pose sequence.
+
+    See :class:`PosePlayer`.
+    """
+    return PosePlayer(character, poses, interval_ms, window_size)

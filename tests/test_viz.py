@@ -1,0 +1,228 @@
+"""The viewers render (off-screen), react to their controls, and pick their backend from
+the environment; the tree drawing places one node per joint, levels as rows."""
+
+from __future__ import annotations
+
+import ipywidgets
+import numpy as np
+import pytest
+import trimesh
+
+from autoconnect_lite import Character, Skeleton, lbs, viz
+from autoconnect_lite.viz.colors import BACKGROUND, to_uint8
+
+
+@pytest.fixture
+def branching_character() -> Character:
+    """A 'Y': a trunk of 3 joints forking into two arms of 2 joints each (7 joints), on a
+    small box-union mesh; each vertex is weighted fully to its nearest joint."""
+    joints = np.array([
+        [0.0, 0, 0.0], [0, 0, 0.2], [0, 0, 0.4],      # trunk
+        [-0.15, 0, 0.55], [-0.3, 0, 0.7],             # left arm
+        [0.15, 0, 0.55], [0.3, 0, 0.7],               # right arm
+    ])
+    parents = [-1, 0, 1, 2, 3, 2, 5]
+    names = ["hips", "spine", "chest", "l_arm", "l_hand", "r_arm", "r_hand"]
+    skeleton = Skeleton(joints, parents, names)
+    parts = [trimesh.creation.box(extents=[0.12, 0.12, 0.45]).apply_translation([0, 0, 0.2])]
+    for sign in (-1, 1):
+        arm = trimesh.creation.box(extents=[0.4, 0.1, 0.1])
+        arm.apply_transform(trimesh.transformations.rotation_matrix(-sign * np.pi / 4, [0, 1, 0]))
+        parts.append(arm.apply_translation([sign * 0.17, 0, 0.57]))
+    mesh = trimesh.util.concatenate(parts).subdivide().subdivide()
+    d = np.linalg.norm(mesh.vertices[:, None] - joints[None], axis=2)
+    weights = np.eye(len(joints))[d.argmin(axis=1)]
+    return Character(mesh, skeleton, weights, family="y")
+
+
+def drawn_fraction(image: np.ndarray) -> float:
+    """Share of pixels that differ from the background colour."""
+    return float((image != to_uint8(BACKGROUND)).any(axis=2).mean())
+
+
+# ---------------------------------------------------------------------- backend
+def test_backend_follows_the_environment(monkeypatch):
+    for var in ("AUTOCONNECT_VIEWER", "PYVISTA_JUPYTER_BACKEND", "PYVISTA_OFF_SCREEN"):
+        monkeypatch.delenv(var, raising=False)
+    assert viz.viewer_mode() == "static"  # not inside a Jupyter kernel
+    monkeypatch.setenv("AUTOCONNECT_VIEWER", "interactive")
+    assert viz.viewer_mode() == "interactive"
+    monkeypatch.setenv("PYVISTA_OFF_SCREEN", "true")
+    assert viz.viewer_mode() == "interactive"  # the explicit setting wins
+    monkeypatch.setenv("AUTOCONNECT_VIEWER", "static")
+    monkeypatch.setenv("PYVISTA_OFF_SCREEN", "false")
+    assert viz.viewer_mode() == "static"
+    monkeypatch.setenv("AUTOCONNECT_VIEWER", "auto")
+    monkeypatch.setenv("PYVISTA_JUPYTER_BACKEND", "static")
+    assert viz.viewer_mode() == "static"
+    monkeypatch.setenv("AUTOCONNECT_VIEWER", "fancy")
+    with pytest.raises(ValueError, match="AUTOCONNECT_VIEWER='fancy'"):
+        viz.viewer_mode()
+
+
+def test_interactive_mode_inside_a_kernel(monkeypatch):
+    for var in ("AUTOCONNECT_VIEWER", "PYVISTA_JUPYTER_BACKEND", "PYVISTA_OFF_SCREEN"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setattr("autoconnect_lite.viz.backend._in_jupyter_kernel", lambda: True)
+    assert viz.viewer_mode() == "interactive"
+    monkeypatch.setenv("PYVISTA_OFF_SCREEN", "true")  # what CI sets
+    assert viz.viewer_mode() == "static"
+
+
+def test_static_view_displays_a_png(tube_character):
+    view = viz.show_character(tube_character)
+    try:
+        assert view.mode == "static"
+        png = view.png()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        assert isinstance(view.widget, ipywidgets.Image) and view.widget.value == png
+    finally:
+        view.close()
+
+
+# ---------------------------------------------------------------------- 3D viewers
+@pytest.mark.parametrize("which", ["character", "skeleton", "overlay", "side_by_side",
+                                   "weights", "gallery"])
+def test_every_viewer_draws_something(which, branching_character, tube_character):
+    ch = branching_character
+    sk = ch.skeleton
+    pred = sk.with_joints(sk.joints + [0.03, 0.0, -0.02])
+    make = {
+        "character": lambda: viz.show_character(ch, joint_labels=True),
+        "skeleton": lambda: viz.show_skeleton(sk),
+        "overlay": lambda: viz.compare_skeletons(pred, sk, mesh=ch.mesh),
+        "side_by_side": lambda: viz.compare_skeletons(pred, sk, layout="side_by_side"),
+        "weights": lambda: viz.show_weights(ch, "chest"),
+        "gallery": lambda: viz.gallery([ch, tube_character, ch], n_cols=2),
+    }[which]
+    view = make()
+    try:
+        image = view.image()
+        assert image.ndim == 3 and image.shape[2] == 3 and image.dtype == np.uint8
+        w, h = view.plotter.window_size
+        assert image.shape[:2] == (h, w)
+        assert drawn_fraction(image) > 0.01
+    finally:
+        view.close()
+
+
+def test_overlay_differs_from_ground_truth_alone(branching_character):
+    sk = branching_character.skeleton
+    far = sk.with_joints(sk.joints + [0.2, 0.0, 0.0])
+    same, moved = viz.compare_skeletons(sk, sk), viz.compare_skeletons(far, sk)
+    try:
+        assert (same.image() != moved.image()).any(axis=2).mean() > 0.005
+    finally:
+        same.close()
+        moved.close()
+
+
+def test_viewers_reject_bad_input(tube_character):
+    with pytest.raises(TypeError, match="Character"):
+        viz.show_character(tube_character.skeleton)
+    with pytest.raises(KeyError, match="no joint named 'tail'"):
+        viz.show_weights(tube_character, "tail")
+    with pytest.raises(IndexError, match="joint index 9 is out of range for 4"):
+        viz.show_weights(tube_character, 9)
+    sk = tube_character.skeleton
+    with pytest.raises(ValueError, match="layout"):
+        viz.compare_skeletons(sk, sk, layout="stacked")
+    with pytest.raises(ValueError, match="at least one character"):
+        viz.gallery([])
+    with pytest.raises(ValueError, match="2 titles for 1 characters"):
+        viz.gallery([tube_character], titles=["a", "b"])
+
+
+# ---------------------------------------------------------------------- widgets
+def test_weight_picker_follows_the_dropdown(branching_character):
+    picker = viz.weight_picker(branching_character, "l_arm")
+    try:
+        assert list(picker.dropdown.options) == list(branching_character.skeleton.names)
+        image_widget = picker.children[1]
+        assert isinstance(image_widget, ipywidgets.Image)
+        before_png, before = image_widget.value, picker.view.image()
+        picker.dropdown.value = "r_hand"
+        assert picker.joint == branching_character.skeleton.index("r_hand")
+        shown = picker.scene.surface.point_data["weight"]
+        np.testing.assert_array_equal(shown, branching_character.weights[:, picker.joint])
+        assert image_widget.value != before_png  # the static image was re-rendered
+        assert (picker.view.image() != before).any(axis=2).mean() > 0.005
+    finally:
+        picker.view.close()
+
+
+def test_pose_player_frames_are_lbs_and_differ(branching_character):
+    ch = branching_character
+    poses = lbs.swing_animation(ch.skeleton, amplitude_deg=40, n_frames=8, seed=3)
+    player = viz.pose_player(ch, poses)
+    try:
+        assert (player.slider.min, player.slider.max) == (0, 7)
+        first = player.view.image()
+        image_widget = player.children[1]
+        before_png = image_widget.value
+        player.slider.value = 3
+        vertices, joints = player.frame(3)
+        np.testing.assert_allclose(
+            vertices, lbs.linear_blend_skinning(ch.vertices, ch.skeleton, ch.weights, poses[3])
+        )
+        np.testing.assert_allclose(np.asarray(player.surface.points), vertices)
+        np.testing.assert_allclose(joints, lbs.posed_joints(ch.skeleton, poses[3]))
+        assert image_widget.value != before_png
+        assert (player.view.image() != first).any(axis=2).mean() > 0.005
+        with pytest.raises(IndexError, match="frame 8 is out of range for 8 frames"):
+            player.frame(8)
+    finally:
+        player.view.close()
+
+
+def test_pose_player_rejects_bad_poses(tube_character):
+    with pytest.raises(ValueError, match=r"\(T, 4, 3, 3\)"):
+        viz.pose_player(tube_character, np.tile(np.eye(3), (5, 3, 1, 1)))
+    bad = np.tile(np.eye(3), (2, 4, 1, 1))
+    bad[1, 2, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        viz.pose_player(tube_character, bad)
+
+
+# ---------------------------------------------------------------------- 2D tree
+def test_tree_drawing_has_one_node_per_joint(branching_character):
+    import matplotlib.pyplot as plt
+
+    sk = branching_character.skeleton
+    drawing = viz.draw_tree(sk, labels="bfs")
+    try:
+        assert len(drawing.nodes.get_offsets()) == sk.n_joints
+        assert len(drawing.edges.get_segments()) == sk.n_joints - 1
+        texts = sorted(int(t.get_text()) for t in drawing.ax.texts)
+        assert texts == list(range(sk.n_joints))
+    finally:
+        plt.close(drawing.figure)
+
+
+def test_tree_layout_rows_are_levels_in_canonical_order(branching_character):
+    sk = branching_character.skeleton
+    pos = viz.tree_layout(sk)
+    np.testing.assert_array_equal(pos[:, 1], -sk.levels)
+    for j in range(sk.n_joints):
+        kids = sk.children[j]
+        xs = pos[list(kids), 0]
+        assert np.all(np.diff(xs) > 0), "siblings left to right in canonical order"
+        if kids:
+            assert xs.min() <= pos[j, 0] <= xs.max()
+    # a row read left to right is that level's breadth-first (token) order
+    for members in sk.level_members:
+        assert list(np.asarray(members)[np.argsort(pos[list(members), 0])]) == list(members)
+
+
+def test_tree_layout_of_a_long_chain():
+    n = 3000  # deeper than Python's recursion limit
+    sk = Skeleton(np.zeros((n, 3)) + np.arange(n)[:, None] * [0, 0, 1e-4], [-1] + list(range(n - 1)))
+    pos = viz.tree_layout(sk)
+    assert np.all(pos[:, 0] == 0) and pos[-1, 1] == -(n - 1)
+
+
+def test_tree_labels_must_match_the_joints(tube_character):
+    with pytest.raises(ValueError, match="got 2 labels for 4 joints"):
+        viz.draw_tree(tube_character.skeleton, labels=["a", "b"])
+    with pytest.raises(ValueError, match="labels must be"):
+        viz.draw_tree(tube_character.skeleton, labels="colours")
