@@ -1,0 +1,191 @@
+"""RigNet ``rig_info`` text files with their OBJ mesh.
+
+A rig_info file has one record per line (RigNet, Xu et al. 2020; also the rig files of
+MagicArticulate / Articulation-XL2.0)::
+
+    joints NAME X Y Z                 a joint and its position
+    root NAME                         the root joint
+    hier PARENT CHILD                 a bone
+    skin V NAME W NAME W ...          weights of OBJ vertex V (0-based)
+
+The mesh is a separate OBJ whose ``v`` lines the ``skin`` records index. Coordinates are
+taken as they are (no change of axes). Names may not contain whitespace.
+
+Where the OBJ is looked for, in order (the first that exists is used):
+
+1. ``obj_path`` when given;
+2. ``<folder>/<stem>.obj`` beside the text file;
+3. ``<folder>/../obj/<stem>.obj``, RigNet's dataset layout (``rig_info/`` beside ``obj/``).
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from ..character import Character, CharacterError, WEIGHT_SUM_TOL
+from ..skeleton import Skeleton, SkeletonError
+from .errors import CharacterFileError
+from .obj import read_obj, write_obj
+
+
+def obj_candidates(path: Path, obj_path=None) -> list[Path]:
+    """The places where the OBJ of rig_info ``path`` is looked for, in order."""
+    if obj_path is not None:
+        return [Path(obj_path)]
+    return [path.with_suffix(".obj"), path.parent.parent / "obj" / f"{path.stem}.obj"]
+
+
+def load_rignet(path: Path, obj_path=None) -> Character:
+    """Load a RigNet rig_info ``.txt`` and its OBJ (see the module docstring for the lookup).
+
+    Parameters
+    ----------
+    path : Path
+        The rig_info text file.
+    obj_path : str or Path, optional
+        The OBJ mesh; looked up beside ``path`` when omitted.
+
+    Returns
+    -------
+    Character
+        The OBJ's vertices in file order, the joints in file order, (V, J) weights.
+
+    Raises
+    ------
+    CharacterFileError
+        Missing OBJ, unknown record, unknown joint name, a joint with two parents or none,
+        a cyclic hierarchy, a vertex without weights or whose weights do not sum to 1.
+    """
+    candidates = obj_candidates(path, obj_path)
+    mesh_file = next((c for c in candidates if c.is_file()), None)
+    if mesh_file is None:
+        looked = ", ".join(str(c) for c in candidates)
+        raise CharacterFileError(path, f"no OBJ mesh found for this rig (looked for {looked})")
+    vertices, faces = read_obj(mesh_file)
+    names, joints, root, bones, skin = _parse(path)
+    index = {n: i for i, n in enumerate(names)}
+    parents = np.full(len(names), -1, dtype=np.int64)
+    for number, parent, child in bones:
+        for name in (parent, child):
+            if name not in index:
+                raise CharacterFileError(path, f"line {number}: hier names unknown joint {name!r}")
+        if parents[index[child]] >= 0:
+            raise CharacterFileError(
+                path,
+                f"line {number}: joint {child!r} gets a second parent {parent!r} "
+                f"(already under {names[parents[index[child]]]!r})",
+            )
+        parents[index[child]] = index[parent]
+    if root is None:
+        raise CharacterFileError(path, "no 'root' line")
+    if root not in index:
+        raise CharacterFileError(path, f"the root {root!r} is not a joint")
+    if parents[index[root]] >= 0:
+        raise CharacterFileError(path, f"the root {root!r} has a parent ({names[parents[index[root]]]!r})")
+    orphans = [names[i] for i in np.flatnonzero(parents < 0) if i != index[root]]
+    if orphans:
+        raise CharacterFileError(path, f"joint {orphans[0]!r} has no parent and is not the root")
+    weights = np.zeros((len(vertices), len(names)))
+    seen = np.zeros(len(vertices), dtype=bool)
+    for number, v, pairs in skin:
+        if not 0 <= v < len(vertices):
+            raise CharacterFileError(
+                path, f"line {number}: skin vertex {v} is out of range for {len(vertices)} OBJ vertices"
+            )
+        for name, w in pairs:
+            if name not in index:
+                raise CharacterFileError(path, f"line {number}: skin names unknown joint {name!r}")
+            if not np.isfinite(w) or w < 0:
+                raise CharacterFileError(path, f"line {number}: vertex {v} has weight {w} on {name!r}")
+            weights[v, index[name]] += w
+        seen[v] = True
+    if not seen.all():
+        v = int(np.flatnonzero(~seen)[0])
+        raise CharacterFileError(path, f"vertex {v} has no skin line ({int((~seen).sum())} such vertices)")
+    sums = weights.sum(axis=1)
+    off = np.flatnonzero(np.abs(sums - 1) > WEIGHT_SUM_TOL)
+    if len(off):
+        raise CharacterFileError(
+            path, f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
+            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})"
+        )
+    try:
+        skeleton = Skeleton(joints, parents, names)
+        mesh = trimesh.Trimesh(vertices, faces, process=False)
+        return Character(mesh, skeleton, weights)
+    except (SkeletonError, CharacterError) as exc:
+        raise CharacterFileError(path, str(exc)) from exc
+
+
+def _parse(path: Path):
+    names: list[str] = []
+    joints: list[list[float]] = []
+    root = None
+    bones: list[tuple[int, str, str]] = []
+    skin: list[tuple[int, int, list[tuple[str, float]]]] = []
+    text = path.read_text(encoding="utf-8", errors="replace")
+    for number, line in enumerate(text.splitlines(), start=1):
+        parts = line.split()
+        if not parts or parts[0].startswith("#"):
+            continue
+        key = parts[0]
+        try:
+            if key == "joints" and len(parts) == 5:
+                if parts[1] in names:
+                    raise CharacterFileError(path, f"line {number}: joint {parts[1]!r} is defined twice")
+                names.append(parts[1])
+                joints.append([float(x) for x in parts[2:5]])
+            elif key == "root" and len(parts) == 2:
+                root = parts[1]
+            elif key == "hier" and len(parts) == 3:
+                bones.append((number, parts[1], parts[2]))
+            elif key == "skin" and len(parts) >= 4 and len(parts) % 2 == 0:
+                pairs = [(parts[k], float(parts[k + 1])) for k in range(2, len(parts), 2)]
+                skin.append((number, int(parts[1]), pairs))
+            else:
+                raise CharacterFileError(path, f"line {number}: cannot read {line.strip()[:60]!r}")
+        except ValueError as exc:
+            if isinstance(exc, CharacterFileError):
+                raise
+            raise CharacterFileError(path, f"line {number}: bad number in {line.strip()[:60]!r}") from None
+    if not names:
+        raise CharacterFileError(path, "no 'joints' lines: not a RigNet rig_info file")
+    return names, joints, root, bones, skin
+
+
+def save_rignet(character: Character, path: Path, obj_path=None) -> Path:
+    """Write ``character`` as a rig_info ``.txt`` plus its OBJ.
+
+    Parameters
+    ----------
+    character : Character
+    path : Path
+        The text file.
+    obj_path : str or Path, optional
+        Where the OBJ goes; ``<path stem>.obj`` beside the text file when omitted.
+
+    Returns
+    -------
+    Path
+        The OBJ that was written.
+    """
+    sk = character.skeleton
+    spaced = [n for n in sk.names if any(ch.isspace() for ch in n)]
+    if spaced:
+        raise CharacterFileError(path, f"joint name {spaced[0]!r} contains whitespace, which rig_info cannot hold")
+    lines = [f"joints {n} {float(x)!r} {float(y)!r} {float(z)!r}" for n, (x, y, z) in zip(sk.names, sk.joints)]
+    lines.append(f"root {sk.names[sk.root]}")
+    w = character.weights
+    for v in range(len(w)):
+        cols = np.flatnonzero(w[v] > 0)
+        lines.append(f"skin {v} " + " ".join(f"{sk.names[j]} {float(w[v, j])!r}" for j in cols))
+    lines += [f"hier {sk.names[p]} {sk.names[c]}" for p, c in sk.bones]
+    mesh_file = Path(obj_path) if obj_path is not None else path.with_suffix(".obj")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_obj(mesh_file, character.vertices, character.mesh.faces)
+    return mesh_file
