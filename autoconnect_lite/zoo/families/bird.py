@@ -1,0 +1,106 @@
+"""Birds: an egg-shaped body, a curved neck, a beaked head, two wings, two legs with toes.
+
+Random: body size, neck length and joint count, wing span and feather depth, leg length,
+toe count, tail length, and the pose: wings spread (flying), half open, or folded against
+the body (near contact); standing or tucked legs.
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..builder import RigBuilder, X, Y, Z, rotation, unit
+from .parts import curled_chain, head, limb, panel, tapered, trunk
+
+WING_POSES = ("spread", "half", "folded")
+
+
+def build(rng: np.random.Generator) -> RigBuilder:
+    b = RigBuilder()
+    body_len = rng.uniform(0.35, 0.5)
+    body_r = body_len * rng.uniform(0.3, 0.42)
+    wing_pose = WING_POSES[rng.choice(3, p=[0.35, 0.25, 0.4])]
+    span = rng.uniform(0.5, 1.0)
+    leg_len = rng.uniform(0.15, 0.4)
+    leg_r = body_r * 0.14
+
+    hips = b.joint("hips", [0.0, body_len * 0.3, 0.0])
+    chest = b.chain(["spine_1", "chest"], hips,
+                    [[0, 0.0, 0.02], [0, -body_len * 0.35, 0.06]], [body_r, body_r])[-1]
+    trunk(b, [hips, b.n_joints - 2, chest], [body_r * 0.9, body_r], [body_r * 0.85, body_r])
+    b.ellipsoid(hips, b.position(hips), [body_r * 0.8, body_r * 0.9, body_r * 0.8])
+
+    n_neck = int(rng.integers(2, 6))
+    neck_len = rng.uniform(0.1, 0.45)
+    pts = curled_chain(b.position(chest), unit([0, -0.6, 1]), neck_len, n_neck,
+                       rng.uniform(-0.8, 0.8), X, rng, 0.2)
+    neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, pts[1:],
+                   tapered(body_r * 0.35, body_r * 0.25, n_neck + 1), connect=True)
+    head_r = body_r * rng.uniform(0.35, 0.5)
+    h = head(b, neck[-1], b.position(neck[-1]), unit([0, -1, rng.uniform(-0.3, 0.3)]),
+             head_r * 1.6, [head_r * 1.1, head_r * 0.9, head_r * 0.9])
+    beak_len = head_r * rng.uniform(0.8, 2.5)
+    base = b.position(h) + unit([0, -1, 0]) * head_r * 1.3
+    limb(b, ["beak", "beak_end"], h, base, [unit([0, -1, -rng.uniform(0.0, 0.6)])],
+         [beak_len], [head_r * 0.4, head_r * 0.12], connect=False)
+
+    # wings: shoulder, elbow, wrist, tip
+    for side, s in (("l", 1.0), ("r", -1.0)):
+        start = b.position(chest) + np.array([s * body_r * 0.8, 0.02, body_r * 0.4])
+        lengths = span * np.array([0.3, 0.35, 0.35]) * rng.uniform(0.9, 1.1)
+        dirs = _wing_directions(wing_pose, s, rng)
+        names = [f"wing_{side}_{k}" for k in (1, 2, 3)] + [f"wing_{side}_tip"]
+        joints = limb(b, names, chest, start, dirs, lengths,
+                      [leg_r * 1.6, leg_r * 1.3, leg_r, leg_r * 0.6])
+        chord = body_len * rng.uniform(0.5, 0.9)
+        trailing = Y if wing_pose != "folded" else -Z
+        for k in range(3):
+            panel(b, joints[k], b.position(joints[k]), b.position(joints[k + 1]),
+                  chord * (1.0 - 0.25 * k), leg_r * 0.6, trailing)
+
+    # legs with toes
+    tucked = rng.random() < 0.25
+    n_toes = int(rng.integers(3, 5))
+    for side, s in (("l", 1.0), ("r", -1.0)):
+        start = b.position(hips) + np.array([s * body_r * 0.4, -0.02, -body_r * 0.5])
+        if tucked:
+            dirs = [unit([0, -1, -0.4]), unit([0, 1, -0.3])]
+        else:
+            dirs = [unit([0.1 * s, -0.5, -1]), unit([0.05 * s, 0.3, -1])]
+        joints = limb(b, [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}"], hips, start, dirs,
+                      leg_len * np.array([0.45, 0.55]), [leg_r * 1.6, leg_r, leg_r * 0.8])
+        foot = joints[-1]
+        for t in range(n_toes):
+            if t == n_toes - 1 and n_toes == 4:
+                d = unit([0, 1, -0.1])  # the hallux points back
+            else:
+                d = rotation(Z, -s * (t - 1) * 0.5) @ unit([0, -1, -0.15])
+            limb(b, [f"toe_{side}{t + 1}_1", f"toe_{side}{t + 1}_2"], foot, b.position(foot) + 0.3 * leg_r * d,
+                 [d], [leg_len * rng.uniform(0.2, 0.35)], [leg_r * 0.7, leg_r * 0.5],
+                 connect=False)
+
+    # tail feathers
+    n_tail = int(rng.integers(1, 4))
+    tail_len = body_len * rng.uniform(0.3, 0.8)
+    pts = curled_chain(b.position(hips) + [0, body_r * 0.6, 0], unit([0, 1, rng.uniform(-0.3, 0.6)]),
+                       tail_len, n_tail, rng.uniform(-0.3, 0.3), X, rng)
+    tail = b.chain([f"tail_{i + 1}" for i in range(n_tail)], hips, pts[1:],
+                   tapered(leg_r * 1.5, leg_r, n_tail + 1), connect=True)
+    chain = [hips] + tail
+    for k in range(n_tail):
+        panel(b, chain[k], b.position(chain[k]), b.position(chain[k + 1]),
+              body_r * rng.uniform(0.8, 1.4), leg_r * 0.5, X)
+    return b
+
+
+def _wing_directions(pose: str, s: float, rng: np.random.Generator):
+    """(3, 3) directions of the wing's arm, forearm and hand segments."""
+    if pose == "spread":
+        lift = rng.uniform(-0.3, 0.6)
+        return [unit([s, 0.1, lift]), unit([s, 0.0, lift * 0.5]), unit([s, 0.2, lift * 0.3])]
+    if pose == "half":
+        return [unit([s, 0.4, 0.3]), unit([s * 0.5, -0.6, 0.2]), unit([s, 0.8, 0.0])]
+    # folded: back along the flank, forearm forward, hand back again (a Z folded flat)
+    return [unit([s * 0.25, 1.0, -0.2]), unit([s * 0.15, -1.0, -0.1]), unit([s * 0.2, 1.0, 0.0])]

@@ -1,0 +1,55 @@
+"""Dragons: a four-legged body with bat-like wings, a long neck, a long tail and horns.
+
+The body comes from :func:`.quadruped.four_legged_body` (so the legs, tail and head poses
+vary as a quadruped's); on top, two membrane wings whose three finger bones spread out or
+fold against the flanks (near contact), and one or two pairs of horns.
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..builder import RigBuilder, Y, Z, unit
+from .parts import limb, panel
+from .quadruped import four_legged_body
+
+
+def build(rng: np.random.Generator) -> RigBuilder:
+    b = RigBuilder()
+    joints = four_legged_body(b, rng, tail_joints=int(rng.integers(5, 12)),
+                              neck_joints=int(rng.integers(3, 7)))
+    chest, h = joints["chest"], joints["head"]
+    folded = rng.random() < 0.45
+    span = rng.uniform(0.6, 1.2)
+    r = rng.uniform(0.02, 0.03)
+    for side, s in (("l", 1.0), ("r", -1.0)):
+        start = b.position(chest) + np.array([s * 0.1, 0.05, 0.12])
+        if folded:
+            arm = [unit([s * 0.4, 0.3, 0.5]), unit([s * 0.2, 1.0, -0.3])]
+            fingers = [unit([s * 0.15, 1.0, -0.4 - 0.3 * k]) for k in range(3)]
+        else:
+            lift = rng.uniform(0.0, 1.2)
+            arm = [unit([s, 0.1, lift]), unit([s, -0.2, lift * 0.6])]
+            fingers = [unit([s, 0.4 + 0.6 * k, lift * 0.2 - 0.3 * k]) for k in range(3)]
+        w = limb(b, [f"wing_{side}_1", f"wing_{side}_2", f"wing_{side}_3"], chest, start, arm,
+                 span * np.array([0.25, 0.3]), [r * 1.5, r * 1.2, r])
+        wrist = w[-1]
+        previous = w[0]
+        for k, d in enumerate(fingers):
+            tip = limb(b, [f"wing_{side}_finger{k + 1}_1", f"wing_{side}_finger{k + 1}_2"],
+                       wrist, b.position(wrist) + r * d, [d], [span * rng.uniform(0.35, 0.55)],
+                       [r * 0.8, r * 0.4], connect=False)
+            # the membrane between this finger and the previous bone
+            panel(b, tip[0], b.position(tip[0]), b.position(tip[1]),
+                  span * 0.25, r * 0.5, b.position(previous) - b.position(tip[1]))
+            previous = tip[1]
+        panel(b, w[0], b.position(w[0]), b.position(wrist), span * 0.2, r * 0.5, Y - 0.5 * Z)
+    for pair in range(int(rng.integers(1, 3))):
+        for side, s in (("l", 1.0), ("r", -1.0)):
+            base = b.position(h) + np.array([s * 0.035, 0.02 + 0.04 * pair, 0.05])
+            d = unit([s * rng.uniform(0.1, 0.6), rng.uniform(0.5, 1.5), rng.uniform(0.3, 1.0)])
+            limb(b, [f"horn_{side}{pair + 1}_1", f"horn_{side}{pair + 1}_2"], h, base, [d],
+                 [rng.uniform(0.06, 0.16)], [0.02, 0.006], connect=False)
+    return b

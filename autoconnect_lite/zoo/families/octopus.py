@@ -1,0 +1,65 @@
+"""Octopuses: a mantle over a ring of long tapering tentacles that curl.
+
+Random: mantle size and shape, the number of tentacles (6-8) and of joints per tentacle,
+their length and thickness, and the pose: tentacles spread out, hanging down close together
+(near contact) or curled at the tips; the mantle tilts.
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..builder import RigBuilder, X, Z, rotation, unit
+from .parts import curled_chain, tapered
+
+POSES = ("spread", "hanging", "curled")
+
+
+def build(rng: np.random.Generator) -> RigBuilder:
+    b = RigBuilder()
+    n_arms = int(rng.choice([6, 8], p=[0.3, 0.7]))
+    n_seg = int(rng.integers(5, 9))  # at most 8 * 9 + 3 = 75 joints
+    mantle_r = rng.uniform(0.14, 0.22)
+    arm_len = rng.uniform(0.6, 1.1)
+    arm_r = rng.uniform(0.035, 0.055)
+    pose = POSES[rng.choice(3)]
+    tilt = rotation(X, rng.uniform(-0.5, 0.5))
+
+    root = b.joint("body", [0.0, 0.0, 0.0])
+    top = tilt @ (Z * mantle_r * rng.uniform(1.4, 2.2))
+    m = b.joint("mantle", top * 0.45, root)
+    end = b.joint("mantle_end", top, m)
+    b.ellipsoid(root, [0, 0, 0], [mantle_r * 0.95, mantle_r * 0.95, mantle_r * 0.7])
+    b.ellipsoid(m, top * 0.55, [mantle_r, mantle_r * rng.uniform(0.85, 1.1), np.linalg.norm(top) * 0.55],
+                _frame_up(top))
+    b.bone(m, end, mantle_r * 0.5, mantle_r * 0.3)
+
+    ring = mantle_r * 0.6
+    for i in range(n_arms):
+        az = 2 * np.pi * (i + 0.5) / n_arms + rng.normal(scale=0.1)
+        out = np.array([np.cos(az), np.sin(az), 0.0])
+        start = ring * out - Z * mantle_r * 0.35
+        if pose == "spread":
+            direction = unit(out + Z * rng.uniform(-0.6, 0.1))
+            curl = rng.uniform(-1.0, 2.5)
+        elif pose == "hanging":
+            direction = unit(0.25 * out - Z)
+            curl = rng.uniform(-0.6, 0.6)
+        else:
+            direction = unit(out - Z * rng.uniform(0.2, 1.0))
+            curl = rng.uniform(2.5, 5.0)
+        axis = np.cross(out, Z)  # curling up/under towards the body
+        pts = curled_chain(start, direction, arm_len * rng.uniform(0.85, 1.15), n_seg,
+                           curl, -axis, rng, 0.3)
+        names = [f"tentacle_{i + 1}_{k + 1}" for k in range(n_seg + 1)]
+        b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, n_seg + 1))
+    return b
+
+
+def _frame_up(up) -> np.ndarray:
+    """A frame whose third column is ``up``."""
+    u = unit(up)
+    side = unit(np.cross(u, X)) if abs(u[0]) < 0.9 else unit(np.cross(u, Z))
+    return np.stack([side, np.cross(u, side), u], axis=1)

@@ -1,0 +1,89 @@
+"""Spiders and insects: a segmented body with six or eight jointed legs.
+
+Spiders (eight legs) have a cephalothorax, an abdomen and often pedipalps; insects (six
+legs) a head, a thorax, an abdomen and antennae. Random: body sizes, leg count, length and
+segment count, and the pose: legs spread with raised knees, crouched, or folded in under
+the body (near contact).
+
+Explained in lesson 00.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..builder import RigBuilder, Y, Z, frame_from, rotation, unit
+from .parts import head, limb, tapered
+
+POSES = ("spread", "crouched", "folded")
+
+
+def build(rng: np.random.Generator) -> RigBuilder:
+    b = RigBuilder()
+    insect = rng.random() < 0.4
+    n_pairs = 3 if insect else 4
+    body_r = rng.uniform(0.1, 0.16)
+    leg_len = rng.uniform(0.6, 1.2)
+    leg_r = rng.uniform(0.022, 0.035)
+    n_seg = int(rng.integers(3, 5))
+    pose = POSES[rng.choice(3, p=[0.4, 0.3, 0.3])]
+    height = {"spread": 0.35, "crouched": 0.18, "folded": 0.3}[pose] * leg_len
+
+    root = b.joint("thorax", [0.0, 0.0, height])
+    b.ellipsoid(root, b.position(root), [body_r, body_r * 1.2, body_r * 0.7])
+    abd_len = body_r * rng.uniform(2.0, 3.5)
+    abd_dir = unit([0, 1, rng.uniform(-0.1, 0.5)])
+    abd = b.joint("abdomen", b.position(root) + abd_dir * body_r * 0.9, root)
+    b.joint("abdomen_end", b.position(abd) + abd_dir * abd_len, abd)
+    b.ellipsoid(abd, b.position(abd) + abd_dir * abd_len * 0.5,
+                [abd_len * 0.55, body_r * rng.uniform(0.9, 1.5), body_r * 1.0],
+                frame_from(abd_dir, np.cross(Z, abd_dir)))
+    b.bone(root, abd, body_r * 0.5, body_r * 0.5)
+
+    front = b.position(root) - Y * body_r * 1.0
+    if insect:
+        h = head(b, root, front, unit([0, -1, 0.3]), body_r * 1.1,
+                 [body_r * 0.6, body_r * 0.65, body_r * 0.55])
+        for side, s in (("l", 1), ("r", -1)):
+            base = b.position(h) + body_r * np.array([0.3 * s, -0.6, 0.4])
+            pts = [unit([0.4 * s, -1, 0.8]), unit([0.6 * s, -1, 0.1]), unit([0.6 * s, -1, -0.3])]
+            limb(b, [f"antenna_{side}_{k}" for k in (1, 2, 3, 4)], h, base, pts,
+                 np.full(3, body_r * rng.uniform(0.6, 1.2)), np.full(4, leg_r * 0.5),
+                 connect=False)
+    else:
+        head(b, root, front, unit([0, -1, 0.1]), body_r * 0.6,
+                 [body_r * 0.4, body_r * 0.5, body_r * 0.4], name="chelicerae")
+        if rng.random() < 0.7:
+            for side, s in (("l", 1), ("r", -1)):
+                base = b.position(root) + body_r * np.array([0.45 * s, -0.8, -0.1])
+                dirs = [unit([0.3 * s, -1, 0.2]), unit([0.1 * s, -1, -0.6])]
+                limb(b, [f"palp_{side}_{k}" for k in (1, 2, 3)], root, base, dirs,
+                     np.full(2, body_r * 0.6), np.full(3, leg_r * 0.8), connect=False)
+
+    spread = np.linspace(-0.9, 0.9, n_pairs) if insect else np.linspace(-1.1, 1.1, n_pairs)
+    for i in range(n_pairs):
+        for side, s in (("l", 1.0), ("r", -1.0)):
+            az = spread[i] + rng.normal(scale=0.08)
+            out = rotation(Z, -s * az) @ np.array([s, 0.0, 0.0])
+            start = b.position(root) + out * body_r * 0.8
+            dirs = _leg_directions(pose, out, n_seg, rng)
+            lengths = leg_len * _split(n_seg, rng) * rng.uniform(0.85, 1.1)
+            names = [f"leg_{side}{i + 1}_{k + 1}" for k in range(n_seg + 1)]
+            limb(b, names, root, start, dirs, lengths, tapered(leg_r, leg_r * 0.5, n_seg + 1))
+    return b
+
+
+def _split(n: int, rng: np.random.Generator) -> np.ndarray:
+    w = rng.uniform(0.7, 1.3, n)
+    return w / w.sum()
+
+
+def _leg_directions(pose: str, out: np.ndarray, n: int, rng: np.random.Generator):
+    """(n, 3) segment directions of one leg pointing ``out`` from the body."""
+    if pose == "folded":  # up and in, then down and under the body
+        angles = np.linspace(0.6, -2.4, n) + rng.normal(scale=0.1, size=n)
+    elif pose == "crouched":
+        angles = np.linspace(1.0, -1.6, n) + rng.normal(scale=0.1, size=n)
+    else:
+        angles = np.linspace(0.9, -1.3, n) + rng.normal(scale=0.15, size=n)
+    return [unit(np.cos(a) * out + np.sin(a) * Z) for a in angles]
