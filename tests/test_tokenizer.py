@@ -1,0 +1,265 @@
+"""Auto-Connect tokenizer (DESIGN §3): round trip, length, order, level ids, errors, batches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from autoconnect_lite import Skeleton
+from autoconnect_lite.skeleton import dequantize, quantize
+from autoconnect_lite.tokenizer import AutoConnectTokenizer, TokenizationError
+
+TOK = AutoConnectTokenizer()
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def random_tree(rng: np.random.Generator, n_joints: int, spread: int = 128) -> Skeleton:
+    """A random tree of ``n_joints`` joints at 7-bit bin centres, root not at index 0.
+
+    ``spread`` < 128 draws bins from a small range, so siblings often share a position
+    (ties of the canonical order, coincident joints)."""
+    shape = rng.integers(3)
+    parents = [-1]
+    for i in range(1, n_joints):
+        if shape == 0:  # uniform recursive tree: bushy
+            parents.append(int(rng.integers(i)))
+        elif shape == 1:  # prefer recent joints: long chains
+            parents.append(int(max(0, i - 1 - rng.geometric(0.5) + 1)))
+        else:  # a few hubs: wide levels
+            parents.append(int(rng.integers(min(i, 3))))
+    perm = rng.permutation(n_joints)  # new index of old joint k is perm[k]
+    new_parents = np.empty(n_joints, dtype=np.int64)
+    for k, p in enumerate(parents):
+        new_parents[perm[k]] = -1 if p < 0 else perm[p]
+    lo = rng.integers(0, 129 - spread)
+    bins = rng.integers(lo, lo + spread, size=(n_joints, 3))
+    return Skeleton(dequantize(bins), new_parents)
+
+
+@st.composite
+def trees(draw, max_joints: int = 200, spread=None) -> Skeleton:
+    n = draw(st.integers(1, max_joints))
+    seed = draw(st.integers(0, 2**32 - 1))
+    s = spread if spread is not None else draw(st.sampled_from([128, 128, 4]))
+    return random_tree(np.random.default_rng(seed), n, s)
+
+
+def expected_length(sk: Skeleton) -> int:
+    L = sk.n_levels
+    M = int(np.sum(sk.levels < L - 1))
+    return 3 * sk.n_joints + M + L + 2
+
+
+# ---------------------------------------------------------------------- layout
+def test_vocabulary_layout_follows_design():
+    assert (TOK.n_bins, TOK.E1, TOK.E2, TOK.BOS, TOK.EOS, TOK.PAD, TOK.vocab_size) == (
+        128, 128, 129, 130, 131, 132, 133,
+    )  # fmt: skip
+    tok5 = AutoConnectTokenizer(bits=5)
+    assert (tok5.n_bins, tok5.E1, tok5.PAD, tok5.vocab_size) == (32, 32, 36, 37)
+    with pytest.raises(ValueError, match="bits"):
+        AutoConnectTokenizer(bits=0)
+
+
+def test_hand_worked_example():
+    # root at the bottom, two children (the higher one written second), one grandchild
+    sk = Skeleton(
+        [[0.0, 0.0, -0.4], [0.1, 0.0, 0.2], [-0.1, 0.0, 0.0], [-0.1, 0.0, 0.3]],
+        [-1, 0, 0, 2],
+    )
+    q = quantize(sk.joints).tolist()
+    E1, E2 = TOK.E1, TOK.E2
+    expected = [TOK.BOS, *q[0], E2, *q[2], *q[1], E1, E2, *q[3], E1, E1, E2, TOK.EOS]
+    assert TOK.encode(sk) == expected
+    assert TOK.level_ids(expected) == [0] * 5 + [1] * 8 + [2] * 6 + [2]
+    back = TOK.decode(expected)
+    assert back.parents.tolist() == [-1, 0, 0, 1]
+    assert np.allclose(back.joints, dequantize(np.asarray(q)[[0, 2, 1, 3]]))
+
+
+def test_single_joint_skeleton():
+    sk = Skeleton([[0.1, -0.2, 0.3]], [-1])
+    tokens = TOK.encode(sk)
+    assert tokens == [TOK.BOS, *quantize(sk.joints)[0].tolist(), TOK.E2, TOK.EOS]
+    assert TOK.decode(tokens).n_joints == 1
+    assert TOK.level_ids(tokens) == [0] * 6
+
+
+# ---------------------------------------------------------------------- properties
+@SETTINGS
+@given(trees())
+def test_round_trip_at_bin_centres(sk):
+    tokens = TOK.encode(sk)
+    back = TOK.decode(tokens)
+    assert back.allclose(sk.reordered(sk.bfs_order), atol=0)
+    assert TOK.encode(back) == tokens
+
+
+@SETTINGS
+@given(trees())
+def test_length_and_special_token_counts(sk):
+    tokens = TOK.encode(sk)
+    assert len(tokens) == expected_length(sk)
+    assert tokens.count(TOK.E2) == sk.n_levels
+    assert tokens.count(TOK.E1) == int(np.sum(sk.levels < sk.n_levels - 1))
+    assert tokens[0] == TOK.BOS and tokens[-1] == TOK.EOS and tokens[-2] == TOK.E2
+
+
+@SETTINGS
+@given(trees(spread=4))
+def test_siblings_in_canonical_height_order(sk):
+    """Between two separators, the triples (one parent's children) ascend in (z, y, x)."""
+    tokens = TOK.encode(sk)
+    group: list = []
+    for t in tokens[5:]:
+        if t < TOK.n_bins:
+            group.append(t)
+            continue
+        triples = np.asarray(group).reshape(-1, 3)
+        keys = [tuple(tr[::-1]) for tr in triples.tolist()]
+        assert keys == sorted(keys)
+        group = []
+
+
+@SETTINGS
+@given(trees())
+def test_level_ids(sk):
+    tokens = TOK.encode(sk)
+    ids = TOK.level_ids(tokens)
+    assert len(ids) == len(tokens)
+    assert ids[0] == 0 and ids[-1] == sk.n_levels - 1
+    assert ids == sorted(ids)
+    order = sk.bfs_order
+    coord_levels = [i for t, i in zip(tokens, ids) if t < TOK.n_bins]
+    assert coord_levels == np.repeat(sk.levels[order], 3).tolist()
+    e2_levels = [i for t, i in zip(tokens, ids) if t == TOK.E2]
+    assert e2_levels == list(range(sk.n_levels))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(trees(max_joints=40), min_size=1, max_size=5))
+def test_batch_encode(sks):
+    batch = TOK.batch_encode(sks)
+    seqs = [TOK.encode(s) for s in sks]
+    T = max(len(s) for s in seqs)
+    assert batch["tokens"].shape == (len(sks), T) and batch["tokens"].dtype == torch.long
+    assert batch["attention_mask"].dtype == torch.bool
+    assert batch["level_ids"].dtype == torch.long
+    for b, s in enumerate(seqs):
+        row = batch["tokens"][b]
+        assert row[: len(s)].tolist() == s
+        assert (row[len(s) :] == TOK.PAD).all()
+        assert batch["attention_mask"][b].sum() == len(s)
+        assert batch["level_ids"][b, : len(s)].tolist() == TOK.level_ids(s)
+        assert (batch["level_ids"][b, len(s) :] == 0).all()
+        # a padded row decodes like the sequence itself
+        assert TOK.decode(row).allclose(TOK.decode(s), atol=0)
+
+
+def test_batch_encode_pads_to_max_len_and_refuses_truncation():
+    sks = [random_tree(np.random.default_rng(k), 5) for k in range(3)]
+    longest = max(len(TOK.encode(s)) for s in sks)
+    batch = TOK.batch_encode(sks, max_len=longest + 7)
+    assert batch["tokens"].shape == (3, longest + 7)
+    with pytest.raises(TokenizationError, match="max_len"):
+        TOK.batch_encode(sks, max_len=longest - 1)
+
+
+@settings(max_examples=20, deadline=None)
+@given(trees(max_joints=60), st.sampled_from([3, 5, 9]))
+def test_other_bit_depths_keep_the_tree(sk, bits):
+    tok = AutoConnectTokenizer(bits=bits)
+    tokens = tok.encode(sk)
+    assert max(t for t in tokens if t < tok.E1) < tok.n_bins
+    back = tok.decode(tokens)
+    assert np.array_equal(back.parents, sk.reordered(sk.bfs_order).parents)
+    assert np.abs(back.joints - sk.reordered(sk.bfs_order).joints).max() <= 0.5 / 2**bits + 1e-9
+
+
+# ---------------------------------------------------------------------- input checks
+def test_inputs_as_numpy_and_torch():
+    sk = random_tree(np.random.default_rng(1), 12)
+    tokens = TOK.encode(sk)
+    ref = TOK.decode(tokens)
+    assert TOK.decode(np.asarray(tokens, dtype=np.int32)).allclose(ref, atol=0)
+    assert TOK.decode(torch.tensor(tokens)).allclose(ref, atol=0)
+    assert TOK.encode_tensor(sk).tolist() == tokens
+
+
+@pytest.mark.parametrize(
+    "tokens, message",
+    [
+        ([], "position 0: the sequence ended, expected BOS"),
+        ([5, 1, 2], "position 0: got coordinate bin 5, expected BOS"),
+        ([130, 1, 2], "position 3: the sequence ended, expected the z coordinate of the root"),
+        ([130, 1, 2, 3, 128], "position 4: got E1, expected E2 closing level 0"),
+        ([130, 1, 2, 3, 129, 128], "position 5: got E1, expected the x coordinate of a child"),
+        ([130, 1, 2, 3, 129], "position 5: the sequence ended, expected EOS or the first token"),
+        ([130, 1, 2, 3, 129, 4, 5, 6, 129], "position 8: got E2, expected a coordinate bin"),
+        ([130, 1, 2, 3, 129, 4, 5, 6, 128, 128], "position 9: got E1, expected E2 closing level 1"),
+        ([130, 1, 2, 3, 129, 131, 7], "position 6: got coordinate bin 7, expected PAD"),
+        ([130, 1, 2, 3, 129, 130], "position 5: got BOS, expected EOS"),
+        ([130, 1, 2, 3, 129, 133], "position 5: token 133 is not an id of this vocabulary"),
+        ([130, 1, 2, -3, 129, 131], "position 3: token -3 is not an id"),
+        ([130, 1, 2.5, 3, 129, 131], "position 2: token 2.5 is not an integer id"),
+    ],
+)
+def test_malformed_streams_name_position_and_expectation(tokens, message):
+    with pytest.raises(TokenizationError, match=message.replace("(", r"\(")):
+        TOK.decode(tokens)
+
+
+def test_wrong_shapes_and_types():
+    with pytest.raises(TokenizationError, match="1-D"):
+        TOK.decode([[130, 1, 2, 3, 129, 131]])
+    with pytest.raises(TokenizationError, match="integer ids"):
+        TOK.decode(["a", "b"])
+    with pytest.raises(TokenizationError, match="Skeleton"):
+        TOK.encode(np.zeros((3, 3)))
+
+
+def test_encode_clips_near_the_cube_and_refuses_far_outside():
+    sk = Skeleton([[0.0, 0.0, 0.0], [0.0, 0.0, 0.55]], [-1, 0])
+    assert TOK.encode(sk)[7] == TOK.n_bins - 1  # clipped into the top bin
+    far = Skeleton([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0]], [-1, 0])
+    with pytest.raises(TokenizationError, match="joint 1 .* normalize"):
+        TOK.encode(far)
+
+
+def test_trailing_padding_is_accepted_and_level_zero():
+    tokens = TOK.encode(random_tree(np.random.default_rng(2), 7)) + [TOK.PAD] * 3
+    assert TOK.decode(tokens).n_joints == 7
+    assert TOK.level_ids(tokens)[-3:] == [0, 0, 0]
+
+
+# ---------------------------------------------------------------------- lenient decoding
+@SETTINGS
+@given(trees(max_joints=80), st.data())
+def test_prefix_decodes_to_the_complete_joints_so_far(sk, data):
+    tokens = TOK.encode(sk)
+    cut = data.draw(st.integers(4, len(tokens)))
+    prefix = tokens[:cut]
+    partial = TOK.decode_prefix(prefix)
+    full = TOK.decode(tokens)
+    n_complete = sum(1 for t in prefix if t < TOK.n_bins) // 3
+    assert partial.n_joints == n_complete
+    # the prefix tree is the full tree restricted to its first joints
+    assert np.array_equal(partial.parents, full.parents[:n_complete])
+    assert np.array_equal(partial.joints, full.joints[:n_complete])
+    assert TOK.level_ids(prefix) == TOK.level_ids(tokens)[:cut]
+    if cut < len(tokens):
+        with pytest.raises(TokenizationError, match="the sequence ended"):
+            TOK.decode(prefix)
+
+
+def test_prefix_stops_at_the_first_invalid_token():
+    tokens = [TOK.BOS, 1, 2, 3, TOK.E2, 4, 5, 6, 7, 8, 9, TOK.E1, TOK.E2, 10, TOK.BOS, 11]
+    sk = TOK.decode_prefix(tokens)
+    assert sk.n_joints == 3 and sk.parents.tolist() == [-1, 0, 0]
+    with pytest.raises(TokenizationError, match="position 14"):
+        TOK.level_ids(tokens)
+    with pytest.raises(TokenizationError, match="no complete root"):
+        TOK.decode_prefix([TOK.BOS, 1, 2])
