@@ -1,0 +1,369 @@
+"""Evaluation reports: per-character metric rows, their means, a table and flat JSON.
+
+A :class:`Report` holds one row of metrics per character (an id and a dict of floats). Its
+summary is the mean of every metric over the set, written by :meth:`Report.to_json` as
+ONE FLAT JSON object keyed as in DESIGN §4–§7 (``cd_j2j`` … ``total`` for rigs,
+``precision``, ``recall``, ``avg_l1``, ``avg_dist`` for skinning) in normalized units, with
+``count`` (and ``valid_rate`` when rows carry ``valid``) beside them. The printed table
+shows percent where the paper does (Chamfer distances, IoU, precision, recall) and reward
+parts as points.
+
+Failed predictions: :func:`skeleton_report_row` of ``None`` has reward parts 0 and raw
+metrics NaN. A mean skips NaN values, so raw metrics are means over the predictions that
+decoded, reward parts means over all, and ``valid_rate`` says how many decoded.
+
+:func:`paired_bootstrap` gives a confidence interval for the change of a mean between two
+reports over the same characters.
+
+Explained in lesson 03; used by every later lesson and by ``evaluate-rig`` /
+``evaluate-skin``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .metrics import DEFAULT_TAU
+from .reward import topology_reward
+from .skeleton import Skeleton
+
+#: Rig metrics in table order (DESIGN §4–§5).
+RIG_KEYS = (
+    "cd_j2j",
+    "cd_j2b",
+    "cd_b2b",
+    "iou",
+    "precision",
+    "recall",
+    "tree_edit_distance",
+    "hierarchical_jaccard",
+    "r_cd",
+    "r_ted",
+    "r_hjs",
+    "total",
+)
+#: Skinning metrics in table order (DESIGN §7).
+SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist")
+#: Shown in percent in tables (as the paper reports them); stored as fractions.
+PERCENT_KEYS = frozenset({"cd_j2j", "cd_j2b", "cd_b2b", "iou", "precision", "recall"})
+#: Reward parts, shown as points.
+POINT_KEYS = frozenset({"r_cd", "r_ted", "r_hjs", "total"})
+#: Column headings of the table.
+LABELS = {
+    "cd_j2j": "CD-J2J%",
+    "cd_j2b": "CD-J2B%",
+    "cd_b2b": "CD-B2B%",
+    "iou": "IoU%",
+    "precision": "Prec%",
+    "recall": "Rec%",
+    "tree_edit_distance": "TED",
+    "hierarchical_jaccard": "HJS",
+    "r_cd": "R_CD",
+    "r_ted": "R_TED",
+    "r_hjs": "R_HJS",
+    "total": "Reward",
+    "avg_l1": "avgL1",
+    "avg_dist": "avgDist",
+    "valid": "valid",
+}
+
+
+@dataclass(frozen=True)
+class MetricRow:
+    """The metrics of one character.
+
+    Attributes
+    ----------
+    id : str
+        Which character (e.g. ``"quadruped/1000003"``).
+    values : dict of str to float
+        Metric name to value, normalized units; NaN where a metric is undefined.
+    """
+
+    id: str
+    values: dict[str, float] = field(default_factory=dict)
+
+
+def _as_float(key: str, value) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"metric {key!r} must be a number, got {value!r}") from None
+    if math.isinf(out):
+        raise ValueError(f"metric {key!r} is infinite")
+    return out
+
+
+def format_value(key: str, value: float) -> str:
+    """A metric value as the table prints it: percent, points, or plain; ``n/a`` for NaN."""
+    if value is None or math.isnan(value):
+        return "n/a"
+    if key in PERCENT_KEYS:
+        return f"{100 * value:.3f}"
+    if key in POINT_KEYS:
+        return f"{value:.3f}"
+    if key == "tree_edit_distance":
+        return f"{value:.2f}"
+    return f"{value:.4g}"
+
+
+class Report:
+    """Per-character metric rows and their means.
+
+    Parameters
+    ----------
+    title : str
+        Shown above the table.
+    rows : iterable of MetricRow, optional
+
+    Examples
+    --------
+    >>> rep = Report("demo")
+    >>> rep.add("a", {"cd_j2j": 0.02, "total": 4.5})
+    >>> rep.add("b", {"cd_j2j": 0.04, "total": 3.5})
+    >>> rep.means()
+    {'cd_j2j': 0.03, 'total': 4.0}
+    """
+
+    def __init__(self, title: str = "report", rows: Iterable[MetricRow] = ()):
+        self.title = title
+        self._rows: list[MetricRow] = []
+        self._ids: set[str] = set()
+        for row in rows:
+            self.add(row.id, row.values)
+
+    # ------------------------------------------------------------------ rows
+    def add(self, id: str, values: Mapping[str, float]) -> None:
+        """Append the row of character ``id``; ids are unique within a report."""
+        id = str(id)
+        if id in self._ids:
+            raise ValueError(f"report {self.title!r} already has a row for {id!r}")
+        self._rows.append(MetricRow(id, {str(k): _as_float(k, v) for k, v in values.items()}))
+        self._ids.add(id)
+
+    @property
+    def rows(self) -> list[MetricRow]:
+        """The rows, in the order they were added."""
+        return list(self._rows)
+
+    @property
+    def ids(self) -> list[str]:
+        """Character ids, in row order."""
+        return [r.id for r in self._rows]
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    @property
+    def keys(self) -> list[str]:
+        """Metric names present in any row: the known ones in table order, then the rest."""
+        seen: dict[str, None] = {}
+        for r in self._rows:
+            seen.update(dict.fromkeys(r.values))
+        order = [k for k in RIG_KEYS + SKIN_KEYS if k in seen]
+        return list(dict.fromkeys(order + list(seen)))
+
+    def column(self, key: str) -> np.ndarray:
+        """(N,) values of ``key`` in row order; NaN where a row lacks it or it is undefined."""
+        return np.asarray([r.values.get(key, math.nan) for r in self._rows], dtype=np.float64)
+
+    # ------------------------------------------------------------------ summaries
+    def means(self) -> dict[str, float]:
+        """Mean of every metric over the rows where it is defined (NaN values skipped);
+        NaN when it is defined nowhere."""
+        out = {}
+        for key in self.keys:
+            col = self.column(key)
+            col = col[~np.isnan(col)]
+            out[key] = float(col.mean()) if len(col) else math.nan
+        return out
+
+    def summary(self, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+        """The flat summary that :meth:`to_json` writes: the means (``valid`` becomes
+        ``valid_rate``), ``count``, and the ``extra`` entries (e.g. ``mean_tokens``,
+        ``seconds_per_character``)."""
+        out: dict[str, float] = {}
+        for key, value in self.means().items():
+            out["valid_rate" if key == "valid" else key] = value
+        out["count"] = len(self)
+        for key, value in (extra or {}).items():
+            out[str(key)] = _as_float(key, value)
+        return out
+
+    def to_json(self, path, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+        """Write :meth:`summary` to ``path`` as one flat JSON object and return it.
+
+        Values are in normalized units (not percent); an undefined mean is written as
+        ``null``.
+        """
+        if len(self) == 0:
+            raise ValueError(f"report {self.title!r} has no rows: nothing to summarize")
+        summary = self.summary(extra)
+        clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(clean, indent=2, allow_nan=False) + "\n")
+        return summary
+
+    def rows_to_json(self, path) -> None:
+        """Write every row (not just the means) to ``path``, for :meth:`from_rows_json`."""
+        rows = [
+            {"id": r.id, **{k: (None if math.isnan(v) else v) for k, v in r.values.items()}}
+            for r in self._rows
+        ]
+        Path(path).write_text(json.dumps({"title": self.title, "rows": rows}, allow_nan=False))
+
+    @classmethod
+    def from_rows_json(cls, path) -> Report:
+        """Read a report written by :meth:`rows_to_json`."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+            rows = data["rows"]
+            title = str(data.get("title", path.stem))
+        except (json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ValueError(f"{path} is not a report rows file: {exc}") from None
+        report = cls(title)
+        for row in rows:
+            if not isinstance(row, dict) or "id" not in row:
+                raise ValueError(f"{path}: every row needs an 'id', got {row!r}")
+            values = {k: (math.nan if v is None else v) for k, v in row.items() if k != "id"}
+            report.add(row["id"], values)
+        return report
+
+    # ------------------------------------------------------------------ printing
+    def table(self, per_character: bool = False, keys: Iterable[str] | None = None) -> str:
+        """The report as a text table: one column per metric, the mean in the last row
+        (and one row per character when ``per_character``)."""
+        keys = list(keys) if keys is not None else self.keys
+        means = self.means()
+        id_width = max([len("mean")] + ([len(i) for i in self.ids] if per_character else []))
+        widths = [max(len(LABELS.get(k, k)), 8) for k in keys]
+        header = "  ".join([" " * id_width] + [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths)])
+        lines = [f"{self.title} ({len(self)} characters; % = percent, R_* = points)", header]
+
+        def line(name, values):
+            cells = [format_value(k, values.get(k, math.nan)).rjust(w) for k, w in zip(keys, widths)]
+            return "  ".join([name.ljust(id_width)] + cells)
+
+        if per_character:
+            lines += [line(r.id, r.values) for r in self._rows]
+            lines.append("-" * len(header))
+        lines.append(line("mean", means))
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    def __repr__(self) -> str:
+        return f"Report({self.title!r}, {len(self)} rows, keys={self.keys})"
+
+
+# ---------------------------------------------------------------------- rig rows
+def skeleton_report_row(
+    pred: Skeleton | None, gt: Skeleton, tau: float = DEFAULT_TAU
+) -> dict[str, float]:
+    """Every rig metric of one prediction: the keys of :data:`RIG_KEYS` plus ``valid``.
+
+    Parameters
+    ----------
+    pred : Skeleton or None
+        None for a prediction that failed to decode: reward parts 0, raw metrics NaN,
+        ``valid`` 0.
+    gt : Skeleton
+    tau : float
+        Joint matching threshold.
+
+    Returns
+    -------
+    dict of str to float
+        Normalized units.
+    """
+    return topology_reward(pred, gt, tau).as_dict()
+
+
+def rig_report(
+    items: Iterable[tuple[str, Skeleton | None, Skeleton]],
+    title: str = "rig",
+    tau: float = DEFAULT_TAU,
+    progress: bool = False,
+) -> Report:
+    """A :class:`Report` of :func:`skeleton_report_row` for ``(id, pred, gt)`` items."""
+    report = Report(title)
+    for id, pred, gt in tqdm(list(items), desc=title, disable=not progress):
+        report.add(id, skeleton_report_row(pred, gt, tau))
+    return report
+
+
+# ---------------------------------------------------------------------- paired bootstrap
+def paired_values(a: Report, b: Report, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """The values of ``key`` in two reports over the same characters, aligned by id
+    (in ``a``'s order). ValueError when the reports cover different characters."""
+    if set(a.ids) != set(b.ids):
+        only_a = sorted(set(a.ids) - set(b.ids))[:3]
+        only_b = sorted(set(b.ids) - set(a.ids))[:3]
+        raise ValueError(
+            f"reports {a.title!r} and {b.title!r} cover different characters "
+            f"(only in the first: {only_a}, only in the second: {only_b})"
+        )
+    col_b = dict(zip(b.ids, b.column(key)))
+    return a.column(key), np.asarray([col_b[i] for i in a.ids], dtype=np.float64)
+
+
+def paired_bootstrap(
+    a, b, n: int = 10000, seed: int = 0, confidence: float = 0.95, key: str | None = None
+) -> tuple[float, float, float]:
+    """Change of a mean from ``a`` to ``b`` with a paired bootstrap confidence interval.
+
+    Parameters
+    ----------
+    a, b : (N,) array_like of float, or Report
+        Per-character values of one metric, the same characters in the same order; or two
+        reports (then ``key`` names the metric and rows are aligned by id). Characters
+        where either value is NaN (e.g. a failed decode's CD) are left out.
+    n : int
+        Bootstrap resamples of the characters.
+    seed : int
+        Seed of the resampling.
+    confidence : float
+        Coverage of the percentile interval (0.95 by default).
+    key : str, optional
+        The metric, when ``a`` and ``b`` are reports.
+
+    Returns
+    -------
+    (mean_diff, lo, hi) : tuple of float
+        ``mean(b - a)`` and the percentile interval of the resampled means.
+    """
+    if isinstance(a, Report) or isinstance(b, Report):
+        if not (isinstance(a, Report) and isinstance(b, Report)) or key is None:
+            raise ValueError("pass two reports and the key of the metric, or two arrays")
+        a, b = paired_values(a, b, key)
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 1 or a.shape != b.shape:
+        raise ValueError(f"paired values need two 1-D arrays of one length, got {a.shape}, {b.shape}")
+    if int(n) < 1:
+        raise ValueError(f"n must be at least 1 resample, got {n}")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must lie in (0, 1), got {confidence}")
+    keep = ~(np.isnan(a) | np.isnan(b))
+    d = (b - a)[keep]
+    if len(d) == 0:
+        raise ValueError("no character has both values defined: nothing to compare")
+    rng = np.random.default_rng(seed)
+    means = np.empty(int(n))
+    chunk = max(1, 2_000_000 // len(d))
+    for start in range(0, int(n), chunk):
+        stop = min(int(n), start + chunk)
+        means[start:stop] = d[rng.integers(0, len(d), (stop - start, len(d)))].mean(axis=1)
+    alpha = (1 - confidence) / 2
+    lo, hi = np.quantile(means, [alpha, 1 - alpha])
+    return float(d.mean()), float(lo), float(hi)
