@@ -205,7 +205,7 @@ def mutate(tokens: list, rng: np.random.Generator) -> list:
     return out
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(trees(max_joints=30), st.integers(0, 2**32 - 1))
 def test_fuzzed_streams_only_raise_tokenization_error_and_agree_with_grammar(sk, seed):
     tokens = mutate(TOK.encode(sk), np.random.default_rng(seed))
@@ -233,7 +233,7 @@ def test_fuzzed_streams_only_raise_tokenization_error_and_agree_with_grammar(sk,
         pass
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(st.lists(st.integers(-3, TOK.vocab_size + 3), max_size=40))
 def test_garbage_only_raises_tokenization_error(tokens):
     for call in (TOK.decode, TOK.decode_prefix, TOK.level_ids):

@@ -263,3 +263,160 @@ def test_prefix_stops_at_the_first_invalid_token():
         TOK.level_ids(tokens)
     with pytest.raises(TokenizationError, match="no complete root"):
         TOK.decode_prefix([TOK.BOS, 1, 2])
+
+
+# ---------------------------------------------------------------------- baselines
+from autoconnect_lite.tokenizer import (  # noqa: E402
+    ChainTokenizer,
+    MagicHierTokenizer,
+    MagicSpatialTokenizer,
+    RepairWarning,
+)
+from autoconnect_lite.tokenizer.baselines import dfs_preorder  # noqa: E402
+
+BASELINES = [MagicHierTokenizer(), MagicSpatialTokenizer(), ChainTokenizer()]
+
+
+def distinct_tree(rng: np.random.Generator, n_joints: int) -> Skeleton:
+    """A random tree whose joints all lie in different bins (what bone pairs need)."""
+    sk = random_tree(rng, n_joints)
+    flat = rng.choice(128**3, n_joints, replace=False)
+    bins = np.stack([flat % 128, flat // 128 % 128, flat // 128**2], axis=1)
+    return sk.with_joints(dequantize(bins))
+
+
+def same_tree_up_to_numbering(a: Skeleton, b: Skeleton) -> bool:
+    """Same joints (by bin) with the same parent links, whatever the joint numbering."""
+    if a.n_joints != b.n_joints:
+        return False
+    where = {tuple(q): i for i, q in enumerate(quantize(b.joints).tolist())}
+    m = [where.get(tuple(q), -1) for q in quantize(a.joints).tolist()]
+    return -1 not in m and all(
+        (b.parents[m[i]] == -1) if p < 0 else (b.parents[m[i]] == m[p])
+        for i, p in enumerate(a.parents.tolist())
+    )
+
+
+def test_baseline_vocabularies():
+    hier, spatial, chain = BASELINES
+    for t in (hier, spatial):
+        assert (t.BOS, t.EOS, t.PAD, t.vocab_size) == (128, 129, 130, 131)
+    assert (chain.BRANCH, chain.BOS, chain.EOS, chain.PAD, chain.vocab_size) == (
+        128, 129, 130, 131, 132,
+    )  # fmt: skip
+
+
+@SETTINGS
+@given(st.integers(2, 200), st.integers(0, 2**32 - 1))
+def test_baselines_round_trip_and_lengths(n, seed):
+    sk = distinct_tree(np.random.default_rng(seed), n)
+    hier, spatial, chain = BASELINES
+    for tok in BASELINES:
+        tokens = tok.encode(sk)
+        back, report = tok.decode_with_report(tokens)
+        assert not report.repaired, report.summary()
+        assert same_tree_up_to_numbering(back, sk)
+        assert len(tokens) == (
+            3 * n + 4 * (len(sk.leaves) - 1) + 2 if tok is chain else 6 * (n - 1) + 2
+        )
+    # decoded joint numbering follows each scheme's own order
+    assert hier.decode(hier.encode(sk)).allclose(sk.reordered(sk.bfs_order), atol=0)
+    assert chain.decode(chain.encode(sk)).allclose(sk.reordered(dfs_preorder(sk)), atol=0)
+
+
+@SETTINGS
+@given(st.integers(2, 80), st.integers(0, 2**32 - 1))
+def test_hier_bones_follow_bfs_and_spatial_bones_ascend(n, seed):
+    sk = distinct_tree(np.random.default_rng(seed), n)
+    hier, spatial, _ = BASELINES
+    assert hier.bones(sk)[:, 1].tolist() == sk.bfs_order[1:].tolist()
+    body = np.asarray(spatial.encode(sk)[1:-1]).reshape(-1, 2, 3)
+    keys = [tuple(b[0][::-1]) + tuple(b[1][::-1]) for b in body.tolist()]
+    assert keys == sorted(keys)
+
+
+def test_perturbed_bone_pairs_disconnect_while_auto_connect_stays_a_tree():
+    sk = distinct_tree(np.random.default_rng(7), 25)
+    hier = BASELINES[0]
+    tokens = hier.encode(sk)
+    # move the parent endpoint of the 6th bone by one bin: it now matches no joint
+    tokens[1 + 6 * 5] = (tokens[1 + 6 * 5] + 1) % 128
+    back, report = hier.decode_with_report(tokens)
+    assert report.repaired and report.unseen_parents == [5] and len(report.extra_roots) == 1
+    assert back.n_joints == sk.n_joints + 1  # the moved endpoint became a new joint
+    with pytest.warns(RepairWarning, match="unseen parents"):
+        hier.decode(tokens)
+    # the same one-bin error in an Auto-Connect sequence moves a joint, the tree is intact
+    ac = TOK.encode(sk)
+    ac[7] = (ac[7] + 1) % 128
+    moved = TOK.decode(ac)
+    assert np.array_equal(moved.parents, sk.reordered(sk.bfs_order).parents)
+
+
+def test_bone_pair_repairs_are_reported():
+    hier, spatial, _ = BASELINES
+    a, b, c = [1, 1, 1], [1, 1, 9], [1, 9, 9]
+    # a->b, b->c, c->b (second parent for b), b->b (self loop), a->b again (duplicate)
+    tokens = [128, *a, *b, *b, *c, *c, *b, *b, *b, *a, *b, 129]
+    sk, rep = hier.decode_with_report(tokens)
+    assert sk.parents.tolist() == [-1, 0, 1]
+    assert rep.extra_parents == [(1, 2)] and rep.self_loops == [3] and rep.duplicate_bones == [4]
+    # a 2-cycle with no parentless joint: spatial order has to guess the root
+    tokens = [128, *a, *b, *b, *a, 129]
+    sk, rep = spatial.decode_with_report(tokens)
+    assert rep.root_guessed and sk.n_joints == 2
+
+
+def test_chain_branch_repairs_are_reported():
+    chain = BASELINES[2]
+    a, b, c, d = [1, 1, 1], [1, 1, 9], [1, 9, 9], [9, 9, 9]
+    tokens = [129, *a, *b, *c, 128, *[2, 2, 2], *d, 130]  # BRANCH parent matches nothing
+    sk, rep = chain.decode_with_report(tokens)
+    assert rep.unmatched_branches == [(3, 0)] and sk.parents.tolist() == [-1, 0, 1, 0]
+    tokens = [129, *a, *b, *a, 128, *a, *d, 130]  # two earlier joints sit at a
+    sk, rep = chain.decode_with_report(tokens)
+    assert rep.ambiguous_branches == [3] and sk.parents.tolist() == [-1, 0, 1, 2]
+
+
+@pytest.mark.parametrize(
+    "tok_index, tokens, message",
+    [
+        (0, [], "position 0: got the end of the sequence, expected BOS"),
+        (0, [128, 1, 2, 3, 4, 5], "ended without EOS"),
+        (0, [128, 1, 2, 3, 4, 5, 129], "position 6: got EOS, expected 1 more coordinate"),
+        (0, [128, 1, 2, 3, 4, 5, 128, 129], "position 6: got special id 128"),
+        (0, [128, 129], "expected a bone"),
+        (0, [128, 1, 2, 3, 4, 5, 6, 129, 5], "position 8: got coordinate bin 5, expected PAD"),
+        (2, [129, 128, 1, 2, 3, 4, 5, 6, 130], "position 1: got BRANCH, expected the root"),
+        (2, [129, 1, 2, 3, 128, 128, 130], "position 5: got BRANCH, expected the x coordinate"),
+        (2, [129, 1, 2, 130], "position 3: got EOS, expected the z coordinate of the root"),
+    ],
+)
+def test_malformed_baseline_streams(tok_index, tokens, message):
+    with pytest.raises(TokenizationError, match=message):
+        BASELINES[tok_index].decode(tokens)
+
+
+def test_bone_pairs_cannot_hold_a_single_joint():
+    with pytest.raises(TokenizationError, match="single joint"):
+        BASELINES[0].encode(Skeleton([[0.0, 0.0, 0.0]], [-1]))
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(2, 30), st.integers(0, 2**32 - 1), st.sampled_from([0, 1, 2]))
+def test_fuzzed_baseline_streams_give_a_tree_or_tokenization_error(n, seed, which):
+    rng = np.random.default_rng(seed)
+    tok = BASELINES[which]
+    tokens = tok.encode(random_tree(rng, n, spread=int(rng.choice([4, 128]))))
+    for _ in range(int(rng.integers(1, 4))):
+        i = int(rng.integers(len(tokens)))
+        if rng.random() < 0.7:
+            tokens[i] = int(rng.integers(tok.n_bins))  # a wrong coordinate: needs repair
+        else:
+            tokens.insert(i, int(rng.integers(tok.vocab_size)))
+    try:
+        sk, report = tok.decode_with_report(tokens)
+    except TokenizationError as e:
+        assert "position" in str(e) or "bone" in str(e)
+        return
+    assert isinstance(sk, Skeleton) and sk.n_joints == report.n_joints
