@@ -505,3 +505,45 @@ def _path_to_root(parents: list, j: int) -> list:
         path.append(j)
         j = parents[j]
     return path[::-1]
+
+
+# ---------------------------------------------------------------------- comparing lengths
+#: Mean tokens per skeleton on Articulation-XL2.0 reported by the paper (Table 4).
+PAPER_TABLE4 = {"MagicArticulate": 201.00, "UniRig": 140.26, "Auto-Connect": 142.01}
+
+
+def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
+    """Tokens per skeleton under every scheme of the course.
+
+    Parameters
+    ----------
+    skeletons : iterable of Skeleton
+        Each with at least 2 joints (bone pairs cannot hold a single joint).
+    bits : int
+
+    Returns
+    -------
+    dict of str to (N,) int arrays
+        Keys ``"Auto-Connect"``, ``"Magic-hier"``, ``"Magic-spatial"``, ``"Chain (UniRig)"``.
+
+    Explained in lesson 01.
+    """
+    from .autoconnect import AutoConnectTokenizer
+
+    schemes = {
+        "Auto-Connect": AutoConnectTokenizer(bits),
+        "Magic-hier": MagicHierTokenizer(bits),
+        "Magic-spatial": MagicSpatialTokenizer(bits),
+        "Chain (UniRig)": ChainTokenizer(bits),
+    }
+    lengths: dict[str, list] = {name: [] for name in schemes}
+    for sk in skeletons:
+        for name, tok in schemes.items():
+            lengths[name].append(len(tok.encode(sk)))
+    return {name: np.asarray(v, dtype=np.int64) for name, v in lengths.items()}
+
+
+def length_table(lengths: dict[str, np.ndarray]) -> list[tuple[str, float, float]]:
+    """``(scheme, mean tokens, mean / mean of Magic-hier)`` rows of :func:`sequence_lengths`."""
+    magic = float(np.mean(lengths["Magic-hier"]))
+    return [(name, float(np.mean(v)), float(np.mean(v)) / magic) for name, v in lengths.items()]
