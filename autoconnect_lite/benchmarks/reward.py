@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from .. import metrics
+from .. import metrics, perturb
 from ..reward import RewardModel, topology_reward
 from ..skeleton import Skeleton
 
@@ -44,22 +44,17 @@ def random_skeleton(n_joints: int, rng: np.random.Generator) -> Skeleton:
 
 
 def perturbed(gt: Skeleton, rng: np.random.Generator) -> Skeleton:
-    """A plausible wrong prediction: jittered joints plus a few topology edits."""
-    joints = gt.joints + rng.normal(0, 0.01, gt.joints.shape)
-    parents = gt.parents.copy()
-    for _ in range(int(rng.integers(1, 4))):  # re-attach bones to other earlier joints
-        child = int(rng.integers(1, gt.n_joints))
-        parents[child] = int(rng.integers(0, child))
-    keep = np.ones(gt.n_joints, bool)
-    if rng.random() < 0.5:  # drop the subtree of a random joint
-        keep[Skeleton(joints, parents).subtree(int(rng.integers(1, gt.n_joints)))] = False
-    new_index = np.cumsum(keep) - 1
-    joints, parents = joints[keep], np.where(parents[keep] >= 0, new_index[parents[keep]], -1)
-    for _ in range(int(rng.integers(0, 4))):  # spurious joints
-        p = int(rng.integers(0, len(joints)))
-        joints = np.vstack([joints, joints[p] + rng.normal(0, 0.05, 3)])
-        parents = np.append(parents, p)
-    return Skeleton(joints, parents)
+    """A plausible wrong prediction: jittered joints, 1–3 bones re-attached to other
+    joints, half the time a dropped branch, 0–3 spurious joints."""
+    out = perturb.jitter(gt, 0.01, rng)
+    for _ in range(int(rng.integers(1, 4))):
+        child = int(rng.choice([j for j in range(out.n_joints) if j != out.root]))
+        banned = set(out.subtree(child).tolist())
+        parent = int(rng.choice([j for j in range(out.n_joints) if j not in banned]))
+        out = perturb.reattach(out, child, parent)
+    if rng.random() < 0.5 and out.n_joints > 2:
+        out = perturb.drop_branch(out, int(rng.choice([j for j in range(out.n_joints) if j != out.root])))
+    return perturb.add_spurious(out, int(rng.integers(0, 4)), rng, offset=0.05)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
