@@ -85,6 +85,18 @@ def _default_headless_gl() -> None:
         os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
 
 
+def _keep_trame_offline() -> None:
+    """Keep trame-vtklocal (VTK.wasm rendering) out of the kernel's trame server.
+
+    pyvista's trame server loads trame-vtklocal when it is installed, and that module
+    downloads VTK.wasm from gitlab.kitware.com as the server starts; offline this fails and
+    prints a traceback into the notebook cell. The course's viewers use vtk.js (``trame``,
+    ``client``) or server rendering (``server``), never VTK.wasm, so the module is marked
+    unavailable unless something imported it already.
+    """
+    sys.modules.setdefault("trame.widgets.vtklocal", None)
+
+
 def new_plotter(shape: tuple[int, int] = (1, 1), window_size=WINDOW_SIZE) -> pv.Plotter:
     """An off-screen pyvista plotter with the course's background.
 
@@ -165,10 +177,11 @@ class View:
                 w, _ = self.plotter.window_size
                 self._widget = ipywidgets.Image(value=self.png(), format="png", width=w)
             else:
+                _keep_trame_offline()
                 from trame_pyvista.jupyter import show_trame
 
                 self.plotter.render()
-                self._widget = show_trame(self.plotter, mode=trame_mode())
+                self._widget = show_trame(self.plotter, mode=trame_mode(), collapse_menu=True)
         return self._widget
 
     def refresh(self) -> None:
