@@ -283,6 +283,19 @@ def test_several_skinned_meshes_merge_and_props_are_ignored(tube_character, tmp_
     np.testing.assert_allclose(c.vertices[v:], c.vertices[:v])
 
 
+def test_own_exports_keep_weightless_leaf_joints(tube_character, tmp_path):
+    w = tube_character.weights.copy()
+    w[:, 2] += w[:, 3]  # the leaf joint 3 carries no weight
+    w[:, 3] = 0
+    c = Character(tube_character.mesh, tube_character.skeleton, w)
+    back = load_character(save_character(c, tmp_path / "leaf.glb")).skeleton
+    assert back.allclose(c.skeleton, atol=1e-6) and back.names == c.skeleton.names
+    doc, blob = tube_document(c)
+    assert doc["skins"][0]["extras"] == {"complete_skeleton": True}
+    del doc["skins"][0]["extras"]  # a foreign file: only deforming joints are kept
+    assert load_character(write_glb(tmp_path, doc, blob)).skeleton.names == c.skeleton.names[:3]
+
+
 def test_only_deforming_joints_and_those_between_are_kept(tube_character, tmp_path):
     w = tube_character.weights.copy()
     w[:, 1] += w[:, 0]  # the root stops deforming ...
@@ -291,6 +304,7 @@ def test_only_deforming_joints_and_those_between_are_kept(tube_character, tmp_pa
     w[:, 2] = 0
     c = Character(tube_character.mesh, tube_character.skeleton, w)
     doc, blob = tube_document(c)
+    del doc["skins"][0]["extras"]  # as in a foreign file
     doc["nodes"].append({"name": "ik_helper", "translation": [0.3, 0, 0]})  # a weightless helper
     doc["nodes"][1].setdefault("children", []).append(len(doc["nodes"]) - 1)
     doc["skins"][0]["joints"].append(len(doc["nodes"]) - 1)

@@ -22,7 +22,10 @@ What is read, and how (DESIGN §1, §7, §8):
   the paths between them; their lowest common ancestor becomes the root. Sockets, IK and
   control helpers that carry no weight are dropped, with their (zero) weight columns.
   Joints are numbered in ascending node index. Names are the node names (``node_<i>``
-  for unnamed nodes; a repeated name gets ``.<i>`` appended).
+  for unnamed nodes; a repeated name gets ``.<i>`` appended). A skin whose ``extras``
+  say ``{"complete_skeleton": true}`` (as :mod:`.gltf_save` writes) declares that every
+  one of its joints belongs to the skeleton, weightless leaves included: all its joints
+  are then kept, so the course's own files round-trip exactly.
 * **Weights.** Summed per (vertex, joint) over all influence sets. A row may miss 1 by
   ``1e-3`` plus half a quantization step per influence slot (for normalized integer
   weights); it is then renormalized. Rows further off raise an error naming the vertex.
@@ -52,6 +55,8 @@ _GLB_MAGIC = b"glTF"
 _CHUNK_JSON = b"JSON"
 _CHUNK_BIN = b"BIN\x00"
 _TRIANGLES, _STRIP, _FAN = 4, 5, 6
+#: Skin ``extras`` key declaring that all of the skin's joints form the skeleton.
+COMPLETE_SKELETON = "complete_skeleton"
 #: Quantization step of normalized integer weights, per componentType (0 for float).
 _WEIGHT_QUANTUM = {5121: 1 / 255, 5123: 1 / 65535, 5126: 0.0}
 
@@ -206,7 +211,8 @@ def _build_character(gltf: GltfObject, blob: bytes | None, path: Path) -> Charac
     col_of = {n: c for c, n in enumerate(columns)}
     weights = _gather_weights(parts, skins, col_of, path)
     deforming = [columns[c] for c in np.flatnonzero(weights.max(axis=0) > 0)]
-    kept = _kept_nodes(deforming, parents, depth, gltf, path)
+    skeletal = columns if all(_is_complete(skins[p.skin]) for p in parts) else deforming
+    kept = _kept_nodes(skeletal, parents, depth, gltf, path)
     inverse_binds = {s: _inverse_binds(gltf, reader, s, path) for s in {p.skin for p in parts}}
     bind = {
         s: _bind_frame(skins[s], inverse_binds[s], world, depth, set(deforming))
@@ -218,7 +224,7 @@ def _build_character(gltf: GltfObject, blob: bytes | None, path: Path) -> Charac
     faces = np.concatenate([p.faces + offsets[i] for i, p in enumerate(parts)])
     joints = np.stack([_joint_position(n, skins, inverse_binds, bind, world) for n in kept])
     kept_index = {n: i for i, n in enumerate(kept)}
-    root = _lca(deforming, parents, depth)
+    root = _lca(skeletal, parents, depth)
     joint_parents = [-1 if n == root else kept_index[int(parents[n])] for n in kept]
     kept_weights = np.zeros((len(vertices), len(kept)))
     for n in kept:
@@ -314,7 +320,7 @@ def _chain(n: int, parents: np.ndarray) -> list[int]:
 
 
 def _kept_nodes(deforming, parents, depth, gltf, path: Path) -> list[int]:
-    """Deforming joints plus the nodes between them, ascending node index."""
+    """``deforming`` joints plus the nodes between them, ascending node index."""
     detached = [n for n in deforming if depth[n] < 0]
     if detached:
         n = detached[0]
@@ -334,6 +340,11 @@ def _kept_nodes(deforming, parents, depth, gltf, path: Path) -> list[int]:
             kept.add(n)
             n = int(parents[n])
     return sorted(kept)
+
+
+def _is_complete(skin) -> bool:
+    extras = skin.as_dict().get("extras")
+    return isinstance(extras, dict) and extras.get(COMPLETE_SKELETON) is True
 
 
 def _unique_names(raw: list[str | None], kept: list[int]) -> list[str]:

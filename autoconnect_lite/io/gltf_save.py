@@ -7,7 +7,9 @@ The file holds (DESIGN §1, §8):
   translation-only local transforms (the rest pose is the bind pose): the root at its
   position, every other joint at ``p_j - p_parent``;
 * skin 0: joints ``[1 … J]``, ``skeleton`` = the root's node, inverse bind matrices
-  ``T(-p_j)`` (so ``world(j) @ inverseBind(j)`` is the identity for every joint);
+  ``T(-p_j)`` (so ``world(j) @ inverseBind(j)`` is the identity for every joint), and
+  ``extras = {"complete_skeleton": true}``, telling :mod:`.gltf_load` to keep every joint
+  (also weightless leaves) instead of only the deforming ones;
 * one triangle primitive: ``POSITION`` (with the min/max the spec requires), ``NORMAL``
   (optional), ``JOINTS_0``/``WEIGHTS_0`` and, when a vertex has more than 4 influences,
   ``JOINTS_1``/``WEIGHTS_1`` … (UNSIGNED_BYTE joints up to 256 joints, else
@@ -37,6 +39,7 @@ from scipy.spatial.transform import Rotation
 
 from ..character import Character
 from .frame import rotations_to_gltf, z_up_to_gltf
+from .gltf_load import COMPLETE_SKELETON
 
 GENERATOR = "autoconnect-lite"
 _FLOAT, _UBYTE, _USHORT, _UINT = 5126, 5121, 5123, 5125
@@ -124,6 +127,8 @@ def gltf_document(
     attributes = {"POSITION": binary.add(positions, _FLOAT, "VEC3", _ARRAY_BUFFER, bounds=True)}
     if normals:
         attributes["NORMAL"] = binary.add(_unit_normals(character), _FLOAT, "VEC3", _ARRAY_BUFFER)
+    if n_joints > 65536:
+        raise ValueError(f"glTF JOINTS_n hold at most 65536 joints, this skeleton has {n_joints}")
     joint_type, joint_dtype = (_UBYTE, np.uint8) if n_joints <= 256 else (_USHORT, np.uint16)
     slots, weights = _influence_sets(character.weights)
     for k in range(slots.shape[1] // _INFLUENCES_PER_SET):
@@ -170,6 +175,7 @@ def gltf_document(
             "inverseBindMatrices": ibm,
             "skeleton": 1 + sk.root,
             "joints": list(range(1, n_joints + 1)),
+            "extras": {COMPLETE_SKELETON: True},
         }],
     }
     if animation is not None:
@@ -225,11 +231,10 @@ def _influence_sets(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if order.shape[1] < width:
         pad = np.zeros((len(weights), width - order.shape[1]), dtype=order.dtype)
         order = np.concatenate([order, pad], axis=1)
-    w = np.take_along_axis(weights, order, axis=1)
+    w = np.take_along_axis(weights, order, axis=1).astype(np.float32)
     w[:, weights.shape[1]:] = 0.0
     used = w > 0
-    slots = np.where(used, order, 0)
-    return slots, np.where(used, w, 0.0).astype(np.float32)
+    return np.where(used, order, 0), np.where(used, w, np.float32(0.0))
 
 
 def _unit_normals(character: Character) -> np.ndarray:
