@@ -97,6 +97,7 @@ class RigBuilder:
         self.parents: list[int] = []
         self.names: list[str] = []
         self.primitives: list[Capsule | Ellipsoid] = []
+        self._groups = -1
 
     @property
     def n_joints(self) -> int:
@@ -116,11 +117,19 @@ class RigBuilder:
     def position(self, j: int) -> np.ndarray:
         return self.positions[j]
 
-    def bone(self, j: int, child: int, r_j: float, r_child: float) -> None:
-        """Dress the bone ``j -> child`` with a tapered capsule owned by ``j``."""
+    def bone(self, j: int, child: int, r_j: float, r_child: float, group: int = -1) -> None:
+        """Dress the bone ``j -> child`` with a tapered capsule owned by ``j`` (``group``:
+        see :class:`~autoconnect_lite.zoo.primitives.Capsule`)."""
         self.primitives.append(
-            Capsule(self.positions[j], self.positions[child], float(r_j), float(r_child), j)
+            Capsule(
+                self.positions[j], self.positions[child], float(r_j), float(r_child), j, group
+            )
         )
+
+    def new_group(self) -> int:
+        """A fresh group id for primitives that join without fillets (one chain's bones)."""
+        self._groups += 1
+        return self._groups
 
     def ellipsoid(self, owner: int, center, radii, rot=None) -> None:
         """Add an ellipsoid owned by joint ``owner`` (``rot`` columns = semi-axis directions)."""
@@ -140,7 +149,8 @@ class RigBuilder:
         )
 
     def chain(self, names, parent: int, points, radii, connect: bool = False) -> list[int]:
-        """Add a chain of joints hanging from ``parent``, each bone dressed by a capsule.
+        """Add a chain of joints hanging from ``parent``, each bone dressed by a capsule
+        (one group: the capsules join without fillets).
 
         Parameters
         ----------
@@ -167,12 +177,13 @@ class RigBuilder:
             raise ValueError("chain needs one radius per joint (plus one at parent if connect)")
         out = []
         prev = parent
+        group = self.new_group()
         for i, (name, p) in enumerate(zip(names, points)):
             j = self.joint(name, p, prev)
             if i > 0:
-                self.bone(prev, j, radii[i - 1 + connect], radii[i + connect])
+                self.bone(prev, j, radii[i - 1 + connect], radii[i + connect], group)
             elif connect:
-                self.bone(prev, j, radii[0], radii[1])
+                self.bone(prev, j, radii[0], radii[1], group)
             out.append(j)
             prev = j
         return out

@@ -35,6 +35,10 @@ class Capsule:
         Radius at ``a`` and at ``b``.
     owner : int
         Index of the joint that deforms it.
+    group : int
+        Primitives of one group (the bones of one chain) are joined by a plain union,
+        without the mesher's fillets, so a limb does not bulge at its joints; ``-1`` is a
+        group of its own.
     """
 
     a: np.ndarray
@@ -42,6 +46,7 @@ class Capsule:
     ra: float
     rb: float
     owner: int
+    group: int = -1
 
     @property
     def size(self) -> float:
@@ -55,7 +60,9 @@ class Capsule:
 
     def with_min_radius(self, r_min: float) -> Capsule:
         """The same capsule with both radii raised to at least ``r_min``."""
-        return Capsule(self.a, self.b, max(self.ra, r_min), max(self.rb, r_min), self.owner)
+        return Capsule(
+            self.a, self.b, max(self.ra, r_min), max(self.rb, r_min), self.owner, self.group
+        )
 
     def sdf(self, x, y, z) -> np.ndarray:
         """Signed distance at points given by broadcastable coordinate arrays ``x, y, z``."""
@@ -82,12 +89,15 @@ class Ellipsoid:
     rotation : (3, 3) array of float
         Orthonormal; column ``i`` is the direction of semi-axis ``i``.
     owner : int
+    group : int
+        As for :class:`Capsule`.
     """
 
     center: np.ndarray
     radii: np.ndarray
     rotation: np.ndarray
     owner: int
+    group: int = -1
 
     @property
     def size(self) -> float:
@@ -101,7 +111,9 @@ class Ellipsoid:
 
     def with_min_radius(self, r_min: float) -> Ellipsoid:
         """The same ellipsoid with every semi-axis raised to at least ``r_min``."""
-        return Ellipsoid(self.center, np.maximum(self.radii, r_min), self.rotation, self.owner)
+        return Ellipsoid(
+            self.center, np.maximum(self.radii, r_min), self.rotation, self.owner, self.group
+        )
 
     def sdf(self, x, y, z) -> np.ndarray:
         """Approximate signed distance (``k0 (k0 - 1) / k1``) at broadcastable ``x, y, z``."""

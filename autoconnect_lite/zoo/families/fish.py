@@ -38,7 +38,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     taper = np.linspace(1.0, 0.25, n_back + 1)
     back = b.chain([f"spine_{i + 1}" for i in range(n_back)], root, np.stack(pts[1:]),
                    width * taper[1:])
-    trunk(b, [root] + back, width * taper[:-1], height * taper[:-1], side=None)
+    mid_taper = 0.5 * (taper[:-1] + taper[1:])
+    trunk(b, [root] + back, width * mid_taper, height * mid_taper)
     tail = back[-1]
     fork = rng.uniform(0.4, 1.0)
     tail_dir = unit(b.position(tail) - b.position(back[-2]))
@@ -46,6 +47,7 @@ def build(rng: np.random.Generator) -> RigBuilder:
     for name, up in (("fin_tail_u", 1.0), ("fin_tail_d", -1.0)):
         tip_dir = unit(tail_dir + up * fork * Z)
         j = b.joint(name, b.position(tail) + fin_len * tip_dir, tail)
+        b.bone(tail, j, width * 0.2, width * 0.1)
         panel(b, tail, b.position(tail), b.position(j), fin_len * 0.5, width * 0.15,
               -up * Z)
 
@@ -53,7 +55,7 @@ def build(rng: np.random.Generator) -> RigBuilder:
     head_len = rng.uniform(0.22, 0.34) * length
     front = rotation(Z, -bends[0] * 2) @ -Y
     h = head(b, root, b.position(root), front, head_len,
-             [head_len * 0.6, width * 1.05, height * 0.95], name="head")
+             [head_len * 0.65, width * 0.95, height * 0.85], name="head")
     if rng.random() < 0.4:
         jaw_base = b.position(h) + front * head_len * 0.5 - Z * height * 0.4
         limb(b, ["jaw", "jaw_end"], h, jaw_base, [unit(front - 0.2 * Z)], [head_len * 0.55],
@@ -74,8 +76,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     n_dorsal = int(rng.integers(1, 3))
     mid = back[min(1, n_back - 1)]
     for i in range(n_dorsal):
-        anchor = back[min(i * 2, n_back - 1)] if i else root
-        base = b.position(anchor) + Z * height * 0.8
+        k = min(2 * i, n_back - 1)
+        anchor = back[k] if i else root
+        base = b.position(anchor) + Z * height * 0.8 * (taper[k + 1] if i else 1.0)
         tip_dir = unit([0, rng.uniform(0.5, 1.5), 1])
         name = f"fin_dorsal_{i + 1}"
         joints = limb(b, [name, f"{name}_end"], anchor, base, [tip_dir],
@@ -84,7 +87,7 @@ def build(rng: np.random.Generator) -> RigBuilder:
         panel(b, joints[0], b.position(joints[0]), b.position(joints[1]),
               height * 0.6, width * 0.12, Y)
     if rng.random() < 0.5:
-        base = b.position(mid) - Z * height * 0.8
+        base = b.position(mid) - Z * height * 0.8 * taper[min(2, n_back)]
         joints = limb(b, ["fin_anal", "fin_anal_end"], mid, base, [unit([0, 1, -0.8])],
                       [height * 0.6], [width * 0.2, width * 0.1], connect=False)
         panel(b, joints[0], b.position(joints[0]), b.position(joints[1]), height * 0.4,

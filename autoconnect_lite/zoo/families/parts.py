@@ -36,7 +36,7 @@ def trunk(builder: RigBuilder, joints, widths, heights, side=None) -> None:
             across = np.array([1.0, 0.0, 0.0])
         rot = frame_from(axis, across)
         builder.ellipsoid(
-            joints[i], (a + b) / 2, [0.5 * length + 0.6 * min(widths[i], heights[i]),
+            joints[i], (a + b) / 2, [0.75 * length + 0.5 * min(widths[i], heights[i]),
                                      widths[i], heights[i]], rot
         )
 
