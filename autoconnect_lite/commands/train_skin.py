@@ -1,0 +1,103 @@
+"""``autoconnect-lite train-skin``: train a skinning model on the zoo and write a checkpoint."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+from pathlib import Path
+
+HELP = "train the skinning networks (geodesic-aware or Euclidean-knn selection) on the zoo"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--selection", choices=("geodesic", "knn"), default="geodesic",
+                        help="joint selection: the bone probability module + top-k, or the "
+                             "k Euclidean-nearest handles (the baseline)")
+    parser.add_argument("--out", type=Path, required=True, help="checkpoint folder to write")
+    parser.add_argument("--characters", type=int, default=200, help="training characters (zoo seeds from --seed-start)")
+    parser.add_argument("--seed-start", type=int, default=0, help="first zoo seed of the training set")
+    parser.add_argument("--validation", type=int, default=16, help="validation characters scored at the end")
+    parser.add_argument("--steps", type=int, default=3000, help="optimizer steps")
+    parser.add_argument("--batch-vertices", type=int, default=1024, help="vertices per step")
+    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument("--k", type=int, default=6, help="joints selected per vertex")
+    parser.add_argument("--resolution", type=int, default=64, help="voxel resolution of the volumetric distance")
+    parser.add_argument("--max-vertices", type=int, default=3000, help="vertices kept per training character")
+    parser.add_argument("--seed", type=int, default=0, help="torch and sampling seed")
+    parser.add_argument("--families", nargs="*", default=(), help="zoo families (all by default)")
+    parser.add_argument("--cache", type=Path, default=None,
+                        help="feature cache folder (default .cache/skinning_features in the repository)")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from ..skinning import SkinningConfig, save_checkpoint
+    from ..skinning.train import DEFAULT_CACHE, TrainConfig, train
+
+    for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    if args.seed_start + args.characters > 1_000_000:
+        raise ValueError("training seeds must stay below 1,000,000 (the zoo's test split)")
+    torch.set_num_threads(args.threads)
+    from .. import zoo
+
+    args.families = list(args.families or zoo.FAMILIES)  # recorded explicitly in the log
+    cfg = TrainConfig(
+        model=SkinningConfig(selection=args.selection, k=args.k, resolution=args.resolution),
+        n_characters=args.characters, seed_start=args.seed_start, n_validation=args.validation,
+        steps=args.steps, batch_vertices=args.batch_vertices, lr=args.lr,
+        max_vertices=args.max_vertices, seed=args.seed, families=tuple(args.families),
+    )
+    model, log = train(cfg, cache_dir=args.cache or DEFAULT_CACHE)
+    log["command"] = _command_from_args(args)
+    out = save_checkpoint(model, args.out)
+    (out / "training_log.json").write_text(json.dumps(log, indent=2) + "\n")
+    (out / "README.md").write_text(_readme(log))
+    print(json.dumps({k: log[k] for k in ("steps", "seconds", "final_losses")}, indent=2))
+    if "validation" in log:
+        print("validation:", json.dumps(log["validation"], indent=2))
+    print(f"wrote {out}")
+    return 0
+
+
+def _command_from_args(args: argparse.Namespace) -> str:
+    parts = ["autoconnect-lite", "train-skin", "--selection", args.selection, "--out", str(args.out),
+             "--characters", str(args.characters), "--seed-start", str(args.seed_start),
+             "--validation", str(args.validation), "--steps", str(args.steps),
+             "--batch-vertices", str(args.batch_vertices), "--lr", repr(args.lr), "--k", str(args.k),
+             "--resolution", str(args.resolution), "--max-vertices", str(args.max_vertices),
+             "--seed", str(args.seed)]
+    if args.families:
+        parts += ["--families", *args.families]
+    return " ".join(shlex.quote(p) for p in parts)
+
+
+def _readme(log: dict) -> str:
+    cfg = log["train_config"]
+    lines = [
+        f"# Skinning checkpoint ({cfg['model']['selection']} selection)",
+        "",
+        "Made by (from the repository root):",
+        "",
+        "```",
+        log["command"],
+        "```",
+        "",
+        f"- steps: {log['steps']}, batch of {cfg['batch_vertices']} vertices, lr {cfg['lr']}",
+        f"- training characters: {log['n_training_characters']} zoo characters, seeds "
+        f"{cfg['seed_start']} to {cfg['seed_start'] + cfg['n_characters'] - 1}",
+        f"- time: {log['seconds']} s on CPU (features {log['feature_seconds']} s)",
+        "- final training losses (mean of the last 10 % of steps): "
+        + ", ".join(f"{k} {v:.4f}" for k, v in log["final_losses"].items()),
+    ]
+    if "validation" in log:
+        lines.append(f"- validation ({len(log['validation_characters'])} characters, seeds "
+                     "from 900,000; DESIGN §7 metrics): "
+                     + ", ".join(f"{k} {v:.4f}" for k, v in log["validation"].items()))
+    lines += ["", "Full log: `training_log.json`. Evaluate with `autoconnect-lite evaluate-skin "
+              "--checkpoint <this folder>`.", ""]
+    return "\n".join(lines)

@@ -1,0 +1,79 @@
+"""Checkpoint I/O of skinning models: ``model.safetensors`` + ``config.json`` (DESIGN §8)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from safetensors.torch import load_file, save_file
+
+from .model import SkinningConfig, SkinningModel
+
+#: The ``kind`` written in every skinning checkpoint's config.json.
+CHECKPOINT_KIND = "autoconnect-lite/skinning"
+
+
+def save_checkpoint(model: SkinningModel, directory: Path) -> Path:
+    """Write ``model.safetensors`` and ``config.json`` into ``directory`` (created).
+
+    Parameters
+    ----------
+    model : SkinningModel
+    directory : Path
+
+    Returns
+    -------
+    Path
+        The directory.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    save_file(state, str(directory / "model.safetensors"))
+    config = {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()}
+    (directory / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+    return directory
+
+
+def load_checkpoint(directory: Path) -> SkinningModel:
+    """Read a checkpoint written by :func:`save_checkpoint` (no pickle involved).
+
+    Parameters
+    ----------
+    directory : Path
+        Holds ``config.json`` and ``model.safetensors``.
+
+    Returns
+    -------
+    SkinningModel
+        In eval mode.
+
+    Raises
+    ------
+    FileNotFoundError
+        When either file is missing.
+    ValueError
+        When ``config.json`` is not a skinning checkpoint's or the weights do not fit it.
+    """
+    directory = Path(directory)
+    cfg_path, w_path = directory / "config.json", directory / "model.safetensors"
+    for p in (cfg_path, w_path):
+        if not p.is_file():
+            raise FileNotFoundError(f"{directory} is not a skinning checkpoint: {p.name} is missing")
+    try:
+        raw = json.loads(cfg_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{cfg_path} is not valid JSON: {exc}") from None
+    if not isinstance(raw, dict) or raw.get("kind") != CHECKPOINT_KIND:
+        raise ValueError(f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})")
+    model = SkinningModel(SkinningConfig.from_dict(raw["config"]))
+    state = load_file(str(w_path))
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as exc:
+        first = str(exc).splitlines()[0]
+        raise ValueError(f"{w_path} does not match its config.json: {first}") from None
+    return model.eval()
+
+
+__all__ = ["CHECKPOINT_KIND", "load_checkpoint", "save_checkpoint"]

@@ -1,0 +1,163 @@
+"""Scoring a skinning model on zoo characters (the ``evaluate-skin`` command).
+
+For each character: compute its features, predict its weights with the model's own
+selection rule, and score them with :func:`~.metrics.skinning_metrics` (DESIGN §7) plus
+:func:`binding_error`. A character counts as **near contact** when at least
+``NEAR_CONTACT_SHARE`` of its vertices have a Euclidean-nearest handle that does not
+influence them (``autoconnect_lite.zoo.near_contact_share``); the means over those alone
+are reported with the prefix ``near_contact_``.
+
+Explained in lesson 05.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..character import Character
+from ..evaluate import Report
+from .features import compute_features
+from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
+from .model import SkinningModel
+
+#: Skinning figures of one character, in report order.
+SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
+#: Share of near-contact vertices from which a character counts as a near-contact one.
+NEAR_CONTACT_SHARE = 0.02
+#: First seed of the zoo's test split.
+TEST_SEED_START = 1_000_000
+
+
+def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:
+    """Share of ground-truth influences (weight >= 0.05) that the selection left out.
+
+    Pooled over the (vertex, joint) entries of one mesh.
+
+    Parameters
+    ----------
+    selected : (V, k) int array
+        Joints selected for each vertex.
+    gt : (V, J) array
+        Ground-truth weights.
+
+    Returns
+    -------
+    float
+        0 when every influencing joint of every vertex was selected.
+    """
+    inf = np.asarray(gt) >= INFLUENCE_THRESHOLD
+    total = int(inf.sum())
+    if total == 0:
+        return 0.0
+    chosen = np.zeros_like(inf)
+    np.put_along_axis(chosen, np.asarray(selected), True, axis=1)
+    return float((inf & ~chosen).sum() / total)
+
+
+def near_contact_share(character: Character) -> float:
+    """Fraction of vertices whose Euclidean-nearest handle does not influence them."""
+    from ..zoo import near_contact_share as share
+
+    return float(share(character))
+
+
+@dataclass(frozen=True)
+class SkinRow:
+    """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_KEYS), and
+    ``near_contact_share``."""
+
+    id: str
+    metrics: dict
+    near_contact_share: float
+
+    @property
+    def near_contact(self) -> bool:
+        return self.near_contact_share >= NEAR_CONTACT_SHARE
+
+
+def score_character(model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0,
+                    char_id: str = "") -> tuple[SkinRow, np.ndarray]:
+    """Predict a character's weights and score them.
+
+    Returns
+    -------
+    row : SkinRow
+    weights : (V, J) float64 predicted weights
+    """
+    f = compute_features(character, model.config.resolution)
+    pred, sel = model.predict(f)
+    m = skinning_metrics(pred, character.weights, character.vertices, character.skeleton,
+                         n_poses=n_poses, seed=seed).as_dict()
+    m["binding_error"] = binding_error(sel, character.weights)
+    return SkinRow(char_id, m, near_contact_share(character)), pred
+
+
+def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tuple[str, int]]:
+    """(family, seed) pairs: character ``i`` is ``FAMILIES[i % n]`` with seed ``seed_start + i``."""
+    from .. import zoo
+
+    if count < 1:
+        raise ValueError(f"count must be at least 1, got {count}")
+    if seed_start < 0:
+        raise ValueError(f"zoo seeds are non-negative, got {seed_start}")
+    fams = tuple(families or zoo.FAMILIES)
+    return [(fams[i % len(fams)], seed_start + i) for i in range(count)]
+
+
+def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
+    """The :class:`~autoconnect_lite.evaluate.Report` of all rows and of the near-contact
+    rows alone."""
+    everything, near = Report("skinning"), Report("skinning, near-contact characters")
+    for r in rows:
+        everything.add(r.id, r.metrics)
+        if r.near_contact:
+            near.add(r.id, r.metrics)
+    return everything, near
+
+
+def summarize(rows: list[SkinRow]) -> dict[str, float]:
+    """Flat means: SKIN_KEYS over all rows, ``near_contact_<key>`` over the near-contact
+    rows (NaN when there are none), ``count`` and ``near_contact_count``."""
+    everything, near = reports(rows)
+    out = {k: v for k, v in everything.summary().items() if k in SKIN_KEYS + ("count",)}
+    near_means = near.means() if len(near) else {}
+    for k in SKIN_KEYS:
+        out[f"near_contact_{k}"] = near_means.get(k, float("nan"))
+    out["near_contact_count"] = len(near)
+    return out
+
+
+def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count: int = 32,
+                 families=None, progress: bool = True) -> tuple[dict[str, float], list[SkinRow]]:
+    """Mean skinning figures of a model over zoo characters.
+
+    Parameters
+    ----------
+    model : SkinningModel
+    seed_start, count : int
+        Characters ``zoo_test_characters(seed_start, count)``; the test split starts at
+        1,000,000.
+    families : sequence of str, optional
+    progress : bool
+
+    Returns
+    -------
+    summary : dict
+        :func:`summarize` plus ``seconds_per_character``.
+    rows : list of SkinRow
+    """
+    from ..zoo import make_character
+
+    rows = []
+    t0 = time.perf_counter()
+    for fam, seed in tqdm(zoo_test_characters(seed_start, count, families), desc="evaluate-skin",
+                          disable=not progress):
+        row, _ = score_character(model, make_character(fam, seed), char_id=f"{fam}/{seed}")
+        rows.append(row)
+    summary = summarize(rows)
+    summary["seconds_per_character"] = (time.perf_counter() - t0) / len(rows)
+    return summary, rows

@@ -1,0 +1,240 @@
+"""Per-(vertex, joint) features of the skinning networks, and their on-disk cache.
+
+For every vertex ``v`` and joint ``j`` (whose handle is the bones ``j -> child``, DESIGN §7)
+the networks see (appendix A.1 of the paper)
+
+- the vertex position ``p_v`` and normal ``n_v``,
+- the handle's start and end joints ``p_s = p_j`` and ``p_e`` (the child of the handle
+  segment nearest to ``v``; ``p_j`` itself for a leaf),
+- four distances to the handle: Euclidean on the raw mesh, Euclidean from the mesh
+  smoothed 5 and 10 times, and the volumetric geodesic (:mod:`autoconnect_lite.geodesic`),
+- the same four distances minus the vertex's smallest distance of that kind over all
+  joints (0 for the nearest joint), so a per-pair network can tell "nearest" from "far".
+
+That is ``N_PAIR_FEATURES = 20`` numbers per pair. Distances of unreachable voxels (a part
+of the solid the handle cannot reach) are capped at ``DISTANCE_CAP``.
+
+Explained in lesson 05.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .. import geodesic
+from ..character import Character
+from ..skeleton import Skeleton
+
+#: Distance kinds, in the order of the last axis of :attr:`SkinFeatures.distances`.
+DISTANCE_KINDS = ("euclidean", "smoothed_5", "smoothed_10", "volumetric")
+#: Distances above this (normalized units) are clipped; unreachable voxels read it too.
+DISTANCE_CAP = 2.0
+#: Numbers per (vertex, joint) pair fed to the networks.
+N_PAIR_FEATURES = 3 + 3 + 3 + 3 + 2 * len(DISTANCE_KINDS)
+#: Bumped whenever the cached arrays change meaning.
+FEATURE_VERSION = 1
+
+
+@dataclass
+class SkinFeatures:
+    """Geometry of one character as the skinning networks see it.
+
+    Attributes
+    ----------
+    positions : (V, 3) float32
+        Vertex positions (normalized frame).
+    normals : (V, 3) float32
+        Unit vertex normals.
+    joints : (J, 3) float32
+        Joint positions.
+    parents : (J,) int64
+        The skeleton's parent of every joint (-1 for the root).
+    end_joint : (V, J) int16
+        For each pair, the joint at the far end of the handle segment nearest to the vertex.
+    distances : (V, J, 4) float32
+        The distances of :data:`DISTANCE_KINDS`, clipped to :data:`DISTANCE_CAP`.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    joints: np.ndarray
+    parents: np.ndarray
+    end_joint: np.ndarray
+    distances: np.ndarray
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.positions)
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joints)
+
+    def subset(self, vertices: np.ndarray) -> SkinFeatures:
+        """The features of the given vertex indices only."""
+        return SkinFeatures(self.positions[vertices], self.normals[vertices], self.joints,
+                            self.parents, self.end_joint[vertices], self.distances[vertices])
+
+    def skeleton(self) -> Skeleton:
+        """The skeleton (float32 joint positions)."""
+        return Skeleton(self.joints.astype(np.float64), self.parents)
+
+    def euclidean(self) -> np.ndarray:
+        """(V, J) Euclidean vertex-to-handle distances."""
+        return self.distances[..., 0]
+
+    def save(self, path: Path, **extra: np.ndarray) -> None:
+        """Write an ``.npz`` of plain arrays (read back without pickle), plus ``extra`` ones."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, version=np.int64(FEATURE_VERSION), positions=self.positions,
+                 normals=self.normals, joints=self.joints, parents=self.parents, end_joint=self.end_joint,
+                 distances=self.distances, **extra)
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: Path) -> SkinFeatures:
+        """Read an ``.npz`` written by :meth:`save`; ``ValueError`` for a stale or foreign file."""
+        with np.load(Path(path), allow_pickle=False) as z:
+            if "version" not in z or int(z["version"]) != FEATURE_VERSION:
+                raise ValueError(f"{path} is not a skinning feature cache of version {FEATURE_VERSION}")
+            return cls(z["positions"], z["normals"], z["joints"], z["parents"], z["end_joint"],
+                       z["distances"])
+
+
+def compute_features(character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION) -> SkinFeatures:
+    """All distances and geometric inputs of one character.
+
+    Parameters
+    ----------
+    character : Character
+        A character in the normalized frame, V vertices, J joints, watertight mesh.
+    resolution : int
+        Voxel resolution of the volumetric distance.
+
+    Returns
+    -------
+    SkinFeatures
+    """
+    mesh, sk = character.mesh, character.skeleton
+    vertices = character.vertices
+    euclid, end_pts = geodesic.nearest_handle_segment(vertices, sk)
+    # map end points back to joint indices (exact copies of joint coordinates)
+    end_joint = np.argmin(np.linalg.norm(end_pts[:, :, None, :] - sk.joints[None, None], axis=3), axis=2)
+    d = np.stack(
+        [
+            euclid,
+            geodesic.smoothed_distances(mesh, sk, geodesic.SMOOTHING_ITERATIONS[0]),
+            geodesic.smoothed_distances(mesh, sk, geodesic.SMOOTHING_ITERATIONS[1]),
+            geodesic.volumetric_distances(mesh, sk, resolution),
+        ],
+        axis=2,
+    )
+    d = np.minimum(np.nan_to_num(d, posinf=DISTANCE_CAP), DISTANCE_CAP)
+    normals = np.asarray(mesh.vertex_normals, dtype=np.float32)
+    return SkinFeatures(
+        vertices.astype(np.float32),
+        normals,
+        sk.joints.astype(np.float32),
+        np.asarray(sk.parents, dtype=np.int64),
+        end_joint.astype(np.int16),
+        d.astype(np.float32),
+    )
+
+
+def pair_features(f: SkinFeatures, joints: np.ndarray | torch.Tensor | None = None) -> torch.Tensor:
+    """The network input of (vertex, joint) pairs.
+
+    Parameters
+    ----------
+    f : SkinFeatures
+        V vertices, J joints.
+    joints : (V, K) int array, optional
+        Which joints to build pairs for, per vertex; all J joints when omitted.
+
+    Returns
+    -------
+    (V, K, N_PAIR_FEATURES) float32 tensor (K = J when ``joints`` is omitted)
+    """
+    dist = torch.from_numpy(np.asarray(f.distances, dtype=np.float32))  # (V, J, 4)
+    rel = dist - dist.min(dim=1, keepdim=True).values
+    ends = torch.from_numpy(np.asarray(f.end_joint, dtype=np.int64))
+    jpos = torch.from_numpy(np.asarray(f.joints, dtype=np.float32))
+    n_v, n_j = dist.shape[:2]
+    if joints is None:
+        sel = torch.arange(n_j).expand(n_v, n_j)
+    else:
+        sel = torch.as_tensor(np.asarray(joints), dtype=torch.int64)
+    k = sel.shape[1]
+    gather = lambda t: torch.gather(t, 1, sel[..., None].expand(n_v, k, t.shape[2]))  # noqa: E731
+    pos = torch.from_numpy(np.asarray(f.positions, dtype=np.float32))[:, None].expand(n_v, k, 3)
+    nrm = torch.from_numpy(np.asarray(f.normals, dtype=np.float32))[:, None].expand(n_v, k, 3)
+    start = jpos[sel]
+    end = jpos[torch.gather(ends, 1, sel)]
+    return torch.cat([pos, nrm, start, end, gather(dist), gather(rel)], dim=2)
+
+
+def character_digest(character: Character) -> str:
+    """A short hash of a character's mesh, skeleton and weights (the cache's validity key:
+    when the zoo changes a character, its cached features are not reused)."""
+    h = hashlib.sha256()
+    for a in (character.vertices, np.asarray(character.mesh.faces), character.skeleton.joints,
+              character.skeleton.parents, character.weights):
+        a = np.ascontiguousarray(a)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def cached_zoo_features(family: str, seed: int, resolution: int, cache_dir: Path | None,
+                        max_vertices: int | None = None) -> tuple[SkinFeatures, np.ndarray]:
+    """Features and ground-truth weights of a zoo character, from the cache when present.
+
+    The character is regenerated (cheap) and its :func:`character_digest` names the cache
+    file ``<family>_<seed>_<digest>_r<resolution>_v<version>[_m<max_vertices>].npz``, so a
+    changed zoo never serves stale features.
+
+    Parameters
+    ----------
+    family, seed : str, int
+        The zoo character (``autoconnect_lite.zoo.make_character``).
+    resolution : int
+        Voxel resolution of the volumetric distance.
+    cache_dir : Path or None
+        The cache folder; no caching when None.
+    max_vertices : int, optional
+        Keep at most this many vertices (a fixed random subset per character, seeded by
+        family and seed), to keep the training cache small.
+
+    Returns
+    -------
+    features : SkinFeatures
+    weights : (V, J) float32 ground-truth weights of the kept vertices
+    """
+    from ..zoo import make_character
+
+    ch = make_character(family, seed)
+    path = None
+    if cache_dir is not None:
+        tag = "" if max_vertices is None else f"_m{max_vertices}"
+        name = f"{family}_{seed}_{character_digest(ch)}_r{resolution}_v{FEATURE_VERSION}{tag}.npz"
+        path = Path(cache_dir) / name
+        if path.is_file():
+            f = SkinFeatures.load(path)
+            with np.load(path, allow_pickle=False) as z:
+                return f, z["weights"]
+    f = compute_features(ch, resolution)
+    w = ch.weights.astype(np.float32)
+    if max_vertices is not None and f.n_vertices > max_vertices:
+        digest = int(hashlib.sha256(f"{family}/{seed}".encode()).hexdigest()[:8], 16)
+        keep = np.sort(np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False))
+        f, w = f.subset(keep), w[keep]
+    if path is not None:
+        f.save(path, weights=w)
+    return f, w

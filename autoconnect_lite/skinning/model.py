@@ -1,0 +1,205 @@
+"""The skinning networks: geodesic-aware bone probabilities, top-k selection, weights.
+
+- :class:`BoneProbabilityModule` (paper §3.3, appendix A.1): a three-layer MLP (hidden 256,
+  ReLU) scores every (vertex, joint) pair from :func:`~.features.pair_features`; its sigmoid
+  is P(joint influences vertex), trained with binary cross-entropy against DESIGN §7's
+  influence rule (ground-truth weight ``>= 0.05``).
+- :func:`top_k_joints`: the k (= 6) most probable joints of every vertex.
+- :class:`WeightPredictor`: a per-vertex network over the k selected pairs (a shared pair
+  encoder, a max-pooled summary of the k, a scorer per pair) whose softmax over the k are
+  the vertex's weights; trained with the KL divergence to the ground truth.
+- :class:`SkinningModel`: both together. ``selection="geodesic"`` picks the k joints with
+  the probability module; ``selection="knn"`` is the static baseline that picks the k
+  Euclidean-nearest handles (RigNet vs RigNet* in the paper) and has no probability module.
+
+Explained in lesson 05.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+import torch
+from torch import nn
+
+from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
+
+SELECTIONS = ("geodesic", "knn")
+
+
+@dataclass(frozen=True)
+class SkinningConfig:
+    """Architecture of a :class:`SkinningModel` (stored as a checkpoint's ``config.json``).
+
+    Attributes
+    ----------
+    selection : str
+        ``"geodesic"`` (probability module + top-k) or ``"knn"`` (Euclidean k-nearest).
+    k : int
+        Joints kept per vertex (6, as in the paper).
+    prob_hidden : int
+        Hidden width of the probability MLP (256 in the paper).
+    weight_hidden : int
+        Hidden width of the weight predictor.
+    resolution : int
+        Voxel resolution of the volumetric distance feature.
+    n_pair_features : int
+        Inputs per (vertex, joint) pair.
+    """
+
+    selection: str = "geodesic"
+    k: int = 6
+    prob_hidden: int = 256
+    weight_hidden: int = 128
+    resolution: int = 64
+    n_pair_features: int = N_PAIR_FEATURES
+
+    def __post_init__(self):
+        if self.selection not in SELECTIONS:
+            raise ValueError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
+        if self.k < 1:
+            raise ValueError(f"k must be at least 1, got {self.k}")
+        if self.n_pair_features != N_PAIR_FEATURES:
+            raise ValueError(
+                f"this library builds {N_PAIR_FEATURES} features per pair; the config asks for "
+                f"{self.n_pair_features}"
+            )
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SkinningConfig:
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"unknown skinning config keys: {', '.join(unknown)}")
+        return cls(**d)
+
+
+class BoneProbabilityModule(nn.Module):
+    """Three-layer MLP: (…, N_PAIR_FEATURES) pair features -> (…) influence logits."""
+
+    def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 256):
+        super().__init__()
+        self.net = nn.Sequential(
+            nn.Linear(n_in, hidden), nn.ReLU(),
+            nn.Linear(hidden, hidden), nn.ReLU(),
+            nn.Linear(hidden, 1),
+        )
+
+    def forward(self, pairs: torch.Tensor) -> torch.Tensor:
+        return self.net(pairs).squeeze(-1)
+
+
+class WeightPredictor(nn.Module):
+    """Per-vertex weights over k selected joints.
+
+    ``forward(pairs (V, k, F), mask (V, k) bool) -> (V, k)`` log-weights: a pair encoder,
+    a max-pool over the vertex's valid pairs as context, a scorer of [pair, context], and a
+    log-softmax over the valid pairs (masked ones get weight 0).
+    """
+
+    def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 128):
+        super().__init__()
+        self.encode = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        self.score = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+
+    def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        h = self.encode(pairs)  # (V, k, H)
+        ctx = h.masked_fill(~mask[..., None], -1e4).max(dim=1).values  # (V, H)
+        logits = self.score(torch.cat([h, ctx[:, None].expand_as(h)], dim=2)).squeeze(-1)
+        return torch.log_softmax(logits.masked_fill(~mask, -1e9), dim=1)
+
+
+def top_k_joints(scores: torch.Tensor | np.ndarray, k: int, largest: bool = True) -> np.ndarray:
+    """The k best joints of every vertex, best first.
+
+    Parameters
+    ----------
+    scores : (V, J) array or tensor
+        Higher is better (``largest=True``, probabilities) or lower is better (distances).
+    k : int
+        How many to keep; ``min(k, J)`` when the skeleton has fewer joints.
+    largest : bool
+
+    Returns
+    -------
+    (V, min(k, J)) int64 array of joint indices
+    """
+    s = torch.as_tensor(np.asarray(scores) if not torch.is_tensor(scores) else scores)
+    return torch.topk(s, min(k, s.shape[1]), dim=1, largest=largest).indices.cpu().numpy()
+
+
+class SkinningModel(nn.Module):
+    """Joint selection + weight prediction (see the module docstring).
+
+    Parameters
+    ----------
+    config : SkinningConfig
+    """
+
+    def __init__(self, config: SkinningConfig):
+        super().__init__()
+        self.config = config
+        self.probability = (
+            BoneProbabilityModule(config.n_pair_features, config.prob_hidden)
+            if config.selection == "geodesic" else None
+        )
+        self.weights = WeightPredictor(config.n_pair_features, config.weight_hidden)
+
+    def influence_logits(self, f: SkinFeatures) -> torch.Tensor:
+        """(V, J) logits of P(joint influences vertex); geodesic selection only."""
+        if self.probability is None:
+            raise ValueError("a knn-selection model has no bone probability module")
+        return self.probability(pair_features(f))
+
+    def select(self, f: SkinFeatures, logits: torch.Tensor | None = None) -> np.ndarray:
+        """(V, k) selected joints per vertex: top-k probabilities, or the k nearest handles."""
+        if self.config.selection == "knn":
+            return top_k_joints(f.euclidean(), self.config.k, largest=False)
+        if logits is None:
+            logits = self.influence_logits(f)
+        return top_k_joints(logits.detach(), self.config.k)
+
+    def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
+        """(V, k) log-weights over the selected joints."""
+        pairs = pair_features(f, selected)
+        mask = torch.ones(selected.shape, dtype=torch.bool)
+        return self.weights(pairs, mask)
+
+    @torch.no_grad()
+    def predict(self, f: SkinFeatures, chunk: int = 1024) -> tuple[np.ndarray, np.ndarray]:
+        """Skinning weights of a whole character.
+
+        Parameters
+        ----------
+        f : SkinFeatures
+            V vertices, J joints.
+        chunk : int
+            Vertices per forward pass (bounds memory).
+
+        Returns
+        -------
+        weights : (V, J) float64
+            Non-negative rows summing to 1, zero outside each vertex's selection.
+        selected : (V, k) int64
+            The selected joints.
+        """
+        was_training = self.training
+        self.eval()
+        out = np.zeros((f.n_vertices, f.n_joints))
+        sel_all = []
+        for start in range(0, f.n_vertices, chunk):
+            idx = np.arange(start, min(start + chunk, f.n_vertices))
+            part = f.subset(idx)
+            sel = self.select(part)
+            w = self.log_weights(part, sel).exp().double().numpy()
+            w /= w.sum(axis=1, keepdims=True)
+            rows = out[idx]
+            np.put_along_axis(rows, sel, w, axis=1)
+            out[idx] = rows
+            sel_all.append(sel)
+        self.train(was_training)
+        return out, np.concatenate(sel_all)

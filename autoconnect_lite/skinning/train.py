@@ -1,0 +1,249 @@
+"""Training the skinning networks on the zoo (CPU, torch).
+
+One step takes one training character and a random batch of its vertices:
+
+- ``selection="geodesic"``: the bone probability module scores all (vertex, joint) pairs,
+  ``L_S`` = binary cross-entropy against the influence labels (ground-truth weight
+  ``>= 0.05``, DESIGN §7); the k most probable joints (detached) feed the weight predictor;
+- ``selection="knn"``: the k Euclidean-nearest handles feed the same weight predictor;
+- ``L_D`` = KL(ground truth || predicted) over the selected joints, the ground truth
+  renormalized over the selection (a vertex whose selection holds no ground-truth weight at
+  all is left out of ``L_D``; the binding error of the evaluation counts those misses);
+- loss = ``L_S + L_D`` (the paper's stage-3 loss; ``L_D`` alone for knn).
+
+Features are computed once per character and cached on disk
+(:func:`~.features.cached_zoo_features`), so later epochs and later runs only read them.
+
+Explained in lesson 05.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from ..paths import REPO_ROOT
+from .features import SkinFeatures, cached_zoo_features
+from .evaluation import binding_error
+from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
+from .model import SkinningConfig, SkinningModel
+
+#: Default cache of per-character features (ignored by git).
+DEFAULT_CACHE = REPO_ROOT / ".cache" / "skinning_features"
+#: First seed of the validation characters (still below the test split).
+VALIDATION_SEED_START = 900_000
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How to train a skinning model.
+
+    Attributes
+    ----------
+    model : SkinningConfig
+    n_characters : int
+        Training characters: character ``i`` is zoo family ``FAMILIES[i % n_families]``
+        with seed ``seed_start + i``.
+    seed_start : int
+    n_validation : int
+        Validation characters (seeds from ``VALIDATION_SEED_START``), scored at the end.
+    steps : int
+        Optimizer steps (one character, ``batch_vertices`` vertices each).
+    batch_vertices : int
+    lr : float
+        Adam learning rate (cosine decay to 10 % of it).
+    weight_decay : float
+    max_vertices : int
+        Vertices kept per training character in the cache.
+    seed : int
+        Torch and sampling seed.
+    families : tuple of str
+        Zoo families; all of them when empty.
+    """
+
+    model: SkinningConfig = field(default_factory=SkinningConfig)
+    n_characters: int = 200
+    seed_start: int = 0
+    n_validation: int = 16
+    steps: int = 3000
+    batch_vertices: int = 1024
+    lr: float = 1e-3
+    weight_decay: float = 1e-5
+    max_vertices: int = 3000
+    seed: int = 0
+    families: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["families"] = list(self.families)
+        return d
+
+
+def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
+    """(family, seed) of the training characters; refuses test-split seeds."""
+    from .. import zoo
+
+    families = tuple(cfg.families) or tuple(zoo.FAMILIES)
+    unknown = sorted(set(families) - set(zoo.FAMILIES))
+    if unknown:
+        raise ValueError(f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})")
+    pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
+    _check_not_test([s for _, s in pairs])
+    return pairs
+
+
+def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
+    from .. import zoo
+
+    families = tuple(cfg.families) or tuple(zoo.FAMILIES)
+    pairs = [(families[i % len(families)], VALIDATION_SEED_START + i) for i in range(cfg.n_validation)]
+    _check_not_test([s for _, s in pairs])
+    return pairs
+
+
+def _check_not_test(seeds: list[int]) -> None:
+    from .. import zoo
+
+    check = getattr(zoo, "check_training_seeds", None)
+    if check is not None:
+        check(seeds)
+    elif seeds and max(seeds) >= 1_000_000:
+        raise ValueError(f"seed {max(seeds)} is in the zoo's test split (>= 1,000,000)")
+
+
+def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[str, torch.Tensor]:
+    """The losses of one batch of vertices.
+
+    Parameters
+    ----------
+    model : SkinningModel
+    f : SkinFeatures
+        A batch of B vertices of one character.
+    gt : (B, J) array
+        Their ground-truth weights.
+
+    Returns
+    -------
+    dict
+        ``loss`` (to minimize), ``kl`` and, for geodesic selection, ``bce``.
+    """
+    gt_t = torch.as_tensor(np.asarray(gt, dtype=np.float32))
+    out = {}
+    logits = None
+    if model.config.selection == "geodesic":
+        logits = model.influence_logits(f)
+        labels = (gt_t >= INFLUENCE_THRESHOLD).float()
+        out["bce"] = torch.nn.functional.binary_cross_entropy_with_logits(logits, labels)
+    sel = model.select(f, logits)
+    logw = model.log_weights(f, sel)
+    q = torch.gather(gt_t, 1, torch.as_tensor(sel))
+    mass = q.sum(dim=1)
+    keep = mass > 1e-6
+    q = q[keep] / mass[keep, None]
+    kl = (q * (torch.log(q.clamp_min(1e-12)) - logw[keep])).sum(dim=1)
+    out["kl"] = kl.mean() if len(kl) else logw.sum() * 0.0
+    out["loss"] = out["kl"] + out.get("bce", 0.0)
+    return out
+
+
+def evaluate_features(model: SkinningModel, items) -> dict[str, float]:
+    """Mean DESIGN §7 metrics and binding error over (features, gt weights) items."""
+    rows, missed = [], []
+    for f, gt in items:
+        pred, sel = model.predict(f)
+        rows.append(skinning_metrics(pred, gt, f.positions, f.skeleton()))
+        missed.append(binding_error(sel, gt))
+    out = mean_metrics(rows).as_dict()
+    out["binding_error"] = float(np.mean(missed))
+    return out
+
+
+def load_training_set(pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None,
+                      desc: str = "features"):
+    """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
+    return [
+        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices)
+        for fam, seed in tqdm(pairs, desc=desc, leave=False)
+    ]
+
+
+def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True,
+          data=None) -> tuple[SkinningModel, dict]:
+    """Train a skinning model.
+
+    Parameters
+    ----------
+    cfg : TrainConfig
+    cache_dir : Path or None
+        Feature cache (``None``: compute in memory only).
+    progress : bool
+        Show tqdm bars.
+    data : list of (SkinFeatures, (V, J) array), optional
+        Training items to use instead of the zoo characters of ``cfg`` (for tests and
+        lessons on hand-made characters); no validation is run then.
+
+    Returns
+    -------
+    model : SkinningModel
+        Trained, in eval mode.
+    log : dict
+        ``steps``, ``seconds``, ``final_losses`` (mean of the last 10 % of steps),
+        ``validation`` (DESIGN §7 metrics + binding error on the validation characters,
+        when run) and the configs.
+    """
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    t0 = time.perf_counter()
+    if data is None:
+        items = load_training_set(training_characters(cfg), cfg.model.resolution, cache_dir,
+                                  cfg.max_vertices, "training features")
+    else:
+        items = list(data)
+    if not items:
+        raise ValueError("no training characters")
+    t_features = time.perf_counter() - t0
+    model = SkinningModel(cfg.model)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda s: 0.1 + 0.9 * 0.5 * (1 + np.cos(np.pi * min(s, cfg.steps) / max(cfg.steps, 1)))
+    )
+    history: list[dict[str, float]] = []
+    order = rng.permutation(len(items))
+    bar = tqdm(range(cfg.steps), desc=f"train-skin ({cfg.model.selection})", disable=not progress)
+    model.train()
+    for step in bar:
+        f, gt = items[order[step % len(items)]]
+        if step % len(items) == len(items) - 1:
+            order = rng.permutation(len(items))
+        n = min(cfg.batch_vertices, f.n_vertices)
+        idx = np.sort(rng.choice(f.n_vertices, n, replace=False))
+        losses = step_losses(model, f.subset(idx), gt[idx])
+        opt.zero_grad()
+        losses["loss"].backward()
+        opt.step()
+        sched.step()
+        history.append({k: float(v.detach()) for k, v in losses.items()})
+        if step % 20 == 0:
+            bar.set_postfix({k: f"{v:.4f}" for k, v in history[-1].items()})
+    model.eval()
+    tail = history[-max(1, len(history) // 10):] if history else []
+    log = {
+        "steps": cfg.steps,
+        "seconds": round(time.perf_counter() - t0, 1),
+        "feature_seconds": round(t_features, 1),
+        "n_training_characters": len(items),
+        "final_losses": {k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})},
+        "train_config": cfg.to_dict(),
+    }
+    if data is None and cfg.n_validation:
+        val = load_training_set(validation_characters(cfg), cfg.model.resolution, cache_dir, None,
+                                "validation features")
+        log["validation"] = evaluate_features(model, val)
+        log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
+    log["seconds"] = round(time.perf_counter() - t0, 1)
+    return model, log
