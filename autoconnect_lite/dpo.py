@@ -1,0 +1,141 @@
+"""Reward-guided DPO: the losses of the paper's post-training stage (DESIGN §6).
+
+For one input ``x`` with a preferred skeleton sequence ``y_g`` and a dispreferred ``y_b``,
+the policy ``pi`` and the frozen reference ``pi_ref`` give per-sequence log-probabilities
+(summed over the generated tokens, EOS included, shape condition excluded). Plain DPO is
+
+    L_DPO = -log sigma( beta * [(log pi(y_g) - log pi_ref(y_g)) - (log pi(y_b) - log pi_ref(y_b))] )
+
+and the reward-guided variant multiplies each pair's term by the reward gap
+``r(y_g) - r(y_b)``, so pairs that differ a lot pull harder. Stage 2 adds
+``lambda * L_SFT``, the next-token loss on the ground-truth sequence.
+
+Explained in lesson 04.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+
+from .pairs import preference_pairs
+
+__all__ = [
+    "preference_pairs",
+    "sequence_log_probs",
+    "implicit_rewards",
+    "dpo_loss",
+    "reward_weighted_dpo_loss",
+    "stage2_loss",
+]
+
+
+def sequence_log_probs(
+    logits: torch.Tensor, targets: torch.Tensor, mask: torch.Tensor
+) -> torch.Tensor:
+    """Sum of the log-probabilities of the target tokens of each sequence.
+
+    Parameters
+    ----------
+    logits : (B, T, V) float tensor
+        Next-token logits; ``logits[:, t]`` predicts ``targets[:, t]``.
+    targets : (B, T) long tensor
+        The tokens whose probability is scored (the sequence shifted by one).
+    mask : (B, T) bool tensor
+        True on generated tokens to count (EOS included); False on padding and on
+        anything that is condition rather than output.
+
+    Returns
+    -------
+    (B,) float tensor
+        ``sum_t mask[b, t] * log p(targets[b, t])``.
+    """
+    if logits.shape[:2] != targets.shape or targets.shape != mask.shape:
+        raise ValueError(
+            f"shapes disagree: logits {tuple(logits.shape)}, targets {tuple(targets.shape)}, "
+            f"mask {tuple(mask.shape)}"
+        )
+    logp = torch.log_softmax(logits.float(), dim=-1)
+    picked = logp.gather(-1, targets.clamp_min(0).unsqueeze(-1)).squeeze(-1)
+    return (picked * mask.to(picked.dtype)).sum(dim=-1)
+
+
+def implicit_rewards(
+    pol_good: torch.Tensor,
+    pol_bad: torch.Tensor,
+    ref_good: torch.Tensor,
+    ref_bad: torch.Tensor,
+    beta: float = 0.3,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """DPO's implicit rewards ``beta * (log pi - log pi_ref)`` of both sides, each (P,)."""
+    return beta * (pol_good - ref_good), beta * (pol_bad - ref_bad)
+
+
+def _check_pairs(*tensors: torch.Tensor) -> None:
+    shape = tensors[0].shape
+    if len(shape) != 1 or shape[0] == 0:
+        raise ValueError(f"expected a non-empty (P,) tensor per argument, got {tuple(shape)}")
+    for t in tensors[1:]:
+        if t.shape != shape:
+            raise ValueError(f"all arguments must have shape {tuple(shape)}, got {tuple(t.shape)}")
+
+
+def dpo_loss(
+    pol_good: torch.Tensor,
+    pol_bad: torch.Tensor,
+    ref_good: torch.Tensor,
+    ref_bad: torch.Tensor,
+    beta: float = 0.3,
+) -> torch.Tensor:
+    """Plain DPO loss, the mean over P pairs of ``-log sigma(beta * margin)``.
+
+    Parameters
+    ----------
+    pol_good, pol_bad, ref_good, ref_bad : (P,) float tensors
+        Per-sequence log-probabilities under the policy and the reference.
+    beta : float
+        Strength of the tie to the reference (0.3 in the paper).
+
+    Returns
+    -------
+    scalar tensor
+    """
+    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    return -F.logsigmoid(beta * margin).mean()
+
+
+def reward_weighted_dpo_loss(
+    pol_good: torch.Tensor,
+    pol_bad: torch.Tensor,
+    ref_good: torch.Tensor,
+    ref_bad: torch.Tensor,
+    r_good: torch.Tensor,
+    r_bad: torch.Tensor,
+    beta: float = 0.3,
+) -> torch.Tensor:
+    """The paper's reward-guided DPO loss (DESIGN §6).
+
+    ``mean_p  -log sigma(beta * [(pol_good - ref_good) - (pol_bad - ref_bad)]) * (r_good - r_bad)``
+
+    Parameters
+    ----------
+    pol_good, pol_bad, ref_good, ref_bad : (P,) float tensors
+        Per-sequence log-probabilities (summed over generated tokens, EOS included).
+    r_good, r_bad : (P,) float tensors
+        Topology-aware rewards of the two sides; the gap weights each pair.
+    beta : float
+
+    Returns
+    -------
+    scalar tensor
+    """
+    _check_pairs(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad)
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    gap = (r_good - r_bad).to(margin.dtype)
+    return (-F.logsigmoid(beta * margin) * gap).mean()
+
+
+def stage2_loss(dpo_term: torch.Tensor, sft_term: torch.Tensor, lam: float = 1.0) -> torch.Tensor:
+    """Stage-2 objective: the DPO term plus ``lam`` times the SFT next-token loss."""
+    return dpo_term + lam * sft_term
