@@ -36,7 +36,9 @@ def make_many_influence_character(n_joints: int = 8, max_influences: int = 6) ->
     mesh.apply_translation([0, 0, 0.5 - mesh.bounds[:, 2].mean()])
     z = np.linspace(0.1, 0.9, n_joints)
     joints = np.stack([0.02 * np.sin(np.arange(n_joints)), np.zeros(n_joints), z], axis=1)
-    skeleton = Skeleton(joints, [-1] + list(range(n_joints - 1)), [f"j{i}" for i in range(n_joints)])
+    skeleton = Skeleton(
+        joints, [-1] + list(range(n_joints - 1)), [f"j{i}" for i in range(n_joints)]
+    )
     d = np.abs(mesh.vertices[:, 2:3] - z[None, :])
     w = np.exp(-((d / 0.12) ** 2))
     cut = np.sort(w, axis=1)[:, -max_influences][:, None]
@@ -110,7 +112,9 @@ def test_rignet_round_trip(many_influence_character, tmp_path):
 def test_rignet_finds_obj_in_rignet_layout_or_explicitly(tube_character, tmp_path):
     (tmp_path / "rig_info").mkdir()
     (tmp_path / "obj").mkdir()
-    save_character(tube_character, tmp_path / "rig_info" / "7.txt", obj_path=tmp_path / "obj" / "7.obj")
+    save_character(
+        tube_character, tmp_path / "rig_info" / "7.txt", obj_path=tmp_path / "obj" / "7.obj"
+    )
     assert load_character(tmp_path / "rig_info" / "7.txt").n_vertices == tube_character.n_vertices
     (tmp_path / "obj" / "7.obj").rename(tmp_path / "elsewhere.obj")
     with pytest.raises(CharacterFileError, match="no OBJ mesh found"):
@@ -151,7 +155,10 @@ def test_articulation_xl_collection_needs_explicit_allow_pickle(
     tube_character, many_influence_character, tmp_path
 ):
     path = tmp_path / "articulation_xlv2_test.npz"
-    records = [articulation_xl_record(tube_character), articulation_xl_record(many_influence_character)]
+    records = [
+        articulation_xl_record(tube_character),
+        articulation_xl_record(many_influence_character),
+    ]
     np.savez_compressed(path, np.array(records, dtype=object))
     with pytest.raises(CharacterFileError, match="allow_pickle=True"):
         load_character(path)
@@ -241,7 +248,9 @@ def test_animation_channels_reproduce_lbs_poses(tube_character, tmp_path):
         world = _node_world(doc, quats)
         got = np.stack([world[n][:3, 3] for n in doc["skins"][0]["joints"]])
         want = posed_joints(sk, anim[frame])
-        np.testing.assert_allclose(got, np.stack([want[:, 0], want[:, 2], -want[:, 1]], 1), atol=1e-5)
+        np.testing.assert_allclose(
+            got, np.stack([want[:, 0], want[:, 2], -want[:, 1]], 1), atol=1e-5
+        )
 
 
 def test_animation_must_be_rotations(tube_character, tmp_path):
@@ -268,12 +277,77 @@ def _attribute_bytes(doc, name):
     return view["byteOffset"], acc["count"]
 
 
+def _append_view(doc, blob, data: bytes, stride=None) -> int:
+    """Append ``data`` to the buffer as a new buffer view; returns the view's index."""
+    blob += b"\x00" * ((-len(blob)) % 4)
+    view = {"buffer": 0, "byteOffset": len(blob), "byteLength": len(data)}
+    if stride:
+        view["byteStride"] = stride
+    doc["bufferViews"].append(view)
+    blob += data
+    doc["buffers"][0]["byteLength"] = len(blob)
+    return len(doc["bufferViews"]) - 1
+
+
+def _append_accessor(doc, blob, data: bytes, accessor: dict, stride=None) -> int:
+    """Append ``data`` and an ``accessor`` reading it; returns the accessor's index."""
+    view = _append_view(doc, blob, data, stride)
+    doc["accessors"].append({**accessor, "bufferView": view})
+    return len(doc["accessors"]) - 1
+
+
+def test_strided_normalized_and_sparse_accessors(tube_character, tmp_path):
+    doc, blob = tube_document(tube_character)
+    attrs = doc["meshes"][0]["primitives"][0]["attributes"]
+    gltf, _ = parse_gltf_file(write_glb(tmp_path, doc, blob, "plain.glb"))
+    reader = AccessorReader(gltf, [bytes(blob)], tmp_path)
+    positions = reader.read(attrs["POSITION"]).astype("<f4")
+    weights = reader.read(attrs["WEIGHTS_0"])
+    n = len(positions)
+    # POSITION interleaved with 3 padding floats: byteStride 24
+    interleaved = np.concatenate([positions, np.full((n, 3), 7.0, "<f4")], axis=1)
+    pos_acc = dict(doc["accessors"][attrs["POSITION"]])
+    attrs["POSITION"] = _append_accessor(doc, blob, interleaved.tobytes(), pos_acc, stride=24)
+    # WEIGHTS_0 as normalized UNSIGNED_SHORT (rounded so that rows still sum to 1)
+    q = np.round(weights * 65535).astype(np.int64)
+    q[:, 0] += 65535 - q.sum(axis=1)
+    attrs["WEIGHTS_0"] = _append_accessor(
+        doc,
+        blob,
+        q.astype("<u2").tobytes(),
+        {"componentType": 5123, "normalized": True, "count": n, "type": "VEC4"},
+    )
+    # a sparse block moving vertex 3 (and the same bounds, so the file stays consistent)
+    moved = positions[3] * 0.5
+    doc["accessors"][attrs["POSITION"]]["sparse"] = {
+        "count": 1,
+        "indices": {
+            "bufferView": _append_view(doc, blob, struct.pack("<I", 3)),
+            "componentType": 5125,
+        },
+        "values": {"bufferView": _append_view(doc, blob, moved.tobytes())},
+    }
+    c = load_character(write_glb(tmp_path, doc, blob, "tricky.glb"))
+    expected = tube_character.vertices.copy()
+    expected[3] *= 0.5
+    np.testing.assert_allclose(c.vertices, expected, atol=1e-6)
+    np.testing.assert_allclose(c.weights, tube_character.weights, atol=2e-5)
+
+
 def test_several_skinned_meshes_merge_and_props_are_ignored(tube_character, tmp_path):
     doc, blob = tube_document(tube_character)
     prim = doc["meshes"][0]["primitives"][0]
     doc["meshes"].append({"primitives": [dict(prim)]})  # a second skinned copy
-    doc["meshes"].append({"primitives": [{"attributes": {"POSITION": prim["attributes"]["POSITION"]},
-                                          "indices": prim["indices"]}]})  # an unskinned prop
+    doc["meshes"].append(
+        {
+            "primitives": [
+                {
+                    "attributes": {"POSITION": prim["attributes"]["POSITION"]},
+                    "indices": prim["indices"],
+                }
+            ]
+        }
+    )  # an unskinned prop
     doc["nodes"] += [{"mesh": 1, "skin": 0}, {"mesh": 2, "translation": [5, 5, 5]}]
     doc["scenes"][0]["nodes"] += [len(doc["nodes"]) - 2, len(doc["nodes"]) - 1]
     c = load_character(write_glb(tmp_path, doc, blob))
@@ -313,7 +387,12 @@ def test_only_deforming_joints_and_those_between_are_kept(tube_character, tmp_pa
     ibm[4, :3, 3] = -np.add(doc["nodes"][1]["translation"], [0.3, 0, 0])
     doc["bufferViews"].append({"buffer": 0, "byteOffset": len(blob), "byteLength": 5 * 64})
     doc["accessors"].append(
-        {"bufferView": len(doc["bufferViews"]) - 1, "componentType": 5126, "count": 5, "type": "MAT4"}
+        {
+            "bufferView": len(doc["bufferViews"]) - 1,
+            "componentType": 5126,
+            "count": 5,
+            "type": "MAT4",
+        }
     )
     doc["skins"][0]["inverseBindMatrices"] = len(doc["accessors"]) - 1
     blob += ibm.transpose(0, 2, 1).astype("<f4").tobytes()
@@ -326,7 +405,9 @@ def test_only_deforming_joints_and_those_between_are_kept(tube_character, tmp_pa
 
 
 # ---------------------------------------------------------------------- validator
-def test_khronos_validator_accepts_exports(tube_character, many_influence_character, tmp_path, needs_validator):
+def test_khronos_validator_accepts_exports(
+    tube_character, many_influence_character, tmp_path, needs_validator
+):
     anim = swing_animation(many_influence_character.skeleton, n_frames=8)
     paths = [
         save_character(tube_character, tmp_path / "tube.glb"),
@@ -368,7 +449,9 @@ def test_real_rig_loads_with_readme_counts(real_rigs, name):
     """Joints: the README's deforming count (our loader keeps the deforming joints plus any
     between them; in these files none lies between). Vertices / triangles: glTF counts of
     the skinned primitives (props ignored)."""
-    item = {i["file"]: i for i in json.loads((real_rigs / "manifest.json").read_text())["items"]}[name]
+    item = {i["file"]: i for i in json.loads((real_rigs / "manifest.json").read_text())["items"]}[
+        name
+    ]
     c = load_character(real_rigs / name)
     assert c.skeleton.n_joints == item["deform_joints"]
     assert c.n_vertices == item["skinned_verts"]

@@ -55,7 +55,9 @@ def load_buffers(gltf, path: Path, glb_blob: bytes | None) -> list[bytes]:
         uri = buf.uri
         if uri is None:
             if glb_blob is None:
-                raise CharacterFileError(path, f"buffer {i} has no uri and there is no GLB BIN chunk")
+                raise CharacterFileError(
+                    path, f"buffer {i} has no uri and there is no GLB BIN chunk"
+                )
             data = glb_blob
         elif uri.startswith("data:"):
             head, _, payload = uri.partition(",")
@@ -68,7 +70,9 @@ def load_buffers(gltf, path: Path, glb_blob: bytes | None) -> list[bytes]:
         else:
             target = path.parent / unquote(uri)
             if not target.is_file():
-                raise CharacterFileError(path, f"buffer {i} refers to {uri!r}, which does not exist")
+                raise CharacterFileError(
+                    path, f"buffer {i} refers to {uri!r}, which does not exist"
+                )
             data = target.read_bytes()
         if len(data) < (buf.byteLength or 0):
             raise CharacterFileError(

@@ -45,7 +45,7 @@ import numpy as np
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from ..character import Character, CharacterError, WEIGHT_SUM_TOL
+from ..character import WEIGHT_SUM_TOL, Character, CharacterError
 from ..skeleton import Skeleton, SkeletonError
 from .accessors import AccessorReader, load_buffers
 from .errors import CharacterFileError
@@ -192,8 +192,13 @@ def load_gltf(path: Path) -> Character:
     gltf, blob = parse_gltf_file(path)
     try:
         return _build_character(gltf, blob, path)
-    except (TypeError, AttributeError, KeyError, IndexError) as exc:
-        raise CharacterFileError(path, f"malformed glTF JSON ({type(exc).__name__}: {exc})") from None
+    except CharacterFileError:
+        raise
+    except (TypeError, AttributeError, KeyError, IndexError, ValueError) as exc:
+        # wrong JSON types or dangling indices deep in the document
+        raise CharacterFileError(
+            path, f"malformed glTF JSON ({type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _build_character(gltf: GltfObject, blob: bytes | None, path: Path) -> Character:
@@ -261,8 +266,8 @@ def _node_parents(gltf, path: Path) -> np.ndarray:
 
 
 def _depths(parents: np.ndarray) -> np.ndarray:
-    """(N,) depth of every node below its scene root; ``CharacterFileError`` on a cycle
-    is raised by the caller, here a cycle shows up as depth -1."""
+    """(N,) depth of every node below its scene root; -1 for a node whose chain of
+    parents runs into a cycle instead of a root (reported by :func:`_kept_nodes`)."""
     depth = np.full(len(parents), -1, dtype=np.int64)
     for start in range(len(parents)):
         path, n = [], start
@@ -348,11 +353,13 @@ def _is_complete(skin) -> bool:
 
 
 def _unique_names(raw: list[str | None], kept: list[int]) -> list[str]:
-    names = [r if r else f"node_{n}" for r, n in zip(raw, kept)]
+    names = [r if r else f"node_{n}" for r, n in zip(raw, kept, strict=True)]
     counts: dict[str, int] = {}
     for name in names:
         counts[name] = counts.get(name, 0) + 1
-    return [f"{name}.{n}" if counts[name] > 1 else name for name, n in zip(names, kept)]
+    return [
+        f"{name}.{n}" if counts[name] > 1 else name for name, n in zip(names, kept, strict=True)
+    ]
 
 
 def _family(gltf) -> str | None:
@@ -372,7 +379,9 @@ def _skinned_parts(gltf, reader: AccessorReader, path: Path) -> list[_Part]:
         if not 0 <= node.mesh < len(gltf.meshes or []):
             raise CharacterFileError(path, f"node {n} uses mesh {node.mesh}, which does not exist")
         for k, prim in enumerate(gltf.meshes[node.mesh].primitives):
-            part = _read_primitive(prim, n, node.skin, reader, path, f"mesh {node.mesh} primitive {k}")
+            part = _read_primitive(
+                prim, n, node.skin, reader, path, f"mesh {node.mesh} primitive {k}"
+            )
             if part is not None:
                 parts.append(part)
     return parts
@@ -499,7 +508,9 @@ def _inverse_binds(gltf, reader, skin_index: int, path: Path) -> np.ndarray:
 
 def _bind_frame(skin, inverse_binds, world, depth, deforming: set[int]) -> np.ndarray:
     """``A = world(r) @ inverseBind(r)`` for the skin's deforming joint r nearest the root."""
-    slots = [k for k, j in enumerate(skin.joints) if j in deforming] or list(range(len(skin.joints)))
+    slots = [k for k, j in enumerate(skin.joints) if j in deforming] or list(
+        range(len(skin.joints))
+    )
     ref = min(slots, key=lambda k: (depth[skin.joints[k]], skin.joints[k]))
     return world[skin.joints[ref]] @ inverse_binds[ref]
 

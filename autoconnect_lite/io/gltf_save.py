@@ -167,16 +167,21 @@ def gltf_document(
         "scene": 0,
         "scenes": [{"nodes": [0, 1 + sk.root]}],
         "nodes": nodes,
-        "meshes": [{"name": "skinned_mesh", "primitives": [
-            {"attributes": attributes, "indices": indices, "mode": 4}
-        ]}],
-        "skins": [{
-            "name": "skeleton",
-            "inverseBindMatrices": ibm,
-            "skeleton": 1 + sk.root,
-            "joints": list(range(1, n_joints + 1)),
-            "extras": {COMPLETE_SKELETON: True},
-        }],
+        "meshes": [
+            {
+                "name": "skinned_mesh",
+                "primitives": [{"attributes": attributes, "indices": indices, "mode": 4}],
+            }
+        ],
+        "skins": [
+            {
+                "name": "skeleton",
+                "inverseBindMatrices": ibm,
+                "skeleton": 1 + sk.root,
+                "joints": list(range(1, n_joints + 1)),
+                "extras": {COMPLETE_SKELETON: True},
+            }
+        ],
     }
     if animation is not None:
         doc["animations"] = [_animation(animation, n_joints, fps, binary)]
@@ -201,9 +206,9 @@ def save_gltf(
     if path.suffix.lower() == ".glb":
         path.write_bytes(pack_glb(doc, blob))
     else:
-        doc["buffers"][0]["uri"] = (
-            "data:application/octet-stream;base64," + base64.b64encode(blob).decode("ascii")
-        )
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(
+            blob
+        ).decode("ascii")
         path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
 
 
@@ -213,13 +218,15 @@ def pack_glb(doc: dict, blob: bytes) -> bytes:
     text += b" " * ((-len(text)) % 4)
     blob += b"\x00" * ((-len(blob)) % 4)
     total = 12 + 8 + len(text) + 8 + len(blob)
-    return b"".join([
-        struct.pack("<4sII", b"glTF", 2, total),
-        struct.pack("<I4s", len(text), b"JSON"),
-        text,
-        struct.pack("<I4s", len(blob), b"BIN\x00"),
-        blob,
-    ])
+    return b"".join(
+        [
+            struct.pack("<4sII", b"glTF", 2, total),
+            struct.pack("<I4s", len(text), b"JSON"),
+            text,
+            struct.pack("<I4s", len(blob), b"BIN\x00"),
+            blob,
+        ]
+    )
 
 
 def _influence_sets(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -232,7 +239,7 @@ def _influence_sets(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pad = np.zeros((len(weights), width - order.shape[1]), dtype=order.dtype)
         order = np.concatenate([order, pad], axis=1)
     w = np.take_along_axis(weights, order, axis=1).astype(np.float32)
-    w[:, weights.shape[1]:] = 0.0
+    w[:, weights.shape[1] :] = 0.0
     used = w > 0
     return np.where(used, order, 0), np.where(used, w, np.float32(0.0))
 

@@ -29,14 +29,22 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..character import Character, CharacterError, WEIGHT_SUM_TOL
+from ..character import WEIGHT_SUM_TOL, Character, CharacterError
 from ..skeleton import Skeleton, SkeletonError
 from .errors import CharacterFileError
 
 #: Keys every model needs (plus the skinning weights, dense or COO).
 REQUIRED_KEYS = ("vertices", "faces", "joints", "bones", "root_index")
-_COO = ("skinning_weights_value", "skinning_weights_rows", "skinning_weights_cols", "skinning_weights_shape")
-_COO_ALIASES = {"skinning_weights_rows": "skinning_weights_row", "skinning_weights_cols": "skinning_weights_col"}
+_COO = (
+    "skinning_weights_value",
+    "skinning_weights_rows",
+    "skinning_weights_cols",
+    "skinning_weights_shape",
+)
+_COO_ALIASES = {
+    "skinning_weights_rows": "skinning_weights_row",
+    "skinning_weights_cols": "skinning_weights_col",
+}
 
 
 def load_npz(path: Path, *, allow_pickle: bool = False, entry: int = 0) -> Character:
@@ -68,7 +76,9 @@ def load_npz(path: Path, *, allow_pickle: bool = False, entry: int = 0) -> Chara
     except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
         raise CharacterFileError(path, f"not a readable .npz archive ({exc})") from None
     if not isinstance(data, np.lib.npyio.NpzFile):
-        raise CharacterFileError(path, "this is a single .npy array, not an .npz archive of named arrays")
+        raise CharacterFileError(
+            path, "this is a single .npy array, not an .npz archive of named arrays"
+        )
     with data:
         record = _record(data, path, entry)
     return _character(record, path)
@@ -80,10 +90,14 @@ def _record(data, path: Path, entry: int) -> dict:
         if keys == ["arr_0"]:
             items = data["arr_0"]
             if not 0 <= entry < len(items):
-                raise CharacterFileError(path, f"entry {entry} is out of range: the collection holds {len(items)} models")
+                raise CharacterFileError(
+                    path, f"entry {entry} is out of range: the collection holds {len(items)} models"
+                )
             record = items[entry]
             if not isinstance(record, dict):
-                raise CharacterFileError(path, f"entry {entry} is a {type(record).__name__}, not a dict of arrays")
+                raise CharacterFileError(
+                    path, f"entry {entry} is a {type(record).__name__}, not a dict of arrays"
+                )
             return record
         return {k: data[k] for k in keys}
     except ValueError as exc:
@@ -103,8 +117,9 @@ def _get(record: dict, key: str, path: Path):
     if key in _COO_ALIASES and _COO_ALIASES[key] in record:
         return record[_COO_ALIASES[key]]
     raise CharacterFileError(
-        path, f"missing key {key!r} (the file has {sorted(record)}); a MagicArticulate npz needs "
-        f"{list(REQUIRED_KEYS)} and skinning_weights or {list(_COO)}"
+        path,
+        f"missing key {key!r} (the file has {sorted(record)}); a MagicArticulate npz needs "
+        f"{list(REQUIRED_KEYS)} and skinning_weights or {list(_COO)}",
     )
 
 
@@ -117,7 +132,9 @@ def _character(record: dict, path: Path) -> Character:
     root = int(arrays["root_index"])
     n_v, n_j = len(vertices), len(joints)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
-        raise CharacterFileError(path, f"vertices {vertices.shape} and faces {faces.shape} must be (N, 3)")
+        raise CharacterFileError(
+            path, f"vertices {vertices.shape} and faces {faces.shape} must be (N, 3)"
+        )
     if faces.min() < 0 or faces.max() >= n_v:
         raise CharacterFileError(path, f"a face index is out of range for {n_v} vertices")
     if "skinning_weights" in record:
@@ -125,7 +142,9 @@ def _character(record: dict, path: Path) -> Character:
     else:
         weights = _dense_weights(record, path)
     if weights.shape != (n_v, n_j):
-        raise CharacterFileError(path, f"skinning weights have shape {weights.shape}, expected (V, J) = ({n_v}, {n_j})")
+        raise CharacterFileError(
+            path, f"skinning weights have shape {weights.shape}, expected (V, J) = ({n_v}, {n_j})"
+        )
     if not np.isfinite(weights).all() or (weights < 0).any():
         v = int(np.flatnonzero(~(np.isfinite(weights) & (weights >= 0)).all(axis=1))[0])
         raise CharacterFileError(path, f"vertex {v} has a negative or non-finite weight")
@@ -133,8 +152,9 @@ def _character(record: dict, path: Path) -> Character:
     off = np.flatnonzero(np.abs(sums - 1) > WEIGHT_SUM_TOL)
     if len(off):
         raise CharacterFileError(
-            path, f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
-            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})"
+            path,
+            f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
+            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})",
         )
     parents = _parents(bones, root, n_j, path)
     names = record.get("joint_names")
@@ -155,7 +175,9 @@ def _dense_weights(record: dict, path: Path) -> np.ndarray:
     if len(shape) != 2 or not (len(value) == len(rows) == len(cols)):
         raise CharacterFileError(path, "skinning_weights_* do not describe a (V, J) sparse matrix")
     rows, cols = rows.astype(np.int64), cols.astype(np.int64)
-    if len(rows) and (rows.min() < 0 or rows.max() >= shape[0] or cols.min() < 0 or cols.max() >= shape[1]):
+    if len(rows) and (
+        rows.min() < 0 or rows.max() >= shape[0] or cols.min() < 0 or cols.max() >= shape[1]
+    ):
         raise CharacterFileError(path, f"a skinning weight index is out of range for shape {shape}")
     dense = np.zeros(shape)
     np.add.at(dense, (rows, cols), value.astype(np.float64))
@@ -166,17 +188,23 @@ def _parents(bones: np.ndarray, root: int, n_joints: int, path: Path) -> np.ndar
     if not 0 <= root < n_joints:
         raise CharacterFileError(path, f"root_index {root} is out of range for {n_joints} joints")
     if len(bones) and (bones.min() < 0 or bones.max() >= n_joints):
-        raise CharacterFileError(path, f"a bone names a joint index out of range for {n_joints} joints")
+        raise CharacterFileError(
+            path, f"a bone names a joint index out of range for {n_joints} joints"
+        )
     parents = np.full(n_joints, -1, dtype=np.int64)
     for parent, child in bones:
         if parents[child] >= 0:
-            raise CharacterFileError(path, f"joint {child} has two parents, {parents[child]} and {parent}")
+            raise CharacterFileError(
+                path, f"joint {child} has two parents, {parents[child]} and {parent}"
+            )
         parents[child] = parent
     if parents[root] >= 0:
         raise CharacterFileError(path, f"the root joint {root} has a parent ({parents[root]})")
     orphans = [j for j in np.flatnonzero(parents < 0) if j != root]
     if orphans:
-        raise CharacterFileError(path, f"joint {orphans[0]} has no parent (no bone) and is not the root")
+        raise CharacterFileError(
+            path, f"joint {orphans[0]} has no parent (no bone) and is not the root"
+        )
     return parents
 
 

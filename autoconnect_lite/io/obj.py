@@ -45,21 +45,26 @@ def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
             try:
                 vertices.append([float(x) for x in parts[1:4]])
             except ValueError:
-                raise CharacterFileError(path, f"line {number}: bad vertex {line.strip()!r}") from None
+                raise CharacterFileError(
+                    path, f"line {number}: bad vertex {line.strip()!r}"
+                ) from None
             if len(vertices[-1]) != 3:
                 raise CharacterFileError(path, f"line {number}: a vertex needs x y z")
         elif parts[0] == "f":
             try:
                 idx = [int(p.split("/")[0]) for p in parts[1:]]
             except ValueError:
-                raise CharacterFileError(path, f"line {number}: bad face {line.strip()!r}") from None
+                raise CharacterFileError(
+                    path, f"line {number}: bad face {line.strip()!r}"
+                ) from None
             if len(idx) < 3:
                 raise CharacterFileError(path, f"line {number}: a face needs 3 or more vertices")
             idx = [i - 1 if i > 0 else len(vertices) + i for i in idx]
             bad = [i for i in idx if not 0 <= i < len(vertices)]
             if bad:
                 raise CharacterFileError(
-                    path, f"line {number}: face index out of range ({len(vertices)} vertices so far)"
+                    path,
+                    f"line {number}: face index out of range ({len(vertices)} vertices so far)",
                 )
             faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
     if not vertices:

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..character import Character, CharacterError, WEIGHT_SUM_TOL
+from ..character import WEIGHT_SUM_TOL, Character, CharacterError
 from ..skeleton import Skeleton, SkeletonError
 from .errors import CharacterFileError
 from .obj import read_obj, write_obj
@@ -86,7 +86,9 @@ def load_rignet(path: Path, obj_path=None) -> Character:
     if root not in index:
         raise CharacterFileError(path, f"the root {root!r} is not a joint")
     if parents[index[root]] >= 0:
-        raise CharacterFileError(path, f"the root {root!r} has a parent ({names[parents[index[root]]]!r})")
+        raise CharacterFileError(
+            path, f"the root {root!r} has a parent ({names[parents[index[root]]]!r})"
+        )
     orphans = [names[i] for i in np.flatnonzero(parents < 0) if i != index[root]]
     if orphans:
         raise CharacterFileError(path, f"joint {orphans[0]!r} has no parent and is not the root")
@@ -95,24 +97,30 @@ def load_rignet(path: Path, obj_path=None) -> Character:
     for number, v, pairs in skin:
         if not 0 <= v < len(vertices):
             raise CharacterFileError(
-                path, f"line {number}: skin vertex {v} is out of range for {len(vertices)} OBJ vertices"
+                path,
+                f"line {number}: skin vertex {v} is out of range for {len(vertices)} OBJ vertices",
             )
         for name, w in pairs:
             if name not in index:
                 raise CharacterFileError(path, f"line {number}: skin names unknown joint {name!r}")
             if not np.isfinite(w) or w < 0:
-                raise CharacterFileError(path, f"line {number}: vertex {v} has weight {w} on {name!r}")
+                raise CharacterFileError(
+                    path, f"line {number}: vertex {v} has weight {w} on {name!r}"
+                )
             weights[v, index[name]] += w
         seen[v] = True
     if not seen.all():
         v = int(np.flatnonzero(~seen)[0])
-        raise CharacterFileError(path, f"vertex {v} has no skin line ({int((~seen).sum())} such vertices)")
+        raise CharacterFileError(
+            path, f"vertex {v} has no skin line ({int((~seen).sum())} such vertices)"
+        )
     sums = weights.sum(axis=1)
     off = np.flatnonzero(np.abs(sums - 1) > WEIGHT_SUM_TOL)
     if len(off):
         raise CharacterFileError(
-            path, f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
-            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})"
+            path,
+            f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
+            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})",
         )
     try:
         skeleton = Skeleton(joints, parents, names)
@@ -133,29 +141,36 @@ def _parse(path: Path):
         parts = line.split()
         if not parts or parts[0].startswith("#"):
             continue
-        key = parts[0]
-        try:
-            if key == "joints" and len(parts) == 5:
-                if parts[1] in names:
-                    raise CharacterFileError(path, f"line {number}: joint {parts[1]!r} is defined twice")
-                names.append(parts[1])
-                joints.append([float(x) for x in parts[2:5]])
-            elif key == "root" and len(parts) == 2:
-                root = parts[1]
-            elif key == "hier" and len(parts) == 3:
-                bones.append((number, parts[1], parts[2]))
-            elif key == "skin" and len(parts) >= 4 and len(parts) % 2 == 0:
-                pairs = [(parts[k], float(parts[k + 1])) for k in range(2, len(parts), 2)]
-                skin.append((number, int(parts[1]), pairs))
-            else:
-                raise CharacterFileError(path, f"line {number}: cannot read {line.strip()[:60]!r}")
-        except ValueError as exc:
-            if isinstance(exc, CharacterFileError):
-                raise
-            raise CharacterFileError(path, f"line {number}: bad number in {line.strip()[:60]!r}") from None
+        key, what = parts[0], line.strip()[:60]
+        if key == "joints" and len(parts) == 5:
+            if parts[1] in names:
+                raise CharacterFileError(
+                    path, f"line {number}: joint {parts[1]!r} is defined twice"
+                )
+            names.append(parts[1])
+            joints.append([_number(x, float, path, number, what) for x in parts[2:5]])
+        elif key == "root" and len(parts) == 2:
+            root = parts[1]
+        elif key == "hier" and len(parts) == 3:
+            bones.append((number, parts[1], parts[2]))
+        elif key == "skin" and len(parts) >= 4 and len(parts) % 2 == 0:
+            pairs = [
+                (parts[k], _number(parts[k + 1], float, path, number, what))
+                for k in range(2, len(parts), 2)
+            ]
+            skin.append((number, _number(parts[1], int, path, number, what), pairs))
+        else:
+            raise CharacterFileError(path, f"line {number}: cannot read {what!r}")
     if not names:
         raise CharacterFileError(path, "no 'joints' lines: not a RigNet rig_info file")
     return names, joints, root, bones, skin
+
+
+def _number(text: str, kind, path: Path, number: int, what: str):
+    try:
+        return kind(text)
+    except ValueError:
+        raise CharacterFileError(path, f"line {number}: bad number {text!r} in {what!r}") from None
 
 
 def save_rignet(character: Character, path: Path, obj_path=None) -> Path:
@@ -177,8 +192,13 @@ def save_rignet(character: Character, path: Path, obj_path=None) -> Path:
     sk = character.skeleton
     spaced = [n for n in sk.names if any(ch.isspace() for ch in n)]
     if spaced:
-        raise CharacterFileError(path, f"joint name {spaced[0]!r} contains whitespace, which rig_info cannot hold")
-    lines = [f"joints {n} {float(x)!r} {float(y)!r} {float(z)!r}" for n, (x, y, z) in zip(sk.names, sk.joints)]
+        raise CharacterFileError(
+            path, f"joint name {spaced[0]!r} contains whitespace, which rig_info cannot hold"
+        )
+    lines = [
+        f"joints {n} {float(x)!r} {float(y)!r} {float(z)!r}"
+        for n, (x, y, z) in zip(sk.names, sk.joints, strict=True)
+    ]
     lines.append(f"root {sk.names[sk.root]}")
     w = character.weights
     for v in range(len(w)):
