@@ -26,9 +26,11 @@ What is read, and how (DESIGN §1, §7, §8):
   say ``{"complete_skeleton": true}`` (as :mod:`.gltf_save` writes) declares that every
   one of its joints belongs to the skeleton, weightless leaves included: all its joints
   are then kept, so the course's own files round-trip exactly.
-* **Weights.** Summed per (vertex, joint) over all influence sets. A row may miss 1 by
-  ``1e-3`` plus half a quantization step per influence slot (for normalized integer
-  weights); it is then renormalized. Rows further off raise an error naming the vertex.
+* **Weights.** Summed per (vertex, joint) over all influence sets; a slot of weight 0
+  is ignored whatever its joint index (exporters leave anything there), a slot with
+  weight must name one of the skin's joints. A row may miss 1 by ``1e-3`` plus half a
+  quantization step per influence slot (for normalized integer weights); it is then
+  renormalized. Rows further off raise an error naming the vertex.
 * **Frame.** glTF is y up; positions are converted to z up with (x, y, z) -> (x, -z, y).
 
 Explained in lesson 00.
