@@ -1,0 +1,225 @@
+"""Skinning: DESIGN §7 metrics, features, top-k, weight predictor, training, checkpoints, CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from autoconnect_lite import Skeleton
+from autoconnect_lite.cli import main
+from autoconnect_lite.lbs import skinning_matrices
+from autoconnect_lite.lbs import random_rotations
+from autoconnect_lite.skinning import (
+    SkinFeatures,
+    SkinningConfig,
+    SkinningModel,
+    compute_features,
+    load_checkpoint,
+    pair_features,
+    save_checkpoint,
+    skinning_metrics,
+    top_k_joints,
+)
+from autoconnect_lite.skinning.evaluation import binding_error, summarize, SkinRow
+from autoconnect_lite.skinning.features import N_PAIR_FEATURES
+from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
+
+
+@pytest.fixture(scope="module")
+def tube():
+    from conftest import make_tube_character
+
+    ch = make_tube_character(n_joints=5)
+    return ch, compute_features(ch)
+
+
+@pytest.fixture(scope="module")
+def trained(tube):
+    ch, f = tube
+    torch.manual_seed(0)
+    model, log = train(
+        TrainConfig(model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128),
+        data=[(f, ch.weights)], progress=False,
+    )
+    return model, log
+
+
+# ---------------------------------------------------------------------- metrics
+def test_skinning_metrics_by_hand():
+    sk = Skeleton([[0, 0, 0], [0, 0, 1], [0, 0, 2]], [-1, 0, 1])
+    x = np.array([[0.1, 0, 0.5], [0.1, 0, 1.5], [0.1, 0, 1.0]])
+    gt = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0.5, 0.5]])
+    pred = np.array([[0.97, 0.03, 0], [0.5, 0.5, 0], [0, 0.2, 0.8]])
+    m = skinning_metrics(pred, gt, x, sk, n_poses=3, seed=7)
+    # influences (>= 0.05): gt {0:0, 1:1, 2:1, 2:2} -> 4; pred {0:0, 1:0, 1:1, 2:1, 2:2} -> 5; hits 4
+    assert m.precision == pytest.approx(4 / 5)
+    assert m.recall == pytest.approx(4 / 4)
+    # L1 rows: 0.06, 1.0, 0.6 -> mean 1.66 / 3
+    assert m.avg_l1 == pytest.approx((0.06 + 1.0 + 0.6) / 3)
+    # avg dist: poses are the i-th draws of random_rotations from default_rng(seed)
+    rng = np.random.default_rng(7)
+    per_pose = []
+    for _ in range(3):
+        mats = skinning_matrices(sk, random_rotations(3, rng))
+        xh = np.c_[x, np.ones(3)]
+        pose = lambda w: np.einsum("vj,jab,vb->va", w, mats[:, :3, :], xh)  # noqa: E731
+        per_pose.append(np.linalg.norm(pose(pred) - pose(gt), axis=1).mean())
+    assert m.avg_dist == pytest.approx(np.mean(per_pose))
+
+
+def test_skinning_metrics_of_the_ground_truth_itself(tube):
+    ch, _ = tube
+    m = skinning_metrics(ch.weights, ch.weights, ch.vertices, ch.skeleton)
+    assert (m.precision, m.recall, m.avg_l1, m.avg_dist) == (1.0, 1.0, 0.0, 0.0)
+
+
+def test_skinning_metrics_seed_fixes_the_poses(tube):
+    ch, _ = tube
+    pred = np.roll(ch.weights, 1, axis=1)
+    a = skinning_metrics(pred, ch.weights, ch.vertices, ch.skeleton, seed=0)
+    b = skinning_metrics(pred, ch.weights, ch.vertices, ch.skeleton, seed=0)
+    c = skinning_metrics(pred, ch.weights, ch.vertices, ch.skeleton, seed=1)
+    assert a == b
+    assert a.avg_dist != c.avg_dist and a.avg_l1 == c.avg_l1
+
+
+def test_skinning_metrics_rejects_bad_input(tube):
+    ch, _ = tube
+    with pytest.raises(ValueError, match="pred_weights must have shape"):
+        skinning_metrics(ch.weights[:, :2], ch.weights, ch.vertices, ch.skeleton)
+    bad = ch.weights.copy()
+    bad[3, 0] = np.nan
+    with pytest.raises(ValueError, match="gt_weights contain NaN"):
+        skinning_metrics(ch.weights, bad, ch.vertices, ch.skeleton)
+
+
+def test_binding_error_by_hand():
+    gt = np.array([[0.5, 0.5, 0.0], [0.0, 0.02, 0.98]])
+    # vertex 0 selected {0}: misses joint 1; vertex 1 selected {2}: 0.02 is no influence
+    assert binding_error(np.array([[0], [2]]), gt) == pytest.approx(1 / 3)
+    assert binding_error(np.array([[0, 1], [2, 0]]), gt) == 0.0
+
+
+def test_summary_reports_near_contact_characters_apart():
+    rows = [
+        SkinRow("a/1", dict(precision=1, recall=1, avg_l1=0.2, avg_dist=0.01, binding_error=0), 0.0),
+        SkinRow("b/2", dict(precision=0.5, recall=0.5, avg_l1=0.6, avg_dist=0.03, binding_error=0.2), 0.3),
+    ]
+    s = summarize(rows)
+    assert s["avg_l1"] == pytest.approx(0.4) and s["count"] == 2
+    assert s["near_contact_avg_l1"] == pytest.approx(0.6) and s["near_contact_count"] == 1
+
+
+# ---------------------------------------------------------------------- features, model
+def test_features_and_cache_round_trip(tube, tmp_path):
+    ch, f = tube
+    assert f.distances.shape == (ch.n_vertices, 5, 4)
+    assert (f.distances[..., 3] >= f.distances[..., 0] - 1e-6).all()  # volumetric >= Euclidean
+    pairs = pair_features(f)
+    assert pairs.shape == (ch.n_vertices, 5, N_PAIR_FEATURES)
+    assert torch.isfinite(pairs).all()
+    f.save(tmp_path / "f.npz", weights=ch.weights)
+    g = SkinFeatures.load(tmp_path / "f.npz")
+    for name in ("positions", "normals", "joints", "parents", "end_joint", "distances"):
+        np.testing.assert_array_equal(getattr(f, name), getattr(g, name))
+    np.savez(tmp_path / "old.npz", version=np.int64(0))
+    with pytest.raises(ValueError, match="version"):
+        SkinFeatures.load(tmp_path / "old.npz")
+
+
+def test_top_k_contains_the_argmax():
+    rng = np.random.default_rng(0)
+    probs = rng.random((50, 9))
+    sel = top_k_joints(probs, 6)
+    assert sel.shape == (50, 6)
+    assert (sel[:, 0] == probs.argmax(axis=1)).all()
+    assert all(len(set(r)) == 6 for r in sel.tolist())
+    dists = rng.random((50, 9))
+    assert (top_k_joints(dists, 6, largest=False)[:, 0] == dists.argmin(axis=1)).all()
+    assert top_k_joints(probs[:, :4], 6).shape == (50, 4)  # fewer joints than k
+
+
+@pytest.mark.parametrize("selection", ["geodesic", "knn"])
+def test_predicted_weights_are_a_partition_of_unity(tube, selection):
+    ch, f = tube
+    model = SkinningModel(SkinningConfig(selection=selection, k=3))
+    w, sel = model.predict(f, chunk=100)
+    assert w.shape == (ch.n_vertices, 5) and sel.shape == (ch.n_vertices, 3)
+    assert (w >= 0).all()
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-9)
+    outside = np.ones_like(w, dtype=bool)
+    np.put_along_axis(outside, sel, False, axis=1)
+    assert (w[outside] == 0).all()  # only selected joints carry weight
+    if selection == "knn":
+        np.testing.assert_array_equal(sel, top_k_joints(f.euclidean(), 3, largest=False))
+
+
+def test_knn_model_has_no_probability_module(tube):
+    _, f = tube
+    with pytest.raises(ValueError, match="no bone probability module"):
+        SkinningModel(SkinningConfig(selection="knn")).influence_logits(f)
+    with pytest.raises(ValueError, match="selection must be one of"):
+        SkinningConfig(selection="nearest")
+
+
+def test_training_learns_the_tube(tube, trained):
+    ch, f = tube
+    model, log = trained
+    torch.manual_seed(0)
+    untrained = SkinningModel(model.config)
+    before = step_losses(untrained, f, ch.weights)
+    after = step_losses(model, f, ch.weights)
+    assert after["bce"] < 0.5 * before["bce"] and after["kl"] < 0.5 * before["kl"]
+    w, sel = model.predict(f)
+    m = skinning_metrics(w, ch.weights, ch.vertices, ch.skeleton)
+    assert m.recall > 0.9 and m.avg_l1 < 0.3
+    assert binding_error(sel, ch.weights) < 0.05
+    assert log["steps"] == 200 and set(log["final_losses"]) == {"bce", "kl", "loss"}
+
+
+def test_checkpoint_round_trip(tube, trained, tmp_path):
+    _, f = tube
+    model, _ = trained
+    save_checkpoint(model, tmp_path / "ck")
+    again = load_checkpoint(tmp_path / "ck")
+    assert again.config == model.config
+    np.testing.assert_array_equal(again.predict(f)[0], model.predict(f)[0])
+    with pytest.raises(FileNotFoundError, match="model.safetensors is missing"):
+        (tmp_path / "ck" / "model.safetensors").unlink()
+        load_checkpoint(tmp_path / "ck")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "config.json").write_text(json.dumps({"kind": "rigformer"}))
+    (tmp_path / "other" / "model.safetensors").write_bytes(b"")
+    with pytest.raises(ValueError, match="not a skinning checkpoint"):
+        load_checkpoint(tmp_path / "other")
+
+
+# ---------------------------------------------------------------------- commands
+def test_train_and_evaluate_commands(tmp_path, capsys):
+    zoo = pytest.importorskip("autoconnect_lite.zoo")
+    family = zoo.FAMILIES[0]
+    out = tmp_path / "ck"
+    rc = main(["train-skin", "--selection", "knn", "--out", str(out), "--characters", "1",
+               "--steps", "3", "--batch-vertices", "64", "--validation", "0",
+               "--families", family, "--cache", str(tmp_path / "cache")])
+    assert rc == 0
+    for name in ("model.safetensors", "config.json", "training_log.json", "README.md"):
+        assert (out / name).is_file()
+    log = json.loads((out / "training_log.json").read_text())
+    assert log["command"].startswith("autoconnect-lite train-skin --selection knn")
+    assert list((tmp_path / "cache").glob(f"{family}_0_*.npz"))  # features were cached
+    rc = main(["evaluate-skin", "--checkpoint", str(out), "--zoo-seed-start", "1000000",
+               "--count", "1", "--families", family, "--json", str(tmp_path / "e.json")])
+    assert rc == 0
+    summary = json.loads((tmp_path / "e.json").read_text())
+    for key in ("precision", "recall", "avg_l1", "avg_dist", "binding_error", "count",
+                "near_contact_avg_l1", "near_contact_count"):
+        assert key in summary
+    assert all(isinstance(v, (int, float)) or v is None for v in summary.values())
+    assert 0 <= summary["precision"] <= 1 and summary["count"] == 1
+    capsys.readouterr()
+    assert main(["evaluate-skin", "--checkpoint", str(tmp_path / "missing")]) == 2
+    assert "missing" in capsys.readouterr().err
