@@ -595,3 +595,12 @@ def test_npz_bad_content(tube_character, tmp_path):
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
     with pytest.raises(CharacterFileError, match="not a readable .npz"):
         load_character(tmp_path / "junk.npz")
+
+
+def test_gltf_with_missing_external_buffer(tube_character, tmp_path):
+    path = save_character(tube_character, tmp_path / "t.gltf")
+    doc = json.loads(path.read_text())
+    doc["buffers"][0]["uri"] = "t0.bin"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(CharacterFileError, match="refers to 't0.bin', which does not exist"):
+        load_character(path)
