@@ -137,17 +137,40 @@ def add_surface(
     )
 
 
+#: Direction from the scene's centre to the camera: in front (-y), a little to the side
+#: (+x) and above (+z), z up (the canonical frame of DESIGN §1).
+VIEW_DIRECTION = (0.55, -1.0, 0.35)
+#: Share of the view's height (or width) that the framed points fill.
+FILL = 0.88
+
+
 def frame_camera(plotter: pv.Plotter, points: np.ndarray) -> None:
-    """Look at the points from the front (-y), a little from the side and above, z up
-    (the canonical frame of DESIGN §1), fitting them in the view."""
+    """Point the active subplot's camera at ``points`` from :data:`VIEW_DIRECTION`, z up,
+    close enough that their silhouette fills :data:`FILL` of the view.
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter
+    points : (N, 3) array of float
+    """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    center = (lo + hi) / 2
-    d = max(float((hi - lo).max()), 1e-9)
-    plotter.camera_position = [
-        tuple(center + d * np.array([0.9, -2.6, 0.9])),
-        tuple(center),
-        (0.0, 0.0, 1.0),
-    ]
-    plotter.reset_camera(bounds=[lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]])
-    plotter.camera.zoom(0.95)
+    view = np.asarray(VIEW_DIRECTION, dtype=np.float64)
+    view /= np.linalg.norm(view)
+    right = np.cross(view, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, view)
+    # silhouette in the camera's (right, up) plane, and its centre as the focal point
+    u, v, w = pts @ right, pts @ up, pts @ view
+    half_w = max((u.max() - u.min()) / 2, 1e-9)
+    half_h = max((v.max() - v.min()) / 2, 1e-9)
+    focal = right * (u.max() + u.min()) / 2 + up * (v.max() + v.min()) / 2 + view * w.mean()
+    camera = plotter.camera
+    tan_half = np.tan(np.deg2rad(camera.view_angle) / 2)
+    aspect = float(plotter.renderer.GetTiledAspectRatio()) or 1.5
+    half = max(half_h, half_w / aspect) / FILL
+    # the nearest points are closer than the focal plane: back off by their depth
+    distance = half / tan_half + (w.max() - w.mean())
+    camera.focal_point = tuple(focal)
+    camera.position = tuple(focal + view * distance)
+    camera.up = tuple(up)
+    plotter.renderer.ResetCameraClippingRange()
