@@ -1,0 +1,80 @@
+"""``autoconnect-lite train-rig``: pre-train a RigFormer on zoo characters.
+
+The shipped checkpoint is made by::
+
+    autoconnect-lite train-rig --preset course --out data_samples/checkpoints/rigformer
+
+Multi-process (DDP, gloo on CPU / NCCL on GPUs)::
+
+    torchrun --nproc_per_node 2 -m autoconnect_lite train-rig --preset course --out runs/x
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import torch
+
+HELP = "pre-train a RigFormer (next-token prediction on augmented zoo characters)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default="course", help="tiny | course | paper (default course)")
+    parser.add_argument("--out", required=True, help="checkpoint and log folder")
+    parser.add_argument("--tokenizer", choices=("autoconnect", "magic_hier"),
+                        help="token scheme (default: the preset's, autoconnect)")
+    parser.add_argument("--steps", type=int, help="optimizer steps (default: the preset's)")
+    parser.add_argument("--warmup-steps", type=int, help="linear warm-up steps")
+    parser.add_argument("--batch-size", type=int, help="global batch size")
+    parser.add_argument("--lr", type=float, help="peak learning rate")
+    parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
+    parser.add_argument("--val-count", type=int, help="validation characters (seeds from 900,000)")
+    parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--resume", action="store_true", help="continue the run saved in --out")
+    parser.add_argument("--log-every", type=int, default=10)
+    parser.add_argument("--val-every", type=int, default=250)
+    parser.add_argument("--save-every", type=int, default=250)
+    parser.add_argument("--val-decode", type=int, default=16,
+                        help="validation characters decoded for metrics at each validation")
+    parser.add_argument("--time-limit", type=float, help="stop and save after this many minutes")
+    parser.add_argument("--threads", type=int, help="torch CPU threads per process")
+    parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..model import RigFormerConfig
+    from ..model.checkpoint import read_config
+    from ..train import STATE, TrainOptions, train
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    overrides = {
+        "tokenizer": args.tokenizer, "max_steps": args.steps, "warmup_steps": args.warmup_steps,
+        "batch_size": args.batch_size, "lr": args.lr, "train_count": args.train_count,
+        "val_count": args.val_count,
+    }
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if args.no_augment:
+        overrides["augment"] = {}
+    if args.tokenizer:
+        from ..data import make_tokenizer
+
+        overrides["vocab_size"] = make_tokenizer(args.tokenizer).vocab_size
+    if args.resume and (Path(args.out) / STATE).is_file():
+        config, _ = read_config(args.out)
+        if overrides:
+            config = config.replace(**overrides)
+    else:
+        config = RigFormerConfig.preset(args.preset, **overrides)
+    options = TrainOptions(
+        out=args.out, seed=args.seed, resume=args.resume, log_every=args.log_every,
+        val_every=args.val_every, save_every=args.save_every, val_decode=args.val_decode,
+        time_limit_min=args.time_limit, progress=not args.no_progress,
+    )
+    summary = train(config, options)
+    if summary:
+        print(json.dumps(summary, indent=2))
+    return 0

@@ -1,0 +1,453 @@
+"""Training data for RigFormer: cached zoo characters, the paper's augmentations, batches.
+
+A training set is a list of zoo characters ``(FAMILIES[i % F], seed_start + i)``. Building
+one samples a pool of surface points per character (positions, normals and the skinning
+weights interpolated at each point) and stores everything in ONE ``.npz`` file (no pickle)
+under the cache folder, so epochs never regenerate meshes. Every training example then
+draws ``n_points`` of the pool, applies the augmentations (§4 "Data augmentation"):
+
+1. bone perturbation: one random non-root, non-leaf joint rotates its subtree about itself
+   by an angle from N(0, 25 deg) about a random axis, posing the points by linear blend
+   skinning with the character's own weights (DESIGN §7) so mesh and skeleton stay bound;
+2. random axial rotation about the z (up) axis;
+3. non-uniform scaling along each axis (normals follow by the inverse transpose);
+4. random translation in ``[-0.3, 0.3]^3``;
+
+and re-normalizes: the bounding box of the points is centred and the longest side scaled to 1
+(DESIGN §1), the translation is then added and the result shrunk about the origin until it
+fits ``[-0.5, 0.5]^3`` again, so an augmented shape is an off-centre, smaller one that still
+quantizes without clipping. With every augmentation off, an example is exactly the
+normalized character.
+
+Explained in lesson 02.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from .lbs import skinning_matrices
+from .paths import REPO_ROOT
+from .skeleton import Skeleton
+
+#: Bumped whenever the cache layout changes.
+CACHE_FORMAT = 1
+#: Influences kept per sampled point (the zoo paints at most 6; the top 4 carry the pose).
+TOP_INFLUENCES = 4
+
+
+def cache_dir() -> Path:
+    """Where cached training sets live: ``$AUTOCONNECT_CACHE`` or ``<repo>/.cache``."""
+    env = os.environ.get("AUTOCONNECT_CACHE")
+    return Path(env) if env else REPO_ROOT / ".cache"
+
+
+# ---------------------------------------------------------------------- tokenizers
+def make_tokenizer(name: str, bits: int = 7):
+    """The tokenizer a RigFormer config names (``"autoconnect"`` or ``"magic_hier"``)."""
+    from . import tokenizer as tk
+
+    if name == "autoconnect":
+        return tk.AutoConnectTokenizer(bits=bits)
+    if name == "magic_hier":
+        return tk.MagicHierTokenizer(bits=bits)
+    raise ValueError(f"unknown tokenizer {name!r}; choose 'autoconnect' or 'magic_hier'")
+
+
+def stream_level_ids(tokens, tokenizer) -> list[int]:
+    """Level id of every token of a (possibly malformed) stream.
+
+    For Auto-Connect (a tokenizer with ``E2``) this is DESIGN §3's rule read off the stream:
+    a token's level is the number of ``E2`` before it, except ``EOS``, which carries the
+    deepest level (one less); it equals ``tokenizer.level_ids`` on valid sequences and is
+    defined on any stream, so unconstrained sampling can embed what it wrote. Tokenizers
+    without levels (the MagicArticulate baseline) give 0 everywhere.
+
+    Parameters
+    ----------
+    tokens : sequence of int
+    tokenizer : a tokenizer of :mod:`autoconnect_lite.tokenizer`
+
+    Returns
+    -------
+    list of int, one per token
+    """
+    e2 = getattr(tokenizer, "E2", None)
+    if e2 is None:
+        return [0] * len(tokens)
+    out, seen = [], 0
+    for t in tokens:
+        t = int(t)
+        out.append(max(seen - 1, 0) if t == tokenizer.EOS else seen)
+        seen += t == e2
+    return out
+
+
+# ---------------------------------------------------------------------- surface sampling
+def sample_surface(mesh, n: int, rng: np.random.Generator, weights: np.ndarray | None = None):
+    """Area-uniform random points on a triangle mesh, with face normals.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+    n : int
+        Number of points.
+    rng : numpy Generator
+    weights : (V, J) array, optional
+        Per-vertex skinning weights to interpolate (barycentric) at the points.
+
+    Returns
+    -------
+    points : (n, 3) float64
+    normals : (n, 3) float64, unit
+    point_weights : (n, J) float64 or None
+    """
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    tri = vertices[faces]  # (F, 3, 3)
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = np.linalg.norm(cross, axis=1)
+    if not area.sum() > 0:
+        raise ValueError("cannot sample points on a mesh with zero surface area")
+    face = rng.choice(len(faces), size=n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    bary = np.stack([1 - u - v, u, v], axis=1)  # (n, 3)
+    points = np.einsum("nk,nkd->nd", bary, tri[face])
+    normals = cross[face] / np.maximum(area[face], 1e-12)[:, None]
+    point_weights = None
+    if weights is not None:
+        point_weights = np.einsum("nk,nkj->nj", bary, np.asarray(weights)[faces[face]])
+    return points, normals, point_weights
+
+
+def _top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n, J) weights -> the k largest per row: indices (n, k) and renormalized values."""
+    k = min(k, weights.shape[1])
+    idx = np.argsort(-weights, axis=1)[:, :k]
+    val = np.take_along_axis(weights, idx, axis=1)
+    val = val / np.maximum(val.sum(axis=1, keepdims=True), 1e-12)
+    return idx, val
+
+
+# ---------------------------------------------------------------------- the cached set
+def character_specs(count: int, seed_start: int) -> list[tuple[str, int]]:
+    """``(family, seed)`` of the ``count`` zoo characters from ``seed_start``: families in
+    turn, ``FAMILIES[i % F]`` with seed ``seed_start + i``. Training, validation and the
+    test split (``evaluate-rig``) all enumerate characters this way."""
+    from .zoo import FAMILIES
+
+    return [(FAMILIES[i % len(FAMILIES)], seed_start + i) for i in range(count)]
+
+
+def _zoo_fingerprint() -> str:
+    """Hash of the zoo's source, so a cache built by older zoo code is never reused."""
+    root = Path(__file__).with_name("zoo")
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+@dataclass
+class CharacterSet:
+    """Cached zoo characters: point pools and skeletons, as flat numpy arrays.
+
+    Attributes
+    ----------
+    families : (C,) str array
+    seeds : (C,) int64 array
+    points, normals : (C, P, 3) float32 arrays
+        Pools of P surface samples per character, normalized frame.
+    influence_idx : (C, P, K) int16 array and influence_val : (C, P, K) float32 array
+        The K largest skinning weights at each point (renormalized).
+    joints : (sum J, 3) float64 array, parents : (sum J,) int64 array
+        All skeletons back to back; character c owns rows ``offsets[c]:offsets[c + 1]``.
+    offsets : (C + 1,) int64 array
+    """
+
+    families: np.ndarray
+    seeds: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    influence_idx: np.ndarray
+    influence_val: np.ndarray
+    joints: np.ndarray
+    parents: np.ndarray
+    offsets: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.seeds)
+
+    def skeleton(self, i: int) -> Skeleton:
+        """The (normalized) ground-truth skeleton of character ``i``."""
+        a, b = self.offsets[i], self.offsets[i + 1]
+        return Skeleton(self.joints[a:b], self.parents[a:b])
+
+    def save(self, path) -> None:
+        np.savez(path, **{k: getattr(self, k) for k in self.__dataclass_fields__})
+
+    @classmethod
+    def load(cls, path) -> CharacterSet:
+        with np.load(path, allow_pickle=False) as f:
+            missing = [k for k in cls.__dataclass_fields__ if k not in f]
+            if missing:
+                raise ValueError(f"{path} is not a cached character set (missing {missing})")
+            return cls(**{k: f[k] for k in cls.__dataclass_fields__})
+
+
+def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool = True) -> CharacterSet:
+    """Generate zoo characters and sample their point pools.
+
+    Parameters
+    ----------
+    specs : list of (family, seed)
+    pool : int
+        Surface points kept per character (examples draw ``n_points`` of them).
+    seed : int
+        Seed of the point sampling.
+    progress : bool
+        Show a tqdm bar.
+    """
+    from .zoo import make_character
+
+    fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
+    for family, s in tqdm(specs, desc="zoo characters", disable=not progress, leave=False):
+        ch = make_character(family, int(s))
+        rng = np.random.default_rng((seed, int(s)))
+        p, n, w = sample_surface(ch.mesh, pool, rng, ch.weights)
+        top_i, top_v = _top_influences(w, TOP_INFLUENCES)
+        if top_i.shape[1] < TOP_INFLUENCES:  # fewer joints than K: pad with zero weights
+            pad = TOP_INFLUENCES - top_i.shape[1]
+            top_i = np.pad(top_i, ((0, 0), (0, pad)))
+            top_v = np.pad(top_v, ((0, 0), (0, pad)))
+        fams.append(family)
+        seeds.append(int(s))
+        pts.append(p.astype(np.float32))
+        nrm.append(n.astype(np.float32))
+        idx.append(top_i.astype(np.int16))
+        val.append(top_v.astype(np.float32))
+        joints.append(ch.skeleton.joints)
+        parents.append(ch.skeleton.parents)
+        offsets.append(offsets[-1] + ch.skeleton.n_joints)
+    return CharacterSet(
+        families=np.asarray(fams, dtype=str),
+        seeds=np.asarray(seeds, dtype=np.int64),
+        points=np.stack(pts),
+        normals=np.stack(nrm),
+        influence_idx=np.stack(idx),
+        influence_val=np.stack(val),
+        joints=np.concatenate(joints).astype(np.float64),
+        parents=np.concatenate(parents).astype(np.int64),
+        offsets=np.asarray(offsets, dtype=np.int64),
+    )
+
+
+def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress: bool = True,
+                         directory=None) -> CharacterSet:
+    """The character set of :func:`character_specs`, built once and cached as ``.npz``.
+
+    The seeds are checked by the zoo's training-seed guard: training and validation sets
+    never touch the test split (seeds >= 1,000,000).
+
+    Parameters
+    ----------
+    count, seed_start : int
+        Which characters (see :func:`character_specs`).
+    pool : int
+        Surface points per character.
+    progress : bool
+    directory : path-like, optional
+        Cache folder (default :func:`cache_dir`).
+    """
+    from .zoo import check_training_seeds
+
+    check_training_seeds(range(seed_start, seed_start + count))
+    folder = Path(directory) if directory is not None else cache_dir()
+    name = f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{_zoo_fingerprint()}.npz"
+    path = folder / name
+    if path.is_file():
+        return CharacterSet.load(path)
+    data = build_character_set(character_specs(count, seed_start), pool=pool, progress=progress)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    data.save(tmp)
+    tmp.replace(path)
+    return data
+
+
+# ---------------------------------------------------------------------- augmentation
+@dataclass(frozen=True)
+class Augmentation:
+    """The paper's four augmentations (§4), each switched off by a zero.
+
+    Attributes
+    ----------
+    translate : float
+        Translation drawn uniformly in ``[-translate, translate]^3`` (paper: 0.3).
+    rotate_z_deg : float
+        Rotation about the up axis, angle uniform in ``[-rotate_z_deg, rotate_z_deg]``
+        (180 = any facing).
+    scale : float
+        Per-axis scale factors uniform in ``[1 - scale, 1 + scale]``.
+    bone_sigma_deg : float
+        Standard deviation of the bone perturbation angle (paper: 25).
+    """
+
+    translate: float = 0.0
+    rotate_z_deg: float = 0.0
+    scale: float = 0.0
+    bone_sigma_deg: float = 0.0
+
+    def __post_init__(self):
+        for name in ("translate", "rotate_z_deg", "scale", "bone_sigma_deg"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"augmentation {name} must be a finite number >= 0, got {value}")
+        if self.scale >= 1:
+            raise ValueError(f"augmentation scale must be < 1 (factors 1 +- scale), got {self.scale}")
+        if self.translate >= 0.5:
+            raise ValueError(f"augmentation translate must be < 0.5, got {self.translate}")
+
+    @property
+    def enabled(self) -> bool:
+        return any((self.translate, self.rotate_z_deg, self.scale, self.bone_sigma_deg))
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` radians about the unit ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    k = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
+
+
+def augment(points, normals, skeleton: Skeleton, influence_idx, influence_val,
+            aug: Augmentation, rng: np.random.Generator):
+    """Apply :class:`Augmentation` consistently to a point cloud and its skeleton.
+
+    Parameters
+    ----------
+    points, normals : (N, 3) arrays
+    skeleton : Skeleton
+    influence_idx : (N, K) int array and influence_val : (N, K) float array
+        Skinning weights at the points (used by the bone perturbation).
+    aug : Augmentation
+    rng : numpy Generator
+
+    Returns
+    -------
+    points : (N, 3), normals : (N, 3) unit, skeleton : Skeleton
+        Re-normalized as the module docstring says; the inputs themselves when every
+        augmentation is off.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = np.asarray(normals, dtype=np.float64)
+    if not aug.enabled:
+        return p, n, skeleton
+    joints = skeleton.joints.copy()
+    if aug.bone_sigma_deg > 0:
+        movable = [j for j in range(skeleton.n_joints) if skeleton.children[j] and j != skeleton.root]
+        if movable:
+            j = int(rng.choice(movable))
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            rot = np.tile(np.eye(3), (skeleton.n_joints, 1, 1))
+            rot[j] = _axis_angle(axis, np.deg2rad(rng.normal(0.0, aug.bone_sigma_deg)))
+            m = skinning_matrices(skeleton, rot)  # (J, 4, 4)
+            blend = np.einsum("nk,nkab->nab", influence_val, m[influence_idx])  # (N, 4, 4)
+            p = np.einsum("nab,nb->na", blend[:, :3, :3], p) + blend[:, :3, 3]
+            n = np.einsum("nab,nb->na", blend[:, :3, :3], n)
+            joints = np.einsum("jab,jb->ja", m[:, :3, :3], joints) + m[:, :3, 3]
+    linear = np.eye(3)
+    if aug.rotate_z_deg > 0:
+        a = np.deg2rad(rng.uniform(-aug.rotate_z_deg, aug.rotate_z_deg))
+        linear = _axis_angle(np.array([0.0, 0.0, 1.0]), a) @ linear
+    if aug.scale > 0:
+        linear = np.diag(rng.uniform(1 - aug.scale, 1 + aug.scale, size=3)) @ linear
+    p, joints = p @ linear.T, joints @ linear.T
+    n = n @ np.linalg.inv(linear)  # normals transform by the inverse transpose
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    # re-normalization (DESIGN §1 on the points), then translation and a fit into the cube
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    center, extent = (lo + hi) / 2, float((hi - lo).max())
+    p, joints = (p - center) / extent, (joints - center) / extent
+    if aug.translate > 0:
+        t = rng.uniform(-aug.translate, aug.translate, size=3)
+        p, joints = p + t, joints + t
+        shrink = 0.5 / max(float(np.abs(p).max()), 0.5)
+        p, joints = p * shrink, joints * shrink
+    return p, n, skeleton.with_joints(joints)
+
+
+# ---------------------------------------------------------------------- batches
+def pad_sequences(sequences, pad: int, level_lists) -> dict[str, torch.Tensor]:
+    """Right-pad token lists into tensors ``tokens``, ``attention_mask``, ``level_ids``."""
+    t = max(len(s) for s in sequences)
+    b = len(sequences)
+    tokens = torch.full((b, t), pad, dtype=torch.long)
+    levels = torch.zeros((b, t), dtype=torch.long)
+    mask = torch.zeros((b, t), dtype=torch.bool)
+    for i, (s, lv) in enumerate(zip(sequences, level_lists)):
+        tokens[i, : len(s)] = torch.as_tensor(s, dtype=torch.long)
+        levels[i, : len(s)] = torch.as_tensor(lv, dtype=torch.long)
+        mask[i, : len(s)] = True
+    return {"tokens": tokens, "attention_mask": mask, "level_ids": levels}
+
+
+def make_example(data: CharacterSet, i: int, n_points: int, tokenizer, aug: Augmentation,
+                 rng: np.random.Generator):
+    """One training example of character ``i``.
+
+    Returns
+    -------
+    points : (n_points, 6) float32 array (xyz + normal)
+    tokens : list of int
+    skeleton : Skeleton (after augmentation)
+    """
+    pool = data.points.shape[1]
+    pick = rng.choice(pool, size=n_points, replace=n_points > pool)
+    p, n = data.points[i, pick], data.normals[i, pick]
+    sk = data.skeleton(i)
+    if aug.enabled:
+        p, n, sk = augment(p, n, sk, data.influence_idx[i, pick].astype(np.int64),
+                           data.influence_val[i, pick], aug, rng)
+    tokens = tokenizer.encode(sk)
+    return np.concatenate([p, n], axis=1).astype(np.float32), tokens, sk
+
+
+def make_batch(data: CharacterSet, indices, n_points: int, tokenizer, aug: Augmentation,
+               rng: np.random.Generator, max_len: int | None = None) -> dict[str, torch.Tensor]:
+    """A padded training batch.
+
+    Returns
+    -------
+    dict with ``points`` (B, n_points, 6) float32, ``tokens`` (B, T) long (PAD-padded),
+    ``attention_mask`` (B, T) bool and ``level_ids`` (B, T) long.
+
+    Raises
+    ------
+    ValueError
+        When a skeleton's sequence is longer than ``max_len``.
+    """
+    pts, seqs = [], []
+    for i in indices:
+        p, tokens, _ = make_example(data, int(i), n_points, tokenizer, aug, rng)
+        if max_len is not None and len(tokens) > max_len:
+            raise ValueError(
+                f"character {data.families[i]}/{data.seeds[i]} needs {len(tokens)} tokens, more "
+                f"than the model's max_len {max_len}"
+            )
+        pts.append(p)
+        seqs.append(tokens)
+    batch = pad_sequences(seqs, tokenizer.PAD, [stream_level_ids(s, tokenizer) for s in seqs])
+    batch["points"] = torch.from_numpy(np.stack(pts))
+    return batch

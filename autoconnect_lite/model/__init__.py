@@ -1,0 +1,24 @@
+"""The RigFormer model: config presets, Perceiver shape encoder, decoder with KV cache,
+and safetensors checkpoints.
+
+Explained in lesson 02.
+"""
+
+from .checkpoint import load_checkpoint, read_config, save_checkpoint
+from .config import PRESETS, TOKENIZERS, RigFormerConfig
+from .encoder import FourierFeatures, PointEncoder
+from .rigformer import DecodeState, RigFormer, next_token_loss
+
+__all__ = [
+    "PRESETS",
+    "TOKENIZERS",
+    "DecodeState",
+    "FourierFeatures",
+    "PointEncoder",
+    "RigFormer",
+    "RigFormerConfig",
+    "load_checkpoint",
+    "next_token_loss",
+    "read_config",
+    "save_checkpoint",
+]

@@ -1,0 +1,87 @@
+"""Saving and loading RigFormer checkpoints: ``model.safetensors`` + ``config.json``.
+
+Nothing is unpickled: weights are safetensors, the config is JSON (DESIGN §8).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from safetensors.torch import load_file, save_file
+
+from .config import RigFormerConfig
+from .rigformer import RigFormer
+
+WEIGHTS = "model.safetensors"
+CONFIG = "config.json"
+
+
+def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> Path:
+    """Write ``model.safetensors`` and ``config.json`` (the config plus ``extra`` metadata).
+
+    Parameters
+    ----------
+    model : RigFormer
+    directory : path-like
+        Created when missing.
+    extra : dict, optional
+        JSON-serializable facts stored under ``"meta"`` (step, training time, ...).
+
+    Returns
+    -------
+    Path of the directory.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    save_file(state, str(directory / WEIGHTS))
+    doc = {"config": model.config.to_dict(), "meta": extra or {}}
+    (directory / CONFIG).write_text(json.dumps(doc, indent=2) + "\n")
+    return directory
+
+
+def read_config(directory) -> tuple[RigFormerConfig, dict]:
+    """The config and metadata stored in a checkpoint folder."""
+    directory = Path(directory)
+    path = directory / CONFIG
+    if not path.is_file():
+        raise FileNotFoundError(f"{directory} is not a RigFormer checkpoint: {path} is missing")
+    try:
+        doc = json.loads(path.read_text())
+        config = RigFormerConfig.from_dict(doc["config"])
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"{path} is not a RigFormer config ({type(exc).__name__}: {exc})") from None
+    return config, doc.get("meta", {})
+
+
+def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
+    """Rebuild the RigFormer stored in ``directory`` (in eval mode).
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``config.json`` or ``model.safetensors`` is missing.
+    ValueError
+        When the weights do not match the config (missing, unexpected or mis-shaped tensors).
+    """
+    directory = Path(directory)
+    config, _ = read_config(directory)
+    weights = directory / WEIGHTS
+    if not weights.is_file():
+        raise FileNotFoundError(f"{directory} has a config but no weights ({weights} is missing)")
+    state = load_file(str(weights), device=str(device))
+    model = RigFormer(config).to(device)
+    expected = model.state_dict()
+    missing = sorted(set(expected) - set(state))
+    unexpected = sorted(set(state) - set(expected))
+    bad_shape = [k for k in expected if k in state and state[k].shape != expected[k].shape]
+    if missing or unexpected or bad_shape:
+        raise ValueError(
+            f"{weights} does not match its config: missing {missing[:5]}, unexpected "
+            f"{unexpected[:5]}, wrong shape {bad_shape[:5]}"
+        )
+    model.load_state_dict(state)
+    model.eval()
+    return model

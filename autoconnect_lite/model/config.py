@@ -1,0 +1,179 @@
+"""The one configuration of a RigFormer: architecture, shape encoder and training recipe.
+
+A checkpoint carries its config (``config.json`` beside the weights), so loading never
+guesses. Three presets:
+
+- ``tiny``: about 85k parameters, for tests and the live cells of lesson 02;
+- ``course``: the shipped checkpoint (1.6M parameters), trainable on 2 CPU cores in about
+  45 minutes; bone perturbation, mild z rotation and scaling, no translation (the inputs
+  of every lesson are centred by ``normalize``);
+- ``paper``: the paper's RigFormer (§4 and appendix: 24 layers, width 1024, 16 heads, batch
+  192, Adam at 5e-5, weight decay 0.001, 1,000 warm-up steps, 20,000 surface points).
+
+Explained in lesson 02.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+#: Tokenizers a RigFormer can be trained on (DESIGN §3).
+TOKENIZERS = ("autoconnect", "magic_hier")
+
+
+@dataclass
+class RigFormerConfig:
+    """Everything that defines a RigFormer and how it is trained.
+
+    Attributes
+    ----------
+    name : str
+        Preset name (or any label).
+    tokenizer : str
+        ``"autoconnect"`` (Auto-Connect, DESIGN §3) or ``"magic_hier"`` (the ablation).
+    bits : int
+        Coordinate quantization bits; the vocabulary follows from the tokenizer.
+    vocab_size : int
+        Token vocabulary (133 for Auto-Connect at 7 bits).
+    max_len : int
+        Longest token sequence, BOS and EOS included (the position-embedding table).
+    max_levels : int
+        Size of the level-position-embedding table; deeper level ids share the last row.
+    d_model, n_layers, n_heads : int
+        Width, number of decoder blocks and attention heads of the decoder.
+    mlp_ratio : int
+        Hidden width of the feed-forward layers, as a multiple of ``d_model``.
+    dropout : float
+        Dropout on attention and residual branches during training.
+    n_points : int
+        Surface points (with normals) sampled from the mesh as the shape condition.
+    n_latents : int
+        Learned latent vectors of the Perceiver shape encoder.
+    encoder_layers : int
+        Self-attention blocks of the shape encoder after its cross-attention.
+    n_freqs : int
+        Octaves of the Fourier features of point positions.
+    batch_size : int
+        Global batch (split over DDP processes).
+    lr, min_lr : float
+        Peak learning rate after warm-up and the floor of the cosine decay.
+    weight_decay : float
+        AdamW weight decay (on matrices and embeddings only).
+    betas : tuple of float
+        AdamW betas.
+    warmup_steps, max_steps : int
+        Linear warm-up, then cosine decay to ``min_lr`` at ``max_steps``.
+    grad_clip : float
+        Gradient-norm clipping threshold (0 disables).
+    train_count, val_count : int
+        Zoo characters for training (seeds from ``train_seed_start``) and validation
+        (seeds from ``val_seed_start``); both below the test split.
+    train_seed_start, val_seed_start : int
+        First zoo seed of each split.
+    augment : dict
+        Keyword arguments of :class:`autoconnect_lite.data.Augmentation`.
+    """
+
+    name: str = "course"
+    tokenizer: str = "autoconnect"
+    bits: int = 7
+    vocab_size: int = 133
+    max_len: int = 448
+    max_levels: int = 32
+    d_model: int = 128
+    n_layers: int = 4
+    n_heads: int = 4
+    mlp_ratio: int = 4
+    dropout: float = 0.0
+    n_points: int = 2048
+    n_latents: int = 64
+    encoder_layers: int = 1
+    n_freqs: int = 8
+    batch_size: int = 32
+    lr: float = 1e-3
+    min_lr: float = 5e-5
+    weight_decay: float = 0.01
+    betas: tuple[float, float] = (0.9, 0.95)
+    warmup_steps: int = 200
+    max_steps: int = 4000
+    grad_clip: float = 1.0
+    train_count: int = 2000
+    val_count: int = 32
+    train_seed_start: int = 0
+    val_seed_start: int = 900_000
+    augment: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.betas = tuple(self.betas)
+        problems = []
+        if self.tokenizer not in TOKENIZERS:
+            problems.append(f"tokenizer must be one of {TOKENIZERS}, got {self.tokenizer!r}")
+        if self.d_model % self.n_heads:
+            problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
+        for name in ("d_model", "n_layers", "n_heads", "max_len", "max_levels", "n_points",
+                     "n_latents", "batch_size", "max_steps", "vocab_size"):
+            if int(getattr(self, name)) < 1:
+                problems.append(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.encoder_layers < 0 or self.n_freqs < 0 or self.warmup_steps < 0:
+            problems.append("encoder_layers, n_freqs and warmup_steps must be >= 0")
+        if not 0 <= self.dropout < 1:
+            problems.append(f"dropout must be in [0, 1), got {self.dropout}")
+        if self.val_seed_start + self.val_count > 1_000_000 or (
+            self.train_seed_start + self.train_count > 1_000_000
+        ):
+            problems.append("training and validation seeds must stay below 1,000,000 (test split)")
+        if problems:
+            raise ValueError("invalid RigFormerConfig: " + "; ".join(problems))
+
+    @property
+    def head_dim(self) -> int:
+        return self.d_model // self.n_heads
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (``betas`` as a list)."""
+        d = dataclasses.asdict(self)
+        d["betas"] = list(self.betas)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RigFormerConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown RigFormerConfig keys {unknown} (known: {sorted(known)})")
+        return cls(**data)
+
+    @classmethod
+    def preset(cls, name: str, **overrides) -> RigFormerConfig:
+        """One of :data:`PRESETS`, with fields replaced by ``overrides``."""
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+        base = dataclasses.asdict(PRESETS[name])
+        base.update(overrides)
+        return cls(**base)
+
+    def replace(self, **changes) -> RigFormerConfig:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+PRESETS: dict[str, RigFormerConfig] = {
+    "tiny": RigFormerConfig(
+        name="tiny", d_model=32, n_layers=2, n_heads=2, n_points=256, n_latents=16,
+        encoder_layers=1, n_freqs=4, batch_size=8, lr=3e-3, min_lr=3e-4, warmup_steps=10,
+        max_steps=100, train_count=16, val_count=4,
+    ),
+    "course": RigFormerConfig(
+        name="course", train_count=3000,
+        augment=dict(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
+    ),
+    "paper": RigFormerConfig(
+        name="paper", max_len=512, max_levels=64, d_model=1024, n_layers=24, n_heads=16,
+        n_points=20_000, n_latents=256, encoder_layers=8, batch_size=192, lr=5e-5,
+        min_lr=5e-6, weight_decay=0.001, betas=(0.9, 0.999), warmup_steps=1000,
+        max_steps=200_000, train_count=46_000, val_count=256, dropout=0.0,
+        augment=dict(translate=0.3, rotate_z=True, scale=0.2, bone_sigma_deg=25.0),
+    ),
+}

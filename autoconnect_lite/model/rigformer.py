@@ -1,0 +1,180 @@
+"""RigFormer: a shape-conditioned decoder-only transformer over skeleton tokens (§3.1).
+
+Each input token is embedded as the sum of three vectors,
+
+    h_t = E_token[tau_t] + E_position[t] + E_level[l_t],
+
+where ``l_t`` is the token's skeleton level (DESIGN §3: root segment 0, BOS level 0, EOS
+the deepest level). The level position embedding tells the network which level of the tree
+it is writing. The blocks apply causal self-attention over the tokens so far,
+cross-attention to the shape latents of :class:`PointEncoder`, and an MLP. Training
+minimizes the next-token loss
+
+    L = - sum_t log p(tau_{t+1} | tau_{<=t}, l_{<=t}, c_g).
+
+For generation, :meth:`RigFormer.start` returns a :class:`DecodeState` that holds the
+shape's cross-attention keys/values and a key/value cache of the self-attention, so each new
+token costs one position instead of re-running the whole prefix.
+
+Explained in lesson 02.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from .config import RigFormerConfig
+from .encoder import PointEncoder
+from .layers import DecoderBlock, LayerCache
+
+
+@dataclass
+class DecodeState:
+    """What generation keeps between steps.
+
+    Attributes
+    ----------
+    context_kv : list of (k, v)
+        Per decoder block, the cross-attention keys/values of the shape latents.
+    caches : list of LayerCache or None
+        Per block, the self-attention cache (``None`` when decoding without a cache).
+    position : int
+        Number of tokens fed so far.
+    """
+
+    context_kv: list
+    caches: list | None
+    position: int = 0
+
+
+class RigFormer(nn.Module):
+    """Shape encoder + causal decoder.
+
+    Parameters
+    ----------
+    config : RigFormerConfig
+    """
+
+    def __init__(self, config: RigFormerConfig):
+        super().__init__()
+        self.config = config
+        d = config.d_model
+        self.encoder = PointEncoder(config)
+        self.token_emb = nn.Embedding(config.vocab_size, d)
+        self.pos_emb = nn.Embedding(config.max_len, d)
+        self.level_emb = nn.Embedding(config.max_levels, d)
+        self.drop = nn.Dropout(config.dropout)
+        self.blocks = nn.ModuleList(
+            DecoderBlock(d, config.n_heads, config.mlp_ratio, config.dropout)
+            for _ in range(config.n_layers)
+        )
+        self.ln_f = nn.LayerNorm(d)
+        self.head = nn.Linear(d, config.vocab_size, bias=False)
+        self.apply(self._init_weights)
+        for name, p in self.named_parameters():  # GPT-2's scaled init of residual projections
+            if name.endswith("proj.weight"):
+                nn.init.normal_(p, mean=0.0, std=0.02 / (2 * config.n_layers) ** 0.5)
+
+    @staticmethod
+    def _init_weights(module: nn.Module) -> None:
+        if isinstance(module, nn.Linear):
+            nn.init.normal_(module.weight, mean=0.0, std=0.02)
+            if module.bias is not None:
+                nn.init.zeros_(module.bias)
+        elif isinstance(module, nn.Embedding):
+            nn.init.normal_(module.weight, mean=0.0, std=0.02)
+
+    def n_parameters(self) -> int:
+        """Number of trainable parameters."""
+        return sum(p.numel() for p in self.parameters() if p.requires_grad)
+
+    # ------------------------------------------------------------------ pieces
+    def encode(self, points: torch.Tensor) -> torch.Tensor:
+        """(B, N, 6) points with normals -> (B, n_latents, d_model) shape latents."""
+        return self.encoder(points)
+
+    def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
+        """Token + position + level embeddings of (B, T) tokens at positions start.. ."""
+        if tokens.shape != level_ids.shape:
+            raise ValueError(
+                f"tokens {tuple(tokens.shape)} and level_ids {tuple(level_ids.shape)} differ in shape"
+            )
+        t = tokens.shape[1]
+        if start + t > self.config.max_len:
+            raise ValueError(
+                f"sequence of {start + t} tokens is longer than max_len {self.config.max_len}"
+            )
+        if tokens.numel() and (int(tokens.min()) < 0 or int(tokens.max()) >= self.config.vocab_size):
+            raise ValueError(f"token ids must lie in [0, {self.config.vocab_size - 1}]")
+        pos = torch.arange(start, start + t, device=tokens.device)
+        levels = level_ids.clamp(0, self.config.max_levels - 1)
+        return self.drop(self.token_emb(tokens) + self.pos_emb(pos) + self.level_emb(levels))
+
+    def start(self, latents: torch.Tensor, use_cache: bool = True) -> DecodeState:
+        """Prepare generation for (B, S, C) shape latents."""
+        kv = [block.cross_attn.context_kv(latents) for block in self.blocks]
+        caches = None
+        if use_cache:
+            b = latents.shape[0]
+            caches = [
+                LayerCache(b, self.config.n_heads, self.config.max_len, self.config.head_dim,
+                           latents.dtype, latents.device)
+                for _ in self.blocks
+            ]
+        return DecodeState(context_kv=kv, caches=caches)
+
+    def decode(self, tokens, level_ids, state: DecodeState) -> torch.Tensor:
+        """Logits for the next token after each position of ``tokens``.
+
+        With a cached state, ``tokens`` (B, t) are the NEW tokens only and the cache grows;
+        without a cache, ``tokens`` must be the whole sequence so far.
+
+        Returns
+        -------
+        (B, t, vocab_size) tensor of logits
+        """
+        start = state.position if state.caches is not None else 0
+        x = self.embed(tokens, level_ids, start)
+        for i, block in enumerate(self.blocks):
+            cache = state.caches[i] if state.caches is not None else None
+            x = block(x, state.context_kv[i], cache)
+        state.position = start + tokens.shape[1]
+        return self.head(self.ln_f(x))
+
+    # ------------------------------------------------------------------ training
+    def forward(self, points: torch.Tensor, tokens: torch.Tensor, level_ids: torch.Tensor):
+        """Teacher-forced logits.
+
+        Parameters
+        ----------
+        points : (B, N, 6) float tensor
+        tokens : (B, T) long tensor, starting with BOS, right-padded
+        level_ids : (B, T) long tensor
+
+        Returns
+        -------
+        (B, T, vocab_size) tensor: position t predicts token t + 1.
+        """
+        state = self.start(self.encode(points), use_cache=False)
+        return self.decode(tokens, level_ids, state)
+
+
+def next_token_loss(logits: torch.Tensor, tokens: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean cross-entropy of predicting ``tokens[:, 1:]`` from ``logits[:, :-1]``.
+
+    Parameters
+    ----------
+    logits : (B, T, V) tensor
+    tokens : (B, T) long tensor
+    mask : (B, T) bool tensor, True on real (non-padding) tokens
+
+    Returns
+    -------
+    scalar tensor: the mean over real target tokens (EOS included, BOS never a target).
+    """
+    target_mask = mask[:, 1:]
+    return F.cross_entropy(logits[:, :-1][target_mask], tokens[:, 1:][target_mask])

@@ -1,0 +1,333 @@
+"""Generating skeletons with a RigFormer: greedy, temperature and top-p sampling, batches
+of candidates, a key/value cache, and grammar-constrained decoding.
+
+Constrained decoding feeds every sequence's tokens to an
+:class:`~autoconnect_lite.tokenizer.AutoConnectGrammar` and sets the logits of the tokens
+the grammar forbids to minus infinity before choosing, so every finished sequence decodes
+to a connected tree (the grammar's length budget, the model's ``max_len``, forces it to
+close in time). With ``constrained=False`` the model writes what it likes and the strict
+decoder decides whether the result is a skeleton at all.
+
+Explained in lesson 02.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .data import make_tokenizer, sample_surface, stream_level_ids
+from .skeleton import Skeleton
+
+
+@dataclass(frozen=True)
+class SamplingOptions:
+    """How to choose each token.
+
+    Attributes
+    ----------
+    temperature : float
+        0 = greedy (argmax); otherwise logits are divided by it before sampling.
+    top_p : float
+        Nucleus sampling: keep the smallest set of tokens whose probability reaches top_p.
+    constrained : bool
+        Mask the logits with the grammar (Auto-Connect only).
+    use_cache : bool
+        Reuse self-attention keys/values (one position per step) instead of re-running the
+        whole prefix every step. Same result, much faster.
+    max_length : int or None
+        Most tokens per sequence, BOS and EOS included (default: the model's ``max_len``).
+    """
+
+    temperature: float = 0.0
+    top_p: float = 1.0
+    constrained: bool = True
+    use_cache: bool = True
+    max_length: int | None = None
+
+    def __post_init__(self):
+        if not (np.isfinite(self.temperature) and self.temperature >= 0):
+            raise ValueError(f"temperature must be >= 0, got {self.temperature}")
+        if not 0 < self.top_p <= 1:
+            raise ValueError(f"top_p must be in (0, 1], got {self.top_p}")
+        if self.max_length is not None and self.max_length < 6:
+            raise ValueError(f"max_length must be at least 6 tokens, got {self.max_length}")
+
+
+@dataclass
+class Prediction:
+    """One generated sequence.
+
+    Attributes
+    ----------
+    tokens : list of int
+        BOS ... EOS (or up to the length limit when it never closed).
+    skeleton : Skeleton or None
+        The strict decoding, ``None`` when the sequence is not a valid tree.
+    error : str or None
+        Why strict decoding failed.
+    """
+
+    tokens: list
+    skeleton: Skeleton | None
+    error: str | None = None
+
+    @property
+    def valid(self) -> bool:
+        return self.skeleton is not None
+
+
+def shape_points(mesh, n_points: int, seed: int = 0) -> np.ndarray:
+    """(n_points, 6) float32 surface points with normals of a (normalized) mesh."""
+    p, n, _ = sample_surface(mesh, n_points, np.random.default_rng(seed))
+    return np.concatenate([p, n], axis=1).astype(np.float32)
+
+
+def _choose(logits: torch.Tensor, options: SamplingOptions, generator) -> torch.Tensor:
+    """(B, V) logits (masked entries -inf) -> (B,) chosen ids."""
+    if options.temperature == 0:
+        return logits.argmax(dim=-1)
+    probs = torch.softmax(logits / options.temperature, dim=-1)
+    if options.top_p < 1:
+        sorted_p, order = probs.sort(dim=-1, descending=True)
+        before = sorted_p.cumsum(dim=-1) - sorted_p  # mass strictly above each token
+        sorted_p = sorted_p.masked_fill(before >= options.top_p, 0.0)
+        probs = torch.zeros_like(probs).scatter(-1, order, sorted_p)
+    return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
+
+
+class _cpu_threads:
+    """Context manager: run torch on ``n`` CPU threads, restoring the count afterwards.
+
+    Generation feeds one position per step; for such small matrices extra threads only
+    add synchronization (on a busy 2-core machine a step can be 30x slower with 2 threads).
+    """
+
+    def __init__(self, n: int, device: torch.device):
+        self.n = n if device.type == "cpu" else None
+
+    def __enter__(self):
+        self.old = torch.get_num_threads()
+        if self.n is not None:
+            torch.set_num_threads(self.n)
+
+    def __exit__(self, *exc):
+        torch.set_num_threads(self.old)
+
+
+def generate(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
+             seed: int = 0, tokenizer=None) -> list[list[int]]:
+    """Write token sequences for one or more shapes.
+
+    Parameters
+    ----------
+    model : RigFormer
+    points : (N, 6) or (S, N, 6) array or tensor
+        Surface points with normals of one shape or S shapes (normalized frame).
+    n_candidates : int
+        Sequences per shape (candidates of shape s are rows ``s * n_candidates + k``).
+    options : SamplingOptions
+    seed : int
+        Seed of the sampling (unused when greedy).
+    tokenizer : optional
+        Defaults to the tokenizer of the model's config.
+
+    Returns
+    -------
+    list of S * n_candidates token lists, each starting with BOS; finished ones end with EOS.
+    """
+    options = options or SamplingOptions()
+    cfg = model.config
+    tokenizer = tokenizer or make_tokenizer(cfg.tokenizer, cfg.bits)
+    if options.constrained and cfg.tokenizer != "autoconnect":
+        raise ValueError(
+            f"constrained decoding needs the Auto-Connect grammar; this model writes "
+            f"{cfg.tokenizer!r} tokens (use constrained=False)"
+        )
+    if n_candidates < 1:
+        raise ValueError(f"n_candidates must be >= 1, got {n_candidates}")
+    pts = torch.as_tensor(np.asarray(points, dtype=np.float32))
+    if pts.ndim == 2:
+        pts = pts.unsqueeze(0)
+    if pts.ndim != 3 or pts.shape[-1] != 6:
+        raise ValueError(f"points must have shape (N, 6) or (S, N, 6), got {tuple(pts.shape)}")
+    device = next(model.parameters()).device
+    with _cpu_threads(1, device), torch.no_grad():
+        return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer)
+
+
+def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[int]]:
+    cfg = model.config
+    device = pts.device
+    max_length = min(options.max_length or cfg.max_len, cfg.max_len)
+    was_training = model.training
+    model.eval()
+    latents = model.encode(pts).repeat_interleave(n_candidates, dim=0)
+    b = latents.shape[0]
+    state = model.start(latents, use_cache=options.use_cache)
+    generator = torch.Generator(device="cpu").manual_seed(int(seed))
+
+    grammars = None
+    if options.constrained:
+        from .tokenizer import AutoConnectGrammar
+
+        grammars = [AutoConnectGrammar(tokenizer, max_length=max_length) for _ in range(b)]
+        for g in grammars:
+            g.feed(tokenizer.BOS)
+    seqs = [[tokenizer.BOS] for _ in range(b)]
+    levels = [[0] for _ in range(b)]
+    e2_seen = [0] * b
+    done = [False] * b
+    step_tokens = torch.full((b, 1), tokenizer.BOS, dtype=torch.long, device=device)
+    step_levels = torch.zeros((b, 1), dtype=torch.long, device=device)
+    while not all(done) and len(seqs[0]) < max_length:
+        if options.use_cache:
+            logits = model.decode(step_tokens, step_levels, state)[:, -1]
+        else:
+            full = torch.tensor(seqs, dtype=torch.long, device=device)
+            full_lv = torch.tensor(levels, dtype=torch.long, device=device)
+            logits = model.decode(full, full_lv, state)[:, -1]
+        logits = logits.float().cpu()
+        if grammars is not None:
+            allowed = torch.from_numpy(np.stack([g.allowed_mask() for g in grammars]))
+            logits = logits.masked_fill(~allowed, float("-inf"))
+        chosen = _choose(logits, options, generator).tolist()
+        new_levels = []
+        for i, t in enumerate(chosen):
+            if done[i]:
+                t = tokenizer.PAD
+            elif grammars is not None:
+                lv = grammars[i].level_of(t)
+                grammars[i].feed(t)
+            else:
+                lv = max(e2_seen[i] - 1, 0) if t == tokenizer.EOS else e2_seen[i]
+            if done[i]:
+                lv = 0
+            else:
+                e2_seen[i] += t == getattr(tokenizer, "E2", -1)
+                done[i] = t == tokenizer.EOS
+            chosen[i] = t
+            seqs[i].append(t)
+            levels[i].append(lv)
+            new_levels.append(lv)
+        step_tokens = torch.tensor(chosen, dtype=torch.long, device=device).unsqueeze(1)
+        step_levels = torch.tensor(new_levels, dtype=torch.long, device=device).unsqueeze(1)
+    model.train(was_training)
+    return [_strip_padding(s, tokenizer.PAD) for s in seqs]
+
+
+def _strip_padding(seq: list[int], pad: int) -> list[int]:
+    end = len(seq)
+    while end > 1 and seq[end - 1] == pad:
+        end -= 1
+    return seq[:end]
+
+
+def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
+    """Strictly decode one generated sequence into a :class:`Prediction`."""
+    from .tokenizer import TokenizationError
+
+    try:
+        return Prediction(tokens, tokenizer.decode(tokens))
+    except TokenizationError as exc:
+        return Prediction(tokens, None, str(exc))
+
+
+def predict_skeletons(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
+                      seed: int = 0) -> list[Prediction]:
+    """:func:`generate`, then strict decoding of every sequence (normalized frame)."""
+    tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
+    seqs = generate(model, points, n_candidates, options, seed, tokenizer)
+    return [decode_prediction(s, tokenizer) for s in seqs]
+
+
+def predict_character(model, mesh, n_candidates: int = 1, options: SamplingOptions | None = None,
+                      seed: int = 0) -> list[Prediction]:
+    """Skeletons for a mesh already in the normalized frame (DESIGN §1).
+
+    Samples ``model.config.n_points`` surface points (seeded by ``seed``) and generates.
+    """
+    pts = shape_points(mesh, model.config.n_points, seed)
+    return predict_skeletons(model, pts, n_candidates, options, seed)
+
+
+def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
+    """Mean rig metrics (DESIGN §4-§5) of predictions against their ground truths.
+
+    Parameters
+    ----------
+    predictions : list of Prediction
+    ground_truths : list of Skeleton
+
+    Returns
+    -------
+    dict: the means of :func:`autoconnect_lite.evaluate.skeleton_report_row` (raw metrics
+    over the valid predictions, reward parts over all), ``valid_rate`` and ``mean_tokens``.
+    """
+    from .evaluate import Report, skeleton_report_row
+
+    report = Report("predictions")
+    for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
+        report.add(str(i), skeleton_report_row(pred.skeleton, gt))
+    return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
+
+
+def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions | None = None,
+                    batch: int = 16, progress: bool = True):
+    """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)``.
+
+    Each character's points are sampled with its own seed, so results are reproducible.
+
+    Returns
+    -------
+    report : autoconnect_lite.evaluate.Report
+        One row per character (id ``family/seed``).
+    extra : dict
+        ``mean_tokens`` and ``seconds_per_character`` (generation and scoring).
+    predictions : list of Prediction
+    """
+    import time
+
+    from tqdm.auto import tqdm
+
+    from .data import character_specs
+    from .evaluate import Report, skeleton_report_row
+    from .zoo import make_character
+
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    specs = character_specs(count, seed_start)
+    report = Report(f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}")
+    predictions, tokens = [], []
+    t0 = time.perf_counter()
+    with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
+        for start in range(0, count, batch):
+            chunk = specs[start : start + batch]
+            chars = [make_character(f, s) for f, s in chunk]
+            pts = np.stack([shape_points(c.mesh, model.config.n_points, s)
+                            for c, (_, s) in zip(chars, chunk)])
+            preds = predict_skeletons(model, pts, 1, options)
+            for (family, s), c, pred in zip(chunk, chars, preds):
+                report.add(f"{family}/{s}", skeleton_report_row(pred.skeleton, c.skeleton))
+                tokens.append(len(pred.tokens))
+            predictions += preds
+            bar.update(len(chunk))
+    extra = {"mean_tokens": float(np.mean(tokens)),
+             "seconds_per_character": (time.perf_counter() - t0) / count}
+    return report, extra, predictions
+
+
+__all__ = [
+    "evaluate_on_zoo",
+    "evaluate_predictions",
+    "Prediction",
+    "SamplingOptions",
+    "decode_prediction",
+    "generate",
+    "predict_character",
+    "predict_skeletons",
+    "shape_points",
+    "stream_level_ids",
+]

@@ -1,0 +1,145 @@
+"""RigFormer model: config presets, shapes, KV-cache equivalence, checkpoints."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+
+from autoconnect_lite.model import (
+    PRESETS,
+    FourierFeatures,
+    PointEncoder,
+    RigFormer,
+    RigFormerConfig,
+    load_checkpoint,
+    next_token_loss,
+    save_checkpoint,
+)
+
+
+@pytest.fixture
+def tiny():
+    torch.manual_seed(0)
+    return RigFormer(RigFormerConfig.preset("tiny")).eval()
+
+
+def _inputs(cfg, b=2, t=12, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    points = torch.randn(b, cfg.n_points, 6, generator=g)
+    tokens = torch.randint(0, cfg.vocab_size, (b, t), generator=g)
+    levels = torch.randint(0, 5, (b, t), generator=g)
+    return points, tokens, levels
+
+
+def test_presets_match_the_paper_and_validate():
+    paper = PRESETS["paper"]
+    assert (paper.n_layers, paper.d_model, paper.n_heads) == (24, 1024, 16)
+    assert (paper.batch_size, paper.lr, paper.weight_decay, paper.warmup_steps) == (192, 5e-5, 0.001, 1000)
+    assert paper.n_points == 20_000 and PRESETS["course"].n_points == 2048
+    assert RigFormerConfig.preset("course", n_layers=2).n_layers == 2
+    with pytest.raises(ValueError, match="not divisible"):
+        RigFormerConfig(d_model=30, n_heads=4)
+    with pytest.raises(ValueError, match="test split"):
+        RigFormerConfig(train_seed_start=999_990, train_count=100)
+    with pytest.raises(ValueError, match="unknown preset"):
+        RigFormerConfig.preset("huge")
+    with pytest.raises(ValueError, match="unknown RigFormerConfig keys"):
+        RigFormerConfig.from_dict({"d_model": 64, "colour": "red"})
+    cfg = RigFormerConfig.preset("tiny")
+    assert RigFormerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+
+
+def test_fourier_features_and_encoder_shapes(tiny):
+    ff = FourierFeatures(3)
+    out = ff(torch.zeros(2, 5, 3))
+    assert out.shape == (2, 5, ff.out_dim) == (2, 5, 21)
+    cfg = tiny.config
+    enc = PointEncoder(cfg)
+    lat = enc(torch.randn(3, 100, 6))  # any number of points
+    assert lat.shape == (3, cfg.n_latents, cfg.d_model)
+    with pytest.raises(ValueError, match=r"\(B, N, 6\)"):
+        enc(torch.randn(3, 100, 3))
+
+
+def test_forward_shapes_and_loss(tiny):
+    cfg = tiny.config
+    points, tokens, levels = _inputs(cfg)
+    logits = tiny(points, tokens, levels)
+    assert logits.shape == (2, 12, cfg.vocab_size)
+    mask = torch.ones_like(tokens, dtype=torch.bool)
+    mask[1, 6:] = False
+    loss = next_token_loss(logits, tokens, mask)
+    assert loss.ndim == 0 and torch.isfinite(loss)
+    with pytest.raises(ValueError, match="max_len"):
+        tiny(points, torch.zeros(2, cfg.max_len + 1, dtype=torch.long),
+             torch.zeros(2, cfg.max_len + 1, dtype=torch.long))
+    with pytest.raises(ValueError, match="token ids"):
+        tiny(points, tokens + cfg.vocab_size, levels)
+
+
+def test_causality_future_tokens_do_not_change_past_logits(tiny):
+    points, tokens, levels = _inputs(tiny.config)
+    other = tokens.clone()
+    other[:, 8:] = (other[:, 8:] + 1) % tiny.config.vocab_size
+    a, b = tiny(points, tokens, levels), tiny(points, other, levels)
+    assert torch.allclose(a[:, :8], b[:, :8], atol=1e-5)
+    assert not torch.allclose(a[:, 8:], b[:, 8:], atol=1e-3)
+
+
+def test_level_embedding_changes_the_logits(tiny):
+    points, tokens, levels = _inputs(tiny.config)
+    assert not torch.allclose(tiny(points, tokens, levels), tiny(points, tokens, levels + 1))
+
+
+def test_kv_cache_equals_the_uncached_forward(tiny):
+    points, tokens, levels = _inputs(tiny.config, t=20)
+    full = tiny(points, tokens, levels)
+    state = tiny.start(tiny.encode(points), use_cache=True)
+    pieces = [tiny.decode(tokens[:, :7], levels[:, :7], state)]  # a prefill of 7 ...
+    for t in range(7, 20):  # ... then one token at a time
+        pieces.append(tiny.decode(tokens[:, t : t + 1], levels[:, t : t + 1], state))
+    cached = torch.cat(pieces, dim=1)
+    assert state.position == 20
+    torch.testing.assert_close(cached, full, atol=1e-5, rtol=1e-4)
+    # a multi-token chunk after a non-empty cache needs the offset causal mask
+    state = tiny.start(tiny.encode(points), use_cache=True)
+    a = tiny.decode(tokens[:, :5], levels[:, :5], state)
+    b = tiny.decode(tokens[:, 5:], levels[:, 5:], state)
+    torch.testing.assert_close(torch.cat([a, b], dim=1), full, atol=1e-5, rtol=1e-4)
+
+
+def test_checkpoint_round_trip_is_safetensors_and_json(tiny, tmp_path):
+    save_checkpoint(tiny, tmp_path / "ck", {"step": 7})
+    files = sorted(p.name for p in (tmp_path / "ck").iterdir())
+    assert files == ["config.json", "model.safetensors"]
+    meta = json.loads((tmp_path / "ck" / "config.json").read_text())
+    assert meta["meta"] == {"step": 7} and meta["config"]["name"] == "tiny"
+    loaded = load_checkpoint(tmp_path / "ck")
+    points, tokens, levels = _inputs(tiny.config)
+    assert loaded.config == tiny.config and not loaded.training
+    assert torch.equal(loaded(points, tokens, levels), tiny(points, tokens, levels))
+    # the weights file is plain safetensors (a JSON header, no pickle opcodes)
+    raw = (tmp_path / "ck" / "model.safetensors").read_bytes()
+    header_len = int.from_bytes(raw[:8], "little")
+    assert json.loads(raw[8 : 8 + header_len])
+
+
+def test_checkpoint_errors_name_the_problem(tiny, tmp_path):
+    with pytest.raises(FileNotFoundError, match="config.json"):
+        load_checkpoint(tmp_path)
+    save_checkpoint(tiny, tmp_path / "ck")
+    (tmp_path / "ck" / "model.safetensors").unlink()
+    with pytest.raises(FileNotFoundError, match="no weights"):
+        load_checkpoint(tmp_path / "ck")
+    other = RigFormer(RigFormerConfig.preset("tiny", d_model=16))
+    save_checkpoint(other, tmp_path / "ck2")
+    cfg = json.loads((tmp_path / "ck2" / "config.json").read_text())
+    cfg["config"]["d_model"] = 32
+    (tmp_path / "ck2" / "config.json").write_text(json.dumps(cfg))
+    with pytest.raises(ValueError, match="does not match its config"):
+        load_checkpoint(tmp_path / "ck2")
+    (tmp_path / "ck2" / "config.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not a RigFormer config"):
+        load_checkpoint(tmp_path / "ck2")

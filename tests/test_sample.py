@@ -1,0 +1,104 @@
+"""Sampling: constrained decoding always valid, KV cache, greedy / temperature / top-p."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from autoconnect_lite.model import RigFormer, RigFormerConfig
+from autoconnect_lite.sample import (
+    SamplingOptions,
+    evaluate_on_zoo,
+    generate,
+    predict_character,
+    predict_skeletons,
+    shape_points,
+    stream_level_ids,
+)
+from autoconnect_lite.tokenizer import AutoConnectTokenizer
+from autoconnect_lite.zoo import FAMILIES, make_character
+
+
+@pytest.fixture(scope="module")
+def model():
+    torch.manual_seed(0)
+    return RigFormer(RigFormerConfig.preset("tiny", max_len=160)).eval()
+
+
+@pytest.fixture(scope="module")
+def points(model):
+    rng = np.random.default_rng(0)
+    return rng.normal(size=(2, model.config.n_points, 6)).astype(np.float32)
+
+
+def test_constrained_sampling_always_decodes_to_a_tree(model, points):
+    tok = AutoConnectTokenizer()
+    for max_length in (40, None):
+        opts = SamplingOptions(temperature=1.5, max_length=max_length)
+        preds = predict_skeletons(model, points, n_candidates=4, options=opts, seed=3)
+        assert len(preds) == 8
+        for p in preds:
+            assert p.valid, p.error
+            assert p.tokens[0] == tok.BOS and p.tokens[-1] == tok.EOS
+            assert len(p.tokens) <= (max_length or model.config.max_len)
+            assert len(tok.encode(p.skeleton)) == len(p.tokens)  # the same tree, re-encoded
+
+
+def test_unconstrained_sampling_of_an_untrained_model_is_not_a_tree(model, points):
+    opts = SamplingOptions(temperature=1.0, constrained=False)
+    preds = predict_skeletons(model, points, n_candidates=4, options=opts, seed=0)
+    assert not all(p.valid for p in preds)
+    assert all(p.error for p in preds if not p.valid)
+
+
+@pytest.mark.parametrize("temperature", [0.0, 1.0])
+def test_kv_cache_writes_the_same_tokens(model, points, temperature):
+    a = generate(model, points, 2, SamplingOptions(temperature=temperature, max_length=60), seed=5)
+    b = generate(model, points, 2, SamplingOptions(temperature=temperature, max_length=60,
+                                                   use_cache=False), seed=5)
+    assert a == b
+
+
+def test_greedy_is_deterministic_and_tiny_top_p_is_greedy(model, points):
+    greedy = generate(model, points, 1, SamplingOptions(max_length=60))
+    assert greedy == generate(model, points, 1, SamplingOptions(max_length=60))
+    nucleus = generate(model, points, 1, SamplingOptions(temperature=1.0, top_p=1e-6, max_length=60), seed=9)
+    assert nucleus == greedy
+    hot = generate(model, points, 3, SamplingOptions(temperature=2.0, max_length=60), seed=1)
+    assert len({tuple(s) for s in hot}) > 1  # candidates differ when sampling
+
+
+def test_sampling_options_and_inputs_are_checked(model, points):
+    with pytest.raises(ValueError, match="temperature"):
+        SamplingOptions(temperature=-1)
+    with pytest.raises(ValueError, match="top_p"):
+        SamplingOptions(top_p=0)
+    with pytest.raises(ValueError, match=r"\(N, 6\)"):
+        generate(model, points[..., :3])
+    with pytest.raises(ValueError, match="n_candidates"):
+        generate(model, points, 0)
+    magic = RigFormer(RigFormerConfig.preset("tiny", tokenizer="magic_hier", vocab_size=133))
+    with pytest.raises(ValueError, match="constrained=False"):
+        generate(magic, points)
+
+
+def test_stream_level_ids_match_the_tokenizer():
+    tok = AutoConnectTokenizer()
+    for i, family in enumerate(FAMILIES):
+        sk = make_character(family, i).skeleton
+        seq = tok.encode(sk)
+        assert stream_level_ids(seq, tok) == list(tok.level_ids(seq))
+
+
+def test_predict_character_and_evaluate_on_zoo(model, tube_character):
+    preds = predict_character(model, tube_character.normalized()[0].mesh, n_candidates=2,
+                              options=SamplingOptions(max_length=50))
+    assert len(preds) == 2 and all(p.valid for p in preds)
+    pts = shape_points(tube_character.mesh, 64, seed=1)
+    assert pts.shape == (64, 6) and np.allclose(np.linalg.norm(pts[:, 3:], axis=1), 1, atol=1e-5)
+    report, extra, preds = evaluate_on_zoo(model, 1_000_000, 2, SamplingOptions(max_length=60),
+                                           progress=False)
+    summary = report.summary(extra)
+    assert summary["count"] == 2 and summary["valid_rate"] == 1.0
+    assert {"cd_j2j", "r_ted", "total", "mean_tokens", "seconds_per_character"} <= set(summary)

@@ -1,0 +1,182 @@
+"""Training data (cache, augmentation, batches) and the training loop (overfit, resume, DDP)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from autoconnect_lite.data import (
+    Augmentation,
+    CharacterSet,
+    augment,
+    cached_character_set,
+    character_specs,
+    make_batch,
+    make_tokenizer,
+    sample_surface,
+    stream_level_ids,
+)
+from autoconnect_lite.model import RigFormerConfig, load_checkpoint
+from autoconnect_lite.paths import REPO_ROOT
+from autoconnect_lite.sample import predict_skeletons
+from autoconnect_lite.train import TrainOptions, learning_rate, train
+from autoconnect_lite.zoo import FAMILIES, make_character
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@pytest.fixture
+def small_set(cache):
+    return cached_character_set(3, 0, pool=512, progress=False)
+
+
+def test_cached_set_is_built_once_and_loads_without_pickle(cache, small_set):
+    files = list(cache.glob("*.npz"))
+    assert len(files) == 1
+    again = cached_character_set(3, 0, pool=512, progress=False)
+    assert np.array_equal(again.points, small_set.points)
+    with np.load(files[0], allow_pickle=False) as f:
+        assert f["points"].shape == (3, 512, 3)
+    family, seed = character_specs(3, 0)[1]
+    gt = make_character(family, seed).skeleton
+    assert small_set.skeleton(1).allclose(gt) and small_set.families[1] == family == FAMILIES[1 % len(FAMILIES)]
+    with pytest.raises(ValueError, match="test split"):
+        cached_character_set(2, 999_999, progress=False)
+    np.savez(cache / "bad.npz", points=np.zeros(3))
+    with pytest.raises(ValueError, match="missing"):
+        CharacterSet.load(cache / "bad.npz")
+
+
+def test_surface_samples_lie_on_the_mesh_with_unit_normals(tube_character):
+    mesh = tube_character.mesh
+    p, n, w = sample_surface(mesh, 500, np.random.default_rng(0), tube_character.weights)
+    _, dist, _ = mesh.nearest.on_surface(p)
+    assert dist.max() < 1e-6
+    assert np.allclose(np.linalg.norm(n, axis=1), 1)
+    assert np.allclose(w.sum(axis=1), 1) and w.shape == (500, 4)
+
+
+def _example(small_set, i=0):
+    return (small_set.points[i].astype(float), small_set.normals[i].astype(float), small_set.skeleton(i),
+            small_set.influence_idx[i].astype(np.int64), small_set.influence_val[i])
+
+
+def test_augmentations_move_points_and_skeleton_together(small_set):
+    p, n, sk, idx, val = _example(small_set)
+    rng = np.random.default_rng(1)
+    # off: the normalized character itself
+    p0, n0, sk0 = augment(p, n, sk, idx, val, Augmentation(), rng)
+    assert np.allclose(p0, p, atol=1e-6) and sk0.allclose(sk, atol=1e-6)
+    # rotation about z then re-normalization: a similarity of the original
+    p1, _, sk1 = augment(p, n, sk, idx, val, Augmentation(rotate_z_deg=180), rng)
+    d0 = np.linalg.norm(p[:5, None] - sk.joints[None], axis=2)
+    d1 = np.linalg.norm(p1[:5, None] - sk1.joints[None], axis=2)
+    assert np.allclose(d1 / d1.mean(), d0 / d0.mean(), atol=1e-6)  # point-joint geometry kept
+    # every augmentation: the result fits the unit cube and the tree is unchanged
+    full = Augmentation(translate=0.3, rotate_z_deg=180, scale=0.2, bone_sigma_deg=25)
+    for _ in range(5):
+        p2, n2, sk2 = augment(p, n, sk, idx, val, full, rng)
+        assert np.abs(p2).max() <= 0.5 + 1e-9 and np.array_equal(sk2.parents, sk.parents)
+        assert np.allclose(np.linalg.norm(n2, axis=1), 1)
+    with pytest.raises(ValueError, match="scale"):
+        Augmentation(scale=1.5)
+
+
+def test_bone_perturbation_rotates_one_subtree_rigidly(small_set):
+    p, n, sk, idx, val = _example(small_set)
+    p2, _, sk2 = augment(p, n, sk, idx, val, Augmentation(bone_sigma_deg=40), np.random.default_rng(4))
+    moved = ~np.all(np.isclose(sk2.joints - sk2.joints[sk.root], sk.joints - sk.joints[sk.root], atol=1e-3), axis=1)
+    assert moved.any()
+    # bone lengths keep their ratios (a rigid rotation, then one uniform re-normalization)
+    keep = sk.bone_lengths > 1e-9
+    ratio = sk2.bone_lengths[keep] / sk.bone_lengths[keep]
+    assert np.allclose(ratio, ratio[0], rtol=1e-6)
+    # the moved joints form the subtree below one joint
+    top = min(np.flatnonzero(moved), key=lambda j: sk.levels[j])
+    pivot = sk.parents[top]
+    assert set(np.flatnonzero(moved)) <= set(sk.subtree(pivot).tolist())
+
+
+def test_batches_are_padded_with_levels(small_set):
+    tok = make_tokenizer("autoconnect")
+    b = make_batch(small_set, [0, 1, 2], 128, tok, Augmentation(), np.random.default_rng(0))
+    assert b["points"].shape == (3, 128, 6) and b["points"].dtype == torch.float32
+    lengths = b["attention_mask"].sum(1).tolist()
+    for i in range(3):
+        seq = tok.encode(small_set.skeleton(i))
+        assert lengths[i] == len(seq) and b["tokens"][i, : len(seq)].tolist() == seq
+        assert b["level_ids"][i, : len(seq)].tolist() == stream_level_ids(seq, tok)
+        assert (b["tokens"][i, len(seq):] == tok.PAD).all()
+    with pytest.raises(ValueError, match="max_len"):
+        make_batch(small_set, [0], 128, tok, Augmentation(), np.random.default_rng(0), max_len=20)
+
+
+def test_learning_rate_warms_up_then_decays():
+    cfg = RigFormerConfig.preset("tiny", warmup_steps=10, max_steps=100, lr=1e-3, min_lr=1e-4)
+    lrs = [learning_rate(s, cfg) for s in range(120)]
+    assert lrs[0] == pytest.approx(1e-4) and lrs[9] == pytest.approx(1e-3)
+    assert all(a >= b for a, b in zip(lrs[9:], lrs[10:]))
+    assert lrs[100] == pytest.approx(1e-4) and lrs[119] == pytest.approx(1e-4)
+
+
+def _tiny(**kw):
+    base = dict(train_count=1, val_count=1, max_steps=150, warmup_steps=10, lr=1e-2, min_lr=1e-3,
+                batch_size=4)
+    base.update(kw)
+    return RigFormerConfig.preset("tiny", **base)
+
+
+def test_a_tiny_model_overfits_one_character(cache, tmp_path):
+    torch.set_num_threads(1)
+    summary = train(_tiny(), TrainOptions(out=tmp_path / "run", val_every=0, save_every=0,
+                                          progress=False, val_decode=1))
+    assert summary["completed"] and summary["final_train_loss"] < 0.05
+    rows = [json.loads(line) for line in (tmp_path / "run" / "train_log.jsonl").read_text().splitlines()]
+    train_rows = [r for r in rows if r["kind"] == "train"]
+    assert train_rows[-1]["loss"] < train_rows[0]["loss"] / 20
+    assert rows[-1]["kind"] == "val" and {"val_loss", "val_cd_j2j", "val_valid_rate"} <= set(rows[-1])
+    assert not (tmp_path / "run" / "optimizer.pt").exists()  # completed runs drop the resume state
+    model = load_checkpoint(tmp_path / "run")
+    data = cached_character_set(1, 0, progress=False)
+    pts = np.concatenate([data.points[0, :256], data.normals[0, :256]], axis=1)
+    pred = predict_skeletons(model, pts)[0]
+    assert pred.valid and pred.tokens == make_tokenizer("autoconnect").encode(data.skeleton(0))
+
+
+def test_resume_continues_where_it_stopped(cache, tmp_path):
+    torch.set_num_threads(1)
+    cfg = _tiny(max_steps=12)
+    opts = dict(val_every=0, save_every=0, progress=False, val_decode=0)
+    train(cfg, TrainOptions(out=tmp_path / "whole", **opts))
+    train(cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts))
+    assert (tmp_path / "half" / "optimizer.pt").is_file()
+    summary = train(cfg, TrainOptions(out=tmp_path / "half", resume=True, **opts))
+    assert summary["steps"] == 12
+    a, b = load_checkpoint(tmp_path / "whole"), load_checkpoint(tmp_path / "half")
+    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
+        torch.testing.assert_close(x, y, atol=1e-5, rtol=1e-4, msg=name)
+
+
+def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
+    cached_character_set(4, 0, progress=False)
+    cached_character_set(2, 900_000, progress=False)
+    env = dict(os.environ, OMP_NUM_THREADS="1", AUTOCONNECT_CACHE=str(cache))
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
+           "-m", "autoconnect_lite", "train-rig", "--preset", "tiny", "--out", str(tmp_path / "ddp"),
+           "--steps", "3", "--train-count", "4", "--val-count", "2", "--val-decode", "1",
+           "--no-progress", "--threads", "1"]
+    result = subprocess.run(cmd, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=240)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((tmp_path / "ddp" / "summary.json").read_text())
+    assert summary["world_size"] == 2 and summary["steps"] == 3 and summary["completed"]
+    load_checkpoint(tmp_path / "ddp")
