@@ -111,6 +111,8 @@ def format_value(key: str, value: float) -> str:
         return f"{value:.3f}"
     if key == "tree_edit_distance":
         return f"{value:.2f}"
+    if key == "hierarchical_jaccard":
+        return f"{value:.3f}"
     return f"{value:.4g}"
 
 
