@@ -489,7 +489,9 @@ def hierarchical_jaccard_terms(pred, gt, matching: JointMatching) -> np.ndarray:
     return terms
 
 
-def hierarchical_jaccard(pred, gt, tau: float = DEFAULT_TAU) -> float:
+def hierarchical_jaccard(
+    pred, gt, tau: float = DEFAULT_TAU, matching: JointMatching | None = None
+) -> float:
     """Hierarchical Jaccard similarity (DESIGN §4).
 
     The mean over the matched joint pairs of :func:`joint_matching_scores` of the Jaccard
@@ -501,6 +503,8 @@ def hierarchical_jaccard(pred, gt, tau: float = DEFAULT_TAU) -> float:
     pred, gt : Skeleton or SkeletonGeometry
     tau : float
         Matching threshold (0.05 by default).
+    matching : JointMatching, optional
+        The matching of this pair at ``tau``, when already computed.
 
     Returns
     -------
@@ -508,7 +512,8 @@ def hierarchical_jaccard(pred, gt, tau: float = DEFAULT_TAU) -> float:
 
     Explained in lesson 03.
     """
-    matching = joint_matching_scores(pred, gt, tau)
+    if matching is None:
+        matching = joint_matching_scores(pred, gt, tau)
     if matching.tp == 0:
         return 0.0
     return float(np.mean(hierarchical_jaccard_terms(pred, gt, matching)))

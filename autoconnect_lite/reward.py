@@ -134,11 +134,7 @@ class RewardModel:
         if ted is None:
             ted = self._ted_by_shape[p.shape] = metrics.tree_edit_distance(p, g)
         matching = metrics.joint_matching_scores(p, g, self.tau)
-        hjs = (
-            float(np.mean(metrics.hierarchical_jaccard_terms(p, g, matching)))
-            if matching.tp
-            else 0.0
-        )
+        hjs = metrics.hierarchical_jaccard(p, g, self.tau, matching=matching)
         r_cd = cd_reward(j2j) + cd_reward(j2b) + cd_reward(b2b)
         r_ted = ted_reward(ted, p.n_joints, g.n_joints)
         return TopologyReward(

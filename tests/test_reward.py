@@ -42,6 +42,16 @@ def test_hand_computed_single_joints():
     assert (far.r_cd, far.r_ted, far.r_hjs, far.total) == (0.0, 1.0, 0.0, 1.0)
 
 
+def test_one_joint_edge_cases(gt):
+    one = Skeleton([[0, 0, 0]], [-1])
+    assert topology_reward(one, one).total == 5.0
+    r = topology_reward(one, gt)  # a lone root against 30 joints: 29 insertions
+    assert r.tree_edit_distance == gt.n_joints - 1
+    assert r.r_ted == pytest.approx(1 - (gt.n_joints - 1) / (gt.n_joints + 1))
+    # the lone joint matches the gt root (both at the origin), whose children it lacks
+    assert r.iou == pytest.approx(2 / (1 + gt.n_joints)) and r.r_hjs == 0.0
+
+
 def test_parts_follow_the_metrics(gt):
     rng = np.random.default_rng(11)
     for _ in range(10):
