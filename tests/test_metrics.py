@@ -262,3 +262,23 @@ def test_hjs_wrong_parent():
     # root: {a, b} vs {a} -> 1/2; a: {} vs {b} -> 0; b: leaf vs leaf -> 1
     assert hierarchical_jaccard(pred, gt) == pytest.approx(0.5)
     assert hierarchical_jaccard(gt, pred) == pytest.approx(0.5)
+
+
+# ---------------------------------------------------------------------- real rigs
+@pytest.mark.real_rigs
+def test_metrics_on_real_rigs(real_rigs):
+    from autoconnect_lite import normalize
+    from autoconnect_lite.io import load_character
+    from autoconnect_lite.perturb import Perturbation, reattach
+    from autoconnect_lite.reward import topology_reward
+
+    for name in ("CesiumMan.glb", "Fox.glb", "KayKit_Knight.glb"):
+        character = load_character(real_rigs / name)
+        _, gt, _ = normalize(character.mesh, character.skeleton)
+        assert topology_reward(gt, gt).total == 5.0, name
+        small, large = (topology_reward(Perturbation(jitter=s, seed=0).apply(gt), gt) for s in (0.005, 0.02))
+        assert 3.0 > small.r_cd > large.r_cd, name
+        leaf = next(int(j) for j in gt.leaves[::-1] if gt.parents[j] != gt.root)
+        moved = reattach(gt, leaf, gt.root)
+        r = topology_reward(moved, gt)
+        assert cd_j2j(moved, gt) == 0 and r.total < 5.0, name
