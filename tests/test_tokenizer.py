@@ -420,3 +420,28 @@ def test_fuzzed_baseline_streams_give_a_tree_or_tokenization_error(n, seed, whic
         assert "position" in str(e) or "bone" in str(e)
         return
     assert isinstance(sk, Skeleton) and sk.n_joints == report.n_joints
+
+
+# ---------------------------------------------------------------------- pictures and names
+def test_token_strings_name_axes_and_specials():
+    sk = Skeleton([[0.0, 0.0, -0.4], [0.0, 0.0, 0.2]], [-1, 0])
+    names = TOK.token_strings(TOK.encode(sk))
+    assert names == ["BOS", "x64", "y64", "z12", "E2", "x64", "y64", "z89", "E1", "E2", "EOS"]
+
+
+def test_allowed_table_and_token_strip():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from autoconnect_lite.tokenizer.drawing import allowed_table, draw_tokens
+
+    sk = random_tree(np.random.default_rng(3), 9)
+    tokens = TOK.encode(sk)
+    table, kinds = allowed_table(TOK, tokens)
+    assert table.shape == (len(tokens), 6) and kinds[0] == "coordinate"
+    assert table[0].tolist() == [False, False, False, True, False, False]  # only BOS first
+    assert table[-1, kinds.index("EOS")]  # EOS was allowed where it was written
+    ax = draw_tokens(TOK, tokens, per_row=10)
+    assert len(ax.patches) == len(tokens) and len(ax.texts) == len(tokens)
+    with pytest.raises(TokenizationError):
+        allowed_table(TOK, tokens[:5] + [TOK.E1])

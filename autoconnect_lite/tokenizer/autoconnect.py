@@ -238,6 +238,28 @@ class AutoConnectTokenizer:
             raise TokenizationError(parse.error)
         return parse.levels
 
+    def token_strings(self, tokens) -> list[str]:
+        """Readable names of the tokens: ``"BOS"``, ``"x64"``, ``"y12"``, ``"z90"``,
+        ``"E1"``, …; coordinates are named by their axis (they come in x, y, z triples).
+
+        Parameters
+        ----------
+        tokens : sequence of int (T,)
+
+        Returns
+        -------
+        list of str (T,)
+        """
+        names = {self.E1: "E1", self.E2: "E2", self.BOS: "BOS", self.EOS: "EOS", self.PAD: "PAD"}
+        out, k = [], 0
+        for t in as_token_list(tokens, self.vocab_size):
+            if t < self.n_bins:
+                out.append(f"{_AXES[k % 3]}{t}")
+                k += 1
+            else:
+                out.append(names[t])
+        return out
+
     def grammar(self, max_joints: int | None = None, max_length: int | None = None):
         """A fresh :class:`AutoConnectGrammar` for this vocabulary."""
         return AutoConnectGrammar(self, max_joints=max_joints, max_length=max_length)

@@ -76,7 +76,7 @@ class AutoConnectGrammar:
     __slots__ = (
         "_n", "_E1", "_E2", "_BOS", "_EOS", "_PAD", "_V",
         "max_joints", "max_length",
-        "_phase", "_coord", "_level", "_parents", "_closed", "_members",
+        "_phase", "_coord", "_level", "_parents", "_first", "_closed", "_members",
         "n_joints", "position",
     )  # fmt: skip
 
@@ -91,6 +91,7 @@ class AutoConnectGrammar:
         self._coord = 0  # coordinates of the current joint consumed (0, 1 or 2)
         self._level = 0  # level of the segment being written (or just closed by E2)
         self._parents = 1  # joints of the previous level: parents to close in this segment
+        self._first = 0  # index of the first of those parents
         self._closed = 0  # of those, closed with E1 so far
         self._members = 0  # joints written in the current level
         self.n_joints = 0
@@ -179,15 +180,16 @@ class AutoConnectGrammar:
         joint = f"joint {self.n_joints}"
         if self._coord:
             return f"the {_AXES[self._coord]} coordinate of {joint} (a bin 0 … {self._n - 1})"
-        parent = f"parent {self._closed + 1} of {self._parents} in level {self._level - 1}"
+        parent = f"joint {self._first + self._closed}"
         options = []
         if coord:
             options.append(f"the x coordinate of a child of {parent}")
         if e1:
             options.append(f"E1 closing the children of {parent}")
-        elif self._closed == self._parents - 1 and self._members == 0:
-            options.append(f"(not E1: level {self._level} would be empty)")
-        return " or ".join(options) if options else "nothing (budget exhausted)"
+        text = " or ".join(options)
+        if not e1:
+            text += f" (not E1: level {self._level} would be empty)"
+        return text
 
     # ------------------------------------------------------------------ transitions
     def feed(self, token: int) -> None:
@@ -218,6 +220,7 @@ class AutoConnectGrammar:
                 self._members = 1
                 self._phase = _ROOT_E2
         elif p in (_ROOT_E2, _LEVEL_E2):  # t == E2
+            self._first = self.n_joints - self._members
             self._parents, self._members = self._members, 0
             self._phase = _AFTER_E2
         elif p == _AFTER_E2:
