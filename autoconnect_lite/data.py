@@ -389,6 +389,38 @@ def augment(points, normals, skeleton: Skeleton, influence_idx, influence_val,
 
 
 # ---------------------------------------------------------------------- batches
+def joint_counts(data: CharacterSet) -> np.ndarray:
+    """(C,) number of joints of every character (a proxy for its sequence length)."""
+    return np.diff(data.offsets)
+
+
+def length_grouped_indices(lengths: np.ndarray, batch: int, rng: np.random.Generator,
+                           spread: int = 4) -> np.ndarray:
+    """Batch indices of characters of similar sequence length.
+
+    Padding every sequence to the longest of its batch wastes compute; this draws a random
+    window of ``spread * batch`` characters from the set sorted by length and samples the
+    batch inside it, so a batch pads little. Every character is still drawn with (nearly)
+    uniform probability.
+
+    Parameters
+    ----------
+    lengths : (C,) array
+    batch : int
+    rng : numpy Generator
+    spread : int
+        Window size in batches (1 = strictly neighbouring lengths).
+
+    Returns
+    -------
+    (batch,) int array
+    """
+    order = np.argsort(lengths, kind="stable")
+    window = min(len(order), spread * batch)
+    start = rng.integers(0, len(order) - window + 1)
+    return order[start + rng.choice(window, size=batch, replace=batch > window)]
+
+
 def pad_sequences(sequences, pad: int, level_lists) -> dict[str, torch.Tensor]:
     """Right-pad token lists into tensors ``tokens``, ``attention_mask``, ``level_ids``."""
     t = max(len(s) for s in sequences)

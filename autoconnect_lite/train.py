@@ -6,7 +6,8 @@ decay, gradient-norm clipping, a tqdm bar, a JSONL log (one object per line: ``t
 with loss, learning rate, gradient norm, throughput; ``val`` rows with the validation loss
 and the metrics of greedy constrained decoding on held-out seeds), checkpoints
 (``model.safetensors`` + ``config.json``, and ``optimizer.pt`` + ``train_state.json`` to
-resume), and fixed seeds: the batch of step ``s`` on process ``r`` is drawn from
+resume), length-grouped batches (:func:`~autoconnect_lite.data.length_grouped_indices`,
+so little compute goes to padding), and fixed seeds: the batch of step ``s`` on process ``r`` is drawn from
 ``numpy.random.default_rng((seed, r, s))``, so a resumed run continues exactly where it
 stopped.
 
@@ -30,7 +31,14 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from .data import Augmentation, cached_character_set, make_batch, make_tokenizer
+from .data import (
+    Augmentation,
+    cached_character_set,
+    joint_counts,
+    length_grouped_indices,
+    make_batch,
+    make_tokenizer,
+)
 from .model import RigFormer, RigFormerConfig, load_checkpoint, next_token_loss, save_checkpoint
 from .model.checkpoint import WEIGHTS
 
@@ -196,6 +204,7 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
             (out / LOG).write_text("")
     log = (out / LOG).open("a") if rank == 0 else None
     per_rank = config.batch_size // world
+    lengths = joint_counts(train_set)
     bar = tqdm(total=config.max_steps, initial=step, desc="train-rig",
                disable=not (options.progress and rank == 0))
     last_loss, last_val = float("nan"), None
@@ -218,7 +227,7 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
         for group in optimizer.param_groups:
             group["lr"] = lr
         rng = np.random.default_rng((options.seed, rank, step))
-        idx = rng.integers(0, len(train_set), size=per_rank)
+        idx = length_grouped_indices(lengths, per_rank, rng)
         t0 = time.perf_counter()
         batch = make_batch(train_set, idx, config.n_points, tokenizer, aug, rng, config.max_len)
         logits = net(batch["points"], batch["tokens"], batch["level_ids"])

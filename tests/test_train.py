@@ -17,6 +17,7 @@ from autoconnect_lite.data import (
     augment,
     cached_character_set,
     character_specs,
+    length_grouped_indices,
     make_batch,
     make_tokenizer,
     sample_surface,
@@ -119,6 +120,15 @@ def test_batches_are_padded_with_levels(small_set):
         assert (b["tokens"][i, len(seq):] == tok.PAD).all()
     with pytest.raises(ValueError, match="max_len"):
         make_batch(small_set, [0], 128, tok, Augmentation(), np.random.default_rng(0), max_len=20)
+
+
+def test_length_grouped_batches_hold_similar_lengths():
+    rng = np.random.default_rng(0)
+    lengths = rng.integers(10, 80, size=1000)
+    spans = [np.ptp(lengths[length_grouped_indices(lengths, 16, rng)]) for _ in range(50)]
+    assert max(spans) < 20  # a random batch would span ~65
+    seen = np.concatenate([length_grouped_indices(lengths, 16, rng) for _ in range(400)])
+    assert len(np.unique(seen)) > 900  # (nearly) every character is drawn
 
 
 def test_learning_rate_warms_up_then_decays():
