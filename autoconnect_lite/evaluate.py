@@ -208,7 +208,10 @@ class Report:
         if len(self) == 0:
             raise ValueError(f"report {self.title!r} has no rows: nothing to summarize")
         summary = self.summary(extra)
-        clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
+        clean = {
+            k: (None if isinstance(v, float) and math.isnan(v) else v)
+            for k, v in summary.items()
+        }
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(clean, indent=2, allow_nan=False) + "\n")
@@ -248,11 +251,14 @@ class Report:
         means = self.means()
         id_width = max([len("mean")] + ([len(i) for i in self.ids] if per_character else []))
         widths = [max(len(LABELS.get(k, k)), 8) for k in keys]
-        header = "  ".join([" " * id_width] + [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths)])
+        heads = [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths)]
+        header = "  ".join([" " * id_width] + heads)
         lines = [f"{self.title} ({len(self)} characters; % = percent, R_* = points)", header]
 
         def line(name, values):
-            cells = [format_value(k, values.get(k, math.nan)).rjust(w) for k, w in zip(keys, widths)]
+            cells = [
+                format_value(k, values.get(k, math.nan)).rjust(w) for k, w in zip(keys, widths)
+            ]
             return "  ".join([name.ljust(id_width)] + cells)
 
         if per_character:
@@ -351,7 +357,9 @@ def paired_bootstrap(
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     if a.ndim != 1 or a.shape != b.shape:
-        raise ValueError(f"paired values need two 1-D arrays of one length, got {a.shape}, {b.shape}")
+        raise ValueError(
+            f"paired values need two 1-D arrays of one length, got {a.shape}, {b.shape}"
+        )
     if int(n) < 1:
         raise ValueError(f"n must be at least 1 resample, got {n}")
     if not 0 < confidence < 1:

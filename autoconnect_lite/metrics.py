@@ -180,7 +180,9 @@ def cd_j2j(pred, gt) -> float:
     Explained in lesson 03.
     """
     p, g = as_geometry(pred), as_geometry(gt)
-    return 0.5 * (one_way_distance(p.joints, g.joint_tree) + one_way_distance(g.joints, p.joint_tree))
+    return 0.5 * (
+        one_way_distance(p.joints, g.joint_tree) + one_way_distance(g.joints, p.joint_tree)
+    )
 
 
 def cd_j2b(pred, gt) -> float:

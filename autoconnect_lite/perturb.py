@@ -36,7 +36,9 @@ def _not_root(skeleton: Skeleton, j: int, action: str) -> None:
         raise ValueError(f"cannot {action} the root joint {skeleton.names[j]!r}")
 
 
-def _keep(skeleton: Skeleton, keep: np.ndarray, joints: np.ndarray, parents: np.ndarray) -> Skeleton:
+def _keep(
+    skeleton: Skeleton, keep: np.ndarray, joints: np.ndarray, parents: np.ndarray
+) -> Skeleton:
     """The joints where ``keep`` is True, with ``parents`` (old indices) renumbered."""
     new_index = np.cumsum(keep) - 1
     kept_parents = parents[keep]
@@ -126,7 +128,8 @@ def add_spurious(
     for k in range(count):
         if on_bones:
             a, b = bones[rng.integers(0, len(bones))]
-            point = skeleton.joints[a] + rng.uniform(0.3, 0.7) * (skeleton.joints[b] - skeleton.joints[a])
+            t = rng.uniform(0.3, 0.7)
+            point = (1 - t) * skeleton.joints[a] + t * skeleton.joints[b]
             parent = int(a)
         else:
             parent = int(rng.integers(0, skeleton.n_joints))

@@ -165,7 +165,9 @@ class RewardModel:
         return np.asarray([r.total for r in self.score_many(preds)], dtype=np.float64)
 
 
-def topology_reward(pred: Skeleton | None, gt: Skeleton, tau: float = DEFAULT_TAU) -> TopologyReward:
+def topology_reward(
+    pred: Skeleton | None, gt: Skeleton, tau: float = DEFAULT_TAU
+) -> TopologyReward:
     """The topology-aware reward of one prediction (DESIGN §5).
 
     Parameters

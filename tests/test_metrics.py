@@ -202,7 +202,7 @@ def test_ted_uses_canonical_child_order():
     # the root has a leaf child and a child with a grandchild; canonical order sorts the
     # children by height, so lifting the leaf above the other branch mirrors the tree
     low_leaf = Skeleton([[0, 0, 0], [-0.2, 0, 0.1], [0.2, 0, 0.2], [0.2, 0, 0.3]], [-1, 0, 0, 2])
-    high_leaf = low_leaf.with_joints(low_leaf.joints + [[0, 0, 0], [0, 0, 0.3], [0, 0, 0], [0, 0, 0]])
+    high_leaf = low_leaf.with_joints(low_leaf.joints + [[0, 0, 0], [0, 0, 0.3], [0, 0, 0], [0] * 3])
     assert low_leaf.children[0] == (1, 2) and high_leaf.children[0] == (2, 1)
     expected = brute_ted((as_nested(low_leaf),), (as_nested(high_leaf),))
     assert expected == 2  # ordered: mirrored trees are not equal
@@ -276,7 +276,9 @@ def test_metrics_on_real_rigs(real_rigs):
         character = load_character(real_rigs / name)
         _, gt, _ = normalize(character.mesh, character.skeleton)
         assert topology_reward(gt, gt).total == 5.0, name
-        small, large = (topology_reward(Perturbation(jitter=s, seed=0).apply(gt), gt) for s in (0.005, 0.02))
+        small, large = (
+            topology_reward(Perturbation(jitter=s, seed=0).apply(gt), gt) for s in (0.005, 0.02)
+        )
         assert 3.0 > small.r_cd > large.r_cd, name
         leaf = next(int(j) for j in gt.leaves[::-1] if gt.parents[j] != gt.root)
         moved = reattach(gt, leaf, gt.root)

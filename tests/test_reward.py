@@ -99,7 +99,8 @@ def test_batched_equals_single_and_prepares_gt_once(gt, monkeypatch):
 def test_same_shape_candidates_share_the_tree_edit_distance(gt):
     rng = np.random.default_rng(13)
     base = perturbed(gt, rng)
-    copies = [base.with_joints(base.joints + rng.normal(0, 1e-5, base.joints.shape)) for _ in range(4)]
+    noise = [rng.normal(0, 1e-5, base.joints.shape) for _ in range(4)]
+    copies = [base.with_joints(base.joints + n) for n in noise]
     rewards = RewardModel(gt).score_many(copies)
     assert {r.tree_edit_distance for r in rewards} == {metrics.tree_edit_distance(base, gt)}
 

@@ -53,7 +53,8 @@ def perturbed(gt: Skeleton, rng: np.random.Generator) -> Skeleton:
         parent = int(rng.choice([j for j in range(out.n_joints) if j not in banned]))
         out = perturb.reattach(out, child, parent)
     if rng.random() < 0.5 and out.n_joints > 2:
-        out = perturb.drop_branch(out, int(rng.choice([j for j in range(out.n_joints) if j != out.root])))
+        non_root = [j for j in range(out.n_joints) if j != out.root]
+        out = perturb.drop_branch(out, int(rng.choice(non_root)))
     return perturb.add_spurious(out, int(rng.integers(0, 4)), rng, offset=0.05)
 
 
