@@ -445,3 +445,16 @@ def test_allowed_table_and_token_strip():
     assert len(ax.patches) == len(tokens) and len(ax.texts) == len(tokens)
     with pytest.raises(TokenizationError):
         allowed_table(TOK, tokens[:5] + [TOK.E1])
+
+
+def test_bench_tokenizer_prints_speed_and_length_table(capsys):
+    from autoconnect_lite.cli import main
+
+    assert main(["bench", "tokenizer", "--count", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "8 zoo characters" in out and "grammar:" in out and "steps/s" in out
+    for scheme in ("Auto-Connect", "Magic-hier", "Magic-spatial", "Chain (UniRig)"):
+        assert scheme in out
+    magic_line = next(line for line in out.splitlines() if line.strip().startswith("Magic-hier "))
+    assert magic_line.split()[-1] == "1.000"
+    assert main(["bench", "tokenizer", "--count", "0"]) == 2

@@ -3,7 +3,9 @@
 Builds ``--count`` zoo characters (families in turn, seeds from ``--seed-start``; only
 their skeletons are used, nothing is trained), then prints
 
-- skeletons encoded and decoded per second, for Auto-Connect and each baseline;
+- skeletons encoded and decoded per second, for Auto-Connect and each baseline (encoding
+  starts from a fresh :class:`~autoconnect_lite.Skeleton`, so the child order is computed
+  inside the timing; baselines decode with their repair report);
 - grammar steps per second (one ``allowed_mask()`` and one ``feed()`` per token, while
   replaying every encoded sequence) and batched encoding into padded tensors;
 - mean tokens per skeleton for each scheme and the ratio to MagicArticulate, next to the
@@ -19,6 +21,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from ..skeleton import Skeleton
 from ..tokenizer import (
     AutoConnectGrammar,
     AutoConnectTokenizer,
@@ -82,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
                 ChainTokenizer(args.bits)):
         seqs = [tok.encode(s) for s in skeletons]
         decode = getattr(tok, "decode_with_report", tok.decode)
-        print(f"  {type(tok).__name__:<22s} encode {_rate(tok.encode, skeletons):8.0f} skeletons/s"
+        # fresh copies: the child order a Skeleton caches is computed inside the timing
+        fresh = [Skeleton(s.joints, s.parents, s.names) for s in skeletons]
+        print(f"  {type(tok).__name__:<22s} encode {_rate(tok.encode, fresh):8.0f} skeletons/s"
               f"   decode {_rate(decode, seqs):8.0f} skeletons/s")
     seqs = [ac.encode(s) for s in skeletons]
     print(f"  grammar: {_grammar_steps(ac, seqs):,.0f} steps/s (allowed_mask + feed per token)")

@@ -103,7 +103,11 @@ class RepairReport:
 
     def summary(self) -> str:
         """One line listing the repairs (``"no repairs"`` when there were none)."""
-        parts = [f"{len(getattr(self, f))} {f.replace('_', ' ')}" for f in self._FIELDS if getattr(self, f)]
+        parts = [
+            f"{len(getattr(self, f))} {f.replace('_', ' ')}"
+            for f in self._FIELDS
+            if getattr(self, f)
+        ]
         if self.root_guessed:
             parts.append("root guessed")
         return ", ".join(parts) if parts else "no repairs"

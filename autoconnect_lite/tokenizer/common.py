@@ -100,7 +100,9 @@ def as_token_list(tokens, vocab_size: int) -> list[int]:
         bad = ~np.isfinite(arr) | (arr != np.round(arr))
         if bad.any():
             pos = int(np.flatnonzero(bad)[0])
-            raise TokenizationError(f"position {pos}: token {arr[pos].item()!r} is not an integer id")
+            raise TokenizationError(
+                f"position {pos}: token {arr[pos].item()!r} is not an integer id"
+            )
     out_of_range = (arr < 0) | (arr >= vocab_size)
     if out_of_range.any():
         pos = int(np.flatnonzero(out_of_range)[0])

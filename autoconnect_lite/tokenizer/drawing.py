@@ -60,7 +60,9 @@ def draw_tokens(tokenizer: AutoConnectTokenizer, tokens, ax=None, per_row: int =
     return ax
 
 
-def allowed_table(tokenizer: AutoConnectTokenizer, tokens, **budget) -> tuple[np.ndarray, list[str]]:
+def allowed_table(
+    tokenizer: AutoConnectTokenizer, tokens, **budget
+) -> tuple[np.ndarray, list[str]]:
     """What the grammar allows before each token of a sequence, by kind.
 
     Parameters

@@ -170,11 +170,11 @@ class AutoConnectGrammar:
             return f"E2 closing level {self._level}"
         if p == _DONE:
             return "PAD or the end of the sequence (EOS was already written)"
-        coord, e1, _, eos, _ = self._allowed_kinds()
+        coord, e1, *_ = self._allowed_kinds()
         if p == _AFTER_E2:
             if not coord:
                 return "EOS (the budget leaves no room for another level)"
-            first = "a coordinate bin or E1" if e1 else "a coordinate bin; its only parent needs a child"
+            first = "a coordinate bin or E1" if e1 else "a coordinate bin; E1 would leave it empty"
             return f"EOS or the first token of level {self._level + 1} ({first})"
         # _SEGMENT
         joint = f"joint {self.n_joints}"
