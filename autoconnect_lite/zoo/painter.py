@@ -43,7 +43,7 @@ class PainterConfig:
         Weights below this (before renormalizing) are dropped.
     """
 
-    blend: float = 0.35
+    blend: float = 0.15
     reach: int = 2
     max_influences: int = 4
     min_weight: float = 0.01

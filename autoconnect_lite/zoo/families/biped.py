@@ -58,8 +58,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, neck_pts,
                    np.full(n_neck + 1, 0.045 * girth), connect=True)
     head_dir = unit(rotation(X, rng.uniform(-0.3, 0.3)) @ Z)
-    h = head(b, neck[-1], b.position(neck[-1]), head_dir, 2 * head_r,
-             [head_r * 1.05, head_r * 0.85, head_r * 0.95])
+    h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
+             2 * head_r, [head_r * 1.05, head_r * 0.85, head_r * 0.95],
+             neck_radius=0.045 * girth)
     if rng.random() < 0.25:
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + head_r * np.array([0.7 * s, 0, 1.2])

@@ -39,8 +39,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, pts[1:],
                    tapered(body_r * 0.35, body_r * 0.25, n_neck + 1), connect=True)
     head_r = body_r * rng.uniform(0.35, 0.5)
-    h = head(b, neck[-1], b.position(neck[-1]), unit([0, -1, rng.uniform(-0.3, 0.3)]),
-             head_r * 1.6, [head_r * 1.1, head_r * 0.9, head_r * 0.9])
+    look = unit([0, -1, rng.uniform(-0.3, 0.3)])
+    h = head(b, neck[-1], b.position(neck[-1]) + 0.4 * head_r * look, look, head_r * 1.6,
+             [head_r * 1.1, head_r * 0.9, head_r * 0.9], neck_radius=body_r * 0.25)
     beak_len = head_r * rng.uniform(0.8, 2.5)
     base = b.position(h) + unit([0, -1, 0]) * head_r * 1.3
     limb(b, ["beak", "beak_end"], h, base, [unit([0, -1, -rng.uniform(0.0, 0.6)])],
@@ -76,10 +77,11 @@ def build(rng: np.random.Generator) -> RigBuilder:
             if t == n_toes - 1 and n_toes == 4:
                 d = unit([0, 1, -0.1])  # the hallux points back
             else:
-                d = rotation(Z, -s * (t - 1) * 0.5) @ unit([0, -1, -0.15])
-            limb(b, [f"toe_{side}{t + 1}_1", f"toe_{side}{t + 1}_2"], foot, b.position(foot) + 0.3 * leg_r * d,
-                 [d], [leg_len * rng.uniform(0.2, 0.35)], [leg_r * 0.7, leg_r * 0.5],
-                 connect=False)
+                d = rotation(Z, -s * (t - 1) * 0.7) @ unit([0, -1, -0.15])
+            toe_len = leg_len * rng.uniform(0.2, 0.35)
+            limb(b, [f"toe_{side}{t + 1}_1", f"toe_{side}{t + 1}_2"], foot,
+                 b.position(foot) + 0.5 * toe_len * d, [d], [0.5 * toe_len],
+                 [leg_r * 0.7, leg_r * 0.5])
 
     # tail feathers
     n_tail = int(rng.integers(1, 4))

@@ -54,7 +54,7 @@ def build(rng: np.random.Generator) -> RigBuilder:
     # the front: root -> head -> head_end
     head_len = rng.uniform(0.22, 0.34) * length
     front = rotation(Z, -bends[0] * 2) @ -Y
-    h = head(b, root, b.position(root), front, head_len,
+    h = head(b, root, b.position(root) + 0.15 * head_len * front, front, head_len,
              [head_len * 0.65, width * 0.95, height * 0.85], name="head")
     if rng.random() < 0.4:
         jaw_base = b.position(h) + front * head_len * 0.5 - Z * height * 0.4

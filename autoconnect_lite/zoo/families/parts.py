@@ -101,12 +101,15 @@ def tapered(r0: float, r1: float, n: int) -> np.ndarray:
 
 
 def head(builder: RigBuilder, parent: int, base, direction, length: float, radii,
-         name: str = "head") -> int:
+         name: str = "head", neck_radius: float | None = None) -> int:
     """A head: joint ``name`` at ``base`` and a leaf ``{name}_end`` ``length`` further along
-    ``direction``, dressed by an ellipsoid of semi-axes ``radii`` (along, across, up)."""
+    ``direction``, dressed by an ellipsoid of semi-axes ``radii`` (along, across, up); with
+    ``neck_radius`` the bone from ``parent`` to the head is dressed by a capsule too."""
     base = np.asarray(base, dtype=np.float64)
     d = unit(direction)
     h = builder.joint(name, base, parent)
+    if neck_radius is not None:
+        builder.bone(parent, h, neck_radius, neck_radius)
     end = builder.joint(f"{name}_end", base + length * d, h)
     across = np.cross(d, Z)
     if np.linalg.norm(across) < 1e-6:
@@ -114,6 +117,24 @@ def head(builder: RigBuilder, parent: int, base, direction, length: float, radii
     builder.ellipsoid(h, base + 0.5 * length * d, radii, frame_from(d, across))
     builder.bone(h, end, min(radii[1:]) * 0.6, min(radii[1:]) * 0.4)
     return h
+
+
+def membrane(builder: RigBuilder, owners, a, b, c, thickness: float) -> None:
+    """A flat membrane filling most of the triangle ``a, b, c`` (a bat or dragon wing
+    between the wrist ``a`` and two finger tips ``b``, ``c``), ``thickness`` thick.
+
+    It is made of two ellipsoids in the triangle's plane, one per half ``a, b, m`` and
+    ``a, m, c`` (``m`` the middle of ``b c``), owned by ``owners[0]`` and ``owners[1]``: the
+    bones along ``a b`` and ``a c``, so each half moves with the finger it hangs from.
+    """
+    a, b, c = (np.asarray(p, dtype=np.float64) for p in (a, b, c))
+    m = (b + c) / 2
+    for owner, p, q in ((owners[0], b, m), (owners[1], m, c)):
+        mid = (p + q) / 2
+        rot = frame_from(mid - a, p - q)
+        along = float(np.linalg.norm(mid - a))
+        builder.ellipsoid(owner, a + 0.55 * (mid - a),
+                          [0.55 * along, 0.45 * float(np.linalg.norm(p - q)), thickness], rot)
 
 
 def panel(builder: RigBuilder, owner: int, a, b, chord, thickness: float, trailing) -> None:

@@ -69,8 +69,9 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
                    connect=True)
     head_r = rng.uniform(0.06, 0.1) * girth
     head_dir = unit(rotation(X, rng.uniform(-0.2, 0.7)) @ -Y)
-    h = head(b, neck[-1], b.position(neck[-1]), head_dir, rng.uniform(2.0, 3.2) * head_r,
-             [head_r * 1.4, head_r, head_r])
+    h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
+             rng.uniform(2.0, 3.2) * head_r, [head_r * 1.4, head_r, head_r],
+             neck_radius=neck_r[-1])
     if rng.random() < 0.6:
         ear_len = rng.uniform(0.05, 0.15)
         for side, s in (("l", 1), ("r", -1)):

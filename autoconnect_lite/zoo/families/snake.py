@@ -42,13 +42,14 @@ def build(rng: np.random.Generator) -> RigBuilder:
     neck_top = b.joint("neck_top", head_base, root)
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
     head_r = radius * rng.uniform(1.1, 1.5)
-    h = head(b, neck_top, head_base, unit(look * [1, 1, 0] - [0, 0, 0.1]),
-             head_r * 2.5, [head_r * 1.5, head_r, head_r * 0.7])
+    d = unit(look * [1, 1, 0] - [0, 0, 0.1])
+    h = head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
+             [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
     if rng.random() < 0.3:
-        tip = b.position(b.n_joints - 1)
+        snout = b.n_joints - 1  # head_end
         d = unit(look * [1, 1, 0])
-        limb(b, ["tongue_1", "tongue_2"], h, tip, [d], [head_r * 1.2],
-             [radius * 0.2, radius * 0.15], connect=False)
+        limb(b, ["tongue_1", "tongue_2"], snout, b.position(snout) + 0.4 * head_r * d, [d],
+             [head_r * 1.2], [radius * 0.2, radius * 0.15])
     return b
 
 
@@ -62,7 +63,7 @@ def _path(pose: str, length: float, radius: float, rng: np.random.Generator) -> 
         x = amp * np.sin(2 * np.pi * waves * t + rng.uniform(0, np.pi))
         z = np.zeros_like(t)
     else:
-        gap = rng.uniform(0.1, 0.6) * radius  # between neighbouring turns
+        gap = rng.uniform(-0.3, 0.5) * radius  # between neighbouring turns (< 0: touching)
         pitch = 2 * radius + gap
         r0 = rng.uniform(2.5, 4) * radius
         # arc length of a spiral r = r0 + pitch * phi / (2 pi) ~ integral of r dphi

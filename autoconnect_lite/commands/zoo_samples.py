@@ -1,0 +1,83 @@
+"""``autoconnect-lite zoo-samples``: write a few zoo characters as skinned ``.glb`` files.
+
+The committed ``data_samples/characters/`` is made by this command with its defaults; it
+also writes the folder's ``README.md`` (a table of family, seed, V and J). The files are
+byte-deterministic, so running it again reproduces them exactly.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+HELP = "write zoo characters as skinned .glb files plus a README table (data_samples/characters)"
+
+COMMAND = "autoconnect-lite zoo-samples --out data_samples/characters"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..paths import DATA_SAMPLES
+
+    parser.add_argument("--out", default=str(DATA_SAMPLES / "characters"),
+                        help="output folder (default: data_samples/characters)")
+    parser.add_argument("--per-family", type=int, default=2, help="characters per family (2)")
+    parser.add_argument("--seed-start", type=int, default=0,
+                        help="first seed (default 0; must stay below the test split)")
+
+
+def sample_file_name(family: str, seed: int) -> str:
+    """``{family}_{seed:03d}.glb``."""
+    return f"{family}_{seed:03d}.glb"
+
+
+def write_samples(out: Path, per_family: int = 2, seed_start: int = 0) -> list[dict]:
+    """Write ``per_family`` characters of every family and the README; returns the rows."""
+    from ..io import save_character
+    from ..zoo import FAMILIES, check_training_seeds, make_character
+
+    seeds = check_training_seeds(range(seed_start, seed_start + per_family))
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for family in FAMILIES:
+        for seed in seeds:
+            c = make_character(family, seed)
+            name = sample_file_name(family, seed)
+            save_character(c, out / name)
+            rows.append({"family": family, "seed": seed, "V": c.n_vertices,
+                         "J": c.skeleton.n_joints, "file": name})
+    (out / "README.md").write_text(readme(rows))
+    return rows
+
+
+def readme(rows: list[dict]) -> str:
+    """The folder's README: what the files are, the command that makes them, the table."""
+    lines = [
+        "# Zoo sample characters",
+        "",
+        "Procedural rigged characters from `autoconnect_lite.zoo.make_character(family, seed)`,",
+        "saved as skinned binary glTF (`autoconnect_lite.io.save_character`): mesh, joint",
+        "hierarchy and skinning weights. In the library's frame they are normalized (DESIGN §1),",
+        "z up, facing -y with their left side at +x (glTF: y up, facing +z).",
+        "",
+        "Regenerate them, byte for byte, from the repository root with:",
+        "",
+        "```",
+        COMMAND,
+        "```",
+        "",
+        "| family | seed | V | J | file |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {r['family']} | {r['seed']} | {r['V']} | {r['J']} | `{r['file']}` |"
+              for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.per_family < 1:
+        raise ValueError(f"--per-family must be at least 1, got {args.per_family}")
+    rows = write_samples(Path(args.out), args.per_family, args.seed_start)
+    for r in rows:
+        print(f"{r['file']:<20} V={r['V']:>6}  J={r['J']:>3}")
+    print(f"wrote {len(rows)} characters and README.md to {args.out}")
+    return 0
