@@ -1,0 +1,449 @@
+// Drive one notebook through a real JupyterLab in headless Debian chromium.
+//
+// Usage:
+//   node tools/lab_browser.mjs --base http://127.0.0.1:PORT --token TOKEN \
+//        --notebook 00_tour.ipynb --out DIR [--timeout 240]
+//
+// The JupyterLab server must run with --LabApp.expose_app_in_browser=True so that the page
+// exposes `window.jupyterapp`. The script opens the notebook, runs every cell through the Run
+// menu ("Run All Cells"), waits until the kernel is idle and every code cell has executed,
+// then records
+//   - each code cell's outputs (type, error name and value),
+//   - every viewer in an output area (a <canvas>, an <img> or an <iframe>, e.g. pyvista's
+//     trame viewer) as a PNG screenshot,
+//   - for every ipywidgets slider and dropdown: the viewers before and after moving the
+//     slider (a mouse drag of its handle) or picking another option.
+// It writes DIR/report.json (read by tests/browser/test_lab.py, which judges the pixels) and
+// the screenshots next to it. Exit status: 0 when the report was written, 1 otherwise.
+import { chromium } from 'playwright-core';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+// SwiftShader gives headless chromium a software WebGL, which vtk.js (trame's client view)
+// needs; the other flags keep the browser from reaching out to the network.
+const CHROMIUM_ARGS = [
+  '--headless',
+  '--no-sandbox',
+  '--use-angle=swiftshader',
+  '--enable-unsafe-swiftshader',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+  '--disable-dev-shm-usage',
+];
+const VIEWPORT = { width: 1280, height: 900 };
+// Elements in an output area that show a picture.
+const VIEWER_SELECTOR = '.jp-OutputArea-output canvas, .jp-OutputArea-output img, .jp-OutputArea-output iframe';
+
+function parseArgs(argv) {
+  const args = { timeout: 240 };
+  for (let i = 2; i < argv.length; i += 2) {
+    const key = argv[i].replace(/^--/, '');
+    if (!['base', 'token', 'notebook', 'out', 'timeout'].includes(key) || i + 1 >= argv.length) {
+      throw new Error(`unknown or incomplete argument ${argv[i]}`);
+    }
+    args[key] = key === 'timeout' ? Number(argv[i + 1]) : argv[i + 1];
+  }
+  for (const key of ['base', 'token', 'notebook', 'out']) {
+    if (!args[key]) throw new Error(`missing --${key}`);
+  }
+  return args;
+}
+
+function log(message) {
+  process.stderr.write(`[lab_browser ${new Date().toISOString().slice(11, 19)}] ${message}\n`);
+}
+
+// State of the current notebook, read from the JupyterLab application in the page.
+function notebookState() {
+  const panel = window.jupyterapp.shell.currentWidget;
+  if (!panel || !panel.content || !panel.content.widgets || !panel.sessionContext) {
+    return { ready: false };
+  }
+  const kernel = panel.sessionContext.session && panel.sessionContext.session.kernel;
+  const cells = panel.content.widgets.map((cell, index) => {
+    const model = cell.model;
+    const outputs = [];
+    if (model.type === 'code') {
+      for (let k = 0; k < model.outputs.length; k++) {
+        const out = model.outputs.get(k).toJSON();
+        outputs.push({
+          type: out.output_type,
+          name: out.name || null,
+          ename: out.ename || null,
+          evalue: out.evalue || null,
+          mime: out.data ? Object.keys(out.data) : [],
+          text: typeof out.text === 'string' ? out.text.slice(0, 2000)
+            : Array.isArray(out.text) ? out.text.join('').slice(0, 2000) : null,
+        });
+      }
+    }
+    const prompt = cell.node.querySelector('.jp-InputPrompt');
+    return {
+      index,
+      type: model.type,
+      source: model.sharedModel.getSource().slice(0, 200),
+      executionCount: model.type === 'code' ? model.executionCount : null,
+      prompt: prompt ? prompt.textContent.trim() : '',
+      outputs,
+    };
+  });
+  return {
+    ready: Boolean(kernel) && panel.sessionContext.isReady,
+    path: panel.context.path,
+    kernelStatus: kernel ? kernel.status : 'none',
+    kernelName: kernel ? kernel.name : null,
+    cells,
+  };
+}
+
+// Collect every error the kernel publishes, also those raised in widget callbacks, which
+// JupyterLab shows only in its log console and not under any cell.
+function watchKernelErrors() {
+  window.h8KernelErrors = [];
+  window.h8KernelEvents = [];
+  const sessionContext = window.jupyterapp.shell.currentWidget.sessionContext;
+  sessionContext.statusChanged.connect((_, status) => {
+    if (['dead', 'restarting', 'autorestarting', 'unknown'].includes(status)) {
+      window.h8KernelEvents.push(status);
+    }
+  });
+  const kernel = sessionContext.session.kernel;
+  kernel.iopubMessage.connect((_, msg) => {
+    if (msg.header.msg_type === 'error') {
+      window.h8KernelErrors.push({
+        ename: msg.content.ename,
+        evalue: String(msg.content.evalue).slice(0, 1000),
+        parent: msg.parent_header && msg.parent_header.msg_type,
+        traceback: (msg.content.traceback || []).join('\n').replace(/\u001b\[[0-9;]*m/g, '').slice(-3000),
+      });
+    }
+  });
+}
+
+// The text of the dialogs open over JupyterLab (e.g. "Kernel Restarting").
+async function openDialogs(page) {
+  return page.evaluate(() => [...document.querySelectorAll('.jp-Dialog')]
+    .map((d) => d.textContent.replace(/\s+/g, ' ').trim().slice(0, 300)));
+}
+
+// Poll the notebook state until `predicate` holds on `stable` polls in a row.
+async function waitFor(page, predicate, what, timeoutMs, { pollMs = 250, stable = 1 } = {}) {
+  const deadline = Date.now() + timeoutMs;
+  let last;
+  let streak = 0;
+  while (Date.now() < deadline) {
+    last = await page.evaluate(notebookState);
+    streak = predicate(last) ? streak + 1 : 0;
+    if (streak >= stable) return last;
+    await page.waitForTimeout(pollMs);
+  }
+  throw new Error(`timed out after ${timeoutMs / 1000} s waiting for ${what}; last state: `
+    + JSON.stringify({ kernel: last && last.kernelStatus, prompts: last && last.cells && last.cells.map((c) => c.prompt) }));
+}
+
+// "Run All Cells" is over when the kernel is idle, no cell is queued or running, and every
+// code cell ran or one of them stopped the run with an error.
+function runFinished(state) {
+  if (!state.ready || state.kernelStatus !== 'idle') return false;
+  const code = state.cells.filter((c) => c.type === 'code');
+  if (code.some((c) => c.prompt.startsWith('[*]'))) return false;
+  return code.every((c) => c.executionCount !== null)
+    || code.some((c) => c.outputs.some((o) => o.type === 'error'));
+}
+
+// Screenshot of every viewer element in the notebook, as PNG buffers keyed by a stable id.
+async function shootViewers(page, viewers) {
+  const shots = {};
+  for (const viewer of viewers) {
+    const handle = page.locator(`[data-h8-viewer="${viewer.id}"]`);
+    await handle.scrollIntoViewIfNeeded();
+    shots[viewer.id] = await handle.screenshot({ animations: 'disabled' });
+  }
+  return shots;
+}
+
+// Tag the viewer elements (big enough to be a picture, not an icon) with an id.
+async function tagViewers(page) {
+  return page.evaluate((selector) => {
+    const cells = window.jupyterapp.shell.currentWidget.content.widgets;
+    const found = [];
+    cells.forEach((cell, cellIndex) => {
+      cell.node.querySelectorAll(selector).forEach((el) => {
+        const box = el.getBoundingClientRect();
+        if (box.width < 64 || box.height < 64) return;
+        if (!el.dataset.h8Viewer) el.dataset.h8Viewer = `c${cellIndex}-${found.length}`;
+        found.push({
+          id: el.dataset.h8Viewer,
+          cell: cellIndex,
+          tag: el.tagName.toLowerCase(),
+          width: Math.round(box.width),
+          height: Math.round(box.height),
+          src: el.tagName === 'IFRAME' ? (el.getAttribute('src') || '(srcdoc)') : null,
+        });
+      });
+    });
+    return found;
+  }, VIEWER_SELECTOR);
+}
+
+// Record on each canvas the kind of context the page asked for (webgl2, webgl, 2d), in every
+// frame, trame's iframe included. Probing with getContext would create a context on a canvas
+// that has none yet and break the page's own drawing, so the page's calls are watched instead.
+function recordCanvasContexts() {
+  const original = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function getContext(kind, ...rest) {
+    const ctx = original.call(this, kind, ...rest);
+    if (ctx && !this.dataset.h8Context) this.dataset.h8Context = kind;
+    return ctx;
+  };
+}
+
+// The canvases of every frame with their size and context kind.
+async function describeCanvases(page) {
+  const result = [];
+  for (const frame of page.frames()) {
+    let canvases;
+    try {
+      canvases = await frame.evaluate(() => [...document.querySelectorAll('canvas')].map((c) => {
+        const box = c.getBoundingClientRect();
+        return { width: Math.round(box.width), height: Math.round(box.height), context: c.dataset.h8Context || 'none' };
+      }));
+    } catch (e) {
+      continue; // a frame that navigated away while we looked
+    }
+    for (const c of canvases) result.push({ frame: frame.url().slice(0, 120), ...c });
+  }
+  return result;
+}
+
+// Wait until the viewers stop changing (two equal screenshots in a row), at most timeoutMs.
+async function settle(page, viewers, timeoutMs) {
+  const deadline = Date.now() + timeoutMs;
+  let previous = await shootViewers(page, viewers);
+  while (Date.now() < deadline) {
+    await page.waitForTimeout(700);
+    const current = await shootViewers(page, viewers);
+    if (viewers.every((v) => previous[v.id].equals(current[v.id]))) return current;
+    previous = current;
+  }
+  return previous;
+}
+
+// Wait until some viewer differs from `before` and then holds still.
+async function settleAfterChange(page, viewers, before, timeoutMs) {
+  const deadline = Date.now() + timeoutMs;
+  let previous = null;
+  while (Date.now() < deadline) {
+    await page.waitForTimeout(500);
+    const current = await shootViewers(page, viewers);
+    const changed = viewers.some((v) => !before[v.id].equals(current[v.id]));
+    if (changed && previous && viewers.every((v) => previous[v.id].equals(current[v.id]))) return current;
+    previous = current;
+  }
+  return previous || before;
+}
+
+// The ipywidgets controls in output areas: sliders (noUiSlider handles) and dropdowns.
+async function tagControls(page) {
+  return page.evaluate(() => {
+    const cells = window.jupyterapp.shell.currentWidget.content.widgets;
+    const found = [];
+    cells.forEach((cell, cellIndex) => {
+      cell.node.querySelectorAll('.jp-OutputArea-output .widget-slider, .jp-OutputArea-output .widget-dropdown').forEach((el) => {
+        const kind = el.classList.contains('widget-dropdown') ? 'dropdown' : 'slider';
+        if (kind === 'slider' && !el.querySelector('.noUi-handle')) return;
+        if (el.classList.contains('mod-disabled')) return;
+        const id = `w${found.length}`;
+        el.dataset.h8Control = id;
+        const label = el.querySelector('.widget-label');
+        const readout = el.querySelector('.widget-readout');
+        const select = el.querySelector('select');
+        found.push({
+          id,
+          cell: cellIndex,
+          kind,
+          label: label ? label.textContent.trim() : '',
+          value: kind === 'dropdown' ? (select ? select.value : '') : (readout ? readout.textContent.trim() : ''),
+          options: select ? [...select.options].map((o) => o.textContent) : null,
+        });
+      });
+    });
+    return found;
+  });
+}
+
+async function readControl(page, control) {
+  const root = page.locator(`[data-h8-control="${control.id}"]`);
+  if (control.kind === 'dropdown') {
+    return root.locator('select').evaluate((s) => s.options[s.selectedIndex].textContent);
+  }
+  return root.locator('.widget-readout').evaluate((r) => r.textContent.trim());
+}
+
+// Move a slider the way a student does: drag its handle to 70 % of the track.
+// Pick another option of a dropdown: the last one, or the first when the last is selected.
+async function operate(page, control) {
+  const root = page.locator(`[data-h8-control="${control.id}"]`);
+  await root.scrollIntoViewIfNeeded();
+  if (control.kind === 'dropdown') {
+    const select = root.locator('select');
+    const { count, selected } = await select.evaluate((s) => ({ count: s.options.length, selected: s.selectedIndex }));
+    if (count < 2) return false;
+    await select.selectOption({ index: selected === count - 1 ? 0 : count - 1 });
+    return true;
+  }
+  const track = await root.locator('.noUi-target').boundingBox();
+  const handle = await root.locator('.noUi-handle').first().boundingBox();
+  if (!track || !handle) return false;
+  const y = handle.y + handle.height / 2;
+  const vertical = track.height > track.width;
+  await page.mouse.move(handle.x + handle.width / 2, y);
+  await page.mouse.down();
+  if (vertical) {
+    await page.mouse.move(handle.x + handle.width / 2, track.y + track.height * 0.3, { steps: 8 });
+  } else {
+    await page.mouse.move(track.x + track.width * 0.7, y, { steps: 8 });
+  }
+  await page.mouse.up();
+  return true;
+}
+
+async function main() {
+  const args = parseArgs(process.argv);
+  fs.mkdirSync(args.out, { recursive: true });
+  const report = {
+    notebook: args.notebook,
+    chromium: null,
+    webgl: null,
+    timings: {},
+    cells: [],
+    viewers: [],
+    canvases: [],
+    interactions: [],
+    kernel_errors: [],
+    kernel_events: [],
+    console_errors: [],
+    page_errors: [],
+  };
+  const t0 = Date.now();
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'autoconnect-chromium-'));
+  let context;
+  try {
+    context = await chromium.launchPersistentContext(userDataDir, {
+      executablePath: CHROMIUM,
+      headless: true,
+      args: CHROMIUM_ARGS,
+      viewport: VIEWPORT,
+    });
+    report.chromium = context.browser() ? context.browser().version() : null;
+    await context.addInitScript(recordCanvasContexts);
+    const page = context.pages()[0] || await context.newPage();
+    page.on('console', (msg) => {
+      if (msg.type() === 'error') report.console_errors.push(msg.text().slice(0, 500));
+    });
+    page.on('pageerror', (err) => report.page_errors.push(String(err).slice(0, 500)));
+
+    report.webgl = await page.evaluate(() => {
+      const gl = document.createElement('canvas').getContext('webgl2');
+      if (!gl) return null;
+      const info = gl.getExtension('WEBGL_debug_renderer_info');
+      return gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER);
+    });
+
+    const url = `${args.base}/lab/tree/${encodeURI(args.notebook)}?reset&token=${args.token}`;
+    log(`open ${args.base}/lab/tree/${args.notebook}`);
+    await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 60_000 });
+    await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.shell, null, { timeout: 60_000 });
+    await page.evaluate(() => window.jupyterapp.restored);
+    await waitFor(page, (s) => s.ready && s.path && s.kernelStatus === 'idle', 'the notebook and its kernel', 90_000, { stable: 2 });
+    report.timings.open_s = (Date.now() - t0) / 1000;
+    await page.evaluate(watchKernelErrors);
+
+    // Run all cells as a student does: Run menu, "Run All Cells".
+    const t1 = Date.now();
+    await page.locator('#jp-MainMenu').getByRole('menuitem', { name: 'Run', exact: true }).click();
+    await page.getByRole('menuitem', { name: /^Run All Cells/ }).click();
+    await page.waitForTimeout(500);
+    const state = await waitFor(page, runFinished, 'all cells to run', args.timeout * 1000, { pollMs: 500, stable: 2 });
+    report.timings.run_all_s = (Date.now() - t1) / 1000;
+    report.kernel = state.kernelName;
+    report.cells = state.cells.filter((c) => c.type === 'code');
+    report.dialogs_after_run = await openDialogs(page);
+    log(`ran ${report.cells.length} code cells in ${report.timings.run_all_s} s`);
+
+    // Viewers: let them draw (a trame iframe loads its page and streams the scene).
+    const t2 = Date.now();
+    await page.waitForTimeout(1000);
+    let viewers = await tagViewers(page);
+    const settled = await settle(page, viewers, 20_000);
+    viewers = await tagViewers(page);
+    const first = await shootViewers(page, viewers);
+    for (const v of viewers) {
+      const file = `viewer_${v.id}.png`;
+      fs.writeFileSync(path.join(args.out, file), first[v.id] || settled[v.id]);
+      report.viewers.push({ ...v, screenshot: file });
+    }
+    report.canvases = await describeCanvases(page);
+    await page.screenshot({ path: path.join(args.out, 'notebook_top.png') });
+    report.timings.viewers_s = (Date.now() - t2) / 1000;
+    log(`${viewers.length} viewers, ${report.canvases.length} canvases`);
+
+    // Widgets: operate each slider and dropdown, screenshot every viewer before and after.
+    const t3 = Date.now();
+    const controls = await tagControls(page);
+    let previous = first;
+    for (const control of controls) {
+      const before = await settle(page, viewers, 5_000);
+      const beforeValue = await readControl(page, control);
+      const operated = await operate(page, control);
+      await waitFor(page, (s) => s.kernelStatus === 'idle', 'the kernel after the widget change', 60_000, { stable: 2 });
+      const after = operated ? await settleAfterChange(page, viewers, before, 20_000) : before;
+      const afterValue = await readControl(page, control);
+      const entry = {
+        ...control,
+        operated,
+        value_before: beforeValue,
+        value_after: afterValue,
+        dialogs: await openDialogs(page),
+        kernel_events: await page.evaluate(() => window.h8KernelEvents.slice()),
+        viewers: [],
+      };
+      for (const v of viewers) {
+        const b = `${control.id}_before_${v.id}.png`;
+        const a = `${control.id}_after_${v.id}.png`;
+        fs.writeFileSync(path.join(args.out, b), before[v.id]);
+        fs.writeFileSync(path.join(args.out, a), after[v.id]);
+        entry.viewers.push({ id: v.id, cell: v.cell, before: b, after: a, identical_png: before[v.id].equals(after[v.id]) });
+      }
+      report.interactions.push(entry);
+      previous = after;
+      log(`${control.kind} "${control.label}" in cell ${control.cell}: ${beforeValue} -> ${afterValue}`);
+    }
+    report.timings.widgets_s = (Date.now() - t3) / 1000;
+    void previous;
+    const finalState = await page.evaluate(notebookState);
+    report.cells_after_widgets = finalState.cells.filter((c) => c.type === 'code');
+    report.kernel_errors = await page.evaluate(() => window.h8KernelErrors);
+    report.kernel_events = await page.evaluate(() => window.h8KernelEvents);
+    await page.screenshot({ path: path.join(args.out, 'notebook_end.png') });
+  } catch (err) {
+    report.failure = String(err && err.stack ? err.stack : err).slice(0, 4000);
+    log(`failure: ${report.failure.split('\n')[0]}`);
+  } finally {
+    if (context) await context.close().catch(() => {});
+    fs.rmSync(userDataDir, { recursive: true, force: true });
+    report.timings.total_s = (Date.now() - t0) / 1000;
+    fs.writeFileSync(path.join(args.out, 'report.json'), JSON.stringify(report, null, 2));
+  }
+  return 0;
+}
+
+main().then((code) => process.exit(code), (err) => {
+  log(String(err && err.stack ? err.stack : err));
+  process.exit(1);
+});
