@@ -384,7 +384,7 @@ def test_chain_branch_repairs_are_reported():
         (0, [], "position 0: got the end of the sequence, expected BOS"),
         (0, [128, 1, 2, 3, 4, 5], "ended without EOS"),
         (0, [128, 1, 2, 3, 4, 5, 129], "position 6: got EOS, expected 1 more coordinate"),
-        (0, [128, 1, 2, 3, 4, 5, 128, 129], "position 6: got special id 128"),
+        (0, [128, 1, 2, 3, 4, 5, 128, 129], "position 6: got BOS, expected a coordinate bin"),
         (0, [128, 129], "expected a bone"),
         (0, [128, 1, 2, 3, 4, 5, 6, 129, 5], "position 8: got coordinate bin 5, expected PAD"),
         (2, [129, 128, 1, 2, 3, 4, 5, 6, 130], "position 1: got BRANCH, expected the root"),
@@ -458,3 +458,34 @@ def test_bench_tokenizer_prints_speed_and_length_table(capsys):
     magic_line = next(line for line in out.splitlines() if line.strip().startswith("Magic-hier "))
     assert magic_line.split()[-1] == "1.000"
     assert main(["bench", "tokenizer", "--count", "0"]) == 2
+
+
+def test_lenient_decoding_stops_at_an_entry_that_is_no_id():
+    tokens = [TOK.BOS, 1, 2, 3, TOK.E2, 4, 5, 6, 999, 7]
+    assert TOK.decode_prefix(tokens).n_joints == 2
+    with pytest.raises(TokenizationError, match="position 8: token 999 is not an id"):
+        TOK.decode(tokens)
+    with pytest.raises(TokenizationError, match="position 8: token 999"):
+        TOK.level_ids(tokens)
+    complete = TOK.encode(random_tree(np.random.default_rng(4), 3))
+    with pytest.raises(TokenizationError, match="token -1 is not an id"):
+        TOK.decode(complete + [-1])
+
+
+def test_grammar_refuses_non_integer_tokens():
+    g = TOK.grammar()
+    with pytest.raises(TokenizationError, match="position 0: token 3.5 is not an integer id"):
+        g.feed(3.5)
+    g.feed(np.int64(TOK.BOS))
+    g.feed(torch.tensor(7))
+    assert g.position == 2
+
+
+def test_baseline_specials_out_of_place_are_named():
+    hier, _, chain = BASELINES
+    with pytest.raises(TokenizationError, match="position 3: got BOS, expected a coordinate"):
+        hier.decode([128, 1, 2, 128, 4, 5, 6, 129])
+    with pytest.raises(TokenizationError, match="position 4: got PAD, expected a coordinate"):
+        chain.decode([129, 1, 2, 3, 131, 130])
+    with pytest.raises(TokenizationError, match="position 3: got BOS, expected the z"):
+        chain.decode([129, 1, 2, 129, 130])

@@ -29,7 +29,13 @@ import numpy as np
 import torch
 
 from ..skeleton import Skeleton, dequantize
-from .common import TokenizationError, as_token_list, check_bits, quantize_skeleton
+from .common import (
+    TokenizationError,
+    as_token_list,
+    check_bits,
+    quantize_skeleton,
+    split_token_ids,
+)
 from .grammar import AutoConnectGrammar
 
 _AXES = "xyz"
@@ -268,7 +274,14 @@ class AutoConnectTokenizer:
     def _parse(self, tokens) -> _Parse:
         """Read ``tokens`` as far as they are valid (a recursive-descent twin of the
         grammar machine, kept separate so tests can check one against the other)."""
-        toks = as_token_list(tokens, self.vocab_size)
+        toks, bad_id = split_token_ids(tokens, self.vocab_size)
+        parse = self._parse_ids(toks)
+        if bad_id is not None and (parse.complete or parse.at_end):
+            # the ids ran out at an entry that is no id at all: that entry is the error
+            parse.complete, parse.error, parse.at_end = False, bad_id, False
+        return parse
+
+    def _parse_ids(self, toks: list) -> _Parse:
         n, T = self.n_bins, len(toks)
         E1, E2, EOS, PAD = self.E1, self.E2, self.EOS, self.PAD
         names = {self.E1: "E1", self.E2: "E2", self.BOS: "BOS", self.EOS: "EOS", PAD: "PAD"}

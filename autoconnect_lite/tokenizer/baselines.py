@@ -145,13 +145,17 @@ class _BaselineTokenizer:
             warnings.warn(f"{type(self).__name__}: {report.summary()}", RepairWarning, stacklevel=2)
         return skeleton
 
+    def token_name(self, t: int) -> str:
+        """Readable name of token id ``t`` (``"coordinate bin 17"``, ``"EOS"``, …)."""
+        if t < self.n_bins:
+            return f"coordinate bin {t}"
+        return {getattr(self, s): s for s in self._specials}.get(t, f"id {t}")
+
     def _body(self, tokens) -> tuple[list[int], int]:
-        """Check ``BOS … EOS PAD*`` and that the body holds only coordinates and the
-        scheme's own separators; return the body and its offset in ``tokens``."""
+        """Check ``BOS … EOS PAD*``; return the tokens between and their offset (1)."""
         toks = as_token_list(tokens, self.vocab_size)
-        name = {getattr(self, s): s for s in self._specials}
         if not toks or toks[0] != self.BOS:
-            got = "the end of the sequence" if not toks else _name(toks[0], self.n_bins, name)
+            got = "the end of the sequence" if not toks else self.token_name(toks[0])
             raise TokenizationError(f"position 0: got {got}, expected BOS")
         try:
             end = toks.index(self.EOS)
@@ -162,17 +166,13 @@ class _BaselineTokenizer:
         for pos in range(end + 1, len(toks)):
             if toks[pos] != self.PAD:
                 raise TokenizationError(
-                    f"position {pos}: got {_name(toks[pos], self.n_bins, name)}, expected PAD "
+                    f"position {pos}: got {self.token_name(toks[pos])}, expected PAD "
                     "or the end of the sequence after EOS"
                 )
         return toks[1:end], 1
 
     def _bins_to_skeleton(self, bins: np.ndarray, parents) -> Skeleton:
         return Skeleton(dequantize(bins, self.bits), parents)
-
-
-def _name(t: int, n: int, names: dict) -> str:
-    return f"coordinate bin {t}" if t < n else names.get(t, f"id {t}")
 
 
 def _attach_pieces(parents: list, root: int, points: np.ndarray, report: RepairReport) -> None:
@@ -281,8 +281,8 @@ class _BonePairTokenizer(_BaselineTokenizer):
         for k, t in enumerate(body):
             if t >= self.n_bins:
                 raise TokenizationError(
-                    f"position {offset + k}: got special id {t}, expected a coordinate bin "
-                    f"(bone {k // 6})"
+                    f"position {offset + k}: got {self.token_name(t)}, expected a coordinate "
+                    f"bin (bone {k // 6})"
                 )
         if len(body) % 6:
             pos = offset + len(body)
@@ -455,7 +455,7 @@ class ChainTokenizer(_BaselineTokenizer):
             nonlocal k
             for axis in range(3):
                 if k >= len(body) or body[k] >= n:
-                    got = "EOS" if k >= len(body) else "BRANCH"
+                    got = "EOS" if k >= len(body) else self.token_name(body[k])
                     raise TokenizationError(
                         f"position {offset + k}: got {got}, expected the {'xyz'[axis]} "
                         f"coordinate of {what}"
@@ -465,6 +465,11 @@ class ChainTokenizer(_BaselineTokenizer):
 
         while k < len(body):
             j = len(bins)
+            if body[k] != self.BRANCH and body[k] >= n:
+                raise TokenizationError(
+                    f"position {offset + k}: got {self.token_name(body[k])}, expected a "
+                    "coordinate bin or BRANCH"
+                )
             if body[k] == self.BRANCH:
                 if j == 0:
                     raise TokenizationError(

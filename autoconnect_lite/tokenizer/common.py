@@ -86,6 +86,31 @@ def as_token_list(tokens, vocab_size: int) -> list[int]:
     TokenizationError
         Naming the first position that is not a valid id, or the wrong shape.
     """
+    ids, error = split_token_ids(tokens, vocab_size)
+    if error is not None:
+        raise TokenizationError(error)
+    return ids
+
+
+def split_token_ids(tokens, vocab_size: int) -> tuple[list[int], str | None]:
+    """The ids before the first invalid entry of ``tokens``, and what is wrong with it.
+
+    Like :func:`as_token_list`, but an entry that is not an id of the vocabulary (a float
+    that is not an integer, a negative or too large value) ends the list instead of
+    raising, for lenient decoding.
+
+    Returns
+    -------
+    ids : list of int
+        The valid ids before the first invalid entry (all of them when none is).
+    error : str or None
+        ``"position P: token … is not …"`` for the first invalid entry, else ``None``.
+
+    Raises
+    ------
+    TokenizationError
+        When ``tokens`` is not a 1-D sequence of numbers at all.
+    """
     if hasattr(tokens, "detach") and hasattr(tokens, "cpu"):  # a torch tensor
         tokens = tokens.detach().cpu().numpy()
     try:
@@ -96,18 +121,19 @@ def as_token_list(tokens, vocab_size: int) -> list[int]:
         raise TokenizationError(f"tokens must be a 1-D sequence of ids, got shape {arr.shape}")
     if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf" and len(arr):
         raise TokenizationError(f"tokens must be integer ids, got dtype {arr.dtype}")
+    not_integer = np.zeros(len(arr), dtype=bool)
     if arr.dtype.kind == "f":
-        bad = ~np.isfinite(arr) | (arr != np.round(arr))
-        if bad.any():
-            pos = int(np.flatnonzero(bad)[0])
-            raise TokenizationError(
-                f"position {pos}: token {arr[pos].item()!r} is not an integer id"
-            )
-    out_of_range = (arr < 0) | (arr >= vocab_size)
-    if out_of_range.any():
-        pos = int(np.flatnonzero(out_of_range)[0])
-        raise TokenizationError(
+        not_integer = ~np.isfinite(arr) | (arr != np.round(arr))
+    out_of_range = ~not_integer & ((arr < 0) | (arr >= vocab_size))
+    bad = np.flatnonzero(not_integer | out_of_range)
+    if not len(bad):
+        return arr.astype(np.int64).tolist(), None
+    pos = int(bad[0])
+    if not_integer[pos]:
+        error = f"position {pos}: token {arr[pos].item()!r} is not an integer id"
+    else:
+        error = (
             f"position {pos}: token {arr[pos].item()!r} is not an id of this vocabulary "
             f"(0 … {vocab_size - 1})"
         )
-    return arr.astype(np.int64).tolist()
+    return arr[:pos].astype(np.int64).tolist(), error

@@ -26,6 +26,8 @@ Explained in lesson 01.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 from .common import TokenizationError
@@ -201,7 +203,12 @@ class AutoConnectGrammar:
             When ``token`` is not allowed here; the message names the position and what
             was expected.
         """
-        t = int(token)
+        try:
+            t = operator.index(token)
+        except TypeError:
+            raise TokenizationError(
+                f"position {self.position}: token {token!r} is not an integer id"
+            ) from None
         if not self.is_allowed(t):
             raise TokenizationError(
                 f"position {self.position}: got {self.token_name(t)}, expected {self.expected()}"
