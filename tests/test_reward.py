@@ -147,7 +147,10 @@ def test_pairs_bad_input():
 
 # ---------------------------------------------------------------------- benchmark
 def test_bench_reward_prints_rates(capsys):
-    assert main(["bench", "reward", "--joints", "12", "--candidates", "10"]) == 0
+    args = ["bench", "reward", "--joints", "12", "--candidates", "10", "--zoo-candidates"]
+    assert main(args + ["0"]) == 0
     out = capsys.readouterr().out
-    assert "single" in out and "batched" in out and "rewards/s" in out
+    assert "single" in out and "batched" in out and "rewards/s" in out and "zoo" not in out
+    assert main(args + ["1"]) == 0
+    assert "dragon" in capsys.readouterr().out
     assert main(["bench", "reward", "--joints", "1"]) == 2

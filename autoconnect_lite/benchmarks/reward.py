@@ -6,7 +6,8 @@ branches and extra joints, so that nearly every candidate has its own tree shape
 calls :func:`~autoconnect_lite.reward.topology_reward` per candidate (the ground truth is
 prepared each time); "batched" scores them all with one
 :class:`~autoconnect_lite.reward.RewardModel`. The time spent in the tree edit distance
-(``zss``) is shown separately because it dominates.
+(``zss``) is shown separately because it dominates. Last, the batched cost per reward on
+one character of each zoo family.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from .. import metrics, perturb
 from ..reward import RewardModel, topology_reward
 from ..skeleton import Skeleton
+from ..zoo import FAMILIES, make_character
 
 HELP = "topology-aware rewards per second for 50-joint skeletons, single and batched"
 
@@ -61,7 +63,9 @@ def perturbed(gt: Skeleton, rng: np.random.Generator) -> Skeleton:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joints", type=int, default=50, help="joints per skeleton (50)")
     parser.add_argument("--candidates", type=int, default=40, help="candidates scored (40)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed and zoo seed (0)")
+    parser.add_argument("--zoo-candidates", type=int, default=8,
+                        help="candidates per zoo family (8; 0 skips the zoo part)")
 
 
 def _timed(fn):
@@ -77,8 +81,8 @@ def _line(label: str, n: int, wall: float, cpu: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.joints < 2 or args.candidates < 1:
-        raise ValueError("need --joints >= 2 and --candidates >= 1")
+    if args.joints < 2 or args.candidates < 1 or args.zoo_candidates < 0:
+        raise ValueError("need --joints >= 2, --candidates >= 1 and --zoo-candidates >= 0")
     rng = np.random.default_rng(args.seed)
     gt = random_skeleton(args.joints, rng)
     distinct = [perturbed(gt, rng) for _ in range(args.candidates)]
@@ -108,4 +112,13 @@ def run(args: argparse.Namespace) -> int:
         print(_line("batched (one RewardModel for the gt)", n, w2, c2))
         print(f"  {'tree edit distance (zss) alone':<44s} {1000 * c3 / n:5.1f} ms each "
               f"({100 * c3 / c1:.0f}% of single)")
+    if args.zoo_candidates == 0:
+        return 0
+    print(f" zoo skeletons ({args.zoo_candidates} perturbed candidates each, batched):")
+    for family in FAMILIES:
+        gt = make_character(family, args.seed).skeleton
+        cands = [perturbed(gt, rng) for _ in range(args.zoo_candidates)]
+        _, wall, cpu = _timed(lambda: RewardModel(gt).score_many(cands))
+        print(f"  {family:<10s} {gt.n_joints:3d} joints, {gt.n_levels:2d} levels: "
+              f"{1000 * cpu / len(cands):6.1f} ms CPU per reward")
     return 0
