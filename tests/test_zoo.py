@@ -218,7 +218,8 @@ def test_handle_distances_use_bones_and_leaf_points():
 def test_characters_pose_with_lbs(zoo):
     c = zoo[("biped", 0)]
     sk = c.skeleton
-    rest = lbs.linear_blend_skinning(c.vertices, sk, c.weights, np.tile(np.eye(3), (sk.n_joints, 1, 1)))
+    identity = np.tile(np.eye(3), (sk.n_joints, 1, 1))
+    rest = lbs.linear_blend_skinning(c.vertices, sk, c.weights, identity)
     assert np.allclose(rest, c.vertices)
     rot = lbs.random_rotations(sk.n_joints, np.random.default_rng(0), 30)
     posed = lbs.linear_blend_skinning(c.vertices, sk, c.weights, rot)
@@ -273,7 +274,8 @@ def test_summary_aggregates_per_family_then_all(zoo, tmp_path):
     assert summary[-1]["count"] == len(rows)
     birds = [r for r in rows if r["family"] == "bird"]
     assert summary[0]["n_joints_max"] == max(r["n_joints"] for r in birds)
-    assert summary[0]["n_joints_mean"] == pytest.approx(np.mean([r["n_joints"] for r in birds]), abs=1e-4)
+    mean = np.mean([r["n_joints"] for r in birds])
+    assert summary[0]["n_joints_mean"] == pytest.approx(mean, abs=1e-4)
     assert "| bird |" in format_table(summary)
     stats = {"format": "autoconnect-lite zoo statistics", "version": 1, "characters": rows,
              "summary": summary}

@@ -9,9 +9,10 @@ which equals ``min`` wherever the two distances differ by more than ``k`` and ro
 crease where two parts meet into a fillet of size about ``k``; two surfaces closer than
 about ``k / 2`` merge. The capsules of one chain (one ``group``) are first joined by a
 plain ``min``, so that a limb does not bulge at each of its joints; groups are folded in
-the fixed order of their first primitive, so the field is deterministic. The field is sampled on a regular grid whose longest side has
-``resolution`` cells; each primitive is only evaluated inside its own bounding box grown by
-``k`` plus a margin, which keeps the cost proportional to the volume the body occupies.
+the fixed order of their first primitive, so the field is deterministic. The field is
+sampled on a regular grid whose longest side has ``resolution`` cells; each primitive is
+only evaluated inside its own bounding box grown by ``k`` plus a margin, which keeps the
+cost proportional to the volume the body occupies.
 Marching cubes (:func:`skimage.measure.marching_cubes`) extracts the surface; only the
 largest connected piece is kept, so the result is one closed surface.
 

@@ -3,7 +3,8 @@
 Every vertex of a zoo mesh came from the primitive that dominates the smooth union there
 (the one with the smallest signed distance), and that primitive's owner joint moves it
 rigidly. Near a joint the weights blend smoothly into the joints near the owner in the
-tree (at most ``reach`` bones away: parent, children, siblings, grandparent...): a candidate joint ``c`` gets
+tree (at most ``reach`` bones away: parent, children, siblings, grandparent): a candidate
+joint ``c`` gets
 
     w_c ∝ exp(-(e_c - e_min) / tau_c),
 
@@ -49,7 +50,8 @@ class PainterConfig:
     min_weight: float = 0.01
 
 
-def paint_weights(vertices, skeleton: Skeleton, primitives, config: PainterConfig = PainterConfig()):
+def paint_weights(vertices, skeleton: Skeleton, primitives,
+                  config: PainterConfig = PainterConfig()):
     """Skinning weights (V, J) of a mesh built from owned primitives.
 
     Parameters

@@ -86,7 +86,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     # tail feathers
     n_tail = int(rng.integers(1, 4))
     tail_len = body_len * rng.uniform(0.3, 0.8)
-    pts = curled_chain(b.position(hips) + [0, body_r * 0.6, 0], unit([0, 1, rng.uniform(-0.3, 0.6)]),
+    pts = curled_chain(b.position(hips) + [0, body_r * 0.6, 0],
+                       unit([0, 1, rng.uniform(-0.3, 0.6)]),
                        tail_len, n_tail, rng.uniform(-0.3, 0.3), X, rng)
     tail = b.chain([f"tail_{i + 1}" for i in range(n_tail)], hips, pts[1:],
                    tapered(leg_r * 1.5, leg_r, n_tail + 1), connect=True)

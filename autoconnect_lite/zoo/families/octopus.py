@@ -32,7 +32,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     m = b.joint("mantle", top * 0.45, root)
     end = b.joint("mantle_end", top, m)
     b.ellipsoid(root, [0, 0, 0], [mantle_r * 0.95, mantle_r * 0.95, mantle_r * 0.7])
-    b.ellipsoid(m, top * 0.55, [mantle_r, mantle_r * rng.uniform(0.85, 1.1), np.linalg.norm(top) * 0.55],
+    b.ellipsoid(m, top * 0.55,
+                [mantle_r, mantle_r * rng.uniform(0.85, 1.1), np.linalg.norm(top) * 0.55],
                 _frame_up(top))
     b.bone(m, end, mantle_r * 0.5, mantle_r * 0.3)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..builder import RigBuilder, Z, frame_from, rotation, unit
+from ..builder import RigBuilder, Z, bent_chain, frame_from, unit
 
 
 def trunk(builder: RigBuilder, joints, widths, heights, side=None) -> None:
@@ -83,16 +83,7 @@ def curled_chain(start, direction, length: float, n: int, curl: float, axis, rng
     weights = np.linspace(0.5, 1.5, n)
     bends = curl * weights / weights.sum() + wobble * rng.normal(size=n) / np.sqrt(n)
     bends[0] *= 0.5
-    return _bend(start, direction, seg, bends, axis)
-
-
-def _bend(start, direction, lengths, bends, axis) -> np.ndarray:
-    pts = [np.asarray(start, dtype=np.float64)]
-    d = unit(direction)
-    for length, bend in zip(lengths, bends):
-        d = rotation(axis, bend) @ d
-        pts.append(pts[-1] + length * d)
-    return np.stack(pts)
+    return bent_chain(start, direction, seg, bends, axis)
 
 
 def tapered(r0: float, r1: float, n: int) -> np.ndarray:

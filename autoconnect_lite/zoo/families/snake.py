@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, Z, unit
-from .parts import head, limb, tapered
+from .parts import head, limb
 
 POSES = ("coil", "stack", "crawl")
 
