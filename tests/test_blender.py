@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from autoconnect_lite import Character
+from autoconnect_lite import Character, Skeleton
 from autoconnect_lite import blender as blender_module
 from autoconnect_lite.blender import (
     BlenderImportError,
@@ -66,8 +66,8 @@ def _require_blender() -> None:
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> dict[str, Exported]:
-    """Every zoo case saved as .glb, plus a tube with a vertex in no face saved as .gltf,
-    all inspected by one Blender process."""
+    """Every zoo case saved as .glb, plus a tube with a vertex in no face and a weightless
+    joint saved as .gltf, all inspected by one Blender process."""
     _require_blender()
     folder = tmp_path_factory.mktemp("blender")
     cases: dict[str, tuple[Character, Path, np.ndarray | None]] = {}
@@ -94,12 +94,20 @@ def exported(tmp_path_factory) -> dict[str, Exported]:
 
 
 def _tube_with_loose_vertex() -> Character:
-    """The tube character with one extra vertex that no face uses (weighted to the tip)."""
+    """The tube character with one extra vertex that no face uses (weighted to the last
+    joint) and one extra weightless leaf joint, ``tip``, above the last joint."""
     tube = make_tube_character()
+    sk = tube.skeleton
     vertices = np.vstack([tube.vertices, [[0.5, 0.5, 0.5]]])
-    weights = np.vstack([tube.weights, np.eye(tube.skeleton.n_joints)[-1:]])
+    weights = np.vstack([tube.weights, np.eye(sk.n_joints)[-1:]])
+    weights = np.hstack([weights, np.zeros((len(weights), 1))])
+    skeleton = Skeleton(
+        np.vstack([sk.joints, sk.joints[-1] + [0.0, 0.0, 0.1]]),
+        list(sk.parents) + [sk.n_joints - 1],
+        list(sk.names) + ["tip"],
+    )
     mesh = trimesh.Trimesh(vertices, tube.mesh.faces, process=False)
-    return Character(mesh, tube.skeleton, weights, family="tube")
+    return Character(mesh, skeleton, weights, family="tube")
 
 
 def _only(items: list, what: str):
@@ -123,9 +131,10 @@ def _blender_weights(case: Exported) -> np.ndarray:
 
 
 zoo_keys = pytest.mark.parametrize("key", [family for family, _ in ZOO_CASES])
+all_keys = pytest.mark.parametrize("key", [family for family, _ in ZOO_CASES] + ["loose_tube"])
 
 
-@zoo_keys
+@all_keys
 def test_one_armature_skins_the_one_mesh(exported, key):
     report = exported[key].report
     armature = _only(report["armatures"], "armature")
@@ -134,7 +143,7 @@ def test_one_armature_skins_the_one_mesh(exported, key):
     assert mesh["parent"] == armature["name"]
 
 
-@zoo_keys
+@all_keys
 def test_one_bone_per_joint_with_the_joints_parent(exported, key):
     case = exported[key]
     sk = case.character.skeleton
@@ -144,7 +153,7 @@ def test_one_bone_per_joint_with_the_joints_parent(exported, key):
     assert parents == [sk.names[p] if p >= 0 else None for p in sk.parents]
 
 
-@zoo_keys
+@all_keys
 def test_bone_heads_are_the_z_up_joints(exported, key):
     case = exported[key]
     heads = np.array([b["head"] for b in _bones_in_joint_order(case)])
@@ -161,7 +170,6 @@ def test_vertex_groups_hold_the_weighted_joints_weights(exported, key):
     assert sorted(g["name"] for g in groups) == sorted(sk.names)
     weighted = {sk.names[j] for j in np.flatnonzero((case.character.weights > 0).any(axis=0))}
     assert {g["name"] for g in groups if g["n_weighted"] > 0} == weighted
-    assert len(weighted) < sk.n_joints  # the zoo leaves its end joints weightless
     np.testing.assert_allclose(_blender_weights(case), case.character.weights, atol=ATOL)
 
 
@@ -172,6 +180,14 @@ def test_mesh_has_our_vertices_in_our_order(exported, key):
     assert mesh["vertex_count"] == case.character.n_vertices
     assert mesh["face_count"] == len(case.character.mesh.faces)
     np.testing.assert_allclose(mesh["vertices"], case.character.vertices, rtol=0, atol=ATOL)
+
+
+def test_weightless_joint_has_a_bone_and_an_empty_group(exported):
+    case = exported["loose_tube"]
+    assert "tip" in [b["name"] for b in _only(case.report["armatures"], "armature")["bones"]]
+    groups = {g["name"]: g for g in _only(case.report["meshes"], "mesh")["vertex_groups"]}
+    assert groups["tip"]["n_weighted"] == 0
+    assert all(groups[n]["n_weighted"] > 0 for n in case.character.skeleton.names[:-1])
 
 
 def test_vertices_in_no_face_are_dropped_the_rest_keep_their_order(exported):
