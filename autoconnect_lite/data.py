@@ -148,7 +148,7 @@ def character_specs(count: int, seed_start: int) -> list[tuple[str, int]]:
     return [(FAMILIES[i % len(FAMILIES)], seed_start + i) for i in range(count)]
 
 
-def _zoo_fingerprint() -> str:
+def zoo_fingerprint() -> str:
     """Hash of the zoo's source, so a cache built by older zoo code is never reused."""
     root = Path(__file__).with_name("zoo")
     h = hashlib.sha256()
@@ -253,7 +253,8 @@ def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool =
 
 
 def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress: bool = True,
-                         directory=None) -> CharacterSet:
+                         directory=None, fingerprint: str | None = None,
+                         build: bool = True) -> CharacterSet:
     """The character set of :func:`character_specs`, built once and cached as ``.npz``.
 
     The seeds are checked by the zoo's training-seed guard: training and validation sets
@@ -268,15 +269,22 @@ def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress
     progress : bool
     directory : path-like, optional
         Cache folder (default :func:`cache_dir`).
+    fingerprint : str, optional
+        The :func:`zoo_fingerprint` that names the cache file (default: that of the zoo code
+        on disk now). DDP processes share process 0's so they read exactly its files.
+    build : bool
+        Build the set when no cache exists; otherwise raise ``FileNotFoundError``.
     """
     from .zoo import check_training_seeds
 
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
-    name = f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{_zoo_fingerprint()}.npz"
+    name = f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint or zoo_fingerprint()}.npz"
     path = folder / name
     if path.is_file():
         return CharacterSet.load(path)
+    if not build:
+        raise FileNotFoundError(f"no cached character set {path}")
     data = build_character_set(character_specs(count, seed_start), pool=pool, progress=progress)
     folder.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")

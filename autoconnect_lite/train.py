@@ -38,6 +38,7 @@ from .data import (
     length_grouped_indices,
     make_batch,
     make_tokenizer,
+    zoo_fingerprint,
 )
 from .model import RigFormer, RigFormerConfig, load_checkpoint, next_token_loss, save_checkpoint
 from .model.checkpoint import WEIGHTS
@@ -125,6 +126,19 @@ def _barrier(world: int) -> None:
         dist.barrier()
 
 
+def _broadcast_text(text: str, world: int, size: int = 64) -> str:
+    """Process 0's ``text`` (ASCII, at most ``size`` characters) on every process."""
+    if world == 1:
+        return text
+    import torch.distributed as dist
+
+    buf = torch.zeros(size, dtype=torch.uint8)
+    raw = text.encode("ascii")[:size]
+    buf[: len(raw)] = torch.tensor(list(raw), dtype=torch.uint8)
+    dist.broadcast(buf, src=0)
+    return bytes(buf[buf > 0].tolist()).decode("ascii")
+
+
 @torch.no_grad()
 def validation_loss(model: RigFormer, data, tokenizer, batch_size: int = 16, seed: int = 0) -> float:
     """Mean next-token loss over a character set, without augmentation (token-weighted)."""
@@ -172,16 +186,22 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
         )
     aug = Augmentation(**config.augment)
 
-    # rank 0 builds the caches, the others wait and read them
+    # rank 0 builds the caches, named by the zoo code's fingerprint; the others read them
+    fingerprint = _broadcast_text(zoo_fingerprint() if rank == 0 else "", world)
+
+    def character_sets(build: bool):
+        return [
+            cached_character_set(count, start, fingerprint=fingerprint, build=build,
+                                 progress=options.progress and build)
+            for count, start in ((config.train_count, config.train_seed_start),
+                                 (config.val_count, config.val_seed_start))
+        ]
+
     if rank == 0:
-        train_set = cached_character_set(config.train_count, config.train_seed_start,
-                                         progress=options.progress)
-        val_set = cached_character_set(config.val_count, config.val_seed_start,
-                                       progress=options.progress)
+        train_set, val_set = character_sets(build=True)
     _barrier(world)
     if rank != 0:
-        train_set = cached_character_set(config.train_count, config.train_seed_start, progress=False)
-        val_set = cached_character_set(config.val_count, config.val_seed_start, progress=False)
+        train_set, val_set = character_sets(build=False)
 
     model = RigFormer(config)
     optimizer = make_optimizer(model, config)
