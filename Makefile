@@ -14,7 +14,7 @@ HEADLESS := VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow PYVISTA_OFF_SCREEN=true
 	PYVISTA_JUPYTER_BACKEND=static MPLBACKEND=Agg PYTHONWARNINGS=ignore
 PYTEST_WORKERS ?= 2
 
-.PHONY: lab test test-lib test-notebooks test-browser env clean-env
+.PHONY: lab test test-lib test-notebooks test-browser env blender-env clean-env
 
 env: $(STAMP)
 
@@ -31,11 +31,16 @@ lab: $(STAMP)
 
 test: test-lib test-notebooks
 
-test-lib: $(STAMP)
+# Blender (PyPI bpy, Python 3.11 only, ~1 GB) lives in its own environment, .venv-blender.
+# Where it cannot be made (no python3.11), the Blender tests skip and say why.
+blender-env:
+	-bash tools/make_blender_env.sh
+
+test-lib: $(STAMP) blender-env
 	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) tests
 
 test-notebooks: $(STAMP)
 	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --nbval -p no:cacheprovider notebooks
 
 clean-env:
-	rm -rf $(VENV)
+	rm -rf $(VENV) .venv-blender
