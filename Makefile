@@ -20,7 +20,6 @@ env: $(STAMP)
 
 $(STAMP): pyproject.toml tools/package.json
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet "$(TORCH_SPEC)"
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	npm install --prefix tools --no-audit --no-fund --loglevel=error

@@ -92,7 +92,8 @@ class TrainOptions:
     progress : bool
         tqdm bar on process 0.
     keep_optimizer : bool
-        Keep ``optimizer.pt`` after a completed run (it is always kept when stopped early).
+        Keep ``optimizer.pt`` and ``train_state.json`` after a completed run (they are always
+        kept when a run stops early, so it can be resumed).
     """
 
     out: str | Path
@@ -294,8 +295,9 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
             write(last_val)
         save()
         completed = step >= config.max_steps
-        if completed and not options.keep_optimizer:
+        if completed and not options.keep_optimizer:  # nothing left to resume
             (out / OPTIMIZER).unlink(missing_ok=True)
+            (out / STATE).unlink(missing_ok=True)
         summary = {
             "preset": config.name, "tokenizer": config.tokenizer, "steps": step,
             "max_steps": config.max_steps, "completed": completed, "stopped_early": stopped_early,

@@ -156,6 +156,7 @@ def test_a_tiny_model_overfits_one_character(cache, tmp_path):
     assert train_rows[-1]["loss"] < train_rows[0]["loss"] / 20
     assert rows[-1]["kind"] == "val" and {"val_loss", "val_cd_j2j", "val_valid_rate"} <= set(rows[-1])
     assert not (tmp_path / "run" / "optimizer.pt").exists()  # completed runs drop the resume state
+    assert not (tmp_path / "run" / "train_state.json").exists()
     model = load_checkpoint(tmp_path / "run")
     data = cached_character_set(1, 0, progress=False)
     pts = np.concatenate([data.points[0, :256], data.normals[0, :256]], axis=1)

@@ -221,6 +221,36 @@ async function describeCanvases(page) {
   return result;
 }
 
+// Wait until every viewer iframe (trame) has loaded its page and shows a picture element
+// (an <img> or <canvas> of at least 64x64 pixels), at most timeoutMs; returns those still
+// empty (the test then finds them blank).
+async function waitForFrames(page, timeoutMs) {
+  const deadline = Date.now() + timeoutMs;
+  let empty = [];
+  do {
+    empty = [];
+    for (const handle of await page.locator('iframe[data-h8-viewer]').elementHandles()) {
+      const frame = await handle.contentFrame();
+      let drawn = false;
+      if (frame) {
+        try {
+          drawn = await frame.evaluate(() => document.readyState === 'complete'
+            && [...document.querySelectorAll('img, canvas')].some((el) => {
+              const box = el.getBoundingClientRect();
+              return box.width >= 64 && box.height >= 64;
+            }));
+        } catch (e) {
+          drawn = false; // still navigating
+        }
+      }
+      if (!drawn) empty.push(await handle.getAttribute('data-h8-viewer'));
+    }
+    if (empty.length === 0) return empty;
+    await page.waitForTimeout(500);
+  } while (Date.now() < deadline);
+  return empty;
+}
+
 // Wait until the viewers stop changing (two equal screenshots in a row), at most timeoutMs.
 async function settle(page, viewers, timeoutMs) {
   const deadline = Date.now() + timeoutMs;
@@ -380,6 +410,7 @@ async function main() {
     const t2 = Date.now();
     await page.waitForTimeout(1000);
     let viewers = await tagViewers(page);
+    report.frames_not_loaded = await waitForFrames(page, 30_000);
     const settled = await settle(page, viewers, 20_000);
     viewers = await tagViewers(page);
     const first = await shootViewers(page, viewers);

@@ -54,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     )
     model, log = train(cfg, cache_dir=args.cache or DEFAULT_CACHE)
     log["command"] = _command_from_args(args)
+    log["git_commit"] = _git_commit()
     out = save_checkpoint(model, args.out)
     (out / "training_log.json").write_text(json.dumps(log, indent=2) + "\n")
     (out / "README.md").write_text(_readme(log))
@@ -62,6 +63,20 @@ def run(args: argparse.Namespace) -> int:
         print("validation:", json.dumps(log["validation"], indent=2))
     print(f"wrote {out}")
     return 0
+
+
+def _git_commit() -> str | None:
+    """The repository's HEAD commit (the zoo version the features came from), if known."""
+    import subprocess
+
+    from ..paths import REPO_ROOT
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True,
+                             text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
 
 
 def _command_from_args(args: argparse.Namespace) -> str:
@@ -91,6 +106,7 @@ def _readme(log: dict) -> str:
         f"- training characters: {log['n_training_characters']} zoo characters, seeds "
         f"{cfg['seed_start']} to {cfg['seed_start'] + cfg['n_characters'] - 1}",
         f"- time: {log['seconds']} s on CPU (features {log['feature_seconds']} s)",
+        f"- repository commit: {log.get('git_commit')}",
         "- final training losses (mean of the last 10 % of steps): "
         + ", ".join(f"{k} {v:.4f}" for k, v in log["final_losses"].items()),
     ]

@@ -16,9 +16,12 @@ notebook, in this order:
 
 from __future__ import annotations
 
+import asyncio
 import io
 import os
 import sys
+import threading
+from collections.abc import Callable
 
 import numpy as np
 import pyvista as pv
@@ -153,6 +156,30 @@ class View:
         self.plotter = plotter
         self.mode = viewer_mode() if mode is None else mode
         self._widget = None
+        # the render window belongs to the thread (and event loop) that made it
+        self._owner = threading.get_ident()
+        try:
+            self._loop = asyncio.get_running_loop()
+        except RuntimeError:
+            self._loop = None
+
+    def update(self, change: Callable[[], None]) -> None:
+        """Apply ``change`` (a function that edits the scene) and :meth:`refresh`, on the
+        thread that owns the render window.
+
+        Widget callbacks can arrive on another thread (ipykernel handles comm messages
+        there); OpenGL contexts and the trame server must not be used from two threads at
+        once, so the work is handed to the owner's event loop in that case.
+        """
+
+        def apply() -> None:
+            change()
+            self.refresh()
+
+        if threading.get_ident() == self._owner or self._loop is None or self._loop.is_closed():
+            apply()
+        else:
+            self._loop.call_soon_threadsafe(apply)
 
     def image(self) -> np.ndarray:
         """Render the scene now and return it as an (H, W, 3) uint8 image."""

@@ -263,12 +263,14 @@ class WeightMapScene:
 
     def set_joint(self, joint: int | str) -> None:
         """Show the weight map of another joint (by index or name) and refresh the view."""
-        self.joint = joint_index(self.character.skeleton, joint)
-        self.surface.point_data["weight"] = self.character.weights[:, self.joint]
-        new = self._skeleton()
-        self.geometry.joints.copy_from(new.joints)
+        j = joint_index(self.character.skeleton, joint)
+        self.view.update(lambda: self._apply(j))
+
+    def _apply(self, joint: int) -> None:
+        self.joint = joint
+        self.surface.point_data["weight"] = self.character.weights[:, joint]
+        self.geometry.joints.copy_from(self._skeleton().joints)
         self._title.SetText(2, self._title_text())  # 2 = upper-left corner
-        self.view.refresh()
 
 
 def gallery(

@@ -120,7 +120,7 @@ class PosePlayer(ipywidgets.VBox):
                                     description="play")
         ipywidgets.jslink((self.play, "value"), (self.slider, "value"))
         self.slider.observe(self._on_change, names="value")
-        self._show(0, refresh=False)
+        self._show(0)
         super().__init__([ipywidgets.HBox([self.play, self.slider]), self.view.widget])
 
     def frame(self, t: int) -> tuple[np.ndarray, np.ndarray]:
@@ -136,18 +136,18 @@ class PosePlayer(ipywidgets.VBox):
             )
         return self._cache[t]
 
-    def _show(self, t: int, refresh: bool = True) -> None:
+    def _show(self, t: int) -> None:
         vertices, joints = self.frame(t)
         self.surface.points = vertices
         new = scene.skeleton_geometry(self.character.skeleton, joints=joints, size=self._size)
         self.geometry.joints.copy_from(new.joints)
         if self.geometry.bones.n_points:
             self.geometry.bones.copy_from(new.bones)
-        if refresh:
-            self.view.refresh()
 
     def _on_change(self, change) -> None:
-        self._show(change["new"])
+        t = int(change["new"])
+        self.frame(t)  # pose (and raise on a bad frame) here, draw on the view's thread
+        self.view.update(lambda: self._show(t))
 
 
 def pose_player(character: Character, poses, interval_ms: int = 120,

@@ -199,10 +199,28 @@ class LabServer:
             pass
         _stop_group(self.proc, grace_s=10)
         self.log.close()
+        keep = ARTIFACTS / self.backend
+        keep.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(self.home / "jupyterlab.log", keep / "jupyterlab.log")
+
+    def crash_lines(self) -> str:
+        """The lines of the server log that tell how a kernel died."""
+        words = ("terminate called", "Segmentation", "Aborted", "restarting kernel", "ERR|")
+        lines = [line for line in self.log_tail(200_000).splitlines()
+                 if any(w in line for w in words)]
+        return "\n".join(lines[-8:])
+
+
+@pytest.fixture(scope="module", autouse=True)
+def fresh_artifacts():
+    """Start each run with an empty ``test-artifacts/browser/``."""
+    if ARTIFACTS.exists():
+        shutil.rmtree(ARTIFACTS)
+    ARTIFACTS.mkdir(parents=True)
 
 
 @pytest.fixture(scope="module")
-def lab(request, tmp_path_factory):
+def lab(request, tmp_path_factory, fresh_artifacts):
     """A JupyterLab server whose kernels show views with ``request.param``'s backend."""
     for need, hint in ((CHROMIUM, "run tests/browser/ensure_chromium.sh"),
                        (REPO / "tools" / "node_modules" / "playwright-core",
@@ -286,9 +304,11 @@ def test_notebook_in_jupyterlab(lab, notebook):
     before = (NOTEBOOKS / notebook).read_bytes()
     out = ARTIFACTS / lab.backend / Path(notebook).stem
     report = drive(lab, notebook, out)
-    timings = report.get("timings", {})
-    print(f"{lab.backend} {notebook}: {json.dumps(timings)}; chromium {report.get('chromium')}, "
-          f"WebGL {report.get('webgl')}")
+    line = (f"{lab.backend} {notebook}: {json.dumps(report.get('timings', {}))}; "
+            f"chromium {report.get('chromium')}; WebGL {report.get('webgl')}")
+    print(line)
+    with open(ARTIFACTS / "timings.txt", "a", encoding="utf-8") as f:
+        f.write(line + "\n")
 
     assert "failure" not in report, f"the browser run failed:\n{report['failure']}"
     assert (NOTEBOOKS / notebook).read_bytes() == before, "the run must not save the notebook"
@@ -325,7 +345,7 @@ def test_notebook_in_jupyterlab(lab, notebook):
             f"{what}: could not change its value ({step['value_before']!r})"
         assert not step["kernel_events"] and not step["dialogs"], \
             f"{what}: the kernel did not survive the change ({step['kernel_events']}, " \
-            f"dialogs {step['dialogs']}); see {out / 'driver.log'} and the JupyterLab log"
+            f"dialogs {step['dialogs']}); JupyterLab's log says:\n{lab.crash_lines()}"
         own = [v for v in step["viewers"] if v["cell"] == step["cell"]]
         changes = {}
         for v in own or step["viewers"]:
@@ -337,4 +357,5 @@ def test_notebook_in_jupyterlab(lab, notebook):
                         "changed no viewer"
         broken = {k: round(d, 4) for k, (_, d) in changes.items() if d <= MIN_DRAWN_SHARE}
         assert not broken, f"{what}: after the change these viewers are blank: {broken}"
-    assert not report["kernel_events"], f"the kernel died or restarted: {report['kernel_events']}"
+    assert not report["kernel_events"], \
+        f"the kernel died or restarted: {report['kernel_events']}\n{lab.crash_lines()}"
