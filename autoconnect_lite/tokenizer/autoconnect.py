@@ -107,6 +107,8 @@ class AutoConnectTokenizer:
         skeleton : Skeleton
             In the normalized frame; coordinates are clipped into the outer bins (joints
             far outside the cube are refused, see :func:`.common.quantize_skeleton`).
+            Siblings are written in the skeleton's canonical child order, which DESIGN §2
+            fixes at 7 bits whatever ``bits`` is.
 
         Returns
         -------
