@@ -223,3 +223,23 @@ def test_train_and_evaluate_commands(tmp_path, capsys):
     capsys.readouterr()
     assert main(["evaluate-skin", "--checkpoint", str(tmp_path / "missing")]) == 2
     assert "missing" in capsys.readouterr().err
+
+
+def test_field_views_draw_one_panel_per_field(tube):
+    pytest.importorskip("pyvista")
+    from autoconnect_lite.skinning.figures import PANEL_SIZE, field_views
+
+    ch, f = tube
+    view = field_views(ch.vertices, ch.mesh.faces,
+                       {"euclidean": f.distances[:, 1, 0], "volumetric": f.distances[:, 1, 3]},
+                       skeleton=ch.skeleton, highlight=1, bar="distance")
+    try:
+        img = view.image()
+        assert img.shape[1] == 2 * PANEL_SIZE[0]
+        left, right = img[:, : PANEL_SIZE[0]], img[:, PANEL_SIZE[0]:]
+        for panel in (left, right):  # something was drawn in both panels
+            assert (panel != panel[0, 0]).any(axis=2).mean() > 0.01
+    finally:
+        view.close()
+    with pytest.raises(ValueError, match="one value per vertex"):
+        field_views(ch.vertices, ch.mesh.faces, {"bad": np.zeros(3)})
