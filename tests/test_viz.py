@@ -226,3 +226,36 @@ def test_tree_labels_must_match_the_joints(tube_character):
         viz.draw_tree(tube_character.skeleton, labels=["a", "b"])
     with pytest.raises(ValueError, match="labels must be"):
         viz.draw_tree(tube_character.skeleton, labels="colours")
+
+
+def test_updates_from_another_thread_run_on_the_views_thread(tube_character):
+    """ipykernel may call widget callbacks on another thread; the scene must still be
+    edited and rendered on the thread (and event loop) that owns the render window."""
+    import asyncio
+    import threading
+
+    seen = []
+
+    async def scenario():
+        view = viz.show_character(tube_character)  # made inside a running event loop
+        try:
+            owner = threading.get_ident()
+            worker = threading.Thread(target=view.update,
+                                      args=(lambda: seen.append(threading.get_ident()),))
+            worker.start()
+            worker.join()
+            for _ in range(100):  # let the loop run the handed-over change
+                if seen:
+                    break
+                await asyncio.sleep(0.01)
+            assert seen == [owner]
+        finally:
+            view.close()
+
+    asyncio.run(scenario())
+    view = viz.show_character(tube_character)  # no event loop: applied at once
+    try:
+        view.update(lambda: seen.append("direct"))
+        assert seen[-1] == "direct"
+    finally:
+        view.close()

@@ -28,19 +28,29 @@ always off-screen (a 600x400 window); on a headless Linux machine set
 
 What a browser sees (for the end-to-end test)
 ---------------------------------------------
-- Static mode, plain view: the cell output is an ``<img>`` (``image/png``,
-  600x400 by default) inside ``.jp-OutputArea-output``.
+Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both backends:
+
+- Static mode, plain view: the cell output is an ``<img>`` (``image/png``, 600x400 by
+  default) inside ``.jp-OutputArea-output``.
 - Static mode, widgets (:func:`weight_picker`, :func:`pose_player`): an ipywidgets
-  ``.widget-vbox`` holding the control (``.widget-dropdown`` with a ``<select>``, or
-  ``.widget-play`` + ``.widget-slider``) above an ipywidgets ``.widget-image`` ``<img>``
-  whose PNG ``src`` (a ``blob:`` URL) is replaced on every change.
-- Interactive mode: the view is an ``<iframe class="pyvista">`` (an anywidget) whose page is
-  served by a trame server that the kernel starts on a free loopback port
-  (``http://localhost:PORT/index.html?ui=...``). Inside it, mode ``trame`` starts with
-  server-side rendering: the picture is a JPEG stream drawn in an ``<img>`` of the remote
-  view; switching the toggle in its menu, or mode ``client``, gives vtk.js with a WebGL
-  ``<canvas>``. The widgets put their control above that iframe; a change re-renders in
-  the kernel and pushes the new picture.
+  ``.widget-vbox`` holding the control (``.widget-dropdown`` with a ``<select>`` of joint
+  names, or ``.widget-play`` + ``.widget-slider``) above an ipywidgets ``.widget-image``
+  ``<img>`` whose PNG is replaced on every change (re-rendered in the kernel).
+- Interactive mode: every view is an ``<iframe class="pyvista">`` (an anywidget) whose page
+  is served by a trame server that the kernel starts on a free port
+  (``http://localhost:PORT/index.html?ui=P_...``, so the browser must reach the kernel's
+  localhost). Mode ``trame`` starts with server-side rendering: the picture is a rendered
+  image streamed into an ``<img>`` of the remote view (the iframe also holds vtk.js
+  ``<canvas>`` elements, used when its menu switches to client rendering or in mode
+  ``client``, which needs WebGL). A screenshot of the iframe element shows the picture. The
+  widgets put their control above that iframe; a change re-renders in the kernel and pushes
+  the new image, within about a second.
+- Kernel environment for a headless browser test: no display is needed; on Linux without
+  ``DISPLAY`` the viewers render through EGL (``VTK_DEFAULT_OPENGL_WINDOW`` is set to
+  ``vtkEGLRenderWindow`` unless already set). ``AUTOCONNECT_VIEWER`` picks the backend.
+- Widget callbacks may run on another thread than the cell that made the view; all scene
+  edits are handed to the view's own thread (:meth:`View.update`), so a fast slider never
+  touches the render window from two threads.
 """
 
 from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
