@@ -307,6 +307,8 @@ def test_zoo_stats_command_writes_json(tmp_path, capsys):
     assert stats["count"] == 8 and {r["family"] for r in stats["characters"]} == set(FAMILIES)
     assert "| all | 8 |" in capsys.readouterr().out
     assert main(["zoo-stats", "--count", "0"]) == 2
+    assert main(["zoo-stats", "--count", "16", "--seed-start", str(TEST_SEED_START - 1)]) == 2
+    assert "test split" in capsys.readouterr().err
 
 
 def test_zoo_benchmark_prints_rates(capsys):

@@ -21,12 +21,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..zoo import check_training_seeds
+    from ..zoo import FAMILIES, check_training_seeds
     from ..zoo.stats import compute_statistics, format_table, save_statistics
 
     if args.count < 1:
         raise ValueError(f"--count must be at least 1, got {args.count}")
-    check_training_seeds([args.seed_start])
+    per_family = -(-args.count // len(FAMILIES))
+    # statistics are for looking at the training distribution: keep off the test split
+    check_training_seeds([args.seed_start, args.seed_start + per_family - 1])
     command = f"autoconnect-lite zoo-stats --count {args.count}"
     if args.seed_start:
         command += f" --seed-start {args.seed_start}"

@@ -32,8 +32,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     trunk(b, [hips, b.n_joints - 2, chest], [body_r * 0.9, body_r], [body_r * 0.85, body_r])
     b.ellipsoid(hips, b.position(hips), [body_r * 0.8, body_r * 0.9, body_r * 0.8])
 
-    n_neck = int(rng.integers(2, 6))
-    neck_len = rng.uniform(0.1, 0.45)
+    # the neck starts inside the body: its length beyond the body sets its joint count
+    neck_len = body_r + rng.uniform(0.05, 0.35)
+    n_neck = int(np.clip(round((neck_len - 0.5 * body_r) / 0.08), 2, 5))
     pts = curled_chain(b.position(chest), unit([0, -0.6, 1]), neck_len, n_neck,
                        rng.uniform(-0.8, 0.8), X, rng, 0.2)
     neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, pts[1:],
