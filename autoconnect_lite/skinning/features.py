@@ -172,7 +172,10 @@ def pair_features(f: SkinFeatures, joints: np.ndarray | torch.Tensor | None = No
     else:
         sel = torch.as_tensor(np.asarray(joints), dtype=torch.int64)
     k = sel.shape[1]
-    gather = lambda t: torch.gather(t, 1, sel[..., None].expand(n_v, k, t.shape[2]))  # noqa: E731
+
+    def gather(t: torch.Tensor) -> torch.Tensor:  # (V, J, C) -> (V, K, C) at the selected joints
+        return torch.gather(t, 1, sel[..., None].expand(n_v, k, t.shape[2]))
+
     pos = torch.from_numpy(np.asarray(f.positions, dtype=np.float32))[:, None].expand(n_v, k, 3)
     nrm = torch.from_numpy(np.asarray(f.normals, dtype=np.float32))[:, None].expand(n_v, k, 3)
     start = jpos[sel]
