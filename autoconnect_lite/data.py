@@ -129,7 +129,7 @@ def sample_surface(mesh, n: int, rng: np.random.Generator, weights: np.ndarray |
     return points, normals, point_weights
 
 
-def _top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+def top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(n, J) weights -> the k largest per row: indices (n, k) and renormalized values."""
     k = min(k, weights.shape[1])
     idx = np.argsort(-weights, axis=1)[:, :k]
@@ -225,7 +225,7 @@ def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool =
         ch = make_character(family, int(s))
         rng = np.random.default_rng((seed, int(s)))
         p, n, w = sample_surface(ch.mesh, pool, rng, ch.weights)
-        top_i, top_v = _top_influences(w, TOP_INFLUENCES)
+        top_i, top_v = top_influences(w, TOP_INFLUENCES)
         if top_i.shape[1] < TOP_INFLUENCES:  # fewer joints than K: pad with zero weights
             pad = TOP_INFLUENCES - top_i.shape[1]
             top_i = np.pad(top_i, ((0, 0), (0, pad)))
