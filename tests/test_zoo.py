@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -297,7 +298,10 @@ def test_shipped_statistics_describe_1000_characters_of_the_current_zoo():
     # the file is what the current generator makes (one row per family re-checked)
     for family in FAMILIES:
         row = next(r for r in stats["characters"] if r["family"] == family)
-        assert describe_character(make_character(family, row["seed"]), row["seed"]) == row
+        now = describe_character(make_character(family, row["seed"]), row["seed"])
+        share = now.pop("near_contact_share")
+        assert share == pytest.approx(row["near_contact_share"], abs=1e-3)
+        assert now == {k: v for k, v in row.items() if k != "near_contact_share"}
 
 
 def test_zoo_stats_command_writes_json(tmp_path, capsys):
@@ -331,8 +335,26 @@ def test_shipped_samples_are_what_the_command_regenerates(tmp_path):
                          "J": c.skeleton.n_joints, "file": sample_file_name(family, seed)})
             if (family, seed) in (("biped", 0), ("dragon", 1)):
                 path = io.save_character(c, tmp_path / rows[-1]["file"])
-                assert path.read_bytes() == (folder / rows[-1]["file"]).read_bytes()
+                _assert_same_file(io, path, folder / rows[-1]["file"])
     assert (folder / "README.md").read_text() == readme(rows)
     assert sorted(p.name for p in folder.glob("*.glb")) == sorted(r["file"] for r in rows)
     loaded = io.load_character(folder / "octopus_001.glb")
     assert loaded.skeleton.n_joints == next(r["J"] for r in rows if r["file"] == "octopus_001.glb")
+
+
+def _assert_same_file(io, made, shipped):
+    """Byte-identical on the machine type that made the samples. numpy's vectorized
+    sin/cos/exp differ in the last bit between CPU generations (AVX-512 or not), so on
+    another machine the file may differ in float bits only: then the characters must
+    still agree to float32 precision."""
+    if made.read_bytes() == shipped.read_bytes():
+        return
+    a, b = io.load_character(made), io.load_character(shipped)
+    assert a.skeleton.names == b.skeleton.names
+    assert np.array_equal(a.skeleton.parents, b.skeleton.parents)
+    assert np.array_equal(a.mesh.faces, b.mesh.faces)
+    assert np.allclose(a.vertices, b.vertices, atol=1e-5)
+    assert np.allclose(a.skeleton.joints, b.skeleton.joints, atol=1e-5)
+    assert np.allclose(a.weights, b.weights, atol=1e-4)
+    warnings.warn(f"{shipped.name} regenerates equal up to float rounding, not byte for byte "
+                  "(this CPU's vectorized math differs from the one that made the samples)")
