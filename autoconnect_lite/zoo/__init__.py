@@ -3,7 +3,14 @@
 ``make_character(family, seed)`` builds a skeleton and body parts with a family builder
 (:mod:`.families`), meshes the smooth union of the parts (:mod:`.mesher`), paints
 artist-like weights from part ownership (:mod:`.painter`) and returns a normalized
-:class:`~autoconnect_lite.Character` (z up, facing -y, left side at +x).
+:class:`~autoconnect_lite.Character` (DESIGN §1: z up; the character faces -y, its left
+side at +x). The same ``(family, seed)`` always gives the same character.
+
+- :data:`FAMILIES`: biped, quadruped, bird, fish, snake, spider, octopus, dragon.
+- Seeds below :data:`TEST_SEED_START` (1,000,000) are for training and validation; the
+  rest are the test split, and :func:`check_training_seeds` refuses them.
+- :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them.
+- :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON.
 
 Explained in lesson 00.
 """
@@ -11,16 +18,30 @@ Explained in lesson 00.
 from .contact import handle_distances, near_contact_mask, near_contact_share
 from .generate import FAMILIES, ZooConfig, family_index, iter_characters, make_character
 from .splits import TEST_SEED_START, check_seed, check_training_seeds
+from .stats import (
+    STATISTICS_FILE,
+    compute_statistics,
+    describe_character,
+    family_summary,
+    format_table,
+    load_statistics,
+)
 
 __all__ = [
     "FAMILIES",
+    "STATISTICS_FILE",
     "TEST_SEED_START",
     "ZooConfig",
     "check_seed",
     "check_training_seeds",
+    "compute_statistics",
+    "describe_character",
     "family_index",
+    "family_summary",
+    "format_table",
     "handle_distances",
     "iter_characters",
+    "load_statistics",
     "make_character",
     "near_contact_mask",
     "near_contact_share",
