@@ -43,7 +43,7 @@ def build(rng: np.random.Generator) -> RigBuilder:
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
     head_r = radius * rng.uniform(1.1, 1.5)
     d = unit(look * [1, 1, 0] - [0, 0, 0.1])
-    h = head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
+    head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
              [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
     if rng.random() < 0.3:
         snout = b.n_joints - 1  # head_end
