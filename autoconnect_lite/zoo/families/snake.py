@@ -37,14 +37,14 @@ def build(rng: np.random.Generator) -> RigBuilder:
 
     # a raised head: neck rises from the path's start, looking forward
     back = unit(pts[1] - pts[0])
-    look = unit(-back + np.array([0, 0, 0]) + rng.normal(scale=0.3, size=3) * [1, 1, 0])
+    look = unit(-back + rng.normal(scale=0.3, size=3) * [1, 1, 0])
     head_base = pts[0] + np.array([0, 0, rng.uniform(0.0, 4.0) * radius]) - 0.5 * radius * back
     neck_top = b.joint("neck_top", head_base, root)
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
     head_r = radius * rng.uniform(1.1, 1.5)
     d = unit(look * [1, 1, 0] - [0, 0, 0.1])
     head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
-             [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
+         [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
     if rng.random() < 0.3:
         snout = b.n_joints - 1  # head_end
         d = unit(look * [1, 1, 0])
