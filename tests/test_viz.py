@@ -259,3 +259,19 @@ def test_updates_from_another_thread_run_on_the_views_thread(tube_character):
         assert seen[-1] == "direct"
     finally:
         view.close()
+
+
+def test_viewers_never_change_the_character(branching_character):
+    ch = branching_character
+    vertices, joints, weights = ch.vertices.copy(), ch.skeleton.joints.copy(), ch.weights.copy()
+    player = viz.pose_player(ch, lbs.swing_animation(ch.skeleton, 40, n_frames=4))
+    picker = viz.weight_picker(ch)
+    try:
+        player.slider.value = 2
+        picker.dropdown.value = "r_arm"
+        np.testing.assert_array_equal(ch.vertices, vertices)
+        np.testing.assert_array_equal(ch.skeleton.joints, joints)
+        np.testing.assert_array_equal(ch.weights, weights)
+    finally:
+        player.view.close()
+        picker.view.close()

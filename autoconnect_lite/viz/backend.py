@@ -32,6 +32,8 @@ from .colors import BACKGROUND
 VIEWER_ENV = "AUTOCONNECT_VIEWER"
 #: Size in pixels (width, height) of one 3D view: small, so rendering stays cheap.
 WINDOW_SIZE = (600, 400)
+#: Multisamples per pixel of a view (pyvista's default is 8).
+MULTI_SAMPLES = 1
 #: trame modes that pyvista offers for an interactive view.
 TRAME_MODES = ("trame", "server", "client")
 
@@ -117,6 +119,8 @@ def new_plotter(shape: tuple[int, int] = (1, 1), window_size=WINDOW_SIZE) -> pv.
     plotter = pv.Plotter(off_screen=True, shape=shape, window_size=list(window_size),
                          border=False)
     plotter.set_background(BACKGROUND)
+    # no multisampling: software OpenGL renders 2-3x faster, and at 600x400 it barely shows
+    plotter.render_window.SetMultiSamples(MULTI_SAMPLES)
     return plotter
 
 
@@ -125,7 +129,7 @@ def png_bytes(image: np.ndarray) -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(np.asarray(image, dtype=np.uint8)).save(buf, format="PNG")
+    Image.fromarray(np.asarray(image, dtype=np.uint8)).save(buf, format="PNG", compress_level=3)
     return buf.getvalue()
 
 

@@ -8,6 +8,7 @@ extent, so a character looks the same in the normalized frame and in its own uni
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import pyvista as pv
@@ -22,10 +23,34 @@ BONE_RADIUS = 0.006
 
 
 def mesh_polydata(vertices: np.ndarray, faces: np.ndarray) -> pv.PolyData:
-    """A pyvista surface from (V, 3) vertices and (F, 3) triangles."""
-    return pv.PolyData.from_regular_faces(
-        np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    """A pyvista surface from (V, 3) vertices and (F, 3) triangles, with point normals.
+
+    The vertices are copied, so moving the surface never changes the caller's array.
+    """
+    surface = pv.PolyData.from_regular_faces(
+        np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
     )
+    surface.point_data["Normals"] = vertex_normals(surface)
+    return surface
+
+
+def vertex_normals(surface: pv.PolyData) -> np.ndarray:
+    """(V, 3) area-weighted unit vertex normals of a triangle surface (for smooth shading)."""
+    pts = np.asarray(surface.points, dtype=np.float64)
+    tri = np.asarray(surface.regular_faces)
+    face_n = np.cross(pts[tri[:, 1]] - pts[tri[:, 0]], pts[tri[:, 2]] - pts[tri[:, 0]])
+    normals = np.zeros_like(pts)
+    for k in range(3):
+        np.add.at(normals, tri[:, k], face_n)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def move_surface(surface: pv.PolyData, vertices: np.ndarray) -> None:
+    """Move a drawn surface's points in place (same topology) and update its normals."""
+    surface.points[:] = np.asarray(vertices, dtype=np.float64)
+    surface.point_data["Normals"][:] = vertex_normals(surface)
+    surface.Modified()
 
 
 def extent_of(*point_sets: np.ndarray) -> float:
@@ -39,11 +64,61 @@ def extent_of(*point_sets: np.ndarray) -> float:
 class SkeletonGeometry:
     """The two surfaces that draw a skeleton: joint spheres and bone tubes.
 
-    Both carry a ``"rgb"`` point array (uint8 colours), so one ``add_mesh`` call draws each.
+    Both carry ``"rgb"`` (uint8 colours) and ``"Normals"`` point arrays, so one
+    ``add_mesh`` call draws each. The topology depends only on the tree, so a new pose or
+    new colours can be copied into drawn geometry with :func:`update_skeleton`.
     """
 
     joints: pv.PolyData
     bones: pv.PolyData
+
+
+#: Resolution of a joint sphere (points around, points from pole to pole).
+SPHERE_RESOLUTION = 12
+#: Sides of a bone tube.
+TUBE_SIDES = 10
+
+
+@lru_cache(maxsize=1)
+def _unit_sphere() -> tuple[np.ndarray, np.ndarray]:
+    sphere = pv.Sphere(radius=1.0, theta_resolution=SPHERE_RESOLUTION,
+                       phi_resolution=SPHERE_RESOLUTION)
+    pts = np.asarray(sphere.points, dtype=np.float64)
+    return pts / np.linalg.norm(pts, axis=1, keepdims=True), np.asarray(sphere.regular_faces)
+
+
+def _spheres(centers: np.ndarray, radii: np.ndarray, rgb: np.ndarray) -> pv.PolyData:
+    unit, tri = _unit_sphere()
+    n = len(unit)
+    pts = (unit[None] * radii[:, None, None] + centers[:, None, :]).reshape(-1, 3)
+    faces = (tri[None] + n * np.arange(len(centers))[:, None, None]).reshape(-1, 3)
+    out = pv.PolyData.from_regular_faces(pts, faces)
+    out.point_data["Normals"] = np.tile(unit, (len(centers), 1))
+    out.point_data["rgb"] = np.repeat(to_uint8(rgb), n, axis=0)
+    return out
+
+
+def _tubes(starts: np.ndarray, ends: np.ndarray, radius: float, rgb: np.ndarray) -> pv.PolyData:
+    """Open cylinders from ``starts`` (B, 3) to ``ends`` (B, 3), ``TUBE_SIDES`` sides each."""
+    axis = ends - starts
+    length = np.linalg.norm(axis, axis=1, keepdims=True)
+    axis = np.where(length > 1e-12, axis / np.maximum(length, 1e-12), [0.0, 0.0, 1.0])
+    helper = np.where(np.abs(axis[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(axis, u)
+    theta = 2 * np.pi * np.arange(TUBE_SIDES) / TUBE_SIDES
+    ring = np.cos(theta)[None, :, None] * u[:, None] + np.sin(theta)[None, :, None] * v[:, None]
+    pts = np.concatenate([starts[:, None] + radius * ring, ends[:, None] + radius * ring], axis=1)
+    k = np.arange(TUBE_SIDES)
+    k1 = (k + 1) % TUBE_SIDES
+    quad = np.concatenate([np.stack([k, k1, k + TUBE_SIDES], 1),
+                           np.stack([k1, k1 + TUBE_SIDES, k + TUBE_SIDES], 1)])
+    faces = (quad[None] + 2 * TUBE_SIDES * np.arange(len(starts))[:, None, None]).reshape(-1, 3)
+    out = pv.PolyData.from_regular_faces(pts.reshape(-1, 3), faces)
+    out.point_data["Normals"] = np.concatenate([ring, ring], axis=1).reshape(-1, 3)
+    out.point_data["rgb"] = np.repeat(to_uint8(rgb), 2 * TUBE_SIDES, axis=0)
+    return out
 
 
 def skeleton_geometry(
@@ -66,50 +141,57 @@ def skeleton_geometry(
     colors : (J, 3) array of float in [0, 1], optional
         Colour of every joint (a bone takes its child's colour); by level when omitted.
     root_color : RGB or None
-        The root's colour (it is also drawn larger); ``None`` keeps ``colors[root]``.
+        The root's colour (it is also drawn 1.6 times larger); ``None`` keeps
+        ``colors[root]``.
 
     Returns
     -------
     SkeletonGeometry
+        ``joints``: J spheres; ``bones``: J - 1 tubes (an empty surface for one joint).
     """
     p = skeleton.joints if joints is None else np.asarray(joints, dtype=np.float64)
+    if p.shape != (skeleton.n_joints, 3):
+        raise ValueError(f"joints must have shape ({skeleton.n_joints}, 3), got {p.shape}")
     size = extent_of(p) if size is None else float(size)
     rgb = level_colors(skeleton.levels) if colors is None else np.asarray(colors, float)
-    rgb = rgb.copy()
+    rgb = rgb[:, :3].copy()
     if root_color is not None:
         rgb[skeleton.root] = root_color
-    r = JOINT_RADIUS * size
-    sphere = pv.Sphere(radius=r, theta_resolution=12, phi_resolution=12)
-    n_sphere = sphere.n_points
-    blocks = []
-    for j in range(skeleton.n_joints):
-        s = sphere.scale(1.6 if j == skeleton.root else 1.0).translate(p[j])
-        s.point_data["rgb"] = np.repeat(to_uint8(rgb[j])[None], n_sphere, axis=0)
-        blocks.append(s)
-    spheres = pv.merge(blocks) if len(blocks) > 1 else blocks[0]
-    bones = skeleton.bones
-    if len(bones):
-        # every bone gets its own two points, both in the child's colour
-        ends = p[bones].reshape(-1, 3)
-        lines = np.column_stack([np.full(len(bones), 2), np.arange(2 * len(bones)).reshape(-1, 2)])
-        poly = pv.PolyData(ends, lines=lines.ravel())
-        poly.point_data["rgb"] = np.repeat(to_uint8(rgb[bones[:, 1]]), 2, axis=0)
-        tubes = poly.tube(radius=BONE_RADIUS * size, n_sides=10)
-    else:
-        tubes = pv.PolyData()
+    radii = np.full(skeleton.n_joints, JOINT_RADIUS * size)
+    radii[skeleton.root] *= 1.6
+    spheres = _spheres(p, radii, rgb)
+    b = skeleton.bones
+    tubes = _tubes(p[b[:, 0]], p[b[:, 1]], BONE_RADIUS * size, rgb[b[:, 1]]) if len(b) else pv.PolyData()
     return SkeletonGeometry(spheres, tubes)
 
 
-def add_skeleton(plotter: pv.Plotter, geometry: SkeletonGeometry, opacity: float = 1.0):
-    """Draw a :class:`SkeletonGeometry`; returns the (joints, bones) actors (bones may be
-    ``None`` for a single joint)."""
-    a_joints = plotter.add_mesh(geometry.joints, scalars="rgb", rgb=True, opacity=opacity,
-                                smooth_shading=True, name=None)
-    a_bones = None
-    if geometry.bones.n_points:
-        a_bones = plotter.add_mesh(geometry.bones, scalars="rgb", rgb=True, opacity=opacity,
-                                   smooth_shading=True)
-    return a_joints, a_bones
+def update_skeleton(drawn: SkeletonGeometry, new: SkeletonGeometry) -> None:
+    """Copy the points, normals and colours of ``new`` into ``drawn`` in place (same tree)."""
+    for old, fresh in ((drawn.joints, new.joints), (drawn.bones, new.bones)):
+        if not fresh.n_points:
+            continue
+        old.points[:] = fresh.points
+        for name in ("Normals", "rgb"):
+            old.point_data[name][:] = fresh.point_data[name]
+        old.Modified()
+
+
+def add_skeleton(plotter: pv.Plotter, geometry: SkeletonGeometry,
+                 opacity: float = 1.0) -> SkeletonGeometry:
+    """Draw a :class:`SkeletonGeometry`.
+
+    Returns
+    -------
+    SkeletonGeometry
+        The datasets the plotter actually draws (pyvista may copy its input): edit these,
+        e.g. with :func:`update_skeleton`, to change the picture.
+    """
+    kwargs = dict(scalars="rgb", rgb=True, opacity=opacity, smooth_shading=True)
+    joints = plotter.add_mesh(geometry.joints, **kwargs).mapper.dataset
+    bones = geometry.bones
+    if bones.n_points:
+        bones = plotter.add_mesh(bones, **kwargs).mapper.dataset
+    return SkeletonGeometry(joints, bones)
 
 
 def add_surface(
@@ -120,21 +202,29 @@ def add_surface(
     cmap: str | None = None,
     clim=None,
     scalar_bar: str | None = None,
-):
-    """Draw a character's mesh, plain (semi-transparent skin colour) or as a scalar map."""
+) -> pv.PolyData:
+    """Draw a character's mesh, plain (semi-transparent skin colour) or as a scalar map.
+
+    Returns
+    -------
+    pyvista.PolyData
+        The dataset the plotter actually draws: edit it to change the picture.
+    """
     kwargs = dict(opacity=opacity, smooth_shading=True)
     if scalars is None:
-        return plotter.add_mesh(surface, color=MESH_COLOR, **kwargs)
-    return plotter.add_mesh(
-        surface,
-        scalars=scalars,
-        cmap=cmap,
-        clim=clim,
-        show_scalar_bar=scalar_bar is not None,
-        scalar_bar_args={"title": scalar_bar or "", "vertical": True,
-                         "position_x": 0.85, "position_y": 0.2, "height": 0.6, "width": 0.06},
-        **kwargs,
-    )
+        actor = plotter.add_mesh(surface, color=MESH_COLOR, **kwargs)
+    else:
+        actor = plotter.add_mesh(
+            surface,
+            scalars=scalars,
+            cmap=cmap,
+            clim=clim,
+            show_scalar_bar=scalar_bar is not None,
+            scalar_bar_args={"title": scalar_bar or "", "vertical": True, "position_x": 0.85,
+                             "position_y": 0.2, "height": 0.6, "width": 0.06},
+            **kwargs,
+        )
+    return actor.mapper.dataset
 
 
 #: Direction from the scene's centre to the camera: in front (-y), a little to the side

@@ -15,7 +15,7 @@ from ..character import Character
 from ..skeleton import Skeleton
 from . import scene
 from .backend import WINDOW_SIZE, View, new_plotter
-from .colors import GT_COLOR, PICKED_COLOR, PRED_COLOR, WEIGHT_CMAP, level_colors
+from .colors import GT_COLOR, PICKED_COLOR, PRED_COLOR, ROOT_COLOR, WEIGHT_CMAP, level_colors
 
 #: Size in pixels of one cell of a gallery.
 GALLERY_CELL = (300, 260)
@@ -58,16 +58,17 @@ def draw_character(plotter, character: Character, mesh_opacity: float = 0.35,
     Returns
     -------
     (surface, geometry)
-        The mesh's ``pyvista.PolyData`` and the :class:`~.scene.SkeletonGeometry` drawn
-        (``None`` when ``show_skeleton`` is false), so callers can update them in place.
+        The mesh's ``pyvista.PolyData`` and the :class:`~.scene.SkeletonGeometry` as drawn
+        (``None`` when ``show_skeleton`` is false), so callers can update them in place
+        (:func:`~.scene.move_surface`, :func:`~.scene.update_skeleton`).
     """
     surface = scene.mesh_polydata(character.vertices, character.mesh.faces)
     size = scene.extent_of(character.vertices, character.skeleton.joints)
-    scene.add_surface(plotter, surface, opacity=mesh_opacity)
+    surface = scene.add_surface(plotter, surface, opacity=mesh_opacity)
     geometry = None
     if show_skeleton:
-        geometry = scene.skeleton_geometry(character.skeleton, size=size)
-        scene.add_skeleton(plotter, geometry)
+        geometry = scene.add_skeleton(plotter,
+                                      scene.skeleton_geometry(character.skeleton, size=size))
         if joint_labels:
             plotter.add_point_labels(character.skeleton.joints, list(character.skeleton.names),
                                      font_size=9, point_size=1, shape_opacity=0.4,
@@ -238,12 +239,12 @@ class WeightMapScene:
         self.joint = joint_index(sk, joint)
         self._size = scene.extent_of(character.vertices, sk.joints)
         plotter = new_plotter(window_size=window_size)
-        self.surface = scene.mesh_polydata(character.vertices, character.mesh.faces)
-        self.surface.point_data["weight"] = character.weights[:, self.joint]
-        scene.add_surface(plotter, self.surface, opacity=mesh_opacity, scalars="weight",
-                          cmap=WEIGHT_CMAP, clim=(0.0, 1.0), scalar_bar="weight")
-        self.geometry = self._skeleton()
-        scene.add_skeleton(plotter, self.geometry)
+        surface = scene.mesh_polydata(character.vertices, character.mesh.faces)
+        surface.point_data["weight"] = character.weights[:, self.joint]
+        self.surface = scene.add_surface(plotter, surface, opacity=mesh_opacity,
+                                         scalars="weight", cmap=WEIGHT_CMAP, clim=(0.0, 1.0),
+                                         scalar_bar="weight")
+        self.geometry = scene.add_skeleton(plotter, self._skeleton())
         self._title = plotter.add_text(self._title_text(), font_size=10, color="black")
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints]))
         self.view = View(plotter)
@@ -253,7 +254,7 @@ class WeightMapScene:
         colors = level_colors(sk.levels)
         colors[self.joint] = PICKED_COLOR
         return scene.skeleton_geometry(sk, size=self._size, colors=colors,
-                                       root_color=None if self.joint == sk.root else (0.85, 0.1, 0.1))
+                                       root_color=None if self.joint == sk.root else ROOT_COLOR)
 
     def _title_text(self) -> str:
         sk = self.character.skeleton
@@ -268,8 +269,9 @@ class WeightMapScene:
 
     def _apply(self, joint: int) -> None:
         self.joint = joint
-        self.surface.point_data["weight"] = self.character.weights[:, joint]
-        self.geometry.joints.copy_from(self._skeleton().joints)
+        self.surface.point_data["weight"][:] = self.character.weights[:, joint]
+        self.surface.Modified()
+        scene.update_skeleton(self.geometry, self._skeleton())
         self._title.SetText(2, self._title_text())  # 2 = upper-left corner
 
 

@@ -93,7 +93,7 @@ class PosePlayer(ipywidgets.VBox):
     view : View
     """
 
-    def __init__(self, character: Character, poses, interval_ms: int = 120,
+    def __init__(self, character: Character, poses, interval_ms: int = 150,
                  window_size=WINDOW_SIZE):
         self.character = _check_character(character)
         sk = character.skeleton
@@ -138,11 +138,9 @@ class PosePlayer(ipywidgets.VBox):
 
     def _show(self, t: int) -> None:
         vertices, joints = self.frame(t)
-        self.surface.points = vertices
-        new = scene.skeleton_geometry(self.character.skeleton, joints=joints, size=self._size)
-        self.geometry.joints.copy_from(new.joints)
-        if self.geometry.bones.n_points:
-            self.geometry.bones.copy_from(new.bones)
+        scene.move_surface(self.surface, vertices)
+        scene.update_skeleton(self.geometry, scene.skeleton_geometry(
+            self.character.skeleton, joints=joints, size=self._size))
 
     def _on_change(self, change) -> None:
         t = int(change["new"])
@@ -150,7 +148,7 @@ class PosePlayer(ipywidgets.VBox):
         self.view.update(lambda: self._show(t))
 
 
-def pose_player(character: Character, poses, interval_ms: int = 120,
+def pose_player(character: Character, poses, interval_ms: int = 150,
                 window_size=WINDOW_SIZE) -> PosePlayer:
     """A pose/animation player: a slider over the frames of a (T, J, 3, 3) pose sequence.
 
