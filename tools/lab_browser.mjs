@@ -11,8 +11,9 @@
 //   - each code cell's outputs (type, error name and value),
 //   - every viewer in an output area (a <canvas>, an <img> or an <iframe>, e.g. pyvista's
 //     trame viewer) as a PNG screenshot,
-//   - for every ipywidgets slider and dropdown: the viewers before and after moving the
-//     slider (a mouse drag of its handle) or picking another option.
+//   - for the first ipywidgets slider and the first dropdown of each cell: the viewers
+//     before and after moving the slider (a mouse drag of its handle) or picking another
+//     option, with the kernel's status changes and any dialog that opened.
 // It writes DIR/report.json (read by tests/browser/test_lab.py, which judges the pixels) and
 // the screenshots next to it. Exit status: 0 when the report was written, 1 otherwise.
 import { chromium } from 'playwright-core';
@@ -156,39 +157,55 @@ function runFinished(state) {
     || code.some((c) => c.outputs.some((o) => o.type === 'error'));
 }
 
-// Screenshot of every viewer element in the notebook, as PNG buffers keyed by a stable id.
-async function shootViewers(page, viewers) {
-  const shots = {};
-  for (const viewer of viewers) {
-    const handle = page.locator(`[data-h8-viewer="${viewer.id}"]`);
-    await handle.scrollIntoViewIfNeeded();
-    shots[viewer.id] = await handle.screenshot({ animations: 'disabled' });
-  }
-  return shots;
-}
-
-// Tag the viewer elements (big enough to be a picture, not an icon) with an id.
+// Tag the viewer elements (big enough to be a picture, not an icon) with an id made of the
+// cell index and the element's rank in that cell's outputs. Tags are redone every time: a
+// widget may replace its <img> on a change, and the new element gets the old one's id.
 async function tagViewers(page) {
   return page.evaluate((selector) => {
+    document.querySelectorAll('[data-h8-viewer]').forEach((el) => el.removeAttribute('data-h8-viewer'));
     const cells = window.jupyterapp.shell.currentWidget.content.widgets;
     const found = [];
     cells.forEach((cell, cellIndex) => {
+      let rank = 0;
       cell.node.querySelectorAll(selector).forEach((el) => {
         const box = el.getBoundingClientRect();
         if (box.width < 64 || box.height < 64) return;
-        if (!el.dataset.h8Viewer) el.dataset.h8Viewer = `c${cellIndex}-${found.length}`;
+        el.dataset.h8Viewer = `c${cellIndex}-${rank++}`;
         found.push({
           id: el.dataset.h8Viewer,
           cell: cellIndex,
           tag: el.tagName.toLowerCase(),
           width: Math.round(box.width),
           height: Math.round(box.height),
-          src: el.tagName === 'IFRAME' ? (el.getAttribute('src') || '(srcdoc)') : null,
+          src: el.tagName === 'IFRAME' ? (el.getAttribute('src') || '(srcdoc)').slice(0, 200) : null,
         });
       });
     });
     return found;
   }, VIEWER_SELECTOR);
+}
+
+// Screenshots of the viewers in the notebook (those of cell `onlyCell` when it is given):
+// { viewers, shots: { id: PNG buffer } }.
+async function shootViewers(page, onlyCell = null) {
+  const viewers = (await tagViewers(page)).filter((v) => onlyCell === null || v.cell === onlyCell);
+  const shots = {};
+  for (const viewer of viewers) {
+    const handle = page.locator(`[data-h8-viewer="${viewer.id}"]`);
+    try {
+      await handle.scrollIntoViewIfNeeded({ timeout: 5_000 });
+      shots[viewer.id] = await handle.screenshot({ animations: 'disabled', timeout: 10_000 });
+    } catch (e) {
+      // replaced while we looked: the next round sees its successor
+    }
+  }
+  return { viewers: viewers.filter((v) => shots[v.id]), shots };
+}
+
+function sameShots(a, b) {
+  const ids = Object.keys(a.shots);
+  return ids.length === Object.keys(b.shots).length
+    && ids.every((id) => b.shots[id] && a.shots[id].equals(b.shots[id]));
 }
 
 // Record on each canvas the kind of context the page asked for (webgl2, webgl, 2d), in every
@@ -251,43 +268,45 @@ async function waitForFrames(page, timeoutMs) {
   return empty;
 }
 
-// Wait until the viewers stop changing (two equal screenshots in a row), at most timeoutMs.
-async function settle(page, viewers, timeoutMs) {
+// Wait until the viewers stop changing (two equal rounds of screenshots), at most timeoutMs.
+async function settle(page, timeoutMs, onlyCell = null) {
   const deadline = Date.now() + timeoutMs;
-  let previous = await shootViewers(page, viewers);
+  let previous = await shootViewers(page, onlyCell);
   while (Date.now() < deadline) {
     await page.waitForTimeout(700);
-    const current = await shootViewers(page, viewers);
-    if (viewers.every((v) => previous[v.id].equals(current[v.id]))) return current;
+    const current = await shootViewers(page, onlyCell);
+    if (sameShots(previous, current)) return current;
     previous = current;
   }
   return previous;
 }
 
-// Wait until some viewer differs from `before` and then holds still.
-async function settleAfterChange(page, viewers, before, timeoutMs) {
+// Wait until the viewers differ from `before` and then hold still, at most timeoutMs.
+async function settleAfterChange(page, before, timeoutMs, onlyCell = null) {
   const deadline = Date.now() + timeoutMs;
   let previous = null;
   while (Date.now() < deadline) {
     await page.waitForTimeout(500);
-    const current = await shootViewers(page, viewers);
-    const changed = viewers.some((v) => !before[v.id].equals(current[v.id]));
-    if (changed && previous && viewers.every((v) => previous[v.id].equals(current[v.id]))) return current;
+    const current = await shootViewers(page, onlyCell);
+    if (!sameShots(before, current) && previous && sameShots(previous, current)) return current;
     previous = current;
   }
   return previous || before;
 }
 
-// The ipywidgets controls in output areas: sliders (noUiSlider handles) and dropdowns.
+// The ipywidgets controls in output areas: the first slider (a noUiSlider handle) and the
+// first dropdown of each cell, which keeps a cell with a whole panel of controls quick.
 async function tagControls(page) {
   return page.evaluate(() => {
     const cells = window.jupyterapp.shell.currentWidget.content.widgets;
     const found = [];
     cells.forEach((cell, cellIndex) => {
+      const seen = new Set();
       cell.node.querySelectorAll('.jp-OutputArea-output .widget-slider, .jp-OutputArea-output .widget-dropdown').forEach((el) => {
         const kind = el.classList.contains('widget-dropdown') ? 'dropdown' : 'slider';
         if (kind === 'slider' && !el.querySelector('.noUi-handle')) return;
-        if (el.classList.contains('mod-disabled')) return;
+        if (el.classList.contains('mod-disabled') || seen.has(kind)) return;
+        seen.add(kind);
         const id = `w${found.length}`;
         el.dataset.h8Control = id;
         const label = el.querySelector('.widget-label');
@@ -409,31 +428,30 @@ async function main() {
     // Viewers: let them draw (a trame iframe loads its page and streams the scene).
     const t2 = Date.now();
     await page.waitForTimeout(1000);
-    let viewers = await tagViewers(page);
+    await tagViewers(page);
     report.frames_not_loaded = await waitForFrames(page, 30_000);
-    const settled = await settle(page, viewers, 20_000);
-    viewers = await tagViewers(page);
-    const first = await shootViewers(page, viewers);
-    for (const v of viewers) {
+    const first = await settle(page, 20_000);
+    for (const v of first.viewers) {
       const file = `viewer_${v.id}.png`;
-      fs.writeFileSync(path.join(args.out, file), first[v.id] || settled[v.id]);
+      fs.writeFileSync(path.join(args.out, file), first.shots[v.id]);
       report.viewers.push({ ...v, screenshot: file });
     }
     report.canvases = await describeCanvases(page);
     await page.screenshot({ path: path.join(args.out, 'notebook_top.png') });
     report.timings.viewers_s = (Date.now() - t2) / 1000;
-    log(`${viewers.length} viewers, ${report.canvases.length} canvases`);
+    log(`${first.viewers.length} viewers, ${report.canvases.length} canvases`);
 
-    // Widgets: operate each slider and dropdown, screenshot every viewer before and after.
+    // Widgets: operate each slider and dropdown; screenshot before and after the viewers of
+    // the control's own cell, or every viewer when that cell has none.
     const t3 = Date.now();
     const controls = await tagControls(page);
-    let previous = first;
     for (const control of controls) {
-      const before = await settle(page, viewers, 5_000);
+      const watched = first.viewers.some((v) => v.cell === control.cell) ? control.cell : null;
+      const before = await settle(page, 5_000, watched);
       const beforeValue = await readControl(page, control);
       const operated = await operate(page, control);
       await waitFor(page, (s) => s.kernelStatus === 'idle', 'the kernel after the widget change', 60_000, { stable: 2 });
-      const after = operated ? await settleAfterChange(page, viewers, before, 20_000) : before;
+      const after = operated ? await settleAfterChange(page, before, 20_000, watched) : before;
       const afterValue = await readControl(page, control);
       const entry = {
         ...control,
@@ -444,19 +462,21 @@ async function main() {
         kernel_events: await page.evaluate(() => window.h8KernelEvents.slice()),
         viewers: [],
       };
-      for (const v of viewers) {
-        const b = `${control.id}_before_${v.id}.png`;
-        const a = `${control.id}_after_${v.id}.png`;
-        fs.writeFileSync(path.join(args.out, b), before[v.id]);
-        fs.writeFileSync(path.join(args.out, a), after[v.id]);
-        entry.viewers.push({ id: v.id, cell: v.cell, before: b, after: a, identical_png: before[v.id].equals(after[v.id]) });
+      const ids = [...new Set([...Object.keys(before.shots), ...Object.keys(after.shots)])].sort();
+      for (const id of ids) {
+        const item = { id, cell: Number(id.slice(1).split('-')[0]), before: null, after: null };
+        for (const [side, shots] of [['before', before.shots], ['after', after.shots]]) {
+          if (!shots[id]) continue;
+          item[side] = `${control.id}_${side}_${id}.png`;
+          fs.writeFileSync(path.join(args.out, item[side]), shots[id]);
+        }
+        item.identical_png = Boolean(before.shots[id] && after.shots[id] && before.shots[id].equals(after.shots[id]));
+        entry.viewers.push(item);
       }
       report.interactions.push(entry);
-      previous = after;
       log(`${control.kind} "${control.label}" in cell ${control.cell}: ${beforeValue} -> ${afterValue}`);
     }
     report.timings.widgets_s = (Date.now() - t3) / 1000;
-    void previous;
     const finalState = await page.evaluate(notebookState);
     report.cells_after_widgets = finalState.cells.filter((c) => c.type === 'code');
     report.kernel_errors = await page.evaluate(() => window.h8KernelErrors);

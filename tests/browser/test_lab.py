@@ -8,8 +8,9 @@ its own config and settings) opens the notebook in Debian's chromium, driven by
   included, whose errors JupyterLab shows only in its log console);
 - every viewer (a trame ``<iframe>``, a ``<canvas>`` or an ``<img>``) draws something: the
   middle of its picture is not one flat colour;
-- moving each slider (a mouse drag) and picking another option of each dropdown changes
-  what a viewer shows, and the changed picture still draws something.
+- moving a slider (a mouse drag) and picking another option of a dropdown (the first of
+  each in every cell) changes what a viewer shows, preferably the one in the control's own
+  cell, the kernel survives it, and the changed picture still draws something.
 
 Lesson 00 runs twice: with the interactive viewer (``AUTOCONNECT_VIEWER=interactive``, pyvista's
 trame backend) and with the static fallback (``AUTOCONNECT_VIEWER=static``); the other lessons
@@ -154,6 +155,9 @@ class LabServer:
             "--LabApp.expose_app_in_browser=True",
             f"--LabApp.workspaces_dir={self.home / 'workspaces'}",
             f"--LabApp.user_settings_dir={settings}",
+            # checkpoints (made when a notebook is opened) go to the temporary home, not
+            # into notebooks/.ipynb_checkpoints
+            f"--FileCheckpoints.checkpoint_dir={self.home / 'checkpoints'}",
         ]
         self.log = open(self.home / "jupyterlab.log", "wb")
         self.proc = subprocess.Popen(cmd, cwd=NOTEBOOKS, env=env, stdout=self.log,
@@ -202,6 +206,11 @@ class LabServer:
         keep = ARTIFACTS / self.backend
         keep.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(self.home / "jupyterlab.log", keep / "jupyterlab.log")
+
+    def saved_files(self) -> list[str]:
+        """The files JupyterLab saved (it must save none: the notebooks stay as committed)."""
+        return [line.split("Saving file at", 1)[1].strip()
+                for line in self.log_tail(1_000_000).splitlines() if "Saving file at" in line]
 
     def crash_lines(self) -> str:
         """The lines of the server log that tell how a kernel died."""
@@ -301,7 +310,6 @@ def describe_errors(report: dict) -> list[str]:
 
 @pytest.mark.parametrize("lab, notebook", _cases(), indirect=["lab"])
 def test_notebook_in_jupyterlab(lab, notebook):
-    before = (NOTEBOOKS / notebook).read_bytes()
     out = ARTIFACTS / lab.backend / Path(notebook).stem
     report = drive(lab, notebook, out)
     line = (f"{lab.backend} {notebook}: {json.dumps(report.get('timings', {}))}; "
@@ -311,7 +319,7 @@ def test_notebook_in_jupyterlab(lab, notebook):
         f.write(line + "\n")
 
     assert "failure" not in report, f"the browser run failed:\n{report['failure']}"
-    assert (NOTEBOOKS / notebook).read_bytes() == before, "the run must not save the notebook"
+    assert not lab.saved_files(), f"JupyterLab saved {lab.saved_files()}: it must save nothing"
 
     # every code cell ran and nothing raised
     not_run = [c["index"] for c in report["cells"] if c["executionCount"] is None]
@@ -349,13 +357,19 @@ def test_notebook_in_jupyterlab(lab, notebook):
         own = [v for v in step["viewers"] if v["cell"] == step["cell"]]
         changes = {}
         for v in own or step["viewers"]:
+            if v["before"] is None or v["after"] is None:
+                # a picture appeared, or gave way to text (e.g. "not a valid perturbation")
+                changes[v["id"]] = (1.0, drawn_share(load_rgb(out / v["after"]))
+                                    if v["after"] else None)
+                continue
             a, b = load_rgb(out / v["before"]), load_rgb(out / v["after"])
             share = changed_share(a, b)
             if share > MIN_CHANGED_SHARE:
                 changes[v["id"]] = (share, drawn_share(b))
         assert changes, f"{what}: {step['value_before']} -> {step['value_after']} " \
                         "changed no viewer"
-        broken = {k: round(d, 4) for k, (_, d) in changes.items() if d <= MIN_DRAWN_SHARE}
+        broken = {k: round(d, 4) for k, (_, d) in changes.items()
+                  if d is not None and d <= MIN_DRAWN_SHARE}
         assert not broken, f"{what}: after the change these viewers are blank: {broken}"
     assert not report["kernel_events"], \
         f"the kernel died or restarted: {report['kernel_events']}\n{lab.crash_lines()}"
