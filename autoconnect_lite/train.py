@@ -221,8 +221,12 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
 
     if rank == 0:
         out.mkdir(parents=True, exist_ok=True)
-        if not options.resume:
+        if not options.resume or not (out / LOG).is_file():
             (out / LOG).write_text("")
+        else:  # drop rows an interrupted run wrote after its last checkpoint
+            rows = (out / LOG).read_text().splitlines()
+            kept = [r for r in rows if r.strip() and json.loads(r)["step"] <= step]
+            (out / LOG).write_text("".join(r + "\n" for r in kept))
     log = (out / LOG).open("a") if rank == 0 else None
     per_rank = config.batch_size // world
     lengths = joint_counts(train_set)

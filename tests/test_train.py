@@ -171,8 +171,13 @@ def test_resume_continues_where_it_stopped(cache, tmp_path):
     train(cfg, TrainOptions(out=tmp_path / "whole", **opts))
     train(cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts))
     assert (tmp_path / "half" / "optimizer.pt").is_file()
+    with open(tmp_path / "half" / "train_log.jsonl", "a") as log:  # a row after the checkpoint
+        log.write(json.dumps({"kind": "train", "step": 7, "loss": 9.0}) + "\n")
     summary = train(cfg, TrainOptions(out=tmp_path / "half", resume=True, **opts))
     assert summary["steps"] == 12
+    rows = [json.loads(line) for line in (tmp_path / "half" / "train_log.jsonl").read_text().splitlines()]
+    steps = [r["step"] for r in rows if r["kind"] == "train"]
+    assert steps == sorted(set(steps)) and 9.0 not in [r.get("loss") for r in rows]
     a, b = load_checkpoint(tmp_path / "whole"), load_checkpoint(tmp_path / "half")
     for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
         torch.testing.assert_close(x, y, atol=1e-5, rtol=1e-4, msg=name)
