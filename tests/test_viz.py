@@ -275,3 +275,18 @@ def test_viewers_never_change_the_character(branching_character):
     finally:
         player.view.close()
         picker.view.close()
+
+
+def test_interactive_view_falls_back_to_an_image_when_trame_fails(tube_character, monkeypatch):
+    def broken(self):
+        raise ImportError("No module named 'trame_vtk'")
+
+    monkeypatch.setattr(viz.View, "_trame_widget", broken)
+    view = viz.View(viz.show_character(tube_character).plotter, mode="interactive")
+    try:
+        with pytest.warns(RuntimeWarning, match="No module named 'trame_vtk'.*AUTOCONNECT_VIEWER"):
+            widget = view.widget
+        assert isinstance(widget, ipywidgets.Image) and view.mode == "static"
+        assert drawn_fraction(view.image()) > 0.01
+    finally:
+        view.close()

@@ -21,6 +21,7 @@ import io
 import os
 import sys
 import threading
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -199,21 +200,33 @@ class View:
         """The ipywidget that shows this view, made on first use.
 
         Static mode: an ``ipywidgets.Image`` holding the PNG. Interactive mode: the trame
-        viewer widget (an ``<iframe>`` served by a trame server in the kernel).
+        viewer widget (an ``<iframe>`` served by a trame server in the kernel); when that
+        cannot start, a ``RuntimeWarning`` says why and the view falls back to the image.
         """
+        if self._widget is None and self.mode == "interactive":
+            try:
+                self._widget = self._trame_widget()
+            except Exception as exc:  # a broken trame install must not hide the picture
+                warnings.warn(
+                    f"the interactive viewer could not start ({type(exc).__name__}: {exc}); "
+                    f"showing a static image instead (set {VIEWER_ENV}=static to skip trame)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+                self.mode = "static"
         if self._widget is None:
-            if self.mode == "static":
-                import ipywidgets
+            import ipywidgets
 
-                w, _ = self.plotter.window_size
-                self._widget = ipywidgets.Image(value=self.png(), format="png", width=w)
-            else:
-                _keep_trame_offline()
-                from trame_pyvista.jupyter import show_trame
-
-                self.plotter.render()
-                self._widget = show_trame(self.plotter, mode=trame_mode(), collapse_menu=True)
+            w, _ = self.plotter.window_size
+            self._widget = ipywidgets.Image(value=self.png(), format="png", width=w)
         return self._widget
+
+    def _trame_widget(self):
+        _keep_trame_offline()
+        from trame_pyvista.jupyter import show_trame
+
+        self.plotter.render()
+        return show_trame(self.plotter, mode=trame_mode(), collapse_menu=True)
 
     def refresh(self) -> None:
         """Show the scene's current state (after actors or data changed)."""
