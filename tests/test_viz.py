@@ -290,3 +290,44 @@ def test_interactive_view_falls_back_to_an_image_when_trame_fails(tube_character
         assert drawn_fraction(view.image()) > 0.01
     finally:
         view.close()
+
+
+TRAME_SMOKE = r"""
+import asyncio, sys, urllib.request
+sys.path.insert(0, sys.argv[1])
+from conftest import make_tube_character
+from autoconnect_lite import viz
+
+async def main():
+    view = viz.View(viz.show_character(make_tube_character()).plotter, mode="interactive")
+    widget = view.widget
+    assert "<iframe" in widget.value and widget.src.startswith("http://localhost:"), widget.src
+    def fetch():
+        url = widget.src.replace("localhost", "127.0.0.1")
+        with urllib.request.urlopen(url, timeout=20) as response:
+            return response.status, response.read().decode()
+    status, page = await asyncio.get_running_loop().run_in_executor(None, fetch)
+    assert status == 200 and "trame" in page, (status, page[:200])
+    assert "trame_vtklocal.module.wasm" not in sys.modules, "VTK.wasm must stay out"
+    view.close()
+    print("trame viewer served", widget.src)
+
+asyncio.run(main())
+"""
+
+
+def test_trame_viewer_starts_and_serves_its_page_offline():
+    """The interactive backend: a trame server in this process serves the viewer's page,
+    without trying to download VTK.wasm (run in a subprocess: trame patches asyncio)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("AUTOCONNECT_VIEWER", "PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND")}
+    done = subprocess.run([sys.executable, "-c", TRAME_SMOKE, str(Path(__file__).parent)],
+                          capture_output=True, text=True, timeout=180, env=env)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "trame viewer served http://localhost:" in done.stdout
+    assert "gitlab.kitware.com" not in done.stderr
