@@ -285,7 +285,8 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
     report : autoconnect_lite.evaluate.Report
         One row per character (id ``family/seed``).
     extra : dict
-        ``mean_tokens`` and ``seconds_per_character`` (generation and scoring).
+        ``mean_tokens`` and ``seconds_per_character`` (point sampling and generation, in
+        batches of ``batch`` characters; building the zoo characters and scoring excluded).
     predictions : list of Prediction
     """
     import time
@@ -301,21 +302,22 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
     specs = character_specs(count, seed_start)
     report = Report(f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}")
     predictions, tokens = [], []
-    t0 = time.perf_counter()
+    seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
             chunk = specs[start : start + batch]
             chars = [make_character(f, s) for f, s in chunk]
+            t0 = time.perf_counter()
             pts = np.stack([shape_points(c.mesh, model.config.n_points, s)
                             for c, (_, s) in zip(chars, chunk)])
             preds = predict_skeletons(model, pts, 1, options)
+            seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
                 report.add(f"{family}/{s}", skeleton_report_row(pred.skeleton, c.skeleton))
                 tokens.append(len(pred.tokens))
             predictions += preds
             bar.update(len(chunk))
-    extra = {"mean_tokens": float(np.mean(tokens)),
-             "seconds_per_character": (time.perf_counter() - t0) / count}
+    extra = {"mean_tokens": float(np.mean(tokens)), "seconds_per_character": seconds / count}
     return report, extra, predictions
 
 
