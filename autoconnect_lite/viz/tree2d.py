@@ -149,7 +149,7 @@ def draw_tree(
         raise ValueError(f"got {len(colors)} node colours for {skeleton.n_joints} joints")
     new_figure = ax is None
     if new_figure:
-        width = min(max(4.0, 0.6 * (pos[:, 0].max() + 1)), 16.0)
+        width = min(max(5.0, 0.85 * (pos[:, 0].max() + 1) + 1.5), 16.0)
         height = min(max(2.5, 0.7 * skeleton.n_levels), 10.0)
         _, ax = plt.subplots(figsize=(width, height))
     b = skeleton.bones
