@@ -216,7 +216,8 @@ def test_tree_layout_rows_are_levels_in_canonical_order(branching_character):
 
 def test_tree_layout_of_a_long_chain():
     n = 3000  # deeper than Python's recursion limit
-    sk = Skeleton(np.zeros((n, 3)) + np.arange(n)[:, None] * [0, 0, 1e-4], [-1] + list(range(n - 1)))
+    joints = np.arange(n)[:, None] * [0.0, 0.0, 1e-4]
+    sk = Skeleton(joints, [-1] + list(range(n - 1)))
     pos = viz.tree_layout(sk)
     assert np.all(pos[:, 0] == 0) and pos[-1, 1] == -(n - 1)
 
@@ -331,3 +332,13 @@ def test_trame_viewer_starts_and_serves_its_page_offline():
     assert done.returncode == 0, done.stderr[-3000:]
     assert "trame viewer served http://localhost:" in done.stdout
     assert "gitlab.kitware.com" not in done.stderr
+
+
+def test_a_lone_joint_is_drawn():
+    lone = Skeleton([[0.1, 0.2, 0.3]], [-1], ["root"])
+    view = viz.show_skeleton(lone)
+    try:
+        assert 0.001 < drawn_fraction(view.image()) < 0.5
+    finally:
+        view.close()
+    assert viz.tree_layout(lone).tolist() == [[0.0, 0.0]]

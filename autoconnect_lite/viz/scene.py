@@ -161,7 +161,9 @@ def skeleton_geometry(
     radii[skeleton.root] *= 1.6
     spheres = _spheres(p, radii, rgb)
     b = skeleton.bones
-    tubes = _tubes(p[b[:, 0]], p[b[:, 1]], BONE_RADIUS * size, rgb[b[:, 1]]) if len(b) else pv.PolyData()
+    tubes = pv.PolyData()
+    if len(b):
+        tubes = _tubes(p[b[:, 0]], p[b[:, 1]], BONE_RADIUS * size, rgb[b[:, 1]])
     return SkeletonGeometry(spheres, tubes)
 
 
@@ -257,7 +259,8 @@ def frame_camera(plotter: pv.Plotter, points: np.ndarray) -> None:
     camera = plotter.camera
     tan_half = np.tan(np.deg2rad(camera.view_angle) / 2)
     aspect = float(plotter.renderer.GetTiledAspectRatio()) or 1.5
-    half = max(half_h, half_w / aspect) / FILL
+    # a lone joint (no extent) still gets a view the size of its sphere's scene
+    half = max(half_h, half_w / aspect, 0.05 * extent_of(pts)) / FILL
     # the nearest points are closer than the focal plane: back off by their depth
     distance = half / tan_half + (w.max() - w.mean())
     camera.focal_point = tuple(focal)

@@ -29,7 +29,9 @@ def _check_character(character) -> Character:
 
 def _check_skeleton(skeleton, what: str = "skeleton") -> Skeleton:
     if not isinstance(skeleton, Skeleton):
-        raise TypeError(f"{what} must be an autoconnect_lite.Skeleton, got {type(skeleton).__name__}")
+        raise TypeError(
+            f"{what} must be an autoconnect_lite.Skeleton, got {type(skeleton).__name__}"
+        )
     return skeleton
 
 
