@@ -335,7 +335,7 @@ async function readControl(page, control) {
 }
 
 // Move a slider the way a student does: drag its handle to 70 % of the track.
-// Pick another option of a dropdown: the last one, or the first when the last is selected.
+// Pick another option of a dropdown: the next one (the first after the last).
 async function operate(page, control) {
   const root = page.locator(`[data-h8-control="${control.id}"]`);
   await root.scrollIntoViewIfNeeded();
@@ -343,7 +343,7 @@ async function operate(page, control) {
     const select = root.locator('select');
     const { count, selected } = await select.evaluate((s) => ({ count: s.options.length, selected: s.selectedIndex }));
     if (count < 2) return false;
-    await select.selectOption({ index: selected === count - 1 ? 0 : count - 1 });
+    await select.selectOption({ index: (selected + 1) % count });
     return true;
   }
   const track = await root.locator('.noUi-target').boundingBox();
