@@ -26,6 +26,17 @@ images, and a Jupyter kernel gets the interactive trame viewer (mode from
 always off-screen (a 600x400 window); on a headless Linux machine set
 ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` (or run under ``xvfb-run``).
 
+When a viewer stays blank
+-------------------------
+- JupyterLab on another machine (JupyterHub, a container, an ssh tunnel): the viewer's
+  iframe points at the kernel's ``localhost``, which the browser cannot reach. Start
+  JupyterLab with ``PYVISTA_TRAME_SERVER_PROXY_PREFIX=/proxy/`` so the page goes through
+  jupyter-server-proxy (installed with the course), or use static images.
+- No OpenGL in the kernel (a headless server without EGL or a display): use
+  ``xvfb-run jupyter lab`` or static images.
+- Anything else: ``AUTOCONNECT_VIEWER=static jupyter lab notebooks/`` shows every view as an
+  image and keeps the widgets working (they re-render the image on every change).
+
 What a browser sees (for the end-to-end test)
 ---------------------------------------------
 Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both backends:
