@@ -32,8 +32,8 @@ When a viewer stays blank
   iframe points at the kernel's ``localhost``, which the browser cannot reach. Start
   JupyterLab with ``PYVISTA_TRAME_SERVER_PROXY_PREFIX=/proxy/`` so the page goes through
   jupyter-server-proxy (installed with the course), or use static images.
-- No OpenGL in the kernel (a headless server without EGL or a display): use
-  ``xvfb-run jupyter lab`` or static images.
+- No OpenGL in the kernel (a headless server with neither EGL nor a display): every view,
+  static ones included, renders in the kernel, so start JupyterLab under ``xvfb-run``.
 - Anything else: ``AUTOCONNECT_VIEWER=static jupyter lab notebooks/`` shows every view as an
   image and keeps the widgets working (they re-render the image on every change).
 
