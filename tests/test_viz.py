@@ -241,14 +241,18 @@ def test_updates_from_another_thread_run_on_the_views_thread(tube_character):
         view = viz.show_character(tube_character)  # made inside a running event loop
         try:
             owner = threading.get_ident()
-            worker = threading.Thread(target=view.update,
-                                      args=(lambda: seen.append(threading.get_ident()),))
+            def from_a_worker():  # two changes before the loop runs: the latest wins
+                view.update(lambda: seen.append("stale"))
+                view.update(lambda: seen.append(threading.get_ident()))
+
+            worker = threading.Thread(target=from_a_worker)
             worker.start()
             worker.join()
             for _ in range(100):  # let the loop run the handed-over change
                 if seen:
                     break
                 await asyncio.sleep(0.01)
+            await asyncio.sleep(0.05)
             assert seen == [owner]
         finally:
             view.close()

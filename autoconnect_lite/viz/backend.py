@@ -167,6 +167,8 @@ class View:
             self._loop = asyncio.get_running_loop()
         except RuntimeError:
             self._loop = None
+        self._lock = threading.Lock()
+        self._pending: Callable[[], None] | None = None
 
     def update(self, change: Callable[[], None]) -> None:
         """Apply ``change`` (a function that edits the scene) and :meth:`refresh`, on the
@@ -174,17 +176,26 @@ class View:
 
         Widget callbacks can arrive on another thread (ipykernel handles comm messages
         there); OpenGL contexts and the trame server must not be used from two threads at
-        once, so the work is handed to the owner's event loop in that case.
+        once, so the work is handed to the owner's event loop in that case. Changes that
+        arrive while one is waiting replace it (a dragged slider shows its latest frame
+        rather than every frame it passed).
         """
-
-        def apply() -> None:
+        if threading.get_ident() == self._owner or self._loop is None or self._loop.is_closed():
             change()
             self.refresh()
+            return
+        with self._lock:
+            scheduled = self._pending is not None
+            self._pending = change
+        if not scheduled:
+            self._loop.call_soon_threadsafe(self._apply_pending)
 
-        if threading.get_ident() == self._owner or self._loop is None or self._loop.is_closed():
-            apply()
-        else:
-            self._loop.call_soon_threadsafe(apply)
+    def _apply_pending(self) -> None:
+        with self._lock:
+            change, self._pending = self._pending, None
+        if change is not None:
+            change()
+            self.refresh()
 
     def image(self) -> np.ndarray:
         """Render the scene now and return it as an (H, W, 3) uint8 image."""
