@@ -12,10 +12,12 @@ its own config and settings) opens the notebook in Debian's chromium, driven by
   each in every cell) changes what a viewer shows, preferably the one in the control's own
   cell, the kernel survives it, and the changed picture still draws something.
 
-Lesson 00 runs twice: with the interactive viewer (``AUTOCONNECT_VIEWER=interactive``, pyvista's
-trame backend) and with the static fallback (``AUTOCONNECT_VIEWER=static``); the other lessons
-run with the interactive viewer. Screenshots and a ``report.json`` per run are kept under
-``test-artifacts/browser/<backend>/<notebook>/``.
+Lesson 00 runs three times: with the interactive viewer a student gets by default
+(``AUTOCONNECT_VIEWER=interactive``: pyvista's trame backend, pictures rendered in the kernel),
+with WebGL drawing in the browser (trame mode ``client``: vtk.js, SwiftShader in headless
+chromium) and with the static fallback (``AUTOCONNECT_VIEWER=static``); the other lessons run
+with the default interactive viewer. Screenshots, a ``report.json`` per run and the JupyterLab
+log are kept under ``test-artifacts/browser/<backend>/``; ``timings.txt`` sums up the runs.
 
 The test needs chromium, node and ``tools/node_modules`` (``tests/browser/ensure_chromium.sh``
 installs what is missing) and takes minutes, so it runs only when ``AUTOCONNECT_LITE_BROWSER=1``
@@ -70,6 +72,16 @@ LAB_SETTINGS = {
     "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {"autosave": False},
     "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
 }
+#: How each run shows views: the environment its JupyterLab (and so its kernels) gets.
+#: ``interactive`` is what a student gets by default (pyvista's trame backend in mode
+#: ``trame``: the kernel renders, the iframe shows the pictures); ``webgl`` draws in the
+#: browser (trame mode ``client``: vtk.js on a WebGL canvas, SwiftShader in headless
+#: chromium); ``static`` is the fallback that the single setting switches on.
+BACKENDS = {
+    "interactive": {"AUTOCONNECT_VIEWER": "interactive"},
+    "webgl": {"AUTOCONNECT_VIEWER": "interactive", "PYVISTA_JUPYTER_BACKEND": "client"},
+    "static": {"AUTOCONNECT_VIEWER": "static"},
+}
 # What the kernel must not inherit from a headless test shell: these select static images
 # (the Makefile's HEADLESS settings) or a non-inline matplotlib backend.
 DROPPED_ENV = ("PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND", "AUTOCONNECT_VIEWER",
@@ -90,7 +102,8 @@ def _cases() -> list:
     cases = [pytest.param("interactive", name, id=f"interactive-{Path(name).stem}")
              for name in notebooks]
     if TOUR in notebooks:
-        cases.append(pytest.param("static", TOUR, id=f"static-{Path(TOUR).stem}"))
+        cases += [pytest.param(backend, TOUR, id=f"{backend}-{Path(TOUR).stem}")
+                  for backend in ("webgl", "static")]
     return cases
 
 
@@ -141,7 +154,7 @@ class LabServer:
             target.write_text(json.dumps(values), encoding="utf-8")
         env = {k: v for k, v in os.environ.items() if k not in DROPPED_ENV}
         env.update(
-            AUTOCONNECT_VIEWER=self.backend,
+            **BACKENDS[self.backend],
             JUPYTER_CONFIG_DIR=str(self.home / "config"),
             JUPYTER_RUNTIME_DIR=str(self.home / "runtime"),
             IPYTHONDIR=str(self.home / "ipython"),
@@ -335,8 +348,11 @@ def test_notebook_in_jupyterlab(lab, notebook):
     blank = {k: s for k, s in blank.items() if s <= MIN_DRAWN_SHARE}
     assert not blank, f"viewers whose middle is one flat colour (share drawn): {blank}"
     tags = {v["tag"] for v in viewers}
-    if lab.backend == "interactive":
+    if lab.backend in ("interactive", "webgl"):
         assert "iframe" in tags, f"no trame viewer (iframe) in interactive mode, only {tags}"
+    if lab.backend == "webgl":
+        webgl = [c for c in report["canvases"] if c["context"].startswith("webgl")]
+        assert webgl, f"no WebGL canvas in the trame viewers: {report['canvases']}"
     else:
         assert "iframe" not in tags, "the static fallback still shows an interactive viewer"
 
