@@ -59,9 +59,10 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
 - Kernel environment for a headless browser test: no display is needed; on Linux without
   ``DISPLAY`` the viewers render through EGL (``VTK_DEFAULT_OPENGL_WINDOW`` is set to
   ``vtkEGLRenderWindow`` unless already set). ``AUTOCONNECT_VIEWER`` picks the backend.
-- Widget callbacks may run on another thread than the cell that made the view; all scene
-  edits are handed to the view's own thread (:meth:`View.update`), so a fast slider never
-  touches the render window from two threads.
+- Scene edits from widget callbacks go through :meth:`View.update`, which runs them on the
+  thread that owns the render window (handing them over when a callback comes from another
+  thread), and they edit the drawn datasets in place, so a fast slider or the play button
+  never rebuilds geometry under the trame server.
 """
 
 from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode

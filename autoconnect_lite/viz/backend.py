@@ -174,9 +174,10 @@ class View:
         """Apply ``change`` (a function that edits the scene) and :meth:`refresh`, on the
         thread that owns the render window.
 
-        Widget callbacks can arrive on another thread (ipykernel handles comm messages
-        there); OpenGL contexts and the trame server must not be used from two threads at
-        once, so the work is handed to the owner's event loop in that case. Changes that
+        ipykernel runs widget callbacks on its main thread, the one that made the view, and
+        then the change is applied at once. A callback from any other thread (a background
+        task, a timer) must not touch the OpenGL context or the trame server, so its work is
+        handed to the owner's event loop instead. Changes that
         arrive while one is waiting replace it (a dragged slider shows its latest frame
         rather than every frame it passed).
         """
