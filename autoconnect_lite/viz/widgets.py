@@ -113,6 +113,7 @@ class PosePlayer(ipywidgets.VBox):
         # frame the camera on every frame's joints, so the character stays in view
         reach = np.concatenate([posed_joints(sk, p) for p in poses[:: max(1, len(poses) // 8)]])
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints, reach]))
+        self._title = plotter.add_text("", font_size=10, color="black")
         self.view = View(plotter)
         self.slider = ipywidgets.IntSlider(value=0, min=0, max=len(poses) - 1,
                                            description="frame", continuous_update=True)
@@ -138,6 +139,7 @@ class PosePlayer(ipywidgets.VBox):
 
     def _show(self, t: int) -> None:
         vertices, joints = self.frame(t)
+        self._title.SetText(2, f"frame {t} of {len(self.poses)}")  # 2 = upper-left corner
         scene.move_surface(self.surface, vertices)
         scene.update_skeleton(self.geometry, scene.skeleton_geometry(
             self.character.skeleton, joints=joints, size=self._size))
