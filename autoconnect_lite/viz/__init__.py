@@ -53,7 +53,8 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
   localhost). Mode ``trame`` starts with server-side rendering: the picture is a rendered
   image streamed into an ``<img>`` of the remote view (the iframe also holds vtk.js
   ``<canvas>`` elements, used when its menu switches to client rendering or in mode
-  ``client``, which needs WebGL). A screenshot of the iframe element shows the picture. The
+  ``client``, which needs WebGL; vtk.js leaves out the views' text titles and its colour bars
+  can differ). A screenshot of the iframe element shows the picture. The
   widgets put their control above that iframe; a change re-renders in the kernel and pushes
   the new image, within about a second.
 - Kernel environment for a headless browser test: no display is needed; on Linux without
