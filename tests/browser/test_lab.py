@@ -251,9 +251,16 @@ def lab(request, tmp_path_factory, fresh_artifacts):
             pytest.fail(f"{need} is missing: {hint}")
     if shutil.which("node") is None:
         pytest.fail("node is missing: the browser driver tools/lab_browser.mjs needs it")
-    server = LabServer(request.param, tmp_path_factory.mktemp(f"lab-{request.param}"))
+    for attempt in range(3):  # another process may take the free port before the server
+        server = LabServer(request.param, tmp_path_factory.mktemp(f"lab-{request.param}"))
+        try:
+            server.start()
+            break
+        except RuntimeError:
+            server.stop()
+            if attempt == 2:
+                raise
     try:
-        server.start()
         yield server
     finally:
         server.stop()
@@ -348,13 +355,13 @@ def test_notebook_in_jupyterlab(lab, notebook):
     blank = {k: s for k, s in blank.items() if s <= MIN_DRAWN_SHARE}
     assert not blank, f"viewers whose middle is one flat colour (share drawn): {blank}"
     tags = {v["tag"] for v in viewers}
-    if lab.backend in ("interactive", "webgl"):
+    if lab.backend == "static":
+        assert "iframe" not in tags, "the static fallback still shows an interactive viewer"
+    else:
         assert "iframe" in tags, f"no trame viewer (iframe) in interactive mode, only {tags}"
     if lab.backend == "webgl":
         webgl = [c for c in report["canvases"] if c["context"].startswith("webgl")]
         assert webgl, f"no WebGL canvas in the trame viewers: {report['canvases']}"
-    else:
-        assert "iframe" not in tags, "the static fallback still shows an interactive viewer"
 
     # every slider and dropdown changes what its viewer shows (the one in its own cell, if
     # any), the kernel survives it, and the changed picture still draws something
