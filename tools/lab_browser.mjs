@@ -382,6 +382,7 @@ async function main() {
   const t0 = Date.now();
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'autoconnect-chromium-'));
   let context;
+  let page;
   try {
     context = await chromium.launchPersistentContext(userDataDir, {
       executablePath: CHROMIUM,
@@ -391,7 +392,7 @@ async function main() {
     });
     report.chromium = context.browser() ? context.browser().version() : null;
     await context.addInitScript(recordCanvasContexts);
-    const page = context.pages()[0] || await context.newPage();
+    page = context.pages()[0] || await context.newPage();
     page.on('console', (msg) => {
       if (msg.type() === 'error') report.console_errors.push(msg.text().slice(0, 500));
     });
@@ -485,6 +486,12 @@ async function main() {
   } catch (err) {
     report.failure = String(err && err.stack ? err.stack : err).slice(0, 4000);
     log(`failure: ${report.failure.split('\n')[0]}`);
+    if (page) {
+      // what the kernel said before the run broke off, when the page still answers
+      const said = await page.evaluate(() => [window.h8KernelErrors || [], window.h8KernelEvents || []])
+        .catch(() => [[], []]);
+      [report.kernel_errors, report.kernel_events] = said;
+    }
   } finally {
     if (context) await context.close().catch(() => {});
     fs.rmSync(userDataDir, { recursive: true, force: true });

@@ -338,7 +338,8 @@ def test_notebook_in_jupyterlab(lab, notebook):
     with open(ARTIFACTS / "timings.txt", "a", encoding="utf-8") as f:
         f.write(line + "\n")
 
-    assert "failure" not in report, f"the browser run failed:\n{report['failure']}"
+    assert "failure" not in report, (f"the browser run failed:\n{report['failure']}\n"
+                                     + "\n".join(describe_errors(report)))
     assert not lab.saved_files(), f"JupyterLab saved {lab.saved_files()}: it must save nothing"
 
     # every code cell ran and nothing raised
