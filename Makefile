@@ -39,7 +39,7 @@ test-lib: $(STAMP) blender-env
 	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) tests
 
 test-notebooks: $(STAMP)
-	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --nbval -p no:cacheprovider notebooks
+	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadfile --nbval -p no:cacheprovider notebooks
 
 clean-env:
 	rm -rf $(VENV) .venv-blender
