@@ -37,6 +37,9 @@ const CHROMIUM_ARGS = [
   '--disable-dev-shm-usage',
 ];
 const VIEWPORT = { width: 1280, height: 900 };
+// A viewer draws something when more than this share of the middle of its picture is off
+// the most common colour there (MIN_DRAWN_SHARE in tests/browser/test_lab.py).
+const MIN_DRAWN_SHARE = 0.01;
 // Elements in an output area that show a picture.
 const VIEWER_SELECTOR = '.jp-OutputArea-output canvas, .jp-OutputArea-output img, .jp-OutputArea-output iframe';
 
@@ -268,14 +271,54 @@ async function waitForFrames(page, timeoutMs) {
   return empty;
 }
 
-// Wait until the viewers stop changing (two equal rounds of screenshots), at most timeoutMs.
-async function settle(page, timeoutMs, onlyCell = null) {
+// Share of the middle (central 60 % each way) of each screenshot that is off its most
+// common colour, computed in the page; the same measure the test applies. Used only to wait
+// for viewers to draw (a trame viewer shows an empty frame until its first picture comes).
+async function drawnShares(page, shots) {
+  const encoded = Object.fromEntries(Object.entries(shots).map(([id, buf]) => [id, buf.toString('base64')]));
+  return page.evaluate(async (pngs) => {
+    const shares = {};
+    for (const [id, b64] of Object.entries(pngs)) {
+      const bytes = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+      const bitmap = await createImageBitmap(new Blob([bytes], { type: 'image/png' }));
+      const [w, h] = [bitmap.width, bitmap.height];
+      const canvas = new OffscreenCanvas(w, h);
+      const ctx = canvas.getContext('2d');
+      ctx.drawImage(bitmap, 0, 0);
+      const [x0, y0] = [Math.floor(0.2 * w), Math.floor(0.2 * h)];
+      const data = ctx.getImageData(x0, y0, Math.max(1, Math.floor(0.8 * w) - x0), Math.max(1, Math.floor(0.8 * h) - y0)).data;
+      const counts = new Map();
+      for (let i = 0; i < data.length; i += 4) {
+        const key = (data[i] << 16) | (data[i + 1] << 8) | data[i + 2];
+        counts.set(key, (counts.get(key) || 0) + 1);
+      }
+      let background = 0;
+      let most = 0;
+      for (const [key, count] of counts) if (count > most) { most = count; background = key; }
+      const [r, g, b] = [(background >> 16) & 255, (background >> 8) & 255, background & 255];
+      let off = 0;
+      for (let i = 0; i < data.length; i += 4) {
+        if (Math.max(Math.abs(data[i] - r), Math.abs(data[i + 1] - g), Math.abs(data[i + 2] - b)) > 8) off += 1;
+      }
+      shares[id] = off / (data.length / 4);
+    }
+    return shares;
+  }, encoded);
+}
+
+// Wait until the viewers stop changing (two equal rounds of screenshots) and, with
+// `drawn`, until every one of them draws something; at most timeoutMs.
+async function settle(page, timeoutMs, onlyCell = null, drawn = false) {
   const deadline = Date.now() + timeoutMs;
   let previous = await shootViewers(page, onlyCell);
   while (Date.now() < deadline) {
     await page.waitForTimeout(700);
     const current = await shootViewers(page, onlyCell);
-    if (sameShots(previous, current)) return current;
+    if (sameShots(previous, current)) {
+      if (!drawn) return current;
+      const shares = await drawnShares(page, current.shots);
+      if (Object.values(shares).every((share) => share > MIN_DRAWN_SHARE)) return current;
+    }
     previous = current;
   }
   return previous;
@@ -431,7 +474,7 @@ async function main() {
     await page.waitForTimeout(1000);
     await tagViewers(page);
     report.frames_not_loaded = await waitForFrames(page, 30_000);
-    const first = await settle(page, 20_000);
+    const first = await settle(page, 30_000, null, true);
     for (const v of first.viewers) {
       const file = `viewer_${v.id}.png`;
       fs.writeFileSync(path.join(args.out, file), first.shots[v.id]);
