@@ -17,6 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="first zoo seed (the test split starts at 1,000,000)")
     parser.add_argument("--count", type=int, default=32, help="characters, cycling over the families")
     parser.add_argument("--json", type=Path, default=None, help="write the flat mean metrics here")
+    parser.add_argument("--rows", type=Path, default=None,
+                        help="also write every character's figures here (evaluate.Report rows JSON)")
     parser.add_argument("--families", nargs="*", default=None, help="zoo families (all by default)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
 
@@ -36,6 +38,9 @@ def run(args: argparse.Namespace) -> int:
     print(everything.table())
     if len(near):
         print(near.table())
+    if args.rows:
+        args.rows.parent.mkdir(parents=True, exist_ok=True)
+        everything.rows_to_json(args.rows)
     print(f"checkpoint {directory} ({model.config.selection} selection)")
     clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
     text = json.dumps(clean, indent=2, allow_nan=False)
