@@ -11,6 +11,7 @@
 //   - each code cell's outputs (type, error name and value),
 //   - every viewer in an output area (a <canvas>, an <img> or an <iframe>, e.g. pyvista's
 //     trame viewer) as a PNG screenshot,
+//   - the first interactive viewer before and after a mouse drag across it (turning it),
 //   - for the first ipywidgets slider and the first dropdown of each cell: the viewers
 //     before and after moving the slider (a mouse drag of its handle) or picking another
 //     option, with the kernel's status changes and any dialog that opened.
@@ -484,6 +485,26 @@ async function main() {
     await page.screenshot({ path: path.join(args.out, 'notebook_top.png') });
     report.timings.viewers_s = (Date.now() - t2) / 1000;
     log(`${first.viewers.length} viewers, ${report.canvases.length} canvases`);
+
+    // Turn the first interactive (iframe) viewer with the mouse, as a student does.
+    const turnable = first.viewers.find((v) => v.tag === 'iframe');
+    if (turnable) {
+      const before = await settle(page, 5_000, turnable.cell);
+      const box = await page.locator(`[data-h8-viewer="${turnable.id}"]`).boundingBox();
+      const [x, y] = [box.x + box.width / 2, box.y + box.height / 2];
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      await page.mouse.move(x + box.width / 4, y + box.height / 10, { steps: 10 });
+      await page.mouse.up();
+      const after = await settleAfterChange(page, before, 20_000, turnable.cell);
+      report.rotation = { id: turnable.id, cell: turnable.cell, before: null, after: null };
+      for (const [side, shots] of [['before', before.shots], ['after', after.shots]]) {
+        if (!shots[turnable.id]) continue;
+        report.rotation[side] = `rotate_${side}_${turnable.id}.png`;
+        fs.writeFileSync(path.join(args.out, report.rotation[side]), shots[turnable.id]);
+      }
+      log(`turned viewer ${turnable.id} with the mouse`);
+    }
 
     // Widgets: operate each slider and dropdown; screenshot before and after the viewers of
     // the control's own cell, or every viewer when that cell has none.

@@ -7,7 +7,8 @@ its own config and settings) opens the notebook in Debian's chromium, driven by
 - every code cell ran and none shows an error, and the kernel raised none (widget callbacks
   included, whose errors JupyterLab shows only in its log console);
 - every viewer (a trame ``<iframe>``, a ``<canvas>`` or an ``<img>``) draws something: the
-  middle of its picture is not one flat colour;
+  middle of its picture is not one flat colour; an interactive one turns when the mouse
+  drags across it;
 - moving a slider (a mouse drag) and picking another option of a dropdown (the first of
   each in every cell) changes what a viewer shows, preferably the one in the control's own
   cell, the kernel survives it, and the changed picture still draws something.
@@ -363,6 +364,13 @@ def test_notebook_in_jupyterlab(lab, notebook):
     if lab.backend == "webgl":
         webgl = [c for c in report["canvases"] if c["context"].startswith("webgl")]
         assert webgl, f"no WebGL canvas in the trame viewers: {report['canvases']}"
+    if lab.backend != "static":  # the mouse turns an interactive view, and it still draws
+        turn = report["rotation"]
+        assert turn["before"] and turn["after"], f"viewer {turn['id']} went away when turned"
+        a, b = load_rgb(out / turn["before"]), load_rgb(out / turn["after"])
+        assert changed_share(a, b) > MIN_CHANGED_SHARE, \
+            f"dragging the mouse over viewer {turn['id']} (cell {turn['cell']}) did not turn it"
+        assert drawn_share(b) > MIN_DRAWN_SHARE, f"viewer {turn['id']} is blank once turned"
 
     # every slider and dropdown changes what its viewer shows (the one in its own cell, if
     # any), the kernel survives it, and the changed picture still draws something
