@@ -212,8 +212,11 @@ def test_train_and_evaluate_commands(tmp_path, capsys):
     assert log["command"].startswith("autoconnect-lite train-skin --selection knn")
     assert list((tmp_path / "cache").glob(f"{family}_0_*.npz"))  # features were cached
     rc = main(["evaluate-skin", "--checkpoint", str(out), "--zoo-seed-start", "1000000",
-               "--count", "1", "--families", family, "--json", str(tmp_path / "e.json")])
+               "--count", "1", "--families", family, "--json", str(tmp_path / "e.json"),
+               "--rows", str(tmp_path / "rows.json")])
     assert rc == 0
+    rows = json.loads((tmp_path / "rows.json").read_text())["rows"]
+    assert [r["id"] for r in rows] == [f"{family}/1000000"]
     summary = json.loads((tmp_path / "e.json").read_text())
     for key in ("precision", "recall", "avg_l1", "avg_dist", "binding_error", "count",
                 "near_contact_avg_l1", "near_contact_count"):
