@@ -40,10 +40,15 @@ def tube():
 def trained(tube):
     ch, f = tube
     torch.manual_seed(0)
-    model, log = train(
-        TrainConfig(model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128),
-        data=[(f, ch.weights)], progress=False,
-    )
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # small matrices: one thread is fastest, and the CPU is shared
+    try:
+        model, log = train(
+            TrainConfig(model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128),
+            data=[(f, ch.weights)], progress=False,
+        )
+    finally:
+        torch.set_num_threads(threads)
     return model, log
 
 
