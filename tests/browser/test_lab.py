@@ -359,12 +359,12 @@ def test_notebook_in_jupyterlab(lab, notebook):
     tags = {v["tag"] for v in viewers}
     if lab.backend == "static":
         assert "iframe" not in tags, "the static fallback still shows an interactive viewer"
-    else:
+    elif notebook == TOUR:  # other lessons may draw only 2D figures
         assert "iframe" in tags, f"no trame viewer (iframe) in interactive mode, only {tags}"
     if lab.backend == "webgl":
         webgl = [c for c in report["canvases"] if c["context"].startswith("webgl")]
         assert webgl, f"no WebGL canvas in the trame viewers: {report['canvases']}"
-    if lab.backend != "static":  # the mouse turns an interactive view, and it still draws
+    if "iframe" in tags:  # the mouse turns an interactive view, and it still draws
         turn = report["rotation"]
         assert turn["before"] and turn["after"], f"viewer {turn['id']} went away when turned"
         a, b = load_rgb(out / turn["before"]), load_rgb(out / turn["after"])
