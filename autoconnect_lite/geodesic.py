@@ -221,7 +221,8 @@ def voxelize(mesh: trimesh.Trimesh, resolution: int = DEFAULT_RESOLUTION) -> Vox
 
     The surface is subdivided until every edge is shorter than half a voxel, the voxels of
     its vertices are marked, and the enclosed cavities are filled
-    (``scipy.ndimage.binary_fill_holes``). Two parts closer than about one voxel merge.
+    (``scipy.ndimage.binary_fill_holes``). Two parts closer than about one voxel merge. A mesh
+    with holes wider than a voxel is not filled: only its shell is solid.
 
     Parameters
     ----------
