@@ -338,6 +338,6 @@ def _validate(model, val_set, tokenizer, options: TrainOptions, step: int, t_sta
         opts = SamplingOptions(constrained=model.config.tokenizer == "autoconnect")
         preds = predict_skeletons(model, np.stack(points), 1, opts)
         means = evaluate_predictions(preds, [val_set.skeleton(i) for i in range(n)])
-        row.update({f"val_{k}": round(v, 5) for k, v in means.items()})
+        row.update({f"val_{k}": None if math.isnan(v) else round(v, 5) for k, v in means.items()})
     row["seconds"] = round(time.perf_counter() - t_start, 1)
     return row

@@ -29,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--warmup-steps", type=int, help="linear warm-up steps")
     parser.add_argument("--batch-size", type=int, help="global batch size")
     parser.add_argument("--lr", type=float, help="peak learning rate")
+    parser.add_argument("--max-len", type=int, help="longest token sequence (position table)")
     parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
     parser.add_argument("--val-count", type=int, help="validation characters (seeds from 900,000)")
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
@@ -53,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     overrides = {
         "tokenizer": args.tokenizer, "max_steps": args.steps, "warmup_steps": args.warmup_steps,
-        "batch_size": args.batch_size, "lr": args.lr, "train_count": args.train_count,
+        "batch_size": args.batch_size, "lr": args.lr, "max_len": args.max_len, "train_count": args.train_count,
         "val_count": args.val_count,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
