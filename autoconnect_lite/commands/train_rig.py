@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     overrides = {
         "tokenizer": args.tokenizer, "max_steps": args.steps, "warmup_steps": args.warmup_steps,
-        "batch_size": args.batch_size, "lr": args.lr, "max_len": args.max_len, "train_count": args.train_count,
-        "val_count": args.val_count,
+        "batch_size": args.batch_size, "lr": args.lr, "max_len": args.max_len,
+        "train_count": args.train_count, "val_count": args.val_count,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if args.no_augment:
