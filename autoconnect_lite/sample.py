@@ -68,11 +68,21 @@ class Prediction:
         The strict decoding, ``None`` when the sequence is not a valid tree.
     error : str or None
         Why strict decoding failed.
+    repairs : str or None
+        Baseline (MagicArticulate) decoders only: what the decoder had to repair to make a
+        tree of the tokens (``None`` when nothing): the written bones were not a connected
+        tree.
     """
 
     tokens: list
     skeleton: Skeleton | None
     error: str | None = None
+    repairs: str | None = None
+
+    @property
+    def is_tree(self) -> bool:
+        """The tokens spelled a connected tree as written (valid and unrepaired)."""
+        return self.skeleton is not None and self.repairs is None
 
     @property
     def valid(self) -> bool:
@@ -226,10 +236,17 @@ def _strip_padding(seq: list[int], pad: int) -> list[int]:
 
 
 def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
-    """Strictly decode one generated sequence into a :class:`Prediction`."""
+    """Strictly decode one generated sequence into a :class:`Prediction`.
+
+    Baseline tokenizers repair what they can (merging endpoints, attaching loose pieces);
+    their repairs are recorded in :attr:`Prediction.repairs`.
+    """
     from .tokenizer import TokenizationError
 
     try:
+        if hasattr(tokenizer, "decode_with_report"):
+            skeleton, report = tokenizer.decode_with_report(tokens)
+            return Prediction(tokens, skeleton, repairs=report.summary() if report.repaired else None)
         return Prediction(tokens, tokenizer.decode(tokens))
     except TokenizationError as exc:
         return Prediction(tokens, None, str(exc))
@@ -285,8 +302,9 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
     report : autoconnect_lite.evaluate.Report
         One row per character (id ``family/seed``).
     extra : dict
-        ``mean_tokens`` and ``seconds_per_character`` (point sampling and generation, in
-        batches of ``batch`` characters; building the zoo characters and scoring excluded).
+        ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
+        batches of ``batch`` characters; building the zoo characters and scoring excluded)
+        and ``not_a_tree_rate`` (outputs that failed to decode or needed repairs).
     predictions : list of Prediction
     """
     import time
@@ -317,7 +335,8 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
                 tokens.append(len(pred.tokens))
             predictions += preds
             bar.update(len(chunk))
-    extra = {"mean_tokens": float(np.mean(tokens)), "seconds_per_character": seconds / count}
+    extra = {"mean_tokens": float(np.mean(tokens)), "seconds_per_character": seconds / count,
+             "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions]))}
     return report, extra, predictions
 
 

@@ -83,6 +83,25 @@ def test_sampling_options_and_inputs_are_checked(model, points):
         generate(magic, points)
 
 
+def test_baseline_predictions_record_the_repairs_of_their_decoder(points):
+    from autoconnect_lite.sample import decode_prediction
+    from autoconnect_lite.tokenizer import MagicHierTokenizer
+
+    tok = MagicHierTokenizer()
+    sk = make_character("biped", 3).skeleton
+    seq = tok.encode(sk)
+    clean = decode_prediction(seq, tok)
+    assert clean.valid and clean.is_tree and clean.skeleton.n_joints == sk.n_joints
+    broken = list(seq)
+    broken[4:7] = [5, 5, 5]  # the first bone's child moves away: later bones lose their parent
+    broken[10:13] = [100, 100, 100]  # a bone whose parent endpoint matches no joint
+    repaired = decode_prediction(broken, tok)
+    assert repaired.valid and not repaired.is_tree and repaired.repairs
+    magic = RigFormer(RigFormerConfig.preset("tiny", tokenizer="magic_hier", vocab_size=tok.vocab_size))
+    preds = predict_skeletons(magic, points, 2, SamplingOptions(constrained=False, temperature=1.0, max_length=50))
+    assert len(preds) == 4 and all(p.valid or p.error for p in preds)
+
+
 def test_stream_level_ids_match_the_tokenizer():
     tok = AutoConnectTokenizer()
     for i, family in enumerate(FAMILIES):
@@ -102,3 +121,4 @@ def test_predict_character_and_evaluate_on_zoo(model, tube_character):
     summary = report.summary(extra)
     assert summary["count"] == 2 and summary["valid_rate"] == 1.0
     assert {"cd_j2j", "r_ted", "total", "mean_tokens", "seconds_per_character"} <= set(summary)
+    assert summary["not_a_tree_rate"] == 0.0
