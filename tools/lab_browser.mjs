@@ -37,7 +37,8 @@ const CHROMIUM_ARGS = [
   '--disable-sync',
   '--disable-dev-shm-usage',
 ];
-const VIEWPORT = { width: 1280, height: 900 };
+// Tall enough that a tall figure fits in the notebook panel and is not cut off by the status bar.
+const VIEWPORT = { width: 1280, height: 1400 };
 // A viewer draws something when more than this share of the middle of its picture is off
 // the most common colour there (MIN_DRAWN_SHARE in tests/browser/test_lab.py).
 const MIN_DRAWN_SHARE = 0.01;
