@@ -1,6 +1,7 @@
 # The two commands of the README:
 #   make lab    open the course (JupyterLab on notebooks/)
-#   make test   run every test: the library tests, then every notebook under nbval
+#   make test   run every test: the library tests, every notebook under nbval, and the
+#               lessons in a real JupyterLab in headless chromium (test-browser)
 # Both create the virtual environment .venv when it is missing.
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -28,7 +29,7 @@ $(STAMP): pyproject.toml tools/package.json
 lab: $(STAMP)
 	$(BIN)/jupyter lab notebooks/
 
-test: test-lib test-notebooks
+test: test-lib test-notebooks test-browser
 
 # Blender (PyPI bpy, Python 3.11 only, ~1 GB) lives in its own environment, .venv-blender.
 # Where it cannot be made (no python3.11), the Blender tests skip and say why.
@@ -36,10 +37,15 @@ blender-env:
 	-bash tools/make_blender_env.sh
 
 test-lib: $(STAMP) blender-env
-	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) tests
+	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --ignore=tests/browser tests
 
 test-notebooks: $(STAMP)
 	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadfile --nbval -p no:cacheprovider notebooks
+
+# Installs Debian's chromium when it is missing (root or sudo), then drives JupyterLab.
+test-browser: $(STAMP)
+	bash tests/browser/ensure_chromium.sh
+	AUTOCONNECT_LITE_BROWSER=1 $(BIN)/python -m pytest -p no:xdist -p no:cacheprovider -q tests/browser
 
 clean-env:
 	rm -rf $(VENV) .venv-blender
