@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..character import WEIGHT_SUM_TOL, Character, CharacterError
+from ..character import Character, CharacterError
 from ..skeleton import Skeleton, SkeletonError
 from .errors import CharacterFileError
 
@@ -148,14 +148,6 @@ def _character(record: dict, path: Path) -> Character:
     if not np.isfinite(weights).all() or (weights < 0).any():
         v = int(np.flatnonzero(~(np.isfinite(weights) & (weights >= 0)).all(axis=1))[0])
         raise CharacterFileError(path, f"vertex {v} has a negative or non-finite weight")
-    sums = weights.sum(axis=1)
-    off = np.flatnonzero(np.abs(sums - 1) > WEIGHT_SUM_TOL)
-    if len(off):
-        raise CharacterFileError(
-            path,
-            f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
-            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})",
-        )
     parents = _parents(bones, root, n_j, path)
     names = record.get("joint_names")
     names = None if names is None else [str(n) for n in np.asarray(names).tolist()]

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..character import WEIGHT_SUM_TOL, Character, CharacterError
+from ..character import Character, CharacterError
 from ..skeleton import Skeleton, SkeletonError
 from .errors import CharacterFileError
 from .obj import read_obj, write_obj
@@ -113,14 +113,6 @@ def load_rignet(path: Path, obj_path=None) -> Character:
         v = int(np.flatnonzero(~seen)[0])
         raise CharacterFileError(
             path, f"vertex {v} has no skin line ({int((~seen).sum())} such vertices)"
-        )
-    sums = weights.sum(axis=1)
-    off = np.flatnonzero(np.abs(sums - 1) > WEIGHT_SUM_TOL)
-    if len(off):
-        raise CharacterFileError(
-            path,
-            f"weights of vertex {off[0]} sum to {sums[off[0]]:.6g}, not 1 "
-            f"({len(off)} vertices off by more than {WEIGHT_SUM_TOL})",
         )
     try:
         skeleton = Skeleton(joints, parents, names)
