@@ -26,8 +26,11 @@ $(STAMP): pyproject.toml tools/package.json
 	npm install --prefix tools --no-audit --no-fund --loglevel=error
 	@touch $(STAMP)
 
+# JupyterLab refuses to run as root unless told; root is common in containers.
+LAB_FLAGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
+
 lab: $(STAMP)
-	$(BIN)/jupyter lab notebooks/
+	$(BIN)/jupyter lab $(LAB_FLAGS) notebooks/
 
 test: test-lib test-notebooks test-browser
 
