@@ -20,6 +20,7 @@ from tqdm.auto import tqdm
 
 from ..character import Character
 from ..evaluate import Report
+from ..zoo import TEST_SEED_START
 from .features import compute_features
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
@@ -28,8 +29,6 @@ from .model import SkinningModel
 SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
 #: Share of near-contact vertices from which a character counts as a near-contact one.
 NEAR_CONTACT_SHARE = 0.02
-#: First seed of the zoo's test split.
-TEST_SEED_START = 1_000_000
 
 
 def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:

@@ -28,6 +28,7 @@ import torch
 from tqdm.auto import tqdm
 
 from ..paths import REPO_ROOT
+from ..zoo import check_training_seeds
 from .features import SkinFeatures, cached_zoo_features
 from .evaluation import binding_error
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
@@ -93,7 +94,7 @@ def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     if unknown:
         raise ValueError(f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})")
     pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
-    _check_not_test([s for _, s in pairs])
+    check_training_seeds([s for _, s in pairs])
     return pairs
 
 
@@ -102,18 +103,10 @@ def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
 
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     pairs = [(families[i % len(families)], VALIDATION_SEED_START + i) for i in range(cfg.n_validation)]
-    _check_not_test([s for _, s in pairs])
+    check_training_seeds([s for _, s in pairs])
     return pairs
 
 
-def _check_not_test(seeds: list[int]) -> None:
-    from .. import zoo
-
-    check = getattr(zoo, "check_training_seeds", None)
-    if check is not None:
-        check(seeds)
-    elif seeds and max(seeds) >= 1_000_000:
-        raise ValueError(f"seed {max(seeds)} is in the zoo's test split (>= 1,000,000)")
 
 
 def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[str, torch.Tensor]:
