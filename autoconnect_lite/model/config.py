@@ -18,6 +18,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from ..zoo.splits import TEST_SEED_START
+
 #: Tokenizers a RigFormer can be trained on (DESIGN §3).
 TOKENIZERS = ("autoconnect", "magic_hier")
 
@@ -119,8 +121,8 @@ class RigFormerConfig:
             problems.append("encoder_layers, n_freqs and warmup_steps must be >= 0")
         if not 0 <= self.dropout < 1:
             problems.append(f"dropout must be in [0, 1), got {self.dropout}")
-        if self.val_seed_start + self.val_count > 1_000_000 or (
-            self.train_seed_start + self.train_count > 1_000_000
+        if self.val_seed_start + self.val_count > TEST_SEED_START or (
+            self.train_seed_start + self.train_count > TEST_SEED_START
         ):
             problems.append("training and validation seeds must stay below 1,000,000 (test split)")
         if problems:

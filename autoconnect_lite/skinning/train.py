@@ -28,7 +28,7 @@ import torch
 from tqdm.auto import tqdm
 
 from ..paths import REPO_ROOT
-from ..zoo import check_training_seeds
+from .. import zoo
 from .features import SkinFeatures, cached_zoo_features
 from .evaluation import binding_error
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
@@ -87,23 +87,19 @@ class TrainConfig:
 
 def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     """(family, seed) of the training characters; refuses test-split seeds."""
-    from .. import zoo
-
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     unknown = sorted(set(families) - set(zoo.FAMILIES))
     if unknown:
         raise ValueError(f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})")
     pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
-    check_training_seeds([s for _, s in pairs])
+    zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 
 
 def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
-    from .. import zoo
-
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     pairs = [(families[i % len(families)], VALIDATION_SEED_START + i) for i in range(cfg.n_validation)]
-    check_training_seeds([s for _, s in pairs])
+    zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 
 
