@@ -168,7 +168,7 @@ PRESETS: dict[str, RigFormerConfig] = {
         max_steps=100, train_count=16, val_count=4,
     ),
     "course": RigFormerConfig(
-        name="course", train_count=2000, warmup_steps=100, max_steps=3400,
+        name="course", train_count=2000, warmup_steps=100, max_steps=5400,
         augment=dict(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
     ),
     "paper": RigFormerConfig(

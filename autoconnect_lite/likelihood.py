@@ -1,0 +1,104 @@
+"""How likely a RigFormer finds given token sequences: per-sequence log-probabilities.
+
+Two users: DPO (lesson 04) compares the policy's and the reference's log-probabilities of a
+preferred and a dispreferred skeleton; rigging a new mesh (lesson 06) picks, among sampled
+candidates, the one the model itself finds most likely (no ground truth at inference).
+
+A sequence ``[BOS, t_1, ..., t_n, EOS]`` scores ``sum_k log p(t_k | t_<k, shape)`` over
+every generated token (EOS included, BOS and the shape condition excluded; DESIGN §6).
+
+Explained in lessons 04 and 06.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from .data import make_tokenizer, pad_sequences, stream_level_ids
+from .dpo import sequence_log_probs
+
+
+def sequence_batch(token_lists, tokenizer) -> dict[str, torch.Tensor]:
+    """Right-padded tensors of token sequences, with their level ids.
+
+    Parameters
+    ----------
+    token_lists : list of K sequences of int, each starting with BOS
+    tokenizer : the model's tokenizer
+
+    Returns
+    -------
+    dict with ``tokens`` (K, T) long, ``attention_mask`` (K, T) bool, ``level_ids`` (K, T) long.
+    """
+    if len(token_lists) == 0:
+        raise ValueError("no token sequences to score")
+    seqs = [[int(t) for t in s] for s in token_lists]
+    for k, s in enumerate(seqs):
+        if len(s) < 2 or s[0] != tokenizer.BOS:
+            raise ValueError(f"sequence {k} must start with BOS and hold at least one more token")
+    return pad_sequences(seqs, tokenizer.PAD, [stream_level_ids(s, tokenizer) for s in seqs])
+
+
+def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+    """Per-sequence log-probabilities of a padded batch (differentiable).
+
+    Parameters
+    ----------
+    model : RigFormer
+    points : (K, N, 6) float tensor
+        The shape condition of each sequence.
+    batch : dict from :func:`sequence_batch` (``tokens``, ``attention_mask``, ``level_ids``)
+
+    Returns
+    -------
+    (K,) float tensor: sum of ``log p`` over each sequence's tokens after BOS.
+    """
+    tokens, mask = batch["tokens"], batch["attention_mask"]
+    if points.shape[0] != tokens.shape[0]:
+        raise ValueError(f"{points.shape[0]} shapes for {tokens.shape[0]} sequences")
+    logits = model(points, tokens, batch["level_ids"])
+    return sequence_log_probs(logits[:, :-1], tokens[:, 1:], mask[:, 1:])
+
+
+def sequence_log_likelihoods(model, points, token_lists, per_token: bool = False,
+                             batch_size: int = 32) -> np.ndarray:
+    """Log-likelihood of each of K token sequences under a RigFormer (no gradients).
+
+    Parameters
+    ----------
+    model : RigFormer
+    points : (N, 6) or (K, N, 6) array or tensor
+        One shape for all sequences, or one per sequence.
+    token_lists : list of K sequences of int, each starting with BOS
+    per_token : bool
+        Divide each sum by the number of scored tokens (the mean log-probability per token),
+        so long and short skeletons are compared on one footing.
+    batch_size : int
+        Sequences per forward pass.
+
+    Returns
+    -------
+    (K,) float64 array.
+    """
+    cfg = model.config
+    tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
+    pts = torch.as_tensor(np.asarray(points, dtype=np.float32))
+    k = len(token_lists)
+    if pts.ndim == 2:
+        pts = pts.unsqueeze(0).expand(k, -1, -1)
+    if pts.ndim != 3 or pts.shape[0] != k or pts.shape[-1] != 6:
+        raise ValueError(f"points must have shape (N, 6) or ({k}, N, 6), got {tuple(pts.shape)}")
+    was_training = model.training
+    model.eval()
+    out = []
+    with torch.no_grad():
+        for start in range(0, k, batch_size):
+            chunk = token_lists[start : start + batch_size]
+            batch = sequence_batch(chunk, tokenizer)
+            lp = batch_log_probs(model, pts[start : start + len(chunk)], batch)
+            if per_token:
+                lp = lp / batch["attention_mask"][:, 1:].sum(dim=1)
+            out.append(lp.double().numpy())
+    model.train(was_training)
+    return np.concatenate(out)
