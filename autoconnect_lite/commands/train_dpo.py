@@ -1,0 +1,78 @@
+"""``autoconnect-lite train-dpo``: reward-guided DPO post-training of a RigFormer.
+
+The shipped ``rigformer_dpo`` checkpoint is made by::
+
+    autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer --out data_samples/checkpoints/rigformer_dpo
+
+Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone.
+The preference data (candidates, rewards, pairs) is built on first use and cached under
+``.cache/``; ``--prefs-only`` builds it, prints its statistics and stops.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import torch
+
+HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pairs"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..post_train import LOSSES
+
+    parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
+    parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
+    parser.add_argument("--loss", choices=LOSSES, default="reward_weighted")
+    parser.add_argument("--beta", type=float, default=0.3)
+    parser.add_argument("--sft-weight", type=float, default=1.0, help="lambda (default 1)")
+    parser.add_argument("--lr", type=float, default=2e-5)
+    parser.add_argument("--epochs", type=float, default=5.0, help="passes over the pairs")
+    parser.add_argument("--steps", type=int, default=0, help="optimizer steps (overrides --epochs)")
+    parser.add_argument("--pairs-per-step", type=int, default=16)
+    parser.add_argument("--characters", type=int, default=1000,
+                        help="training characters to sample candidates for (seeds from 0)")
+    parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
+    parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--val-every", type=int, default=100)
+    parser.add_argument("--threads", type=int, help="torch CPU threads")
+    parser.add_argument("--prefs-only", action="store_true",
+                        help="build (or load) the preference data, print its statistics, stop")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..cli import UserError
+    from ..paths import checkpoint_dir
+    from ..post_train import DPOConfig, post_train
+    from ..preferences import PreferenceConfig, cached_preference_set
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    init = Path(args.init) if args.init else checkpoint_dir("rigformer")
+    if not (init / "config.json").is_file():
+        raise UserError(f"--init {init} is not a RigFormer checkpoint (no config.json)")
+    if not args.prefs_only and not args.out:
+        raise UserError("--out is required (or --prefs-only to build the preference data)")
+    config = DPOConfig(loss=args.loss, beta=args.beta, sft_weight=args.sft_weight, lr=args.lr,
+                       epochs=args.epochs, steps=args.steps, pairs_per_step=args.pairs_per_step,
+                       seed=args.seed)
+    prefs_config = PreferenceConfig(count=args.characters, candidates=args.candidates,
+                                    temperature=args.temperature, seed=args.seed)
+    prefs, path = cached_preference_set(init, prefs_config, progress=not args.no_progress)
+    stats = prefs.stats()
+    print(f"preference data: {path}")
+    print(json.dumps(stats, indent=2))
+    if args.prefs_only:
+        return 0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "preference_stats.json").write_text(
+        json.dumps({**stats, "config": prefs.config}, indent=2) + "\n")
+    summary = post_train(init, prefs, config, out, val_every=args.val_every,
+                         progress=not args.no_progress)
+    print(json.dumps({k: v for k, v in summary.items() if k != "preference_stats"}, indent=2))
+    return 0

@@ -1,0 +1,263 @@
+"""Stage 2: reward-guided DPO post-training of a RigFormer (§3.2, DESIGN §6).
+
+The policy starts as a copy of the pre-trained checkpoint; the reference is that checkpoint,
+frozen. Because the reference never changes (and the model has no dropout), its
+log-probabilities of every preference pair are computed once before training, which is
+exactly a frozen reference at the cost of one forward pass per pair. Each step draws a batch
+of pairs and minimizes
+
+    L = L_DPO(pairs) + lambda * L_SFT(ground truths of the pairs' characters)
+
+with ``L_DPO`` the reward-weighted loss (``loss="reward_weighted"``, the paper), plain DPO
+(``"plain"``, its ablation) or nothing (``"sft"``: the SFT term alone, a control that tells
+how much of a change is just more supervised training). The log records the loss, both terms,
+the implicit reward margins ``beta * [(log pi - log pi_ref)(y_g) - (...)(y_b)]``, the pair
+accuracy (share of pairs with a positive margin) and validation rewards of greedy decoding.
+
+Explained in lesson 04.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from .data import make_tokenizer
+from .dpo import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
+from .likelihood import batch_log_probs, sequence_batch
+from .model import load_checkpoint, next_token_loss, save_checkpoint
+from .preferences import PreferenceSet
+
+LOSSES = ("reward_weighted", "plain", "sft")
+LOG = "train_log.jsonl"
+SUMMARY = "summary.json"
+
+
+@dataclass(frozen=True)
+class DPOConfig:
+    """The post-training recipe.
+
+    Attributes
+    ----------
+    loss : str
+        ``"reward_weighted"`` (the paper), ``"plain"`` (standard DPO) or ``"sft"`` (no DPO term).
+    beta : float
+        Tie to the reference (0.3 in the paper).
+    sft_weight : float
+        lambda, the weight of the next-token loss on the ground truth (1 in the paper).
+    lr : float
+        Peak learning rate (the paper divides its pre-training rate by 50 for this stage).
+    weight_decay : float
+        AdamW weight decay (the paper's 0.001).
+    betas : tuple of float
+        Adam moments (the paper's Adam defaults).
+    warmup_steps : int
+        Linear warm-up; then cosine decay to zero at ``steps``.
+    epochs : float
+        Passes over the preference pairs (5 in the paper); sets ``steps`` when that is 0.
+    steps : int
+        Optimizer steps (0 = from ``epochs``).
+    pairs_per_step : int
+        Preference pairs per batch.
+    grad_clip : float
+        Gradient-norm clip.
+    seed : int
+        Seed of the batch order.
+    """
+
+    loss: str = "reward_weighted"
+    beta: float = 0.3
+    sft_weight: float = 1.0
+    lr: float = 2e-5
+    weight_decay: float = 0.001
+    betas: tuple[float, float] = (0.9, 0.999)
+    warmup_steps: int = 20
+    epochs: float = 5.0
+    steps: int = 0
+    pairs_per_step: int = 16
+    grad_clip: float = 1.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.loss not in LOSSES:
+            raise ValueError(f"loss must be one of {LOSSES}, got {self.loss!r}")
+        if not (self.beta > 0 and self.lr > 0 and self.sft_weight >= 0):
+            raise ValueError("beta and lr must be > 0 and sft_weight >= 0")
+        if self.loss == "sft" and self.sft_weight == 0:
+            raise ValueError("loss='sft' with sft_weight=0 trains nothing")
+        if self.pairs_per_step < 1:
+            raise ValueError(f"pairs_per_step must be >= 1, got {self.pairs_per_step}")
+
+    def total_steps(self, n_pairs: int) -> int:
+        """Optimizer steps for ``n_pairs`` preference pairs."""
+        if self.steps:
+            return self.steps
+        return max(1, math.ceil(self.epochs * n_pairs / self.pairs_per_step))
+
+    def learning_rate(self, step: int, total: int) -> float:
+        """Linear warm-up, then cosine decay to 0 at ``total``."""
+        if step < self.warmup_steps:
+            return self.lr * (step + 1) / self.warmup_steps
+        progress = (step - self.warmup_steps) / max(total - self.warmup_steps, 1)
+        return 0.5 * self.lr * (1 + math.cos(math.pi * min(progress, 1.0)))
+
+
+def pair_batches(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
+    """The tensors of preference pairs ``idx``.
+
+    Returns
+    -------
+    dict with ``points`` (P, N, 6), ``good``/``bad`` (batches of :func:`sequence_batch`),
+    ``r_good``/``r_bad`` (P,), and ``chars`` (the distinct characters, for the SFT term).
+    """
+    c, g, b = prefs.pairs[idx].T
+    return {
+        "points": torch.from_numpy(prefs.points[c]),
+        "good": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, g)], tokenizer),
+        "bad": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, b)], tokenizer),
+        "r_good": torch.from_numpy(prefs.rewards[c, g]).float(),
+        "r_bad": torch.from_numpy(prefs.rewards[c, b]).float(),
+        "chars": np.unique(c),
+    }
+
+
+@torch.no_grad()
+def reference_log_probs(model, prefs: PreferenceSet, batch_size: int = 32,
+                        progress: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(P,) log-probabilities of every pair's preferred and dispreferred sequence."""
+    tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
+    was = model.training
+    model.eval()
+    good, bad = [], []
+    for start in tqdm(range(0, len(prefs), batch_size), desc="reference log-probs",
+                      disable=not progress, leave=False):
+        pb = pair_batches(prefs, tokenizer, np.arange(start, min(start + batch_size, len(prefs))))
+        good.append(batch_log_probs(model, pb["points"], pb["good"]).double().numpy())
+        bad.append(batch_log_probs(model, pb["points"], pb["bad"]).double().numpy())
+    model.train(was)
+    return np.concatenate(good), np.concatenate(bad)
+
+
+def sft_term(model, prefs: PreferenceSet, tokenizer, chars: np.ndarray) -> torch.Tensor:
+    """Mean next-token loss on the ground truths of characters ``chars`` (their own clouds)."""
+    batch = sequence_batch([prefs.ground_truth(c) for c in chars], tokenizer)
+    logits = model(torch.from_numpy(prefs.points[chars]), batch["tokens"], batch["level_ids"])
+    return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+
+
+def _validate(model, seed_start: int, count: int) -> dict:
+    from .sample import evaluate_on_zoo
+
+    report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
+    means = report.summary(extra)
+    return {f"val_{k}": round(means[k], 5) for k in ("total", "cd_j2j", "r_ted", "r_hjs")}
+
+
+def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: int = 10,
+               val_every: int = 100, val_count: int = 16, val_seed_start: int = 900_000,
+               progress: bool = True) -> dict:
+    """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
+
+    Parameters
+    ----------
+    init : path-like
+        The pre-trained (reference) checkpoint folder.
+    prefs : PreferenceSet
+        Pairs sampled from that checkpoint (:func:`~autoconnect_lite.preferences.cached_preference_set`).
+    config : DPOConfig
+    out : path-like
+        Checkpoint folder (``model.safetensors``, ``config.json``, ``dpo_config.json``,
+        ``train_log.jsonl``, ``summary.json``).
+    log_every, val_every : int
+        Steps between log rows and validations (greedy decoding of ``val_count`` characters
+        from ``val_seed_start``; 0 = only before and after).
+    progress : bool
+
+    Returns
+    -------
+    dict: the run summary (also ``summary.json``).
+    """
+    if len(prefs) == 0:
+        raise ValueError("the preference set holds no pairs: nothing to train on")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(config.seed)
+    policy = load_checkpoint(init)
+    tokenizer = make_tokenizer(policy.config.tokenizer, policy.config.bits)
+    ref_good, ref_bad = reference_log_probs(policy, prefs, progress=progress)
+    policy.train()
+    decay = [p for p in policy.parameters() if p.dim() >= 2]
+    no_decay = [p for p in policy.parameters() if p.dim() < 2]
+    optimizer = torch.optim.AdamW(
+        [{"params": decay, "weight_decay": config.weight_decay},
+         {"params": no_decay, "weight_decay": 0.0}], lr=config.lr, betas=config.betas)
+    total = config.total_steps(len(prefs))
+    rng = np.random.default_rng(config.seed)
+    order = np.zeros(0, dtype=np.int64)
+    log = (out / LOG).open("w")
+
+    def write(row):
+        log.write(json.dumps(row) + "\n")
+        log.flush()
+
+    t0 = time.perf_counter()
+    first_val = {"kind": "val", "step": 0, **_validate(policy, val_seed_start, val_count)}
+    write(first_val)
+    last_val, acc_rows = first_val, []
+    for step in tqdm(range(total), desc=f"train-dpo ({config.loss})", disable=not progress):
+        if len(order) < config.pairs_per_step:
+            order = np.concatenate([order, rng.permutation(len(prefs))])
+        idx, order = order[: config.pairs_per_step], order[config.pairs_per_step :]
+        for group in optimizer.param_groups:
+            group["lr"] = config.learning_rate(step, total)
+        pb = pair_batches(prefs, tokenizer, idx)
+        pol_good = batch_log_probs(policy, pb["points"], pb["good"])
+        pol_bad = batch_log_probs(policy, pb["points"], pb["bad"])
+        rg = torch.from_numpy(ref_good[idx]).to(pol_good.dtype)
+        rb = torch.from_numpy(ref_bad[idx]).to(pol_good.dtype)
+        if config.loss == "reward_weighted":
+            dpo_term = reward_weighted_dpo_loss(pol_good, pol_bad, rg, rb, pb["r_good"],
+                                                pb["r_bad"], config.beta)
+        elif config.loss == "plain":
+            dpo_term = dpo_loss(pol_good, pol_bad, rg, rb, config.beta)
+        else:
+            dpo_term = torch.zeros(())
+        sft = sft_term(policy, prefs, tokenizer, pb["chars"]) if config.sft_weight else torch.zeros(())
+        loss = stage2_loss(dpo_term, sft, config.sft_weight)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
+        optimizer.step()
+        good_r, bad_r = implicit_rewards(pol_good.detach(), pol_bad.detach(), rg, rb, config.beta)
+        margin = good_r - bad_r
+        acc_rows.append({"loss": loss.item(), "dpo": dpo_term.item(), "sft": sft.item(),
+                         "margin": float(margin.mean()), "accuracy": float((margin > 0).float().mean()),
+                         "chosen": float(good_r.mean()), "rejected": float(bad_r.mean())})
+        done = step + 1
+        if done % log_every == 0 or done == total:
+            row = {k: round(float(np.mean([r[k] for r in acc_rows])), 5) for k in acc_rows[0]}
+            write({"kind": "train", "step": done, **row, "lr": config.learning_rate(step, total),
+                   "grad_norm": round(float(grad_norm), 4),
+                   "seconds": round(time.perf_counter() - t0, 1)})
+            acc_rows = []
+        if (val_every and done % val_every == 0) or done == total:
+            last_val = {"kind": "val", "step": done, **_validate(policy, val_seed_start, val_count),
+                        "seconds": round(time.perf_counter() - t0, 1)}
+            write(last_val)
+    log.close()
+    seconds = round(time.perf_counter() - t0, 1)
+    save_checkpoint(policy, out, extra={"stage": "dpo", "init": str(init), "steps": total,
+                                        "train_seconds": seconds})
+    (out / "dpo_config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2) + "\n")
+    summary = {"loss": config.loss, "steps": total, "pairs": len(prefs), "train_seconds": seconds,
+               "preference_stats": prefs.stats(), "val_before": first_val, "val_after": last_val}
+    (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

@@ -1,0 +1,294 @@
+"""Preference data for reward-guided DPO (§3.2, DESIGN §6).
+
+For each training character (zoo seeds below the test split) a RigFormer samples a few
+candidate skeletons from one fixed point cloud of its surface; the topology-aware reward
+(DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.pairs.preference_pairs`
+keeps the pairs worth learning from (not both below 3, rewards more than 0.5 apart).
+
+:func:`build_preference_set` does it once; :func:`cached_preference_set` stores the result
+under ``.cache/`` named by the checkpoint's weights and the recipe, so ``train-dpo`` and
+lesson 04 reuse it. :meth:`PreferenceSet.stats` summarizes it (pairs per character, reward
+gaps, share of candidate pairs discarded).
+
+Explained in lesson 04.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from .data import cache_dir, cached_character_set, make_tokenizer
+from .pairs import preference_pairs
+from .reward import RewardModel
+from .sample import SamplingOptions, decode_prediction, generate
+
+
+@dataclass(frozen=True)
+class PreferenceConfig:
+    """How the preference data is made.
+
+    Attributes
+    ----------
+    count : int
+        Training characters (zoo seeds ``seed_start .. seed_start + count - 1``).
+    seed_start : int
+        First seed (must stay below the test split).
+    candidates : int
+        Candidates sampled per character (4 in the paper).
+    temperature, top_p : float
+        Sampling of the candidates (grammar-constrained, so every one is a tree).
+    threshold, margin : float
+        The pair rule of DESIGN §6 (3.0 and 0.5).
+    seed : int
+        Seed of the point clouds and of the sampling.
+    """
+
+    count: int = 1000
+    seed_start: int = 0
+    candidates: int = 4
+    temperature: float = 1.0
+    top_p: float = 0.95
+    threshold: float = 3.0
+    margin: float = 0.5
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.count < 1:
+            raise ValueError(f"count must be >= 1 character, got {self.count}")
+        if self.candidates < 2:
+            raise ValueError(f"candidates must be >= 2 to form pairs, got {self.candidates}")
+        if self.temperature <= 0:
+            raise ValueError(f"candidates are sampled: temperature must be > 0, got {self.temperature}")
+
+
+@dataclass
+class PreferenceSet:
+    """Candidates, their rewards and the preference pairs, as flat arrays.
+
+    C characters, K candidates each, P pairs, N points per cloud, T longest sequence.
+
+    Attributes
+    ----------
+    families : (C,) str array
+    seeds : (C,) int64 array
+    points : (C, N, 6) float32 array
+        The point cloud (xyz + normal, normalized frame) each character's candidates were
+        sampled from; DPO scores the sequences on the same cloud.
+    gt_tokens : (C, T) int64 array
+        Ground-truth token sequences, PAD-padded.
+    candidate_tokens : (C, K, T) int64 array
+        The sampled sequences, PAD-padded.
+    rewards : (C, K) float64 array
+        Total topology-aware reward of each candidate.
+    pairs : (P, 3) int64 array
+        ``(character, better candidate, worse candidate)`` rows.
+    pad : int
+        The padding token id.
+    config : dict
+        The :class:`PreferenceConfig` and the checkpoint it came from.
+    """
+
+    families: np.ndarray
+    seeds: np.ndarray
+    points: np.ndarray
+    gt_tokens: np.ndarray
+    candidate_tokens: np.ndarray
+    rewards: np.ndarray
+    pairs: np.ndarray
+    pad: int
+    config: dict
+
+    def __len__(self) -> int:
+        return len(self.pairs)
+
+    @staticmethod
+    def unpad(row: np.ndarray, pad: int) -> list[int]:
+        """A PAD-padded row back to its token list."""
+        end = len(row)
+        while end > 0 and row[end - 1] == pad:
+            end -= 1
+        return [int(t) for t in row[:end]]
+
+    def candidate(self, c: int, k: int) -> list[int]:
+        """Token list of candidate ``k`` of character ``c``."""
+        return self.unpad(self.candidate_tokens[c, k], self.pad)
+
+    def ground_truth(self, c: int) -> list[int]:
+        """Ground-truth token list of character ``c``."""
+        return self.unpad(self.gt_tokens[c], self.pad)
+
+    def reward_gaps(self) -> np.ndarray:
+        """(P,) reward of the better minus the worse side of every pair."""
+        c, g, b = self.pairs.T
+        return self.rewards[c, g] - self.rewards[c, b]
+
+    def stats(self) -> dict[str, float]:
+        """Summary of the set.
+
+        Returns
+        -------
+        dict
+            ``characters``, ``candidates``, ``pairs``, ``pairs_per_character``,
+            ``characters_without_pairs`` (share), ``discarded_share`` (of all candidate
+            pairs i < j), ``discarded_both_low_share`` and ``discarded_close_share``,
+            ``reward_gap_mean``/``median``/``max``, ``candidate_reward_mean``,
+            ``best_candidate_reward_mean``, ``preferred_reward_mean`` and
+            ``dispreferred_reward_mean``.
+        """
+        cfg = self.config
+        r = self.rewards
+        k = r.shape[1]
+        i, j = np.triu_indices(k, 1)
+        both_low = (r[:, i] < cfg["threshold"]) & (r[:, j] < cfg["threshold"])
+        close = ~both_low & (np.abs(r[:, i] - r[:, j]) <= cfg["margin"])
+        total_pairs = both_low.size
+        per_char = np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
+        gaps = self.reward_gaps() if len(self.pairs) else np.zeros(1)
+        c, g, b = self.pairs.T if len(self.pairs) else (np.zeros(0, int),) * 3
+        return {
+            "characters": int(len(r)),
+            "candidates": int(k),
+            "pairs": int(len(self.pairs)),
+            "pairs_per_character": float(per_char.mean()),
+            "characters_without_pairs": float((per_char == 0).mean()),
+            "discarded_share": float(1 - len(self.pairs) / total_pairs),
+            "discarded_both_low_share": float(both_low.mean()),
+            "discarded_close_share": float(close.mean()),
+            "reward_gap_mean": float(gaps.mean()),
+            "reward_gap_median": float(np.median(gaps)),
+            "reward_gap_max": float(gaps.max()),
+            "candidate_reward_mean": float(r.mean()),
+            "best_candidate_reward_mean": float(r.max(axis=1).mean()),
+            "preferred_reward_mean": float(r[c, g].mean()) if len(c) else float("nan"),
+            "dispreferred_reward_mean": float(r[c, b].mean()) if len(c) else float("nan"),
+        }
+
+    # ------------------------------------------------------------------ storage
+    _ARRAYS = ("families", "seeds", "points", "gt_tokens", "candidate_tokens", "rewards", "pairs")
+
+    def save(self, path) -> None:
+        """Write an ``.npz`` (no pickles: the config is stored as JSON text)."""
+        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        np.savez(path, pad=np.int64(self.pad), config=np.asarray(json.dumps(self.config)), **arrays)
+
+    @classmethod
+    def load(cls, path) -> PreferenceSet:
+        """Read a set written by :meth:`save`; ValueError naming what is missing."""
+        with np.load(path, allow_pickle=False) as f:
+            missing = [k for k in (*cls._ARRAYS, "pad", "config") if k not in f]
+            if missing:
+                raise ValueError(f"{path} is not a preference set (missing {missing})")
+            return cls(**{k: f[k] for k in cls._ARRAYS}, pad=int(f["pad"]),
+                       config=json.loads(str(f["config"])))
+
+
+def _padded(seqs: list[list[int]], pad: int, length: int) -> np.ndarray:
+    """(len(seqs), length) int64 array of the sequences, right-padded with ``pad``."""
+    out = np.full((len(seqs), length), pad, dtype=np.int64)
+    for i, s in enumerate(seqs):
+        out[i, : len(s)] = s
+    return out
+
+
+def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
+                         batch: int = 16, progress: bool = True) -> PreferenceSet:
+    """Sample candidates for training characters, score them, keep the preference pairs.
+
+    Parameters
+    ----------
+    model : RigFormer
+        An Auto-Connect RigFormer (candidates are grammar-constrained).
+    config : PreferenceConfig
+    batch : int
+        Characters generated together.
+    progress : bool
+
+    Returns
+    -------
+    PreferenceSet
+    """
+    cfg = model.config
+    if cfg.tokenizer != "autoconnect":
+        raise ValueError(f"preference data needs an Auto-Connect RigFormer, not {cfg.tokenizer!r}")
+    tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
+    data = cached_character_set(config.count, config.seed_start, progress=progress)
+    options = SamplingOptions(temperature=config.temperature, top_p=config.top_p, constrained=True)
+    k = config.candidates
+    points, gts, cands, rewards, pairs = [], [], [], [], []
+    pool = data.points.shape[1]
+    with tqdm(total=len(data), desc="preference data", disable=not progress) as bar:
+        for start in range(0, len(data), batch):
+            idx = range(start, min(start + batch, len(data)))
+            pts = []
+            for i in idx:
+                sel = np.random.default_rng((config.seed, int(data.seeds[i]))).choice(
+                    pool, cfg.n_points, replace=cfg.n_points > pool)
+                pts.append(np.concatenate([data.points[i, sel], data.normals[i, sel]], axis=1))
+            pts = np.stack(pts).astype(np.float32)
+            seqs = generate(model, pts, k, options, seed=config.seed * 1_000_003 + start)
+            for n, i in enumerate(idx):
+                gt = data.skeleton(i)
+                mine = seqs[n * k : (n + 1) * k]
+                r = RewardModel(gt).totals(decode_prediction(s, tokenizer).skeleton for s in mine)
+                c = len(rewards)
+                pairs += [(c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)]
+                points.append(pts[n])
+                gts.append(tokenizer.encode(gt))
+                cands.append(mine)
+                rewards.append(r)
+            bar.update(len(idx))
+    longest = max(max(len(s) for s in gts), max(len(s) for c in cands for s in c))
+    flat = [s for mine in cands for s in mine]
+    cand_arr = _padded(flat, tokenizer.PAD, longest).reshape(len(cands), k, longest)
+    return PreferenceSet(
+        families=np.asarray(data.families, dtype=str),
+        seeds=np.asarray(data.seeds, dtype=np.int64),
+        points=np.stack(points),
+        gt_tokens=_padded(gts, tokenizer.PAD, longest),
+        candidate_tokens=cand_arr,
+        rewards=np.stack(rewards).astype(np.float64),
+        pairs=np.asarray(pairs, dtype=np.int64).reshape(-1, 3),
+        pad=int(tokenizer.PAD),
+        config=dataclasses.asdict(config),
+    )
+
+
+def weights_digest(checkpoint) -> str:
+    """First 12 hex digits of the SHA-256 of a checkpoint's ``model.safetensors``."""
+    return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
+
+
+def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfig(),
+                          directory=None, progress: bool = True) -> tuple[PreferenceSet, Path]:
+    """The preference set of a checkpoint folder and a recipe, built once and cached.
+
+    The cache file is named by the checkpoint's weights and the recipe; its statistics are
+    written beside it as JSON.
+
+    Returns
+    -------
+    (PreferenceSet, path of the cached ``.npz``)
+    """
+    from .model import load_checkpoint
+
+    recipe = hashlib.sha256(json.dumps(dataclasses.asdict(config), sort_keys=True).encode())
+    folder = Path(directory) if directory is not None else cache_dir()
+    path = folder / f"preferences_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
+    if path.is_file():
+        return PreferenceSet.load(path), path
+    prefs = build_preference_set(load_checkpoint(checkpoint), config, progress=progress)
+    prefs.config["checkpoint_weights"] = weights_digest(checkpoint)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    prefs.save(tmp)
+    tmp.replace(path)
+    path.with_suffix(".json").write_text(json.dumps(prefs.stats(), indent=2) + "\n")
+    return prefs, path

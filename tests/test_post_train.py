@@ -1,0 +1,138 @@
+"""DPO post-training: preference data (candidates, rewards, the pair rule, the cache) and the
+training loop (the preferred sequence gains probability relative to the reference)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from autoconnect_lite.cli import main
+from autoconnect_lite.data import cached_character_set, make_tokenizer
+from autoconnect_lite.likelihood import sequence_log_likelihoods
+from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
+from autoconnect_lite.pairs import preference_pairs
+from autoconnect_lite.post_train import DPOConfig, post_train
+from autoconnect_lite.preferences import (
+    PreferenceConfig,
+    PreferenceSet,
+    build_preference_set,
+    cached_preference_set,
+)
+from autoconnect_lite.reward import RewardModel
+from autoconnect_lite.sample import decode_prediction
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@pytest.fixture
+def tiny_checkpoint(tmp_path):
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    return save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "tiny")
+
+
+def test_preference_set_scores_candidates_and_keeps_the_pairs_of_the_rule(cache, tiny_checkpoint):
+    model = load_checkpoint(tiny_checkpoint)
+    config = PreferenceConfig(count=3, candidates=3, threshold=0.5, margin=0.1)
+    prefs = build_preference_set(model, config, progress=False)
+    tokenizer = make_tokenizer("autoconnect")
+    data = cached_character_set(3, 0, progress=False)
+    expected_pairs = []
+    for c in range(3):
+        gt = data.skeleton(c)
+        assert prefs.ground_truth(c) == tokenizer.encode(gt)
+        cands = [decode_prediction(prefs.candidate(c, k), tokenizer) for k in range(3)]
+        assert all(p.valid for p in cands)  # grammar-constrained: always trees
+        assert np.allclose(prefs.rewards[c], RewardModel(gt).totals(p.skeleton for p in cands))
+        expected_pairs += [(c, g, b) for g, b in preference_pairs(prefs.rewards[c], 0.5, 0.1)]
+    assert [tuple(p) for p in prefs.pairs] == expected_pairs
+    assert prefs.points.shape == (3, model.config.n_points, 6)
+    stats = prefs.stats()
+    assert stats["pairs"] == len(expected_pairs) and stats["characters"] == 3
+    assert np.isclose(stats["discarded_share"], 1 - len(expected_pairs) / 9)
+    assert np.isclose(stats["discarded_both_low_share"] + stats["discarded_close_share"],
+                      stats["discarded_share"])
+    assert np.all(prefs.reward_gaps() > 0.1)
+
+
+def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint):
+    config = PreferenceConfig(count=2, candidates=2)
+    first, path = cached_preference_set(tiny_checkpoint, config, progress=False)
+    again, path2 = cached_preference_set(tiny_checkpoint, config, progress=False)
+    assert path == path2 and path.is_file() and path.with_suffix(".json").is_file()
+    assert np.array_equal(first.candidate_tokens, again.candidate_tokens)
+    assert again.config["checkpoint_weights"] in path.name
+    _, other = cached_preference_set(tiny_checkpoint, PreferenceConfig(count=2, candidates=3),
+                                     progress=False)
+    assert other != path
+    np.savez(cache / "bad.npz", pairs=np.zeros((1, 3)))
+    with pytest.raises(ValueError, match="missing"):
+        PreferenceSet.load(cache / "bad.npz")
+
+
+def _handmade_pairs(cache, model) -> PreferenceSet:
+    """Two characters: the ground truth preferred over the untrained model's greedy output."""
+    from autoconnect_lite.sample import generate
+
+    tokenizer = make_tokenizer("autoconnect")
+    data = cached_character_set(2, 0, progress=False)
+    pts = np.concatenate([data.points[:, :256], data.normals[:, :256]], axis=2).astype(np.float32)
+    gts = [tokenizer.encode(data.skeleton(c)) for c in range(2)]
+    bads = generate(model, pts, 1)
+    width = max(len(s) for s in gts + bads)
+    pad = lambda s: s + [tokenizer.PAD] * (width - len(s))  # noqa: E731
+    rewards = np.array([[5.0, RewardModel(data.skeleton(c)).totals(
+        [decode_prediction(bads[c], tokenizer).skeleton])[0]] for c in range(2)])
+    return PreferenceSet(
+        families=data.families, seeds=data.seeds, points=pts,
+        gt_tokens=np.array([pad(s) for s in gts]),
+        candidate_tokens=np.array([[pad(gts[c]), pad(bads[c])] for c in range(2)]),
+        rewards=rewards, pairs=np.array([[0, 0, 1], [1, 0, 1]]), pad=tokenizer.PAD,
+        config={"threshold": 3.0, "margin": 0.5},
+    )
+
+
+@pytest.mark.parametrize("loss", ["reward_weighted", "plain"])
+def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(cache, tiny_checkpoint,
+                                                                     tmp_path, loss):
+    ref = load_checkpoint(tiny_checkpoint)
+    prefs = _handmade_pairs(cache, ref)
+    config = DPOConfig(loss=loss, sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=12,
+                       pairs_per_step=2)
+    summary = post_train(tiny_checkpoint, prefs, config, tmp_path / "dpo", val_every=0,
+                         val_count=1, progress=False)
+    policy = load_checkpoint(tmp_path / "dpo")
+
+    def margin(model):
+        out = []
+        for c in range(2):
+            lp = sequence_log_likelihoods(model, prefs.points[c],
+                                          [prefs.candidate(c, 0), prefs.candidate(c, 1)])
+            out.append(lp[0] - lp[1])
+        return np.array(out)
+
+    assert np.all(margin(policy) > margin(ref) + 1.0)
+    rows = [json.loads(r) for r in (tmp_path / "dpo" / "train_log.jsonl").read_text().splitlines()]
+    train_rows = [r for r in rows if r["kind"] == "train"]
+    assert train_rows[-1]["accuracy"] == 1.0 and train_rows[-1]["margin"] > train_rows[0]["margin"]
+    assert train_rows[-1]["dpo"] < train_rows[0]["dpo"]
+    assert summary["steps"] == 12 and summary["val_after"]["kind"] == "val"
+    assert json.loads((tmp_path / "dpo" / "dpo_config.json").read_text())["loss"] == loss
+
+
+def test_config_and_command_reject_bad_settings(tmp_path, capsys):
+    with pytest.raises(ValueError, match="loss"):
+        DPOConfig(loss="ppo")
+    with pytest.raises(ValueError, match="trains nothing"):
+        DPOConfig(loss="sft", sft_weight=0)
+    assert DPOConfig(epochs=5, pairs_per_step=16).total_steps(100) == 32
+    assert main(["train-dpo", "--init", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a RigFormer checkpoint" in err[0]
