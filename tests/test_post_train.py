@@ -136,3 +136,23 @@ def test_config_and_command_reject_bad_settings(tmp_path, capsys):
     assert main(["train-dpo", "--init", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a RigFormer checkpoint" in err[0]
+
+
+def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path, capsys):
+    from autoconnect_lite.ablation import compare_checkpoints
+
+    torch.manual_seed(1)
+    other = save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "other")
+    result = compare_checkpoints([tiny_checkpoint, other], count=2, resamples=200, progress=False)
+    a, b = result["summaries"]["tiny"], result["summaries"]["other"]
+    change = result["changes"]["other"]["total"]
+    assert np.isclose(change["mean_change"], b["total"] - a["total"])
+    assert change["low"] <= change["mean_change"] <= change["high"]
+    assert "tiny" not in result["changes"]
+    with pytest.raises(ValueError, match="distinct names"):
+        compare_checkpoints([tiny_checkpoint, tiny_checkpoint], count=1, progress=False)
+    out = tmp_path / "cmp.json"
+    assert main(["compare-rigs", "--checkpoints", str(tiny_checkpoint), str(other), "--count", "2",
+                 "--resamples", "100", "--no-progress", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["baseline"] == "tiny"
+    assert "other - tiny: total" in capsys.readouterr().out

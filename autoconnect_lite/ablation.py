@@ -1,0 +1,60 @@
+"""Ablations: several RigFormer checkpoints on the same test characters, compared with
+paired bootstrap intervals (the paper's Tables 2 and 3 in miniature).
+
+Explained in lessons 04 and 07.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: Means whose change is reported with a bootstrap interval.
+KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
+
+
+def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 256,
+                        resamples: int = 10_000, progress: bool = True) -> dict:
+    """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
+
+    Each checkpoint decodes the same zoo characters (greedy; grammar-constrained when it
+    writes Auto-Connect tokens) with :func:`~autoconnect_lite.sample.evaluate_on_zoo`.
+
+    Parameters
+    ----------
+    checkpoints : list of path-like
+        Checkpoint folders with distinct names; the first is the baseline.
+    seed_start, count : int
+        The characters (default: 256 from the test split).
+    resamples : int
+        Bootstrap resamples.
+    progress : bool
+
+    Returns
+    -------
+    dict with ``characters`` (count, seed_start), ``summaries`` (name -> mean metrics) and
+    ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
+    """
+    from .evaluate import paired_bootstrap
+    from .model import load_checkpoint
+    from .sample import SamplingOptions, evaluate_on_zoo
+
+    reports, summaries = {}, {}
+    for path in checkpoints:
+        name = Path(path).name
+        if name in reports:
+            raise ValueError(f"two checkpoints are named {name!r}; give folders distinct names")
+        model = load_checkpoint(path)
+        options = SamplingOptions(constrained=model.config.tokenizer == "autoconnect")
+        report, extra, _ = evaluate_on_zoo(model, seed_start, count, options, progress=progress)
+        reports[name], summaries[name] = report, report.summary(extra)
+    base = Path(checkpoints[0]).name
+    changes = {}
+    for name, report in reports.items():
+        if name == base:
+            continue
+        changes[name] = {}
+        for key in KEYS:
+            diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
+            changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
+    return {"characters": {"seed_start": seed_start, "count": count}, "baseline": base,
+            "summaries": summaries, "changes": changes}

@@ -1,0 +1,53 @@
+"""``autoconnect-lite compare-rigs``: several RigFormer checkpoints on the same test characters.
+
+The DPO ablation (the paper's Table 3) is::
+
+    autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer \\
+        data_samples/checkpoints/rigformer_dpo data_samples/checkpoints/rigformer_dpo_plain \\
+        --count 256 --json data_samples/checkpoints/rigformer_dpo/ablation.json
+
+Each checkpoint decodes the same characters (greedy, grammar-constrained where it can); the
+change of every mean against the first checkpoint comes with a paired bootstrap confidence
+interval over the characters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--checkpoints", nargs="+", required=True,
+                        help="checkpoint folders; the first is the baseline")
+    parser.add_argument("--zoo-seed-start", type=int, default=1_000_000,
+                        help="first zoo seed (default 1,000,000: the test split)")
+    parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
+    parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
+    parser.add_argument("--json", dest="json_out", help="write every summary and interval here")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    for path in args.checkpoints:
+        if not (Path(path) / "config.json").is_file():
+            raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
+    from ..ablation import compare_checkpoints
+
+    result = compare_checkpoints(args.checkpoints, args.zoo_seed_start, args.count,
+                                 args.resamples, progress=not args.no_progress)
+    names = list(result["summaries"])
+    print(f"{'metric':<22}" + "".join(f"{n:>24}" for n in names))
+    for key in ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate"):
+        print(f"{key:<22}" + "".join(f"{result['summaries'][n][key]:>24.4f}" for n in names))
+    for name, change in result["changes"].items():
+        for key in ("total", "cd_j2j"):
+            c = change[key]
+            print(f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
+                  f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})")
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(result, indent=2) + "\n")
+    return 0
