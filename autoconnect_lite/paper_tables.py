@@ -521,7 +521,8 @@ class PairedChange:
     mean_diff, lo, hi : float
         ``mean(method - baseline)`` and its paired bootstrap confidence interval.
     count : int
-        Characters where both values are defined.
+        Characters where both values are defined (for a stored ablation, the characters
+        it evaluated).
     """
 
     baseline: str
@@ -560,6 +561,69 @@ def paired_changes(results: Mapping[str, RigResult], baseline: str,
             a, b = paired_values(base, res.report, key)
             count = int((~(np.isnan(a) | np.isnan(b))).sum())
             out.append(PairedChange(baseline, label, key, d, lo, hi, count))
+    return out
+
+
+def stored_ablation(directory, filename: str = "ablation.json") -> dict | None:
+    """The ``compare-rigs`` JSON stored beside a checkpoint (e.g. the DPO ablation over 256
+    test characters, :func:`autoconnect_lite.ablation.compare_checkpoints`), or None.
+
+    Returns
+    -------
+    dict or None
+        With ``characters`` (``seed_start``, ``count``), ``baseline`` (a checkpoint folder
+        name), ``summaries`` (name -> mean metrics) and ``changes`` (name -> metric ->
+        ``mean_change``, ``low``, ``high``).
+    """
+    path = Path(directory) / filename
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+        count = int(data["characters"]["count"])
+        baseline = str(data["baseline"])
+        summaries, changes = dict(data["summaries"]), dict(data["changes"])
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path} is not a compare-rigs result: {exc!r}") from None
+    if baseline not in summaries:
+        raise ValueError(f"{path}: the baseline {baseline!r} has no summary")
+    return {"characters": {**data["characters"], "count": count}, "baseline": baseline,
+            "summaries": summaries, "changes": changes}
+
+
+def add_ablation_rows(table: ComparisonTable, ablation: Mapping, labels: Mapping[str, str],
+                      filename: str = "ablation.json") -> None:
+    """Add a ``shipped <filename>`` row for every checkpoint of a stored ablation.
+
+    Parameters
+    ----------
+    table : ComparisonTable
+    ablation : dict
+        :func:`stored_ablation`.
+    labels : mapping of str to str
+        Checkpoint folder name (as the ablation names them) to the table's label; names
+        not listed are skipped.
+    """
+    source = f"shipped {filename}, {ablation['characters']['count']} test chars"
+    for name, summary in ablation["summaries"].items():
+        if name in labels:
+            table.add(labels[name], source, summary)
+
+
+def ablation_changes(ablation: Mapping, labels: Mapping[str, str],
+                     keys: Sequence[str] = ("total", "cd_j2j")) -> list[PairedChange]:
+    """The stored paired bootstrap intervals of a :func:`stored_ablation`, as
+    :class:`PairedChange` (``count`` = the characters it evaluated)."""
+    base = labels.get(ablation["baseline"], ablation["baseline"])
+    count = ablation["characters"]["count"]
+    out = []
+    for name, changes in ablation["changes"].items():
+        for key in keys:
+            if key not in changes:
+                raise KeyError(f"the stored ablation has no interval for {key!r} of {name!r}")
+            c = changes[key]
+            out.append(PairedChange(base, labels.get(name, name), key, float(c["mean_change"]),
+                                    float(c["low"]), float(c["high"]), count))
     return out
 
 
@@ -619,6 +683,9 @@ def skinning_table(title: str, results: Mapping[str, SkinResult],
 
 
 __all__ = [
+    "ablation_changes",
+    "add_ablation_rows",
+    "stored_ablation",
     "PAPER_TABLES",
     "PAPER_TOKEN_NAMES",
     "RIG_TABLE_KEYS",

@@ -163,3 +163,26 @@ def test_skinning_table_rows_come_from_evaluate_skin():
     stored = json.loads((dirs["k-nearest"] / "evaluation.json").read_text())
     assert table.value("k-nearest", "shipped evaluation.json, 48 test chars", "avg_l1") == \
         stored["avg_l1"]
+
+
+def test_stored_ablation_rows_and_intervals(tmp_path):
+    from autoconnect_lite.ablation import compare_checkpoints
+
+    dirs = [checkpoint_dir("rigformer"), checkpoint_dir("rigformer_magic_hier")]
+    result = compare_checkpoints(dirs, TEST_START, count=2, resamples=200, progress=False)
+    (tmp_path / "ablation.json").write_text(json.dumps(result))
+    ablation = pt.stored_ablation(tmp_path)
+    labels = {"rigformer": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
+    table = pt.ComparisonTable("t", pt.RIG_TABLE_KEYS)
+    pt.add_ablation_rows(table, ablation, labels)
+    row = table.row("Magic-hier", "shipped ablation.json, 2 test chars").values
+    assert row["total"] == result["summaries"]["rigformer_magic_hier"]["total"]
+    (change,) = pt.ablation_changes(ablation, labels, keys=("total",))
+    assert (change.baseline, change.method, change.count) == ("Auto-Connect", "Magic-hier", 2)
+    assert change.mean_diff == result["changes"]["rigformer_magic_hier"]["total"]["mean_change"]
+    with pytest.raises(KeyError, match="no interval for 'nothing'"):
+        pt.ablation_changes(ablation, labels, keys=("nothing",))
+    assert pt.stored_ablation(tmp_path / "elsewhere") is None
+    (tmp_path / "ablation.json").write_text('{"summaries": {}}')
+    with pytest.raises(ValueError, match="not a compare-rigs result"):
+        pt.stored_ablation(tmp_path)
