@@ -446,6 +446,7 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
 
     Explained in lesson 06.
     """
+    from .data import make_tokenizer
     from .sample import SamplingOptions, decode_prediction, generate, shape_points
 
     options = dataclasses.replace(options or RigOptions(), **overrides)
@@ -487,8 +488,6 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
         if options.candidates > 1:
             sampled = SamplingOptions(temperature=options.temperature, top_p=options.top_p)
             seqs += generate(model, points, options.candidates - 1, sampled, seed=options.seed)
-        from .data import make_tokenizer
-
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
         done("candidates")

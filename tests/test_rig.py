@@ -148,6 +148,13 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     np.testing.assert_allclose(r.character.weights.sum(axis=1), 1.0, atol=1e-9)
 
 
+def test_rig_mesh_leaves_its_input_mesh_alone(unit_result, zoo_mesh):
+    fresh = make_character(FAMILY, SEED).mesh
+    np.testing.assert_array_equal(zoo_mesh.vertices, fresh.vertices)
+    np.testing.assert_array_equal(zoo_mesh.faces, fresh.faces)
+    assert unit_result.character.mesh is not zoo_mesh
+
+
 def test_a_rigged_gltf_input_is_rigged_afresh_in_its_own_frame(tmp_path):
     tube = make_tube_character()
     source = tmp_path / "tube.glb"
