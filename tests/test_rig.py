@@ -261,7 +261,7 @@ def no_rigging(monkeypatch):
 
 
 @pytest.mark.parametrize("case", ["missing_folder", "folder_is_a_file", "output_is_a_folder",
-                                  "wrong_suffix", "rignet_suffix"])
+                                  "wrong_suffix", "rignet_suffix", "rignet_obj_is_the_input"])
 def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_rigging):
     source = tmp_path / "tube.obj"
     make_tube_character().mesh.export(source)
@@ -276,9 +276,12 @@ def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_
         out, match = tmp_path / "out.glb", "is a folder"
     elif case == "wrong_suffix":
         out, match = tmp_path / "out.fbx", "must end in .glb or .gltf"
-    else:
+    elif case == "rignet_suffix":
         out, match = tmp_path / "out.glb", "must end in .txt"
         extra = ["--rignet", str(tmp_path / "rig.json")]
+    else:  # tube.txt would put its OBJ at tube.obj, the input
+        out, match = tmp_path / "out.glb", "would overwrite the input mesh"
+        extra = ["--rignet", str(tmp_path / "tube.txt")]
     _run_fails(["rig", str(source), "-o", str(out), "--quiet", *extra], capsys, match)
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == sorted(
         ["tube.obj"] + (["file"] if case == "folder_is_a_file" else []))

@@ -115,12 +115,17 @@ def run(args: argparse.Namespace) -> int:
     options = RigOptions(candidates=args.candidates, seed=args.seed,
                          temperature=args.temperature, max_vertices=args.max_vertices)
     check_output(args.output, GLTF_SUFFIXES, "output")
+    outputs = [args.output]
     rignet_obj = None
     if args.rignet is not None:
         check_output(args.rignet, (".txt",), "RigNet output")
         rignet_obj = args.rignet.with_suffix(".obj")
         if args.output.resolve() in (args.rignet.resolve(), rignet_obj.resolve()):
             raise UserError(f"--rignet {args.rignet} would overwrite the output {args.output}")
+        outputs += [args.rignet, rignet_obj]
+    for path in outputs:
+        if path.resolve() == args.input.resolve():
+            raise UserError(f"writing {path} would overwrite the input mesh {args.input}")
     try:
         result = rig_mesh(args.input, options, rigformer=args.checkpoint,
                           skinning=args.skinning, progress=not args.quiet)
