@@ -242,9 +242,12 @@ class ComparisonTable:
         body = [[r.method, r.source] + [_format(k, r.values[k]) for k in self.keys]
                 for r in self.rows]
         widths = [max(len(row[i]) for row in [head] + body) for i in range(len(head))]
-        fmt = lambda cells: "  ".join(  # noqa: E731
-            c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))
-        return "\n".join([self.title, fmt(head)] + [fmt(b) for b in body])
+
+        def line(cells):
+            return "  ".join(c.ljust(w) if i < 2 else c.rjust(w)
+                             for i, (c, w) in enumerate(zip(cells, widths)))
+
+        return "\n".join([self.title, line(head)] + [line(b) for b in body])
 
     def _repr_markdown_(self) -> str:
         return self.markdown()
