@@ -65,6 +65,15 @@ def unit_result(zoo_mesh):
     return rig_mesh(zoo_mesh, candidates=CANDIDATES, seed=0, progress=False)
 
 
+def _assert_in_the_normalized_cube(joints, vertices):
+    """Tokens live in [-0.5, 0.5]^3 of the normalized frame, so joints mapped back to the
+    input frame lie in the cube of side `longest` around the mesh's box centre (a wrong
+    inverse map puts them elsewhere, whatever the model predicts)."""
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    centre, longest = (lo + hi) / 2, (hi - lo).max()
+    assert (np.abs(joints - centre) <= longest / 2 * (1 + 1e-6)).all()
+
+
 # ---------------------------------------------------------------------------- end to end
 def test_command_succeeds_and_summarizes(command_run):
     done = command_run["done"]
@@ -88,9 +97,7 @@ def test_output_is_in_the_inputs_frame_and_units(command_run, unit_result, zoo_m
     np.testing.assert_array_equal(sk.parents, unit.parents)
     # the same skeleton the unit-size mesh gets, scaled and moved with the mesh
     np.testing.assert_allclose(sk.joints, unit.joints * SCALE + SHIFT, rtol=0, atol=1e-4 * SCALE)
-    lo, hi = character.vertices.min(axis=0), character.vertices.max(axis=0)
-    margin = 0.05 * SCALE
-    assert (sk.joints >= lo - margin).all() and (sk.joints <= hi + margin).all()
+    _assert_in_the_normalized_cube(sk.joints, character.vertices)
     np.testing.assert_allclose(character.weights, unit_result.character.weights, atol=1e-4)
 
 
@@ -162,9 +169,7 @@ def test_a_rigged_gltf_input_is_rigged_afresh_in_its_own_frame(tmp_path):
     result = rig_mesh(source, candidates=1, progress=False)
     np.testing.assert_allclose(result.character.vertices, load_character(source).vertices,
                                atol=1e-6)
-    lo, hi = tube.vertices.min(axis=0), tube.vertices.max(axis=0)
-    joints = result.character.skeleton.joints
-    assert (joints >= lo - 0.05).all() and (joints <= hi + 0.05).all()
+    _assert_in_the_normalized_cube(result.character.skeleton.joints, tube.vertices)
 
 
 def test_a_scene_is_merged_into_one_mesh(tmp_path):
