@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import torch
 import trimesh
 from tqdm.auto import tqdm
 
@@ -84,6 +85,11 @@ class RigOptions:
         Nucleus of candidates 1 ... N-1, in (0, 1].
     max_vertices : int
         Decimate meshes with more vertices than this.
+    threads : int or None
+        torch CPU threads while rigging (restored afterwards); ``None`` keeps torch's own
+        setting. The networks are small: on a busy 2-core machine one thread is fastest
+        (the skinning network took 1.5 s on one thread against 3.3-4.3 s on two, for 9.7k
+        vertices and 61 joints).
     """
 
     candidates: int = 4
@@ -91,6 +97,7 @@ class RigOptions:
     temperature: float = 1.0
     top_p: float = 0.95
     max_vertices: int = MAX_VERTICES
+    threads: int | None = 1
 
     def __post_init__(self):
         if int(self.candidates) != self.candidates or self.candidates < 1:
@@ -103,6 +110,8 @@ class RigOptions:
             raise ValueError(f"top_p must be in (0, 1], got {self.top_p}")
         if int(self.max_vertices) != self.max_vertices or self.max_vertices < 100:
             raise ValueError(f"max_vertices must be a whole number >= 100, got {self.max_vertices}")
+        if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
+            raise ValueError(f"threads must be a whole number >= 1 or None, got {self.threads}")
 
 
 @dataclass
@@ -463,7 +472,10 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
         if len(seconds) < len(STAGES):
             bar.set_postfix_str(STAGES[len(seconds)])
 
+    old_threads = torch.get_num_threads()
     try:
+        if options.threads is not None:
+            torch.set_num_threads(int(options.threads))
         bar.set_postfix_str(STAGES[0])
         model, skin_model = _rigformer(rigformer), _skinning(skinning)
         done("models")
@@ -501,6 +513,7 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
         character = Character(mesh, skeleton, weights)
         done("output")
     finally:
+        torch.set_num_threads(old_threads)
         bar.close()
     return RigResult(character, normalized, transform, chosen, skeletons, seqs, scores, seconds,
                      notes, source)

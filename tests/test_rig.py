@@ -325,3 +325,32 @@ def test_rig_mesh_rejects_what_is_not_a_mesh():
         RigOptions(temperature=0)
     with pytest.raises(ValueError, match="max_vertices"):
         RigOptions(max_vertices=10)
+    with pytest.raises(ValueError, match="threads"):
+        RigOptions(threads=0)
+
+
+def test_rig_mesh_restores_the_torch_thread_count():
+    import torch
+
+    original = torch.get_num_threads()
+    torch.set_num_threads(2)  # so that running on one thread is a change
+    before = torch.get_num_threads()
+    seen = []
+
+    class Spy:  # a skinning "checkpoint" that records the thread count it runs under
+        def __init__(self, model):
+            self.model, self.config = model, model.config
+
+        def predict(self, features):
+            seen.append(torch.get_num_threads())
+            return self.model.predict(features)
+
+    from autoconnect_lite.skinning import load_checkpoint as load_skinning
+
+    try:
+        rig_mesh(make_tube_character().mesh, candidates=1, threads=1, progress=False,
+                 skinning=Spy(load_skinning(checkpoint_dir("skinning"))))
+        assert seen == [1]
+        assert torch.get_num_threads() == before
+    finally:
+        torch.set_num_threads(original)

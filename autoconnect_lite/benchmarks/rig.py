@@ -21,6 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1_000_000, help="zoo seed (test split)")
     parser.add_argument("--candidates", type=int, default=4, help="skeleton candidates")
     parser.add_argument("--repeats", type=int, default=3, help="runs; the median is reported")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads while rigging")
 
 
 def benchmark_mesh(family: str, seed: int, vertices: int):
@@ -37,7 +38,6 @@ def benchmark_mesh(family: str, seed: int, vertices: int):
 
 def run(args: argparse.Namespace) -> int:
     import numpy as np
-    import torch
 
     from ..rigging import STAGES, RigOptions, rig_mesh
 
@@ -46,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
     if args.vertices < 100:
         raise ValueError(f"--vertices must be at least 100, got {args.vertices}")
     mesh = benchmark_mesh(args.family, args.seed, args.vertices)
-    options = RigOptions(candidates=args.candidates, max_vertices=max(args.vertices, 100))
+    options = RigOptions(candidates=args.candidates, max_vertices=max(args.vertices, 100),
+                         threads=args.threads)
     runs = []
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"{args.family}_{args.seed}.obj"
@@ -59,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     ch = result.character
     print(f"rig {args.family}/{args.seed}: {ch.n_vertices} vertices, {len(ch.mesh.faces)} faces, "
           f"{ch.skeleton.n_joints} joints, {args.candidates} candidates, "
-          f"torch threads {torch.get_num_threads()}, {args.repeats} run(s)")
+          f"torch threads {args.threads}, {args.repeats} run(s)")
     width = max(len(s) for s in STAGES)
     for s in STAGES:
         print(f"  {s:<{width}}  {median[s]:7.3f} s")

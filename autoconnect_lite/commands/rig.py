@@ -42,6 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skinning checkpoint folder (default: the shipped skinning)")
     parser.add_argument("--max-vertices", type=int, default=MAX_VERTICES,
                         help="decimate meshes with more vertices than this")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch CPU threads (one is fastest on a busy 2-core machine)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -113,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
     from ..rigging import RigOptions, rig_mesh
 
     options = RigOptions(candidates=args.candidates, seed=args.seed,
-                         temperature=args.temperature, max_vertices=args.max_vertices)
+                         temperature=args.temperature, max_vertices=args.max_vertices,
+                         threads=args.threads)
     check_output(args.output, GLTF_SUFFIXES, "output")
     outputs = [args.output]
     rignet_obj = None
