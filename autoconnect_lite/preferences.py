@@ -45,6 +45,10 @@ class PreferenceConfig:
         Candidates sampled per character (4 in the paper).
     temperature, top_p : float
         Sampling of the candidates (grammar-constrained, so every one is a tree).
+    greedy_first : bool
+        Make candidate 0 the greedy (argmax) skeleton and sample only the others. The
+        greedy output is what evaluation and rigging decode, so pairs that contain it
+        speak directly about the model's answer, not only about its samples.
     threshold, margin : float
         The pair rule of DESIGN §6 (3.0 and 0.5).
     seed : int
@@ -56,6 +60,7 @@ class PreferenceConfig:
     candidates: int = 4
     temperature: float = 1.0
     top_p: float = 0.95
+    greedy_first: bool = False
     threshold: float = 3.0
     margin: float = 0.5
     seed: int = 0
@@ -233,7 +238,14 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
                     pool, cfg.n_points, replace=cfg.n_points > pool)
                 pts.append(np.concatenate([data.points[i, sel], data.normals[i, sel]], axis=1))
             pts = np.stack(pts).astype(np.float32)
-            seqs = generate(model, pts, k, options, seed=config.seed * 1_000_003 + start)
+            seed = config.seed * 1_000_003 + start
+            if config.greedy_first:
+                greedy = generate(model, pts, 1, SamplingOptions(constrained=True))
+                sampled = generate(model, pts, k - 1, options, seed=seed)
+                seqs = [s for n in range(len(idx))
+                        for s in (greedy[n], *sampled[n * (k - 1) : (n + 1) * (k - 1)])]
+            else:
+                seqs = generate(model, pts, k, options, seed=seed)
             for n, i in enumerate(idx):
                 gt = data.skeleton(i)
                 mine = seqs[n * k : (n + 1) * k]

@@ -62,6 +62,17 @@ def test_preference_set_scores_candidates_and_keeps_the_pairs_of_the_rule(cache,
     assert np.all(prefs.reward_gaps() > 0.1)
 
 
+def test_greedy_first_makes_candidate_zero_the_greedy_skeleton(cache, tiny_checkpoint):
+    from autoconnect_lite.sample import generate
+
+    model = load_checkpoint(tiny_checkpoint)
+    prefs = build_preference_set(model, PreferenceConfig(count=2, candidates=3, greedy_first=True),
+                                 progress=False)
+    greedy = generate(model, prefs.points, 1)
+    assert [prefs.candidate(c, 0) for c in range(2)] == greedy
+    assert prefs.candidate_tokens.shape[:2] == (2, 3)
+
+
 def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint):
     config = PreferenceConfig(count=2, candidates=2)
     first, path = cached_preference_set(tiny_checkpoint, config, progress=False)

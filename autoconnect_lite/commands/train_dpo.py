@@ -36,6 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="training characters to sample candidates for (seeds from 0)")
     parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
     parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
+    parser.add_argument("--greedy-first", action="store_true",
+                        help="candidate 0 is the greedy skeleton, the others are sampled")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
@@ -61,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
                        epochs=args.epochs, steps=args.steps, pairs_per_step=args.pairs_per_step,
                        seed=args.seed)
     prefs_config = PreferenceConfig(count=args.characters, candidates=args.candidates,
-                                    temperature=args.temperature, seed=args.seed)
+                                    temperature=args.temperature, greedy_first=args.greedy_first,
+                                    seed=args.seed)
     prefs, path = cached_preference_set(init, prefs_config, progress=not args.no_progress)
     stats = prefs.stats()
     print(f"preference data: {path}")
