@@ -146,7 +146,9 @@ class PreferenceSet:
             pairs i < j), ``discarded_both_low_share`` and ``discarded_close_share``,
             ``reward_gap_mean``/``median``/``max``, ``candidate_reward_mean``,
             ``best_candidate_reward_mean``, ``preferred_reward_mean`` and
-            ``dispreferred_reward_mean``.
+            ``dispreferred_reward_mean``; with ``greedy_first`` also ``greedy_reward_mean``
+            and the pairs the greedy candidate wins and loses (``greedy_preferred_pairs``,
+            ``greedy_dispreferred_pairs``).
         """
         cfg = self.config
         r = self.rewards
@@ -158,7 +160,7 @@ class PreferenceSet:
         per_char = np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
         gaps = self.reward_gaps() if len(self.pairs) else np.zeros(1)
         c, g, b = self.pairs.T if len(self.pairs) else (np.zeros(0, int),) * 3
-        return {
+        out = {
             "characters": int(len(r)),
             "candidates": int(k),
             "pairs": int(len(self.pairs)),
@@ -175,6 +177,11 @@ class PreferenceSet:
             "preferred_reward_mean": float(r[c, g].mean()) if len(c) else float("nan"),
             "dispreferred_reward_mean": float(r[c, b].mean()) if len(c) else float("nan"),
         }
+        if cfg.get("greedy_first"):
+            out["greedy_reward_mean"] = float(r[:, 0].mean())
+            out["greedy_preferred_pairs"] = int((g == 0).sum())
+            out["greedy_dispreferred_pairs"] = int((b == 0).sum())
+        return out
 
     # ------------------------------------------------------------------ storage
     _ARRAYS = ("families", "seeds", "points", "gt_tokens", "candidate_tokens", "rewards", "pairs")

@@ -71,6 +71,10 @@ def test_greedy_first_makes_candidate_zero_the_greedy_skeleton(cache, tiny_check
     greedy = generate(model, prefs.points, 1)
     assert [prefs.candidate(c, 0) for c in range(2)] == greedy
     assert prefs.candidate_tokens.shape[:2] == (2, 3)
+    stats = prefs.stats()
+    assert stats["greedy_preferred_pairs"] == int((prefs.pairs[:, 1] == 0).sum())
+    assert stats["greedy_dispreferred_pairs"] == int((prefs.pairs[:, 2] == 0).sum())
+    assert np.isclose(stats["greedy_reward_mean"], prefs.rewards[:, 0].mean())
 
 
 def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint):
