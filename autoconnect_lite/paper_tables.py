@@ -514,6 +514,11 @@ def _paper_rows(paper, label) -> list[tuple[str, str]]:
     return entries
 
 
+#: Metrics where a smaller value is better (the rest: larger is better).
+LOWER_IS_BETTER = frozenset({"cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "avg_l1",
+                             "avg_dist", "binding_error"})
+
+
 @dataclass(frozen=True)
 class PairedChange:
     """The change of one metric's mean from a baseline to another method, paired by character.
@@ -541,10 +546,19 @@ class PairedChange:
         """The interval lies entirely on one side of 0."""
         return self.lo > 0 or self.hi < 0
 
+    def verdict(self) -> str:
+        """``"better"`` or ``"worse"`` when the interval excludes 0 (by the metric's
+        direction, :data:`LOWER_IS_BETTER`), else ``"no clear change"``."""
+        if not self.excludes_zero:
+            return "no clear change"
+        improved = self.mean_diff < 0 if self.key in LOWER_IS_BETTER else self.mean_diff > 0
+        return "better" if improved else "worse"
+
     def __str__(self) -> str:
         scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")
         return (f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
-                f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters")
+                f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
+                f"{self.verdict()}")
 
 
 def paired_changes(results: Mapping[str, RigResult], baseline: str,
@@ -686,6 +700,7 @@ def skinning_table(title: str, results: Mapping[str, SkinResult],
 
 
 __all__ = [
+    "LOWER_IS_BETTER",
     "ablation_changes",
     "add_ablation_rows",
     "stored_ablation",

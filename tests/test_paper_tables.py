@@ -59,6 +59,18 @@ def test_comparison_table_rows_and_formatting():
         t.row("Magic", "live")
 
 
+def test_verdict_follows_the_metric_direction():
+    def change(key, d, lo, hi):
+        return pt.PairedChange("base", "new", key, d, lo, hi, 10)
+
+    assert change("cd_j2j", -0.01, -0.02, -0.005).verdict() == "better"  # lower CD is better
+    assert change("cd_j2j", 0.01, 0.005, 0.02).verdict() == "worse"
+    assert change("total", 0.2, 0.1, 0.3).verdict() == "better"  # higher reward is better
+    assert change("iou", -0.2, -0.3, -0.1).verdict() == "worse"
+    assert change("total", 0.2, -0.1, 0.5).verdict() == "no clear change"
+    assert str(change("total", 0.2, -0.1, 0.5)).endswith("over 10 characters: no clear change")
+
+
 def test_training_seeds_are_refused():
     with pytest.raises(ValueError, match="test split"):
         pt.check_test_seeds(0, 8)
@@ -141,6 +153,8 @@ def test_paired_changes_are_paired_bootstraps(rig_results):
     assert change.mean_diff == pytest.approx(float(np.mean(b - a)))
     assert change.lo <= change.mean_diff <= change.hi
     assert "over 3 characters" in str(change)
+    assert change.verdict() == ("no clear change" if not change.excludes_zero else
+                                "better" if change.mean_diff > 0 else "worse")
     with pytest.raises(KeyError, match="no result"):
         pt.paired_changes(rig_results, "SFT")
 
