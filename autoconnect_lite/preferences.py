@@ -46,9 +46,11 @@ class PreferenceConfig:
     temperature, top_p : float
         Sampling of the candidates (grammar-constrained, so every one is a tree).
     greedy_first : bool
-        Make candidate 0 the greedy (argmax) skeleton and sample only the others. The
-        greedy output is what evaluation and rigging decode, so pairs that contain it
-        speak directly about the model's answer, not only about its samples.
+        Make candidate 0 the greedy (argmax) skeleton and sample only the others (the
+        default). The greedy output is what evaluation and rigging decode, so pairs that
+        contain it speak directly about the model's answer; with four samples (``False``,
+        the paper's wording) DPO learned only that bad samples are bad and the greedy
+        answers did not improve (lesson 04).
     threshold, margin : float
         The pair rule of DESIGN §6 (3.0 and 0.5).
     seed : int
@@ -60,7 +62,7 @@ class PreferenceConfig:
     candidates: int = 4
     temperature: float = 1.0
     top_p: float = 0.95
-    greedy_first: bool = False
+    greedy_first: bool = True
     threshold: float = 3.0
     margin: float = 0.5
     seed: int = 0

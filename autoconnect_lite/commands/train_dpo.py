@@ -4,7 +4,8 @@ The shipped ``rigformer_dpo`` checkpoint is made by::
 
     autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer --out data_samples/checkpoints/rigformer_dpo
 
-Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone.
+Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
+``--sampled-only`` samples all four candidates instead of starting with the greedy one.
 The preference data (candidates, rewards, pairs) is built on first use and cached under
 ``.cache/``; ``--prefs-only`` builds it, prints its statistics and stops.
 """
@@ -36,8 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="training characters to sample candidates for (seeds from 0)")
     parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
     parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
-    parser.add_argument("--greedy-first", action="store_true",
-                        help="candidate 0 is the greedy skeleton, the others are sampled")
+    parser.add_argument("--sampled-only", action="store_true",
+                        help="sample every candidate (default: candidate 0 is the greedy skeleton)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
@@ -63,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
                        epochs=args.epochs, steps=args.steps, pairs_per_step=args.pairs_per_step,
                        seed=args.seed)
     prefs_config = PreferenceConfig(count=args.characters, candidates=args.candidates,
-                                    temperature=args.temperature, greedy_first=args.greedy_first,
+                                    temperature=args.temperature, greedy_first=not args.sampled_only,
                                     seed=args.seed)
     prefs, path = cached_preference_set(init, prefs_config, progress=not args.no_progress)
     stats = prefs.stats()
