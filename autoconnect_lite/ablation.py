@@ -1,5 +1,6 @@
 """Ablations: several RigFormer checkpoints on the same test characters, compared with
-paired bootstrap intervals (the paper's Tables 2 and 3 in miniature).
+paired bootstrap intervals: the paper's DPO ablation (Table 4, ``tab:ab dpo``) in miniature,
+or any other pair of rigging models.
 
 Explained in lessons 04 and 07.
 """

@@ -1,6 +1,6 @@
 """``autoconnect-lite compare-rigs``: several RigFormer checkpoints on the same test characters.
 
-The DPO ablation (the paper's Table 3) is::
+The DPO ablation (the paper's Table 4, ``tab:ab dpo``) is::
 
     autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer \\
         data_samples/checkpoints/rigformer_dpo data_samples/checkpoints/rigformer_dpo_plain \\
