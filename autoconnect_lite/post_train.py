@@ -35,6 +35,7 @@ from .dpo import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_lo
 from .likelihood import batch_log_probs, sequence_batch
 from .model import load_checkpoint, next_token_loss, save_checkpoint
 from .preferences import PreferenceSet
+from .train import parameter_groups, warmup_cosine
 
 LOSSES = ("reward_weighted", "plain", "sft")
 LOG = "train_log.jsonl"
@@ -104,29 +105,36 @@ class DPOConfig:
 
     def learning_rate(self, step: int, total: int) -> float:
         """Linear warm-up, then cosine decay to 0 at ``total``."""
-        if step < self.warmup_steps:
-            return self.lr * (step + 1) / self.warmup_steps
-        progress = (step - self.warmup_steps) / max(total - self.warmup_steps, 1)
-        return 0.5 * self.lr * (1 + math.cos(math.pi * min(progress, 1.0)))
+        return warmup_cosine(step, self.lr, 0.0, self.warmup_steps, total)
 
 
-def pair_batches(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
-    """The tensors of preference pairs ``idx``.
+def pair_batch(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
+    """The tensors of preference pairs ``idx``: both sides of every pair in one batch.
 
     Returns
     -------
-    dict with ``points`` (P, N, 6), ``good``/``bad`` (batches of :func:`sequence_batch`),
-    ``r_good``/``r_bad`` (P,), and ``chars`` (the distinct characters, for the SFT term).
+    dict with ``points`` (2P, N, 6) and ``sequences`` (a :func:`sequence_batch` of 2P rows:
+    the P preferred sequences, then the P dispreferred ones), ``r_good``/``r_bad`` (P,), and
+    ``chars`` (the distinct characters, for the SFT term).
     """
     c, g, b = prefs.pairs[idx].T
+    points = torch.from_numpy(prefs.points[c])
     return {
-        "points": torch.from_numpy(prefs.points[c]),
-        "good": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, g)], tokenizer),
-        "bad": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, b)], tokenizer),
+        "points": torch.cat([points, points]),
+        "sequences": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, g)]
+                                    + [prefs.candidate(ci, k) for ci, k in zip(c, b)], tokenizer),
         "r_good": torch.from_numpy(prefs.rewards[c, g]).float(),
         "r_bad": torch.from_numpy(prefs.rewards[c, b]).float(),
         "chars": np.unique(c),
     }
+
+
+def pair_log_probs(model, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
+    """(P,) log-probabilities of the preferred and of the dispreferred sides of a
+    :func:`pair_batch`, from one forward pass."""
+    lp = batch_log_probs(model, batch["points"], batch["sequences"])
+    half = lp.shape[0] // 2
+    return lp[:half], lp[half:]
 
 
 @torch.no_grad()
@@ -139,9 +147,10 @@ def reference_log_probs(model, prefs: PreferenceSet, batch_size: int = 32,
     good, bad = [], []
     for start in tqdm(range(0, len(prefs), batch_size), desc="reference log-probs",
                       disable=not progress, leave=False):
-        pb = pair_batches(prefs, tokenizer, np.arange(start, min(start + batch_size, len(prefs))))
-        good.append(batch_log_probs(model, pb["points"], pb["good"]).double().numpy())
-        bad.append(batch_log_probs(model, pb["points"], pb["bad"]).double().numpy())
+        idx = np.arange(start, min(start + batch_size, len(prefs)))
+        g, b = pair_log_probs(model, pair_batch(prefs, tokenizer, idx))
+        good.append(g.double().numpy())
+        bad.append(b.double().numpy())
     model.train(was)
     return np.concatenate(good), np.concatenate(bad)
 
@@ -194,11 +203,8 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     tokenizer = make_tokenizer(policy.config.tokenizer, policy.config.bits)
     ref_good, ref_bad = reference_log_probs(policy, prefs, progress=progress)
     policy.train()
-    decay = [p for p in policy.parameters() if p.dim() >= 2]
-    no_decay = [p for p in policy.parameters() if p.dim() < 2]
-    optimizer = torch.optim.AdamW(
-        [{"params": decay, "weight_decay": config.weight_decay},
-         {"params": no_decay, "weight_decay": 0.0}], lr=config.lr, betas=config.betas)
+    optimizer = torch.optim.AdamW(parameter_groups(policy, config.weight_decay), lr=config.lr,
+                                  betas=config.betas)
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
     order = np.zeros(0, dtype=np.int64)
@@ -218,9 +224,8 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         idx, order = order[: config.pairs_per_step], order[config.pairs_per_step :]
         for group in optimizer.param_groups:
             group["lr"] = config.learning_rate(step, total)
-        pb = pair_batches(prefs, tokenizer, idx)
-        pol_good = batch_log_probs(policy, pb["points"], pb["good"])
-        pol_bad = batch_log_probs(policy, pb["points"], pb["bad"])
+        pb = pair_batch(prefs, tokenizer, idx)
+        pol_good, pol_bad = pair_log_probs(policy, pb)
         rg = torch.from_numpy(ref_good[idx]).to(pol_good.dtype)
         rb = torch.from_numpy(ref_bad[idx]).to(pol_good.dtype)
         if config.loss == "reward_weighted":

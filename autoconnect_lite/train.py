@@ -49,26 +49,36 @@ OPTIMIZER = "optimizer.pt"
 SUMMARY = "summary.json"
 
 
+def warmup_cosine(step: int, lr: float, min_lr: float, warmup: int, total: int) -> float:
+    """Linear warm-up from 0 to ``lr`` over ``warmup`` steps, then cosine decay to ``min_lr``
+    at step ``total`` (and ``min_lr`` after it)."""
+    if step < warmup:
+        return lr * (step + 1) / warmup
+    span = max(total - warmup, 1)
+    progress = min((step - warmup) / span, 1.0)
+    return min_lr + 0.5 * (lr - min_lr) * (1 + math.cos(math.pi * progress))
+
+
 def learning_rate(step: int, config: RigFormerConfig) -> float:
-    """Linear warm-up from 0 to ``lr`` over ``warmup_steps``, then cosine decay to ``min_lr``
-    at ``max_steps`` (and ``min_lr`` after it)."""
-    if step < config.warmup_steps:
-        return config.lr * (step + 1) / config.warmup_steps
-    span = max(config.max_steps - config.warmup_steps, 1)
-    progress = min((step - config.warmup_steps) / span, 1.0)
-    return config.min_lr + 0.5 * (config.lr - config.min_lr) * (1 + math.cos(math.pi * progress))
+    """The pre-training schedule of a config: :func:`warmup_cosine` from ``lr`` to ``min_lr``
+    over ``warmup_steps`` and ``max_steps``."""
+    return warmup_cosine(step, config.lr, config.min_lr, config.warmup_steps, config.max_steps)
+
+
+def parameter_groups(model: torch.nn.Module, weight_decay: float) -> list[dict]:
+    """AdamW parameter groups: weight decay on tensors of 2 or more dimensions only (matrices
+    and embeddings), none on biases and norms."""
+    params = [p for p in model.parameters() if p.requires_grad]
+    return [
+        {"params": [p for p in params if p.dim() >= 2], "weight_decay": weight_decay},
+        {"params": [p for p in params if p.dim() < 2], "weight_decay": 0.0},
+    ]
 
 
 def make_optimizer(model: torch.nn.Module, config: RigFormerConfig) -> torch.optim.AdamW:
-    """AdamW; weight decay on tensors of 2 or more dimensions only (not biases, norms)."""
-    params = [p for p in model.parameters() if p.requires_grad]
-    decay = [p for p in params if p.dim() >= 2]
-    no_decay = [p for p in params if p.dim() < 2]
-    groups = [
-        {"params": decay, "weight_decay": config.weight_decay},
-        {"params": no_decay, "weight_decay": 0.0},
-    ]
-    return torch.optim.AdamW(groups, lr=config.lr, betas=config.betas)
+    """AdamW over :func:`parameter_groups` with the config's lr, betas and weight decay."""
+    return torch.optim.AdamW(parameter_groups(model, config.weight_decay), lr=config.lr,
+                             betas=config.betas)
 
 
 @dataclass

@@ -30,6 +30,13 @@ def make_tube_character(n_joints: int = 4, radius: float = 0.08) -> Character:
 
 
 @pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """A fresh, empty data cache folder (``AUTOCONNECT_CACHE``) for one test."""
+    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+@pytest.fixture
 def tube_character() -> Character:
     return make_tube_character()
 

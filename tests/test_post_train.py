@@ -26,12 +26,6 @@ from autoconnect_lite.sample import decode_prediction
 
 
 @pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
-    return tmp_path / "cache"
-
-
-@pytest.fixture
 def tiny_checkpoint(tmp_path):
     torch.manual_seed(0)
     torch.set_num_threads(1)

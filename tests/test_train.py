@@ -31,12 +31,6 @@ from autoconnect_lite.zoo import FAMILIES, make_character
 
 
 @pytest.fixture
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
-    return tmp_path / "cache"
-
-
-@pytest.fixture
 def small_set(cache):
     return cached_character_set(3, 0, pool=512, progress=False)
 
