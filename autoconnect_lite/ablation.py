@@ -9,6 +9,39 @@ from __future__ import annotations
 
 from pathlib import Path
 
+def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: bool = True) -> dict:
+    """Decode the same zoo characters with each RigFormer checkpoint and score them.
+
+    Greedy; grammar-constrained for Auto-Connect checkpoints, unconstrained for the baselines
+    (no grammar exists for them), as ``evaluate-rig`` does.
+
+    Parameters
+    ----------
+    checkpoints : mapping of str to path-like
+        Label to checkpoint folder.
+    seed_start, count : int
+        Characters ``(FAMILIES[i % F], seed_start + i)``.
+    progress : bool
+
+    Returns
+    -------
+    dict of label to (report, extra, predictions, constrained), in the order of
+    ``checkpoints`` (see :func:`~autoconnect_lite.sample.evaluate_on_zoo`).
+    """
+    from .model import load_checkpoint
+    from .sample import SamplingOptions, evaluate_on_zoo
+
+    out = {}
+    for label, directory in checkpoints.items():
+        model = load_checkpoint(directory)
+        constrained = model.config.tokenizer == "autoconnect"
+        report, extra, preds = evaluate_on_zoo(model, seed_start, count,
+                                               SamplingOptions(constrained=constrained),
+                                               progress=progress)
+        out[label] = (report, extra, preds, constrained)
+    return out
+
+
 #: Means whose change is reported with a bootstrap interval.
 KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
 
@@ -36,18 +69,15 @@ def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 2
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
     from .evaluate import paired_bootstrap
-    from .model import load_checkpoint
-    from .sample import SamplingOptions, evaluate_on_zoo
 
-    reports, summaries = {}, {}
-    for path in checkpoints:
-        name = Path(path).name
-        if name in reports:
-            raise ValueError(f"two checkpoints are named {name!r}; give folders distinct names")
-        model = load_checkpoint(path)
-        options = SamplingOptions(constrained=model.config.tokenizer == "autoconnect")
-        report, extra, _ = evaluate_on_zoo(model, seed_start, count, options, progress=progress)
-        reports[name], summaries[name] = report, report.summary(extra)
+    named = {Path(path).name: path for path in checkpoints}
+    if len(named) < len(checkpoints):
+        names = [Path(p).name for p in checkpoints]
+        raise ValueError(f"two checkpoints share a folder name among {names}; "
+                         "give folders distinct names")
+    results = evaluate_checkpoints(named, seed_start, count, progress)
+    reports = {name: r[0] for name, r in results.items()}
+    summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
     base = Path(checkpoints[0]).name
     changes = {}
     for name, report in reports.items():

@@ -457,19 +457,14 @@ def evaluate_rig_checkpoints(checkpoints: Mapping[str, Path], count: int,
     dict of str to RigResult
         In the order of ``checkpoints``.
     """
-    from .model import load_checkpoint
-    from .sample import SamplingOptions, evaluate_on_zoo
+    from .ablation import evaluate_checkpoints
 
     check_test_seeds(seed_start, count)
     out = {}
-    for label, directory in checkpoints.items():
-        model = load_checkpoint(directory)
-        constrained = model.config.tokenizer == "autoconnect"
-        report, extra, preds = evaluate_on_zoo(model, seed_start, count,
-                                               SamplingOptions(constrained=constrained),
-                                               progress=progress)
+    for label, (report, extra, preds, constrained) in evaluate_checkpoints(
+            checkpoints, seed_start, count, progress).items():
         report.title = f"{label} on zoo seeds {seed_start}..{seed_start + count - 1}"
-        out[label] = RigResult(label, Path(directory), constrained, report, extra, preds)
+        out[label] = RigResult(label, Path(checkpoints[label]), constrained, report, extra, preds)
     return out
 
 
