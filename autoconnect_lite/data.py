@@ -193,6 +193,14 @@ class CharacterSet:
         a, b = self.offsets[i], self.offsets[i + 1]
         return Skeleton(self.joints[a:b], self.parents[a:b])
 
+    def point_cloud(self, i: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
+        """(n_points, 6) float32 points with normals of character ``i``, drawn from its pool
+        (with replacement only when the pool is smaller)."""
+        pool = self.points.shape[1]
+        pick = rng.choice(pool, size=n_points, replace=n_points > pool)
+        cloud = np.concatenate([self.points[i, pick], self.normals[i, pick]], axis=1)
+        return cloud.astype(np.float32)
+
     def save(self, path) -> None:
         np.savez(path, **{k: getattr(self, k) for k in self.__dataclass_fields__})
 

@@ -237,16 +237,12 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
     options = SamplingOptions(temperature=config.temperature, top_p=config.top_p, constrained=True)
     k = config.candidates
     points, gts, cands, rewards, pairs = [], [], [], [], []
-    pool = data.points.shape[1]
     with tqdm(total=len(data), desc="preference data", disable=not progress) as bar:
         for start in range(0, len(data), batch):
             idx = range(start, min(start + batch, len(data)))
-            pts = []
-            for i in idx:
-                sel = np.random.default_rng((config.seed, int(data.seeds[i]))).choice(
-                    pool, cfg.n_points, replace=cfg.n_points > pool)
-                pts.append(np.concatenate([data.points[i, sel], data.normals[i, sel]], axis=1))
-            pts = np.stack(pts).astype(np.float32)
+            pts = np.stack([data.point_cloud(i, cfg.n_points,
+                                             np.random.default_rng((config.seed, int(data.seeds[i]))))
+                            for i in idx])
             seed = config.seed * 1_000_003 + start
             if config.greedy_first:
                 greedy = generate(model, pts, 1, SamplingOptions(constrained=True))

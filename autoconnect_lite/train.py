@@ -339,12 +339,7 @@ def _validate(model, val_set, tokenizer, options: TrainOptions, step: int, t_sta
     n = min(options.val_decode, len(val_set))
     if n:
         rng = np.random.default_rng(0)
-        points = [
-            np.concatenate([val_set.points[i, sel], val_set.normals[i, sel]], axis=1)
-            for i in range(n)
-            for sel in [rng.choice(val_set.points.shape[1], model.config.n_points,
-                                   replace=model.config.n_points > val_set.points.shape[1])]
-        ]
+        points = [val_set.point_cloud(i, model.config.n_points, rng) for i in range(n)]
         opts = SamplingOptions(constrained=model.config.tokenizer == "autoconnect")
         preds = predict_skeletons(model, np.stack(points), 1, opts)
         means = evaluate_predictions(preds, [val_set.skeleton(i) for i in range(n)])
