@@ -9,7 +9,7 @@ their skeletons are used, nothing is trained), then prints
 - grammar steps per second (one ``allowed_mask()`` and one ``feed()`` per token, while
   replaying every encoded sequence) and batched encoding into padded tensors;
 - mean tokens per skeleton for each scheme and the ratio to MagicArticulate, next to the
-  paper's Table 4 (MagicArticulate 201.00, UniRig 140.26, Auto-Connect 142.01 tokens on
+  paper's Table 3 (MagicArticulate 201.00, UniRig 140.26, Auto-Connect 142.01 tokens on
   Articulation-XL2.0).
 """
 
@@ -29,7 +29,7 @@ from ..tokenizer import (
     MagicHierTokenizer,
     MagicSpatialTokenizer,
 )
-from ..tokenizer.baselines import PAPER_TABLE4, length_table, sequence_lengths
+from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
 
 HELP = "tokenizer speed (encode, decode, grammar steps) and the sequence-length table on the zoo"
 
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     print("\nmean tokens per skeleton (ratio to MagicArticulate)")
     for name, mean, ratio in length_table(sequence_lengths(skeletons, args.bits)):
         print(f"  {name:<16s} {mean:7.2f}   {ratio:5.3f}")
-    magic = PAPER_TABLE4["MagicArticulate"]
-    print("paper Table 4 (Articulation-XL2.0): "
-          + ", ".join(f"{k} {v:.2f} ({v / magic:.3f})" for k, v in PAPER_TABLE4.items()))
+    magic = PAPER_TABLE3["MagicArticulate"]
+    print("paper Table 3 (Articulation-XL2.0): "
+          + ", ".join(f"{k} {v:.2f} ({v / magic:.3f})" for k, v in PAPER_TABLE3.items()))
     return 0

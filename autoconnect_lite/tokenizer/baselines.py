@@ -1,4 +1,4 @@
-"""The tokenizers Auto-Connect is compared with (DESIGN §3, paper Table 4).
+"""The tokenizers Auto-Connect is compared with (DESIGN §3, paper Table 3).
 
 - :class:`MagicHierTokenizer` and :class:`MagicSpatialTokenizer` (MagicArticulate): every
   bone is six coordinate tokens, parent xyz then child xyz; the two differ only in the
@@ -517,8 +517,9 @@ def _path_to_root(parents: list, j: int) -> list:
 
 
 # ---------------------------------------------------------------------- comparing lengths
-#: Mean tokens per skeleton on Articulation-XL2.0 reported by the paper (Table 4).
-PAPER_TABLE4 = {"MagicArticulate": 201.00, "UniRig": 140.26, "Auto-Connect": 142.01}
+#: Mean tokens per skeleton on Articulation-XL2.0 reported by the paper
+#: (Table 3, ``tab:ab tokenize strategy`` in the .tex).
+PAPER_TABLE3 = {"MagicArticulate": 201.00, "UniRig": 140.26, "Auto-Connect": 142.01}
 
 
 def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
