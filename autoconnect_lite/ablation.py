@@ -34,7 +34,7 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory)
-        constrained = model.config.tokenizer == "autoconnect"
+        constrained = model.config.has_grammar
         report, extra, preds = evaluate_on_zoo(model, seed_start, count,
                                                SamplingOptions(constrained=constrained),
                                                progress=progress)

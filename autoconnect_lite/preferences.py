@@ -230,7 +230,7 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
     PreferenceSet
     """
     cfg = model.config
-    if cfg.tokenizer != "autoconnect":
+    if not cfg.has_grammar:
         raise ValueError(f"preference data needs an Auto-Connect RigFormer, not {cfg.tokenizer!r}")
     tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
     data = cached_character_set(config.count, config.seed_start, progress=progress)

@@ -151,7 +151,7 @@ def generate(model, points, n_candidates: int = 1, options: SamplingOptions | No
     options = options or SamplingOptions()
     cfg = model.config
     tokenizer = tokenizer or make_tokenizer(cfg.tokenizer, cfg.bits)
-    if options.constrained and cfg.tokenizer != "autoconnect":
+    if options.constrained and not cfg.has_grammar:
         raise ValueError(
             f"constrained decoding needs the Auto-Connect grammar; this model writes "
             f"{cfg.tokenizer!r} tokens (use constrained=False)"

@@ -340,7 +340,7 @@ def _validate(model, val_set, tokenizer, options: TrainOptions, step: int, t_sta
     if n:
         rng = np.random.default_rng(0)
         points = [val_set.point_cloud(i, model.config.n_points, rng) for i in range(n)]
-        opts = SamplingOptions(constrained=model.config.tokenizer == "autoconnect")
+        opts = SamplingOptions(constrained=model.config.has_grammar)
         preds = predict_skeletons(model, np.stack(points), 1, opts)
         means = evaluate_predictions(preds, [val_set.skeleton(i) for i in range(n)])
         row.update({f"val_{k}": None if math.isnan(v) else round(v, 5) for k, v in means.items()})

@@ -49,6 +49,7 @@ def test_presets_match_the_paper_and_validate():
         RigFormerConfig.from_dict({"d_model": 64, "colour": "red"})
     cfg = RigFormerConfig.preset("tiny")
     assert RigFormerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    assert cfg.has_grammar and not cfg.replace(tokenizer="magic_hier").has_grammar
 
 
 def test_fourier_features_and_encoder_shapes(tiny):

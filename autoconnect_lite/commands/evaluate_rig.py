@@ -34,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"))
-    constrained = not args.unconstrained and model.config.tokenizer == "autoconnect"
+    constrained = not args.unconstrained and model.config.has_grammar
     options = SamplingOptions(temperature=args.temperature, top_p=args.top_p,
                               constrained=constrained)
     report, extra, _ = evaluate_on_zoo(model, args.zoo_seed_start, args.count, options,

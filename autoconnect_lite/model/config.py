@@ -132,6 +132,14 @@ class RigFormerConfig:
     def head_dim(self) -> int:
         return self.d_model // self.n_heads
 
+    @property
+    def has_grammar(self) -> bool:
+        """Whether the model's tokens have a grammar to constrain decoding with.
+
+        Only Auto-Connect sequences do; Magic-hier bone pairs are decoded unconstrained.
+        """
+        return self.tokenizer == "autoconnect"
+
     def to_dict(self) -> dict:
         """JSON-ready dict (``betas`` as a list)."""
         d = dataclasses.asdict(self)
