@@ -451,6 +451,21 @@ def pad_sequences(sequences, pad: int, level_lists) -> dict[str, torch.Tensor]:
     return {"tokens": tokens, "attention_mask": mask, "level_ids": levels}
 
 
+def strip_padding(tokens, pad: int) -> list[int]:
+    """Inverse of :func:`pad_sequences` for one row: the tokens before the trailing ``pad`` run.
+
+    Parameters
+    ----------
+    tokens : (T,) sequence of int (list, array or tensor row)
+    pad : int
+        The tokenizer's PAD id.
+    """
+    end = len(tokens)
+    while end > 0 and int(tokens[end - 1]) == pad:
+        end -= 1
+    return [int(t) for t in tokens[:end]]
+
+
 def make_example(data: CharacterSet, i: int, n_points: int, tokenizer, aug: Augmentation,
                  rng: np.random.Generator):
     """One training example of character ``i``.

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from .data import cache_dir, cached_character_set, make_tokenizer
+from .data import cache_dir, cached_character_set, make_tokenizer, strip_padding
 from .pairs import preference_pairs
 from .reward import RewardModel
 from .sample import SamplingOptions, decode_prediction, generate
@@ -116,21 +116,13 @@ class PreferenceSet:
     def __len__(self) -> int:
         return len(self.pairs)
 
-    @staticmethod
-    def unpad(row: np.ndarray, pad: int) -> list[int]:
-        """A PAD-padded row back to its token list."""
-        end = len(row)
-        while end > 0 and row[end - 1] == pad:
-            end -= 1
-        return [int(t) for t in row[:end]]
-
     def candidate(self, c: int, k: int) -> list[int]:
         """Token list of candidate ``k`` of character ``c``."""
-        return self.unpad(self.candidate_tokens[c, k], self.pad)
+        return strip_padding(self.candidate_tokens[c, k], self.pad)
 
     def ground_truth(self, c: int) -> list[int]:
         """Ground-truth token list of character ``c``."""
-        return self.unpad(self.gt_tokens[c], self.pad)
+        return strip_padding(self.gt_tokens[c], self.pad)
 
     def reward_gaps(self) -> np.ndarray:
         """(P,) reward of the better minus the worse side of every pair."""

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .data import make_tokenizer, sample_surface, stream_level_ids
+from .data import make_tokenizer, sample_surface, stream_level_ids, strip_padding
 from .skeleton import Skeleton
 
 
@@ -225,14 +225,7 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
         step_tokens = torch.tensor(chosen, dtype=torch.long, device=device).unsqueeze(1)
         step_levels = torch.tensor(new_levels, dtype=torch.long, device=device).unsqueeze(1)
     model.train(was_training)
-    return [_strip_padding(s, tokenizer.PAD) for s in seqs]
-
-
-def _strip_padding(seq: list[int], pad: int) -> list[int]:
-    end = len(seq)
-    while end > 1 and seq[end - 1] == pad:
-        end -= 1
-    return seq[:end]
+    return [strip_padding(s, tokenizer.PAD) for s in seqs]
 
 
 def decode_prediction(tokens: list[int], tokenizer) -> Prediction:

@@ -22,6 +22,7 @@ from autoconnect_lite.data import (
     make_tokenizer,
     sample_surface,
     stream_level_ids,
+    strip_padding,
 )
 from autoconnect_lite.model import RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import REPO_ROOT
@@ -112,6 +113,7 @@ def test_batches_are_padded_with_levels(small_set):
         assert lengths[i] == len(seq) and b["tokens"][i, : len(seq)].tolist() == seq
         assert b["level_ids"][i, : len(seq)].tolist() == stream_level_ids(seq, tok)
         assert (b["tokens"][i, len(seq):] == tok.PAD).all()
+        assert strip_padding(b["tokens"][i], tok.PAD) == seq
     with pytest.raises(ValueError, match="max_len"):
         make_batch(small_set, [0], 128, tok, Augmentation(), np.random.default_rng(0), max_len=20)
 
