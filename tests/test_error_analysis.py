@@ -75,3 +75,11 @@ def test_the_free_error_is_what_evaluate_rig_scores():
     assert 0 <= s["bin_error_within_1"] <= 1
     with pytest.raises(ValueError, match="count"):
         error_split(model, 1_000_000, 0)
+
+
+def test_evaluate_rig_prints_the_split(capsys):
+    from autoconnect_lite.cli import main
+
+    assert main(["evaluate-rig", "--count", "2", "--error-split", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "teacher-forced placement" in out and '"cd_j2j_placement"' in out

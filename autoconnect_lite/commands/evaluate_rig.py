@@ -1,7 +1,8 @@
 """``autoconnect-lite evaluate-rig``: a RigFormer checkpoint on test-split zoo characters.
 
 Writes the mean §4-§5 metrics as one flat JSON object (normalized units) plus
-``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``.
+``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``. With
+``--error-split`` it also prints :func:`autoconnect_lite.error_analysis.error_split`.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--unconstrained", action="store_true",
                         help="do not mask the logits with the grammar")
     parser.add_argument("--per-character", action="store_true", help="print every row")
+    parser.add_argument("--error-split", action="store_true",
+                        help="also split CD-J2J into teacher-forced placement and the rest "
+                             "(greedy decoding; lesson 02)")
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -42,4 +46,10 @@ def run(args: argparse.Namespace) -> int:
     print(report.table(per_character=args.per_character))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
     print(json.dumps(summary, indent=2))
+    if args.error_split:
+        from ..error_analysis import error_split
+
+        split = error_split(model, args.zoo_seed_start, args.count)
+        print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
+        print(json.dumps(split.summary(), indent=2))
     return 0
