@@ -29,7 +29,9 @@ def teacher_forced_skeletons(model, points, skeletons) -> tuple[list[Skeleton], 
     Parameters
     ----------
     model : RigFormer
-        An Auto-Connect or Magic-hier model.
+        An Auto-Connect model. (In a Magic-hier stream half the coordinates repeat a parent
+        written earlier, which teacher forcing lets the model copy from the true prefix: the
+        figure would not measure placement, so such models are refused.)
     points : (K, N, 6) array or tensor
         The shape condition of each character.
     skeletons : list of K Skeleton
@@ -47,6 +49,9 @@ def teacher_forced_skeletons(model, points, skeletons) -> tuple[list[Skeleton], 
         the true bin counted where the argmax was not a coordinate.
     """
     cfg = model.config
+    if not cfg.has_grammar:
+        raise ValueError("teacher-forced placement needs an Auto-Connect RigFormer, "
+                         f"not {cfg.tokenizer!r}")
     tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
     pts = torch.as_tensor(np.asarray(points, dtype=np.float32))
     if pts.ndim != 3 or pts.shape[0] != len(skeletons) or pts.shape[-1] != 6:
@@ -83,8 +88,7 @@ class ErrorSplit:
     placement : (K,) float array
         CD-J2J of :func:`teacher_forced_skeletons` (the true tree, the model's joints).
     free : (K,) float array
-        CD-J2J of greedy decoding, grammar-constrained where the model has a grammar (what
-        ``evaluate-rig`` scores); NaN where the output did not decode.
+        CD-J2J of greedy, grammar-constrained decoding (what ``evaluate-rig`` scores).
     bin_errors : (C,) int array
         Teacher-forced bin error of every coordinate token.
     """
@@ -95,13 +99,13 @@ class ErrorSplit:
     bin_errors: np.ndarray
 
     def summary(self) -> dict[str, float]:
-        """Means in normalized units (``free`` over the outputs that decoded) and the
-        bin-error distribution."""
+        """Means in normalized units and the bin-error distribution."""
         e = self.bin_errors
-        return {"count": len(self.ids), "cd_j2j_free": float(np.nanmean(self.free)),
+        return {"count": len(self.ids), "cd_j2j_free": float(self.free.mean()),
                 "cd_j2j_placement": float(self.placement.mean()),
                 "bin_error_mean": float(e.mean()), "bin_error_median": float(np.median(e)),
-                "bin_error_within_1": float((e <= 1).mean()), "bin_error_over_8": float((e > 8).mean())}
+                "bin_error_within_1": float((e <= 1).mean()),
+                "bin_error_over_8": float((e > 8).mean())}
 
 
 def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSplit:
@@ -119,7 +123,7 @@ def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSpl
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)
     ids, placement, free, errors = [], [], [], []
-    options = SamplingOptions(constrained=model.config.has_grammar)
+    options = SamplingOptions(constrained=True)
     for start in range(0, count, batch):
         chunk = specs[start : start + batch]
         chars = [make_character(f, s) for f, s in chunk]
@@ -131,6 +135,6 @@ def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSpl
         for (family, s), gt, tf, pred in zip(chunk, gts, placed, preds):
             ids.append(f"{family}/{s}")
             placement.append(cd_j2j(tf, gt))
-            free.append(cd_j2j(pred.skeleton, gt) if pred.skeleton is not None else np.nan)
+            free.append(cd_j2j(pred.skeleton, gt))
         errors.append(e)
     return ErrorSplit(ids, np.asarray(placement), np.asarray(free), np.concatenate(errors))

@@ -16,7 +16,7 @@ from autoconnect_lite.zoo import make_character
 
 
 class Oracle(torch.nn.Module):
-    """Predicts the true next token of the stream it is fed, its coordinates moved by ``shift`` bins."""
+    """Predicts the true next token of the stream it is fed, coordinates moved by ``shift`` bins."""
 
     def __init__(self, shift: int = 0):
         super().__init__()
@@ -59,9 +59,14 @@ def test_a_model_one_bin_off_keeps_the_tree_and_moves_the_joints(characters):
         assert 0 < cd_j2j(p, g) < 2 / 128
 
 
-def test_points_must_match_the_skeletons(characters):
+def test_bad_inputs_are_named(characters):
+    gts = [c.skeleton for c in characters]
     with pytest.raises(ValueError, match=r"points must have shape \(2, N, 6\)"):
-        teacher_forced_skeletons(Oracle(), np.zeros((3, 8, 6)), [c.skeleton for c in characters])
+        teacher_forced_skeletons(Oracle(), np.zeros((3, 8, 6)), gts)
+    magic = Oracle()
+    magic.config = magic.config.replace(tokenizer="magic_hier")
+    with pytest.raises(ValueError, match="needs an Auto-Connect RigFormer"):
+        teacher_forced_skeletons(magic, np.zeros((2, 8, 6)), gts)
 
 
 def test_the_free_error_is_what_evaluate_rig_scores():
