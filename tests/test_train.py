@@ -192,3 +192,18 @@ def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
     summary = json.loads((tmp_path / "ddp" / "summary.json").read_text())
     assert summary["world_size"] == 2 and summary["steps"] == 3 and summary["completed"]
     load_checkpoint(tmp_path / "ddp")
+
+
+def test_train_rig_sets_any_config_field(cache, tmp_path, capsys):
+    from autoconnect_lite.cli import main
+
+    out = tmp_path / "knobs"
+    common = ["train-rig", "--preset", "tiny", "--out", str(out), "--steps", "2", "--train-count", "2",
+              "--val-count", "1", "--val-decode", "0", "--no-progress", "--threads", "1"]
+    assert main(common + ["--set", "n_latents=8", "--set", "augment={}"]) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["n_latents"] == 8 and config["augment"] == {} and config["max_steps"] == 2
+    assert main(common + ["--set", "colour=red"]) == 2
+    assert "--set colour: not a RigFormerConfig field" in capsys.readouterr().err
+    assert main(common + ["--set", "n_latents"]) == 2
+    assert "--set needs FIELD=VALUE" in capsys.readouterr().err

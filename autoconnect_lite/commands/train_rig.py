@@ -33,6 +33,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
     parser.add_argument("--val-count", type=int, help="validation characters (seeds from 900,000)")
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
+    parser.add_argument("--set", dest="settings", action="append", default=[],
+                        metavar="FIELD=VALUE",
+                        help="any other RigFormerConfig field, e.g. --set n_latents=128 "
+                             "(repeatable; the value is read as JSON, else as text)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run saved in --out")
     parser.add_argument("--log-every", type=int, default=10)
@@ -43,6 +47,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, help="stop and save after this many minutes")
     parser.add_argument("--threads", type=int, help="torch CPU threads per process")
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
+
+
+def parse_settings(settings: list[str]) -> dict:
+    """``["n_latents=128", "dropout=0.1"]`` -> ``{"n_latents": 128, "dropout": 0.1}``.
+
+    Values are parsed as JSON (numbers, lists, objects), anything else is kept as text. Field
+    names are checked against :class:`~autoconnect_lite.model.RigFormerConfig`.
+    """
+    import dataclasses
+
+    from ..model import RigFormerConfig
+
+    known = {f.name for f in dataclasses.fields(RigFormerConfig)}
+    out = {}
+    for item in settings:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ValueError(f"--set needs FIELD=VALUE, got {item!r}")
+        if name not in known:
+            raise ValueError(f"--set {name}: not a RigFormerConfig field "
+                             f"(fields: {', '.join(sorted(known))})")
+        try:
+            out[name] = json.loads(text)
+        except json.JSONDecodeError:
+            out[name] = text
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         "train_count": args.train_count, "val_count": args.val_count,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
+    overrides.update(parse_settings(args.settings))
     if args.no_augment:
         overrides["augment"] = {}
     if args.tokenizer:
