@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from .evaluate import LABELS, PERCENT_KEYS, Report, format_value, paired_bootstrap, paired_values
+from .tokenizer.baselines import PAPER_TABLE3
 from .zoo import TEST_SEED_START
 
 # ---------------------------------------------------------------------- the paper's figures
@@ -115,9 +116,9 @@ PAPER_TABLES: dict[str, PaperTable] = {
         "HeterSkinNet*": _percent(_SKIN, 89.09, 79.45, 0.28, 0.0045),
     }),
     "tokens": PaperTable("Table 3", "tab:ab tokenize strategy", "Art-XL2.0", {
-        "MagicArticulate": {"mean_tokens": 201.00},
-        "UniRig": {"mean_tokens": 140.26},
-        "Ours": {"mean_tokens": 142.01},
+        "MagicArticulate": {"mean_tokens": PAPER_TABLE3["MagicArticulate"]},
+        "UniRig": {"mean_tokens": PAPER_TABLE3["UniRig"]},
+        "Ours": {"mean_tokens": PAPER_TABLE3["Auto-Connect"]},
     }),
     "dpo": PaperTable("Table 4", "tab:ab dpo", "Art-XL2.0", {
         "w/o DPO": _percent(_RIG, 2.695, 2.109, 1.750, 82.183, 84.234, 82.734),
