@@ -108,11 +108,17 @@ class ErrorSplit:
                 "bin_error_over_8": float((e > 8).mean())}
 
 
-def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSplit:
+def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) -> ErrorSplit:
     """:class:`ErrorSplit` over zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
     The points are those :func:`autoconnect_lite.sample.evaluate_on_zoo` draws, so ``free``
     matches its CD-J2J rows.
+
+    Parameters
+    ----------
+    free : autoconnect_lite.evaluate.Report, optional
+        The report of :func:`~autoconnect_lite.sample.evaluate_on_zoo` on the same characters
+        with greedy, constrained decoding: its CD-J2J rows are taken instead of decoding again.
     """
     from .data import character_specs
     from .metrics import cd_j2j
@@ -122,8 +128,10 @@ def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSpl
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)
-    ids, placement, free, errors = [], [], [], []
-    options = SamplingOptions(constrained=True)
+    ids = [f"{family}/{s}" for family, s in specs]
+    if free is not None and free.ids != ids:
+        raise ValueError("the given report is not of the same characters")
+    placement, decoded, errors = [], [], []
     for start in range(0, count, batch):
         chunk = specs[start : start + batch]
         chars = [make_character(f, s) for f, s in chunk]
@@ -131,10 +139,10 @@ def error_split(model, seed_start: int, count: int, batch: int = 16) -> ErrorSpl
                         for c, (_, s) in zip(chars, chunk)])
         gts = [c.skeleton for c in chars]
         placed, e = teacher_forced_skeletons(model, pts, gts)
-        preds = predict_skeletons(model, pts, 1, options)
-        for (family, s), gt, tf, pred in zip(chunk, gts, placed, preds):
-            ids.append(f"{family}/{s}")
-            placement.append(cd_j2j(tf, gt))
-            free.append(cd_j2j(pred.skeleton, gt))
+        placement += [cd_j2j(tf, gt) for tf, gt in zip(placed, gts)]
         errors.append(e)
-    return ErrorSplit(ids, np.asarray(placement), np.asarray(free), np.concatenate(errors))
+        if free is None:
+            preds = predict_skeletons(model, pts, 1, SamplingOptions(constrained=True))
+            decoded += [cd_j2j(pred.skeleton, gt) for pred, gt in zip(preds, gts)]
+    free_cd = free.column("cd_j2j") if free is not None else np.asarray(decoded)
+    return ErrorSplit(ids, np.asarray(placement), free_cd, np.concatenate(errors))

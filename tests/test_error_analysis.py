@@ -75,6 +75,11 @@ def test_the_free_error_is_what_evaluate_rig_scores():
     report, _, _ = evaluate_on_zoo(model, 1_000_000, 3, progress=False)
     assert split.ids == report.ids
     np.testing.assert_allclose(split.free, report.column("cd_j2j"))
+    reused = error_split(model, 1_000_000, 3, free=report)
+    np.testing.assert_array_equal(reused.free, split.free)
+    np.testing.assert_array_equal(reused.placement, split.placement)
+    with pytest.raises(ValueError, match="not of the same characters"):
+        error_split(model, 1_000_001, 3, free=report)
     s = split.summary()
     assert s["count"] == 3 and 0 < s["cd_j2j_placement"] < 0.2
     assert 0 <= s["bin_error_within_1"] <= 1

@@ -49,7 +49,9 @@ def run(args: argparse.Namespace) -> int:
     if args.error_split:
         from ..error_analysis import error_split
 
-        split = error_split(model, args.zoo_seed_start, args.count)
+        # greedy constrained decoding is what the split compares with: reuse its rows then
+        reuse = report if options == SamplingOptions() else None
+        split = error_split(model, args.zoo_seed_start, args.count, free=reuse)
         print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
         print(json.dumps(split.summary(), indent=2))
     return 0
