@@ -2,12 +2,13 @@
 //
 // Usage:
 //   node tools/lab_browser.mjs --base http://127.0.0.1:PORT --token TOKEN \
-//        --notebook 00_tour.ipynb --out DIR [--timeout 240]
+//        --notebook 00_tour.ipynb --out DIR [--timeout 240] [--open-timeout 90]
 //
 // The JupyterLab server must run with --LabApp.expose_app_in_browser=True so that the page
-// exposes `window.jupyterapp`. The script opens the notebook, runs every cell through the Run
-// menu ("Run All Cells"), waits until the kernel is idle and every code cell has executed,
-// then records
+// exposes `window.jupyterapp`. The script opens the notebook, runs every cell with JupyterLab's
+// command `notebook:run-all-cells` (what the Run menu's "Run All Cells" entry calls; commands
+// keep their ids across releases while menu wording moves), waits until the kernel is idle and
+// every code cell has executed, then records
 //   - each code cell's outputs (type, error name and value),
 //   - every viewer in an output area (a <canvas>, an <img> or an <iframe>, e.g. pyvista's
 //     trame viewer) as a PNG screenshot,
@@ -16,7 +17,9 @@
 //     before and after moving the slider (a mouse drag of its handle) or picking another
 //     option, with the kernel's status changes and any dialog that opened.
 // It writes DIR/report.json (read by tests/browser/test_lab.py, which judges the pixels) and
-// the screenshots next to it. Exit status: 0 when the report was written, 1 otherwise.
+// the screenshots next to it. When a step fails, report.failure names the JupyterLab version
+// and what the script waited for, and DIR/failure.png shows the page at that moment.
+// Exit status: 0 when the report was written, 1 otherwise.
 import { chromium } from 'playwright-core';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -46,13 +49,13 @@ const MIN_DRAWN_SHARE = 0.01;
 const VIEWER_SELECTOR = '.jp-OutputArea-output canvas, .jp-OutputArea-output img, .jp-OutputArea-output iframe';
 
 function parseArgs(argv) {
-  const args = { timeout: 240 };
+  const args = { timeout: 240, 'open-timeout': 90 };
   for (let i = 2; i < argv.length; i += 2) {
     const key = argv[i].replace(/^--/, '');
-    if (!['base', 'token', 'notebook', 'out', 'timeout'].includes(key) || i + 1 >= argv.length) {
+    if (!['base', 'token', 'notebook', 'out', 'timeout', 'open-timeout'].includes(key) || i + 1 >= argv.length) {
       throw new Error(`unknown or incomplete argument ${argv[i]}`);
     }
-    args[key] = key === 'timeout' ? Number(argv[i + 1]) : argv[i + 1];
+    args[key] = key.endsWith('timeout') ? Number(argv[i + 1]) : argv[i + 1];
   }
   for (const key of ['base', 'token', 'notebook', 'out']) {
     if (!args[key]) throw new Error(`missing --${key}`);
@@ -137,6 +140,21 @@ async function openDialogs(page) {
     .map((d) => d.textContent.replace(/\s+/g, ' ').trim().slice(0, 300)));
 }
 
+// The JupyterLab version of the page, once known (named in every failure).
+let labVersion = 'unknown (the application did not start)';
+
+// An Error that says which JupyterLab the script was driving and what it waited for.
+function labError(what, detail = '') {
+  return new Error(`JupyterLab ${labVersion}: ${what}${detail ? `; ${detail}` : ''}`);
+}
+
+// Run a JupyterLab command by its id, as the menus and keyboard shortcuts do.
+async function runCommand(page, id) {
+  const known = await page.evaluate((cmd) => window.jupyterapp.commands.hasCommand(cmd), id);
+  if (!known) throw labError(`has no command ${id}`, 'the notebook could not be driven');
+  await page.evaluate((cmd) => { window.jupyterapp.commands.execute(cmd); }, id);
+}
+
 // Poll the notebook state until `predicate` holds on `stable` polls in a row.
 async function waitFor(page, predicate, what, timeoutMs, { pollMs = 250, stable = 1 } = {}) {
   const deadline = Date.now() + timeoutMs;
@@ -148,7 +166,7 @@ async function waitFor(page, predicate, what, timeoutMs, { pollMs = 250, stable 
     if (streak >= stable) return last;
     await page.waitForTimeout(pollMs);
   }
-  throw new Error(`timed out after ${timeoutMs / 1000} s waiting for ${what}; last state: `
+  throw labError(`timed out after ${timeoutMs / 1000} s waiting for ${what}`, 'last state: '
     + JSON.stringify({ kernel: last && last.kernelStatus, prompts: last && last.cells && last.cells.map((c) => c.prompt) }));
 }
 
@@ -412,6 +430,7 @@ async function main() {
   fs.mkdirSync(args.out, { recursive: true });
   const report = {
     notebook: args.notebook,
+    jupyterlab: null,
     chromium: null,
     webgl: null,
     timings: {},
@@ -453,16 +472,19 @@ async function main() {
     const url = `${args.base}/lab/tree/${encodeURI(args.notebook)}?reset&token=${args.token}`;
     log(`open ${args.base}/lab/tree/${args.notebook}`);
     await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 60_000 });
-    await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.shell, null, { timeout: 60_000 });
+    await page.waitForFunction(() => window.jupyterapp && window.jupyterapp.shell, null, { timeout: 60_000 })
+      .catch(() => { throw labError('timed out after 60 s waiting for window.jupyterapp (is expose_app_in_browser on?)'); });
+    labVersion = await page.evaluate(() => window.jupyterapp.version);
+    report.jupyterlab = labVersion;
+    log(`JupyterLab ${labVersion}`);
     await page.evaluate(() => window.jupyterapp.restored);
-    await waitFor(page, (s) => s.ready && s.path && s.kernelStatus === 'idle', 'the notebook and its kernel', 90_000, { stable: 2 });
+    await waitFor(page, (s) => s.ready && s.path && s.kernelStatus === 'idle', 'the notebook and its kernel', args['open-timeout'] * 1000, { stable: 2 });
     report.timings.open_s = (Date.now() - t0) / 1000;
     await page.evaluate(watchKernelErrors);
 
-    // Run all cells as a student does: Run menu, "Run All Cells".
+    // Run all cells: the command behind the Run menu's "Run All Cells".
     const t1 = Date.now();
-    await page.locator('#jp-MainMenu').getByRole('menuitem', { name: 'Run', exact: true }).click();
-    await page.getByRole('menuitem', { name: /^Run All Cells/ }).click();
+    await runCommand(page, 'notebook:run-all-cells');
     await page.waitForTimeout(500);
     const state = await waitFor(page, runFinished, 'all cells to run', args.timeout * 1000, { pollMs: 500, stable: 2 });
     report.timings.run_all_s = (Date.now() - t1) / 1000;
@@ -550,8 +572,14 @@ async function main() {
     await page.screenshot({ path: path.join(args.out, 'notebook_end.png') });
   } catch (err) {
     report.failure = String(err && err.stack ? err.stack : err).slice(0, 4000);
+    if (!report.failure.includes('JupyterLab ')) {
+      report.failure = `JupyterLab ${labVersion}: ${report.failure}`;
+    }
     log(`failure: ${report.failure.split('\n')[0]}`);
     if (page) {
+      report.dialogs_at_failure = await openDialogs(page).catch(() => []);
+      report.failure_screenshot = await page.screenshot({ path: path.join(args.out, 'failure.png'), fullPage: true })
+        .then(() => 'failure.png', () => null);
       // what the kernel said before the run broke off, when the page still answers
       const said = await page.evaluate(() => [window.h8KernelErrors || [], window.h8KernelEvents || []])
         .catch(() => [[], []]);

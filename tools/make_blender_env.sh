@@ -5,19 +5,26 @@
 #
 #   bash tools/make_blender_env.sh          # create it, or do nothing when it is up to date
 #
+# It installs exactly the lock requirements/blender.txt (bpy and what it needs, made from
+# requirements/blender.in by `make lock`).
 # Environment: PYTHON (default python3.11; bpy 5.0 wheels exist for CPython 3.11 only),
-# BPY_VERSION (default below), BLENDER_ENV (default <repo>/.venv-blender).
-# Idempotent: when the environment already holds this bpy version it returns at once.
+# BLENDER_ENV (default <repo>/.venv-blender).
+# Idempotent: when the environment was installed from this very lock it returns at once.
 set -euo pipefail
 
-BPY_VERSION="${BPY_VERSION:-5.0.1}"
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+LOCK="$ROOT/requirements/blender.txt"
+BPY_VERSION="$(sed -n 's/^bpy==\([^ ;]*\).*/\1/p' "$LOCK")"
 ENV_DIR="${BLENDER_ENV:-$ROOT/.venv-blender}"
 PYTHON="${PYTHON:-python3.11}"
-STAMP="$ENV_DIR/.bpy-$BPY_VERSION"
+STAMP="$ENV_DIR/.lock-$(sha256sum "$LOCK" | cut -c1-16)"
 
+if [[ -z "$BPY_VERSION" ]]; then
+    echo "error: $LOCK pins no bpy==VERSION" >&2
+    exit 1
+fi
 if [[ -f "$STAMP" && -x "$ENV_DIR/bin/python" ]]; then
-    echo "$ENV_DIR is up to date (bpy $BPY_VERSION)"
+    echo "$ENV_DIR is up to date (bpy $BPY_VERSION, $(basename "$LOCK"))"
     exit 0
 fi
 
@@ -35,9 +42,9 @@ if [[ ! -x "$ENV_DIR/bin/python" ]]; then
     echo "creating $ENV_DIR with $PYTHON"
     "$PYTHON" -m venv "$ENV_DIR"
 fi
-echo "installing bpy==$BPY_VERSION into $ENV_DIR (about 1 GB)"
-rm -f "$ENV_DIR"/.bpy-*
-"$ENV_DIR/bin/python" -m pip install --quiet --disable-pip-version-check "bpy==$BPY_VERSION"
+echo "installing bpy==$BPY_VERSION into $ENV_DIR from $(basename "$LOCK") (about 1 GB)"
+rm -f "$ENV_DIR"/.bpy-* "$ENV_DIR"/.lock-*
+"$ENV_DIR/bin/python" -m pip install --quiet --disable-pip-version-check -r "$LOCK"
 
 # Check that Blender starts headless and that its bundled glTF importer is there.
 "$ENV_DIR/bin/python" - "$BPY_VERSION" <<'EOF'

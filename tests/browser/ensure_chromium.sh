@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Make sure the browser test can run: Debian's chromium and the node driver (playwright-core).
 # Installs chromium with apt when it is missing (as root, or through sudo), and the node
-# tools with npm when tools/node_modules lacks playwright-core. Prints what it found.
+# tools with npm ci (from tools/package-lock.json) when tools/node_modules lacks
+# playwright-core. Prints what it found.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -29,8 +30,8 @@ if ! command -v node >/dev/null 2>&1; then
     exit 1
 fi
 if [ ! -f tools/node_modules/playwright-core/package.json ]; then
-    echo "ensure_chromium: installing the node tools (npm install --prefix tools)"
-    npm install --prefix tools --no-audit --no-fund --loglevel=error
+    echo "ensure_chromium: installing the node tools (npm ci --prefix tools, from tools/package-lock.json)"
+    npm ci --prefix tools --no-audit --no-fund --loglevel=error
 fi
 echo "ensure_chromium: $("$CHROMIUM" --version 2>/dev/null | head -n 1), node $(node --version)," \
      "playwright-core $(node -p "require('./tools/node_modules/playwright-core/package.json').version")"

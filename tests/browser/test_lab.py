@@ -2,7 +2,8 @@
 
 For every notebook with a 3D viewer or a widget, a JupyterLab server (loopback, random token,
 its own config and settings) opens the notebook in Debian's chromium, driven by
-``tools/lab_browser.mjs`` (playwright-core), runs all cells from the Run menu and checks that
+``tools/lab_browser.mjs`` (playwright-core), runs all cells with JupyterLab's command
+``notebook:run-all-cells`` (the Run menu's entry) and checks that
 
 - every code cell ran and none shows an error, and the kernel raised none (widget callbacks
   included, whose errors JupyterLab shows only in its log console);
@@ -267,13 +268,16 @@ def lab(request, tmp_path_factory, fresh_artifacts):
         server.stop()
 
 
-def drive(server: LabServer, notebook: str, out: Path) -> dict:
-    """Run ``tools/lab_browser.mjs`` on one notebook and return its report."""
+def drive(server: LabServer, notebook: str, out: Path, *extra: str) -> dict:
+    """Run ``tools/lab_browser.mjs`` on one notebook and return its report.
+
+    ``extra`` are more driver arguments, e.g. ``"--open-timeout", "10"``.
+    """
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
     cmd = ["node", str(DRIVER), "--base", server.base, "--token", server.token,
-           "--notebook", notebook, "--out", str(out), "--timeout", str(RUN_TIMEOUT_S)]
+           "--notebook", notebook, "--out", str(out), "--timeout", str(RUN_TIMEOUT_S), *extra]
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
     try:
@@ -334,13 +338,18 @@ def test_notebook_in_jupyterlab(lab, notebook):
     out = ARTIFACTS / lab.backend / Path(notebook).stem
     report = drive(lab, notebook, out)
     line = (f"{lab.backend} {notebook}: {json.dumps(report.get('timings', {}))}; "
-            f"chromium {report.get('chromium')}; WebGL {report.get('webgl')}")
+            f"JupyterLab {report.get('jupyterlab')}; chromium {report.get('chromium')}; "
+            f"WebGL {report.get('webgl')}")
     print(line)
     with open(ARTIFACTS / "timings.txt", "a", encoding="utf-8") as f:
         f.write(line + "\n")
 
-    assert "failure" not in report, (f"the browser run failed:\n{report['failure']}\n"
-                                     + "\n".join(describe_errors(report)))
+    shot = report.get("failure_screenshot")
+    assert "failure" not in report, (
+        f"the browser run failed:\n{report['failure']}\n"
+        + (f"the page at that moment: {out / shot}\n" if shot else "")
+        + "".join(f"dialog: {d}\n" for d in report.get("dialogs_at_failure", []))
+        + "\n".join(describe_errors(report)))
     assert not lab.saved_files(), f"JupyterLab saved {lab.saved_files()}: it must save nothing"
 
     # every code cell ran and nothing raised
@@ -405,3 +414,18 @@ def test_notebook_in_jupyterlab(lab, notebook):
         assert not broken, f"{what}: after the change these viewers are blank: {broken}"
     assert not report["kernel_events"], \
         f"the kernel died or restarted: {report['kernel_events']}\n{lab.crash_lines()}"
+
+
+@pytest.mark.parametrize("lab", ["static"], indirect=True)
+def test_a_failed_run_names_jupyterlab_what_it_waited_for_and_leaves_a_picture(lab):
+    """A driver that cannot do its job says which JupyterLab it drove and what it waited for,
+    and keeps a screenshot of the page: here a notebook that does not exist never opens."""
+    out = ARTIFACTS / lab.backend / "missing_notebook"
+    report = drive(lab, "no_such_lesson.ipynb", out, "--open-timeout", "10")
+    import jupyterlab
+
+    assert f"JupyterLab {jupyterlab.__version__}:" in report.get("failure", ""), report
+    assert "waiting for the notebook and its kernel" in report["failure"]
+    assert report["jupyterlab"] == jupyterlab.__version__
+    assert report.get("failure_screenshot") == "failure.png"
+    assert load_rgb(out / "failure.png").size > 0
