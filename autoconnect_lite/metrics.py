@@ -313,9 +313,12 @@ class EditOperation:
     gt: int | None
 
 
-def _zss(p: SkeletonGeometry, g: SkeletonGeometry) -> float:
+def _zss(p: SkeletonGeometry, g: SkeletonGeometry, return_operations: bool = False):
     """Run ``zss.distance`` on the two ordered trees; nodes are joint indices, those of the
-    ground truth shifted by ``|JP|`` so that one children table serves both trees."""
+    ground truth shifted by ``|JP|`` so that one children table serves both trees.
+
+    Returns the distance (a float), or ``(distance, operations)`` with ``zss``'s
+    :class:`zss.Operation` list when ``return_operations``."""
     offset = p.n_joints
     kids = p.children + [[c + offset for c in cs] for cs in g.children]
     return zss.distance(
@@ -325,6 +328,7 @@ def _zss(p: SkeletonGeometry, g: SkeletonGeometry) -> float:
         insert_cost=lambda node: 1,
         remove_cost=lambda node: 1,
         update_cost=lambda a, b: 0,
+        return_operations=return_operations,
     )
 
 
@@ -353,84 +357,20 @@ def tree_edit_distance(pred, gt) -> int:
     return int(round(_zss(p, g)))
 
 
-def _postorder(geo: SkeletonGeometry) -> tuple[list[int], list[int]]:
-    """Joints in left-to-right post-order and, for each post-order position, the position
-    of its leftmost leaf descendant."""
-    order: list[int] = []
-    stack = [(geo.skeleton.root, False)]
-    while stack:
-        j, done = stack.pop()
-        if done:
-            order.append(j)
-            continue
-        stack.append((j, True))
-        stack.extend((c, False) for c in reversed(geo.children[j]))
-    pos = {j: k for k, j in enumerate(order)}
-    lmd = [0] * len(order)
-    for k, j in enumerate(order):
-        kids = geo.children[j]
-        lmd[k] = lmd[pos[kids[0]]] if kids else k
-    return order, lmd
-
-
-class _ZhangShasha:
-    """Zhang–Shasha with unit insert/delete and free relabel, keeping the tree distances
-    so that an optimal edit script can be traced back (``zss``'s own operation lists are
-    incomplete on some trees)."""
-
-    def __init__(self, p: SkeletonGeometry, g: SkeletonGeometry):
-        self.order1, self.l1 = _postorder(p)
-        self.order2, self.l2 = _postorder(g)
-        n, m = len(self.order1), len(self.order2)
-        self.td = [[0] * m for _ in range(n)]
-        for i in sorted({li: i for i, li in enumerate(self.l1)}.values()):
-            for j in sorted({lj: j for j, lj in enumerate(self.l2)}.values()):
-                self._forest(i, j)
-        self.distance = self.td[n - 1][m - 1]
-
-    def _forest(self, i: int, j: int) -> list[list[int]]:
-        l1, l2, td = self.l1, self.l2, self.td
-        li, lj = l1[i], l2[j]
-        fd = [[x + y for y in range(j - lj + 2)] for x in range(i - li + 2)]
-        for x in range(li, i + 1):
-            row, prev = fd[x - li + 1], fd[x - li]
-            for y in range(lj, j + 1):
-                yy = y - lj + 1
-                if l1[x] == li and l2[y] == lj:
-                    row[yy] = min(prev[yy] + 1, row[yy - 1] + 1, prev[yy - 1])
-                    td[x][y] = row[yy]
-                else:
-                    row[yy] = min(
-                        prev[yy] + 1, row[yy - 1] + 1, fd[l1[x] - li][l2[y] - lj] + td[x][y]
-                    )
-        return fd
-
-    def script(self, i: int, j: int, out: list[EditOperation]) -> None:
-        """Append (in reverse post-order) an optimal script for the subtrees at ``i, j``."""
-        fd = self._forest(i, j)
-        li, lj = self.l1[i], self.l2[j]
-        x, y = i, j
-        while x >= li or y >= lj:
-            xx, yy = x - li + 1, y - lj + 1
-            if x >= li and fd[xx][yy] == fd[xx - 1][yy] + 1:
-                out.append(EditOperation("delete", self.order1[x], None))
-                x -= 1
-            elif y >= lj and fd[xx][yy] == fd[xx][yy - 1] + 1:
-                out.append(EditOperation("insert", None, self.order2[y]))
-                y -= 1
-            elif self.l1[x] == li and self.l2[y] == lj:
-                out.append(EditOperation("match", self.order1[x], self.order2[y]))
-                x, y = x - 1, y - 1
-            else:
-                self.script(x, y, out)
-                x, y = self.l1[x] - 1, self.l2[y] - 1
+def _postorder(geo: SkeletonGeometry) -> list[int]:
+    """Joints in left-to-right post-order (canonical child order), as ``zss`` numbers them."""
+    return zss.AnnotatedTree(geo.skeleton.root, geo.children.__getitem__).nodes
 
 
 def tree_edit_script(pred, gt) -> tuple[int, list[EditOperation]]:
     """The tree edit distance and one optimal edit script turning ``pred`` into ``gt``.
 
-    Computed by a Zhang–Shasha pass that keeps its tables (pure Python, for the small
-    trees of a lesson's pictures; :func:`tree_edit_distance` is the fast path).
+    Both come from the same ``zss`` run as :func:`tree_edit_distance`
+    (``return_operations=True``). ``zss`` 1.2's operation list holds every match of its
+    optimal mapping but may drop deletes and inserts (it keeps only the last one along the
+    empty-forest border of its tables), so the script is rebuilt from the matches: every
+    unmatched predicted joint is deleted, every unmatched ground-truth joint inserted. For
+    unit insert/delete costs that is exactly the mapping's cost, the distance.
 
     Parameters
     ----------
@@ -442,16 +382,34 @@ def tree_edit_script(pred, gt) -> tuple[int, list[EditOperation]]:
         Equal to :func:`tree_edit_distance`.
     operations : list of EditOperation
         Every predicted joint is deleted or matched, every ground-truth joint inserted or
-        matched, in post-order; the matches preserve ancestry and sibling order, and the
-        deletes plus inserts number ``distance``.
+        matched; the matches preserve ancestry and sibling order, and the deletes plus
+        inserts number ``distance``. In post-order: each match comes after the deletes and
+        inserts of the joints that precede its two joints in their trees' post-orders.
 
     Explained in lesson 03.
     """
     p, g = as_geometry(pred), as_geometry(gt)
-    zs = _ZhangShasha(p, g)
+    distance, zss_ops = _zss(p, g, return_operations=True)
+    offset = p.n_joints
+    to_gt = {
+        op.arg1: op.arg2 - offset
+        for op in zss_ops
+        if op.type in (zss.Operation.match, zss.Operation.update)
+    }
+    gt_order = _postorder(g)
+    gt_pos = {j: k for k, j in enumerate(gt_order)}
+    matched_gt = set(to_gt.values())
+    pending = [j for j in gt_order if j not in matched_gt]  # the inserts, in post-order
     ops: list[EditOperation] = []
-    zs.script(len(zs.order1) - 1, len(zs.order2) - 1, ops)
-    return zs.distance, ops[::-1]
+    for j in _postorder(p):
+        if j not in to_gt:
+            ops.append(EditOperation("delete", j, None))
+            continue
+        while pending and gt_pos[pending[0]] < gt_pos[to_gt[j]]:
+            ops.append(EditOperation("insert", None, pending.pop(0)))
+        ops.append(EditOperation("match", j, to_gt[j]))
+    ops.extend(EditOperation("insert", None, j) for j in pending)
+    return round(distance), ops
 
 
 # ---------------------------------------------------------------------- HJS

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.distance import cdist
 
 from autoconnect_lite import Skeleton
@@ -219,24 +221,50 @@ def test_ted_ignores_positions_and_numbering():
         (as_nested(g),), (as_nested(g.transformed(0.5, [0.1, 0, 0])),)))
 
 
+def postorder(sk: Skeleton, j=None) -> list[int]:
+    j = sk.root if j is None else j
+    return [k for c in sk.children[j] for k in postorder(sk, c)] + [j]
+
+
+def assert_valid_script(p: Skeleton, g: Skeleton, dist: int, ops) -> None:
+    """``ops`` is an edit script of cost ``dist``: every joint deleted, inserted or matched
+    once, and the matches form an ordered tree mapping (ancestry and sibling order kept)."""
+    kinds = [o.kind for o in ops]
+    assert kinds.count("delete") + kinds.count("insert") == dist
+    pred_seen = sorted(o.pred for o in ops if o.pred is not None)
+    gt_seen = sorted(o.gt for o in ops if o.gt is not None)
+    assert pred_seen == list(range(p.n_joints)) and gt_seen == list(range(g.n_joints))
+    matched = [(o.pred, o.gt) for o in ops if o.kind == "match"]
+    assert 2 * len(matched) == p.n_joints + g.n_joints - dist
+    for p1, g1 in matched:  # a tree mapping preserves ancestry
+        for p2, g2 in matched:
+            assert (p1 in p.ancestors(p2)) == (g1 in g.ancestors(g2))
+    p_pos = {j: k for k, j in enumerate(postorder(p))}
+    g_pos = {j: k for k, j in enumerate(postorder(g))}
+    in_order = [g_pos[gj] for pj, gj in sorted(matched, key=lambda m: p_pos[m[0]])]
+    assert in_order == sorted(in_order)  # ... and the order of siblings (post-order kept)
+
+
 def test_edit_script_is_a_valid_alignment():
     rng = np.random.default_rng(6)
     for k in range(36):
-        n = 30 if k < 6 else 10  # a few larger trees: the script's own DP against zss
+        n = 30 if k < 6 else 10  # a few larger trees
         p = random_skeleton(rng, int(rng.integers(1, n)))
         g = random_skeleton(rng, int(rng.integers(1, n)))
         dist, ops = tree_edit_script(p, g)
         assert dist == tree_edit_distance(p, g)
-        kinds = [o.kind for o in ops]
-        assert kinds.count("delete") + kinds.count("insert") == dist
-        pred_seen = sorted(o.pred for o in ops if o.pred is not None)
-        gt_seen = sorted(o.gt for o in ops if o.gt is not None)
-        assert pred_seen == list(range(p.n_joints)) and gt_seen == list(range(g.n_joints))
-        matched = [(o.pred, o.gt) for o in ops if o.kind == "match"]
-        assert 2 * len(matched) == p.n_joints + g.n_joints - dist
-        for p1, g1 in matched:  # a tree mapping preserves ancestry
-            for p2, g2 in matched:
-                assert (p1 in p.ancestors(p2)) == (g1 in g.ancestors(g2))
+        assert_valid_script(p, g, dist, ops)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 9), st.integers(1, 9), st.integers(0, 2**32 - 1))
+def test_edit_script_costs_the_zss_distance(n, m, seed):
+    """On random trees the script's cost is zss's distance, which is the brute force's."""
+    rng = np.random.default_rng(seed)
+    p, g = random_skeleton(rng, n), random_skeleton(rng, m)
+    dist, ops = tree_edit_script(p, g)
+    assert dist == tree_edit_distance(p, g) == brute_ted((as_nested(p),), (as_nested(g),))
+    assert_valid_script(p, g, dist, ops)
 
 
 # ---------------------------------------------------------------------- HJS
