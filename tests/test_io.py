@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import struct
+import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +24,7 @@ from autoconnect_lite.io import (
 from autoconnect_lite.io import validate as validate_module
 from autoconnect_lite.io.accessors import AccessorReader, load_buffers
 from autoconnect_lite.io.gltf_load import parse_gltf_file
-from autoconnect_lite.io.gltf_save import gltf_document, pack_glb
+from autoconnect_lite.io.gltf_save import gltf_document
 from autoconnect_lite.lbs import posed_joints, swing_animation
 
 GLTF_SUFFIXES = (".glb", ".gltf")
@@ -199,8 +201,8 @@ def test_export_structure_follows_the_contract(tube_character, tmp_path):
     assert names == list(sk.names)
     for n in skin["joints"]:
         assert set(doc["nodes"][n]) <= {"name", "translation", "children"}  # translation only
-    gltf, blob = parse_gltf_file(path)
-    reader = AccessorReader(gltf, load_buffers(gltf, path, blob), path)
+    gltf = parse_gltf_file(path)
+    reader = AccessorReader(gltf, load_buffers(gltf, path), path)
     ibm = reader.read(skin["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
     # glTF frame: (x, y, z)_z-up -> (x, z, -y); inverse bind = T(-p)
     p = np.stack([sk.joints[:, 0], sk.joints[:, 2], -sk.joints[:, 1]], axis=1)
@@ -234,8 +236,8 @@ def test_animation_channels_reproduce_lbs_poses(tube_character, tmp_path):
     anim = swing_animation(sk, amplitude_deg=40, n_frames=5, seed=3)
     path = save_character(tube_character, tmp_path / "anim.glb", animation=anim, fps=10)
     doc = glb_json(path)
-    gltf, blob = parse_gltf_file(path)
-    reader = AccessorReader(gltf, load_buffers(gltf, path, blob), path)
+    gltf = parse_gltf_file(path)
+    reader = AccessorReader(gltf, load_buffers(gltf, path), path)
     (animation,) = doc["animations"]
     times = reader.read(animation["samplers"][0]["input"])[:, 0]
     np.testing.assert_allclose(times, np.arange(5) / 10, atol=1e-7)
@@ -261,13 +263,21 @@ def test_animation_must_be_rotations(tube_character, tmp_path):
 
 
 def tube_document(character):
-    doc, blob = gltf_document(character, normals=False)
-    return doc, bytearray(blob)
+    """The JSON (a dict, to break at will) and the buffer of a saved character."""
+    gltf = gltf_document(character, normals=False)
+    return json.loads(gltf.gltf_to_json()), bytearray(gltf.binary_blob())
 
 
 def write_glb(tmp_path, doc, blob, name="broken.glb"):
+    """Exactly ``doc`` and ``blob`` in a GLB container (no library repacks a broken file)."""
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    blob = bytes(blob) + b"\x00" * (-len(blob) % 4)
+    header = struct.pack("<4sII", b"glTF", 2, 28 + len(text) + len(blob))
+    chunks = struct.pack("<I4s", len(text), b"JSON") + text
+    chunks += struct.pack("<I4s", len(blob), b"BIN\x00") + blob
     path = tmp_path / name
-    path.write_bytes(pack_glb(doc, bytes(blob)))
+    path.write_bytes(header + chunks)
     return path
 
 
@@ -299,7 +309,7 @@ def _append_accessor(doc, blob, data: bytes, accessor: dict, stride=None) -> int
 def test_strided_normalized_and_sparse_accessors(tube_character, tmp_path):
     doc, blob = tube_document(tube_character)
     attrs = doc["meshes"][0]["primitives"][0]["attributes"]
-    gltf, _ = parse_gltf_file(write_glb(tmp_path, doc, blob, "plain.glb"))
+    gltf = parse_gltf_file(write_glb(tmp_path, doc, blob, "plain.glb"))
     reader = AccessorReader(gltf, [bytes(blob)], tmp_path)
     positions = reader.read(attrs["POSITION"]).astype("<f4")
     weights = reader.read(attrs["WEIGHTS_0"])
@@ -480,6 +490,51 @@ def test_real_rig_reexport_validates_and_round_trips(real_rigs, tmp_path, needs_
     assert_same_character(knight, load_character(path))
 
 
+#: Fingerprints of the characters loaded from the real rigs and the shipped samples, taken
+#: with the loader before pygltflib carried the container (issue 16): loading must not move.
+FINGERPRINTS = json.loads(
+    (Path(__file__).parent / "data" / "gltf_load_fingerprints.json").read_text()
+)
+
+
+def fingerprint_file(name: str, real_rigs_root) -> Path | None:
+    from autoconnect_lite.paths import DATA_SAMPLES
+
+    sample = DATA_SAMPLES / "characters" / name
+    if sample.is_file():
+        return sample
+    if real_rigs_root is None:
+        return None
+    return next(iter(sorted(real_rigs_root.rglob(name))), None)
+
+
+@pytest.mark.parametrize("name", sorted(FINGERPRINTS))
+def test_loaded_characters_keep_their_fingerprints(name):
+    from autoconnect_lite.paths import real_rigs_dir
+
+    path = fingerprint_file(name, real_rigs_dir())
+    if path is None:
+        pytest.skip(f"{name} is absent (real rigs need ../shared/real_rigs)")
+    want = FINGERPRINTS[name]
+    c = load_character(path)
+    v, w, j = c.vertices, c.weights, c.skeleton.joints
+    faces = np.ascontiguousarray(c.mesh.faces, dtype="<i8").tobytes()
+    assert c.n_vertices == want["n_vertices"]
+    assert zlib.crc32(faces) == want["faces_crc32"]
+    assert c.skeleton.parents.tolist() == want["parents"]
+    assert zlib.crc32("\n".join(c.skeleton.names).encode()) == want["names_crc32"]
+    got = {
+        "vertex_sums": v.sum(axis=0),
+        "vertex_abs_sums": np.abs(v).sum(axis=0),
+        "joint_sums": j.sum(axis=0),
+        "joint_times_index": (j * np.arange(1, len(j) + 1)[:, None]).sum(axis=0),
+        "weight_column_sums": w.sum(axis=0),
+        "weights_times_index": (w * np.arange(len(v))[:, None]).sum(axis=0),
+    }
+    for key, value in got.items():
+        np.testing.assert_allclose(value, want[key], rtol=1e-10, atol=1e-9, err_msg=key)
+
+
 # ---------------------------------------------------------------------- broken input
 def test_missing_file_and_unknown_suffix(tmp_path):
     with pytest.raises(CharacterFileError, match="no such file"):
@@ -603,4 +658,21 @@ def test_gltf_with_missing_external_buffer(tube_character, tmp_path):
     doc["buffers"][0]["uri"] = "t0.bin"
     path.write_text(json.dumps(doc))
     with pytest.raises(CharacterFileError, match="refers to 't0.bin', which does not exist"):
+        load_character(path)
+
+
+def test_gltf_with_bad_data_uri(tube_character, tmp_path):
+    path = save_character(tube_character, tmp_path / "t.gltf")
+    doc = json.loads(path.read_text())
+    payload = doc["buffers"][0]["uri"].partition(",")[2]
+    doc["buffers"][0]["uri"] = "data:application/gltf-buffer;base64," + payload  # the spec's type
+    path.write_text(json.dumps(doc))
+    assert_same_character(tube_character, load_character(path))
+    doc["buffers"][0]["uri"] = "data:application/octet-stream," + payload
+    path.write_text(json.dumps(doc))
+    with pytest.raises(CharacterFileError, match="buffer 0 has a data URI that is not base64"):
+        load_character(path)
+    doc["buffers"][0]["uri"] = "data:application/octet-stream;base64,*" + payload
+    path.write_text(json.dumps(doc))
+    with pytest.raises(CharacterFileError, match="buffer 0 has invalid base64 data"):
         load_character(path)

@@ -13,8 +13,8 @@ from .errors import CharacterFileError
 from .validate import ValidatorUnavailable, validate_gltf, validator_available
 
 __all__ = [
-    "CharacterFileError",
     "SUPPORTED_SUFFIXES",
+    "CharacterFileError",
     "ValidatorUnavailable",
     "load_character",
     "save_character",

@@ -10,7 +10,6 @@ buffer so that a truncated file gives a clear error instead of garbage.
 
 from __future__ import annotations
 
-import base64
 from pathlib import Path
 from urllib.parse import unquote
 
@@ -33,17 +32,15 @@ TYPE_SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9
 _NORMALIZERS = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 
 
-def load_buffers(gltf, path: Path, glb_blob: bytes | None) -> list[bytes]:
-    """The bytes of every buffer of a glTF asset.
+def load_buffers(gltf, path: Path) -> list[bytes]:
+    """The bytes of every buffer of a glTF asset, fetched by pygltflib.
 
     Parameters
     ----------
-    gltf : GltfObject
-        The parsed JSON (:class:`.gltf_load.GltfObject`).
+    gltf : pygltflib.GLTF2
+        From :func:`.gltf_load.parse_gltf_file` (which says where external files are).
     path : Path
-        The file, for relative URIs and error messages.
-    glb_blob : bytes or None
-        The BIN chunk of a ``.glb`` (the buffer without a ``uri``).
+        The file, for relative URIs (percent-decoded here) and error messages.
 
     Returns
     -------
@@ -51,29 +48,20 @@ def load_buffers(gltf, path: Path, glb_blob: bytes | None) -> list[bytes]:
         One entry per ``gltf.buffers`` item, at least ``byteLength`` long.
     """
     out = []
-    for i, buf in enumerate(gltf.buffers or []):
+    for i, buf in enumerate(gltf.buffers):
         uri = buf.uri
-        if uri is None:
-            if glb_blob is None:
+        if uri is None and gltf.binary_blob() is None:
+            raise CharacterFileError(path, f"buffer {i} has no uri and there is no GLB BIN chunk")
+        if uri is not None and not uri.startswith("data:"):
+            uri = unquote(uri)
+            if not (path.parent / uri).is_file():
                 raise CharacterFileError(
-                    path, f"buffer {i} has no uri and there is no GLB BIN chunk"
+                    path, f"buffer {i} refers to {buf.uri!r}, which does not exist"
                 )
-            data = glb_blob
-        elif uri.startswith("data:"):
-            head, _, payload = uri.partition(",")
-            if not head.endswith(";base64"):
-                raise CharacterFileError(path, f"buffer {i} has a data URI that is not base64")
-            try:
-                data = base64.b64decode(payload, validate=True)
-            except ValueError as exc:
-                raise CharacterFileError(path, f"buffer {i}: invalid base64 data ({exc})") from None
-        else:
-            target = path.parent / unquote(uri)
-            if not target.is_file():
-                raise CharacterFileError(
-                    path, f"buffer {i} refers to {uri!r}, which does not exist"
-                )
-            data = target.read_bytes()
+        try:
+            data = gltf.get_data_from_buffer_uri(uri)
+        except ValueError as exc:  # the data URI decoder's error
+            raise CharacterFileError(path, f"buffer {i} has {exc}") from None
         if len(data) < (buf.byteLength or 0):
             raise CharacterFileError(
                 path,
@@ -88,8 +76,8 @@ class AccessorReader:
 
     Parameters
     ----------
-    gltf : GltfObject
-        The parsed JSON.
+    gltf : pygltflib.GLTF2
+        The asset.
     buffers : list of bytes
         From :func:`load_buffers`.
     path : Path

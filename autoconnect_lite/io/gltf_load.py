@@ -2,13 +2,13 @@
 
 What is read, and how (DESIGN §1, §7, §8):
 
-* **Container.** A ``.glb`` header and its chunks are checked here (magic, version,
-  declared length, chunk bounds), so a truncated file is reported as such. The JSON is
-  read with :mod:`json` into :class:`GltfObject` views (attribute access, ``None`` for
-  absent properties, as in pygltflib's model): pygltflib's dataclass decoding takes
-  about 6 s on ``KayKit_Knight.glb`` (8839 accessors), the plain JSON a few ms. Buffers
-  may be the GLB BIN chunk, base64 data URIs, or files beside the ``.gltf``. Accessors
-  are decoded with numpy (:mod:`.accessors`).
+* **Container.** pygltflib reads the file: the GLB chunks or the ``.gltf`` text, its JSON
+  as pygltflib objects, and the buffers (GLB BIN chunk, base64 data URIs, files beside
+  the ``.gltf``). Before that a ``.glb`` header and its chunk table are checked (magic,
+  version, declared length, chunk bounds), so a truncated file is reported as such.
+  Two pygltflib steps are replaced (:class:`_Gltf`): its JSON decoding, 6-15 s on
+  ``KayKit_Knight.glb`` (8839 accessors), and its data URI decoding, which knows one
+  MIME type only. Accessors are decoded with numpy (:mod:`.accessors`).
 * **Skinned geometry.** Every mesh node with a ``skin`` contributes its triangle
   primitives that carry ``JOINTS_0``/``WEIGHTS_0`` (and ``JOINTS_1``/``WEIGHTS_1`` ...).
   They are merged into one mesh (vertex indices offset), keeping the glTF vertex counts
@@ -38,12 +38,18 @@ Explained in lesson 00.
 
 from __future__ import annotations
 
+import base64
+import binascii
+import dataclasses
+import functools
 import json
 import struct
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pygltflib
 import trimesh
 from scipy.spatial.transform import Rotation
 
@@ -55,7 +61,6 @@ from .frame import gltf_to_z_up
 
 _GLB_MAGIC = b"glTF"
 _CHUNK_JSON = b"JSON"
-_CHUNK_BIN = b"BIN\x00"
 _TRIANGLES, _STRIP, _FAN = 4, 5, 6
 #: Skin ``extras`` key declaring that all of the skin's joints form the skeleton.
 COMPLETE_SKELETON = "complete_skeleton"
@@ -75,72 +80,115 @@ class _Part:
     quantum: float  # total quantization slack of a weight row
 
 
-class GltfObject:
-    """Read-only attribute view of a glTF JSON object.
+class _Malformed(ValueError):
+    """JSON that pygltflib cannot hold as a glTF 2.x asset; the message says why."""
 
-    ``obj.name`` is ``obj["name"]``, ``None`` when the property is absent; nested objects
-    and lists of objects are wrapped too, so ``gltf.meshes[0].primitives[0].attributes``
-    reads like pygltflib's model.
+
+@functools.cache
+def _nested(cls: type) -> dict[str, tuple[bool, type] | None]:
+    """For each field of a pygltflib class: ``(is_list, class)`` when it holds pygltflib
+    objects (``Node``, ``Attributes`` ...), ``None`` when it holds plain JSON values."""
+    hints = typing.get_type_hints(cls)
+    out: dict[str, tuple[bool, type] | None] = {}
+    for f in dataclasses.fields(cls):
+        hint = hints[f.name]
+        if typing.get_origin(hint) is typing.Union:  # Optional[X]
+            hint = next(a for a in typing.get_args(hint) if a is not type(None))
+        is_list = typing.get_origin(hint) is list
+        inner = typing.get_args(hint)[0] if is_list else hint
+        held = inner is pygltflib.Attributes or dataclasses.is_dataclass(inner)
+        out[f.name] = (is_list, inner) if held else None
+    return out
+
+
+def _decode(cls: type, data):
+    """A pygltflib object of class ``cls`` from its JSON object (unknown properties are
+    dropped, as pygltflib does; absent ones get pygltflib's defaults)."""
+    if not isinstance(data, dict):
+        raise _Malformed(f"a glTF {cls.__name__} must be a JSON object, got {data!r:.60}")
+    if cls is pygltflib.Attributes:
+        return pygltflib.Attributes(**data)
+    kwargs = {}
+    for key, value in data.items():
+        if key not in _nested(cls):
+            continue
+        held = _nested(cls)[key]
+        if held is None or value is None:
+            kwargs[key] = value
+        elif held[0]:
+            if not isinstance(value, list):
+                raise _Malformed(f"{cls.__name__}.{key} must be a JSON array, got {value!r:.60}")
+            kwargs[key] = [_decode(held[1], v) for v in value]
+        else:
+            kwargs[key] = _decode(held[1], value)
+    return cls(**kwargs)
+
+
+class _Gltf(pygltflib.GLTF2):
+    """pygltflib's ``GLTF2``, with two of its steps replaced.
+
+    * ``from_json`` builds the same pygltflib classes without ``dataclasses_json``, which
+      takes 6-15 s on ``KayKit_Knight.glb`` (8839 accessors) where this takes a few ms.
+      Plain JSON values are kept as parsed (an integer ``max`` is not made a float). It
+      also checks that the JSON is a glTF 2.x asset.
+    * ``decode_data_uri`` accepts every base64 data URI: pygltflib 1.16 only knows
+      ``data:application/octet-stream;base64,`` and fails on the glTF spec's own
+      ``data:application/gltf-buffer;base64,`` (as in ``SimpleSkin.gltf``).
     """
 
-    __slots__ = ("_data",)
+    @classmethod
+    def from_json(cls, s: str, **kwargs) -> _Gltf:
+        try:
+            doc = json.loads(s.rstrip(" \x00"))
+        except json.JSONDecodeError as exc:
+            raise _Malformed(f"the glTF JSON is not valid JSON ({exc})") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("asset"), dict):
+            raise _Malformed("the JSON is not a glTF asset (no 'asset' object)")
+        version = str(doc["asset"].get("version", ""))
+        if not version.startswith("2."):
+            raise _Malformed(f"only glTF 2.x is supported, asset.version is {version!r}")
+        return _decode(cls, doc)
 
-    def __init__(self, data: dict):
-        self._data = data
-
-    def __getattr__(self, key: str):
-        return _wrap(self._data.get(key))
-
-    def __contains__(self, key: str) -> bool:
-        return key in self._data
-
-    def as_dict(self) -> dict:
-        """The underlying JSON object."""
-        return self._data
+    @staticmethod
+    def decode_data_uri(uri: str) -> bytes:
+        head, _, payload = uri.partition(",")
+        if not head.endswith(";base64"):
+            raise _Malformed("a data URI that is not base64")
+        try:
+            return base64.b64decode(payload, validate=True)
+        except binascii.Error as exc:
+            raise _Malformed(f"invalid base64 data ({exc})") from None
 
 
-def _wrap(value):
-    if isinstance(value, dict):
-        return GltfObject(value)
-    if isinstance(value, list) and value and isinstance(value[0], dict):
-        return [GltfObject(v) if isinstance(v, dict) else v for v in value]
-    return value
+def parse_gltf_file(path: Path) -> pygltflib.GLTF2:
+    """Read a ``.glb`` or ``.gltf`` file with pygltflib.
 
-
-def parse_gltf_file(path: Path) -> tuple[GltfObject, bytes | None]:
-    """Parse a ``.glb`` or ``.gltf`` file into a :class:`GltfObject` and the GLB BIN chunk.
+    A GLB's header and chunk table are checked first, since pygltflib reads past a cut
+    end without noticing. The GLB BIN chunk is the result's ``binary_blob()``; external
+    buffer files are looked up beside ``path``.
 
     Raises
     ------
     CharacterFileError
-        For a truncated or corrupt GLB container, or JSON that is not glTF.
+        For a truncated or corrupt GLB container, or JSON that is not a glTF 2.x asset.
     """
     data = path.read_bytes()
-    if path.suffix.lower() == ".glb" or data[:4] == _GLB_MAGIC:
-        text, blob = _split_glb(data, path)
-    else:
-        text, blob = _decode_text(data, path), None
     try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CharacterFileError(path, f"the glTF JSON is not valid JSON ({exc})") from None
-    if not isinstance(doc, dict) or "asset" not in doc:
-        raise CharacterFileError(path, "the JSON is not a glTF asset (no 'asset' object)")
-    version = str(doc["asset"].get("version", "")) if isinstance(doc["asset"], dict) else ""
-    if not version.startswith("2."):
-        raise CharacterFileError(path, f"only glTF 2.x is supported, asset.version is {version!r}")
-    return GltfObject(doc), blob
-
-
-def _decode_text(data: bytes, path: Path) -> str:
-    try:
-        return data.decode("utf-8-sig")
+        if path.suffix.lower() == ".glb" or data[:4] == _GLB_MAGIC:
+            _check_glb(data, path)
+            gltf = _Gltf.load_from_bytes(data)
+        else:
+            gltf = _Gltf.gltf_from_json(data.decode("utf-8-sig"))
     except UnicodeDecodeError:
         raise CharacterFileError(path, "not a glTF file: neither GLB nor UTF-8 JSON") from None
+    except _Malformed as exc:
+        raise CharacterFileError(path, str(exc)) from None
+    gltf._path = path.parent  # where pygltflib's get_data_from_buffer_uri finds .bin files
+    return gltf
 
 
-def _split_glb(data: bytes, path: Path) -> tuple[str, bytes | None]:
-    """The JSON text and BIN chunk of a GLB container, checking every length."""
+def _check_glb(data: bytes, path: Path) -> None:
+    """Check a GLB container's header and chunk lengths (glTF 2.0 §4.4)."""
     if len(data) < 12:
         raise CharacterFileError(path, f"truncated GLB: {len(data)} bytes, the header needs 12")
     magic, version, length = struct.unpack_from("<4sII", data, 0)
@@ -152,8 +200,7 @@ def _split_glb(data: bytes, path: Path) -> tuple[str, bytes | None]:
         raise CharacterFileError(
             path, f"truncated GLB: the header declares {length} bytes but the file has {len(data)}"
         )
-    chunks: list[tuple[bytes, bytes]] = []
-    pos = 12
+    pos, kinds = 12, []
     while pos < length:
         if pos + 8 > length:
             raise CharacterFileError(path, f"corrupt GLB: chunk header at byte {pos} is cut off")
@@ -161,15 +208,13 @@ def _split_glb(data: bytes, path: Path) -> tuple[str, bytes | None]:
         if pos + 8 + size > length:
             raise CharacterFileError(
                 path,
-                f"truncated GLB: chunk {len(chunks)} ({kind!r}) needs {size} bytes at byte "
+                f"truncated GLB: chunk {len(kinds)} ({kind!r}) needs {size} bytes at byte "
                 f"{pos + 8}, the file ends at {length}",
             )
-        chunks.append((kind, data[pos + 8 : pos + 8 + size]))
+        kinds.append(kind)
         pos += 8 + size
-    if not chunks or chunks[0][0] != _CHUNK_JSON:
+    if not kinds or kinds[0] != _CHUNK_JSON:
         raise CharacterFileError(path, "corrupt GLB: the first chunk is not JSON")
-    blob = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == _CHUNK_BIN else None
-    return _decode_text(chunks[0][1].rstrip(b" \x00"), path), blob
 
 
 def load_gltf(path: Path) -> Character:
@@ -191,9 +236,9 @@ def load_gltf(path: Path) -> Character:
         Truncated or corrupt file, no skinned mesh, NaN positions, an index out of range,
         weights that do not sum to 1, a node graph that is not a forest, ...
     """
-    gltf, blob = parse_gltf_file(path)
+    gltf = parse_gltf_file(path)
     try:
-        return _build_character(gltf, blob, path)
+        return _build_character(gltf, path)
     except CharacterFileError:
         raise
     except (TypeError, AttributeError, KeyError, IndexError, ValueError) as exc:
@@ -203,8 +248,8 @@ def load_gltf(path: Path) -> Character:
         ) from None
 
 
-def _build_character(gltf: GltfObject, blob: bytes | None, path: Path) -> Character:
-    reader = AccessorReader(gltf, load_buffers(gltf, path, blob), path)
+def _build_character(gltf: pygltflib.GLTF2, path: Path) -> Character:
+    reader = AccessorReader(gltf, load_buffers(gltf, path), path)
     parents = _node_parents(gltf, path)
     depth = _depths(parents)
     world = _world_matrices(gltf, parents, depth)
@@ -258,7 +303,7 @@ def _node_parents(gltf, path: Path) -> np.ndarray:
             if not 0 <= c < len(nodes):
                 raise CharacterFileError(path, f"node {i} has child {c}, which is not a node")
             if c == i:
-                raise CharacterFileError(path, f"node {i} ({nodes[i].name!r}) is its own child")
+                raise CharacterFileError(path, f"node {i} ({node.name!r}) is its own child")
             if parents[c] >= 0:
                 raise CharacterFileError(
                     path, f"node {c} ({nodes[c].name!r}) has two parents, {parents[c]} and {i}"
@@ -350,7 +395,7 @@ def _kept_nodes(deforming, parents, depth, gltf, path: Path) -> list[int]:
 
 
 def _is_complete(skin) -> bool:
-    extras = skin.as_dict().get("extras")
+    extras = skin.extras
     return isinstance(extras, dict) and extras.get(COMPLETE_SKELETON) is True
 
 
@@ -365,7 +410,7 @@ def _unique_names(raw: list[str | None], kept: list[int]) -> list[str]:
 
 
 def _family(gltf) -> str | None:
-    extras = gltf.asset.as_dict().get("extras") if gltf.asset is not None else None
+    extras = gltf.asset.extras
     family = extras.get("family") if isinstance(extras, dict) else None
     return family if isinstance(family, str) else None
 

@@ -29,12 +29,10 @@ Explained in lesson 00.
 
 from __future__ import annotations
 
-import base64
-import json
-import struct
 from pathlib import Path
 
 import numpy as np
+import pygltflib
 from scipy.spatial.transform import Rotation
 
 from ..character import Character
@@ -53,8 +51,8 @@ class _Binary:
     def __init__(self):
         self.chunks: list[bytes] = []
         self.size = 0
-        self.views: list[dict] = []
-        self.accessors: list[dict] = []
+        self.views: list[pygltflib.BufferView] = []
+        self.accessors: list[pygltflib.Accessor] = []
 
     def add(self, array: np.ndarray, ctype: int, kind: str, target=None, bounds=False) -> int:
         """Append ``array`` (count, n) or (count,) as one accessor; returns its index."""
@@ -64,22 +62,21 @@ class _Binary:
         if pad:
             self.chunks.append(b"\x00" * pad)
             self.size += pad
-        view = {"buffer": 0, "byteOffset": self.size, "byteLength": len(raw)}
-        if target is not None:
-            view["target"] = target
+        self.views.append(
+            pygltflib.BufferView(buffer=0, byteOffset=self.size, byteLength=len(raw), target=target)
+        )
         self.chunks.append(raw)
         self.size += len(raw)
-        self.views.append(view)
-        accessor = {
-            "bufferView": len(self.views) - 1,
-            "componentType": ctype,
-            "count": int(data.shape[0]),
-            "type": kind,
-        }
+        accessor = pygltflib.Accessor(
+            bufferView=len(self.views) - 1,
+            componentType=ctype,
+            count=int(data.shape[0]),
+            type=kind,
+        )
         if bounds:
             flat = data.reshape(data.shape[0], -1)
-            accessor["min"] = [_num(x) for x in flat.min(axis=0)]
-            accessor["max"] = [_num(x) for x in flat.max(axis=0)]
+            accessor.min = [_num(x) for x in flat.min(axis=0)]
+            accessor.max = [_num(x) for x in flat.max(axis=0)]
         self.accessors.append(accessor)
         return len(self.accessors) - 1
 
@@ -99,8 +96,8 @@ def gltf_document(
     animation: np.ndarray | None = None,
     fps: float = 24.0,
     normals: bool = True,
-) -> tuple[dict, bytes]:
-    """The glTF JSON (as a dict) and binary buffer of a skinned character.
+) -> pygltflib.GLTF2:
+    """The glTF asset of a skinned character, as pygltflib objects.
 
     Parameters
     ----------
@@ -115,10 +112,9 @@ def gltf_document(
 
     Returns
     -------
-    doc : dict
-        The glTF JSON; its single buffer has no ``uri`` yet.
-    blob : bytes
-        The buffer's bytes.
+    pygltflib.GLTF2
+        Its single buffer has no ``uri``: its bytes are the asset's ``binary_blob()``, as
+        for a loaded ``.glb``.
     """
     sk = character.skeleton
     n_joints = sk.n_joints
@@ -149,47 +145,53 @@ def gltf_document(
     ibm = binary.add(
         inverse_binds.transpose(0, 2, 1).reshape(n_joints, 16).astype(np.float32), _FLOAT, "MAT4"
     )
-    nodes: list[dict] = [{"name": "skinned_mesh", "mesh": 0, "skin": 0}]
+    nodes = [pygltflib.Node(name="skinned_mesh", mesh=0, skin=0)]
     for j in range(n_joints):
         p = int(sk.parents[j])
         local = joints[j] - (joints[p] if p >= 0 else 0.0)
-        node = {"name": sk.names[j], "translation": [_num(x) for x in local]}
-        children = sorted(int(c) for c in sk.children[j])
-        if children:
-            node["children"] = [1 + c for c in children]
-        nodes.append(node)
-
-    asset: dict = {"version": "2.0", "generator": GENERATOR}
+        nodes.append(
+            pygltflib.Node(
+                name=sk.names[j],
+                translation=[_num(x) for x in local],
+                children=[1 + int(c) for c in sorted(sk.children[j])],
+            )
+        )
+    asset = pygltflib.Asset(version="2.0", generator=GENERATOR)
     if character.family is not None:
-        asset["extras"] = {"family": character.family}
-    doc: dict = {
-        "asset": asset,
-        "scene": 0,
-        "scenes": [{"nodes": [0, 1 + sk.root]}],
-        "nodes": nodes,
-        "meshes": [
-            {
-                "name": "skinned_mesh",
-                "primitives": [{"attributes": attributes, "indices": indices, "mode": 4}],
-            }
+        asset.extras = {"family": character.family}
+    gltf = pygltflib.GLTF2(
+        asset=asset,
+        scene=0,
+        scenes=[pygltflib.Scene(nodes=[0, 1 + sk.root])],
+        nodes=nodes,
+        meshes=[
+            pygltflib.Mesh(
+                name="skinned_mesh",
+                primitives=[
+                    pygltflib.Primitive(
+                        attributes=pygltflib.Attributes(**attributes), indices=indices, mode=4
+                    )
+                ],
+            )
         ],
-        "skins": [
-            {
-                "name": "skeleton",
-                "inverseBindMatrices": ibm,
-                "skeleton": 1 + sk.root,
-                "joints": list(range(1, n_joints + 1)),
-                "extras": {COMPLETE_SKELETON: True},
-            }
+        skins=[
+            pygltflib.Skin(
+                name="skeleton",
+                inverseBindMatrices=ibm,
+                skeleton=1 + sk.root,
+                joints=list(range(1, n_joints + 1)),
+                extras={COMPLETE_SKELETON: True},
+            )
         ],
-    }
+    )
     if animation is not None:
-        doc["animations"] = [_animation(animation, n_joints, fps, binary)]
-    doc["accessors"] = binary.accessors
-    doc["bufferViews"] = binary.views
+        gltf.animations = [_animation(animation, n_joints, fps, binary)]
+    gltf.accessors = binary.accessors
+    gltf.bufferViews = binary.views
     blob = binary.blob()
-    doc["buffers"] = [{"byteLength": len(blob)}]
-    return doc, blob
+    gltf.buffers = [pygltflib.Buffer(byteLength=len(blob))]
+    gltf.set_binary_blob(blob)
+    return gltf
 
 
 def save_gltf(
@@ -200,33 +202,15 @@ def save_gltf(
     fps: float = 24.0,
     normals: bool = True,
 ) -> None:
-    """Write ``character`` to ``path`` (``.glb``: binary container; ``.gltf``: JSON with the
-    buffer embedded as a base64 data URI). See :func:`gltf_document` for the parameters."""
-    doc, blob = gltf_document(character, animation=animation, fps=fps, normals=normals)
+    """Write ``character`` to ``path`` with pygltflib (``.glb``: binary container;
+    ``.gltf``: JSON with the buffer embedded as a base64 data URI). See
+    :func:`gltf_document` for the parameters."""
+    gltf = gltf_document(character, animation=animation, fps=fps, normals=normals)
     if path.suffix.lower() == ".glb":
-        path.write_bytes(pack_glb(doc, blob))
+        gltf.save_binary(path)
     else:
-        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(
-            blob
-        ).decode("ascii")
-        path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-
-
-def pack_glb(doc: dict, blob: bytes) -> bytes:
-    """A GLB container: 12-byte header, the JSON chunk (space padded), the BIN chunk."""
-    text = json.dumps(doc, separators=(",", ":")).encode("utf-8")
-    text += b" " * ((-len(text)) % 4)
-    blob += b"\x00" * ((-len(blob)) % 4)
-    total = 12 + 8 + len(text) + 8 + len(blob)
-    return b"".join(
-        [
-            struct.pack("<4sII", b"glTF", 2, total),
-            struct.pack("<I4s", len(text), b"JSON"),
-            text,
-            struct.pack("<I4s", len(blob), b"BIN\x00"),
-            blob,
-        ]
-    )
+        gltf.convert_buffers(pygltflib.BufferFormat.DATAURI)
+        gltf.save_json(path)
 
 
 def _influence_sets(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -252,7 +236,7 @@ def _unit_normals(character: Character) -> np.ndarray:
     return n.astype(np.float32)
 
 
-def _animation(animation, n_joints: int, fps: float, binary: _Binary) -> dict:
+def _animation(animation, n_joints: int, fps: float, binary: _Binary) -> pygltflib.Animation:
     rot = np.asarray(animation, dtype=np.float64)
     if rot.ndim != 4 or rot.shape[1:] != (n_joints, 3, 3) or len(rot) == 0:
         raise ValueError(
@@ -277,6 +261,10 @@ def _animation(animation, n_joints: int, fps: float, binary: _Binary) -> dict:
     samplers, channels = [], []
     for j in range(n_joints):
         out = binary.add(quats[:, j].astype(np.float32), _FLOAT, "VEC4")
-        samplers.append({"input": times, "interpolation": "LINEAR", "output": out})
-        channels.append({"sampler": j, "target": {"node": 1 + j, "path": "rotation"}})
-    return {"name": "animation", "channels": channels, "samplers": samplers}
+        samplers.append(pygltflib.AnimationSampler(input=times, interpolation="LINEAR", output=out))
+        channels.append(
+            pygltflib.AnimationChannel(
+                sampler=j, target=pygltflib.AnimationChannelTarget(node=1 + j, path="rotation")
+            )
+        )
+    return pygltflib.Animation(name="animation", channels=channels, samplers=samplers)
