@@ -676,3 +676,17 @@ def test_gltf_with_bad_data_uri(tube_character, tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(CharacterFileError, match="buffer 0 has invalid base64 data"):
         load_character(path)
+
+
+def test_json_decoding_bypasses_dataclasses_json(tube_character, tmp_path, monkeypatch):
+    """pygltflib's own JSON decoding (dataclasses_json) takes seconds on big rigs: the
+    loader's replacement must be the one pygltflib's readers call."""
+    import pygltflib
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("pygltflib decoded the JSON with dataclasses_json")
+
+    monkeypatch.setattr(pygltflib, "_decode_dataclass", refuse)
+    for suffix in GLTF_SUFFIXES:
+        path = save_character(tube_character, tmp_path / f"t{suffix}")
+        assert_same_character(tube_character, load_character(path))
