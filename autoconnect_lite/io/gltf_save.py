@@ -21,8 +21,11 @@ The file holds (DESIGN §1, §8):
 * ``asset.generator = "autoconnect-lite"``, and ``asset.extras.family`` when set.
 
 Positions are converted from z up to glTF's y up with (x, y, z) -> (x, z, -y). The
-output is byte-deterministic: the same character gives the same bytes (no timestamps,
-fixed key order, shortest float repr).
+document is built as pygltflib objects and pygltflib writes the container (the GLB
+chunks, or the JSON with the buffer as a data URI); what is packed by hand is the binary
+buffer of accessors (:class:`_Binary`). The output is byte-deterministic: the same
+character gives the same bytes (no timestamps, pygltflib's fixed key order, shortest
+float repr).
 
 Explained in lesson 00.
 """
