@@ -1,7 +1,7 @@
 """autoconnect-lite: the Auto-Connect method for automatic rigging, at laptop scale.
 
 The public names a student meets first are re-exported here; everything else lives in the
-module of its lesson (see ``ARCHITECTURE`` in the README).
+package of its lesson (the README's module map). The contract is ``docs/design.md``.
 """
 
 from .character import Character, CharacterError, Similarity, normalize

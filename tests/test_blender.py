@@ -20,8 +20,8 @@ import pytest
 import trimesh
 
 from autoconnect_lite import Character, Skeleton
-from autoconnect_lite import blender as blender_module
-from autoconnect_lite.blender import (
+from autoconnect_lite.io import blender as blender_module
+from autoconnect_lite.io.blender import (
     BlenderImportError,
     BlenderUnavailable,
     blender_available,

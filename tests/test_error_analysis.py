@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from autoconnect_lite.error_analysis import error_split, teacher_forced_skeletons
+from autoconnect_lite.pretrain.error_analysis import error_split, teacher_forced_skeletons
 from autoconnect_lite.metrics import cd_j2j
 from autoconnect_lite.model import RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import checkpoint_dir
-from autoconnect_lite.sample import evaluate_on_zoo
+from autoconnect_lite.pretrain.sample import evaluate_on_zoo
 from autoconnect_lite.tokenizer import AutoConnectTokenizer
-from autoconnect_lite.zoo import make_character
+from autoconnect_lite.zoo import TEST_SEED_START, make_character
 
 
 class Oracle(torch.nn.Module):
@@ -71,11 +71,11 @@ def test_bad_inputs_are_named(characters):
 
 def test_the_free_error_is_what_evaluate_rig_scores():
     model = load_checkpoint(checkpoint_dir("rigformer"))
-    split = error_split(model, 1_000_000, 3)
-    report, _, _ = evaluate_on_zoo(model, 1_000_000, 3, progress=False)
+    split = error_split(model, TEST_SEED_START, 3)
+    report, _, _ = evaluate_on_zoo(model, TEST_SEED_START, 3, progress=False)
     assert split.ids == report.ids
     np.testing.assert_allclose(split.free, report.column("cd_j2j"))
-    reused = error_split(model, 1_000_000, 3, free=report)
+    reused = error_split(model, TEST_SEED_START, 3, free=report)
     np.testing.assert_array_equal(reused.free, split.free)
     np.testing.assert_array_equal(reused.placement, split.placement)
     with pytest.raises(ValueError, match="not of the same characters"):
@@ -84,7 +84,7 @@ def test_the_free_error_is_what_evaluate_rig_scores():
     assert s["count"] == 3 and 0 < s["cd_j2j_placement"] < 0.2
     assert 0 <= s["bin_error_within_1"] <= 1
     with pytest.raises(ValueError, match="count"):
-        error_split(model, 1_000_000, 0)
+        error_split(model, TEST_SEED_START, 0)
 
 
 def test_evaluate_rig_prints_the_split(capsys):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite.evaluate import (
+from autoconnect_lite.scoring.reports import (
     RIG_KEYS,
     Report,
     paired_bootstrap,

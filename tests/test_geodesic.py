@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite import geodesic
+from autoconnect_lite.skinning import geodesic
 
 
 def u_shape(pitch: float = 0.02):

@@ -269,7 +269,7 @@ def test_hjs_wrong_parent():
 def test_metrics_on_real_rigs(real_rigs):
     from autoconnect_lite import normalize
     from autoconnect_lite.io import load_character
-    from autoconnect_lite.perturb import Perturbation, reattach
+    from autoconnect_lite.scoring.perturb import Perturbation, reattach
     from autoconnect_lite.reward import topology_reward
 
     for name in ("CesiumMan.glb", "Fox.glb", "KayKit_Knight.glb"):

@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from autoconnect_lite import paper_tables as pt
-from autoconnect_lite.evaluate import PERCENT_KEYS
+from autoconnect_lite.paper import tables as pt
+from autoconnect_lite.scoring.reports import PERCENT_KEYS
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, MagicHierTokenizer
+from autoconnect_lite.zoo import TEST_SEED_START
 
-TEST_START = 1_000_000
+TEST_START = TEST_SEED_START
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +105,7 @@ def test_shipped_checkpoints_splits_present_from_missing():
 
 
 def test_tokenization_table_matches_the_tokenizers():
-    from autoconnect_lite.data import character_specs
+    from autoconnect_lite.pretrain.data import character_specs
     from autoconnect_lite.zoo import make_character
 
     lengths = pt.token_lengths(4)
@@ -180,7 +181,7 @@ def test_skinning_table_rows_come_from_evaluate_skin():
 
 
 def test_stored_ablation_rows_and_intervals(tmp_path):
-    from autoconnect_lite.ablation import compare_checkpoints
+    from autoconnect_lite.paper.ablation import compare_checkpoints
 
     dirs = [checkpoint_dir("rigformer"), checkpoint_dir("rigformer_magic_hier")]
     result = compare_checkpoints(dirs, TEST_START, count=2, resamples=200, progress=False)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite.perturb import (
+from autoconnect_lite.scoring.perturb import (
     Perturbation,
     add_spurious,
     drop_branch,

@@ -10,19 +10,20 @@ import pytest
 import torch
 
 from autoconnect_lite.cli import main
-from autoconnect_lite.data import cached_character_set, make_tokenizer
-from autoconnect_lite.likelihood import sequence_log_likelihoods
+from autoconnect_lite.pretrain.data import cached_character_set
+from autoconnect_lite.tokenizer import make_tokenizer
+from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
-from autoconnect_lite.pairs import preference_pairs
-from autoconnect_lite.post_train import DPOConfig, post_train
-from autoconnect_lite.preferences import (
+from autoconnect_lite.dpo.pairs import preference_pairs
+from autoconnect_lite.dpo.post_train import DPOConfig, post_train
+from autoconnect_lite.dpo.preferences import (
     PreferenceConfig,
     PreferenceSet,
     build_preference_set,
     cached_preference_set,
 )
 from autoconnect_lite.reward import RewardModel
-from autoconnect_lite.sample import decode_prediction
+from autoconnect_lite.pretrain.sample import decode_prediction
 
 
 @pytest.fixture
@@ -57,7 +58,7 @@ def test_preference_set_scores_candidates_and_keeps_the_pairs_of_the_rule(cache,
 
 
 def test_greedy_first_makes_candidate_zero_the_greedy_skeleton(cache, tiny_checkpoint):
-    from autoconnect_lite.sample import generate
+    from autoconnect_lite.pretrain.sample import generate
 
     model = load_checkpoint(tiny_checkpoint)
     prefs = build_preference_set(model, PreferenceConfig(count=2, candidates=3, greedy_first=True),
@@ -88,7 +89,7 @@ def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint)
 
 def _handmade_pairs(cache, model) -> PreferenceSet:
     """Two characters: the ground truth preferred over the untrained model's greedy output."""
-    from autoconnect_lite.sample import generate
+    from autoconnect_lite.pretrain.sample import generate
 
     tokenizer = make_tokenizer("autoconnect")
     data = cached_character_set(2, 0, progress=False)
@@ -148,7 +149,7 @@ def test_config_and_command_reject_bad_settings(tmp_path, capsys):
 
 
 def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path, capsys):
-    from autoconnect_lite.ablation import compare_checkpoints
+    from autoconnect_lite.paper.ablation import compare_checkpoints
 
     torch.manual_seed(1)
     other = save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "other")

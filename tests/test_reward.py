@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from autoconnect_lite import Skeleton, metrics
+from autoconnect_lite import Skeleton
+from autoconnect_lite.scoring import metrics
 from autoconnect_lite.cli import main
 from autoconnect_lite.benchmarks.reward import perturbed, random_skeleton
-from autoconnect_lite.pairs import preference_pairs
+from autoconnect_lite.dpo.pairs import preference_pairs
 from autoconnect_lite.reward import RewardModel, TopologyReward, topology_reward, topology_rewards
 
 

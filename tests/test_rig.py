@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from autoconnect_lite.blender import blender_available, inspect_in_blender
+from autoconnect_lite.io.blender import blender_available, inspect_in_blender
 from autoconnect_lite.cli import main
 from autoconnect_lite.io import load_character, save_character, validate_gltf, validator_available
-from autoconnect_lite.likelihood import sequence_log_likelihoods
+from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.model import load_checkpoint
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.rigging import (
@@ -142,7 +142,7 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     r = unit_result
     assert len(r.candidates) == len(r.tokens) == len(r.log_likelihoods) == CANDIDATES
     model = load_checkpoint(checkpoint_dir("rigformer"))
-    from autoconnect_lite.sample import shape_points
+    from autoconnect_lite.pretrain.sample import shape_points
 
     points = shape_points(r.normalized.mesh, model.config.n_points, 0)
     again = sequence_log_likelihoods(model, points, r.tokens, per_token=True)

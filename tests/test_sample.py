@@ -7,17 +7,16 @@ import pytest
 import torch
 
 from autoconnect_lite.model import RigFormer, RigFormerConfig
-from autoconnect_lite.sample import (
+from autoconnect_lite.pretrain.sample import (
     SamplingOptions,
     evaluate_on_zoo,
     generate,
     predict_character,
     predict_skeletons,
     shape_points,
-    stream_level_ids,
 )
-from autoconnect_lite.tokenizer import AutoConnectTokenizer
-from autoconnect_lite.zoo import FAMILIES, make_character
+from autoconnect_lite.tokenizer import AutoConnectTokenizer, stream_level_ids
+from autoconnect_lite.zoo import FAMILIES, TEST_SEED_START, make_character
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +83,7 @@ def test_sampling_options_and_inputs_are_checked(model, points):
 
 
 def test_baseline_predictions_record_the_repairs_of_their_decoder(points):
-    from autoconnect_lite.sample import decode_prediction
+    from autoconnect_lite.pretrain.sample import decode_prediction
     from autoconnect_lite.tokenizer import MagicHierTokenizer
 
     tok = MagicHierTokenizer()
@@ -116,7 +115,7 @@ def test_predict_character_and_evaluate_on_zoo(model, tube_character):
     assert len(preds) == 2 and all(p.valid for p in preds)
     pts = shape_points(tube_character.mesh, 64, seed=1)
     assert pts.shape == (64, 6) and np.allclose(np.linalg.norm(pts[:, 3:], axis=1), 1, atol=1e-5)
-    report, extra, preds = evaluate_on_zoo(model, 1_000_000, 2, SamplingOptions(max_length=60),
+    report, extra, preds = evaluate_on_zoo(model, TEST_SEED_START, 2, SamplingOptions(max_length=60),
                                            progress=False)
     summary = report.summary(extra)
     assert summary["count"] == 2 and summary["valid_rate"] == 1.0

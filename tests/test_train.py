@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from autoconnect_lite.data import (
+from autoconnect_lite.pretrain.data import (
     Augmentation,
     CharacterSet,
     augment,
@@ -19,16 +19,14 @@ from autoconnect_lite.data import (
     character_specs,
     length_grouped_indices,
     make_batch,
-    make_tokenizer,
     sample_surface,
-    stream_level_ids,
-    strip_padding,
 )
 from autoconnect_lite.model import RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import REPO_ROOT
-from autoconnect_lite.sample import predict_skeletons
-from autoconnect_lite.train import TrainOptions, learning_rate, train
-from autoconnect_lite.zoo import FAMILIES, make_character
+from autoconnect_lite.pretrain.sample import predict_skeletons
+from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
+from autoconnect_lite.tokenizer import make_tokenizer, stream_level_ids, strip_padding
+from autoconnect_lite.zoo import FAMILIES, VAL_SEED_START, make_character
 
 
 @pytest.fixture
@@ -181,7 +179,7 @@ def test_resume_continues_where_it_stopped(cache, tmp_path):
 
 def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
     cached_character_set(4, 0, progress=False)
-    cached_character_set(2, 900_000, progress=False)
+    cached_character_set(2, VAL_SEED_START, progress=False)
     env = dict(os.environ, OMP_NUM_THREADS="1", AUTOCONNECT_CACHE=str(cache))
     cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
            "-m", "autoconnect_lite", "train-rig", "--preset", "tiny", "--out", str(tmp_path / "ddp"),

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import geodesic
+    from ..skinning import geodesic
 
     if args.joints < 2 or args.repeats < 1:
         raise ValueError("--joints must be >= 2 and --repeats >= 1")

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from .. import metrics, perturb
-from ..reward import RewardModel, topology_reward
+from ..scoring import metrics, perturb
+from ..scoring.reward import RewardModel, topology_reward
 from ..skeleton import Skeleton
 from ..zoo import FAMILIES, make_character
 

@@ -12,13 +12,15 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from ..zoo.splits import TEST_SEED_START
+
 HELP = "seconds to rig a ~10k-vertex mesh end to end, per stage"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vertices", type=int, default=10_000, help="vertices of the mesh")
     parser.add_argument("--family", default="quadruped", help="zoo family of the mesh")
-    parser.add_argument("--seed", type=int, default=1_000_000, help="zoo seed (test split)")
+    parser.add_argument("--seed", type=int, default=TEST_SEED_START, help="zoo seed (test split)")
     parser.add_argument("--candidates", type=int, default=4, help="skeleton candidates")
     parser.add_argument("--repeats", type=int, default=3, help="runs; the median is reported")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads while rigging")

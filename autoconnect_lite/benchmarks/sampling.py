@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from ..zoo.splits import TEST_SEED_START
+
 HELP = "tokens/s of RigFormer sampling with and without the KV cache"
 
 
@@ -17,13 +19,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
     parser.add_argument("--candidates", type=int, default=4, help="sequences in the batch")
     parser.add_argument("--max-length", type=int, default=160, help="tokens per sequence")
-    parser.add_argument("--seed", type=int, default=1_000_000, help="zoo seed of the shape")
+    parser.add_argument("--seed", type=int, default=TEST_SEED_START, help="zoo seed of the shape")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
-    from ..sample import SamplingOptions, generate, shape_points
+    from ..pretrain.sample import SamplingOptions, generate, shape_points
     from ..zoo import FAMILIES, make_character
 
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"))

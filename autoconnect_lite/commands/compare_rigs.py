@@ -17,13 +17,15 @@ import argparse
 import json
 from pathlib import Path
 
+from ..zoo.splits import TEST_SEED_START
+
 HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoints", nargs="+", required=True,
                         help="checkpoint folders; the first is the baseline")
-    parser.add_argument("--zoo-seed-start", type=int, default=1_000_000,
+    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
                         help="first zoo seed (default 1,000,000: the test split)")
     parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
@@ -35,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     for path in args.checkpoints:
         if not (Path(path) / "config.json").is_file():
             raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
-    from ..ablation import compare_checkpoints
+    from ..paper.ablation import compare_checkpoints
 
     result = compare_checkpoints(args.checkpoints, args.zoo_seed_start, args.count,
                                  args.resamples, progress=not args.no_progress)

@@ -1,8 +1,8 @@
 """``autoconnect-lite evaluate-rig``: a RigFormer checkpoint on test-split zoo characters.
 
-Writes the mean §4-§5 metrics as one flat JSON object (normalized units) plus
+Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized units) plus
 ``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``. With
-``--error-split`` it also prints :func:`autoconnect_lite.error_analysis.error_split`.
+``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
 """
 
 from __future__ import annotations
@@ -10,12 +10,14 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..zoo.splits import TEST_SEED_START
+
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
-    parser.add_argument("--zoo-seed-start", type=int, default=1_000_000,
+    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
                         help="first zoo seed (default 1,000,000: the test split)")
     parser.add_argument("--count", type=int, default=64, help="characters (default 64)")
     parser.add_argument("--json", dest="json_out", help="write the mean metrics here")
@@ -33,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
-    from ..sample import SamplingOptions, evaluate_on_zoo
+    from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
 
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
     print(json.dumps(summary, indent=2))
     if args.error_split:
-        from ..error_analysis import error_split
+        from ..pretrain.error_analysis import error_split
 
         # greedy constrained decoding is what the split compares with: reuse its rows then
         reuse = report if options == SamplingOptions() else None

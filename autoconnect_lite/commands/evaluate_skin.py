@@ -7,13 +7,15 @@ import json
 import math
 from pathlib import Path
 
+from ..zoo.splits import TEST_SEED_START
+
 HELP = "score a skinning checkpoint on zoo test characters (precision, recall, avg_l1, avg_dist)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", type=Path, default=None,
                         help="checkpoint folder (default: data_samples/checkpoints/skinning)")
-    parser.add_argument("--zoo-seed-start", type=int, default=1_000_000,
+    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
                         help="first zoo seed (the test split starts at 1,000,000)")
     parser.add_argument("--count", type=int, default=32, help="characters, cycling over the families")
     parser.add_argument("--json", type=Path, default=None, help="write the flat mean metrics here")

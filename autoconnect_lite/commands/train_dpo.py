@@ -22,7 +22,7 @@ HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pair
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..post_train import LOSSES
+    from ..dpo.post_train import LOSSES
 
     parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
     parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
@@ -50,8 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
     from ..paths import checkpoint_dir
-    from ..post_train import DPOConfig, post_train
-    from ..preferences import PreferenceConfig, cached_preference_set
+    from ..dpo.post_train import DPOConfig, post_train
+    from ..dpo.preferences import PreferenceConfig, cached_preference_set
 
     if args.threads:
         torch.set_num_threads(args.threads)

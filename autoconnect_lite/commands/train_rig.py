@@ -79,7 +79,7 @@ def parse_settings(settings: list[str]) -> dict:
 def run(args: argparse.Namespace) -> int:
     from ..model import RigFormerConfig
     from ..model.checkpoint import read_config
-    from ..train import STATE, TrainOptions, train
+    from ..pretrain.train import STATE, TrainOptions, train
 
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.no_augment:
         overrides["augment"] = {}
     if args.tokenizer:
-        from ..data import make_tokenizer
+        from ..tokenizer import make_tokenizer
 
         overrides["vocab_size"] = make_tokenizer(args.tokenizer).vocab_size
     if args.resume and (Path(args.out) / STATE).is_file():

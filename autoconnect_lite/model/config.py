@@ -18,10 +18,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..zoo.splits import TEST_SEED_START
-
-#: Tokenizers a RigFormer can be trained on (DESIGN §3).
-TOKENIZERS = ("autoconnect", "magic_hier")
+from ..tokenizer import TOKENIZERS
+from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
 
 
 @dataclass
@@ -74,7 +72,7 @@ class RigFormerConfig:
     train_seed_start, val_seed_start : int
         First zoo seed of each split.
     augment : dict
-        Keyword arguments of :class:`autoconnect_lite.data.Augmentation`.
+        Keyword arguments of :class:`autoconnect_lite.pretrain.data.Augmentation`.
     """
 
     name: str = "course"
@@ -103,14 +101,16 @@ class RigFormerConfig:
     train_count: int = 2000
     val_count: int = 32
     train_seed_start: int = 0
-    val_seed_start: int = 900_000
+    val_seed_start: int = VAL_SEED_START
     augment: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.betas = tuple(self.betas)
         problems = []
         if self.tokenizer not in TOKENIZERS:
-            problems.append(f"tokenizer must be one of {TOKENIZERS}, got {self.tokenizer!r}")
+            problems.append(
+                f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}"
+            )
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
         for name in ("d_model", "n_layers", "n_heads", "max_len", "max_levels", "n_points",

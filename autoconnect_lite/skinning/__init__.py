@@ -1,7 +1,7 @@
 """Skinning weight prediction with a geodesic-aware bone selection (paper §3.3, DESIGN §7).
 
 - :mod:`.metrics`: :func:`skinning_metrics` (precision, recall, avg L1, avg dist);
-- :mod:`.features`: per-(vertex, joint) inputs built from :mod:`autoconnect_lite.geodesic`;
+- :mod:`.features`: per-(vertex, joint) inputs built from :mod:`autoconnect_lite.skinning.geodesic`;
 - :mod:`.model`: the bone probability module, top-k selection, the weight predictor;
 - :mod:`.train`: training on the zoo; :mod:`.checkpoint`: safetensors I/O;
 - :mod:`.evaluation`: scoring a checkpoint on zoo test characters (``evaluate-skin``).

@@ -19,7 +19,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..character import Character
-from ..evaluate import Report
+from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START
 from .features import compute_features
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
@@ -108,7 +108,7 @@ def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tupl
 
 
 def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
-    """The :class:`~autoconnect_lite.evaluate.Report` of all rows and of the near-contact
+    """The :class:`~autoconnect_lite.scoring.reports.Report` of all rows and of the near-contact
     rows alone."""
     everything, near = Report("skinning"), Report("skinning, near-contact characters")
     for r in rows:

@@ -7,7 +7,7 @@ the networks see (appendix A.1 of the paper)
 - the handle's start and end joints ``p_s = p_j`` and ``p_e`` (the child of the handle
   segment nearest to ``v``; ``p_j`` itself for a leaf),
 - four distances to the handle: Euclidean on the raw mesh, Euclidean from the mesh
-  smoothed 5 and 10 times, and the volumetric geodesic (:mod:`autoconnect_lite.geodesic`),
+  smoothed 5 and 10 times, and the volumetric geodesic (:mod:`autoconnect_lite.skinning.geodesic`),
 - the same four distances minus the vertex's smallest distance of that kind over all
   joints (0 for the nearest joint), so a per-pair network can tell "nearest" from "far".
 
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .. import geodesic
+from . import geodesic
 from ..character import Character
 from ..skeleton import Skeleton
 

@@ -36,8 +36,6 @@ from .model import SkinningConfig, SkinningModel
 
 #: Default cache of per-character features (ignored by git).
 DEFAULT_CACHE = REPO_ROOT / ".cache" / "skinning_features"
-#: First seed of the validation characters (still below the test split).
-VALIDATION_SEED_START = 900_000
 
 
 @dataclass(frozen=True)
@@ -52,7 +50,7 @@ class TrainConfig:
         with seed ``seed_start + i``.
     seed_start : int
     n_validation : int
-        Validation characters (seeds from ``VALIDATION_SEED_START``), scored at the end.
+        Validation characters (seeds from ``zoo.VAL_SEED_START``), scored at the end.
     steps : int
         Optimizer steps (one character, ``batch_vertices`` vertices each).
     batch_vertices : int
@@ -98,7 +96,7 @@ def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
 
 def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
-    pairs = [(families[i % len(families)], VALIDATION_SEED_START + i) for i in range(cfg.n_validation)]
+    pairs = [(families[i % len(families)], zoo.VAL_SEED_START + i) for i in range(cfg.n_validation)]
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 

@@ -1,5 +1,6 @@
 """Skeletons as token sequences: Auto-Connect's connectivity-preserving tokenizer, its
-grammar for constrained decoding, and the baselines it is compared with (DESIGN §3).
+grammar for constrained decoding, the baselines it is compared with (DESIGN §3), and the
+one registry of trainable tokenizers with the level rule they share.
 
 Explained in lesson 01.
 """
@@ -12,16 +13,30 @@ from .baselines import (
     RepairReport,
     RepairWarning,
 )
-from .common import TokenizationError
+from .common import (
+    LevelCounter,
+    TokenizationError,
+    pad_sequences,
+    stream_level_ids,
+    strip_padding,
+)
 from .grammar import AutoConnectGrammar
+from .registry import TOKENIZERS, Tokenizer, make_tokenizer
 
 __all__ = [
+    "TOKENIZERS",
     "AutoConnectGrammar",
     "AutoConnectTokenizer",
     "ChainTokenizer",
+    "LevelCounter",
     "MagicHierTokenizer",
     "MagicSpatialTokenizer",
     "RepairReport",
     "RepairWarning",
     "TokenizationError",
+    "Tokenizer",
+    "make_tokenizer",
+    "pad_sequences",
+    "stream_level_ids",
+    "strip_padding",
 ]

@@ -33,8 +33,10 @@ from .common import (
     TokenizationError,
     as_token_list,
     check_bits,
+    pad_sequences,
     quantize_skeleton,
     split_token_ids,
+    stream_level_ids,
 )
 from .grammar import AutoConnectGrammar
 
@@ -43,11 +45,10 @@ _AXES = "xyz"
 
 @dataclass
 class _Parse:
-    """What the parser read: complete joints and the level id of every token read."""
+    """What the parser read: the complete joints."""
 
     bins: list  # (3,) int lists of complete joints, in order of appearance
     parents: list  # parent index of each complete joint (-1 for the root)
-    levels: list  # level id of every token consumed
     complete: bool  # EOS reached (and only padding after it)
     error: str | None  # why reading stopped early (None when complete)
     at_end: bool  # reading stopped because the tokens ran out
@@ -165,14 +166,7 @@ class AutoConnectTokenizer:
             raise TokenizationError(
                 f"skeleton {i} needs {len(seqs[i])} tokens, more than max_len={T}"
             )
-        tokens = torch.full((len(seqs), T), self.PAD, dtype=torch.long)
-        levels = torch.zeros((len(seqs), T), dtype=torch.long)
-        mask = torch.zeros((len(seqs), T), dtype=torch.bool)
-        for b, s in enumerate(seqs):
-            tokens[b, : len(s)] = torch.tensor(s, dtype=torch.long)
-            levels[b, : len(s)] = torch.tensor(self.level_ids(s), dtype=torch.long)
-            mask[b, : len(s)] = True
-        return {"tokens": tokens, "attention_mask": mask, "level_ids": levels}
+        return pad_sequences(seqs, self.PAD, [self.level_ids(s) for s in seqs], length=T)
 
     # ------------------------------------------------------------------ decoding
     def decode(self, tokens, strict: bool = True) -> Skeleton:
@@ -244,7 +238,7 @@ class AutoConnectTokenizer:
         parse = self._parse(tokens)
         if not parse.complete and not parse.at_end:
             raise TokenizationError(parse.error)
-        return parse.levels
+        return stream_level_ids(as_token_list(tokens, self.vocab_size), self)
 
     def token_strings(self, tokens) -> list[str]:
         """Readable names of the tokens: ``"BOS"``, ``"x64"``, ``"y12"``, ``"z90"``,
@@ -289,7 +283,6 @@ class AutoConnectTokenizer:
         names = {self.E1: "E1", self.E2: "E2", self.BOS: "BOS", self.EOS: "EOS", PAD: "PAD"}
         bins: list = []
         parents: list = []
-        levels: list = []
         pos = 0
 
         def stop(expected: str):
@@ -298,12 +291,11 @@ class AutoConnectTokenizer:
             got = f"coordinate bin {toks[pos]}" if toks[pos] < n else names[toks[pos]]
             raise _Stop(f"position {pos}: got {got}, expected {expected}", False)
 
-        def triple(parent: int, level: int, what: str) -> None:
+        def triple(parent: int, what: str) -> None:
             nonlocal pos
             for axis in range(3):
                 if pos >= T or toks[pos] >= n:
                     stop(f"the {_AXES[axis]} coordinate of {what} (a bin 0 … {n - 1})")
-                levels.append(level)
                 pos += 1
             bins.append(toks[pos - 3 : pos])
             parents.append(parent)
@@ -311,17 +303,14 @@ class AutoConnectTokenizer:
         try:
             if T == 0 or toks[0] != self.BOS:
                 stop("BOS")
-            levels.append(0)
             pos = 1
-            triple(-1, 0, "the root")
+            triple(-1, "the root")
             if pos >= T or toks[pos] != E2:
                 stop("E2 closing level 0 (the root level has one joint)")
-            levels.append(0)
             pos += 1
             first, count, level = 0, 1, 0  # the previous level: its first joint and size
             while True:
                 if pos < T and toks[pos] == EOS:
-                    levels.append(level)
                     pos += 1
                     break
                 if pos >= T or toks[pos] != E1 and toks[pos] >= n:
@@ -339,7 +328,6 @@ class AutoConnectTokenizer:
                                     f"would leave level {level} empty (a level whose joints "
                                     "all end without children must not be written)"
                                 )
-                            levels.append(level)
                             pos += 1
                             break
                         if pos >= T or toks[pos] >= n:
@@ -347,17 +335,15 @@ class AutoConnectTokenizer:
                                 f"a coordinate bin (a child of joint {parent}) or E1 closing "
                                 f"the children of joint {parent}"
                             )
-                        triple(parent, level, f"joint {len(bins)}")
+                        triple(parent, f"joint {len(bins)}")
                 if pos >= T or toks[pos] != E2:
                     stop(f"E2 closing level {level} (all its parents are closed)")
-                levels.append(level)
                 pos += 1
                 first, count = start, len(bins) - start
             while pos < T:
                 if toks[pos] != PAD:
                     stop("PAD or the end of the sequence after EOS")
-                levels.append(0)
                 pos += 1
         except _Stop as s:
-            return _Parse(bins, parents, levels, False, str(s), s.at_end)
-        return _Parse(bins, parents, levels, True, None, False)
+            return _Parse(bins, parents, False, str(s), s.at_end)
+        return _Parse(bins, parents, True, None, False)

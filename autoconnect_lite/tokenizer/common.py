@@ -9,6 +9,7 @@ Explained in lesson 01.
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from ..skeleton import Skeleton, quantize
 
@@ -137,3 +138,131 @@ def split_token_ids(tokens, vocab_size: int) -> tuple[list[int], str | None]:
             f"(0 … {vocab_size - 1})"
         )
     return arr[:pos].astype(np.int64).tolist(), error
+
+
+class LevelCounter:
+    """The level-id rule of DESIGN §3, read one token at a time.
+
+    A token's level is the number of ``E2`` before it, except ``EOS``, which carries the
+    deepest level (one less, never below 0); ``BOS`` and the root segment are level 0 and
+    everything after ``EOS`` (padding) is 0. On a valid sequence this is the level whose
+    segment each token belongs to; it is defined on any stream, so unconstrained sampling
+    can embed what it wrote. A tokenizer without ``E2`` (the MagicArticulate baseline)
+    gives 0 everywhere.
+
+    Parameters
+    ----------
+    tokenizer : a tokenizer of :mod:`autoconnect_lite.tokenizer`
+        Only its ``EOS`` and (optional) ``E2`` ids are read.
+
+    Examples
+    --------
+    >>> from autoconnect_lite.tokenizer import AutoConnectTokenizer
+    >>> tk = AutoConnectTokenizer(bits=7)
+    >>> counter = LevelCounter(tk)
+    >>> [counter.feed(t) for t in (tk.BOS, 64, 64, 64, tk.E2, tk.EOS, tk.PAD)]
+    [0, 0, 0, 0, 0, 0, 0]
+    """
+
+    __slots__ = ("_e2", "_eos", "e2_seen", "done")
+
+    def __init__(self, tokenizer):
+        e2 = getattr(tokenizer, "E2", None)
+        self._e2 = None if e2 is None else int(e2)
+        self._eos = int(tokenizer.EOS)
+        self.e2_seen = 0
+        self.done = False
+
+    @property
+    def level(self) -> int:
+        """Level id that the next token carries unless it is ``EOS``."""
+        return 0 if self._e2 is None or self.done else self.e2_seen
+
+    def level_of(self, token: int) -> int:
+        """Level id that ``token`` would carry if it came next."""
+        if int(token) == self._eos and self.level:
+            return self.level - 1
+        return self.level
+
+    def copy(self) -> LevelCounter:
+        """An independent counter in the same state."""
+        other = object.__new__(LevelCounter)
+        for name in LevelCounter.__slots__:
+            setattr(other, name, getattr(self, name))
+        return other
+
+    def feed(self, token: int) -> int:
+        """Consume ``token`` and return its level id."""
+        level = self.level_of(token)
+        token = int(token)
+        self.e2_seen += token == self._e2
+        self.done = self.done or token == self._eos
+        return level
+
+
+def stream_level_ids(tokens, tokenizer) -> list[int]:
+    """Level id of every token of a (possibly malformed) stream (:class:`LevelCounter`).
+
+    Parameters
+    ----------
+    tokens : sequence of int (T,)
+    tokenizer : a tokenizer of :mod:`autoconnect_lite.tokenizer`
+
+    Returns
+    -------
+    list of int (T,)
+    """
+    counter = LevelCounter(tokenizer)
+    return [counter.feed(t) for t in tokens]
+
+
+def pad_sequences(
+    sequences, pad: int, level_lists, length: int | None = None
+) -> dict[str, torch.Tensor]:
+    """Right-pad token lists into tensors ``tokens``, ``attention_mask``, ``level_ids``.
+
+    Parameters
+    ----------
+    sequences : sequence of B token lists
+    pad : int
+        The tokenizer's ``PAD`` id.
+    level_lists : sequence of B level-id lists, each as long as its sequence
+    length : int, optional
+        T, at least the longest sequence; default: the longest.
+
+    Returns
+    -------
+    dict of torch tensors
+        ``tokens`` (B, T) long padded with ``pad``; ``attention_mask`` (B, T) bool, ``True``
+        on real tokens; ``level_ids`` (B, T) long, 0 on padding.
+    """
+    t = max(len(s) for s in sequences) if length is None else int(length)
+    b = len(sequences)
+    tokens = torch.full((b, t), pad, dtype=torch.long)
+    levels = torch.zeros((b, t), dtype=torch.long)
+    mask = torch.zeros((b, t), dtype=torch.bool)
+    for i, (s, lv) in enumerate(zip(sequences, level_lists)):
+        tokens[i, : len(s)] = torch.as_tensor(s, dtype=torch.long)
+        levels[i, : len(s)] = torch.as_tensor(lv, dtype=torch.long)
+        mask[i, : len(s)] = True
+    return {"tokens": tokens, "attention_mask": mask, "level_ids": levels}
+
+
+def strip_padding(tokens, pad: int) -> list[int]:
+    """Inverse of :func:`pad_sequences` for one row: the tokens before the trailing ``pad`` run.
+
+    Parameters
+    ----------
+    tokens : (T,) sequence of int (list, array or tensor row)
+    pad : int
+        The tokenizer's PAD id.
+
+    Examples
+    --------
+    >>> strip_padding([130, 5, 133, 133], pad=133)
+    [130, 5]
+    """
+    end = len(tokens)
+    while end > 0 and int(tokens[end - 1]) == pad:
+        end -= 1
+    return [int(t) for t in tokens[:end]]

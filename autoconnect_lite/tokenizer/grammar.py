@@ -30,7 +30,7 @@ import operator
 
 import numpy as np
 
-from .common import TokenizationError
+from .common import LevelCounter, TokenizationError
 
 # phases of the machine
 _START, _ROOT, _ROOT_E2, _AFTER_E2, _SEGMENT, _LEVEL_E2, _DONE = range(7)
@@ -79,7 +79,7 @@ class AutoConnectGrammar:
         "_n", "_E1", "_E2", "_BOS", "_EOS", "_PAD", "_V",
         "max_joints", "max_length",
         "_phase", "_coord", "_level", "_parents", "_first", "_closed", "_members",
-        "n_joints", "position",
+        "n_joints", "position", "_levels",
     )  # fmt: skip
 
     def __init__(self, tokenizer, max_joints: int | None = None, max_length: int | None = None):
@@ -98,6 +98,7 @@ class AutoConnectGrammar:
         self._members = 0  # joints written in the current level
         self.n_joints = 0
         self.position = 0
+        self._levels = LevelCounter(tokenizer)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -114,17 +115,11 @@ class AutoConnectGrammar:
         closed (the deepest). :meth:`level_of` gives the exact id of any token. After
         ``EOS`` the next token is padding, level 0.
         """
-        if self._phase == _AFTER_E2:
-            return self._level + 1
-        if self._phase == _DONE:
-            return 0
-        return self._level
+        return self._levels.level
 
     def level_of(self, token: int) -> int:
         """Level id that ``token`` would carry if fed now (see :attr:`level`)."""
-        if self._phase == _AFTER_E2 and token == self._EOS:
-            return self._level
-        return self.level
+        return self._levels.level_of(token)
 
     def allowed_mask(self) -> np.ndarray:
         """Which tokens may come next.
@@ -216,6 +211,7 @@ class AutoConnectGrammar:
         p = self._phase
         if p == _DONE:  # trailing padding
             return
+        self._levels.feed(t)
         self.position += 1
         if p == _START:
             self._phase = _ROOT
@@ -258,6 +254,7 @@ class AutoConnectGrammar:
         other = object.__new__(AutoConnectGrammar)
         for name in AutoConnectGrammar.__slots__:
             setattr(other, name, getattr(self, name))
+        other._levels = self._levels.copy()
         return other
 
     def token_name(self, t: int) -> str:

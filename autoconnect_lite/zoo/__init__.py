@@ -7,8 +7,9 @@ artist-like weights from part ownership (:mod:`.painter`) and returns a normaliz
 side at +x). The same ``(family, seed)`` always gives the same character.
 
 - :data:`FAMILIES`: biped, quadruped, bird, fish, snake, spider, octopus, dragon.
-- Seeds below :data:`TEST_SEED_START` (1,000,000) are for training and validation; the
-  rest are the test split, and :func:`check_training_seeds` refuses them.
+- Seeds below :data:`VAL_SEED_START` are for training, those up to :data:`TEST_SEED_START`
+  for validation; the rest are the test split, and :func:`check_training_seeds` refuses
+  them (DESIGN §9).
 - :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them.
 - :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON.
 
@@ -17,7 +18,7 @@ Explained in lesson 00.
 
 from .contact import handle_distances, near_contact_mask, near_contact_share
 from .generate import FAMILIES, ZooConfig, family_index, iter_characters, make_character
-from .splits import TEST_SEED_START, check_seed, check_training_seeds
+from .splits import TEST_SEED_START, VAL_SEED_START, check_seed, check_training_seeds
 from .stats import (
     STATISTICS_FILE,
     compute_statistics,
@@ -31,6 +32,7 @@ __all__ = [
     "FAMILIES",
     "STATISTICS_FILE",
     "TEST_SEED_START",
+    "VAL_SEED_START",
     "ZooConfig",
     "check_seed",
     "check_training_seeds",

@@ -1,7 +1,8 @@
-"""Train / test split of zoo seeds (DESIGN §0).
+"""Training / validation / test split of zoo seeds (DESIGN §9).
 
-Zoo seeds below :data:`TEST_SEED_START` are for training and validation; seeds from it up
-are the test split, on which nothing is ever trained or tuned. Dataset builders of
+Zoo seeds below :data:`VAL_SEED_START` are for training, seeds from it up to
+:data:`TEST_SEED_START` for validation (losses, model selection), and seeds from
+:data:`TEST_SEED_START` up are the test split, on which nothing is ever trained or tuned. Dataset builders of
 training recipes call :func:`check_training_seeds` before they generate anything.
 """
 
@@ -11,6 +12,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
+#: The first seed of the validation split.
+VAL_SEED_START = 900_000
 #: The first seed of the test split.
 TEST_SEED_START = 1_000_000
 

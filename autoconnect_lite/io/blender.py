@@ -19,7 +19,7 @@ import subprocess
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from .paths import REPO_ROOT
+from ..paths import REPO_ROOT
 
 #: The script Blender's Python runs to import and describe files.
 INSPECT_SCRIPT = REPO_ROOT / "tools" / "blender_inspect.py"

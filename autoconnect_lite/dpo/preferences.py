@@ -2,7 +2,7 @@
 
 For each training character (zoo seeds below the test split) a RigFormer samples a few
 candidate skeletons from one fixed point cloud of its surface; the topology-aware reward
-(DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.pairs.preference_pairs`
+(DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.dpo.pairs.preference_pairs`
 keeps the pairs worth learning from (not both below 3, rewards more than 0.5 apart).
 
 :func:`build_preference_set` does it once; :func:`cached_preference_set` stores the result
@@ -25,10 +25,12 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from .data import cache_dir, cached_character_set, make_tokenizer, strip_padding
+from ..pretrain.data import cache_dir, cached_character_set
+
+from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
-from .reward import RewardModel
-from .sample import SamplingOptions, decode_prediction, generate
+from ..scoring.reward import RewardModel
+from ..pretrain.sample import SamplingOptions, decode_prediction, generate
 
 
 @dataclass(frozen=True)
@@ -286,7 +288,7 @@ def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfi
     -------
     (PreferenceSet, path of the cached ``.npz``)
     """
-    from .model import load_checkpoint
+    from ..model import load_checkpoint
 
     recipe = hashlib.sha256(json.dumps(dataclasses.asdict(config), sort_keys=True).encode())
     folder = Path(directory) if directory is not None else cache_dir()

@@ -5,11 +5,11 @@ Each comparison is a :class:`ComparisonTable`: one row per (method, source), whe
 source is ``live`` (computed now, on the first ``count`` test characters), ``shipped`` (the
 evaluation JSON stored beside a checkpoint, a larger test set) or the paper (typed in from
 the .tex, :data:`PAPER_TABLES`). Every figure comes from the library's own evaluation
-(:func:`autoconnect_lite.sample.evaluate_on_zoo`,
+(:func:`autoconnect_lite.pretrain.sample.evaluate_on_zoo`,
 :func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`,
 :func:`autoconnect_lite.tokenizer.baselines.sequence_lengths`); this module only gathers
 them. Values are in normalized units (fractions, not percent), as in
-:class:`autoconnect_lite.evaluate.Report`; tables print percent where the paper does.
+:class:`autoconnect_lite.scoring.reports.Report`; tables print percent where the paper does.
 
 The paper's tables (numbered as LaTeX numbers the .tex source; labels in brackets):
 
@@ -38,9 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import LABELS, PERCENT_KEYS, Report, format_value, paired_bootstrap, paired_values
-from .tokenizer.baselines import PAPER_TABLE3
-from .zoo import TEST_SEED_START
+from ..scoring.reports import LABELS, PERCENT_KEYS, Report, format_value, paired_bootstrap, paired_values
+from ..tokenizer.baselines import PAPER_TABLE3
+from ..zoo import TEST_SEED_START
 
 # ---------------------------------------------------------------------- the paper's figures
 
@@ -58,7 +58,7 @@ class PaperTable:
     dataset : str
         ``"Art-XL2.0"`` (Articulation-XL2.0) or ``"MR"`` (ModelsResource).
     rows : mapping of str to mapping of str to float
-        Method (the paper's name) to metric (the keys of :mod:`autoconnect_lite.evaluate`)
+        Method (the paper's name) to metric (the keys of :mod:`autoconnect_lite.scoring.reports`)
         to value, normalized units: the paper's percentages divided by 100.
     """
 
@@ -280,7 +280,7 @@ def shipped_checkpoints(names: Iterable[str]) -> tuple[dict[str, Path], list[str
         Name to folder (``data_samples/checkpoints/<name>``), in the order of ``names``.
     missing : list of str
     """
-    from .paths import checkpoint_dir
+    from ..paths import checkpoint_dir
 
     present, missing = {}, []
     for name in names:
@@ -352,9 +352,9 @@ def token_lengths(count: int, seed_start: int = TEST_SEED_START,
     """
     from tqdm.auto import tqdm
 
-    from .data import character_specs
-    from .tokenizer.baselines import sequence_lengths
-    from .zoo import make_character
+    from ..pretrain.data import character_specs
+    from ..tokenizer.baselines import sequence_lengths
+    from ..zoo import make_character
 
     check_test_seeds(seed_start, count)
     specs = character_specs(count, seed_start)
@@ -383,7 +383,7 @@ def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
         Per scheme, the live row (``mean_tokens``, ``ratio_to_magic`` = mean / mean of
         Magic-hier, ``min_tokens``, ``max_tokens``) followed by the paper's row.
     """
-    from .tokenizer.baselines import length_table
+    from ..tokenizer.baselines import length_table
 
     if "Magic-hier" not in lengths:
         raise ValueError(
@@ -560,7 +560,7 @@ class PairedChange:
 def paired_changes(results: Mapping[str, RigResult], baseline: str,
                    keys: Sequence[str] = ("total", "cd_j2j"), n: int = 10000,
                    seed: int = 0) -> list[PairedChange]:
-    """Paired bootstrap (:func:`~autoconnect_lite.evaluate.paired_bootstrap`) of every other
+    """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`) of every other
     result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
     if baseline not in results:
         raise KeyError(f"no result {baseline!r} among {list(results)}")
@@ -579,7 +579,7 @@ def paired_changes(results: Mapping[str, RigResult], baseline: str,
 
 def stored_ablation(directory, filename: str = "ablation.json") -> dict | None:
     """The ``compare-rigs`` JSON stored beside a checkpoint (e.g. the DPO ablation over 256
-    test characters, :func:`autoconnect_lite.ablation.compare_checkpoints`), or None.
+    test characters, :func:`autoconnect_lite.paper.ablation.compare_checkpoints`), or None.
 
     Returns
     -------
@@ -660,8 +660,8 @@ def evaluate_skinning_checkpoints(checkpoints: Mapping[str, Path], count: int,
                                   progress: bool = False) -> dict[str, SkinResult]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`)."""
-    from .skinning import load_checkpoint
-    from .skinning.evaluation import evaluate_zoo
+    from ..skinning import load_checkpoint
+    from ..skinning.evaluation import evaluate_zoo
 
     check_test_seeds(seed_start, count)
     out = {}

@@ -6,7 +6,7 @@ decay, gradient-norm clipping, a tqdm bar, a JSONL log (one object per line: ``t
 with loss, learning rate, gradient norm, throughput; ``val`` rows with the validation loss
 and the metrics of greedy constrained decoding on held-out seeds), checkpoints
 (``model.safetensors`` + ``config.json``, and ``optimizer.pt`` + ``train_state.json`` to
-resume), length-grouped batches (:func:`~autoconnect_lite.data.length_grouped_indices`,
+resume), length-grouped batches (:func:`~autoconnect_lite.pretrain.data.length_grouped_indices`,
 so little compute goes to padding), and fixed seeds: the batch of step ``s`` on process ``r`` is drawn from
 ``numpy.random.default_rng((seed, r, s))``, so a resumed run continues exactly where it
 stopped.
@@ -37,11 +37,11 @@ from .data import (
     joint_counts,
     length_grouped_indices,
     make_batch,
-    make_tokenizer,
     zoo_fingerprint,
 )
-from .model import RigFormer, RigFormerConfig, load_checkpoint, next_token_loss, save_checkpoint
-from .model.checkpoint import WEIGHTS
+from ..model import RigFormer, RigFormerConfig, load_checkpoint, next_token_loss, save_checkpoint
+from ..model.checkpoint import WEIGHTS
+from ..tokenizer import make_tokenizer
 
 LOG = "train_log.jsonl"
 STATE = "train_state.json"

@@ -32,7 +32,7 @@ from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
-from .skeleton import Skeleton
+from ..skeleton import Skeleton
 
 #: Default voxel resolution of the volumetric distance (voxels along the longest side).
 DEFAULT_RESOLUTION = 64

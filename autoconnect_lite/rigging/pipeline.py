@@ -18,15 +18,15 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
 ``normalize``
     :func:`autoconnect_lite.character.normalize`: the box centred at 0, longest side 1.
 ``points``
-    ``n_points`` surface points with normals (:func:`autoconnect_lite.sample.shape_points`).
+    ``n_points`` surface points with normals (:func:`autoconnect_lite.pretrain.sample.shape_points`).
 ``candidates``
-    N skeletons by grammar-constrained decoding (:func:`autoconnect_lite.sample.generate`):
+    N skeletons by grammar-constrained decoding (:func:`autoconnect_lite.pretrain.sample.generate`):
     candidate 0 is the greedy one, the others are sampled at ``temperature`` with nucleus
     ``top_p``. Constrained decoding makes every finished sequence a connected tree.
 ``choose``
     No ground truth exists at inference, so the model judges its own candidates: each gets
     its mean log-probability per token
-    (:func:`autoconnect_lite.likelihood.sequence_log_likelihoods` with ``per_token=True``)
+    (:func:`autoconnect_lite.model.likelihood.sequence_log_likelihoods` with ``per_token=True``)
     and the highest wins. The mean, not the sum, because a sum of log-probabilities falls
     with every token written and would always prefer the skeleton with the fewest joints.
 ``skinning``
@@ -52,21 +52,13 @@ import torch
 import trimesh
 from tqdm.auto import tqdm
 
-from .character import Character, CharacterError, Similarity, normalize
-from .skeleton import Skeleton
+from ..character import Character, CharacterError, Similarity, normalize
+from ..skeleton import Skeleton
+from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 
-#: File suffixes :func:`load_mesh` reads (through trimesh).
-MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
-#: Meshes with more vertices than this are decimated before rigging (the skinning features
-#: cost time and memory in proportion to vertices x joints).
-MAX_VERTICES = 20_000
 #: The stages of :func:`rig_mesh`, in order.
 STAGES = ("models", "load", "prepare", "normalize", "points", "candidates", "choose",
           "skinning", "output")
-
-
-class RigInputError(ValueError):
-    """A mesh that cannot be rigged: the message names the input and what is wrong."""
 
 
 @dataclass(frozen=True)
@@ -181,165 +173,10 @@ class RigResult:
         return "\n".join(lines)
 
 
-# ---------------------------------------------------------------------------- load / prepare
-def load_mesh(path) -> trimesh.Trimesh:
-    """Read a mesh file as one triangle mesh in the canonical z-up frame.
-
-    Parameters
-    ----------
-    path : str or Path
-        ``.obj .ply .stl .off .glb .gltf``. Scenes are merged (node transforms applied);
-        glTF is converted from y up to z up. Skins and rigs in the file are ignored.
-
-    Returns
-    -------
-    trimesh.Trimesh
-        Unprocessed (vertices as stored, in the file's units).
-
-    Raises
-    ------
-    RigInputError
-        Missing file, unsupported suffix, unreadable content, or no triangles in the file.
-    """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in MESH_SUFFIXES:
-        raise RigInputError(f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
-                            f"use one of {', '.join(MESH_SUFFIXES)}")
-    if not path.exists():
-        raise RigInputError(f"{path}: no such file")
-    if not path.is_file():
-        raise RigInputError(f"{path}: not a file")
-    try:
-        loaded = trimesh.load(path, process=False)
-    except Exception as exc:  # trimesh raises many kinds for corrupt files
-        raise RigInputError(f"{path}: cannot read it as {suffix[1:].upper()} "
-                            f"({type(exc).__name__}: {exc})") from None
-    if isinstance(loaded, trimesh.Scene):
-        meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
-        mesh = trimesh.util.concatenate(meshes) if meshes else None
-    else:
-        mesh = loaded if isinstance(loaded, trimesh.Trimesh) else None
-    if mesh is None or len(mesh.faces) == 0:
-        raise RigInputError(f"{path}: the file holds no triangles (an empty file, points or "
-                            "lines only?)")
-    mesh = trimesh.Trimesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces),
-                           process=False)
-    if suffix in (".glb", ".gltf"):
-        from .io.frame import gltf_to_z_up
-
-        mesh = trimesh.Trimesh(gltf_to_z_up(mesh.vertices), mesh.faces, process=False)
-    return mesh
-
-
-def prepare_mesh(mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES,
-                 name: str = "mesh") -> tuple[trimesh.Trimesh, list[str]]:
-    """Check and clean a mesh for rigging; decimate it above ``max_vertices`` vertices.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-        V vertices, F triangles, any frame and units.
-    max_vertices : int
-        Quadric decimation (VTK, through pyvista) brings larger meshes to at most this.
-    name : str
-        How error messages name the mesh.
-
-    Returns
-    -------
-    mesh : trimesh.Trimesh
-        A new mesh: duplicate vertices merged, degenerate faces and unused vertices dropped.
-    notes : list of str
-        What changed, one line each.
-
-    Raises
-    ------
-    RigInputError
-        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent
-        or zero area.
-    """
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise RigInputError(f"{name}: expected a trimesh.Trimesh, got {type(mesh).__name__}")
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces)
-    if len(vertices) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
-        raise RigInputError(f"{name}: the mesh has no triangles ({len(vertices)} vertices, "
-                            f"{len(faces)} faces)")
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise RigInputError(f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
-                            f"{len(vertices)} vertices")
-    bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
-    if len(bad):
-        raise RigInputError(f"{name}: vertex {bad[0]} has a non-finite coordinate "
-                            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)")
-    used = vertices[np.unique(faces)]
-    extent = float((used.max(axis=0) - used.min(axis=0)).max())
-    if not extent > 0:
-        raise RigInputError(f"{name}: degenerate mesh: all its vertices coincide (zero extent)")
-    n_in = len(vertices)
-    out = trimesh.Trimesh(vertices, faces, process=False)
-    out.merge_vertices()
-    out.update_faces(out.nondegenerate_faces(height=extent * 1e-9))
-    if len(out.faces) == 0 or not out.area > 0:
-        raise RigInputError(f"{name}: degenerate mesh: every triangle has zero area")
-    out.remove_unreferenced_vertices()
-    notes = []
-    if len(out.vertices) != n_in:
-        notes.append(f"{n_in} vertices -> {len(out.vertices)} after merging duplicates and "
-                     "dropping unused ones")
-    if len(out.vertices) > max_vertices:
-        before = len(out.vertices)
-        out = decimate(out, max_vertices)
-        notes.append(f"decimated {before} -> {len(out.vertices)} vertices "
-                     f"(the limit is {max_vertices}; raise it with max_vertices)")
-    return out, notes
-
-
-def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
-    """Quadric decimation (``vtkQuadricDecimation`` via pyvista) to at most ``max_vertices``.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-        V > max_vertices vertices.
-    max_vertices : int
-
-    Returns
-    -------
-    trimesh.Trimesh
-        At most ``max_vertices`` vertices, shape and volume kept as far as possible.
-
-    Raises
-    ------
-    RigInputError
-        When decimation cannot reach the limit.
-    """
-    import pyvista as pv
-
-    current = mesh
-    for _ in range(4):  # the vertex count after decimation is close to, not at, the target
-        n_v = len(current.vertices)
-        if n_v <= max_vertices:
-            return current
-        reduction = min(1.0 - 0.97 * max_vertices / n_v, 0.999)
-        poly = pv.PolyData.from_regular_faces(np.asarray(current.vertices),
-                                              np.asarray(current.faces))
-        small = poly.decimate(reduction, volume_preservation=True).triangulate().clean()
-        if small.n_points == 0 or small.n_cells == 0:
-            break
-        current = trimesh.Trimesh(np.asarray(small.points, dtype=np.float64),
-                                  small.regular_faces, process=False)
-        current.remove_unreferenced_vertices()
-    if len(current.vertices) <= max_vertices:
-        return current
-    raise RigInputError(f"mesh of {len(mesh.vertices)} vertices: decimation could not bring it "
-                        f"under the limit of {max_vertices} vertices")
-
-
 # ---------------------------------------------------------------------------- models
 def _rigformer(model):
-    from .model import load_checkpoint
-    from .paths import checkpoint_dir
+    from ..model import load_checkpoint
+    from ..paths import checkpoint_dir
 
     if model is None:
         return load_checkpoint(checkpoint_dir("rigformer"))
@@ -349,8 +186,8 @@ def _rigformer(model):
 
 
 def _skinning(model):
-    from .paths import checkpoint_dir
-    from .skinning import load_checkpoint
+    from ..paths import checkpoint_dir
+    from ..skinning import load_checkpoint
 
     if model is None:
         return load_checkpoint(checkpoint_dir("skinning"))
@@ -386,7 +223,7 @@ def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple
 
     Explained in lesson 06.
     """
-    from .likelihood import sequence_log_likelihoods
+    from ..model.likelihood import sequence_log_likelihoods
 
     scores = np.asarray(sequence_log_likelihoods(model, points, token_lists, per_token=True),
                         dtype=np.float64)
@@ -414,7 +251,7 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
 
     Explained in lesson 06.
     """
-    from .skinning import compute_features
+    from ..skinning import compute_features
 
     # compute_features reads only the mesh and the skeleton of a Character: the uniform
     # weights are there to make a valid Character, never to be used.
@@ -455,8 +292,8 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
 
     Explained in lesson 06.
     """
-    from .data import make_tokenizer
-    from .sample import SamplingOptions, decode_prediction, generate, shape_points
+    from ..tokenizer import make_tokenizer
+    from ..pretrain.sample import SamplingOptions, decode_prediction, generate, shape_points
 
     options = dataclasses.replace(options or RigOptions(), **overrides)
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)

@@ -32,7 +32,7 @@ from tqdm.auto import tqdm
 
 from .metrics import DEFAULT_TAU
 from .reward import topology_reward
-from .skeleton import Skeleton
+from ..skeleton import Skeleton
 
 #: Rig metrics in table order (DESIGN §4–§5).
 RIG_KEYS = (

@@ -18,8 +18,15 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .data import make_tokenizer, sample_surface, stream_level_ids, strip_padding
-from .skeleton import Skeleton
+from .data import sample_surface
+
+from ..tokenizer import (
+    AutoConnectGrammar,
+    LevelCounter,
+    make_tokenizer,
+    strip_padding,
+)
+from ..skeleton import Skeleton
 
 
 @dataclass(frozen=True)
@@ -179,16 +186,14 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
     state = model.start(latents, use_cache=options.use_cache)
     generator = torch.Generator(device="cpu").manual_seed(int(seed))
 
-    grammars = None
     if options.constrained:
-        from .tokenizer import AutoConnectGrammar
-
         grammars = [AutoConnectGrammar(tokenizer, max_length=max_length) for _ in range(b)]
-        for g in grammars:
-            g.feed(tokenizer.BOS)
+    else:  # only the level rule: any token may come next
+        grammars = [LevelCounter(tokenizer) for _ in range(b)]
+    for g in grammars:
+        g.feed(tokenizer.BOS)
     seqs = [[tokenizer.BOS] for _ in range(b)]
     levels = [[0] for _ in range(b)]
-    e2_seen = [0] * b
     done = [False] * b
     step_tokens = torch.full((b, 1), tokenizer.BOS, dtype=torch.long, device=device)
     step_levels = torch.zeros((b, 1), dtype=torch.long, device=device)
@@ -200,23 +205,17 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
             full_lv = torch.tensor(levels, dtype=torch.long, device=device)
             logits = model.decode(full, full_lv, state)[:, -1]
         logits = logits.float().cpu()
-        if grammars is not None:
+        if options.constrained:
             allowed = torch.from_numpy(np.stack([g.allowed_mask() for g in grammars]))
             logits = logits.masked_fill(~allowed, float("-inf"))
         chosen = _choose(logits, options, generator).tolist()
         new_levels = []
         for i, t in enumerate(chosen):
             if done[i]:
-                t = tokenizer.PAD
-            elif grammars is not None:
+                t, lv = tokenizer.PAD, 0
+            else:
                 lv = grammars[i].level_of(t)
                 grammars[i].feed(t)
-            else:
-                lv = max(e2_seen[i] - 1, 0) if t == tokenizer.EOS else e2_seen[i]
-            if done[i]:
-                lv = 0
-            else:
-                e2_seen[i] += t == getattr(tokenizer, "E2", -1)
                 done[i] = t == tokenizer.EOS
             chosen[i] = t
             seqs[i].append(t)
@@ -234,7 +233,7 @@ def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
     Baseline tokenizers repair what they can (merging endpoints, attaching loose pieces);
     their repairs are recorded in :attr:`Prediction.repairs`.
     """
-    from .tokenizer import TokenizationError
+    from ..tokenizer import TokenizationError
 
     try:
         if hasattr(tokenizer, "decode_with_report"):
@@ -273,10 +272,10 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
 
     Returns
     -------
-    dict: the means of :func:`autoconnect_lite.evaluate.skeleton_report_row` (raw metrics
+    dict: the means of :func:`autoconnect_lite.scoring.reports.skeleton_report_row` (raw metrics
     over the valid predictions, reward parts over all), ``valid_rate`` and ``mean_tokens``.
     """
-    from .evaluate import Report, skeleton_report_row
+    from ..scoring.reports import Report, skeleton_report_row
 
     report = Report("predictions")
     for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
@@ -292,7 +291,7 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
 
     Returns
     -------
-    report : autoconnect_lite.evaluate.Report
+    report : autoconnect_lite.scoring.reports.Report
         One row per character (id ``family/seed``).
     extra : dict
         ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
@@ -305,8 +304,8 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
     from tqdm.auto import tqdm
 
     from .data import character_specs
-    from .evaluate import Report, skeleton_report_row
-    from .zoo import make_character
+    from ..scoring.reports import Report, skeleton_report_row
+    from ..zoo import make_character
 
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
@@ -343,5 +342,4 @@ __all__ = [
     "predict_character",
     "predict_skeletons",
     "shape_points",
-    "stream_level_ids",
 ]

@@ -33,9 +33,10 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from .lbs import skinning_matrices
-from .paths import REPO_ROOT
-from .skeleton import Skeleton
+from ..lbs import skinning_matrices
+from ..paths import REPO_ROOT
+from ..skeleton import Skeleton
+from ..tokenizer import pad_sequences, stream_level_ids
 
 #: Bumped whenever the cache layout changes.
 CACHE_FORMAT = 1
@@ -47,47 +48,6 @@ def cache_dir() -> Path:
     """Where cached training sets live: ``$AUTOCONNECT_CACHE`` or ``<repo>/.cache``."""
     env = os.environ.get("AUTOCONNECT_CACHE")
     return Path(env) if env else REPO_ROOT / ".cache"
-
-
-# ---------------------------------------------------------------------- tokenizers
-def make_tokenizer(name: str, bits: int = 7):
-    """The tokenizer a RigFormer config names (``"autoconnect"`` or ``"magic_hier"``)."""
-    from . import tokenizer as tk
-
-    if name == "autoconnect":
-        return tk.AutoConnectTokenizer(bits=bits)
-    if name == "magic_hier":
-        return tk.MagicHierTokenizer(bits=bits)
-    raise ValueError(f"unknown tokenizer {name!r}; choose 'autoconnect' or 'magic_hier'")
-
-
-def stream_level_ids(tokens, tokenizer) -> list[int]:
-    """Level id of every token of a (possibly malformed) stream.
-
-    For Auto-Connect (a tokenizer with ``E2``) this is DESIGN §3's rule read off the stream:
-    a token's level is the number of ``E2`` before it, except ``EOS``, which carries the
-    deepest level (one less); it equals ``tokenizer.level_ids`` on valid sequences and is
-    defined on any stream, so unconstrained sampling can embed what it wrote. Tokenizers
-    without levels (the MagicArticulate baseline) give 0 everywhere.
-
-    Parameters
-    ----------
-    tokens : sequence of int
-    tokenizer : a tokenizer of :mod:`autoconnect_lite.tokenizer`
-
-    Returns
-    -------
-    list of int, one per token
-    """
-    e2 = getattr(tokenizer, "E2", None)
-    if e2 is None:
-        return [0] * len(tokens)
-    out, seen = [], 0
-    for t in tokens:
-        t = int(t)
-        out.append(max(seen - 1, 0) if t == tokenizer.EOS else seen)
-        seen += t == e2
-    return out
 
 
 # ---------------------------------------------------------------------- surface sampling
@@ -143,7 +103,7 @@ def character_specs(count: int, seed_start: int) -> list[tuple[str, int]]:
     """``(family, seed)`` of the ``count`` zoo characters from ``seed_start``: families in
     turn, ``FAMILIES[i % F]`` with seed ``seed_start + i``. Training, validation and the
     test split (``evaluate-rig``) all enumerate characters this way."""
-    from .zoo import FAMILIES
+    from ..zoo import FAMILIES
 
     return [(FAMILIES[i % len(FAMILIES)], seed_start + i) for i in range(count)]
 
@@ -226,7 +186,7 @@ def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool =
     progress : bool
         Show a tqdm bar.
     """
-    from .zoo import make_character
+    from ..zoo import make_character
 
     fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
     for family, s in tqdm(specs, desc="zoo characters", disable=not progress, leave=False):
@@ -283,7 +243,7 @@ def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress
     build : bool
         Build the set when no cache exists; otherwise raise ``FileNotFoundError``.
     """
-    from .zoo import check_training_seeds
+    from ..zoo import check_training_seeds
 
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
@@ -435,35 +395,6 @@ def length_grouped_indices(lengths: np.ndarray, batch: int, rng: np.random.Gener
     window = min(len(order), spread * batch)
     start = rng.integers(0, len(order) - window + 1)
     return order[start + rng.choice(window, size=batch, replace=batch > window)]
-
-
-def pad_sequences(sequences, pad: int, level_lists) -> dict[str, torch.Tensor]:
-    """Right-pad token lists into tensors ``tokens``, ``attention_mask``, ``level_ids``."""
-    t = max(len(s) for s in sequences)
-    b = len(sequences)
-    tokens = torch.full((b, t), pad, dtype=torch.long)
-    levels = torch.zeros((b, t), dtype=torch.long)
-    mask = torch.zeros((b, t), dtype=torch.bool)
-    for i, (s, lv) in enumerate(zip(sequences, level_lists)):
-        tokens[i, : len(s)] = torch.as_tensor(s, dtype=torch.long)
-        levels[i, : len(s)] = torch.as_tensor(lv, dtype=torch.long)
-        mask[i, : len(s)] = True
-    return {"tokens": tokens, "attention_mask": mask, "level_ids": levels}
-
-
-def strip_padding(tokens, pad: int) -> list[int]:
-    """Inverse of :func:`pad_sequences` for one row: the tokens before the trailing ``pad`` run.
-
-    Parameters
-    ----------
-    tokens : (T,) sequence of int (list, array or tensor row)
-    pad : int
-        The tokenizer's PAD id.
-    """
-    end = len(tokens)
-    while end > 0 and int(tokens[end - 1]) == pad:
-        end -= 1
-    return [int(t) for t in tokens[:end]]
 
 
 def make_example(data: CharacterSet, i: int, n_points: int, tokenizer, aug: Augmentation,

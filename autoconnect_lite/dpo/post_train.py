@@ -30,12 +30,13 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from .data import make_tokenizer
-from .dpo import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
-from .likelihood import batch_log_probs, sequence_batch
-from .model import load_checkpoint, next_token_loss, save_checkpoint
+from ..tokenizer import make_tokenizer
+from ..zoo import VAL_SEED_START
+from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
+from ..model.likelihood import batch_log_probs, sequence_batch
+from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from .preferences import PreferenceSet
-from .train import parameter_groups, warmup_cosine
+from ..pretrain.train import parameter_groups, warmup_cosine
 
 LOSSES = ("reward_weighted", "plain", "sft")
 LOG = "train_log.jsonl"
@@ -163,7 +164,7 @@ def sft_term(model, prefs: PreferenceSet, tokenizer, chars: np.ndarray) -> torch
 
 
 def _validate(model, seed_start: int, count: int) -> dict:
-    from .sample import evaluate_on_zoo
+    from ..pretrain.sample import evaluate_on_zoo
 
     report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
     means = report.summary(extra)
@@ -171,7 +172,7 @@ def _validate(model, seed_start: int, count: int) -> dict:
 
 
 def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: int = 10,
-               val_every: int = 100, val_count: int = 16, val_seed_start: int = 900_000,
+               val_every: int = 100, val_count: int = 16, val_seed_start: int = VAL_SEED_START,
                progress: bool = True) -> dict:
     """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
 
@@ -180,7 +181,7 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     init : path-like
         The pre-trained (reference) checkpoint folder.
     prefs : PreferenceSet
-        Pairs sampled from that checkpoint (:func:`~autoconnect_lite.preferences.cached_preference_set`).
+        Pairs sampled from that checkpoint (:func:`~autoconnect_lite.dpo.preferences.cached_preference_set`).
     config : DPOConfig
     out : path-like
         Checkpoint folder (``model.safetensors``, ``config.json``, ``dpo_config.json``,

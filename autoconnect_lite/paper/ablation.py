@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..zoo import TEST_SEED_START
+
 def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: bool = True) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
 
@@ -26,10 +28,10 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
     Returns
     -------
     dict of label to (report, extra, predictions, constrained), in the order of
-    ``checkpoints`` (see :func:`~autoconnect_lite.sample.evaluate_on_zoo`).
+    ``checkpoints`` (see :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
     """
-    from .model import load_checkpoint
-    from .sample import SamplingOptions, evaluate_on_zoo
+    from ..model import load_checkpoint
+    from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
 
     out = {}
     for label, directory in checkpoints.items():
@@ -46,12 +48,12 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
 KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
 
 
-def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 256,
+def compare_checkpoints(checkpoints, seed_start: int = TEST_SEED_START, count: int = 256,
                         resamples: int = 10_000, progress: bool = True) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
     Each checkpoint decodes the same zoo characters (greedy; grammar-constrained when it
-    writes Auto-Connect tokens) with :func:`~autoconnect_lite.sample.evaluate_on_zoo`.
+    writes Auto-Connect tokens) with :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`.
 
     Parameters
     ----------
@@ -68,7 +70,7 @@ def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 2
     dict with ``characters`` (count, seed_start), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
-    from .evaluate import paired_bootstrap
+    from ..scoring.reports import paired_bootstrap
 
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints):

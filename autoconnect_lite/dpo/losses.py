@@ -18,6 +18,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
+from ..model.likelihood import sequence_log_probs
 from .pairs import preference_pairs
 
 __all__ = [
@@ -28,36 +29,6 @@ __all__ = [
     "reward_weighted_dpo_loss",
     "stage2_loss",
 ]
-
-
-def sequence_log_probs(
-    logits: torch.Tensor, targets: torch.Tensor, mask: torch.Tensor
-) -> torch.Tensor:
-    """Sum of the log-probabilities of the target tokens of each sequence.
-
-    Parameters
-    ----------
-    logits : (B, T, V) float tensor
-        Next-token logits; ``logits[:, t]`` predicts ``targets[:, t]``.
-    targets : (B, T) long tensor
-        The tokens whose probability is scored (the sequence shifted by one).
-    mask : (B, T) bool tensor
-        True on generated tokens to count (EOS included); False on padding and on
-        anything that is condition rather than output.
-
-    Returns
-    -------
-    (B,) float tensor
-        ``sum_t mask[b, t] * log p(targets[b, t])``.
-    """
-    if logits.shape[:2] != targets.shape or targets.shape != mask.shape:
-        raise ValueError(
-            f"shapes disagree: logits {tuple(logits.shape)}, targets {tuple(targets.shape)}, "
-            f"mask {tuple(mask.shape)}"
-        )
-    logp = torch.log_softmax(logits.float(), dim=-1)
-    picked = logp.gather(-1, targets.clamp_min(0).unsqueeze(-1)).squeeze(-1)
-    return (picked * mask.to(picked.dtype)).sum(dim=-1)
 
 
 def implicit_rewards(

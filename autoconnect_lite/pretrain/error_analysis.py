@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .data import make_tokenizer
-from .likelihood import sequence_batch
-from .skeleton import Skeleton
+from ..tokenizer import make_tokenizer
+from ..model.likelihood import sequence_batch
+from ..skeleton import Skeleton
 
 
 def teacher_forced_skeletons(model, points, skeletons) -> tuple[list[Skeleton], np.ndarray]:
@@ -111,19 +111,19 @@ class ErrorSplit:
 def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) -> ErrorSplit:
     """:class:`ErrorSplit` over zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
-    The points are those :func:`autoconnect_lite.sample.evaluate_on_zoo` draws, so ``free``
+    The points are those :func:`autoconnect_lite.pretrain.sample.evaluate_on_zoo` draws, so ``free``
     matches its CD-J2J rows.
 
     Parameters
     ----------
-    free : autoconnect_lite.evaluate.Report, optional
-        The report of :func:`~autoconnect_lite.sample.evaluate_on_zoo` on the same characters
+    free : autoconnect_lite.scoring.reports.Report, optional
+        The report of :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` on the same characters
         with greedy, constrained decoding: its CD-J2J rows are taken instead of decoding again.
     """
     from .data import character_specs
-    from .metrics import cd_j2j
+    from ..scoring.metrics import cd_j2j
     from .sample import SamplingOptions, predict_skeletons, shape_points
-    from .zoo import make_character
+    from ..zoo import make_character
 
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")

@@ -1,0 +1,176 @@
+"""The ``load`` and ``prepare`` stages of rigging: any mesh file in, a clean triangle mesh
+in the canonical z-up frame out (DESIGN §1), decimated when it is too large.
+
+Explained in lesson 06.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from ..io.frame import gltf_to_z_up
+
+#: File suffixes :func:`load_mesh` reads (through trimesh).
+MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+#: Meshes with more vertices than this are decimated before rigging (the skinning features
+#: cost time and memory in proportion to vertices x joints).
+MAX_VERTICES = 20_000
+
+
+class RigInputError(ValueError):
+    """A mesh that cannot be rigged: the message names the input and what is wrong."""
+
+
+def load_mesh(path) -> trimesh.Trimesh:
+    """Read a mesh file as one triangle mesh in the canonical z-up frame.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.obj .ply .stl .off .glb .gltf``. Scenes are merged (node transforms applied);
+        glTF is converted from y up to z up. Skins and rigs in the file are ignored.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Unprocessed (vertices as stored, in the file's units).
+
+    Raises
+    ------
+    RigInputError
+        Missing file, unsupported suffix, unreadable content, or no triangles in the file.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise RigInputError(f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
+                            f"use one of {', '.join(MESH_SUFFIXES)}")
+    if not path.exists():
+        raise RigInputError(f"{path}: no such file")
+    if not path.is_file():
+        raise RigInputError(f"{path}: not a file")
+    try:
+        loaded = trimesh.load(path, process=False)
+    except Exception as exc:  # trimesh raises many kinds for corrupt files
+        raise RigInputError(f"{path}: cannot read it as {suffix[1:].upper()} "
+                            f"({type(exc).__name__}: {exc})") from None
+    if isinstance(loaded, trimesh.Scene):
+        meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+        mesh = trimesh.util.concatenate(meshes) if meshes else None
+    else:
+        mesh = loaded if isinstance(loaded, trimesh.Trimesh) else None
+    if mesh is None or len(mesh.faces) == 0:
+        raise RigInputError(f"{path}: the file holds no triangles (an empty file, points or "
+                            "lines only?)")
+    mesh = trimesh.Trimesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces),
+                           process=False)
+    if suffix in (".glb", ".gltf"):
+        mesh = trimesh.Trimesh(gltf_to_z_up(mesh.vertices), mesh.faces, process=False)
+    return mesh
+
+
+def prepare_mesh(mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES,
+                 name: str = "mesh") -> tuple[trimesh.Trimesh, list[str]]:
+    """Check and clean a mesh for rigging; decimate it above ``max_vertices`` vertices.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        V vertices, F triangles, any frame and units.
+    max_vertices : int
+        Quadric decimation (VTK, through pyvista) brings larger meshes to at most this.
+    name : str
+        How error messages name the mesh.
+
+    Returns
+    -------
+    mesh : trimesh.Trimesh
+        A new mesh: duplicate vertices merged, degenerate faces and unused vertices dropped.
+    notes : list of str
+        What changed, one line each.
+
+    Raises
+    ------
+    RigInputError
+        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent
+        or zero area.
+    """
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise RigInputError(f"{name}: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    if len(vertices) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise RigInputError(f"{name}: the mesh has no triangles ({len(vertices)} vertices, "
+                            f"{len(faces)} faces)")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise RigInputError(f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
+                            f"{len(vertices)} vertices")
+    bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
+    if len(bad):
+        raise RigInputError(f"{name}: vertex {bad[0]} has a non-finite coordinate "
+                            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)")
+    used = vertices[np.unique(faces)]
+    extent = float((used.max(axis=0) - used.min(axis=0)).max())
+    if not extent > 0:
+        raise RigInputError(f"{name}: degenerate mesh: all its vertices coincide (zero extent)")
+    n_in = len(vertices)
+    out = trimesh.Trimesh(vertices, faces, process=False)
+    out.merge_vertices()
+    out.update_faces(out.nondegenerate_faces(height=extent * 1e-9))
+    if len(out.faces) == 0 or not out.area > 0:
+        raise RigInputError(f"{name}: degenerate mesh: every triangle has zero area")
+    out.remove_unreferenced_vertices()
+    notes = []
+    if len(out.vertices) != n_in:
+        notes.append(f"{n_in} vertices -> {len(out.vertices)} after merging duplicates and "
+                     "dropping unused ones")
+    if len(out.vertices) > max_vertices:
+        before = len(out.vertices)
+        out = decimate(out, max_vertices)
+        notes.append(f"decimated {before} -> {len(out.vertices)} vertices "
+                     f"(the limit is {max_vertices}; raise it with max_vertices)")
+    return out, notes
+
+
+def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
+    """Quadric decimation (``vtkQuadricDecimation`` via pyvista) to at most ``max_vertices``.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        V > max_vertices vertices.
+    max_vertices : int
+
+    Returns
+    -------
+    trimesh.Trimesh
+        At most ``max_vertices`` vertices, shape and volume kept as far as possible.
+
+    Raises
+    ------
+    RigInputError
+        When decimation cannot reach the limit.
+    """
+    import pyvista as pv  # slow to import, and only meshes above the limit need it
+
+    current = mesh
+    for _ in range(4):  # the vertex count after decimation is close to, not at, the target
+        n_v = len(current.vertices)
+        if n_v <= max_vertices:
+            return current
+        reduction = min(1.0 - 0.97 * max_vertices / n_v, 0.999)
+        poly = pv.PolyData.from_regular_faces(np.asarray(current.vertices),
+                                              np.asarray(current.faces))
+        small = poly.decimate(reduction, volume_preservation=True).triangulate().clean()
+        if small.n_points == 0 or small.n_cells == 0:
+            break
+        current = trimesh.Trimesh(np.asarray(small.points, dtype=np.float64),
+                                  small.regular_faces, process=False)
+        current.remove_unreferenced_vertices()
+    if len(current.vertices) <= max_vertices:
+        return current
+    raise RigInputError(f"mesh of {len(mesh.vertices)} vertices: decimation could not bring it "
+                        f"under the limit of {max_vertices} vertices")
