@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -11,17 +12,16 @@ import numpy as np
 import pytest
 import torch
 
+from autoconnect_lite.pretrain.augment import augment
 from autoconnect_lite.pretrain.data import (
-    Augmentation,
     CharacterSet,
-    augment,
     cached_character_set,
     character_specs,
     length_grouped_indices,
     make_batch,
     sample_surface,
 )
-from autoconnect_lite.model import RigFormerConfig, load_checkpoint
+from autoconnect_lite.model import PRESETS, Augmentation, RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import REPO_ROOT
 from autoconnect_lite.pretrain.sample import predict_skeletons
 from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
@@ -200,8 +200,49 @@ def test_train_rig_sets_any_config_field(cache, tmp_path, capsys):
               "--val-count", "1", "--val-decode", "0", "--no-progress", "--threads", "1"]
     assert main(common + ["--set", "n_latents=8", "--set", "augment={}"]) == 0
     config = json.loads((out / "config.json").read_text())["config"]
-    assert config["n_latents"] == 8 and config["augment"] == {} and config["max_steps"] == 2
+    assert config["n_latents"] == 8 and config["max_steps"] == 2
+    assert config["augment"] == dataclasses.asdict(Augmentation())
     assert main(common + ["--set", "colour=red"]) == 2
     assert "--set colour: not a RigFormerConfig field" in capsys.readouterr().err
     assert main(common + ["--set", "n_latents"]) == 2
     assert "--set needs FIELD=VALUE" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def shared_cache(tmp_path_factory):
+    """One data cache for the preset runs below (they use the same two characters)."""
+    return tmp_path_factory.mktemp("preset_cache")
+
+
+#: What shrinks any preset to a model and batch this machine trains in a second; the
+#: recipe itself (augmentations, optimizer, schedule, sequence limits) stays the preset's.
+SHRINK = ["d_model=32", "n_heads=2", "n_layers=1", "n_points=128", "n_latents=8",
+          "encoder_layers=1", "batch_size=2"]
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_every_preset_builds_and_trains_for_a_step(preset, shared_cache, tmp_path, monkeypatch):
+    from autoconnect_lite.cli import main
+
+    monkeypatch.setenv("AUTOCONNECT_CACHE", str(shared_cache))
+    args = ["train-rig", "--preset", preset, "--out", str(tmp_path / preset), "--steps", "1",
+            "--train-count", "2", "--val-count", "1", "--val-decode", "0", "--no-progress",
+            "--threads", "1"]
+    for setting in SHRINK:
+        args += ["--set", setting]
+    assert main(args) == 0
+    config = RigFormerConfig.from_dict(json.loads((tmp_path / preset / "config.json").read_text())["config"])
+    assert config.augment == PRESETS[preset].augment
+    summary = json.loads((tmp_path / preset / "summary.json").read_text())
+    assert summary["steps"] == 1 and np.isfinite(summary["final_train_loss"])
+
+
+def test_augmentation_refuses_unknown_keys_in_one_line(capsys):
+    with pytest.raises(ValueError, match=r"unknown augmentation keys \['rotate_z'\]"):
+        RigFormerConfig(augment={"rotate_z": True, "scale": 0.1})
+    from autoconnect_lite.cli import main
+
+    assert main(["train-rig", "--preset", "tiny", "--out", "unused", "--set",
+                 'augment={"rotate_z": true}']) == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown augmentation keys ['rotate_z']" in err and len(err.splitlines()) == 1

@@ -14,10 +14,10 @@ interval over the characters.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..zoo.splits import TEST_SEED_START
+from ..runs import write_json
 
 HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
 
@@ -51,5 +51,5 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
                   f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})")
     if args.json_out:
-        Path(args.json_out).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json_out, result)
     return 0

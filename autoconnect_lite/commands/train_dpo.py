@@ -18,6 +18,8 @@ from pathlib import Path
 
 import torch
 
+from ..runs import write_json
+
 HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pairs"
 
 
@@ -74,8 +76,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "preference_stats.json").write_text(
-        json.dumps({**stats, "config": prefs.config}, indent=2) + "\n")
+    write_json(out / "preference_stats.json", {**stats, "config": prefs.config})
     summary = post_train(init, prefs, config, out, val_every=args.val_every,
                          progress=not args.no_progress)
     print(json.dumps({k: v for k, v in summary.items() if k != "preference_stats"}, indent=2))

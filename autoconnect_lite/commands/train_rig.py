@@ -77,7 +77,7 @@ def parse_settings(settings: list[str]) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..model import RigFormerConfig
+    from ..model import Augmentation, RigFormerConfig
     from ..model.checkpoint import read_config
     from ..pretrain.train import STATE, TrainOptions, train
 
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     overrides = {k: v for k, v in overrides.items() if v is not None}
     overrides.update(parse_settings(args.settings))
     if args.no_augment:
-        overrides["augment"] = {}
+        overrides["augment"] = Augmentation()
     if args.tokenizer:
         from ..tokenizer import make_tokenizer
 

@@ -7,6 +7,8 @@ import json
 import shlex
 from pathlib import Path
 
+from ..runs import write_json
+
 HELP = "train the skinning networks (geodesic-aware or Euclidean-knn selection) on the zoo"
 
 
@@ -54,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
     out = save_checkpoint(model, args.out)
-    (out / "training_log.json").write_text(json.dumps(log, indent=2) + "\n")
+    write_json(out / "training_log.json", log)
     (out / "README.md").write_text(_readme(log))
     print(json.dumps({k: log[k] for k in ("steps", "seconds", "final_losses")}, indent=2))
     if "validation" in log:

@@ -20,7 +20,6 @@ Explained in lesson 04.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -36,7 +35,8 @@ from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2
 from ..model.likelihood import batch_log_probs, sequence_batch
 from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from .preferences import PreferenceSet
-from ..pretrain.train import parameter_groups, warmup_cosine
+from ..pretrain.sample import evaluate_on_zoo
+from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
 
 LOSSES = ("reward_weighted", "plain", "sft")
 LOG = "train_log.jsonl"
@@ -164,8 +164,6 @@ def sft_term(model, prefs: PreferenceSet, tokenizer, chars: np.ndarray) -> torch
 
 
 def _validate(model, seed_start: int, count: int) -> dict:
-    from ..pretrain.sample import evaluate_on_zoo
-
     report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
     means = report.summary(extra)
     return {f"val_{k}": round(means[k], 5) for k in ("total", "cd_j2j", "r_ted", "r_hjs")}
@@ -209,15 +207,10 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
     order = np.zeros(0, dtype=np.int64)
-    log = (out / LOG).open("w")
-
-    def write(row):
-        log.write(json.dumps(row) + "\n")
-        log.flush()
-
+    log = JsonlLog(out / LOG)
     t0 = time.perf_counter()
     first_val = {"kind": "val", "step": 0, **_validate(policy, val_seed_start, val_count)}
-    write(first_val)
+    log.write(first_val)
     last_val, acc_rows = first_val, []
     for step in tqdm(range(total), desc=f"train-dpo ({config.loss})", disable=not progress):
         if len(order) < config.pairs_per_step:
@@ -250,20 +243,20 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         done = step + 1
         if done % log_every == 0 or done == total:
             row = {k: round(float(np.mean([r[k] for r in acc_rows])), 5) for k in acc_rows[0]}
-            write({"kind": "train", "step": done, **row, "lr": config.learning_rate(step, total),
+            log.write({"kind": "train", "step": done, **row, "lr": config.learning_rate(step, total),
                    "grad_norm": round(float(grad_norm), 4),
                    "seconds": round(time.perf_counter() - t0, 1)})
             acc_rows = []
         if (val_every and done % val_every == 0) or done == total:
             last_val = {"kind": "val", "step": done, **_validate(policy, val_seed_start, val_count),
                         "seconds": round(time.perf_counter() - t0, 1)}
-            write(last_val)
+            log.write(last_val)
     log.close()
     seconds = round(time.perf_counter() - t0, 1)
     save_checkpoint(policy, out, extra={"stage": "dpo", "init": str(init), "steps": total,
                                         "train_seconds": seconds})
-    (out / "dpo_config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2) + "\n")
+    write_json(out / "dpo_config.json", dataclasses.asdict(config))
     summary = {"loss": config.loss, "steps": total, "pairs": len(prefs), "train_seconds": seconds,
                "preference_stats": prefs.stats(), "val_before": first_val, "val_after": last_val}
-    (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
+    write_json(out / SUMMARY, summary)
     return summary

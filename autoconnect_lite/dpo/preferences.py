@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +28,7 @@ from ..pretrain.data import cache_dir, cached_character_set
 
 from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
+from ..runs import atomic_path, write_json
 from ..scoring.reward import RewardModel
 from ..pretrain.sample import SamplingOptions, decode_prediction, generate
 
@@ -298,8 +298,7 @@ def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfi
     prefs = build_preference_set(load_checkpoint(checkpoint), config, progress=progress)
     prefs.config["checkpoint_weights"] = weights_digest(checkpoint)
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-    prefs.save(tmp)
-    tmp.replace(path)
-    path.with_suffix(".json").write_text(json.dumps(prefs.stats(), indent=2) + "\n")
+    with atomic_path(path) as tmp:
+        prefs.save(tmp)
+    write_json(path.with_suffix(".json"), prefs.stats())
     return prefs, path

@@ -5,13 +5,14 @@ Explained in lesson 02.
 """
 
 from .checkpoint import load_checkpoint, read_config, save_checkpoint
-from .config import PRESETS, TOKENIZERS, RigFormerConfig
+from .config import PRESETS, TOKENIZERS, Augmentation, RigFormerConfig
 from .encoder import FourierFeatures, PointEncoder
 from .rigformer import DecodeState, RigFormer, next_token_loss
 
 __all__ = [
     "PRESETS",
     "TOKENIZERS",
+    "Augmentation",
     "DecodeState",
     "FourierFeatures",
     "PointEncoder",

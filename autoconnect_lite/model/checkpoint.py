@@ -5,12 +5,12 @@ Nothing is unpickled: weights are safetensors, the config is JSON (DESIGN §8).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import torch
 from safetensors.torch import load_file, save_file
 
+from ..runs import atomic_path, read_json, write_json
 from .config import RigFormerConfig
 from .rigformer import RigFormer
 
@@ -36,9 +36,9 @@ def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> P
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
-    save_file(state, str(directory / WEIGHTS))
-    doc = {"config": model.config.to_dict(), "meta": extra or {}}
-    (directory / CONFIG).write_text(json.dumps(doc, indent=2) + "\n")
+    with atomic_path(directory / WEIGHTS) as tmp:
+        save_file(state, str(tmp))
+    write_json(directory / CONFIG, {"config": model.config.to_dict(), "meta": extra or {}})
     return directory
 
 
@@ -48,10 +48,10 @@ def read_config(directory) -> tuple[RigFormerConfig, dict]:
     path = directory / CONFIG
     if not path.is_file():
         raise FileNotFoundError(f"{directory} is not a RigFormer checkpoint: {path} is missing")
+    doc = read_json(path, "RigFormer config")
     try:
-        doc = json.loads(path.read_text())
         config = RigFormerConfig.from_dict(doc["config"])
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+    except (KeyError, TypeError) as exc:
         raise ValueError(f"{path} is not a RigFormer config ({type(exc).__name__}: {exc})") from None
     return config, doc.get("meta", {})
 

@@ -18,8 +18,70 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from ..tokenizer import TOKENIZERS
 from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    """The paper's four augmentations (§4), each switched off by a zero
+    (:func:`autoconnect_lite.pretrain.augment.augment` applies them).
+
+    Attributes
+    ----------
+    translate : float
+        Translation drawn uniformly in ``[-translate, translate]^3`` (paper: 0.3).
+    rotate_z_deg : float
+        Rotation about the up axis, angle uniform in ``[-rotate_z_deg, rotate_z_deg]``
+        (180 = any facing).
+    scale : float
+        Per-axis scale factors uniform in ``[1 - scale, 1 + scale]``.
+    bone_sigma_deg : float
+        Standard deviation of the bone perturbation angle (paper: 25).
+    """
+
+    translate: float = 0.0
+    rotate_z_deg: float = 0.0
+    scale: float = 0.0
+    bone_sigma_deg: float = 0.0
+
+    def __post_init__(self):
+        for name in ("translate", "rotate_z_deg", "scale", "bone_sigma_deg"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"augmentation {name} must be a finite number >= 0, got {value}")
+        if self.scale >= 1:
+            raise ValueError(f"augmentation scale must be < 1 (factors 1 +- scale), got {self.scale}")
+        if self.translate >= 0.5:
+            raise ValueError(f"augmentation translate must be < 0.5, got {self.translate}")
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any augmentation is on."""
+        return any((self.translate, self.rotate_z_deg, self.scale, self.bone_sigma_deg))
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Augmentation:
+        """Settings from a config's JSON; unknown keys are refused in one line naming them.
+
+        Examples
+        --------
+        >>> Augmentation.from_dict({"scale": 0.1}).scale
+        0.1
+        >>> Augmentation.from_dict({"rotate_z": True})
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown augmentation keys ['rotate_z'] (known: bone_sigma_deg, rotate_z_deg, scale, translate)
+        """
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(
+                f"unknown augmentation keys {unknown} (known: {', '.join(sorted(known))})"
+            )
+        return cls(**data)
 
 
 @dataclass
@@ -71,8 +133,9 @@ class RigFormerConfig:
         (seeds from ``val_seed_start``); both below the test split.
     train_seed_start, val_seed_start : int
         First zoo seed of each split.
-    augment : dict
-        Keyword arguments of :class:`autoconnect_lite.pretrain.data.Augmentation`.
+    augment : Augmentation
+        The training augmentations (a dict of its fields is converted; unknown keys are
+        refused).
     """
 
     name: str = "course"
@@ -102,10 +165,16 @@ class RigFormerConfig:
     val_count: int = 32
     train_seed_start: int = 0
     val_seed_start: int = VAL_SEED_START
-    augment: dict = field(default_factory=dict)
+    augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
         self.betas = tuple(self.betas)
+        if isinstance(self.augment, dict):
+            self.augment = Augmentation.from_dict(self.augment)
+        elif not isinstance(self.augment, Augmentation):
+            raise ValueError(
+                f"augment must be an Augmentation or a dict of its fields, got {self.augment!r}"
+            )
         problems = []
         if self.tokenizer not in TOKENIZERS:
             problems.append(
@@ -177,13 +246,13 @@ PRESETS: dict[str, RigFormerConfig] = {
     ),
     "course": RigFormerConfig(
         name="course", train_count=2000, warmup_steps=100, max_steps=5400,
-        augment=dict(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
+        augment=Augmentation(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
     ),
     "paper": RigFormerConfig(
         name="paper", max_len=512, max_levels=64, d_model=1024, n_layers=24, n_heads=16,
         n_points=20_000, n_latents=256, encoder_layers=8, batch_size=192, lr=5e-5,
         min_lr=5e-6, weight_decay=0.001, betas=(0.9, 0.999), warmup_steps=1000,
         max_steps=200_000, train_count=46_000, val_count=256, dropout=0.0,
-        augment=dict(translate=0.3, rotate_z=True, scale=0.2, bone_sigma_deg=25.0),
+        augment=Augmentation(translate=0.3, rotate_z_deg=180.0, scale=0.2, bone_sigma_deg=25.0),
     ),
 }

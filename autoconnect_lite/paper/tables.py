@@ -30,7 +30,6 @@ Explained in lesson 07.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -38,7 +37,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scoring.reports import LABELS, PERCENT_KEYS, Report, format_value, paired_bootstrap, paired_values
+from ..runs import read_json
+from ..scoring.reports import (
+    LABELS,
+    PERCENT_KEYS,
+    Report,
+    format_value,
+    paired_bootstrap,
+    paired_values,
+)
 from ..tokenizer.baselines import PAPER_TABLE3
 from ..zoo import TEST_SEED_START
 
@@ -309,10 +316,7 @@ def stored_evaluation(directory, filename: str = "eval_test.json") -> dict[str, 
     path = Path(directory) / filename
     if not path.is_file():
         return None
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    data = read_json(path, "metrics file")
     if not isinstance(data, dict):
         raise ValueError(
             f"{path} must hold one flat JSON object of metrics, got {type(data).__name__}")
@@ -591,12 +595,12 @@ def stored_ablation(directory, filename: str = "ablation.json") -> dict | None:
     path = Path(directory) / filename
     if not path.is_file():
         return None
+    data = read_json(path, "compare-rigs result")
     try:
-        data = json.loads(path.read_text())
         count = int(data["characters"]["count"])
         baseline = str(data["baseline"])
         summaries, changes = dict(data["summaries"]), dict(data["changes"])
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"{path} is not a compare-rigs result: {exc!r}") from None
     if baseline not in summaries:
         raise ValueError(f"{path}: the baseline {baseline!r} has no summary")

@@ -20,7 +20,6 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -29,19 +28,29 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.distributed as dist
+from torch.nn.parallel import DistributedDataParallel
 from tqdm.auto import tqdm
 
+from ..runs import JsonlLog, atomic_path, parameter_groups, read_json, warmup_cosine, write_json
 from .data import (
-    Augmentation,
     cached_character_set,
     joint_counts,
     length_grouped_indices,
     make_batch,
     zoo_fingerprint,
 )
-from ..model import RigFormer, RigFormerConfig, load_checkpoint, next_token_loss, save_checkpoint
+from ..model import (
+    Augmentation,
+    RigFormer,
+    RigFormerConfig,
+    load_checkpoint,
+    next_token_loss,
+    save_checkpoint,
+)
 from ..model.checkpoint import WEIGHTS
 from ..tokenizer import make_tokenizer
+from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
 
 LOG = "train_log.jsonl"
 STATE = "train_state.json"
@@ -49,30 +58,10 @@ OPTIMIZER = "optimizer.pt"
 SUMMARY = "summary.json"
 
 
-def warmup_cosine(step: int, lr: float, min_lr: float, warmup: int, total: int) -> float:
-    """Linear warm-up from 0 to ``lr`` over ``warmup`` steps, then cosine decay to ``min_lr``
-    at step ``total`` (and ``min_lr`` after it)."""
-    if step < warmup:
-        return lr * (step + 1) / warmup
-    span = max(total - warmup, 1)
-    progress = min((step - warmup) / span, 1.0)
-    return min_lr + 0.5 * (lr - min_lr) * (1 + math.cos(math.pi * progress))
-
-
 def learning_rate(step: int, config: RigFormerConfig) -> float:
     """The pre-training schedule of a config: :func:`warmup_cosine` from ``lr`` to ``min_lr``
     over ``warmup_steps`` and ``max_steps``."""
     return warmup_cosine(step, config.lr, config.min_lr, config.warmup_steps, config.max_steps)
-
-
-def parameter_groups(model: torch.nn.Module, weight_decay: float) -> list[dict]:
-    """AdamW parameter groups: weight decay on tensors of 2 or more dimensions only (matrices
-    and embeddings), none on biases and norms."""
-    params = [p for p in model.parameters() if p.requires_grad]
-    return [
-        {"params": [p for p in params if p.dim() >= 2], "weight_decay": weight_decay},
-        {"params": [p for p in params if p.dim() < 2], "weight_decay": 0.0},
-    ]
 
 
 def make_optimizer(model: torch.nn.Module, config: RigFormerConfig) -> torch.optim.AdamW:
@@ -123,8 +112,6 @@ def _distributed() -> tuple[int, int]:
     world = int(os.environ.get("WORLD_SIZE", "1"))
     if world == 1:
         return 0, 1
-    import torch.distributed as dist
-
     if not dist.is_initialized():
         dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
     return dist.get_rank(), dist.get_world_size()
@@ -132,8 +119,6 @@ def _distributed() -> tuple[int, int]:
 
 def _barrier(world: int) -> None:
     if world > 1:
-        import torch.distributed as dist
-
         dist.barrier()
 
 
@@ -141,8 +126,6 @@ def _broadcast_text(text: str, world: int, size: int = 64) -> str:
     """Process 0's ``text`` (ASCII, at most ``size`` characters) on every process."""
     if world == 1:
         return text
-    import torch.distributed as dist
-
     buf = torch.zeros(size, dtype=torch.uint8)
     raw = text.encode("ascii")[:size]
     buf[: len(raw)] = torch.tensor(list(raw), dtype=torch.uint8)
@@ -169,21 +152,36 @@ def validation_loss(model: RigFormer, data, tokenizer, batch_size: int = 16, see
     return total / max(count, 1)
 
 
-def train(config: RigFormerConfig, options: TrainOptions) -> dict:
-    """Pre-train a RigFormer; returns the run summary (also written to ``summary.json``).
+@dataclass
+class _Run:
+    """One pre-training run in progress: what :func:`_set_up` builds and every step uses."""
 
-    Parameters
-    ----------
-    config : RigFormerConfig
-        Architecture and recipe (``max_steps``, ``batch_size``, ``lr`` ...).
-    options : TrainOptions
+    config: RigFormerConfig
+    options: TrainOptions
+    rank: int
+    world: int
+    out: Path
+    tokenizer: object
+    train_set: object
+    val_set: object
+    model: RigFormer
+    net: torch.nn.Module
+    optimizer: torch.optim.AdamW
+    log: JsonlLog | None
+    step: int
+    t_start: float
+    lengths: np.ndarray  # (C,) joints of every training character, for length grouping
+    last_loss: float = float("nan")
 
-    Returns
-    -------
-    dict
-        ``steps``, ``completed`` (reached ``max_steps``), ``train_seconds``,
-        ``final_train_loss`` and the last validation row (``val``), among others.
-    """
+    @property
+    def seconds(self) -> float:
+        """Training time so far (including the time before a resume), rounded to 0.1 s."""
+        return round(time.perf_counter() - self.t_start, 1)
+
+
+def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
+    """Processes, tokenizer, cached character sets, model and optimizer (resumed when asked),
+    and, on process 0, the output folder and its log."""
     rank, world = _distributed()
     if config.batch_size % world:
         raise ValueError(f"batch_size {config.batch_size} is not divisible by {world} processes")
@@ -195,7 +193,6 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
             f"config vocab_size {config.vocab_size} does not match the {config.tokenizer!r} "
             f"tokenizer's {tokenizer.vocab_size}"
         )
-    aug = Augmentation(**config.augment)
 
     # rank 0 builds the caches, named by the zoo code's fingerprint; the others read them
     fingerprint = _broadcast_text(zoo_fingerprint() if rank == 0 else "", world)
@@ -218,125 +215,56 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
     optimizer = make_optimizer(model, config)
     step, elapsed = 0, 0.0
     if options.resume and (out / STATE).is_file():
-        state = json.loads((out / STATE).read_text())
+        state = read_json(out / STATE, "training state")
         model.load_state_dict(load_checkpoint(out).state_dict())
         optimizer.load_state_dict(torch.load(out / OPTIMIZER, weights_only=True))
         step, elapsed = int(state["step"]), float(state["train_seconds"])
     model.train()
-    net = model
-    if world > 1:
-        from torch.nn.parallel import DistributedDataParallel
-
-        net = DistributedDataParallel(model)
-
+    net = DistributedDataParallel(model) if world > 1 else model
+    log = None
     if rank == 0:
         out.mkdir(parents=True, exist_ok=True)
-        if not options.resume or not (out / LOG).is_file():
-            (out / LOG).write_text("")
-        else:  # drop rows an interrupted run wrote after its last checkpoint
-            rows = (out / LOG).read_text().splitlines()
-            kept = [r for r in rows if r.strip() and json.loads(r)["step"] <= step]
-            (out / LOG).write_text("".join(r + "\n" for r in kept))
-    log = (out / LOG).open("a") if rank == 0 else None
-    per_rank = config.batch_size // world
-    lengths = joint_counts(train_set)
-    bar = tqdm(total=config.max_steps, initial=step, desc="train-rig",
-               disable=not (options.progress and rank == 0))
-    last_loss, last_val = float("nan"), None
-    t_start = time.perf_counter() - elapsed
-    stopped_early = False
-
-    def write(row: dict) -> None:
-        log.write(json.dumps(row) + "\n")
-        log.flush()
-
-    def save() -> None:
-        meta = {"step": step, "train_seconds": round(time.perf_counter() - t_start, 1),
-                "world_size": world, "seed": options.seed}
-        save_checkpoint(model, out, meta)
-        torch.save(optimizer.state_dict(), out / OPTIMIZER)
-        (out / STATE).write_text(json.dumps(meta) + "\n")
-
-    while step < config.max_steps:
-        lr = learning_rate(step, config)
-        for group in optimizer.param_groups:
-            group["lr"] = lr
-        rng = np.random.default_rng((options.seed, rank, step))
-        idx = length_grouped_indices(lengths, per_rank, rng)
-        t0 = time.perf_counter()
-        batch = make_batch(train_set, idx, config.n_points, tokenizer, aug, rng, config.max_len)
-        logits = net(batch["points"], batch["tokens"], batch["level_ids"])
-        loss = next_token_loss(logits, batch["tokens"], batch["attention_mask"])
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        grad_norm = float(torch.nn.utils.clip_grad_norm_(
-            model.parameters(), config.grad_clip if config.grad_clip > 0 else float("inf")))
-        optimizer.step()
-        step += 1
-        last_loss = float(loss.detach())
-        if not math.isfinite(last_loss):
-            raise FloatingPointError(f"training loss became {last_loss} at step {step}")
-        dt = time.perf_counter() - t0
-        bar.update(1)
-        bar.set_postfix(loss=f"{last_loss:.3f}", lr=f"{lr:.2e}")
-        if rank == 0:
-            if step % options.log_every == 0 or step == 1:
-                write({"kind": "train", "step": step, "loss": round(last_loss, 5), "lr": lr,
-                       "grad_norm": round(grad_norm, 4),
-                       "tokens_per_s": round(int(batch["attention_mask"].sum()) * world / dt, 1),
-                       "seconds": round(time.perf_counter() - t_start, 1)})
-            if options.val_every and (step % options.val_every == 0):
-                last_val = _validate(model, val_set, tokenizer, options, step, t_start)
-                write(last_val)
-            if options.save_every and step % options.save_every == 0:
-                save()
-        too_long = options.time_limit_min is not None and (
-            time.perf_counter() - t_start > 60 * options.time_limit_min)
-        if world > 1:  # every process stops at the same step
-            import torch.distributed as dist
-
-            flag = torch.tensor([int(too_long)])
-            dist.all_reduce(flag)
-            too_long = bool(flag.item())
-        if too_long and step < config.max_steps:
-            stopped_early = True
-            break
-    bar.close()
-    summary = {}
-    if rank == 0:
-        if last_val is None or last_val["step"] != step:
-            last_val = _validate(model, val_set, tokenizer, options, step, t_start)
-            write(last_val)
-        save()
-        completed = step >= config.max_steps
-        if completed and not options.keep_optimizer:  # nothing left to resume
-            (out / OPTIMIZER).unlink(missing_ok=True)
-            (out / STATE).unlink(missing_ok=True)
-        summary = {
-            "preset": config.name, "tokenizer": config.tokenizer, "steps": step,
-            "max_steps": config.max_steps, "completed": completed, "stopped_early": stopped_early,
-            "train_seconds": round(time.perf_counter() - t_start, 1), "world_size": world,
-            "batch_size": config.batch_size, "parameters": model.n_parameters(),
-            "train_characters": len(train_set), "final_train_loss": round(last_loss, 5),
-            "val": last_val, "weights": WEIGHTS,
-        }
-        (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
-        log.close()
-    _barrier(world)
-    if world > 1:
-        import torch.distributed as dist
-
-        dist.destroy_process_group()
-    return summary
+        # a resumed log drops the rows an interrupted run wrote after its last checkpoint
+        log = JsonlLog(out / LOG, resume_step=step if options.resume else None)
+    return _Run(config, options, rank, world, out, tokenizer, train_set, val_set, model, net,
+                optimizer, log, step, time.perf_counter() - elapsed, joint_counts(train_set))
 
 
-def _validate(model, val_set, tokenizer, options: TrainOptions, step: int, t_start: float) -> dict:
-    """Validation row: loss on every validation character, metrics on the first few."""
-    from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
+def _train_step(run: _Run) -> dict:
+    """One optimizer step on this process's share of the batch; returns its ``train`` row."""
+    config = run.config
+    lr = learning_rate(run.step, config)
+    for group in run.optimizer.param_groups:
+        group["lr"] = lr
+    rng = np.random.default_rng((run.options.seed, run.rank, run.step))
+    idx = length_grouped_indices(run.lengths, config.batch_size // run.world, rng)
+    t0 = time.perf_counter()
+    batch = make_batch(run.train_set, idx, config.n_points, run.tokenizer, config.augment, rng,
+                       config.max_len)
+    logits = run.net(batch["points"], batch["tokens"], batch["level_ids"])
+    loss = next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+    run.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    grad_norm = float(torch.nn.utils.clip_grad_norm_(
+        run.model.parameters(), config.grad_clip if config.grad_clip > 0 else float("inf")))
+    run.optimizer.step()
+    run.step += 1
+    run.last_loss = float(loss.detach())
+    if not math.isfinite(run.last_loss):
+        raise FloatingPointError(f"training loss became {run.last_loss} at step {run.step}")
+    dt = time.perf_counter() - t0
+    return {"kind": "train", "step": run.step, "loss": round(run.last_loss, 5), "lr": lr,
+            "grad_norm": round(grad_norm, 4),
+            "tokens_per_s": round(int(batch["attention_mask"].sum()) * run.world / dt, 1),
+            "seconds": run.seconds}
 
-    row = {"kind": "val", "step": step,
-           "val_loss": round(validation_loss(model, val_set, tokenizer), 5)}
-    n = min(options.val_decode, len(val_set))
+
+def _validate(run: _Run) -> dict:
+    """The ``val`` row: loss on every validation character, metrics on the first few."""
+    model, val_set = run.model, run.val_set
+    row = {"kind": "val", "step": run.step,
+           "val_loss": round(validation_loss(model, val_set, run.tokenizer), 5)}
+    n = min(run.options.val_decode, len(val_set))
     if n:
         rng = np.random.default_rng(0)
         points = [val_set.point_cloud(i, model.config.n_points, rng) for i in range(n)]
@@ -344,5 +272,98 @@ def _validate(model, val_set, tokenizer, options: TrainOptions, step: int, t_sta
         preds = predict_skeletons(model, np.stack(points), 1, opts)
         means = evaluate_predictions(preds, [val_set.skeleton(i) for i in range(n)])
         row.update({f"val_{k}": None if math.isnan(v) else round(v, 5) for k, v in means.items()})
-    row["seconds"] = round(time.perf_counter() - t_start, 1)
+    row["seconds"] = run.seconds
     return row
+
+
+def _save(run: _Run) -> None:
+    """Checkpoint, optimizer state and ``train_state.json``, each written atomically."""
+    meta = {"step": run.step, "train_seconds": run.seconds, "world_size": run.world,
+            "seed": run.options.seed}
+    save_checkpoint(run.model, run.out, meta)
+    with atomic_path(run.out / OPTIMIZER) as tmp:
+        torch.save(run.optimizer.state_dict(), tmp)
+    write_json(run.out / STATE, meta, indent=None)
+
+
+def _out_of_time(run: _Run) -> bool:
+    """Whether the time limit has passed; every process gets the same answer."""
+    limit = run.options.time_limit_min
+    too_long = limit is not None and time.perf_counter() - run.t_start > 60 * limit
+    if run.world > 1:  # every process stops at the same step
+        flag = torch.tensor([int(too_long)])
+        dist.all_reduce(flag)
+        too_long = bool(flag.item())
+    return too_long
+
+
+def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
+    """Final validation and save, ``summary.json``; process 0 returns the summary."""
+    summary = {}
+    if run.rank == 0:
+        if last_val is None or last_val["step"] != run.step:
+            last_val = _validate(run)
+            run.log.write(last_val)
+        _save(run)
+        completed = run.step >= run.config.max_steps
+        if completed and not run.options.keep_optimizer:  # nothing left to resume
+            (run.out / OPTIMIZER).unlink(missing_ok=True)
+            (run.out / STATE).unlink(missing_ok=True)
+        config = run.config
+        summary = {
+            "preset": config.name, "tokenizer": config.tokenizer, "steps": run.step,
+            "max_steps": config.max_steps, "completed": completed, "stopped_early": stopped_early,
+            "train_seconds": run.seconds, "world_size": run.world,
+            "batch_size": config.batch_size, "parameters": run.model.n_parameters(),
+            "train_characters": len(run.train_set), "final_train_loss": round(run.last_loss, 5),
+            "val": last_val, "weights": WEIGHTS,
+        }
+        write_json(run.out / SUMMARY, summary)
+        run.log.close()
+    _barrier(run.world)
+    if run.world > 1:
+        dist.destroy_process_group()
+    return summary
+
+
+def train(config: RigFormerConfig, options: TrainOptions) -> dict:
+    """Pre-train a RigFormer; returns the run summary (also written to ``summary.json``).
+
+    The run is four parts: :func:`_set_up`, then :func:`_train_step` until ``max_steps``
+    (logging, validating with :func:`_validate` and saving as ``options`` says, stopping
+    early at the time limit), then :func:`_finish`.
+
+    Parameters
+    ----------
+    config : RigFormerConfig
+        Architecture and recipe (``max_steps``, ``batch_size``, ``lr`` ...).
+    options : TrainOptions
+
+    Returns
+    -------
+    dict
+        ``steps``, ``completed`` (reached ``max_steps``), ``train_seconds``,
+        ``final_train_loss`` and the last validation row (``val``), among others; empty on
+        processes other than 0.
+    """
+    run = _set_up(config, options)
+    bar = tqdm(total=config.max_steps, initial=run.step, desc="train-rig",
+               disable=not (options.progress and run.rank == 0))
+    last_val, stopped_early = None, False
+    while run.step < config.max_steps:
+        row = _train_step(run)
+        bar.update(1)
+        bar.set_postfix(loss=f"{run.last_loss:.3f}", lr=f"{row['lr']:.2e}")
+        if run.rank == 0:
+            if run.step % options.log_every == 0 or run.step == 1:
+                run.log.write(row)
+            if options.val_every and run.step % options.val_every == 0:
+                last_val = _validate(run)
+                run.log.write(last_val)
+            if options.save_every and run.step % options.save_every == 0:
+                _save(run)
+        if _out_of_time(run) and run.step < config.max_steps:
+            stopped_early = True
+            break
+    bar.close()
+    return _finish(run, last_val, stopped_early)

@@ -21,7 +21,6 @@ Explained in lesson 03; used by every later lesson and by ``evaluate-rig`` /
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -33,6 +32,7 @@ from tqdm.auto import tqdm
 from .metrics import DEFAULT_TAU
 from .reward import topology_reward
 from ..skeleton import Skeleton
+from ..runs import read_json, write_json
 
 #: Rig metrics in table order (DESIGN §4–§5).
 RIG_KEYS = (
@@ -214,7 +214,7 @@ class Report:
         }
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(clean, indent=2, allow_nan=False) + "\n")
+        write_json(path, clean, allow_nan=False)
         return summary
 
     def rows_to_json(self, path) -> None:
@@ -223,17 +223,17 @@ class Report:
             {"id": r.id, **{k: (None if math.isnan(v) else v) for k, v in r.values.items()}}
             for r in self._rows
         ]
-        Path(path).write_text(json.dumps({"title": self.title, "rows": rows}, allow_nan=False))
+        write_json(path, {"title": self.title, "rows": rows}, indent=None, allow_nan=False)
 
     @classmethod
     def from_rows_json(cls, path) -> Report:
         """Read a report written by :meth:`rows_to_json`."""
         path = Path(path)
+        data = read_json(path, "report rows file")
         try:
-            data = json.loads(path.read_text())
             rows = data["rows"]
             title = str(data.get("title", path.stem))
-        except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        except (KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a report rows file: {exc}") from None
         report = cls(title)
         for row in rows:

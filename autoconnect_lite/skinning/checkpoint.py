@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from safetensors.torch import load_file, save_file
 
+from ..runs import atomic_path, read_json, write_json
 from .model import SkinningConfig, SkinningModel
 
 #: The ``kind`` written in every skinning checkpoint's config.json.
@@ -29,9 +29,9 @@ def save_checkpoint(model: SkinningModel, directory: Path) -> Path:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
-    save_file(state, str(directory / "model.safetensors"))
-    config = {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()}
-    (directory / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+    with atomic_path(directory / "model.safetensors") as tmp:
+        save_file(state, str(tmp))
+    write_json(directory / "config.json", {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()})
     return directory
 
 
@@ -60,10 +60,7 @@ def load_checkpoint(directory: Path) -> SkinningModel:
     for p in (cfg_path, w_path):
         if not p.is_file():
             raise FileNotFoundError(f"{directory} is not a skinning checkpoint: {p.name} is missing")
-    try:
-        raw = json.loads(cfg_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{cfg_path} is not valid JSON: {exc}") from None
+    raw = read_json(cfg_path, "skinning checkpoint")
     if not isinstance(raw, dict) or raw.get("kind") != CHECKPOINT_KIND:
         raise ValueError(f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})")
     model = SkinningModel(SkinningConfig.from_dict(raw["config"]))

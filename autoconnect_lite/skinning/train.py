@@ -28,6 +28,7 @@ import torch
 from tqdm.auto import tqdm
 
 from ..paths import REPO_ROOT
+from ..runs import warmup_cosine
 from .. import zoo
 from .features import SkinFeatures, cached_zoo_features
 from .evaluation import binding_error
@@ -196,8 +197,9 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
     t_features = time.perf_counter() - t0
     model = SkinningModel(cfg.model)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    # cosine from lr down to lr / 10 over the run, no warm-up
     sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: 0.1 + 0.9 * 0.5 * (1 + np.cos(np.pi * min(s, cfg.steps) / max(cfg.steps, 1)))
+        opt, lambda s: warmup_cosine(s, 1.0, 0.1, warmup=0, total=cfg.steps)
     )
     history: list[dict[str, float]] = []
     order = rng.permutation(len(items))

@@ -44,7 +44,6 @@ Explained in lesson 00.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -52,6 +51,7 @@ from tqdm.auto import tqdm
 
 from ..character import Character
 from ..paths import DATA_SAMPLES
+from ..runs import read_json, write_json
 from .contact import near_contact_share
 from .generate import FAMILIES, family_index, make_character
 
@@ -185,8 +185,7 @@ def save_statistics(stats: dict, path) -> Path:
     """Write statistics as JSON (indented, keys in a fixed order); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(stats, indent=1) + "\n")
-    return path
+    return write_json(path, stats, indent=1)
 
 
 def load_statistics(path=None) -> dict:
@@ -203,10 +202,7 @@ def load_statistics(path=None) -> dict:
     if not path.is_file():
         raise FileNotFoundError(f"no zoo statistics file at {path} (make it with "
                                 "`autoconnect-lite zoo-stats --out PATH`)")
-    try:
-        stats = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    stats = read_json(path, "zoo statistics file")
     if not isinstance(stats, dict) or stats.get("format") != FORMAT:
         raise ValueError(f"{path} is not a zoo statistics file (format {FORMAT!r})")
     if stats.get("version") != VERSION:
