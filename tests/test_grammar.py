@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from autoconnect_lite.tokenizer import AutoConnectGrammar, AutoConnectTokenizer, TokenizationError
-from test_tokenizer import trees
+from strategies import trees
 
 TOK = AutoConnectTokenizer()
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

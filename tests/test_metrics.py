@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
 from scipy.spatial.distance import cdist
 
 from autoconnect_lite import Skeleton
@@ -21,6 +22,7 @@ from autoconnect_lite.metrics import (
     tree_edit_distance,
     tree_edit_script,
 )
+from strategies import trees
 
 
 def random_skeleton(rng, n, spread=0.3):
@@ -215,8 +217,13 @@ def test_ted_ignores_positions_and_numbering():
     p = random_skeleton(rng, 9)
     perm = np.concatenate([[p.root], rng.permutation(np.delete(np.arange(9), p.root))])
     assert tree_edit_distance(p.reordered(perm), g) == tree_edit_distance(p, g)
-    assert tree_edit_distance(g, g.transformed(0.5, [0.1, 0, 0])) in (0, brute_ted(
-        (as_nested(g),), (as_nested(g.transformed(0.5, [0.1, 0, 0])),)))
+    # a shift by whole bins keeps every quantized position's order: the same ordered tree
+    shifted = g.transformed(1.0, np.array([2, -3, 1]) / 128)
+    assert shifted.children == g.children
+    assert tree_edit_distance(g, shifted) == tree_edit_distance(shifted, g) == 0
+    # scaling can swap siblings in the canonical order: TED is then that of the ordered trees
+    scaled = g.transformed(0.5, [0.1, 0, 0])
+    assert tree_edit_distance(g, scaled) == brute_ted((as_nested(g),), (as_nested(scaled),))
 
 
 def test_edit_script_is_a_valid_alignment():
@@ -284,3 +291,28 @@ def test_metrics_on_real_rigs(real_rigs):
         moved = reattach(gt, leaf, gt.root)
         r = topology_reward(moved, gt)
         assert cd_j2j(moved, gt) == 0 and r.total < 5.0, name
+
+
+# ---------------------------------------------------------------------- properties
+@settings(max_examples=40, deadline=None)
+@given(trees(max_joints=25), trees(max_joints=25))
+def test_metric_properties(p, g):
+    for cd in (cd_j2j, cd_j2b, cd_b2b):
+        assert cd(p, g) == pytest.approx(cd(g, p)) and cd(p, g) >= 0
+        assert cd(p, p) == 0
+    m = joint_matching_scores(p, g)
+    assert 0 <= m.precision <= 1 and 0 <= m.recall <= 1 and 0 <= m.iou <= 1
+    ted = tree_edit_distance(p, g)
+    assert ted == tree_edit_distance(g, p)
+    assert abs(p.n_joints - g.n_joints) <= ted <= p.n_joints + g.n_joints - 2
+    assert tree_edit_distance(p, p) == 0
+    assert 0 <= hierarchical_jaccard(p, g) <= 1
+    assert hierarchical_jaccard(p, p) == 1
+    self_match = joint_matching_scores(p, p)
+    assert (self_match.iou, self_match.precision, self_match.recall) == (1, 1, 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(trees(max_joints=6), trees(max_joints=6))
+def test_ted_is_the_ordered_tree_edit_distance(p, g):
+    assert tree_edit_distance(p, g) == brute_ted((as_nested(p),), (as_nested(g),))

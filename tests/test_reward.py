@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.scoring import metrics
@@ -13,6 +14,7 @@ from autoconnect_lite.cli import main
 from autoconnect_lite.benchmarks.reward import perturbed, random_skeleton
 from autoconnect_lite.dpo.pairs import preference_pairs
 from autoconnect_lite.reward import RewardModel, TopologyReward, topology_reward, topology_rewards
+from strategies import rewards, trees
 
 
 @pytest.fixture
@@ -111,7 +113,12 @@ def test_bad_candidates_are_rejected(gt):
         RewardModel(gt)([[0, 0, 0]])
     with pytest.raises(ValueError, match="ground truth must be a Skeleton"):
         topology_reward(gt, None)
-    assert isinstance(TopologyReward.failed(), TopologyReward)
+    failed = TopologyReward.failed()
+    assert (failed.r_cd, failed.r_ted, failed.r_hjs, failed.total, failed.valid) == (0, 0, 0, 0, False)
+    undefined = ("cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "hierarchical_jaccard",
+                 "iou", "precision", "recall")
+    assert all(math.isnan(getattr(failed, k)) for k in undefined)
+    np.testing.assert_equal(RewardModel(gt)(None).as_dict(), failed.as_dict())
 
 
 # ---------------------------------------------------------------------- preference pairs
@@ -155,3 +162,30 @@ def test_bench_reward_prints_rates(capsys):
     assert main(args + ["1"]) == 0
     assert "dragon" in capsys.readouterr().out
     assert main(["bench", "reward", "--joints", "1"]) == 2
+
+
+# ---------------------------------------------------------------------- properties
+@settings(max_examples=40, deadline=None)
+@given(trees(max_joints=25), trees(max_joints=25))
+def test_reward_properties(p, g):
+    r = topology_reward(p, g)
+    assert 0 <= r.r_cd <= 3 and 0 <= r.r_ted <= 1 and 0 <= r.r_hjs <= 1
+    assert r.total == pytest.approx(r.r_cd + r.r_ted + r.r_hjs)
+    assert r.r_ted == pytest.approx(max(0.0, 1 - r.tree_edit_distance / (p.n_joints + g.n_joints)))
+    assert RewardModel(g)(p) == r
+    assert topology_reward(g, g).total == 5
+
+
+@settings(max_examples=100, deadline=None)
+@given(rewards)
+def test_pairs_properties(r):
+    pairs = preference_pairs(r)
+    assert len(set(pairs)) == len(pairs)
+    for better, worse in pairs:
+        assert r[better] - r[worse] > 0.5
+        assert max(r[better], r[worse]) >= 3.0
+    kept = {frozenset(pair) for pair in pairs}
+    for i in range(len(r)):
+        for j in range(i + 1, len(r)):
+            qualifies = abs(r[i] - r[j]) > 0.5 and max(r[i], r[j]) >= 3.0
+            assert (frozenset((i, j)) in kept) == qualifies

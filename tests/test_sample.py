@@ -98,7 +98,13 @@ def test_baseline_predictions_record_the_repairs_of_their_decoder(points):
     assert repaired.valid and not repaired.is_tree and repaired.repairs
     magic = RigFormer(RigFormerConfig.preset("tiny", tokenizer="magic_hier", vocab_size=tok.vocab_size))
     preds = predict_skeletons(magic, points, 2, SamplingOptions(constrained=False, temperature=1.0, max_length=50))
-    assert len(preds) == 4 and all(p.valid or p.error for p in preds)
+    assert len(preds) == 4
+    for p in preds:  # each prediction is the strict decoding of its own tokens
+        assert p.tokens[0] == tok.BOS and len(p.tokens) <= 50
+        assert p.valid == (p.error is None)
+        again = decode_prediction(p.tokens, tok)
+        assert (again.valid, again.error, again.repairs) == (p.valid, p.error, p.repairs)
+        assert not p.valid or again.skeleton == p.skeleton
 
 
 def test_stream_level_ids_match_the_tokenizer():

@@ -9,26 +9,11 @@ from hypothesis import strategies as st
 
 from autoconnect_lite import Skeleton, SkeletonError
 from autoconnect_lite.skeleton import dequantize, quantize
-
-
-@st.composite
-def random_trees(draw, max_joints: int = 60):
-    """A random tree: joint i > 0 hangs from a random earlier joint, then indices shuffled."""
-    n = draw(st.integers(1, max_joints))
-    seed = draw(st.integers(0, 2**32 - 1))
-    rng = np.random.default_rng(seed)
-    parents = np.array([-1] + [int(rng.integers(0, i)) for i in range(1, n)])
-    perm = rng.permutation(n)  # new index of old joint
-    shuffled = np.empty(n, dtype=int)
-    shuffled[perm] = np.where(parents >= 0, perm[np.maximum(parents, 0)], -1)
-    joints = rng.uniform(-0.5, 0.5, size=(n, 3))
-    if draw(st.booleans()):  # coarse grid: many ties in the canonical order
-        joints = np.round(joints * 4) / 4
-    return Skeleton(joints, shuffled)
+from strategies import trees
 
 
 @settings(max_examples=60, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_tree_invariants(sk: Skeleton):
     j = sk.n_joints
     assert len(sk.bones) == j - 1
@@ -55,7 +40,7 @@ def test_tree_invariants(sk: Skeleton):
 
 
 @settings(max_examples=60, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_canonical_child_order_is_quantized_zyx_then_index(sk: Skeleton):
     q = quantize(sk.joints)
     for ks in sk.children:
@@ -64,7 +49,7 @@ def test_canonical_child_order_is_quantized_zyx_then_index(sk: Skeleton):
 
 
 @settings(max_examples=40, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_reordered_to_bfs_keeps_the_tree(sk: Skeleton):
     re = sk.reordered(sk.bfs_order)
     assert re.root == 0

@@ -11,40 +11,10 @@ from hypothesis import strategies as st
 from autoconnect_lite import Skeleton
 from autoconnect_lite.skeleton import dequantize, quantize
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, TokenizationError
+from strategies import random_tree, trees
 
 TOK = AutoConnectTokenizer()
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-def random_tree(rng: np.random.Generator, n_joints: int, spread: int = 128) -> Skeleton:
-    """A random tree of ``n_joints`` joints at 7-bit bin centres, root not at index 0.
-
-    ``spread`` < 128 draws bins from a small range, so siblings often share a position
-    (ties of the canonical order, coincident joints)."""
-    shape = rng.integers(3)
-    parents = [-1]
-    for i in range(1, n_joints):
-        if shape == 0:  # uniform recursive tree: bushy
-            parents.append(int(rng.integers(i)))
-        elif shape == 1:  # prefer recent joints: long chains
-            parents.append(int(max(0, i - 1 - rng.geometric(0.5) + 1)))
-        else:  # a few hubs: wide levels
-            parents.append(int(rng.integers(min(i, 3))))
-    perm = rng.permutation(n_joints)  # new index of old joint k is perm[k]
-    new_parents = np.empty(n_joints, dtype=np.int64)
-    for k, p in enumerate(parents):
-        new_parents[perm[k]] = -1 if p < 0 else perm[p]
-    lo = rng.integers(0, 129 - spread)
-    bins = rng.integers(lo, lo + spread, size=(n_joints, 3))
-    return Skeleton(dequantize(bins), new_parents)
-
-
-@st.composite
-def trees(draw, max_joints: int = 200, spread=None) -> Skeleton:
-    n = draw(st.integers(1, max_joints))
-    seed = draw(st.integers(0, 2**32 - 1))
-    s = spread if spread is not None else draw(st.sampled_from([128, 128, 4]))
-    return random_tree(np.random.default_rng(seed), n, s)
 
 
 def expected_length(sk: Skeleton) -> int:
@@ -90,7 +60,7 @@ def test_single_joint_skeleton():
 
 # ---------------------------------------------------------------------- properties
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_round_trip_at_bin_centres(sk):
     tokens = TOK.encode(sk)
     back = TOK.decode(tokens)
@@ -99,7 +69,7 @@ def test_round_trip_at_bin_centres(sk):
 
 
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_length_and_special_token_counts(sk):
     tokens = TOK.encode(sk)
     assert len(tokens) == expected_length(sk)
@@ -109,7 +79,7 @@ def test_length_and_special_token_counts(sk):
 
 
 @SETTINGS
-@given(trees(spread=4))
+@given(trees(max_joints=100, spread=4))
 def test_siblings_in_canonical_height_order(sk):
     """Between two separators, the triples (one parent's children) ascend in (z, y, x)."""
     tokens = TOK.encode(sk)
@@ -125,7 +95,7 @@ def test_siblings_in_canonical_height_order(sk):
 
 
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_level_ids(sk):
     tokens = TOK.encode(sk)
     ids = TOK.level_ids(tokens)
