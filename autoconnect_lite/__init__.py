@@ -15,6 +15,6 @@ __all__ = [
     "Similarity",
     "Skeleton",
     "SkeletonError",
-    "normalize",
     "__version__",
+    "normalize",
 ]

@@ -182,4 +182,4 @@ def _check_weights(weights, n_vertices: int, n_joints: int) -> np.ndarray:
     return w / w.sum(axis=1, keepdims=True)
 
 
-__all__ = ["Character", "CharacterError", "Similarity", "normalize", "SkeletonError"]
+__all__ = ["Character", "CharacterError", "Similarity", "SkeletonError", "normalize"]

@@ -7,10 +7,10 @@ docstrings and tests are in :mod:`autoconnect_lite.scoring.reward` (lesson 03's 
 
 from .scoring.reward import (
     CD_SCALE,
+    RewardModel,
     TopologyReward,
     cd_reward,
     ted_reward,
-    RewardModel,
     topology_reward,
     topology_rewards,
 )

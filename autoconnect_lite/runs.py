@@ -153,7 +153,7 @@ class JsonlLog:
         """Close the file (rows already written stay)."""
         self._file.close()
 
-    def __enter__(self) -> JsonlLog:
+    def __enter__(self):
         return self
 
     def __exit__(self, *exc) -> None:

@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from conftest import make_tube_character
 
 from autoconnect_lite import Character, Skeleton
 from autoconnect_lite.io import blender as blender_module
+from autoconnect_lite.io import save_character
 from autoconnect_lite.io.blender import (
     BlenderImportError,
     BlenderUnavailable,
@@ -29,10 +31,8 @@ from autoconnect_lite.io.blender import (
     inspect_in_blender,
     inspect_many_in_blender,
 )
-from autoconnect_lite.io import save_character
 from autoconnect_lite.lbs import linear_blend_skinning, posed_joints, swing_animation
 from autoconnect_lite.zoo import make_character
-from conftest import make_tube_character
 
 #: (family, seed) of the zoo characters exported; seeds from the training split.
 ZOO_CASES = [("biped", 3), ("quadruped", 11), ("bird", 4), ("spider", 5)]

@@ -9,7 +9,7 @@ from autoconnect_lite.paths import REPO_ROOT
 
 DESIGN = REPO_ROOT / "docs" / "design.md"
 CITED = re.compile(r"DESIGN §(\d+)")
-SECTION = re.compile(r"^## (\d+)\. ", re.M)
+SECTION = re.compile(r"^## (\d+)\. ", re.MULTILINE)
 
 
 def cited_sections() -> dict[int, list[str]]:

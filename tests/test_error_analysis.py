@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from autoconnect_lite.pretrain.error_analysis import error_split, teacher_forced_skeletons
 from autoconnect_lite.metrics import cd_j2j
 from autoconnect_lite.model import RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import checkpoint_dir
+from autoconnect_lite.pretrain.error_analysis import error_split, teacher_forced_skeletons
 from autoconnect_lite.pretrain.sample import evaluate_on_zoo
 from autoconnect_lite.tokenizer import AutoConnectTokenizer
 from autoconnect_lite.zoo import TEST_SEED_START, make_character

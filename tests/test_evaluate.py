@@ -137,7 +137,7 @@ def test_bootstrap_on_reports_aligns_by_id_and_skips_nan():
         ra.add(f"c{i}", {"total": v})
     for i in (3, 2, 1, 0):  # another order
         rb.add(f"c{i}", {"total": [0.3, 0.5, 0.9, 0.5][i]})
-    diff, lo, hi = paired_bootstrap(ra, rb, key="total", n=500)
+    diff, _, _ = paired_bootstrap(ra, rb, key="total", n=500)
     assert diff == pytest.approx(np.mean([0.2, 0.3, 0.1]))
     rc = Report("c")
     rc.add("other", {"total": 1.0})

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import trees
 
 from autoconnect_lite.tokenizer import AutoConnectGrammar, AutoConnectTokenizer, TokenizationError
-from strategies import trees
 
 TOK = AutoConnectTokenizer()
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

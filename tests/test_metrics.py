@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from scipy.spatial.distance import cdist
+from strategies import trees
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.metrics import (
@@ -22,7 +23,6 @@ from autoconnect_lite.metrics import (
     tree_edit_distance,
     tree_edit_script,
 )
-from strategies import trees
 
 
 def random_skeleton(rng, n, spread=0.3):
@@ -163,7 +163,7 @@ def size(forest):
     return sum(1 + size(t) for t in forest)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def brute_ted(f, g):
     """Ordered forest edit distance by the textbook recursion on the rightmost trees:
     delete the rightmost root of f, insert the rightmost root of g, or map them (cost 0)."""
@@ -276,8 +276,8 @@ def test_hjs_wrong_parent():
 def test_metrics_on_real_rigs(real_rigs):
     from autoconnect_lite import normalize
     from autoconnect_lite.io import load_character
-    from autoconnect_lite.scoring.perturb import Perturbation, reattach
     from autoconnect_lite.reward import topology_reward
+    from autoconnect_lite.scoring.perturb import Perturbation, reattach
 
     for name in ("CesiumMan.glb", "Fox.glb", "KayKit_Knight.glb"):
         character = load_character(real_rigs / name)

@@ -4,8 +4,8 @@ README's test command."""
 from __future__ import annotations
 
 import re
-import tomllib
 
+import tomllib
 import yaml
 
 from autoconnect_lite.paths import REPO_ROOT
@@ -48,11 +48,11 @@ def test_environment_yml_says_the_same_as_pyproject():
 def test_ci_runs_the_readme_test_command():
     ci = (REPO_ROOT / ".ci" / "run").read_text()
     readme = (REPO_ROOT / "README.md").read_text()
-    assert re.search(r"^make test\b", ci, re.M)
+    assert re.search(r"^make test\b", ci, re.MULTILINE)
     assert "make test" in readme and "make lab" in readme
     makefile = (REPO_ROOT / "Makefile").read_text()
     for target in ("lab:", "test:"):
-        assert re.search(rf"^{target}", makefile, re.M), f"Makefile lacks {target}"
+        assert re.search(rf"^{target}", makefile, re.MULTILINE), f"Makefile lacks {target}"
 
 
 def test_console_script_is_declared():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite import Skeleton
+from autoconnect_lite.metrics import cd_b2b, cd_j2b
 from autoconnect_lite.scoring.perturb import (
     Perturbation,
     add_spurious,
@@ -14,7 +15,6 @@ from autoconnect_lite.scoring.perturb import (
     merge_with_parent,
     reattach,
 )
-from autoconnect_lite.metrics import cd_b2b, cd_j2b
 
 
 @pytest.fixture

@@ -10,10 +10,6 @@ import pytest
 import torch
 
 from autoconnect_lite.cli import main
-from autoconnect_lite.pretrain.data import cached_character_set
-from autoconnect_lite.tokenizer import make_tokenizer
-from autoconnect_lite.model.likelihood import sequence_log_likelihoods
-from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
 from autoconnect_lite.dpo.pairs import preference_pairs
 from autoconnect_lite.dpo.post_train import DPOConfig, post_train
 from autoconnect_lite.dpo.preferences import (
@@ -22,8 +18,12 @@ from autoconnect_lite.dpo.preferences import (
     build_preference_set,
     cached_preference_set,
 )
-from autoconnect_lite.reward import RewardModel
+from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
+from autoconnect_lite.model.likelihood import sequence_log_likelihoods
+from autoconnect_lite.pretrain.data import cached_character_set
 from autoconnect_lite.pretrain.sample import decode_prediction
+from autoconnect_lite.reward import RewardModel
+from autoconnect_lite.tokenizer import make_tokenizer
 
 
 @pytest.fixture
@@ -97,7 +97,7 @@ def _handmade_pairs(cache, model) -> PreferenceSet:
     gts = [tokenizer.encode(data.skeleton(c)) for c in range(2)]
     bads = generate(model, pts, 1)
     width = max(len(s) for s in gts + bads)
-    pad = lambda s: s + [tokenizer.PAD] * (width - len(s))  # noqa: E731
+    pad = lambda s: s + [tokenizer.PAD] * (width - len(s))
     rewards = np.array([[5.0, RewardModel(data.skeleton(c)).totals(
         [decode_prediction(bads[c], tokenizer).skeleton])[0]] for c in range(2)])
     return PreferenceSet(

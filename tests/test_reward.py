@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from strategies import rewards, trees
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite.scoring import metrics
-from autoconnect_lite.cli import main
 from autoconnect_lite.benchmarks.reward import perturbed, random_skeleton
+from autoconnect_lite.cli import main
 from autoconnect_lite.dpo.pairs import preference_pairs
 from autoconnect_lite.reward import RewardModel, TopologyReward, topology_reward, topology_rewards
-from strategies import rewards, trees
+from autoconnect_lite.scoring import metrics
 
 
 @pytest.fixture

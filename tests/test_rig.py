@@ -15,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from conftest import make_tube_character
 
-from autoconnect_lite.io.blender import blender_available, inspect_in_blender
 from autoconnect_lite.cli import main
 from autoconnect_lite.io import load_character, save_character, validate_gltf, validator_available
-from autoconnect_lite.model.likelihood import sequence_log_likelihoods
+from autoconnect_lite.io.blender import blender_available, inspect_in_blender
 from autoconnect_lite.model import load_checkpoint
+from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.rigging import (
     STAGES,
@@ -31,7 +32,6 @@ from autoconnect_lite.rigging import (
     rig_mesh,
 )
 from autoconnect_lite.zoo import make_character
-from conftest import make_tube_character
 
 #: The zoo mesh rigged end to end, and the similarity applied to it (units and frame).
 FAMILY, SEED = "biped", 7
@@ -257,7 +257,7 @@ def test_bad_input_is_one_line_and_leaves_no_file(case, tmp_path, capsys):
 @pytest.fixture
 def no_rigging(monkeypatch):
     """Fail the test if rigging starts: output problems must be caught before the work."""
-    import autoconnect_lite.rigging as rigging
+    from autoconnect_lite import rigging
 
     def refuse(*args, **kwargs):
         raise AssertionError("rig_mesh ran although the output could not be written")
@@ -293,7 +293,7 @@ def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_
 
 
 def test_a_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
-    import autoconnect_lite.io as io
+    from autoconnect_lite import io
 
     def half_written(character, path, **kwargs):
         Path(path).write_bytes(b"glTF partial")

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
+from strategies import trees
 
 from autoconnect_lite import Skeleton, SkeletonError
 from autoconnect_lite.skeleton import dequantize, quantize
-from strategies import trees
 
 
 @settings(max_examples=60, deadline=None)
@@ -55,7 +54,7 @@ def test_reordered_to_bfs_keeps_the_tree(sk: Skeleton):
     assert re.root == 0
     assert np.array_equal(re.bfs_order, np.arange(sk.n_joints))
     # same bones, expressed through names
-    names = lambda s: sorted((s.names[p], s.names[c]) for p, c in s.bones)  # noqa: E731
+    names = lambda s: sorted((s.names[p], s.names[c]) for p, c in s.bones)
     assert names(re) == names(sk)
     assert np.allclose(re.joints[re.index(sk.names[sk.root])], sk.joints[sk.root])
 

@@ -10,8 +10,7 @@ import torch
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.cli import main
-from autoconnect_lite.lbs import skinning_matrices
-from autoconnect_lite.lbs import random_rotations
+from autoconnect_lite.lbs import random_rotations, skinning_matrices
 from autoconnect_lite.skinning import (
     SkinFeatures,
     SkinningConfig,
@@ -23,7 +22,7 @@ from autoconnect_lite.skinning import (
     skinning_metrics,
     top_k_joints,
 )
-from autoconnect_lite.skinning.evaluation import binding_error, summarize, SkinRow
+from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, summarize
 from autoconnect_lite.skinning.features import N_PAIR_FEATURES
 from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
 
@@ -70,7 +69,7 @@ def test_skinning_metrics_by_hand():
     for _ in range(3):
         mats = skinning_matrices(sk, random_rotations(3, rng))
         xh = np.c_[x, np.ones(3)]
-        pose = lambda w: np.einsum("vj,jab,vb->va", w, mats[:, :3, :], xh)  # noqa: E731
+        pose = lambda w, mats=mats, xh=xh: np.einsum("vj,jab,vb->va", w, mats[:, :3, :], xh)
         per_pose.append(np.linalg.norm(pose(pred) - pose(gt), axis=1).mean())
     assert m.avg_dist == pytest.approx(np.mean(per_pose))
 
@@ -110,8 +109,8 @@ def test_binding_error_by_hand():
 
 def test_summary_reports_near_contact_characters_apart():
     rows = [
-        SkinRow("a/1", dict(precision=1, recall=1, avg_l1=0.2, avg_dist=0.01, binding_error=0), 0.0),
-        SkinRow("b/2", dict(precision=0.5, recall=0.5, avg_l1=0.6, avg_dist=0.03, binding_error=0.2), 0.3),
+        SkinRow("a/1", {"precision": 1, "recall": 1, "avg_l1": 0.2, "avg_dist": 0.01, "binding_error": 0}, 0.0),
+        SkinRow("b/2", {"precision": 0.5, "recall": 0.5, "avg_l1": 0.6, "avg_dist": 0.03, "binding_error": 0.2}, 0.3),
     ]
     s = summarize(rows)
     assert s["avg_l1"] == pytest.approx(0.4) and s["count"] == 2

@@ -7,11 +7,11 @@ import pytest
 import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import random_tree, trees
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.skeleton import dequantize, quantize
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, TokenizationError
-from strategies import random_tree, trees
 
 TOK = AutoConnectTokenizer()
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -236,13 +236,13 @@ def test_prefix_stops_at_the_first_invalid_token():
 
 
 # ---------------------------------------------------------------------- baselines
-from autoconnect_lite.tokenizer import (  # noqa: E402
+from autoconnect_lite.tokenizer import (
     ChainTokenizer,
     MagicHierTokenizer,
     MagicSpatialTokenizer,
     RepairWarning,
 )
-from autoconnect_lite.tokenizer.baselines import dfs_preorder  # noqa: E402
+from autoconnect_lite.tokenizer.baselines import dfs_preorder
 
 BASELINES = [MagicHierTokenizer(), MagicSpatialTokenizer(), ChainTokenizer()]
 
@@ -280,7 +280,7 @@ def test_baseline_vocabularies():
 @given(st.integers(2, 200), st.integers(0, 2**32 - 1))
 def test_baselines_round_trip_and_lengths(n, seed):
     sk = distinct_tree(np.random.default_rng(seed), n)
-    hier, spatial, chain = BASELINES
+    hier, _, chain = BASELINES
     for tok in BASELINES:
         tokens = tok.encode(sk)
         back, report = tok.decode_with_report(tokens)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import os
 import subprocess
@@ -12,6 +13,8 @@ import numpy as np
 import pytest
 import torch
 
+from autoconnect_lite.model import PRESETS, Augmentation, RigFormerConfig, load_checkpoint
+from autoconnect_lite.paths import REPO_ROOT
 from autoconnect_lite.pretrain.augment import augment
 from autoconnect_lite.pretrain.data import (
     CharacterSet,
@@ -21,8 +24,6 @@ from autoconnect_lite.pretrain.data import (
     make_batch,
     sample_surface,
 )
-from autoconnect_lite.model import PRESETS, Augmentation, RigFormerConfig, load_checkpoint
-from autoconnect_lite.paths import REPO_ROOT
 from autoconnect_lite.pretrain.sample import predict_skeletons
 from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
 from autoconnect_lite.tokenizer import make_tokenizer, stream_level_ids, strip_padding
@@ -69,7 +70,7 @@ def test_augmentations_move_points_and_skeleton_together(small_set):
     p, n, sk, idx, val = _example(small_set)
     rng = np.random.default_rng(1)
     # off: the normalized character itself
-    p0, n0, sk0 = augment(p, n, sk, idx, val, Augmentation(), rng)
+    p0, _, sk0 = augment(p, n, sk, idx, val, Augmentation(), rng)
     assert np.allclose(p0, p, atol=1e-6) and sk0.allclose(sk, atol=1e-6)
     # rotation about z then re-normalization: a similarity of the original
     p1, _, sk1 = augment(p, n, sk, idx, val, Augmentation(rotate_z_deg=180), rng)
@@ -88,7 +89,7 @@ def test_augmentations_move_points_and_skeleton_together(small_set):
 
 def test_bone_perturbation_rotates_one_subtree_rigidly(small_set):
     p, n, sk, idx, val = _example(small_set)
-    p2, _, sk2 = augment(p, n, sk, idx, val, Augmentation(bone_sigma_deg=40), np.random.default_rng(4))
+    _, _, sk2 = augment(p, n, sk, idx, val, Augmentation(bone_sigma_deg=40), np.random.default_rng(4))
     moved = ~np.all(np.isclose(sk2.joints - sk2.joints[sk.root], sk.joints - sk.joints[sk.root], atol=1e-3), axis=1)
     assert moved.any()
     # bone lengths keep their ratios (a rigid rotation, then one uniform re-normalization)
@@ -129,13 +130,13 @@ def test_learning_rate_warms_up_then_decays():
     cfg = RigFormerConfig.preset("tiny", warmup_steps=10, max_steps=100, lr=1e-3, min_lr=1e-4)
     lrs = [learning_rate(s, cfg) for s in range(120)]
     assert lrs[0] == pytest.approx(1e-4) and lrs[9] == pytest.approx(1e-3)
-    assert all(a >= b for a, b in zip(lrs[9:], lrs[10:]))
+    assert all(a >= b for a, b in itertools.pairwise(lrs[9:]))
     assert lrs[100] == pytest.approx(1e-4) and lrs[119] == pytest.approx(1e-4)
 
 
 def _tiny(**kw):
-    base = dict(train_count=1, val_count=1, max_steps=150, warmup_steps=10, lr=1e-2, min_lr=1e-3,
-                batch_size=4)
+    base = {"train_count": 1, "val_count": 1, "max_steps": 150, "warmup_steps": 10, "lr": 1e-2,
+            "min_lr": 1e-3, "batch_size": 4}
     base.update(kw)
     return RigFormerConfig.preset("tiny", **base)
 
@@ -161,7 +162,7 @@ def test_a_tiny_model_overfits_one_character(cache, tmp_path):
 def test_resume_continues_where_it_stopped(cache, tmp_path):
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=12)
-    opts = dict(val_every=0, save_every=0, progress=False, val_decode=0)
+    opts = {"val_every": 0, "save_every": 0, "progress": False, "val_decode": 0}
     train(cfg, TrainOptions(out=tmp_path / "whole", **opts))
     train(cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts))
     assert (tmp_path / "half" / "optimizer.pt").is_file()
@@ -185,7 +186,8 @@ def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
            "-m", "autoconnect_lite", "train-rig", "--preset", "tiny", "--out", str(tmp_path / "ddp"),
            "--steps", "3", "--train-count", "4", "--val-count", "2", "--val-decode", "1",
            "--no-progress", "--threads", "1"]
-    result = subprocess.run(cmd, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=240)
+    result = subprocess.run(cmd, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=240,
+                            check=False)
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads((tmp_path / "ddp" / "summary.json").read_text())
     assert summary["world_size"] == 2 and summary["steps"] == 3 and summary["completed"]

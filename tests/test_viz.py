@@ -332,7 +332,7 @@ def test_trame_viewer_starts_and_serves_its_page_offline():
     env = {k: v for k, v in os.environ.items()
            if k not in ("AUTOCONNECT_VIEWER", "PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND")}
     done = subprocess.run([sys.executable, "-c", TRAME_SMOKE, str(Path(__file__).parent)],
-                          capture_output=True, text=True, timeout=180, env=env)
+                          capture_output=True, text=True, timeout=180, env=env, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "trame viewer served http://localhost:" in done.stdout
     assert "gitlab.kitware.com" not in done.stderr

@@ -100,12 +100,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"reward benchmark: ground truth of {args.joints} joints, {n} candidates per set "
           "(CPU time is this process's; wall time depends on the machine's load)")
     for name, cands in (("distinct shapes", distinct), ("repeated shapes", repeated)):
-        single, w1, c1 = _timed(lambda: [topology_reward(c, gt).total for c in cands])
-        batched, w2, c2 = _timed(lambda: RewardModel(gt).totals(cands))
+        single, w1, c1 = _timed(lambda cands=cands: [topology_reward(c, gt).total for c in cands])
+        batched, w2, c2 = _timed(lambda cands=cands: RewardModel(gt).totals(cands))
         if not np.allclose(single, batched, atol=1e-12, rtol=0):
             raise RuntimeError("batched rewards differ from single rewards")
         g = metrics.SkeletonGeometry(gt)
-        _, w3, c3 = _timed(lambda: [metrics.tree_edit_distance(c, g) for c in cands])
+        _, _, c3 = _timed(lambda g=g, cands=cands: [metrics.tree_edit_distance(c, g) for c in cands])
         print(f" {name}: {shapes(cands)} tree shapes among {n}, mean total reward "
               f"{np.mean(batched):.3f}")
         print(_line("single  (topology_reward per candidate)", n, w1, c1))
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     for family in FAMILIES:
         gt = make_character(family, args.seed).skeleton
         cands = [perturbed(gt, rng) for _ in range(args.zoo_candidates)]
-        _, wall, cpu = _timed(lambda: RewardModel(gt).score_many(cands))
+        _, _, cpu = _timed(lambda gt=gt, cands=cands: RewardModel(gt).score_many(cands))
         print(f"  {family:<10s} {gt.n_joints:3d} joints, {gt.n_levels:2d} levels: "
               f"{1000 * cpu / len(cands):6.1f} ms CPU per reward")
     return 0

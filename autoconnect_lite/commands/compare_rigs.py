@@ -16,8 +16,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..zoo.splits import TEST_SEED_START
 from ..runs import write_json
+from ..zoo.splits import TEST_SEED_START
 
 HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
 

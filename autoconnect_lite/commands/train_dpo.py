@@ -51,9 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
-    from ..paths import checkpoint_dir
     from ..dpo.post_train import DPOConfig, post_train
     from ..dpo.preferences import PreferenceConfig, cached_preference_set
+    from ..paths import checkpoint_dir
 
     if args.threads:
         torch.set_num_threads(args.threads)

@@ -8,6 +8,7 @@ import shlex
 from pathlib import Path
 
 from ..runs import write_json
+from ..zoo.splits import VAL_SEED_START
 
 HELP = "train the skinning networks (geodesic-aware or Euclidean-knn selection) on the zoo"
 
@@ -73,7 +74,7 @@ def _git_commit() -> str | None:
 
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True,
-                             text=True, timeout=10)
+                             text=True, timeout=10, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None
@@ -103,17 +104,21 @@ def _readme(log: dict) -> str:
         "```",
         "",
         f"- steps: {log['steps']}, batch of {cfg['batch_vertices']} vertices, lr {cfg['lr']}",
-        f"- training characters: {log['n_training_characters']} zoo characters, seeds "
-        f"{cfg['seed_start']} to {cfg['seed_start'] + cfg['n_characters'] - 1}",
+        (
+            f"- training characters: {log['n_training_characters']} zoo characters, seeds "
+            f"{cfg['seed_start']} to {cfg['seed_start'] + cfg['n_characters'] - 1}"
+        ),
         f"- time: {log['seconds']} s on CPU (features {log['feature_seconds']} s)",
         f"- repository commit: {log.get('git_commit')}",
-        "- final training losses (mean of the last 10 % of steps): "
-        + ", ".join(f"{k} {v:.4f}" for k, v in log["final_losses"].items()),
+        (
+            "- final training losses (mean of the last 10 % of steps): "
+            + ", ".join(f"{k} {v:.4f}" for k, v in log["final_losses"].items())
+        ),
     ]
     if "validation" in log:
         lines.append(f"- validation ({len(log['validation_characters'])} characters, seeds "
-                     "from 900,000; DESIGN §7 metrics): "
+                     f"from {VAL_SEED_START:,}; DESIGN §7 metrics): "
                      + ", ".join(f"{k} {v:.4f}" for k, v in log["validation"].items()))
-    lines += ["", "Full log: `training_log.json`. Evaluate with `autoconnect-lite evaluate-skin "
-              "--checkpoint <this folder>`.", ""]
+    lines += ["", ("Full log: `training_log.json`. Evaluate with `autoconnect-lite evaluate-skin "
+                   "--checkpoint <this folder>`."), ""]
     return "\n".join(lines)

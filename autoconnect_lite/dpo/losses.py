@@ -22,11 +22,11 @@ from ..model.likelihood import sequence_log_probs
 from .pairs import preference_pairs
 
 __all__ = [
-    "preference_pairs",
-    "sequence_log_probs",
-    "implicit_rewards",
     "dpo_loss",
+    "implicit_rewards",
+    "preference_pairs",
     "reward_weighted_dpo_loss",
+    "sequence_log_probs",
     "stage2_loss",
 ]
 

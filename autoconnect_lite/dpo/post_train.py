@@ -29,14 +29,14 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from ..model import load_checkpoint, next_token_loss, save_checkpoint
+from ..model.likelihood import batch_log_probs, sequence_batch
+from ..pretrain.sample import evaluate_on_zoo
+from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
 from ..tokenizer import make_tokenizer
 from ..zoo import VAL_SEED_START
 from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
-from ..model.likelihood import batch_log_probs, sequence_batch
-from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from .preferences import PreferenceSet
-from ..pretrain.sample import evaluate_on_zoo
-from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
 
 LOSSES = ("reward_weighted", "plain", "sft")
 LOG = "train_log.jsonl"

@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..model import load_checkpoint
 from ..pretrain.data import cache_dir, cached_character_set
-
-from ..tokenizer import make_tokenizer, strip_padding
-from .pairs import preference_pairs
+from ..pretrain.sample import SamplingOptions, decode_prediction, generate
 from ..runs import atomic_path, write_json
 from ..scoring.reward import RewardModel
-from ..pretrain.sample import SamplingOptions, decode_prediction, generate
+from ..tokenizer import make_tokenizer, strip_padding
+from .pairs import preference_pairs
 
 
 @dataclass(frozen=True)
@@ -157,9 +157,9 @@ class PreferenceSet:
         gaps = self.reward_gaps() if len(self.pairs) else np.zeros(1)
         c, g, b = self.pairs.T if len(self.pairs) else (np.zeros(0, int),) * 3
         out = {
-            "characters": int(len(r)),
+            "characters": len(r),
             "candidates": int(k),
-            "pairs": int(len(self.pairs)),
+            "pairs": len(self.pairs),
             "pairs_per_character": float(per_char.mean()),
             "characters_without_pairs": float((per_char == 0).mean()),
             "discarded_share": float(1 - len(self.pairs) / total_pairs),
@@ -288,8 +288,6 @@ def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfi
     -------
     (PreferenceSet, path of the cached ``.npz``)
     """
-    from ..model import load_checkpoint
-
     recipe = hashlib.sha256(json.dumps(dataclasses.asdict(config), sort_keys=True).encode())
     folder = Path(directory) if directory is not None else cache_dir()
     path = folder / f"preferences_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"

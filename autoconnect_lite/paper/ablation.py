@@ -9,7 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..model import load_checkpoint
+from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+from ..scoring.reports import paired_bootstrap
 from ..zoo import TEST_SEED_START
+
 
 def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: bool = True) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
@@ -30,9 +34,6 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
     dict of label to (report, extra, predictions, constrained), in the order of
     ``checkpoints`` (see :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
     """
-    from ..model import load_checkpoint
-    from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
-
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory)
@@ -70,8 +71,6 @@ def compare_checkpoints(checkpoints, seed_start: int = TEST_SEED_START, count: i
     dict with ``characters`` (count, seed_start), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
-    from ..scoring.reports import paired_bootstrap
-
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints):
         names = [Path(p).name for p in checkpoints]

@@ -36,7 +36,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
+from ..paths import checkpoint_dir
+from ..pretrain.data import character_specs
 from ..runs import read_json
 from ..scoring.reports import (
     LABELS,
@@ -46,8 +49,11 @@ from ..scoring.reports import (
     paired_bootstrap,
     paired_values,
 )
-from ..tokenizer.baselines import PAPER_TABLE3
-from ..zoo import TEST_SEED_START
+from ..skinning import load_checkpoint
+from ..skinning.evaluation import evaluate_zoo
+from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
+from ..zoo import TEST_SEED_START, make_character
+from .ablation import evaluate_checkpoints
 
 # ---------------------------------------------------------------------- the paper's figures
 
@@ -287,8 +293,6 @@ def shipped_checkpoints(names: Iterable[str]) -> tuple[dict[str, Path], list[str
         Name to folder (``data_samples/checkpoints/<name>``), in the order of ``names``.
     missing : list of str
     """
-    from ..paths import checkpoint_dir
-
     present, missing = {}, []
     for name in names:
         try:
@@ -354,12 +358,6 @@ def token_lengths(count: int, seed_start: int = TEST_SEED_START,
         :func:`~autoconnect_lite.tokenizer.baselines.sequence_lengths`: ``"Auto-Connect"``,
         ``"Magic-hier"``, ``"Magic-spatial"``, ``"Chain (UniRig)"``.
     """
-    from tqdm.auto import tqdm
-
-    from ..pretrain.data import character_specs
-    from ..tokenizer.baselines import sequence_lengths
-    from ..zoo import make_character
-
     check_test_seeds(seed_start, count)
     specs = character_specs(count, seed_start)
     skeletons = [make_character(f, s).skeleton
@@ -387,8 +385,6 @@ def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
         Per scheme, the live row (``mean_tokens``, ``ratio_to_magic`` = mean / mean of
         Magic-hier, ``min_tokens``, ``max_tokens``) followed by the paper's row.
     """
-    from ..tokenizer.baselines import length_table
-
     if "Magic-hier" not in lengths:
         raise ValueError(
             f"lengths need a 'Magic-hier' entry to compare with, got {sorted(lengths)}")
@@ -462,8 +458,6 @@ def evaluate_rig_checkpoints(checkpoints: Mapping[str, Path], count: int,
     dict of str to RigResult
         In the order of ``checkpoints``.
     """
-    from .ablation import evaluate_checkpoints
-
     check_test_seeds(seed_start, count)
     out = {}
     for label, (report, extra, preds, constrained) in evaluate_checkpoints(
@@ -664,9 +658,6 @@ def evaluate_skinning_checkpoints(checkpoints: Mapping[str, Path], count: int,
                                   progress: bool = False) -> dict[str, SkinResult]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`)."""
-    from ..skinning import load_checkpoint
-    from ..skinning.evaluation import evaluate_zoo
-
     check_test_seeds(seed_start, count)
     out = {}
     for label, directory in checkpoints.items():
@@ -701,9 +692,6 @@ def skinning_table(title: str, results: Mapping[str, SkinResult],
 
 __all__ = [
     "LOWER_IS_BETTER",
-    "ablation_changes",
-    "add_ablation_rows",
-    "stored_ablation",
     "PAPER_TABLES",
     "PAPER_TOKEN_NAMES",
     "RIG_TABLE_KEYS",
@@ -715,6 +703,8 @@ __all__ = [
     "PaperTable",
     "RigResult",
     "SkinResult",
+    "ablation_changes",
+    "add_ablation_rows",
     "check_test_seeds",
     "evaluate_rig_checkpoints",
     "evaluate_skinning_checkpoints",
@@ -722,6 +712,7 @@ __all__ = [
     "rig_table",
     "shipped_checkpoints",
     "skinning_table",
+    "stored_ablation",
     "stored_evaluation",
     "token_lengths",
     "tokenization_table",

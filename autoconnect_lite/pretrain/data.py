@@ -23,9 +23,10 @@ from tqdm.auto import tqdm
 
 from ..model.config import Augmentation
 from ..paths import REPO_ROOT
-from ..skeleton import Skeleton
 from ..runs import atomic_path
+from ..skeleton import Skeleton
 from ..tokenizer import pad_sequences, stream_level_ids
+from ..zoo import FAMILIES, check_training_seeds, make_character
 from .augment import augment
 
 #: Bumped whenever the cache layout changes.
@@ -93,8 +94,6 @@ def character_specs(count: int, seed_start: int) -> list[tuple[str, int]]:
     """``(family, seed)`` of the ``count`` zoo characters from ``seed_start``: families in
     turn, ``FAMILIES[i % F]`` with seed ``seed_start + i``. Training, validation and the
     test split (``evaluate-rig``) all enumerate characters this way."""
-    from ..zoo import FAMILIES
-
     return [(FAMILIES[i % len(FAMILIES)], seed_start + i) for i in range(count)]
 
 
@@ -176,8 +175,6 @@ def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool =
     progress : bool
         Show a tqdm bar.
     """
-    from ..zoo import make_character
-
     fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
     for family, s in tqdm(specs, desc="zoo characters", disable=not progress, leave=False):
         ch = make_character(family, int(s))
@@ -233,8 +230,6 @@ def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress
     build : bool
         Build the set when no cache exists; otherwise raise ``FileNotFoundError``.
     """
-    from ..zoo import check_training_seeds
-
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
     name = f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint or zoo_fingerprint()}.npz"

@@ -18,9 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..tokenizer import make_tokenizer
 from ..model.likelihood import sequence_batch
+from ..scoring.metrics import cd_j2j
 from ..skeleton import Skeleton
+from ..tokenizer import make_tokenizer
+from ..zoo import make_character
+from .data import character_specs
+from .sample import SamplingOptions, predict_skeletons, shape_points
 
 
 def teacher_forced_skeletons(model, points, skeletons) -> tuple[list[Skeleton], np.ndarray]:
@@ -120,11 +124,6 @@ def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) 
         The report of :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` on the same characters
         with greedy, constrained decoding: its CD-J2J rows are taken instead of decoding again.
     """
-    from .data import character_specs
-    from ..scoring.metrics import cd_j2j
-    from .sample import SamplingOptions, predict_skeletons, shape_points
-    from ..zoo import make_character
-
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)

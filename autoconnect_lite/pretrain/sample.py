@@ -13,20 +13,24 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
-from .data import sample_surface
-
+from ..scoring.reports import Report, skeleton_report_row
+from ..skeleton import Skeleton
 from ..tokenizer import (
     AutoConnectGrammar,
     LevelCounter,
+    TokenizationError,
     make_tokenizer,
     strip_padding,
 )
-from ..skeleton import Skeleton
+from ..zoo import make_character
+from .data import character_specs, sample_surface
 
 
 @dataclass(frozen=True)
@@ -233,8 +237,6 @@ def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
     Baseline tokenizers repair what they can (merging endpoints, attaching loose pieces);
     their repairs are recorded in :attr:`Prediction.repairs`.
     """
-    from ..tokenizer import TokenizationError
-
     try:
         if hasattr(tokenizer, "decode_with_report"):
             skeleton, report = tokenizer.decode_with_report(tokens)
@@ -275,8 +277,6 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     dict: the means of :func:`autoconnect_lite.scoring.reports.skeleton_report_row` (raw metrics
     over the valid predictions, reward parts over all), ``valid_rate`` and ``mean_tokens``.
     """
-    from ..scoring.reports import Report, skeleton_report_row
-
     report = Report("predictions")
     for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
         report.add(str(i), skeleton_report_row(pred.skeleton, gt))
@@ -299,14 +299,6 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
         and ``not_a_tree_rate`` (outputs that failed to decode or needed repairs).
     predictions : list of Prediction
     """
-    import time
-
-    from tqdm.auto import tqdm
-
-    from .data import character_specs
-    from ..scoring.reports import Report, skeleton_report_row
-    from ..zoo import make_character
-
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)
@@ -333,11 +325,11 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
 
 
 __all__ = [
-    "evaluate_on_zoo",
-    "evaluate_predictions",
     "Prediction",
     "SamplingOptions",
     "decode_prediction",
+    "evaluate_on_zoo",
+    "evaluate_predictions",
     "generate",
     "predict_character",
     "predict_skeletons",

@@ -32,14 +32,6 @@ import torch.distributed as dist
 from torch.nn.parallel import DistributedDataParallel
 from tqdm.auto import tqdm
 
-from ..runs import JsonlLog, atomic_path, parameter_groups, read_json, warmup_cosine, write_json
-from .data import (
-    cached_character_set,
-    joint_counts,
-    length_grouped_indices,
-    make_batch,
-    zoo_fingerprint,
-)
 from ..model import (
     Augmentation,
     RigFormer,
@@ -49,7 +41,15 @@ from ..model import (
     save_checkpoint,
 )
 from ..model.checkpoint import WEIGHTS
+from ..runs import JsonlLog, atomic_path, parameter_groups, read_json, warmup_cosine, write_json
 from ..tokenizer import make_tokenizer
+from .data import (
+    cached_character_set,
+    joint_counts,
+    length_grouped_indices,
+    make_batch,
+    zoo_fingerprint,
+)
 from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
 
 LOG = "train_log.jsonl"

@@ -54,7 +54,7 @@ def load_mesh(path) -> trimesh.Trimesh:
         raise RigInputError(f"{path}: not a file")
     try:
         loaded = trimesh.load(path, process=False)
-    except Exception as exc:  # trimesh raises many kinds for corrupt files
+    except Exception as exc:  # noqa: BLE001 (trimesh raises many kinds for corrupt files)
         raise RigInputError(f"{path}: cannot read it as {suffix[1:].upper()} "
                             f"({type(exc).__name__}: {exc})") from None
     if isinstance(loaded, trimesh.Scene):
@@ -174,3 +174,6 @@ def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
         return current
     raise RigInputError(f"mesh of {len(mesh.vertices)} vertices: decimation could not bring it "
                         f"under the limit of {max_vertices} vertices")
+
+
+__all__ = ["MAX_VERTICES", "MESH_SUFFIXES", "RigInputError", "decimate", "load_mesh", "prepare_mesh"]

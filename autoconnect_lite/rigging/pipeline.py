@@ -53,7 +53,14 @@ import trimesh
 from tqdm.auto import tqdm
 
 from ..character import Character, CharacterError, Similarity, normalize
+from ..model import load_checkpoint as load_rigformer
+from ..model.likelihood import sequence_log_likelihoods
+from ..paths import checkpoint_dir
+from ..pretrain.sample import SamplingOptions, decode_prediction, generate, shape_points
 from ..skeleton import Skeleton
+from ..skinning import compute_features
+from ..skinning import load_checkpoint as load_skinning
+from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 
 #: The stages of :func:`rig_mesh`, in order.
@@ -175,24 +182,18 @@ class RigResult:
 
 # ---------------------------------------------------------------------------- models
 def _rigformer(model):
-    from ..model import load_checkpoint
-    from ..paths import checkpoint_dir
-
     if model is None:
-        return load_checkpoint(checkpoint_dir("rigformer"))
+        return load_rigformer(checkpoint_dir("rigformer"))
     if isinstance(model, (str, Path)):
-        return load_checkpoint(Path(model))
+        return load_rigformer(Path(model))
     return model
 
 
 def _skinning(model):
-    from ..paths import checkpoint_dir
-    from ..skinning import load_checkpoint
-
     if model is None:
-        return load_checkpoint(checkpoint_dir("skinning"))
+        return load_skinning(checkpoint_dir("skinning"))
     if isinstance(model, (str, Path)):
-        return load_checkpoint(Path(model))
+        return load_skinning(Path(model))
     return model
 
 
@@ -223,8 +224,6 @@ def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple
 
     Explained in lesson 06.
     """
-    from ..model.likelihood import sequence_log_likelihoods
-
     scores = np.asarray(sequence_log_likelihoods(model, points, token_lists, per_token=True),
                         dtype=np.float64)
     scores[[s is None for s in skeletons]] = -np.inf
@@ -251,8 +250,6 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
 
     Explained in lesson 06.
     """
-    from ..skinning import compute_features
-
     # compute_features reads only the mesh and the skeleton of a Character: the uniform
     # weights are there to make a valid Character, never to be used.
     n_j = skeleton.n_joints
@@ -292,9 +289,6 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
 
     Explained in lesson 06.
     """
-    from ..tokenizer import make_tokenizer
-    from ..pretrain.sample import SamplingOptions, decode_prediction, generate, shape_points
-
     options = dataclasses.replace(options or RigOptions(), **overrides)
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)
     seconds: dict[str, float] = {}
@@ -357,16 +351,10 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
 
 
 __all__ = [
-    "MAX_VERTICES",
-    "MESH_SUFFIXES",
     "STAGES",
-    "RigInputError",
     "RigOptions",
     "RigResult",
     "choose_candidate",
-    "decimate",
-    "load_mesh",
     "predict_weights",
-    "prepare_mesh",
     "rig_mesh",
 ]

@@ -29,10 +29,10 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..runs import read_json, write_json
+from ..skeleton import Skeleton
 from .metrics import DEFAULT_TAU
 from .reward import topology_reward
-from ..skeleton import Skeleton
-from ..runs import read_json, write_json
 
 #: Rig metrics in table order (DESIGN §4–§5).
 RIG_KEYS = (

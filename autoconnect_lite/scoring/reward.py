@@ -25,9 +25,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..skeleton import Skeleton
 from . import metrics
 from .metrics import DEFAULT_TAU, SkeletonGeometry
-from ..skeleton import Skeleton
 
 #: The Chamfer distance at which a CD term of the reward reaches 0 (10 %).
 CD_SCALE = 0.10

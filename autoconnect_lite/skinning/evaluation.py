@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from .. import zoo
 from ..character import Character
 from ..scoring.reports import Report
-from ..zoo import TEST_SEED_START
+from ..zoo import TEST_SEED_START, make_character
 from .features import compute_features
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
@@ -57,13 +58,6 @@ def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:
     return float((inf & ~chosen).sum() / total)
 
 
-def near_contact_share(character: Character) -> float:
-    """Fraction of vertices whose Euclidean-nearest handle does not influence them."""
-    from ..zoo import near_contact_share as share
-
-    return float(share(character))
-
-
 @dataclass(frozen=True)
 class SkinRow:
     """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_KEYS), and
@@ -92,13 +86,11 @@ def score_character(model: SkinningModel, character: Character, n_poses: int = 1
     m = skinning_metrics(pred, character.weights, character.vertices, character.skeleton,
                          n_poses=n_poses, seed=seed).as_dict()
     m["binding_error"] = binding_error(sel, character.weights)
-    return SkinRow(char_id, m, near_contact_share(character)), pred
+    return SkinRow(char_id, m, float(zoo.near_contact_share(character))), pred
 
 
 def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tuple[str, int]]:
     """(family, seed) pairs: character ``i`` is ``FAMILIES[i % n]`` with seed ``seed_start + i``."""
-    from .. import zoo
-
     if count < 1:
         raise ValueError(f"count must be at least 1, got {count}")
     if seed_start < 0:
@@ -149,8 +141,6 @@ def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count:
         :func:`summarize` plus ``seconds_per_character``.
     rows : list of SkinRow
     """
-    from ..zoo import make_character
-
     rows = []
     t0 = time.perf_counter()
     for fam, seed in tqdm(zoo_test_characters(seed_start, count, families), desc="evaluate-skin",

@@ -26,9 +26,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import geodesic
 from ..character import Character
 from ..skeleton import Skeleton
+from ..zoo import make_character
+from . import geodesic
 
 #: Distance kinds, in the order of the last axis of :attr:`SkinFeatures.distances`.
 DISTANCE_KINDS = ("euclidean", "smoothed_5", "smoothed_10", "volumetric")
@@ -220,8 +221,6 @@ def cached_zoo_features(family: str, seed: int, resolution: int, cache_dir: Path
     features : SkinFeatures
     weights : (V, J) float32 ground-truth weights of the kept vertices
     """
-    from ..zoo import make_character
-
     ch = make_character(family, seed)
     path = None
     if cache_dir is not None:

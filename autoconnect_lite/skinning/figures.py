@@ -14,6 +14,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..skeleton import Skeleton
+from ..viz import View, new_plotter, scene
+from ..viz.colors import level_colors
 
 #: Pixels of one panel.
 PANEL_SIZE = (360, 420)
@@ -58,9 +60,6 @@ def field_views(
     -------
     autoconnect_lite.viz.View
     """
-    from ..viz import View, new_plotter, scene
-    from ..viz.colors import level_colors
-
     v = np.asarray(vertices, dtype=np.float64)
     items = [(str(k), np.asarray(f, dtype=np.float64)) for k, f in fields.items()]
     if not items:

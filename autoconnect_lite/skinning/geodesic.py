@@ -413,6 +413,6 @@ __all__ = [
     "smoothed_distances",
     "smoothed_vertices",
     "surface_distances",
-    "voxelize",
     "volumetric_distances",
+    "voxelize",
 ]

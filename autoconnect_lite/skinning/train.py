@@ -27,11 +27,11 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from .. import zoo
 from ..paths import REPO_ROOT
 from ..runs import warmup_cosine
-from .. import zoo
-from .features import SkinFeatures, cached_zoo_features
 from .evaluation import binding_error
+from .features import SkinFeatures, cached_zoo_features
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
 from .model import SkinningConfig, SkinningModel
 

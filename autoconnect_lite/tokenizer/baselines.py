@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..skeleton import Skeleton, dequantize
+from .autoconnect import AutoConnectTokenizer
 from .common import TokenizationError, as_token_list, check_bits, quantize_skeleton
 
 
@@ -538,8 +539,6 @@ def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
 
     Explained in lesson 01.
     """
-    from .autoconnect import AutoConnectTokenizer
-
     schemes = {
         "Auto-Connect": AutoConnectTokenizer(bits),
         "Magic-hier": MagicHierTokenizer(bits),

@@ -164,7 +164,7 @@ class LevelCounter:
     [0, 0, 0, 0, 0, 0, 0]
     """
 
-    __slots__ = ("_e2", "_eos", "e2_seen", "done")
+    __slots__ = ("_e2", "_eos", "done", "e2_seen")
 
     def __init__(self, tokenizer):
         e2 = getattr(tokenizer, "E2", None)

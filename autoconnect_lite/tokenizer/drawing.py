@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..viz.colors import level_colors
 from .autoconnect import AutoConnectTokenizer
 
 
@@ -34,8 +35,6 @@ def draw_tokens(tokenizer: AutoConnectTokenizer, tokens, ax=None, per_row: int =
     matplotlib.axes.Axes
     """
     import matplotlib.pyplot as plt
-
-    from ..viz.colors import level_colors
 
     names = tokenizer.token_strings(tokens)
     levels = np.asarray(tokenizer.level_ids(tokens))

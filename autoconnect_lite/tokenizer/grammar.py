@@ -76,10 +76,25 @@ class AutoConnectGrammar:
     """
 
     __slots__ = (
-        "_n", "_E1", "_E2", "_BOS", "_EOS", "_PAD", "_V",
-        "max_joints", "max_length",
-        "_phase", "_coord", "_level", "_parents", "_first", "_closed", "_members",
-        "n_joints", "position", "_levels",
+        "_BOS",
+        "_E1",
+        "_E2",
+        "_EOS",
+        "_PAD",
+        "_V",
+        "_closed",
+        "_coord",
+        "_first",
+        "_level",
+        "_levels",
+        "_members",
+        "_n",
+        "_parents",
+        "_phase",
+        "max_joints",
+        "max_length",
+        "n_joints",
+        "position",
     )  # fmt: skip
 
     def __init__(self, tokenizer, max_joints: int | None = None, max_length: int | None = None):

@@ -218,7 +218,7 @@ class View:
         if self._widget is None and self.mode == "interactive":
             try:
                 self._widget = self._trame_widget()
-            except Exception as exc:  # a broken trame install must not hide the picture
+            except Exception as exc:  # noqa: BLE001 (a broken trame must not hide the picture)
                 warnings.warn(
                     f"the interactive viewer could not start ({type(exc).__name__}: {exc}); "
                     f"showing a static image instead (set {VIEWER_ENV}=static to skip trame)",

@@ -188,7 +188,7 @@ def add_skeleton(plotter: pv.Plotter, geometry: SkeletonGeometry,
         The datasets the plotter actually draws (pyvista may copy its input): edit these,
         e.g. with :func:`update_skeleton`, to change the picture.
     """
-    kwargs = dict(scalars="rgb", rgb=True, opacity=opacity, smooth_shading=True)
+    kwargs = {"scalars": "rgb", "rgb": True, "opacity": opacity, "smooth_shading": True}
     joints = plotter.add_mesh(geometry.joints, **kwargs).mapper.dataset
     bones = geometry.bones
     if bones.n_points:
@@ -212,7 +212,7 @@ def add_surface(
     pyvista.PolyData
         The dataset the plotter actually draws: edit it to change the picture.
     """
-    kwargs = dict(opacity=opacity, smooth_shading=True)
+    kwargs = {"opacity": opacity, "smooth_shading": True}
     if scalars is None:
         actor = plotter.add_mesh(surface, color=MESH_COLOR, **kwargs)
     else:

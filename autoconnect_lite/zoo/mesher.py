@@ -79,7 +79,7 @@ def mesh_primitives(primitives, config: MesherConfig = MesherConfig()):
     n = len(mesh.vertices)
     if n < config.min_vertices or n > config.max_vertices:
         target = np.sqrt(config.min_vertices * config.max_vertices)
-        resolution = int(round(config.resolution * np.sqrt(target / n)))
+        resolution = round(config.resolution * np.sqrt(target / n))
         mesh, prims = mesh_at_resolution(primitives, resolution, config)
     return mesh, prims
 

@@ -224,7 +224,7 @@ def format_table(summary: list[dict]) -> str:
             "near contact (mean) | with near contact |")
     lines = [head, "|" + "---|" * 9]
     for r in summary:
-        def rng(col, fmt="{:.1f}"):
+        def rng(col, fmt="{:.1f}", r=r):
             return f"{fmt.format(r[col + '_mean'])} [{r[col + '_min']}-{r[col + '_max']}]"
         lines.append(
             f"| {r['family']} | {r['count']} | {rng('n_joints')} | {rng('n_levels')} | "
