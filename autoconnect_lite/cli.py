@@ -28,8 +28,9 @@ class UserError(Exception):
 def _command_modules():
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
         if not info.name.startswith("_"):
-            yield info.name.replace("_", "-"), importlib.import_module(
-                f"{commands.__name__}.{info.name}"
+            yield (
+                info.name.replace("_", "-"),
+                importlib.import_module(f"{commands.__name__}.{info.name}"),
             )
 
 

@@ -123,7 +123,9 @@ def random_rotations(
     return Rotation.from_rotvec(axes * angles[:, None]).as_matrix()
 
 
-def animation(key_poses: list[np.ndarray], frames_per_key: int = 12, loop: bool = True) -> np.ndarray:
+def animation(
+    key_poses: list[np.ndarray], frames_per_key: int = 12, loop: bool = True
+) -> np.ndarray:
     """A sequence of poses that moves smoothly through key poses (per-joint slerp).
 
     Parameters
@@ -152,8 +154,10 @@ def animation(key_poses: list[np.ndarray], frames_per_key: int = 12, loop: bool 
         return keys[0][None].copy()
     times = np.arange(len(keys), dtype=np.float64)
     steps = frames_per_key * (len(keys) - 1)
-    t = np.linspace(0, len(keys) - 1, steps, endpoint=False) if loop else np.linspace(
-        0, len(keys) - 1, steps + 1
+    t = (
+        np.linspace(0, len(keys) - 1, steps, endpoint=False)
+        if loop
+        else np.linspace(0, len(keys) - 1, steps + 1)
     )
     out = np.empty((len(t), n_joints, 3, 3))
     for j in range(n_joints):

@@ -150,9 +150,7 @@ class Skeleton:
             p = int(self.parents[c])
             if p >= 0:
                 kids[p].append(c)
-        return tuple(
-            tuple(sorted(ks, key=lambda c: (q[c, 2], q[c, 1], q[c, 0], c))) for ks in kids
-        )
+        return tuple(tuple(sorted(ks, key=lambda c: (q[c, 2], q[c, 1], q[c, 0], c))) for ks in kids)
 
     @cached_property
     def bfs_order(self) -> np.ndarray:
@@ -284,7 +282,9 @@ class Skeleton:
         )
 
     def __repr__(self) -> str:
-        return f"Skeleton(J={self.n_joints}, levels={self.n_levels}, root={self.names[self.root]!r})"
+        return (
+            f"Skeleton(J={self.n_joints}, levels={self.n_levels}, root={self.names[self.root]!r})"
+        )
 
 
 # ---------------------------------------------------------------------- input checks

@@ -18,7 +18,9 @@ def make_tube_character(n_joints: int = 4, radius: float = 0.08) -> Character:
     mesh.apply_translation([0, 0, height / 2 - mesh.bounds[:, 2].mean()])
     z = np.linspace(radius, height - radius, n_joints)
     joints = np.stack([np.zeros(n_joints), np.zeros(n_joints), z], axis=1)
-    skeleton = Skeleton(joints, [-1] + list(range(n_joints - 1)), [f"bone_{i}" for i in range(n_joints)])
+    skeleton = Skeleton(
+        joints, [-1] + list(range(n_joints - 1)), [f"bone_{i}" for i in range(n_joints)]
+    )
     vz = np.clip(mesh.vertices[:, 2], z[0], z[-1])
     t = (vz - z[0]) / (z[-1] - z[0]) * (n_joints - 1)
     lo = np.minimum(np.floor(t).astype(int), n_joints - 2)

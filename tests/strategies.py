@@ -17,8 +17,9 @@ from autoconnect_lite.skeleton import dequantize
 
 
 @st.composite
-def trees(draw, min_joints: int = 1, max_joints: int = 60, spread: int | None = None,
-          shuffle: bool = True) -> Skeleton:
+def trees(
+    draw, min_joints: int = 1, max_joints: int = 60, spread: int | None = None, shuffle: bool = True
+) -> Skeleton:
     """A tree of ``min_joints`` … ``max_joints`` joints at 7-bit bin centres.
 
     Parameters

@@ -9,8 +9,11 @@ from autoconnect_lite.cli import main
 from autoconnect_lite.commands.bench import available
 
 #: Benchmarks whose tiny runs are tested with their figures, in these files.
-TESTED_ELSEWHERE = {"zoo": "test_zoo.py", "tokenizer": "test_tokenizer.py",
-                    "reward": "test_reward.py"}
+TESTED_ELSEWHERE = {
+    "zoo": "test_zoo.py",
+    "tokenizer": "test_tokenizer.py",
+    "reward": "test_reward.py",
+}
 #: Tiny arguments of the others.
 TINY = {
     "sampling": ["--candidates", "1", "--max-length", "24"],

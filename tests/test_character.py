@@ -65,7 +65,10 @@ def test_weights_that_do_not_sum_to_one_are_named(parts):
     "edit, match",
     [
         (lambda w: w[:, :3], r"shape \(V, J\)"),
-        (lambda w: np.where(np.arange(w.shape[0])[:, None] == 3, np.nan, w), "vertex 3 are not finite"),
+        (
+            lambda w: np.where(np.arange(w.shape[0])[:, None] == 3, np.nan, w),
+            "vertex 3 are not finite",
+        ),
         (lambda w: w - 0.1 * (np.arange(w.shape[1]) == 0), "negative"),
     ],
 )

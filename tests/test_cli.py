@@ -40,7 +40,9 @@ def test_every_benchmark_prints_help(name, capsys):
 
 def test_python_dash_m_is_the_same_command():
     out = subprocess.run(
-        [sys.executable, "-m", "autoconnect_lite", "--help"], capture_output=True, text=True,
+        [sys.executable, "-m", "autoconnect_lite", "--help"],
+        capture_output=True,
+        text=True,
         check=False,
     )
     assert out.returncode == 0 and "usage: autoconnect-lite" in out.stdout

@@ -52,7 +52,9 @@ def test_gradient_raises_the_preferred_sequence_and_lowers_the_other():
     assert pg.grad.item() < 0 < pb.grad.item()  # descent raises log pi(y_g), lowers log pi(y_b)
     # a larger reward gap pulls harder
     pg2 = torch.tensor([-3.0], requires_grad=True)
-    reward_weighted_dpo_loss(pg2, pb.detach(), ref, ref, torch.tensor([5.0]), torch.tensor([1.0])).backward()
+    reward_weighted_dpo_loss(
+        pg2, pb.detach(), ref, ref, torch.tensor([5.0]), torch.tensor([1.0])
+    ).backward()
     assert abs(pg2.grad.item()) > abs(pg.grad.item())
 
 
@@ -73,7 +75,11 @@ def test_sequence_log_probs_sum_only_masked_tokens():
 
 def test_shapes_are_checked():
     with pytest.raises(ValueError, match="shapes disagree"):
-        sequence_log_probs(torch.zeros(2, 3, 4), torch.zeros(2, 4, dtype=torch.long), torch.ones(2, 4, dtype=torch.bool))
+        sequence_log_probs(
+            torch.zeros(2, 3, 4),
+            torch.zeros(2, 4, dtype=torch.long),
+            torch.ones(2, 4, dtype=torch.bool),
+        )
     with pytest.raises(ValueError, match="non-empty"):
         dpo_loss(*(torch.zeros(0),) * 4)
     with pytest.raises(ValueError, match="must have shape"):
@@ -81,7 +87,9 @@ def test_shapes_are_checked():
 
 
 def test_implicit_rewards_and_stage2():
-    g, b = implicit_rewards(torch.tensor([1.0]), torch.tensor([0.0]), torch.tensor([0.0]), torch.tensor([0.0]), beta=0.5)
+    g, b = implicit_rewards(
+        torch.tensor([1.0]), torch.tensor([0.0]), torch.tensor([0.0]), torch.tensor([0.0]), beta=0.5
+    )
     assert float(g) == 0.5 and float(b) == 0.0
     assert float(stage2_loss(torch.tensor(1.0), torch.tensor(2.0), lam=0.5)) == 2.0
 

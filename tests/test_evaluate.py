@@ -76,8 +76,10 @@ def test_json_writes_null_for_a_mean_defined_nowhere(tmp_path):
 
 def test_table_prints_percent_and_points():
     rep = Report("demo")
-    rep.add("x", {"cd_j2j": 0.02572, "iou": 0.82806, "total": 4.25, "tree_edit_distance": 3,
-                  "avg_l1": 0.44})
+    rep.add(
+        "x",
+        {"cd_j2j": 0.02572, "iou": 0.82806, "total": 4.25, "tree_edit_distance": 3, "avg_l1": 0.44},
+    )
     text = rep.table(per_character=True)
     assert "CD-J2J%" in text and "2.572" in text and "82.806" in text
     assert "4.250" in text and "3.00" in text and "0.44" in text

@@ -68,7 +68,9 @@ def imports_of(path: Path) -> list[tuple[int, str]]:
             else:
                 out.append((node.lineno, target))
         elif isinstance(node, ast.Import):
-            out += [(node.lineno, a.name) for a in node.names if a.name.startswith("autoconnect_lite")]
+            out += [
+                (node.lineno, a.name) for a in node.names if a.name.startswith("autoconnect_lite")
+            ]
     return out
 
 
@@ -76,7 +78,10 @@ MODULES = sorted(PACKAGE.rglob("*.py"))
 
 
 def test_every_room_has_a_layer():
-    rooms = {ROOM.get(r, r) for r in (p.relative_to(PACKAGE).parts[0].removesuffix(".py") for p in MODULES)}
+    rooms = {
+        ROOM.get(r, r)
+        for r in (p.relative_to(PACKAGE).parts[0].removesuffix(".py") for p in MODULES)
+    }
     assert rooms - {"__init__"} <= set(RANK), rooms - set(RANK) - {"__init__"}
 
 

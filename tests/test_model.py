@@ -36,7 +36,12 @@ def _inputs(cfg, b=2, t=12, seed=0):
 def test_presets_match_the_paper_and_validate():
     paper = PRESETS["paper"]
     assert (paper.n_layers, paper.d_model, paper.n_heads) == (24, 1024, 16)
-    assert (paper.batch_size, paper.lr, paper.weight_decay, paper.warmup_steps) == (192, 5e-5, 0.001, 1000)
+    assert (paper.batch_size, paper.lr, paper.weight_decay, paper.warmup_steps) == (
+        192,
+        5e-5,
+        0.001,
+        1000,
+    )
     assert paper.n_points == 20_000 and PRESETS["course"].n_points == 2048
     assert RigFormerConfig.preset("course", n_layers=2).n_layers == 2
     with pytest.raises(ValueError, match="not divisible"):
@@ -74,8 +79,11 @@ def test_forward_shapes_and_loss(tiny):
     loss = next_token_loss(logits, tokens, mask)
     assert loss.ndim == 0 and torch.isfinite(loss)
     with pytest.raises(ValueError, match="max_len"):
-        tiny(points, torch.zeros(2, cfg.max_len + 1, dtype=torch.long),
-             torch.zeros(2, cfg.max_len + 1, dtype=torch.long))
+        tiny(
+            points,
+            torch.zeros(2, cfg.max_len + 1, dtype=torch.long),
+            torch.zeros(2, cfg.max_len + 1, dtype=torch.long),
+        )
     with pytest.raises(ValueError, match="token ids"):
         tiny(points, tokens + cfg.vocab_size, levels)
 

@@ -18,8 +18,10 @@ TEST_START = TEST_SEED_START
 
 @pytest.fixture(scope="module")
 def rig_results():
-    dirs = {"Auto-Connect": checkpoint_dir("rigformer"),
-            "Magic-hier": checkpoint_dir("rigformer_magic_hier")}
+    dirs = {
+        "Auto-Connect": checkpoint_dir("rigformer"),
+        "Magic-hier": checkpoint_dir("rigformer_magic_hier"),
+    }
     return pt.evaluate_rig_checkpoints(dirs, count=3)
 
 
@@ -36,8 +38,9 @@ def test_paper_figures_agree_across_tables():
     assert pt.PAPER_TABLES["rigging"].rows["Ours"]["cd_j2j"] == pytest.approx(0.02572)
     assert pt.PAPER_TABLES["skinning"].rows["RigNet*"]["avg_l1"] == pytest.approx(0.44)
     tokens = pt.PAPER_TABLES["tokens"].rows
-    assert tokens["Ours"]["mean_tokens"] / tokens["MagicArticulate"]["mean_tokens"] == \
-        pytest.approx(0.7065, abs=1e-4)
+    assert tokens["Ours"]["mean_tokens"] / tokens["MagicArticulate"][
+        "mean_tokens"
+    ] == pytest.approx(0.7065, abs=1e-4)
     assert pt.PAPER_TABLES["dpo"].citation == "paper Table 4, Art-XL2.0"
 
 
@@ -115,11 +118,13 @@ def test_tokenization_table_matches_the_tokenizers():
     assert list(lengths["Auto-Connect"]) == ac and list(lengths["Magic-hier"]) == mh
     table = pt.tokenization_table(lengths)
     assert table.value("Auto-Connect", "live, 4 test chars", "mean_tokens") == np.mean(ac)
-    assert table.value("Auto-Connect", "live, 4 test chars", "ratio_to_magic") == \
-        pytest.approx(np.mean(ac) / np.mean(mh))
+    assert table.value("Auto-Connect", "live, 4 test chars", "ratio_to_magic") == pytest.approx(
+        np.mean(ac) / np.mean(mh)
+    )
     assert table.value("Auto-Connect", "live, 4 test chars", "max_tokens") == max(ac)
-    assert table.value("Chain (UniRig)", "paper Table 3, Art-XL2.0 (UniRig)",
-                       "mean_tokens") == 140.26
+    assert (
+        table.value("Chain (UniRig)", "paper Table 3, Art-XL2.0 (UniRig)", "mean_tokens") == 140.26
+    )
     with pytest.raises(ValueError, match="Magic-hier"):
         pt.tokenization_table({"Auto-Connect": lengths["Auto-Connect"]})
 
@@ -127,18 +132,22 @@ def test_tokenization_table_matches_the_tokenizers():
 def test_rig_table_rows_come_from_the_evaluation(rig_results):
     ac, mh = rig_results["Auto-Connect"], rig_results["Magic-hier"]
     assert ac.constrained and not mh.constrained
-    assert ac.report.ids == mh.report.ids == ["biped/1000000", "quadruped/1000001",
-                                             "bird/1000002"]
-    table = pt.rig_table("t1", rig_results, {"Auto-Connect": [("rigging", "Ours")],
-                                             "Magic-hier": [("rigging", "Magic-hier")]})
+    assert ac.report.ids == mh.report.ids == ["biped/1000000", "quadruped/1000001", "bird/1000002"]
+    table = pt.rig_table(
+        "t1",
+        rig_results,
+        {"Auto-Connect": [("rigging", "Ours")], "Magic-hier": [("rigging", "Magic-hier")]},
+    )
     live = table.row("Auto-Connect", "live, 3 test chars").values
     summary = ac.summary
     for key in pt.RIG_TABLE_KEYS:
         assert live[key] == pytest.approx(summary[key], nan_ok=True)
     assert live["valid_rate"] == 1.0 and live["not_a_tree_rate"] == 0.0  # constrained decoding
     stored = json.loads((checkpoint_dir("rigformer") / "eval_test.json").read_text())
-    assert table.value("Auto-Connect", "shipped eval_test.json, 64 test chars", "cd_j2j") == \
-        stored["cd_j2j"]
+    assert (
+        table.value("Auto-Connect", "shipped eval_test.json, 64 test chars", "cd_j2j")
+        == stored["cd_j2j"]
+    )
     paper_iou = table.value("Magic-hier", "paper Table 1, Art-XL2.0 (Magic-hier)", "iou")
     assert paper_iou == pytest.approx(0.76364)
     with pytest.raises(KeyError, match="no row 'Theirs'"):
@@ -154,8 +163,13 @@ def test_paired_changes_are_paired_bootstraps(rig_results):
     assert change.mean_diff == pytest.approx(float(np.mean(b - a)))
     assert change.lo <= change.mean_diff <= change.hi
     assert "over 3 characters" in str(change)
-    assert change.verdict() == ("no clear change" if not change.excludes_zero else
-                                "better" if change.mean_diff > 0 else "worse")
+    assert change.verdict() == (
+        "no clear change"
+        if not change.excludes_zero
+        else "better"
+        if change.mean_diff > 0
+        else "worse"
+    )
     with pytest.raises(KeyError, match="no result"):
         pt.paired_changes(rig_results, "SFT")
 
@@ -176,8 +190,10 @@ def test_skinning_table_rows_come_from_evaluate_skin():
     paper_recall = table.value("k-nearest", "paper Table 2, Art-XL2.0 (RigNet)", "recall")
     assert paper_recall == pytest.approx(0.5604)
     stored = json.loads((dirs["k-nearest"] / "evaluation.json").read_text())
-    assert table.value("k-nearest", "shipped evaluation.json, 48 test chars", "avg_l1") == \
-        stored["avg_l1"]
+    assert (
+        table.value("k-nearest", "shipped evaluation.json, 48 test chars", "avg_l1")
+        == stored["avg_l1"]
+    )
 
 
 def test_stored_ablation_rows_and_intervals(tmp_path):

@@ -20,8 +20,15 @@ from autoconnect_lite.scoring.perturb import (
 @pytest.fixture
 def ypose():
     """pelvis -> spine -> head; spine -> arm_l -> hand_l; spine -> arm_r -> hand_r."""
-    joints = [[0, 0, 0], [0, 0, 0.2], [0, 0, 0.35], [0.1, 0, 0.2], [0.2, 0, 0.2],
-              [-0.1, 0, 0.2], [-0.2, 0, 0.2]]
+    joints = [
+        [0, 0, 0],
+        [0, 0, 0.2],
+        [0, 0, 0.35],
+        [0.1, 0, 0.2],
+        [0.2, 0, 0.2],
+        [-0.1, 0, 0.2],
+        [-0.2, 0, 0.2],
+    ]
     names = ["pelvis", "spine", "head", "arm_l", "hand_l", "arm_r", "hand_r"]
     return Skeleton(joints, [-1, 0, 1, 1, 3, 1, 5], names)
 
@@ -71,8 +78,9 @@ def test_spurious_joints(ypose):
 
 
 def test_perturbation_chains_by_name(ypose):
-    p = Perturbation(jitter=0.005, reattach=("hand_r", "spine"), merge="arm_l", drop="head",
-                     spurious=2, seed=3)
+    p = Perturbation(
+        jitter=0.005, reattach=("hand_r", "spine"), merge="arm_l", drop="head", spurious=2, seed=3
+    )
     out = p.apply(ypose)
     assert out.n_joints == 7 - 1 - 1 + 2
     assert out.parents[out.index("hand_r")] == out.index("spine")

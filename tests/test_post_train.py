@@ -52,8 +52,9 @@ def test_preference_set_scores_candidates_and_keeps_the_pairs_of_the_rule(cache,
     stats = prefs.stats()
     assert stats["pairs"] == len(expected_pairs) and stats["characters"] == 3
     assert np.isclose(stats["discarded_share"], 1 - len(expected_pairs) / 9)
-    assert np.isclose(stats["discarded_both_low_share"] + stats["discarded_close_share"],
-                      stats["discarded_share"])
+    assert np.isclose(
+        stats["discarded_both_low_share"] + stats["discarded_close_share"], stats["discarded_share"]
+    )
     assert np.all(prefs.reward_gaps() > 0.1)
 
 
@@ -61,8 +62,9 @@ def test_greedy_first_makes_candidate_zero_the_greedy_skeleton(cache, tiny_check
     from autoconnect_lite.pretrain.sample import generate
 
     model = load_checkpoint(tiny_checkpoint)
-    prefs = build_preference_set(model, PreferenceConfig(count=2, candidates=3, greedy_first=True),
-                                 progress=False)
+    prefs = build_preference_set(
+        model, PreferenceConfig(count=2, candidates=3, greedy_first=True), progress=False
+    )
     greedy = generate(model, prefs.points, 1)
     assert [prefs.candidate(c, 0) for c in range(2)] == greedy
     assert prefs.candidate_tokens.shape[:2] == (2, 3)
@@ -79,8 +81,9 @@ def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint)
     assert path == path2 and path.is_file() and path.with_suffix(".json").is_file()
     assert np.array_equal(first.candidate_tokens, again.candidate_tokens)
     assert again.config["checkpoint_weights"] in path.name
-    _, other = cached_preference_set(tiny_checkpoint, PreferenceConfig(count=2, candidates=3),
-                                     progress=False)
+    _, other = cached_preference_set(
+        tiny_checkpoint, PreferenceConfig(count=2, candidates=3), progress=False
+    )
     assert other != path
     np.savez(cache / "bad.npz", pairs=np.zeros((1, 3)))
     with pytest.raises(ValueError, match="missing"):
@@ -98,33 +101,50 @@ def _handmade_pairs(cache, model) -> PreferenceSet:
     bads = generate(model, pts, 1)
     width = max(len(s) for s in gts + bads)
     pad = lambda s: s + [tokenizer.PAD] * (width - len(s))
-    rewards = np.array([[5.0, RewardModel(data.skeleton(c)).totals(
-        [decode_prediction(bads[c], tokenizer).skeleton])[0]] for c in range(2)])
+    rewards = np.array(
+        [
+            [
+                5.0,
+                RewardModel(data.skeleton(c)).totals(
+                    [decode_prediction(bads[c], tokenizer).skeleton]
+                )[0],
+            ]
+            for c in range(2)
+        ]
+    )
     return PreferenceSet(
-        families=data.families, seeds=data.seeds, points=pts,
+        families=data.families,
+        seeds=data.seeds,
+        points=pts,
         gt_tokens=np.array([pad(s) for s in gts]),
         candidate_tokens=np.array([[pad(gts[c]), pad(bads[c])] for c in range(2)]),
-        rewards=rewards, pairs=np.array([[0, 0, 1], [1, 0, 1]]), pad=tokenizer.PAD,
+        rewards=rewards,
+        pairs=np.array([[0, 0, 1], [1, 0, 1]]),
+        pad=tokenizer.PAD,
         config={"threshold": 3.0, "margin": 0.5},
     )
 
 
 @pytest.mark.parametrize("loss", ["reward_weighted", "plain"])
-def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(cache, tiny_checkpoint,
-                                                                     tmp_path, loss):
+def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(
+    cache, tiny_checkpoint, tmp_path, loss
+):
     ref = load_checkpoint(tiny_checkpoint)
     prefs = _handmade_pairs(cache, ref)
-    config = DPOConfig(loss=loss, sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=12,
-                       pairs_per_step=2)
-    summary = post_train(tiny_checkpoint, prefs, config, tmp_path / "dpo", val_every=0,
-                         val_count=1, progress=False)
+    config = DPOConfig(
+        loss=loss, sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=12, pairs_per_step=2
+    )
+    summary = post_train(
+        tiny_checkpoint, prefs, config, tmp_path / "dpo", val_every=0, val_count=1, progress=False
+    )
     policy = load_checkpoint(tmp_path / "dpo")
 
     def margin(model):
         out = []
         for c in range(2):
-            lp = sequence_log_likelihoods(model, prefs.points[c],
-                                          [prefs.candidate(c, 0), prefs.candidate(c, 1)])
+            lp = sequence_log_likelihoods(
+                model, prefs.points[c], [prefs.candidate(c, 0), prefs.candidate(c, 1)]
+            )
             out.append(lp[0] - lp[1])
         return np.array(out)
 
@@ -162,7 +182,23 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
     with pytest.raises(ValueError, match="distinct names"):
         compare_checkpoints([tiny_checkpoint, tiny_checkpoint], count=1, progress=False)
     out = tmp_path / "cmp.json"
-    assert main(["compare-rigs", "--checkpoints", str(tiny_checkpoint), str(other), "--count", "2",
-                 "--resamples", "100", "--no-progress", "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "compare-rigs",
+                "--checkpoints",
+                str(tiny_checkpoint),
+                str(other),
+                "--count",
+                "2",
+                "--resamples",
+                "100",
+                "--no-progress",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert json.loads(out.read_text())["baseline"] == "tiny"
     assert "other - tiny: total" in capsys.readouterr().out

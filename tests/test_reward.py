@@ -73,8 +73,9 @@ def test_parts_follow_the_metrics(gt):
 
 def test_wrong_parent_is_punished_by_topology_not_chamfer():
     # a tail chain hanging from the pelvis; the prediction hangs its tip from the pelvis
-    gt = Skeleton([[0, 0, 0], [0, 0.05, 0], [0, 0.1, 0], [0, 0.15, 0], [0, 0, 0.1]],
-                  [-1, 0, 1, 2, 0])
+    gt = Skeleton(
+        [[0, 0, 0], [0, 0.05, 0], [0, 0.1, 0], [0, 0.15, 0], [0, 0, 0.1]], [-1, 0, 1, 2, 0]
+    )
     wrong = Skeleton(gt.joints, [-1, 0, 1, 0, 0])
     r_ok, r_bad = topology_reward(gt, gt), topology_reward(wrong, gt)
     assert r_ok.r_cd - r_bad.r_cd < 0.25  # the new bone runs over the old ones
@@ -91,9 +92,12 @@ def test_batched_equals_single_and_prepares_gt_once(gt, monkeypatch):
     model = RewardModel(gt)
     batched = model.score_many(cands)
     assert sum(c is gt for c in calls) == 1  # the gt's samples are built once
+
     def same(a, b):
-        return all(np.array_equal(list(x.as_dict().values()), list(y.as_dict().values()),
-                                  equal_nan=True) for x, y in zip(a, b, strict=True))
+        return all(
+            np.array_equal(list(x.as_dict().values()), list(y.as_dict().values()), equal_nan=True)
+            for x, y in zip(a, b, strict=True)
+        )
 
     assert same(batched, single) and same(topology_rewards(cands, gt), single)
     assert np.array_equal(model.totals(cands), [r.total for r in single])
@@ -114,9 +118,23 @@ def test_bad_candidates_are_rejected(gt):
     with pytest.raises(ValueError, match="ground truth must be a Skeleton"):
         topology_reward(gt, None)
     failed = TopologyReward.failed()
-    assert (failed.r_cd, failed.r_ted, failed.r_hjs, failed.total, failed.valid) == (0, 0, 0, 0, False)
-    undefined = ("cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "hierarchical_jaccard",
-                 "iou", "precision", "recall")
+    assert (failed.r_cd, failed.r_ted, failed.r_hjs, failed.total, failed.valid) == (
+        0,
+        0,
+        0,
+        0,
+        False,
+    )
+    undefined = (
+        "cd_j2j",
+        "cd_j2b",
+        "cd_b2b",
+        "tree_edit_distance",
+        "hierarchical_jaccard",
+        "iou",
+        "precision",
+        "recall",
+    )
     assert all(math.isnan(getattr(failed, k)) for k in undefined)
     np.testing.assert_equal(RewardModel(gt)(None).as_dict(), failed.as_dict())
 

@@ -53,9 +53,26 @@ def command_run(tmp_path_factory, zoo_mesh):
     mesh_in.export(source)
     out, rignet = folder / "creature_rigged.glb", folder / "creature_rig.txt"
     done = subprocess.run(
-        [sys.executable, "-m", "autoconnect_lite", "rig", str(source), "-o", str(out),
-         "--rignet", str(rignet), "--candidates", str(CANDIDATES), "--seed", "0"],
-        capture_output=True, text=True, timeout=300, check=False)
+        [
+            sys.executable,
+            "-m",
+            "autoconnect_lite",
+            "rig",
+            str(source),
+            "-o",
+            str(out),
+            "--rignet",
+            str(rignet),
+            "--candidates",
+            str(CANDIDATES),
+            "--seed",
+            "0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     return {"folder": folder, "source": source, "out": out, "rignet": rignet, "done": done}
 
 
@@ -90,8 +107,9 @@ def test_command_succeeds_and_summarizes(command_run):
 
 def test_output_is_in_the_inputs_frame_and_units(command_run, unit_result, zoo_mesh):
     character = load_character(command_run["out"])
-    np.testing.assert_allclose(character.vertices, zoo_mesh.vertices * SCALE + SHIFT,
-                               rtol=0, atol=1e-4 * SCALE)
+    np.testing.assert_allclose(
+        character.vertices, zoo_mesh.vertices * SCALE + SHIFT, rtol=0, atol=1e-4 * SCALE
+    )
     sk, unit = character.skeleton, unit_result.character.skeleton
     assert sk.n_joints > 1 and sk.n_joints == unit.n_joints
     np.testing.assert_array_equal(sk.parents, unit.parents)
@@ -129,8 +147,9 @@ def test_blender_imports_one_armature_with_one_bone_per_joint(command_run):
     assert mesh["armature"] == armature["name"]
     bones = {b["name"]: b for b in armature["bones"]}
     assert sorted(bones) == sorted(sk.names)
-    assert [bones[n]["parent"] for n in sk.names] == [sk.names[p] if p >= 0 else None
-                                                     for p in sk.parents]
+    assert [bones[n]["parent"] for n in sk.names] == [
+        sk.names[p] if p >= 0 else None for p in sk.parents
+    ]
     heads = np.array([bones[n]["head"] for n in sk.names])
     np.testing.assert_allclose(heads, sk.joints, rtol=1e-6, atol=1e-4)
     weighted = {sk.names[j] for j in np.flatnonzero((character.weights > 0).any(axis=0))}
@@ -149,8 +168,9 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     np.testing.assert_allclose(r.log_likelihoods, again, rtol=1e-5)
     assert r.chosen == int(np.argmax(again))
     assert r.normalized.skeleton.allclose(r.candidates[r.chosen])
-    np.testing.assert_allclose(r.transform.apply(r.character.skeleton.joints),
-                               r.normalized.skeleton.joints, atol=1e-9)
+    np.testing.assert_allclose(
+        r.transform.apply(r.character.skeleton.joints), r.normalized.skeleton.joints, atol=1e-9
+    )
     assert set(r.seconds) == set(STAGES) and all(s >= 0 for s in r.seconds.values())
     np.testing.assert_allclose(r.character.weights.sum(axis=1), 1.0, atol=1e-9)
 
@@ -167,8 +187,9 @@ def test_a_rigged_gltf_input_is_rigged_afresh_in_its_own_frame(tmp_path):
     source = tmp_path / "tube.glb"
     save_character(tube, source)  # y-up on disk, with a rig of 4 joints that is ignored
     result = rig_mesh(source, candidates=1, progress=False)
-    np.testing.assert_allclose(result.character.vertices, load_character(source).vertices,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        result.character.vertices, load_character(source).vertices, atol=1e-6
+    )
     _assert_in_the_normalized_cube(result.character.skeleton.joints, tube.vertices)
 
 
@@ -189,8 +210,22 @@ def test_a_mesh_above_the_limit_is_decimated_with_a_note(tmp_path, capsys):
     source = tmp_path / "tube.ply"
     tube.mesh.export(source)
     out = tmp_path / "tube.glb"
-    assert main(["rig", str(source), "-o", str(out), "--max-vertices", "150",
-                 "--candidates", "1", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "rig",
+                str(source),
+                "-o",
+                str(out),
+                "--max-vertices",
+                "150",
+                "--candidates",
+                "1",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert "decimated 258 -> " in capsys.readouterr().out
     character = load_character(out)
     assert 50 < character.n_vertices <= 150
@@ -214,22 +249,32 @@ def _write(path: Path, text: str) -> Path:
     return path
 
 
-POINTS_PLY = ("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-              "property float z\nend_header\n0 0 0\n1 1 1\n")
+POINTS_PLY = (
+    "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+    "property float z\nend_header\n0 0 0\n1 1 1\n"
+)
 TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 BAD_INPUTS = {
     "missing": (lambda d: d / "nothing.obj", "no such file"),
     "unsupported": (lambda d: _write(d / "mesh.fbx", "FBX"), "unsupported mesh format"),
     "empty": (lambda d: _write(d / "empty.obj", ""), "no triangles"),
     "points_only": (lambda d: _write(d / "points.ply", POINTS_PLY), "no triangles"),
-    "non_finite": (lambda d: _write(d / "nan.obj", TRIANGLE.replace("v 0 1 0", "v 0 nan 0")),
-                   "non-finite"),
-    "zero_extent": (lambda d: _write(d / "dot.obj", "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n"),
-                    "zero extent"),
-    "zero_area": (lambda d: _write(d / "line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"),
-                  "zero area"),
-    "corrupt_glb": (lambda d: _write(d / "broken.glb", "glTF\x02\x00\x00\x00garbage"),
-                    "cannot read"),
+    "non_finite": (
+        lambda d: _write(d / "nan.obj", TRIANGLE.replace("v 0 1 0", "v 0 nan 0")),
+        "non-finite",
+    ),
+    "zero_extent": (
+        lambda d: _write(d / "dot.obj", "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n"),
+        "zero extent",
+    ),
+    "zero_area": (
+        lambda d: _write(d / "line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"),
+        "zero area",
+    ),
+    "corrupt_glb": (
+        lambda d: _write(d / "broken.glb", "glTF\x02\x00\x00\x00garbage"),
+        "cannot read",
+    ),
 }
 
 
@@ -265,8 +310,17 @@ def no_rigging(monkeypatch):
     monkeypatch.setattr(rigging, "rig_mesh", refuse)
 
 
-@pytest.mark.parametrize("case", ["missing_folder", "folder_is_a_file", "output_is_a_folder",
-                                  "wrong_suffix", "rignet_suffix", "rignet_obj_is_the_input"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "missing_folder",
+        "folder_is_a_file",
+        "output_is_a_folder",
+        "wrong_suffix",
+        "rignet_suffix",
+        "rignet_obj_is_the_input",
+    ],
+)
 def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_rigging):
     source = tmp_path / "tube.obj"
     make_tube_character().mesh.export(source)
@@ -289,7 +343,8 @@ def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_
         extra = ["--rignet", str(tmp_path / "tube.txt")]
     _run_fails(["rig", str(source), "-o", str(out), "--quiet", *extra], capsys, match)
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == sorted(
-        ["tube.obj"] + (["file"] if case == "folder_is_a_file" else []))
+        ["tube.obj"] + (["file"] if case == "folder_is_a_file" else [])
+    )
 
 
 def test_a_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
@@ -303,18 +358,35 @@ def test_a_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
     source = tmp_path / "tube.obj"
     make_tube_character().mesh.export(source)
     out = tmp_path / "out.glb"
-    _run_fails(["rig", str(source), "-o", str(out), "--candidates", "1", "--quiet"], capsys,
-               "No space left on device")
+    _run_fails(
+        ["rig", str(source), "-o", str(out), "--candidates", "1", "--quiet"],
+        capsys,
+        "No space left on device",
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tube.obj"]
 
 
 def test_bad_options_are_one_line_errors(tmp_path, capsys):
     source = tmp_path / "tube.obj"
     make_tube_character().mesh.export(source)
-    _run_fails(["rig", str(source), "-o", str(tmp_path / "o.glb"), "--candidates", "0"], capsys,
-               "candidates must be")
-    _run_fails(["rig", str(source), "-o", str(tmp_path / "o.glb"), "--checkpoint",
-                str(tmp_path), "--quiet"], capsys, "is not a RigFormer checkpoint")
+    _run_fails(
+        ["rig", str(source), "-o", str(tmp_path / "o.glb"), "--candidates", "0"],
+        capsys,
+        "candidates must be",
+    )
+    _run_fails(
+        [
+            "rig",
+            str(source),
+            "-o",
+            str(tmp_path / "o.glb"),
+            "--checkpoint",
+            str(tmp_path),
+            "--quiet",
+        ],
+        capsys,
+        "is not a RigFormer checkpoint",
+    )
     assert not (tmp_path / "o.glb").exists()
 
 
@@ -348,8 +420,13 @@ def test_rig_mesh_restores_the_torch_thread_count():
     from autoconnect_lite.skinning import load_checkpoint as load_skinning
 
     try:
-        rig_mesh(make_tube_character().mesh, candidates=1, threads=1, progress=False,
-                 skinning=Spy(load_skinning(checkpoint_dir("skinning"))))
+        rig_mesh(
+            make_tube_character().mesh,
+            candidates=1,
+            threads=1,
+            progress=False,
+            skinning=Spy(load_skinning(checkpoint_dir("skinning"))),
+        )
         assert seen == [1]
         assert torch.get_num_threads() == before
     finally:

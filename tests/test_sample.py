@@ -54,15 +54,22 @@ def test_unconstrained_sampling_of_an_untrained_model_is_not_a_tree(model, point
 @pytest.mark.parametrize("temperature", [0.0, 1.0])
 def test_kv_cache_writes_the_same_tokens(model, points, temperature):
     a = generate(model, points, 2, SamplingOptions(temperature=temperature, max_length=60), seed=5)
-    b = generate(model, points, 2, SamplingOptions(temperature=temperature, max_length=60,
-                                                   use_cache=False), seed=5)
+    b = generate(
+        model,
+        points,
+        2,
+        SamplingOptions(temperature=temperature, max_length=60, use_cache=False),
+        seed=5,
+    )
     assert a == b
 
 
 def test_greedy_is_deterministic_and_tiny_top_p_is_greedy(model, points):
     greedy = generate(model, points, 1, SamplingOptions(max_length=60))
     assert greedy == generate(model, points, 1, SamplingOptions(max_length=60))
-    nucleus = generate(model, points, 1, SamplingOptions(temperature=1.0, top_p=1e-6, max_length=60), seed=9)
+    nucleus = generate(
+        model, points, 1, SamplingOptions(temperature=1.0, top_p=1e-6, max_length=60), seed=9
+    )
     assert nucleus == greedy
     hot = generate(model, points, 3, SamplingOptions(temperature=2.0, max_length=60), seed=1)
     assert len({tuple(s) for s in hot}) > 1  # candidates differ when sampling
@@ -96,8 +103,12 @@ def test_baseline_predictions_record_the_repairs_of_their_decoder(points):
     broken[10:13] = [100, 100, 100]  # a bone whose parent endpoint matches no joint
     repaired = decode_prediction(broken, tok)
     assert repaired.valid and not repaired.is_tree and repaired.repairs
-    magic = RigFormer(RigFormerConfig.preset("tiny", tokenizer="magic_hier", vocab_size=tok.vocab_size))
-    preds = predict_skeletons(magic, points, 2, SamplingOptions(constrained=False, temperature=1.0, max_length=50))
+    magic = RigFormer(
+        RigFormerConfig.preset("tiny", tokenizer="magic_hier", vocab_size=tok.vocab_size)
+    )
+    preds = predict_skeletons(
+        magic, points, 2, SamplingOptions(constrained=False, temperature=1.0, max_length=50)
+    )
     assert len(preds) == 4
     for p in preds:  # each prediction is the strict decoding of its own tokens
         assert p.tokens[0] == tok.BOS and len(p.tokens) <= 50
@@ -116,13 +127,18 @@ def test_stream_level_ids_match_the_tokenizer():
 
 
 def test_predict_character_and_evaluate_on_zoo(model, tube_character):
-    preds = predict_character(model, tube_character.normalized()[0].mesh, n_candidates=2,
-                              options=SamplingOptions(max_length=50))
+    preds = predict_character(
+        model,
+        tube_character.normalized()[0].mesh,
+        n_candidates=2,
+        options=SamplingOptions(max_length=50),
+    )
     assert len(preds) == 2 and all(p.valid for p in preds)
     pts = shape_points(tube_character.mesh, 64, seed=1)
     assert pts.shape == (64, 6) and np.allclose(np.linalg.norm(pts[:, 3:], axis=1), 1, atol=1e-5)
-    report, extra, preds = evaluate_on_zoo(model, TEST_SEED_START, 2, SamplingOptions(max_length=60),
-                                           progress=False)
+    report, extra, preds = evaluate_on_zoo(
+        model, TEST_SEED_START, 2, SamplingOptions(max_length=60), progress=False
+    )
     summary = report.summary(extra)
     assert summary["count"] == 2 and summary["valid_rate"] == 1.0
     assert {"cd_j2j", "r_ted", "total", "mean_tokens", "seconds_per_character"} <= set(summary)

@@ -43,8 +43,11 @@ def trained(tube):
     torch.set_num_threads(1)  # small matrices: one thread is fastest, and the CPU is shared
     try:
         model, log = train(
-            TrainConfig(model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128),
-            data=[(f, ch.weights)], progress=False,
+            TrainConfig(
+                model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128
+            ),
+            data=[(f, ch.weights)],
+            progress=False,
         )
     finally:
         torch.set_num_threads(threads)
@@ -109,8 +112,22 @@ def test_binding_error_by_hand():
 
 def test_summary_reports_near_contact_characters_apart():
     rows = [
-        SkinRow("a/1", {"precision": 1, "recall": 1, "avg_l1": 0.2, "avg_dist": 0.01, "binding_error": 0}, 0.0),
-        SkinRow("b/2", {"precision": 0.5, "recall": 0.5, "avg_l1": 0.6, "avg_dist": 0.03, "binding_error": 0.2}, 0.3),
+        SkinRow(
+            "a/1",
+            {"precision": 1, "recall": 1, "avg_l1": 0.2, "avg_dist": 0.01, "binding_error": 0},
+            0.0,
+        ),
+        SkinRow(
+            "b/2",
+            {
+                "precision": 0.5,
+                "recall": 0.5,
+                "avg_l1": 0.6,
+                "avg_dist": 0.03,
+                "binding_error": 0.2,
+            },
+            0.3,
+        ),
     ]
     s = summarize(rows)
     assert s["avg_l1"] == pytest.approx(0.4) and s["count"] == 2
@@ -206,24 +223,64 @@ def test_train_and_evaluate_commands(tmp_path, capsys):
     zoo = pytest.importorskip("autoconnect_lite.zoo")
     family = zoo.FAMILIES[0]
     out = tmp_path / "ck"
-    rc = main(["train-skin", "--selection", "knn", "--out", str(out), "--characters", "1",
-               "--steps", "3", "--batch-vertices", "64", "--validation", "0",
-               "--families", family, "--cache", str(tmp_path / "cache")])
+    rc = main(
+        [
+            "train-skin",
+            "--selection",
+            "knn",
+            "--out",
+            str(out),
+            "--characters",
+            "1",
+            "--steps",
+            "3",
+            "--batch-vertices",
+            "64",
+            "--validation",
+            "0",
+            "--families",
+            family,
+            "--cache",
+            str(tmp_path / "cache"),
+        ]
+    )
     assert rc == 0
     for name in ("model.safetensors", "config.json", "training_log.json", "README.md"):
         assert (out / name).is_file()
     log = json.loads((out / "training_log.json").read_text())
     assert log["command"].startswith("autoconnect-lite train-skin --selection knn")
     assert list((tmp_path / "cache").glob(f"{family}_0_*.npz"))  # features were cached
-    rc = main(["evaluate-skin", "--checkpoint", str(out), "--zoo-seed-start", "1000000",
-               "--count", "1", "--families", family, "--json", str(tmp_path / "e.json"),
-               "--rows", str(tmp_path / "rows.json")])
+    rc = main(
+        [
+            "evaluate-skin",
+            "--checkpoint",
+            str(out),
+            "--zoo-seed-start",
+            "1000000",
+            "--count",
+            "1",
+            "--families",
+            family,
+            "--json",
+            str(tmp_path / "e.json"),
+            "--rows",
+            str(tmp_path / "rows.json"),
+        ]
+    )
     assert rc == 0
     rows = json.loads((tmp_path / "rows.json").read_text())["rows"]
     assert [r["id"] for r in rows] == [f"{family}/1000000"]
     summary = json.loads((tmp_path / "e.json").read_text())
-    for key in ("precision", "recall", "avg_l1", "avg_dist", "binding_error", "count",
-                "near_contact_avg_l1", "near_contact_count"):
+    for key in (
+        "precision",
+        "recall",
+        "avg_l1",
+        "avg_dist",
+        "binding_error",
+        "count",
+        "near_contact_avg_l1",
+        "near_contact_count",
+    ):
         assert key in summary
     assert all(isinstance(v, (int, float)) or v is None for v in summary.values())
     assert 0 <= summary["precision"] <= 1 and summary["count"] == 1
@@ -237,13 +294,18 @@ def test_field_views_draw_one_panel_per_field(tube):
     from autoconnect_lite.skinning.figures import PANEL_SIZE, field_views
 
     ch, f = tube
-    view = field_views(ch.vertices, ch.mesh.faces,
-                       {"euclidean": f.distances[:, 1, 0], "volumetric": f.distances[:, 1, 3]},
-                       skeleton=ch.skeleton, highlight=1, bar="distance")
+    view = field_views(
+        ch.vertices,
+        ch.mesh.faces,
+        {"euclidean": f.distances[:, 1, 0], "volumetric": f.distances[:, 1, 3]},
+        skeleton=ch.skeleton,
+        highlight=1,
+        bar="distance",
+    )
     try:
         img = view.image()
         assert img.shape[1] == 2 * PANEL_SIZE[0]
-        left, right = img[:, : PANEL_SIZE[0]], img[:, PANEL_SIZE[0]:]
+        left, right = img[:, : PANEL_SIZE[0]], img[:, PANEL_SIZE[0] :]
         for panel in (left, right):  # something was drawn in both panels
             assert (panel != panel[0, 0]).any(axis=2).mean() > 0.01
     finally:

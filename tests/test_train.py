@@ -44,7 +44,10 @@ def test_cached_set_is_built_once_and_loads_without_pickle(cache, small_set):
         assert f["points"].shape == (3, 512, 3)
     family, seed = character_specs(3, 0)[1]
     gt = make_character(family, seed).skeleton
-    assert small_set.skeleton(1).allclose(gt) and small_set.families[1] == family == FAMILIES[1 % len(FAMILIES)]
+    assert (
+        small_set.skeleton(1).allclose(gt)
+        and small_set.families[1] == family == FAMILIES[1 % len(FAMILIES)]
+    )
     with pytest.raises(ValueError, match="test split"):
         cached_character_set(2, 999_999, progress=False)
     np.savez(cache / "bad.npz", points=np.zeros(3))
@@ -62,8 +65,13 @@ def test_surface_samples_lie_on_the_mesh_with_unit_normals(tube_character):
 
 
 def _example(small_set, i=0):
-    return (small_set.points[i].astype(float), small_set.normals[i].astype(float), small_set.skeleton(i),
-            small_set.influence_idx[i].astype(np.int64), small_set.influence_val[i])
+    return (
+        small_set.points[i].astype(float),
+        small_set.normals[i].astype(float),
+        small_set.skeleton(i),
+        small_set.influence_idx[i].astype(np.int64),
+        small_set.influence_val[i],
+    )
 
 
 def test_augmentations_move_points_and_skeleton_together(small_set):
@@ -89,8 +97,13 @@ def test_augmentations_move_points_and_skeleton_together(small_set):
 
 def test_bone_perturbation_rotates_one_subtree_rigidly(small_set):
     p, n, sk, idx, val = _example(small_set)
-    _, _, sk2 = augment(p, n, sk, idx, val, Augmentation(bone_sigma_deg=40), np.random.default_rng(4))
-    moved = ~np.all(np.isclose(sk2.joints - sk2.joints[sk.root], sk.joints - sk.joints[sk.root], atol=1e-3), axis=1)
+    _, _, sk2 = augment(
+        p, n, sk, idx, val, Augmentation(bone_sigma_deg=40), np.random.default_rng(4)
+    )
+    moved = ~np.all(
+        np.isclose(sk2.joints - sk2.joints[sk.root], sk.joints - sk.joints[sk.root], atol=1e-3),
+        axis=1,
+    )
     assert moved.any()
     # bone lengths keep their ratios (a rigid rotation, then one uniform re-normalization)
     keep = sk.bone_lengths > 1e-9
@@ -111,7 +124,7 @@ def test_batches_are_padded_with_levels(small_set):
         seq = tok.encode(small_set.skeleton(i))
         assert lengths[i] == len(seq) and b["tokens"][i, : len(seq)].tolist() == seq
         assert b["level_ids"][i, : len(seq)].tolist() == stream_level_ids(seq, tok)
-        assert (b["tokens"][i, len(seq):] == tok.PAD).all()
+        assert (b["tokens"][i, len(seq) :] == tok.PAD).all()
         assert strip_padding(b["tokens"][i], tok.PAD) == seq
     with pytest.raises(ValueError, match="max_len"):
         make_batch(small_set, [0], 128, tok, Augmentation(), np.random.default_rng(0), max_len=20)
@@ -135,21 +148,34 @@ def test_learning_rate_warms_up_then_decays():
 
 
 def _tiny(**kw):
-    base = {"train_count": 1, "val_count": 1, "max_steps": 150, "warmup_steps": 10, "lr": 1e-2,
-            "min_lr": 1e-3, "batch_size": 4}
+    base = {
+        "train_count": 1,
+        "val_count": 1,
+        "max_steps": 150,
+        "warmup_steps": 10,
+        "lr": 1e-2,
+        "min_lr": 1e-3,
+        "batch_size": 4,
+    }
     base.update(kw)
     return RigFormerConfig.preset("tiny", **base)
 
 
 def test_a_tiny_model_overfits_one_character(cache, tmp_path):
     torch.set_num_threads(1)
-    summary = train(_tiny(), TrainOptions(out=tmp_path / "run", val_every=0, save_every=0,
-                                          progress=False, val_decode=1))
+    summary = train(
+        _tiny(),
+        TrainOptions(out=tmp_path / "run", val_every=0, save_every=0, progress=False, val_decode=1),
+    )
     assert summary["completed"] and summary["final_train_loss"] < 0.05
-    rows = [json.loads(line) for line in (tmp_path / "run" / "train_log.jsonl").read_text().splitlines()]
+    rows = [
+        json.loads(line) for line in (tmp_path / "run" / "train_log.jsonl").read_text().splitlines()
+    ]
     train_rows = [r for r in rows if r["kind"] == "train"]
     assert train_rows[-1]["loss"] < train_rows[0]["loss"] / 20
-    assert rows[-1]["kind"] == "val" and {"val_loss", "val_cd_j2j", "val_valid_rate"} <= set(rows[-1])
+    assert rows[-1]["kind"] == "val" and {"val_loss", "val_cd_j2j", "val_valid_rate"} <= set(
+        rows[-1]
+    )
     assert not (tmp_path / "run" / "optimizer.pt").exists()  # completed runs drop the resume state
     assert not (tmp_path / "run" / "train_state.json").exists()
     model = load_checkpoint(tmp_path / "run")
@@ -164,13 +190,18 @@ def test_resume_continues_where_it_stopped(cache, tmp_path):
     cfg = _tiny(max_steps=12)
     opts = {"val_every": 0, "save_every": 0, "progress": False, "val_decode": 0}
     train(cfg, TrainOptions(out=tmp_path / "whole", **opts))
-    train(cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts))
+    train(
+        cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts)
+    )
     assert (tmp_path / "half" / "optimizer.pt").is_file()
     with open(tmp_path / "half" / "train_log.jsonl", "a") as log:  # a row after the checkpoint
         log.write(json.dumps({"kind": "train", "step": 7, "loss": 9.0}) + "\n")
     summary = train(cfg, TrainOptions(out=tmp_path / "half", resume=True, **opts))
     assert summary["steps"] == 12
-    rows = [json.loads(line) for line in (tmp_path / "half" / "train_log.jsonl").read_text().splitlines()]
+    rows = [
+        json.loads(line)
+        for line in (tmp_path / "half" / "train_log.jsonl").read_text().splitlines()
+    ]
     steps = [r["step"] for r in rows if r["kind"] == "train"]
     assert steps == sorted(set(steps)) and 9.0 not in [r.get("loss") for r in rows]
     a, b = load_checkpoint(tmp_path / "whole"), load_checkpoint(tmp_path / "half")
@@ -182,12 +213,35 @@ def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
     cached_character_set(4, 0, progress=False)
     cached_character_set(2, VAL_SEED_START, progress=False)
     env = dict(os.environ, OMP_NUM_THREADS="1", AUTOCONNECT_CACHE=str(cache))
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
-           "-m", "autoconnect_lite", "train-rig", "--preset", "tiny", "--out", str(tmp_path / "ddp"),
-           "--steps", "3", "--train-count", "4", "--val-count", "2", "--val-decode", "1",
-           "--no-progress", "--threads", "1"]
-    result = subprocess.run(cmd, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=240,
-                            check=False)
+    cmd = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--standalone",
+        "--nproc_per_node",
+        "2",
+        "-m",
+        "autoconnect_lite",
+        "train-rig",
+        "--preset",
+        "tiny",
+        "--out",
+        str(tmp_path / "ddp"),
+        "--steps",
+        "3",
+        "--train-count",
+        "4",
+        "--val-count",
+        "2",
+        "--val-decode",
+        "1",
+        "--no-progress",
+        "--threads",
+        "1",
+    ]
+    result = subprocess.run(
+        cmd, cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=240, check=False
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads((tmp_path / "ddp" / "summary.json").read_text())
     assert summary["world_size"] == 2 and summary["steps"] == 3 and summary["completed"]
@@ -198,8 +252,24 @@ def test_train_rig_sets_any_config_field(cache, tmp_path, capsys):
     from autoconnect_lite.cli import main
 
     out = tmp_path / "knobs"
-    common = ["train-rig", "--preset", "tiny", "--out", str(out), "--steps", "2", "--train-count", "2",
-              "--val-count", "1", "--val-decode", "0", "--no-progress", "--threads", "1"]
+    common = [
+        "train-rig",
+        "--preset",
+        "tiny",
+        "--out",
+        str(out),
+        "--steps",
+        "2",
+        "--train-count",
+        "2",
+        "--val-count",
+        "1",
+        "--val-decode",
+        "0",
+        "--no-progress",
+        "--threads",
+        "1",
+    ]
     assert main(common + ["--set", "n_latents=8", "--set", "augment={}"]) == 0
     config = json.loads((out / "config.json").read_text())["config"]
     assert config["n_latents"] == 8 and config["max_steps"] == 2
@@ -218,8 +288,15 @@ def shared_cache(tmp_path_factory):
 
 #: What shrinks any preset to a model and batch this machine trains in a second; the
 #: recipe itself (augmentations, optimizer, schedule, sequence limits) stays the preset's.
-SHRINK = ["d_model=32", "n_heads=2", "n_layers=1", "n_points=128", "n_latents=8",
-          "encoder_layers=1", "batch_size=2"]
+SHRINK = [
+    "d_model=32",
+    "n_heads=2",
+    "n_layers=1",
+    "n_points=128",
+    "n_latents=8",
+    "encoder_layers=1",
+    "batch_size=2",
+]
 
 
 @pytest.mark.parametrize("preset", sorted(PRESETS))
@@ -227,13 +304,30 @@ def test_every_preset_builds_and_trains_for_a_step(preset, shared_cache, tmp_pat
     from autoconnect_lite.cli import main
 
     monkeypatch.setenv("AUTOCONNECT_CACHE", str(shared_cache))
-    args = ["train-rig", "--preset", preset, "--out", str(tmp_path / preset), "--steps", "1",
-            "--train-count", "2", "--val-count", "1", "--val-decode", "0", "--no-progress",
-            "--threads", "1"]
+    args = [
+        "train-rig",
+        "--preset",
+        preset,
+        "--out",
+        str(tmp_path / preset),
+        "--steps",
+        "1",
+        "--train-count",
+        "2",
+        "--val-count",
+        "1",
+        "--val-decode",
+        "0",
+        "--no-progress",
+        "--threads",
+        "1",
+    ]
     for setting in SHRINK:
         args += ["--set", setting]
     assert main(args) == 0
-    config = RigFormerConfig.from_dict(json.loads((tmp_path / preset / "config.json").read_text())["config"])
+    config = RigFormerConfig.from_dict(
+        json.loads((tmp_path / preset / "config.json").read_text())["config"]
+    )
     assert config.augment == PRESETS[preset].augment
     summary = json.loads((tmp_path / preset / "summary.json").read_text())
     assert summary["steps"] == 1 and np.isfinite(summary["final_train_loss"])
@@ -244,7 +338,19 @@ def test_augmentation_refuses_unknown_keys_in_one_line(capsys):
         RigFormerConfig(augment={"rotate_z": True, "scale": 0.1})
     from autoconnect_lite.cli import main
 
-    assert main(["train-rig", "--preset", "tiny", "--out", "unused", "--set",
-                 'augment={"rotate_z": true}']) == 2
+    assert (
+        main(
+            [
+                "train-rig",
+                "--preset",
+                "tiny",
+                "--out",
+                "unused",
+                "--set",
+                'augment={"rotate_z": true}',
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert "unknown augmentation keys ['rotate_z']" in err and len(err.splitlines()) == 1

@@ -16,11 +16,17 @@ from autoconnect_lite.viz.colors import BACKGROUND, to_uint8
 def branching_character() -> Character:
     """A 'Y': a trunk of 3 joints forking into two arms of 2 joints each (7 joints), on a
     small box-union mesh; each vertex is weighted fully to its nearest joint."""
-    joints = np.array([
-        [0.0, 0, 0.0], [0, 0, 0.2], [0, 0, 0.4],      # trunk
-        [-0.15, 0, 0.55], [-0.3, 0, 0.7],             # left arm
-        [0.15, 0, 0.55], [0.3, 0, 0.7],               # right arm
-    ])
+    joints = np.array(
+        [
+            [0.0, 0, 0.0],
+            [0, 0, 0.2],
+            [0, 0, 0.4],  # trunk
+            [-0.15, 0, 0.55],
+            [-0.3, 0, 0.7],  # left arm
+            [0.15, 0, 0.55],
+            [0.3, 0, 0.7],  # right arm
+        ]
+    )
     parents = [-1, 0, 1, 2, 3, 2, 5]
     names = ["hips", "spine", "chest", "l_arm", "l_hand", "r_arm", "r_hand"]
     skeleton = Skeleton(joints, parents, names)
@@ -81,8 +87,9 @@ def test_static_view_displays_a_png(tube_character):
 
 
 # ---------------------------------------------------------------------- 3D viewers
-@pytest.mark.parametrize("which", ["character", "skeleton", "overlay", "side_by_side",
-                                   "weights", "gallery"])
+@pytest.mark.parametrize(
+    "which", ["character", "skeleton", "overlay", "side_by_side", "weights", "gallery"]
+)
 def test_every_viewer_draws_something(which, branching_character, tube_character):
     ch = branching_character
     sk = ch.skeleton
@@ -241,6 +248,7 @@ def test_updates_from_another_thread_run_on_the_views_thread(tube_character):
         view = viz.show_character(tube_character)  # made inside a running event loop
         try:
             owner = threading.get_ident()
+
             def from_a_worker():  # two changes before the loop runs: the latest wins
                 view.update(lambda: seen.append("stale"))
                 view.update(lambda: seen.append(threading.get_ident()))
@@ -329,10 +337,19 @@ def test_trame_viewer_starts_and_serves_its_page_offline():
     import sys
     from pathlib import Path
 
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("AUTOCONNECT_VIEWER", "PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND")}
-    done = subprocess.run([sys.executable, "-c", TRAME_SMOKE, str(Path(__file__).parent)],
-                          capture_output=True, text=True, timeout=180, env=env, check=False)
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("AUTOCONNECT_VIEWER", "PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND")
+    }
+    done = subprocess.run(
+        [sys.executable, "-c", TRAME_SMOKE, str(Path(__file__).parent)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env=env,
+        check=False,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "trame viewer served http://localhost:" in done.stdout
     assert "gitlab.kitware.com" not in done.stderr

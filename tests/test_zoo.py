@@ -173,8 +173,9 @@ def test_a_hand_resting_on_the_hip_is_moved_by_the_hand_only():
     b = RigBuilder()
     root = b.joint("hip", [0.0, 0.0, 0.0])
     pts = [[0, 0, 0.5], [0.35, 0, 0.6], [0.45, 0, 0.2], [0.21, 0, 0.15]]
-    arm = b.chain(["arm_1", "arm_2", "arm_3", "hand"], root, pts,
-                  [0.15, 0.15, 0.05, 0.05, 0.04], connect=True)
+    arm = b.chain(
+        ["arm_1", "arm_2", "arm_3", "hand"], root, pts, [0.15, 0.15, 0.05, 0.05, 0.04], connect=True
+    )
     mesh, prims = mesh_primitives(b.primitives)
     sk = b.skeleton()
     w, part = paint_weights(mesh.vertices, sk, prims, PainterConfig())
@@ -253,8 +254,12 @@ def test_test_split_characters_are_generated_like_any_other():
 
 def test_iter_characters_walks_families_then_seeds():
     got = [(f, s, c.family) for f, s, c in iter_characters(["snake", "fish"], [4, 2])]
-    assert got == [("snake", 4, "snake"), ("snake", 2, "snake"), ("fish", 4, "fish"),
-                   ("fish", 2, "fish")]
+    assert got == [
+        ("snake", 4, "snake"),
+        ("snake", 2, "snake"),
+        ("fish", 4, "fish"),
+        ("fish", 2, "fish"),
+    ]
     with pytest.raises(ValueError, match="unknown zoo family"):
         list(iter_characters(["biped", "yeti"], [0]))
 
@@ -263,9 +268,16 @@ def test_iter_characters_walks_families_then_seeds():
 def test_describe_character_counts_the_tree(tube_character):
     row = describe_character(tube_character, seed=7)
     assert list(row) == list(COLUMNS)
-    assert row == {"family": "tube", "seed": 7, "n_joints": 4, "n_levels": 4,
-                   "max_branching": 1, "n_limbs": 1, "n_vertices": tube_character.n_vertices,
-                   "near_contact_share": 0.0}
+    assert row == {
+        "family": "tube",
+        "seed": 7,
+        "n_joints": 4,
+        "n_levels": 4,
+        "max_branching": 1,
+        "n_limbs": 1,
+        "n_vertices": tube_character.n_vertices,
+        "near_contact_share": 0.0,
+    }
 
 
 def test_summary_aggregates_per_family_then_all(zoo, tmp_path):
@@ -278,8 +290,12 @@ def test_summary_aggregates_per_family_then_all(zoo, tmp_path):
     mean = np.mean([r["n_joints"] for r in birds])
     assert summary[0]["n_joints_mean"] == pytest.approx(mean, abs=1e-4)
     assert "| bird |" in format_table(summary)
-    stats = {"format": "autoconnect-lite zoo statistics", "version": 1, "characters": rows,
-             "summary": summary}
+    stats = {
+        "format": "autoconnect-lite zoo statistics",
+        "version": 1,
+        "characters": rows,
+        "summary": summary,
+    }
     path = save_statistics(stats, tmp_path / "s.json")
     assert family_summary(load_statistics(path)) == summary
     (tmp_path / "bad.json").write_text(json.dumps({"format": "something else"}))
@@ -331,8 +347,15 @@ def test_shipped_samples_are_what_the_command_regenerates(tmp_path):
     for family in FAMILIES:
         for seed in (0, 1):
             c = make_character(family, seed)
-            rows.append({"family": family, "seed": seed, "V": c.n_vertices,
-                         "J": c.skeleton.n_joints, "file": sample_file_name(family, seed)})
+            rows.append(
+                {
+                    "family": family,
+                    "seed": seed,
+                    "V": c.n_vertices,
+                    "J": c.skeleton.n_joints,
+                    "file": sample_file_name(family, seed),
+                }
+            )
             if (family, seed) in (("biped", 0), ("dragon", 1)):
                 path = io.save_character(c, tmp_path / rows[-1]["file"])
                 _assert_same_file(io, path, folder / rows[-1]["file"])
@@ -356,5 +379,7 @@ def _assert_same_file(io, made, shipped):
     assert np.allclose(a.vertices, b.vertices, atol=1e-5)
     assert np.allclose(a.skeleton.joints, b.skeleton.joints, atol=1e-5)
     assert np.allclose(a.weights, b.weights, atol=1e-4)
-    warnings.warn(f"{shipped.name} regenerates equal up to float rounding, not byte for byte "
-                  "(this CPU's vectorized math differs from the one that made the samples)")
+    warnings.warn(
+        f"{shipped.name} regenerates equal up to float rounding, not byte for byte "
+        "(this CPU's vectorized math differs from the one that made the samples)"
+    )

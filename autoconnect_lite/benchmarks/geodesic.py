@@ -30,10 +30,17 @@ def benchmark_case(n_joints: int = 40, subdivisions: int = 5, seed: int = 0):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joints", type=int, default=40, help="joints of the random tree")
-    parser.add_argument("--resolution", type=int, nargs="+", default=[64, 128],
-                        help="voxel resolutions of the volumetric distance")
+    parser.add_argument(
+        "--resolution",
+        type=int,
+        nargs="+",
+        default=[64, 128],
+        help="voxel resolutions of the volumetric distance",
+    )
     parser.add_argument("--repeats", type=int, default=3, help="runs per method (best is printed)")
-    parser.add_argument("--no-surface", action="store_true", help="skip the heat-method surface geodesic")
+    parser.add_argument(
+        "--no-surface", action="store_true", help="skip the heat-method surface geodesic"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,7 +58,9 @@ def run(args: argparse.Namespace) -> int:
         methods.append((f"volumetric_{r}", lambda r=r: geodesic.volumetric_distances(mesh, sk, r)))
     if not args.no_surface:
         methods.append(("surface_heat", lambda: geodesic.surface_distances(mesh, sk)))
-    print(f"mesh: {len(mesh.vertices)} vertices, {len(mesh.faces)} faces; skeleton: {sk.n_joints} joints")
+    print(
+        f"mesh: {len(mesh.vertices)} vertices, {len(mesh.faces)} faces; skeleton: {sk.n_joints} joints"
+    )
     print(f"{'method':<16}{'seconds':>10}")
     for name, fn in methods:
         best = np.inf

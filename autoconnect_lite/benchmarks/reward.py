@@ -64,8 +64,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--joints", type=int, default=50, help="joints per skeleton (50)")
     parser.add_argument("--candidates", type=int, default=40, help="candidates scored (40)")
     parser.add_argument("--seed", type=int, default=0, help="random seed and zoo seed (0)")
-    parser.add_argument("--zoo-candidates", type=int, default=8,
-                        help="candidates per zoo family (8; 0 skips the zoo part)")
+    parser.add_argument(
+        "--zoo-candidates",
+        type=int,
+        default=8,
+        help="candidates per zoo family (8; 0 skips the zoo part)",
+    )
 
 
 def _timed(fn):
@@ -76,8 +80,10 @@ def _timed(fn):
 
 
 def _line(label: str, n: int, wall: float, cpu: float) -> str:
-    return (f"  {label:<44s} {n / cpu:7.1f} rewards/s CPU ({1000 * cpu / n:5.1f} ms each), "
-            f"{n / wall:7.1f}/s wall")
+    return (
+        f"  {label:<44s} {n / cpu:7.1f} rewards/s CPU ({1000 * cpu / n:5.1f} ms each), "
+        f"{n / wall:7.1f}/s wall"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,21 +103,29 @@ def run(args: argparse.Namespace) -> int:
     def shapes(cands):
         return len({metrics.SkeletonGeometry(c).shape for c in cands})
 
-    print(f"reward benchmark: ground truth of {args.joints} joints, {n} candidates per set "
-          "(CPU time is this process's; wall time depends on the machine's load)")
+    print(
+        f"reward benchmark: ground truth of {args.joints} joints, {n} candidates per set "
+        "(CPU time is this process's; wall time depends on the machine's load)"
+    )
     for name, cands in (("distinct shapes", distinct), ("repeated shapes", repeated)):
         single, w1, c1 = _timed(lambda cands=cands: [topology_reward(c, gt).total for c in cands])
         batched, w2, c2 = _timed(lambda cands=cands: RewardModel(gt).totals(cands))
         if not np.allclose(single, batched, atol=1e-12, rtol=0):
             raise RuntimeError("batched rewards differ from single rewards")
         g = metrics.SkeletonGeometry(gt)
-        _, _, c3 = _timed(lambda g=g, cands=cands: [metrics.tree_edit_distance(c, g) for c in cands])
-        print(f" {name}: {shapes(cands)} tree shapes among {n}, mean total reward "
-              f"{np.mean(batched):.3f}")
+        _, _, c3 = _timed(
+            lambda g=g, cands=cands: [metrics.tree_edit_distance(c, g) for c in cands]
+        )
+        print(
+            f" {name}: {shapes(cands)} tree shapes among {n}, mean total reward "
+            f"{np.mean(batched):.3f}"
+        )
         print(_line("single  (topology_reward per candidate)", n, w1, c1))
         print(_line("batched (one RewardModel for the gt)", n, w2, c2))
-        print(f"  {'tree edit distance (zss) alone':<44s} {1000 * c3 / n:5.1f} ms each "
-              f"({100 * c3 / c1:.0f}% of single)")
+        print(
+            f"  {'tree edit distance (zss) alone':<44s} {1000 * c3 / n:5.1f} ms each "
+            f"({100 * c3 / c1:.0f}% of single)"
+        )
     if args.zoo_candidates == 0:
         return 0
     print(f" zoo skeletons ({args.zoo_candidates} perturbed candidates each, batched):")
@@ -119,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
         gt = make_character(family, args.seed).skeleton
         cands = [perturbed(gt, rng) for _ in range(args.zoo_candidates)]
         _, _, cpu = _timed(lambda gt=gt, cands=cands: RewardModel(gt).score_many(cands))
-        print(f"  {family:<10s} {gt.n_joints:3d} joints, {gt.n_levels:2d} levels: "
-              f"{1000 * cpu / len(cands):6.1f} ms CPU per reward")
+        print(
+            f"  {family:<10s} {gt.n_joints:3d} joints, {gt.n_levels:2d} levels: "
+            f"{1000 * cpu / len(cands):6.1f} ms CPU per reward"
+        )
     return 0

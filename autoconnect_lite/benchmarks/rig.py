@@ -48,8 +48,9 @@ def run(args: argparse.Namespace) -> int:
     if args.vertices < 100:
         raise ValueError(f"--vertices must be at least 100, got {args.vertices}")
     mesh = benchmark_mesh(args.family, args.seed, args.vertices)
-    options = RigOptions(candidates=args.candidates, max_vertices=max(args.vertices, 100),
-                         threads=args.threads)
+    options = RigOptions(
+        candidates=args.candidates, max_vertices=max(args.vertices, 100), threads=args.threads
+    )
     runs = []
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / f"{args.family}_{args.seed}.obj"
@@ -60,12 +61,16 @@ def run(args: argparse.Namespace) -> int:
     median = {s: float(np.median([r[s] for r in runs])) for s in STAGES}
     totals = [sum(r.values()) for r in runs]
     ch = result.character
-    print(f"rig {args.family}/{args.seed}: {ch.n_vertices} vertices, {len(ch.mesh.faces)} faces, "
-          f"{ch.skeleton.n_joints} joints, {args.candidates} candidates, "
-          f"torch threads {args.threads}, {args.repeats} run(s)")
+    print(
+        f"rig {args.family}/{args.seed}: {ch.n_vertices} vertices, {len(ch.mesh.faces)} faces, "
+        f"{ch.skeleton.n_joints} joints, {args.candidates} candidates, "
+        f"torch threads {args.threads}, {args.repeats} run(s)"
+    )
     width = max(len(s) for s in STAGES)
     for s in STAGES:
         print(f"  {s:<{width}}  {median[s]:7.3f} s")
-    print(f"  {'total':<{width}}  {float(np.median(totals)):7.3f} s (median; "
-          f"min {min(totals):.3f}, max {max(totals):.3f})")
+    print(
+        f"  {'total':<{width}}  {float(np.median(totals)):7.3f} s (median; "
+        f"min {min(totals):.3f}, max {max(totals):.3f})"
+    )
     return 0

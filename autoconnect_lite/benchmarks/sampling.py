@@ -39,9 +39,11 @@ def run(args: argparse.Namespace) -> int:
         dt = time.perf_counter() - t0
         n = sum(len(s) - 1 for s in seqs)  # generated tokens (BOS is given)
         results[cache] = seqs
-        print(f"kv cache {'on ' if cache else 'off'}: {n} tokens in {dt:.2f} s = "
-              f"{n / dt:,.0f} tokens/s ({args.candidates} candidates, "
-              f"{model.config.name} preset, {model.n_parameters():,} parameters)")
+        print(
+            f"kv cache {'on ' if cache else 'off'}: {n} tokens in {dt:.2f} s = "
+            f"{n / dt:,.0f} tokens/s ({args.candidates} candidates, "
+            f"{model.config.name} preset, {model.n_parameters():,} parameters)"
+        )
     same = results[True] == results[False]
     print(f"same tokens with and without the cache: {same}")
     return 0 if same else 1

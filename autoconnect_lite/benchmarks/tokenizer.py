@@ -76,19 +76,27 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--count must be at least 1")
     skeletons = zoo_skeletons(args.count, args.seed_start)
     joints = np.array([s.n_joints for s in skeletons])
-    print(f"{len(skeletons)} zoo characters, seeds {args.seed_start}+, "
-          f"{joints.mean():.1f} joints on average ({joints.min()}–{joints.max()})")
+    print(
+        f"{len(skeletons)} zoo characters, seeds {args.seed_start}+, "
+        f"{joints.mean():.1f} joints on average ({joints.min()}–{joints.max()})"
+    )
 
     print("\nspeed (CPU time, one core)")
     ac = AutoConnectTokenizer(args.bits)
-    for tok in (ac, MagicHierTokenizer(args.bits), MagicSpatialTokenizer(args.bits),
-                ChainTokenizer(args.bits)):
+    for tok in (
+        ac,
+        MagicHierTokenizer(args.bits),
+        MagicSpatialTokenizer(args.bits),
+        ChainTokenizer(args.bits),
+    ):
         seqs = [tok.encode(s) for s in skeletons]
         decode = getattr(tok, "decode_with_report", tok.decode)
         # fresh copies: the child order a Skeleton caches is computed inside the timing
         fresh = [Skeleton(s.joints, s.parents, s.names) for s in skeletons]
-        print(f"  {type(tok).__name__:<22s} encode {_rate(tok.encode, fresh):8.0f} skeletons/s"
-              f"   decode {_rate(decode, seqs):8.0f} skeletons/s")
+        print(
+            f"  {type(tok).__name__:<22s} encode {_rate(tok.encode, fresh):8.0f} skeletons/s"
+            f"   decode {_rate(decode, seqs):8.0f} skeletons/s"
+        )
     seqs = [ac.encode(s) for s in skeletons]
     print(f"  grammar: {_grammar_steps(ac, seqs):,.0f} steps/s (allowed_mask + feed per token)")
     batches = [skeletons[i : i + 64] for i in range(0, len(skeletons), 64)]
@@ -102,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
     for name, mean, ratio in length_table(sequence_lengths(skeletons, args.bits)):
         print(f"  {name:<16s} {mean:7.2f}   {ratio:5.3f}")
     magic = PAPER_TABLE3["MagicArticulate"]
-    print("paper Table 3 (Articulation-XL2.0): "
-          + ", ".join(f"{k} {v:.2f} ({v / magic:.3f})" for k, v in PAPER_TABLE3.items()))
+    print(
+        "paper Table 3 (Articulation-XL2.0): "
+        + ", ".join(f"{k} {v:.2f} ({v / magic:.3f})" for k, v in PAPER_TABLE3.items())
+    )
     return 0

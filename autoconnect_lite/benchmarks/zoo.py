@@ -21,8 +21,9 @@ HELP = "zoo characters per second, overall and per family, with mean V and J"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=10, help="characters per family")
     parser.add_argument("--seed-start", type=int, default=0, help="first seed")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="also time generation with this many processes (> 1)")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="also time generation with this many processes (> 1)"
+    )
 
 
 def _make(job):
@@ -52,18 +53,25 @@ def run(args: argparse.Namespace) -> int:
         total_t += sum(times)
         all_v += vs
         all_j += js
-        print(f"{family:<11}{len(times) / sum(times):>9.1f}{1000 * np.mean(times):>9.1f}"
-              f"{np.mean(vs):>9.0f}{np.mean(js):>8.1f}")
+        print(
+            f"{family:<11}{len(times) / sum(times):>9.1f}{1000 * np.mean(times):>9.1f}"
+            f"{np.mean(vs):>9.0f}{np.mean(js):>8.1f}"
+        )
     n = len(all_v)
-    print(f"{'overall':<11}{n / total_t:>9.1f}{1000 * total_t / n:>9.1f}"
-          f"{np.mean(all_v):>9.0f}{np.mean(all_j):>8.1f}")
+    print(
+        f"{'overall':<11}{n / total_t:>9.1f}{1000 * total_t / n:>9.1f}"
+        f"{np.mean(all_v):>9.0f}{np.mean(all_j):>8.1f}"
+    )
     if args.workers > 1:
-        jobs = [(f, s) for f in FAMILIES
-                for s in range(args.seed_start, args.seed_start + args.count)]
+        jobs = [
+            (f, s) for f in FAMILIES for s in range(args.seed_start, args.seed_start + args.count)
+        ]
         t = time.perf_counter()
         with ProcessPoolExecutor(args.workers) as pool:
             list(pool.map(_make, jobs, chunksize=4))
         dt = time.perf_counter() - t
-        print(f"{args.workers} workers: {len(jobs) / dt:.1f} characters/s "
-              f"({len(jobs)} characters in {dt:.1f} s, process start-up included)")
+        print(
+            f"{args.workers} workers: {len(jobs) / dt:.1f} characters/s "
+            f"({len(jobs)} characters in {dt:.1f} s, process start-up included)"
+        )
     return 0

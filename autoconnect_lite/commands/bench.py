@@ -13,7 +13,9 @@ HELP = "run a benchmark and print its figures (`autoconnect-lite bench` lists th
 
 def available() -> list[str]:
     """Names of the benchmarks in :mod:`autoconnect_lite.benchmarks`."""
-    return sorted(i.name for i in pkgutil.iter_modules(benchmarks.__path__) if not i.name.startswith("_"))
+    return sorted(
+        i.name for i in pkgutil.iter_modules(benchmarks.__path__) if not i.name.startswith("_")
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -23,10 +23,18 @@ HELP = "evaluate checkpoints on the same test characters, with paired bootstrap 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoints", nargs="+", required=True,
-                        help="checkpoint folders; the first is the baseline")
-    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
-                        help="first zoo seed (default 1,000,000: the test split)")
+    parser.add_argument(
+        "--checkpoints",
+        nargs="+",
+        required=True,
+        help="checkpoint folders; the first is the baseline",
+    )
+    parser.add_argument(
+        "--zoo-seed-start",
+        type=int,
+        default=TEST_SEED_START,
+        help="first zoo seed (default 1,000,000: the test split)",
+    )
     parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
     parser.add_argument("--json", dest="json_out", help="write every summary and interval here")
@@ -39,8 +47,13 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
     from ..paper.ablation import compare_checkpoints
 
-    result = compare_checkpoints(args.checkpoints, args.zoo_seed_start, args.count,
-                                 args.resamples, progress=not args.no_progress)
+    result = compare_checkpoints(
+        args.checkpoints,
+        args.zoo_seed_start,
+        args.count,
+        args.resamples,
+        progress=not args.no_progress,
+    )
     names = list(result["summaries"])
     print(f"{'metric':<22}" + "".join(f"{n:>24}" for n in names))
     for key in ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate"):
@@ -48,8 +61,10 @@ def run(args: argparse.Namespace) -> int:
     for name, change in result["changes"].items():
         for key in ("total", "cd_j2j"):
             c = change[key]
-            print(f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
-                  f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})")
+            print(
+                f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
+                f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})"
+            )
     if args.json_out:
         write_json(args.json_out, result)
     return 0

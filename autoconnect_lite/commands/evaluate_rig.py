@@ -17,18 +17,26 @@ HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as J
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
-    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
-                        help="first zoo seed (default 1,000,000: the test split)")
+    parser.add_argument(
+        "--zoo-seed-start",
+        type=int,
+        default=TEST_SEED_START,
+        help="first zoo seed (default 1,000,000: the test split)",
+    )
     parser.add_argument("--count", type=int, default=64, help="characters (default 64)")
     parser.add_argument("--json", dest="json_out", help="write the mean metrics here")
     parser.add_argument("--temperature", type=float, default=0.0, help="0 = greedy (default)")
     parser.add_argument("--top-p", type=float, default=1.0)
-    parser.add_argument("--unconstrained", action="store_true",
-                        help="do not mask the logits with the grammar")
+    parser.add_argument(
+        "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
+    )
     parser.add_argument("--per-character", action="store_true", help="print every row")
-    parser.add_argument("--error-split", action="store_true",
-                        help="also split CD-J2J into teacher-forced placement and the rest "
-                             "(greedy decoding; lesson 02)")
+    parser.add_argument(
+        "--error-split",
+        action="store_true",
+        help="also split CD-J2J into teacher-forced placement and the rest "
+        "(greedy decoding; lesson 02)",
+    )
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -41,10 +49,12 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"))
     constrained = not args.unconstrained and model.config.has_grammar
-    options = SamplingOptions(temperature=args.temperature, top_p=args.top_p,
-                              constrained=constrained)
-    report, extra, _ = evaluate_on_zoo(model, args.zoo_seed_start, args.count, options,
-                                       progress=not args.no_progress)
+    options = SamplingOptions(
+        temperature=args.temperature, top_p=args.top_p, constrained=constrained
+    )
+    report, extra, _ = evaluate_on_zoo(
+        model, args.zoo_seed_start, args.count, options, progress=not args.no_progress
+    )
     print(report.table(per_character=args.per_character))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
     print(json.dumps(summary, indent=2))

@@ -13,14 +13,28 @@ HELP = "score a skinning checkpoint on zoo test characters (precision, recall, a
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoint", type=Path, default=None,
-                        help="checkpoint folder (default: data_samples/checkpoints/skinning)")
-    parser.add_argument("--zoo-seed-start", type=int, default=TEST_SEED_START,
-                        help="first zoo seed (the test split starts at 1,000,000)")
-    parser.add_argument("--count", type=int, default=32, help="characters, cycling over the families")
+    parser.add_argument(
+        "--checkpoint",
+        type=Path,
+        default=None,
+        help="checkpoint folder (default: data_samples/checkpoints/skinning)",
+    )
+    parser.add_argument(
+        "--zoo-seed-start",
+        type=int,
+        default=TEST_SEED_START,
+        help="first zoo seed (the test split starts at 1,000,000)",
+    )
+    parser.add_argument(
+        "--count", type=int, default=32, help="characters, cycling over the families"
+    )
     parser.add_argument("--json", type=Path, default=None, help="write the flat mean metrics here")
-    parser.add_argument("--rows", type=Path, default=None,
-                        help="also write every character's figures here (evaluate.Report rows JSON)")
+    parser.add_argument(
+        "--rows",
+        type=Path,
+        default=None,
+        help="also write every character's figures here (evaluate.Report rows JSON)",
+    )
     parser.add_argument("--families", nargs="*", default=None, help="zoo families (all by default)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
 

@@ -23,27 +23,64 @@ GLTF_SUFFIXES = (".glb", ".gltf")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..rigging import MAX_VERTICES, MESH_SUFFIXES
 
-    parser.add_argument("input", type=Path, metavar="INPUT",
-                        help=f"the mesh ({' '.join(s[1:] for s in MESH_SUFFIXES)}); a rig in it "
-                             "is ignored")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.glb",
-                        help="the skinned character (.glb or .gltf), in the input's frame "
-                             "and units")
-    parser.add_argument("--candidates", type=int, default=4,
-                        help="skeleton candidates (greedy + sampled); the model's most likely wins")
+    parser.add_argument(
+        "input",
+        type=Path,
+        metavar="INPUT",
+        help=f"the mesh ({' '.join(s[1:] for s in MESH_SUFFIXES)}); a rig in it is ignored",
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        metavar="OUT.glb",
+        help="the skinned character (.glb or .gltf), in the input's frame and units",
+    )
+    parser.add_argument(
+        "--candidates",
+        type=int,
+        default=4,
+        help="skeleton candidates (greedy + sampled); the model's most likely wins",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
-    parser.add_argument("--temperature", type=float, default=1.0,
-                        help="sampling temperature of candidates after the first")
-    parser.add_argument("--rignet", type=Path, default=None, metavar="OUT.txt",
-                        help="also write RigNet rig_info text (and its OBJ as OUT.obj)")
-    parser.add_argument("--checkpoint", type=Path, default=None,
-                        help="RigFormer checkpoint folder (default: the shipped rigformer)")
-    parser.add_argument("--skinning", type=Path, default=None,
-                        help="skinning checkpoint folder (default: the shipped skinning)")
-    parser.add_argument("--max-vertices", type=int, default=MAX_VERTICES,
-                        help="decimate meshes with more vertices than this")
-    parser.add_argument("--threads", type=int, default=1,
-                        help="torch CPU threads (one is fastest on a busy 2-core machine)")
+    parser.add_argument(
+        "--temperature",
+        type=float,
+        default=1.0,
+        help="sampling temperature of candidates after the first",
+    )
+    parser.add_argument(
+        "--rignet",
+        type=Path,
+        default=None,
+        metavar="OUT.txt",
+        help="also write RigNet rig_info text (and its OBJ as OUT.obj)",
+    )
+    parser.add_argument(
+        "--checkpoint",
+        type=Path,
+        default=None,
+        help="RigFormer checkpoint folder (default: the shipped rigformer)",
+    )
+    parser.add_argument(
+        "--skinning",
+        type=Path,
+        default=None,
+        help="skinning checkpoint folder (default: the shipped skinning)",
+    )
+    parser.add_argument(
+        "--max-vertices",
+        type=int,
+        default=MAX_VERTICES,
+        help="decimate meshes with more vertices than this",
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch CPU threads (one is fastest on a busy 2-core machine)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -98,8 +135,9 @@ def write_atomically(writes: dict[Path, object]) -> None:
             try:
                 fn(temps)
             except OSError as exc:
-                raise UserError(f"cannot write {', '.join(map(str, writes))}: "
-                                f"{exc.strerror or exc}") from None
+                raise UserError(
+                    f"cannot write {', '.join(map(str, writes))}: {exc.strerror or exc}"
+                ) from None
         umask = os.umask(0)
         os.umask(umask)
         for final, tmp in temps.items():
@@ -114,9 +152,13 @@ def run(args: argparse.Namespace) -> int:
     from ..io import save_character
     from ..rigging import RigOptions, rig_mesh
 
-    options = RigOptions(candidates=args.candidates, seed=args.seed,
-                         temperature=args.temperature, max_vertices=args.max_vertices,
-                         threads=args.threads)
+    options = RigOptions(
+        candidates=args.candidates,
+        seed=args.seed,
+        temperature=args.temperature,
+        max_vertices=args.max_vertices,
+        threads=args.threads,
+    )
     check_output(args.output, GLTF_SUFFIXES, "output")
     outputs = [args.output]
     rignet_obj = None
@@ -130,13 +172,19 @@ def run(args: argparse.Namespace) -> int:
         if path.resolve() == args.input.resolve():
             raise UserError(f"writing {path} would overwrite the input mesh {args.input}")
     try:
-        result = rig_mesh(args.input, options, rigformer=args.checkpoint,
-                          skinning=args.skinning, progress=not args.quiet)
+        result = rig_mesh(
+            args.input,
+            options,
+            rigformer=args.checkpoint,
+            skinning=args.skinning,
+            progress=not args.quiet,
+        )
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
     character = result.character
     writes = {args.output: lambda t: save_character(character, t[args.output])}
     if args.rignet is not None:
+
         def write_rignet(t):
             save_character(character, t[args.rignet], obj_path=t[rignet_obj])
 

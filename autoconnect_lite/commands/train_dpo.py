@@ -35,17 +35,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epochs", type=float, default=5.0, help="passes over the pairs")
     parser.add_argument("--steps", type=int, default=0, help="optimizer steps (overrides --epochs)")
     parser.add_argument("--pairs-per-step", type=int, default=16)
-    parser.add_argument("--characters", type=int, default=1000,
-                        help="training characters to sample candidates for (seeds from 0)")
+    parser.add_argument(
+        "--characters",
+        type=int,
+        default=1000,
+        help="training characters to sample candidates for (seeds from 0)",
+    )
     parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
     parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
-    parser.add_argument("--sampled-only", action="store_true",
-                        help="sample every candidate (default: candidate 0 is the greedy skeleton)")
+    parser.add_argument(
+        "--sampled-only",
+        action="store_true",
+        help="sample every candidate (default: candidate 0 is the greedy skeleton)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
-    parser.add_argument("--prefs-only", action="store_true",
-                        help="build (or load) the preference data, print its statistics, stop")
+    parser.add_argument(
+        "--prefs-only",
+        action="store_true",
+        help="build (or load) the preference data, print its statistics, stop",
+    )
     parser.add_argument("--no-progress", action="store_true")
 
 
@@ -62,12 +72,23 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--init {init} is not a RigFormer checkpoint (no config.json)")
     if not args.prefs_only and not args.out:
         raise UserError("--out is required (or --prefs-only to build the preference data)")
-    config = DPOConfig(loss=args.loss, beta=args.beta, sft_weight=args.sft_weight, lr=args.lr,
-                       epochs=args.epochs, steps=args.steps, pairs_per_step=args.pairs_per_step,
-                       seed=args.seed)
-    prefs_config = PreferenceConfig(count=args.characters, candidates=args.candidates,
-                                    temperature=args.temperature, greedy_first=not args.sampled_only,
-                                    seed=args.seed)
+    config = DPOConfig(
+        loss=args.loss,
+        beta=args.beta,
+        sft_weight=args.sft_weight,
+        lr=args.lr,
+        epochs=args.epochs,
+        steps=args.steps,
+        pairs_per_step=args.pairs_per_step,
+        seed=args.seed,
+    )
+    prefs_config = PreferenceConfig(
+        count=args.characters,
+        candidates=args.candidates,
+        temperature=args.temperature,
+        greedy_first=not args.sampled_only,
+        seed=args.seed,
+    )
     prefs, path = cached_preference_set(init, prefs_config, progress=not args.no_progress)
     stats = prefs.stats()
     print(f"preference data: {path}")
@@ -77,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "preference_stats.json", {**stats, "config": prefs.config})
-    summary = post_train(init, prefs, config, out, val_every=args.val_every,
-                         progress=not args.no_progress)
+    summary = post_train(
+        init, prefs, config, out, val_every=args.val_every, progress=not args.no_progress
+    )
     print(json.dumps({k: v for k, v in summary.items() if k != "preference_stats"}, indent=2))
     return 0

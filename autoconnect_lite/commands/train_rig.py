@@ -23,8 +23,11 @@ HELP = "pre-train a RigFormer (next-token prediction on augmented zoo characters
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="course", help="tiny | course | paper (default course)")
     parser.add_argument("--out", required=True, help="checkpoint and log folder")
-    parser.add_argument("--tokenizer", choices=("autoconnect", "magic_hier"),
-                        help="token scheme (default: the preset's, autoconnect)")
+    parser.add_argument(
+        "--tokenizer",
+        choices=("autoconnect", "magic_hier"),
+        help="token scheme (default: the preset's, autoconnect)",
+    )
     parser.add_argument("--steps", type=int, help="optimizer steps (default: the preset's)")
     parser.add_argument("--warmup-steps", type=int, help="linear warm-up steps")
     parser.add_argument("--batch-size", type=int, help="global batch size")
@@ -33,17 +36,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
     parser.add_argument("--val-count", type=int, help="validation characters (seeds from 900,000)")
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
-    parser.add_argument("--set", dest="settings", action="append", default=[],
-                        metavar="FIELD=VALUE",
-                        help="any other RigFormerConfig field, e.g. --set n_latents=128 "
-                             "(repeatable; the value is read as JSON, else as text)")
+    parser.add_argument(
+        "--set",
+        dest="settings",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="any other RigFormerConfig field, e.g. --set n_latents=128 "
+        "(repeatable; the value is read as JSON, else as text)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run saved in --out")
     parser.add_argument("--log-every", type=int, default=10)
     parser.add_argument("--val-every", type=int, default=250)
     parser.add_argument("--save-every", type=int, default=250)
-    parser.add_argument("--val-decode", type=int, default=16,
-                        help="validation characters decoded for metrics at each validation")
+    parser.add_argument(
+        "--val-decode",
+        type=int,
+        default=16,
+        help="validation characters decoded for metrics at each validation",
+    )
     parser.add_argument("--time-limit", type=float, help="stop and save after this many minutes")
     parser.add_argument("--threads", type=int, help="torch CPU threads per process")
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
@@ -67,8 +79,9 @@ def parse_settings(settings: list[str]) -> dict:
         if not sep or not name:
             raise ValueError(f"--set needs FIELD=VALUE, got {item!r}")
         if name not in known:
-            raise ValueError(f"--set {name}: not a RigFormerConfig field "
-                             f"(fields: {', '.join(sorted(known))})")
+            raise ValueError(
+                f"--set {name}: not a RigFormerConfig field (fields: {', '.join(sorted(known))})"
+            )
         try:
             out[name] = json.loads(text)
         except json.JSONDecodeError:
@@ -84,9 +97,14 @@ def run(args: argparse.Namespace) -> int:
     if args.threads:
         torch.set_num_threads(args.threads)
     overrides = {
-        "tokenizer": args.tokenizer, "max_steps": args.steps, "warmup_steps": args.warmup_steps,
-        "batch_size": args.batch_size, "lr": args.lr, "max_len": args.max_len,
-        "train_count": args.train_count, "val_count": args.val_count,
+        "tokenizer": args.tokenizer,
+        "max_steps": args.steps,
+        "warmup_steps": args.warmup_steps,
+        "batch_size": args.batch_size,
+        "lr": args.lr,
+        "max_len": args.max_len,
+        "train_count": args.train_count,
+        "val_count": args.val_count,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     overrides.update(parse_settings(args.settings))
@@ -103,9 +121,15 @@ def run(args: argparse.Namespace) -> int:
     else:
         config = RigFormerConfig.preset(args.preset, **overrides)
     options = TrainOptions(
-        out=args.out, seed=args.seed, resume=args.resume, log_every=args.log_every,
-        val_every=args.val_every, save_every=args.save_every, val_decode=args.val_decode,
-        time_limit_min=args.time_limit, progress=not args.no_progress,
+        out=args.out,
+        seed=args.seed,
+        resume=args.resume,
+        log_every=args.log_every,
+        val_every=args.val_every,
+        save_every=args.save_every,
+        val_decode=args.val_decode,
+        time_limit_min=args.time_limit,
+        progress=not args.no_progress,
     )
     summary = train(config, options)
     if summary:

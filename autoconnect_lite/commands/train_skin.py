@@ -14,23 +14,44 @@ HELP = "train the skinning networks (geodesic-aware or Euclidean-knn selection) 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--selection", choices=("geodesic", "knn"), default="geodesic",
-                        help="joint selection: the bone probability module + top-k, or the "
-                             "k Euclidean-nearest handles (the baseline)")
+    parser.add_argument(
+        "--selection",
+        choices=("geodesic", "knn"),
+        default="geodesic",
+        help="joint selection: the bone probability module + top-k, or the "
+        "k Euclidean-nearest handles (the baseline)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="checkpoint folder to write")
-    parser.add_argument("--characters", type=int, default=200, help="training characters (zoo seeds from --seed-start)")
-    parser.add_argument("--seed-start", type=int, default=0, help="first zoo seed of the training set")
-    parser.add_argument("--validation", type=int, default=16, help="validation characters scored at the end")
+    parser.add_argument(
+        "--characters",
+        type=int,
+        default=200,
+        help="training characters (zoo seeds from --seed-start)",
+    )
+    parser.add_argument(
+        "--seed-start", type=int, default=0, help="first zoo seed of the training set"
+    )
+    parser.add_argument(
+        "--validation", type=int, default=16, help="validation characters scored at the end"
+    )
     parser.add_argument("--steps", type=int, default=3000, help="optimizer steps")
     parser.add_argument("--batch-vertices", type=int, default=1024, help="vertices per step")
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
     parser.add_argument("--k", type=int, default=6, help="joints selected per vertex")
-    parser.add_argument("--resolution", type=int, default=64, help="voxel resolution of the volumetric distance")
-    parser.add_argument("--max-vertices", type=int, default=3000, help="vertices kept per training character")
+    parser.add_argument(
+        "--resolution", type=int, default=64, help="voxel resolution of the volumetric distance"
+    )
+    parser.add_argument(
+        "--max-vertices", type=int, default=3000, help="vertices kept per training character"
+    )
     parser.add_argument("--seed", type=int, default=0, help="torch and sampling seed")
     parser.add_argument("--families", nargs="*", default=(), help="zoo families (all by default)")
-    parser.add_argument("--cache", type=Path, default=None,
-                        help="feature cache folder (default .cache/skinning_features in the repository)")
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="feature cache folder (default .cache/skinning_features in the repository)",
+    )
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
 
 
@@ -42,16 +63,24 @@ def run(args: argparse.Namespace) -> int:
 
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
         if getattr(args, name) < 1:
-            raise ValueError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+            raise ValueError(
+                f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}"
+            )
     torch.set_num_threads(args.threads)
     from .. import zoo
 
     args.families = list(args.families or zoo.FAMILIES)  # recorded explicitly in the log
     cfg = TrainConfig(
         model=SkinningConfig(selection=args.selection, k=args.k, resolution=args.resolution),
-        n_characters=args.characters, seed_start=args.seed_start, n_validation=args.validation,
-        steps=args.steps, batch_vertices=args.batch_vertices, lr=args.lr,
-        max_vertices=args.max_vertices, seed=args.seed, families=tuple(args.families),
+        n_characters=args.characters,
+        seed_start=args.seed_start,
+        n_validation=args.validation,
+        steps=args.steps,
+        batch_vertices=args.batch_vertices,
+        lr=args.lr,
+        max_vertices=args.max_vertices,
+        seed=args.seed,
+        families=tuple(args.families),
     )
     model, log = train(cfg, cache_dir=args.cache or DEFAULT_CACHE)
     log["command"] = _command_from_args(args)
@@ -73,20 +102,48 @@ def _git_commit() -> str | None:
     from ..paths import REPO_ROOT
 
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True,
-                             text=True, timeout=10, check=False)
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=REPO_ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None
 
 
 def _command_from_args(args: argparse.Namespace) -> str:
-    parts = ["autoconnect-lite", "train-skin", "--selection", args.selection, "--out", str(args.out),
-             "--characters", str(args.characters), "--seed-start", str(args.seed_start),
-             "--validation", str(args.validation), "--steps", str(args.steps),
-             "--batch-vertices", str(args.batch_vertices), "--lr", repr(args.lr), "--k", str(args.k),
-             "--resolution", str(args.resolution), "--max-vertices", str(args.max_vertices),
-             "--seed", str(args.seed)]
+    parts = [
+        "autoconnect-lite",
+        "train-skin",
+        "--selection",
+        args.selection,
+        "--out",
+        str(args.out),
+        "--characters",
+        str(args.characters),
+        "--seed-start",
+        str(args.seed_start),
+        "--validation",
+        str(args.validation),
+        "--steps",
+        str(args.steps),
+        "--batch-vertices",
+        str(args.batch_vertices),
+        "--lr",
+        repr(args.lr),
+        "--k",
+        str(args.k),
+        "--resolution",
+        str(args.resolution),
+        "--max-vertices",
+        str(args.max_vertices),
+        "--seed",
+        str(args.seed),
+    ]
     if args.families:
         parts += ["--families", *args.families]
     return " ".join(shlex.quote(p) for p in parts)
@@ -116,9 +173,17 @@ def _readme(log: dict) -> str:
         ),
     ]
     if "validation" in log:
-        lines.append(f"- validation ({len(log['validation_characters'])} characters, seeds "
-                     f"from {VAL_SEED_START:,}; DESIGN §7 metrics): "
-                     + ", ".join(f"{k} {v:.4f}" for k, v in log["validation"].items()))
-    lines += ["", ("Full log: `training_log.json`. Evaluate with `autoconnect-lite evaluate-skin "
-                   "--checkpoint <this folder>`."), ""]
+        lines.append(
+            f"- validation ({len(log['validation_characters'])} characters, seeds "
+            f"from {VAL_SEED_START:,}; DESIGN §7 metrics): "
+            + ", ".join(f"{k} {v:.4f}" for k, v in log["validation"].items())
+        )
+    lines += [
+        "",
+        (
+            "Full log: `training_log.json`. Evaluate with `autoconnect-lite evaluate-skin "
+            "--checkpoint <this folder>`."
+        ),
+        "",
+    ]
     return "\n".join(lines)

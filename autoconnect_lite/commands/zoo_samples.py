@@ -18,11 +18,18 @@ COMMAND = "autoconnect-lite zoo-samples --out data_samples/characters"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..paths import DATA_SAMPLES
 
-    parser.add_argument("--out", default=str(DATA_SAMPLES / "characters"),
-                        help="output folder (default: data_samples/characters)")
+    parser.add_argument(
+        "--out",
+        default=str(DATA_SAMPLES / "characters"),
+        help="output folder (default: data_samples/characters)",
+    )
     parser.add_argument("--per-family", type=int, default=2, help="characters per family (2)")
-    parser.add_argument("--seed-start", type=int, default=0,
-                        help="first seed (default 0; must stay below the test split)")
+    parser.add_argument(
+        "--seed-start",
+        type=int,
+        default=0,
+        help="first seed (default 0; must stay below the test split)",
+    )
 
 
 def sample_file_name(family: str, seed: int) -> str:
@@ -43,8 +50,15 @@ def write_samples(out: Path, per_family: int = 2, seed_start: int = 0) -> list[d
             c = make_character(family, seed)
             name = sample_file_name(family, seed)
             save_character(c, out / name)
-            rows.append({"family": family, "seed": seed, "V": c.n_vertices,
-                         "J": c.skeleton.n_joints, "file": name})
+            rows.append(
+                {
+                    "family": family,
+                    "seed": seed,
+                    "V": c.n_vertices,
+                    "J": c.skeleton.n_joints,
+                    "file": name,
+                }
+            )
     (out / "README.md").write_text(readme(rows))
     return rows
 
@@ -68,8 +82,9 @@ def readme(rows: list[dict]) -> str:
         "| family | seed | V | J | file |",
         "|---|---|---|---|---|",
     ]
-    lines += [f"| {r['family']} | {r['seed']} | {r['V']} | {r['J']} | `{r['file']}` |"
-              for r in rows]
+    lines += [
+        f"| {r['family']} | {r['seed']} | {r['V']} | {r['J']} | `{r['file']}` |" for r in rows
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -13,8 +13,12 @@ HELP = "describe many zoo characters (joints, levels, branching, limbs, V, near 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--count", type=int, default=1000,
-                        help="characters in all, split evenly over the families (1000)")
+    parser.add_argument(
+        "--count",
+        type=int,
+        default=1000,
+        help="characters in all, split evenly over the families (1000)",
+    )
     parser.add_argument("--seed-start", type=int, default=0, help="first seed of each family")
     parser.add_argument("--out", help="write the statistics JSON here")
     parser.add_argument("--no-progress", action="store_true")
@@ -34,8 +38,9 @@ def run(args: argparse.Namespace) -> int:
         command += f" --seed-start {args.seed_start}"
     if args.out:
         command += f" --out {args.out}"
-    stats = compute_statistics(args.count, args.seed_start, progress=not args.no_progress,
-                               command=command)
+    stats = compute_statistics(
+        args.count, args.seed_start, progress=not args.no_progress, command=command
+    )
     print(format_table(stats["summary"]))
     if args.out:
         print(f"wrote {save_statistics(stats, args.out)}")

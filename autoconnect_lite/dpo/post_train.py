@@ -122,8 +122,11 @@ def pair_batch(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
     points = torch.from_numpy(prefs.points[c])
     return {
         "points": torch.cat([points, points]),
-        "sequences": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, g)]
-                                    + [prefs.candidate(ci, k) for ci, k in zip(c, b)], tokenizer),
+        "sequences": sequence_batch(
+            [prefs.candidate(ci, k) for ci, k in zip(c, g)]
+            + [prefs.candidate(ci, k) for ci, k in zip(c, b)],
+            tokenizer,
+        ),
         "r_good": torch.from_numpy(prefs.rewards[c, g]).float(),
         "r_bad": torch.from_numpy(prefs.rewards[c, b]).float(),
         "chars": np.unique(c),
@@ -139,15 +142,20 @@ def pair_log_probs(model, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 @torch.no_grad()
-def reference_log_probs(model, prefs: PreferenceSet, batch_size: int = 32,
-                        progress: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def reference_log_probs(
+    model, prefs: PreferenceSet, batch_size: int = 32, progress: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """(P,) log-probabilities of every pair's preferred and dispreferred sequence."""
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
     was = model.training
     model.eval()
     good, bad = [], []
-    for start in tqdm(range(0, len(prefs), batch_size), desc="reference log-probs",
-                      disable=not progress, leave=False):
+    for start in tqdm(
+        range(0, len(prefs), batch_size),
+        desc="reference log-probs",
+        disable=not progress,
+        leave=False,
+    ):
         idx = np.arange(start, min(start + batch_size, len(prefs)))
         g, b = pair_log_probs(model, pair_batch(prefs, tokenizer, idx))
         good.append(g.double().numpy())
@@ -169,9 +177,17 @@ def _validate(model, seed_start: int, count: int) -> dict:
     return {f"val_{k}": round(means[k], 5) for k in ("total", "cd_j2j", "r_ted", "r_hjs")}
 
 
-def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: int = 10,
-               val_every: int = 100, val_count: int = 16, val_seed_start: int = VAL_SEED_START,
-               progress: bool = True) -> dict:
+def post_train(
+    init,
+    prefs: PreferenceSet,
+    config: DPOConfig,
+    out,
+    log_every: int = 10,
+    val_every: int = 100,
+    val_count: int = 16,
+    val_seed_start: int = VAL_SEED_START,
+    progress: bool = True,
+) -> dict:
     """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
 
     Parameters
@@ -202,8 +218,9 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     tokenizer = make_tokenizer(policy.config.tokenizer, policy.config.bits)
     ref_good, ref_bad = reference_log_probs(policy, prefs, progress=progress)
     policy.train()
-    optimizer = torch.optim.AdamW(parameter_groups(policy, config.weight_decay), lr=config.lr,
-                                  betas=config.betas)
+    optimizer = torch.optim.AdamW(
+        parameter_groups(policy, config.weight_decay), lr=config.lr, betas=config.betas
+    )
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
     order = np.zeros(0, dtype=np.int64)
@@ -223,13 +240,18 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         rg = torch.from_numpy(ref_good[idx]).to(pol_good.dtype)
         rb = torch.from_numpy(ref_bad[idx]).to(pol_good.dtype)
         if config.loss == "reward_weighted":
-            dpo_term = reward_weighted_dpo_loss(pol_good, pol_bad, rg, rb, pb["r_good"],
-                                                pb["r_bad"], config.beta)
+            dpo_term = reward_weighted_dpo_loss(
+                pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta
+            )
         elif config.loss == "plain":
             dpo_term = dpo_loss(pol_good, pol_bad, rg, rb, config.beta)
         else:
             dpo_term = torch.zeros(())
-        sft = sft_term(policy, prefs, tokenizer, pb["chars"]) if config.sft_weight else torch.zeros(())
+        sft = (
+            sft_term(policy, prefs, tokenizer, pb["chars"])
+            if config.sft_weight
+            else torch.zeros(())
+        )
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -237,26 +259,55 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         optimizer.step()
         good_r, bad_r = implicit_rewards(pol_good.detach(), pol_bad.detach(), rg, rb, config.beta)
         margin = good_r - bad_r
-        acc_rows.append({"loss": loss.item(), "dpo": dpo_term.item(), "sft": sft.item(),
-                         "margin": float(margin.mean()), "accuracy": float((margin > 0).float().mean()),
-                         "chosen": float(good_r.mean()), "rejected": float(bad_r.mean())})
+        acc_rows.append(
+            {
+                "loss": loss.item(),
+                "dpo": dpo_term.item(),
+                "sft": sft.item(),
+                "margin": float(margin.mean()),
+                "accuracy": float((margin > 0).float().mean()),
+                "chosen": float(good_r.mean()),
+                "rejected": float(bad_r.mean()),
+            }
+        )
         done = step + 1
         if done % log_every == 0 or done == total:
             row = {k: round(float(np.mean([r[k] for r in acc_rows])), 5) for k in acc_rows[0]}
-            log.write({"kind": "train", "step": done, **row, "lr": config.learning_rate(step, total),
-                   "grad_norm": round(float(grad_norm), 4),
-                   "seconds": round(time.perf_counter() - t0, 1)})
+            log.write(
+                {
+                    "kind": "train",
+                    "step": done,
+                    **row,
+                    "lr": config.learning_rate(step, total),
+                    "grad_norm": round(float(grad_norm), 4),
+                    "seconds": round(time.perf_counter() - t0, 1),
+                }
+            )
             acc_rows = []
         if (val_every and done % val_every == 0) or done == total:
-            last_val = {"kind": "val", "step": done, **_validate(policy, val_seed_start, val_count),
-                        "seconds": round(time.perf_counter() - t0, 1)}
+            last_val = {
+                "kind": "val",
+                "step": done,
+                **_validate(policy, val_seed_start, val_count),
+                "seconds": round(time.perf_counter() - t0, 1),
+            }
             log.write(last_val)
     log.close()
     seconds = round(time.perf_counter() - t0, 1)
-    save_checkpoint(policy, out, extra={"stage": "dpo", "init": str(init), "steps": total,
-                                        "train_seconds": seconds})
+    save_checkpoint(
+        policy,
+        out,
+        extra={"stage": "dpo", "init": str(init), "steps": total, "train_seconds": seconds},
+    )
     write_json(out / "dpo_config.json", dataclasses.asdict(config))
-    summary = {"loss": config.loss, "steps": total, "pairs": len(prefs), "train_seconds": seconds,
-               "preference_stats": prefs.stats(), "val_before": first_val, "val_after": last_val}
+    summary = {
+        "loss": config.loss,
+        "steps": total,
+        "pairs": len(prefs),
+        "train_seconds": seconds,
+        "preference_stats": prefs.stats(),
+        "val_before": first_val,
+        "val_after": last_val,
+    }
     write_json(out / SUMMARY, summary)
     return summary

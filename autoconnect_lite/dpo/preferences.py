@@ -75,7 +75,9 @@ class PreferenceConfig:
         if self.candidates < 2:
             raise ValueError(f"candidates must be >= 2 to form pairs, got {self.candidates}")
         if self.temperature <= 0:
-            raise ValueError(f"candidates are sampled: temperature must be > 0, got {self.temperature}")
+            raise ValueError(
+                f"candidates are sampled: temperature must be > 0, got {self.temperature}"
+            )
 
 
 @dataclass
@@ -153,7 +155,9 @@ class PreferenceSet:
         both_low = (r[:, i] < cfg["threshold"]) & (r[:, j] < cfg["threshold"])
         close = ~both_low & (np.abs(r[:, i] - r[:, j]) <= cfg["margin"])
         total_pairs = both_low.size
-        per_char = np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
+        per_char = (
+            np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
+        )
         gaps = self.reward_gaps() if len(self.pairs) else np.zeros(1)
         c, g, b = self.pairs.T if len(self.pairs) else (np.zeros(0, int),) * 3
         out = {
@@ -194,8 +198,11 @@ class PreferenceSet:
             missing = [k for k in (*cls._ARRAYS, "pad", "config") if k not in f]
             if missing:
                 raise ValueError(f"{path} is not a preference set (missing {missing})")
-            return cls(**{k: f[k] for k in cls._ARRAYS}, pad=int(f["pad"]),
-                       config=json.loads(str(f["config"])))
+            return cls(
+                **{k: f[k] for k in cls._ARRAYS},
+                pad=int(f["pad"]),
+                config=json.loads(str(f["config"])),
+            )
 
 
 def _padded(seqs: list[list[int]], pad: int, length: int) -> np.ndarray:
@@ -206,8 +213,9 @@ def _padded(seqs: list[list[int]], pad: int, length: int) -> np.ndarray:
     return out
 
 
-def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
-                         batch: int = 16, progress: bool = True) -> PreferenceSet:
+def build_preference_set(
+    model, config: PreferenceConfig = PreferenceConfig(), batch: int = 16, progress: bool = True
+) -> PreferenceSet:
     """Sample candidates for training characters, score them, keep the preference pairs.
 
     Parameters
@@ -234,15 +242,23 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
     with tqdm(total=len(data), desc="preference data", disable=not progress) as bar:
         for start in range(0, len(data), batch):
             idx = range(start, min(start + batch, len(data)))
-            pts = np.stack([data.point_cloud(i, cfg.n_points,
-                                             np.random.default_rng((config.seed, int(data.seeds[i]))))
-                            for i in idx])
+            pts = np.stack(
+                [
+                    data.point_cloud(
+                        i, cfg.n_points, np.random.default_rng((config.seed, int(data.seeds[i])))
+                    )
+                    for i in idx
+                ]
+            )
             seed = config.seed * 1_000_003 + start
             if config.greedy_first:
                 greedy = generate(model, pts, 1, SamplingOptions(constrained=True))
                 sampled = generate(model, pts, k - 1, options, seed=seed)
-                seqs = [s for n in range(len(idx))
-                        for s in (greedy[n], *sampled[n * (k - 1) : (n + 1) * (k - 1)])]
+                seqs = [
+                    s
+                    for n in range(len(idx))
+                    for s in (greedy[n], *sampled[n * (k - 1) : (n + 1) * (k - 1)])
+                ]
             else:
                 seqs = generate(model, pts, k, options, seed=seed)
             for n, i in enumerate(idx):
@@ -250,7 +266,9 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
                 mine = seqs[n * k : (n + 1) * k]
                 r = RewardModel(gt).totals(decode_prediction(s, tokenizer).skeleton for s in mine)
                 c = len(rewards)
-                pairs += [(c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)]
+                pairs += [
+                    (c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)
+                ]
                 points.append(pts[n])
                 gts.append(tokenizer.encode(gt))
                 cands.append(mine)
@@ -277,8 +295,9 @@ def weights_digest(checkpoint) -> str:
     return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
-def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfig(),
-                          directory=None, progress: bool = True) -> tuple[PreferenceSet, Path]:
+def cached_preference_set(
+    checkpoint, config: PreferenceConfig = PreferenceConfig(), directory=None, progress: bool = True
+) -> tuple[PreferenceSet, Path]:
     """The preference set of a checkpoint folder and a recipe, built once and cached.
 
     The cache file is named by the checkpoint's weights and the recipe; its statistics are

@@ -52,7 +52,9 @@ def read_config(directory) -> tuple[RigFormerConfig, dict]:
     try:
         config = RigFormerConfig.from_dict(doc["config"])
     except (KeyError, TypeError) as exc:
-        raise ValueError(f"{path} is not a RigFormer config ({type(exc).__name__}: {exc})") from None
+        raise ValueError(
+            f"{path} is not a RigFormer config ({type(exc).__name__}: {exc})"
+        ) from None
     return config, doc.get("meta", {})
 
 

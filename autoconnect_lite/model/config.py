@@ -53,7 +53,9 @@ class Augmentation:
             if not (np.isfinite(value) and value >= 0):
                 raise ValueError(f"augmentation {name} must be a finite number >= 0, got {value}")
         if self.scale >= 1:
-            raise ValueError(f"augmentation scale must be < 1 (factors 1 +- scale), got {self.scale}")
+            raise ValueError(
+                f"augmentation scale must be < 1 (factors 1 +- scale), got {self.scale}"
+            )
         if self.translate >= 0.5:
             raise ValueError(f"augmentation translate must be < 0.5, got {self.translate}")
 
@@ -177,13 +179,21 @@ class RigFormerConfig:
             )
         problems = []
         if self.tokenizer not in TOKENIZERS:
-            problems.append(
-                f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}"
-            )
+            problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
-        for name in ("d_model", "n_layers", "n_heads", "max_len", "max_levels", "n_points",
-                     "n_latents", "batch_size", "max_steps", "vocab_size"):
+        for name in (
+            "d_model",
+            "n_layers",
+            "n_heads",
+            "max_len",
+            "max_levels",
+            "n_points",
+            "n_latents",
+            "batch_size",
+            "max_steps",
+            "vocab_size",
+        ):
             if int(getattr(self, name)) < 1:
                 problems.append(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.encoder_layers < 0 or self.n_freqs < 0 or self.warmup_steps < 0:
@@ -240,19 +250,49 @@ class RigFormerConfig:
 
 PRESETS: dict[str, RigFormerConfig] = {
     "tiny": RigFormerConfig(
-        name="tiny", d_model=32, n_layers=2, n_heads=2, n_points=256, n_latents=16,
-        encoder_layers=1, n_freqs=4, batch_size=8, lr=3e-3, min_lr=3e-4, warmup_steps=10,
-        max_steps=100, train_count=16, val_count=4,
+        name="tiny",
+        d_model=32,
+        n_layers=2,
+        n_heads=2,
+        n_points=256,
+        n_latents=16,
+        encoder_layers=1,
+        n_freqs=4,
+        batch_size=8,
+        lr=3e-3,
+        min_lr=3e-4,
+        warmup_steps=10,
+        max_steps=100,
+        train_count=16,
+        val_count=4,
     ),
     "course": RigFormerConfig(
-        name="course", train_count=2000, warmup_steps=100, max_steps=5400,
+        name="course",
+        train_count=2000,
+        warmup_steps=100,
+        max_steps=5400,
         augment=Augmentation(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
     ),
     "paper": RigFormerConfig(
-        name="paper", max_len=512, max_levels=64, d_model=1024, n_layers=24, n_heads=16,
-        n_points=20_000, n_latents=256, encoder_layers=8, batch_size=192, lr=5e-5,
-        min_lr=5e-6, weight_decay=0.001, betas=(0.9, 0.999), warmup_steps=1000,
-        max_steps=200_000, train_count=46_000, val_count=256, dropout=0.0,
+        name="paper",
+        max_len=512,
+        max_levels=64,
+        d_model=1024,
+        n_layers=24,
+        n_heads=16,
+        n_points=20_000,
+        n_latents=256,
+        encoder_layers=8,
+        batch_size=192,
+        lr=5e-5,
+        min_lr=5e-6,
+        weight_decay=0.001,
+        betas=(0.9, 0.999),
+        warmup_steps=1000,
+        max_steps=200_000,
+        train_count=46_000,
+        val_count=256,
+        dropout=0.0,
         augment=Augmentation(translate=0.3, rotate_z_deg=180.0, scale=0.2, bone_sigma_deg=25.0),
     ),
 }

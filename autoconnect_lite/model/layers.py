@@ -74,7 +74,9 @@ class CrossAttention(nn.Module):
     every generated token.
     """
 
-    def __init__(self, d_model: int, n_heads: int, dropout: float = 0.0, d_context: int | None = None):
+    def __init__(
+        self, d_model: int, n_heads: int, dropout: float = 0.0, d_context: int | None = None
+    ):
         super().__init__()
         self.q = nn.Linear(d_model, d_model)
         self.kv = nn.Linear(d_context or d_model, 2 * d_model)

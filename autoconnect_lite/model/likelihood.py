@@ -90,8 +90,9 @@ def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor])
     return sequence_log_probs(logits[:, :-1], tokens[:, 1:], mask[:, 1:])
 
 
-def sequence_log_likelihoods(model, points, token_lists, per_token: bool = False,
-                             batch_size: int = 32) -> np.ndarray:
+def sequence_log_likelihoods(
+    model, points, token_lists, per_token: bool = False, batch_size: int = 32
+) -> np.ndarray:
     """Log-likelihood of each of K token sequences under a RigFormer (no gradients).
 
     Parameters

@@ -108,7 +108,9 @@ class RigFormer(nn.Module):
             raise ValueError(
                 f"sequence of {start + t} tokens is longer than max_len {self.config.max_len}"
             )
-        if tokens.numel() and (int(tokens.min()) < 0 or int(tokens.max()) >= self.config.vocab_size):
+        if tokens.numel() and (
+            int(tokens.min()) < 0 or int(tokens.max()) >= self.config.vocab_size
+        ):
             raise ValueError(f"token ids must lie in [0, {self.config.vocab_size - 1}]")
         pos = torch.arange(start, start + t, device=tokens.device)
         levels = level_ids.clamp(0, self.config.max_levels - 1)
@@ -121,8 +123,14 @@ class RigFormer(nn.Module):
         if use_cache:
             b = latents.shape[0]
             caches = [
-                LayerCache(b, self.config.n_heads, self.config.max_len, self.config.head_dim,
-                           latents.dtype, latents.device)
+                LayerCache(
+                    b,
+                    self.config.n_heads,
+                    self.config.max_len,
+                    self.config.head_dim,
+                    latents.dtype,
+                    latents.device,
+                )
                 for _ in self.blocks
             ]
         return DecodeState(context_kv=kv, caches=caches)

@@ -38,9 +38,9 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory)
         constrained = model.config.has_grammar
-        report, extra, preds = evaluate_on_zoo(model, seed_start, count,
-                                               SamplingOptions(constrained=constrained),
-                                               progress=progress)
+        report, extra, preds = evaluate_on_zoo(
+            model, seed_start, count, SamplingOptions(constrained=constrained), progress=progress
+        )
         out[label] = (report, extra, preds, constrained)
     return out
 
@@ -49,8 +49,13 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
 KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
 
 
-def compare_checkpoints(checkpoints, seed_start: int = TEST_SEED_START, count: int = 256,
-                        resamples: int = 10_000, progress: bool = True) -> dict:
+def compare_checkpoints(
+    checkpoints,
+    seed_start: int = TEST_SEED_START,
+    count: int = 256,
+    resamples: int = 10_000,
+    progress: bool = True,
+) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
     Each checkpoint decodes the same zoo characters (greedy; grammar-constrained when it
@@ -74,8 +79,9 @@ def compare_checkpoints(checkpoints, seed_start: int = TEST_SEED_START, count: i
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints):
         names = [Path(p).name for p in checkpoints]
-        raise ValueError(f"two checkpoints share a folder name among {names}; "
-                         "give folders distinct names")
+        raise ValueError(
+            f"two checkpoints share a folder name among {names}; give folders distinct names"
+        )
     results = evaluate_checkpoints(named, seed_start, count, progress)
     reports = {name: r[0] for name, r in results.items()}
     summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
@@ -88,5 +94,9 @@ def compare_checkpoints(checkpoints, seed_start: int = TEST_SEED_START, count: i
         for key in KEYS:
             diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
             changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
-    return {"characters": {"seed_start": seed_start, "count": count}, "baseline": base,
-            "summaries": summaries, "changes": changes}
+    return {
+        "characters": {"seed_start": seed_start, "count": count},
+        "baseline": base,
+        "summaries": summaries,
+        "changes": changes,
+    }

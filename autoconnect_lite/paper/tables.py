@@ -97,58 +97,104 @@ def _percent(keys: Sequence[str], *values: float) -> dict[str, float]:
 
 #: The paper's figures; key -> :class:`PaperTable`.
 PAPER_TABLES: dict[str, PaperTable] = {
-    "rigging": PaperTable("Table 1", "tab:skel quant comp", "Art-XL2.0", {
-        "RigNet": _percent(_RIG, 7.587, 6.347, 6.366, 21.055, 21.015, 33.135),
-        "Magic-hier": _percent(_RIG, 3.435, 2.757, 2.393, 76.364, 78.121, 77.567),
-        "UniRig": _percent(_RIG, 3.232, 2.540, 2.124, 75.571, 77.334, 77.323),
-        "Magic-spatial": _percent(_RIG, 3.041, 2.479, 2.099, 78.675, 80.026, 80.085),
-        "Ours": _percent(_RIG, 2.572, 2.030, 1.683, 82.806, 85.254, 82.918),
-    }),
-    "rigging_mr": PaperTable("Table 1", "tab:skel quant comp", "MR", {
-        "RigNet": _percent(_RIG, 6.375, 5.115, 5.245, 31.034, 24.034, 50.002),
-        "Magic-hier*": _percent(_RIG, 4.119, 3.155, 2.780, 63.382, 57.889, 73.680),
-        "UniRig*": _percent(_RIG, 3.797, 2.888, 2.437, 62.832, 56.230, 76.419),
-        "Magic-spatial*": _percent(_RIG, 3.920, 3.138, 2.712, 63.831, 57.735, 75.667),
-        "Ours*": _percent(_RIG, 3.735, 2.816, 2.362, 66.488, 62.655, 75.059),
-        "Ours": _percent(_RIG, 3.203, 2.436, 2.046, 73.108, 73.965, 76.795),
-    }),
-    "skinning": PaperTable("Table 2", "tab:skin quant comp", "Art-XL2.0", {
-        "RigNet": _percent(_SKIN, 87.47, 56.04, 0.52, 0.0090),
-        "RigNet*": _percent(_SKIN, 87.67, 59.98, 0.44, 0.0079),
-        "NeuroSkinning": _percent(_SKIN, 87.05, 55.51, 0.52, 0.0089),
-        "NeuroSkinning*": _percent(_SKIN, 88.00, 61.31, 0.45, 0.0080),
-        "HeterSkinNet": _percent(_SKIN, 88.16, 60.18, 0.43, 0.0079),
-        "HeterSkinNet*": _percent(_SKIN, 89.38, 61.13, 0.42, 0.0075),
-    }),
-    "skinning_mr": PaperTable("Table 5", "tab:ap skin quant comp", "MR", {
-        "RigNet": _percent(_SKIN, 86.03, 79.03, 0.36, 0.0058),
-        "RigNet*": _percent(_SKIN, 87.85, 80.11, 0.33, 0.0049),
-        "NeuroSkinning": _percent(_SKIN, 86.24, 78.31, 0.36, 0.0057),
-        "NeuroSkinning*": _percent(_SKIN, 88.03, 79.27, 0.33, 0.0049),
-        "HeterSkinNet": _percent(_SKIN, 87.31, 78.99, 0.34, 0.0052),
-        "HeterSkinNet*": _percent(_SKIN, 89.09, 79.45, 0.28, 0.0045),
-    }),
-    "tokens": PaperTable("Table 3", "tab:ab tokenize strategy", "Art-XL2.0", {
-        "MagicArticulate": {"mean_tokens": PAPER_TABLE3["MagicArticulate"]},
-        "UniRig": {"mean_tokens": PAPER_TABLE3["UniRig"]},
-        "Ours": {"mean_tokens": PAPER_TABLE3["Auto-Connect"]},
-    }),
-    "dpo": PaperTable("Table 4", "tab:ab dpo", "Art-XL2.0", {
-        "w/o DPO": _percent(_RIG, 2.695, 2.109, 1.750, 82.183, 84.234, 82.734),
-        "Ours": _percent(_RIG, 2.572, 2.030, 1.683, 82.806, 85.254, 82.918),
-    }),
-    "dpo_mr": PaperTable("Table 6", "tab:ap ab dpo", "MR", {
-        "w/o DPO": _percent(_RIG, 3.426, 2.576, 2.164, 72.213, 73.700, 72.822),
-        "Ours": _percent(_RIG, 3.203, 2.436, 2.046, 73.108, 73.965, 76.795),
-    }),
+    "rigging": PaperTable(
+        "Table 1",
+        "tab:skel quant comp",
+        "Art-XL2.0",
+        {
+            "RigNet": _percent(_RIG, 7.587, 6.347, 6.366, 21.055, 21.015, 33.135),
+            "Magic-hier": _percent(_RIG, 3.435, 2.757, 2.393, 76.364, 78.121, 77.567),
+            "UniRig": _percent(_RIG, 3.232, 2.540, 2.124, 75.571, 77.334, 77.323),
+            "Magic-spatial": _percent(_RIG, 3.041, 2.479, 2.099, 78.675, 80.026, 80.085),
+            "Ours": _percent(_RIG, 2.572, 2.030, 1.683, 82.806, 85.254, 82.918),
+        },
+    ),
+    "rigging_mr": PaperTable(
+        "Table 1",
+        "tab:skel quant comp",
+        "MR",
+        {
+            "RigNet": _percent(_RIG, 6.375, 5.115, 5.245, 31.034, 24.034, 50.002),
+            "Magic-hier*": _percent(_RIG, 4.119, 3.155, 2.780, 63.382, 57.889, 73.680),
+            "UniRig*": _percent(_RIG, 3.797, 2.888, 2.437, 62.832, 56.230, 76.419),
+            "Magic-spatial*": _percent(_RIG, 3.920, 3.138, 2.712, 63.831, 57.735, 75.667),
+            "Ours*": _percent(_RIG, 3.735, 2.816, 2.362, 66.488, 62.655, 75.059),
+            "Ours": _percent(_RIG, 3.203, 2.436, 2.046, 73.108, 73.965, 76.795),
+        },
+    ),
+    "skinning": PaperTable(
+        "Table 2",
+        "tab:skin quant comp",
+        "Art-XL2.0",
+        {
+            "RigNet": _percent(_SKIN, 87.47, 56.04, 0.52, 0.0090),
+            "RigNet*": _percent(_SKIN, 87.67, 59.98, 0.44, 0.0079),
+            "NeuroSkinning": _percent(_SKIN, 87.05, 55.51, 0.52, 0.0089),
+            "NeuroSkinning*": _percent(_SKIN, 88.00, 61.31, 0.45, 0.0080),
+            "HeterSkinNet": _percent(_SKIN, 88.16, 60.18, 0.43, 0.0079),
+            "HeterSkinNet*": _percent(_SKIN, 89.38, 61.13, 0.42, 0.0075),
+        },
+    ),
+    "skinning_mr": PaperTable(
+        "Table 5",
+        "tab:ap skin quant comp",
+        "MR",
+        {
+            "RigNet": _percent(_SKIN, 86.03, 79.03, 0.36, 0.0058),
+            "RigNet*": _percent(_SKIN, 87.85, 80.11, 0.33, 0.0049),
+            "NeuroSkinning": _percent(_SKIN, 86.24, 78.31, 0.36, 0.0057),
+            "NeuroSkinning*": _percent(_SKIN, 88.03, 79.27, 0.33, 0.0049),
+            "HeterSkinNet": _percent(_SKIN, 87.31, 78.99, 0.34, 0.0052),
+            "HeterSkinNet*": _percent(_SKIN, 89.09, 79.45, 0.28, 0.0045),
+        },
+    ),
+    "tokens": PaperTable(
+        "Table 3",
+        "tab:ab tokenize strategy",
+        "Art-XL2.0",
+        {
+            "MagicArticulate": {"mean_tokens": PAPER_TABLE3["MagicArticulate"]},
+            "UniRig": {"mean_tokens": PAPER_TABLE3["UniRig"]},
+            "Ours": {"mean_tokens": PAPER_TABLE3["Auto-Connect"]},
+        },
+    ),
+    "dpo": PaperTable(
+        "Table 4",
+        "tab:ab dpo",
+        "Art-XL2.0",
+        {
+            "w/o DPO": _percent(_RIG, 2.695, 2.109, 1.750, 82.183, 84.234, 82.734),
+            "Ours": _percent(_RIG, 2.572, 2.030, 1.683, 82.806, 85.254, 82.918),
+        },
+    ),
+    "dpo_mr": PaperTable(
+        "Table 6",
+        "tab:ap ab dpo",
+        "MR",
+        {
+            "w/o DPO": _percent(_RIG, 3.426, 2.576, 2.164, 72.213, 73.700, 72.822),
+            "Ours": _percent(_RIG, 3.203, 2.436, 2.046, 73.108, 73.965, 76.795),
+        },
+    ),
 }
 
 # ---------------------------------------------------------------------- comparison tables
 
 #: Columns of the rigging tables (Tables 1 and 4 plus what the course adds).
-RIG_TABLE_KEYS = ("cd_j2j", "cd_j2b", "cd_b2b", "iou", "precision", "recall",
-                  "tree_edit_distance", "hierarchical_jaccard", "total", "valid_rate",
-                  "not_a_tree_rate", "mean_tokens")
+RIG_TABLE_KEYS = (
+    "cd_j2j",
+    "cd_j2b",
+    "cd_b2b",
+    "iou",
+    "precision",
+    "recall",
+    "tree_edit_distance",
+    "hierarchical_jaccard",
+    "total",
+    "valid_rate",
+    "not_a_tree_rate",
+    "mean_tokens",
+)
 #: Columns of the skinning table (Table 2 plus the binding error).
 SKIN_TABLE_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
 #: Columns of the tokenization table (Table 3).
@@ -243,8 +289,12 @@ class ComparisonTable:
     def markdown(self) -> str:
         """The table in Markdown (percent where the paper prints percent; – = not given)."""
         head = ["method", "source"] + [_label(k) for k in self.keys]
-        lines = [f"**{self.title}**", "", "| " + " | ".join(head) + " |",
-                 "|" + "---|" * 2 + "---:|" * len(self.keys)]
+        lines = [
+            f"**{self.title}**",
+            "",
+            "| " + " | ".join(head) + " |",
+            "|" + "---|" * 2 + "---:|" * len(self.keys),
+        ]
         for r in self.rows:
             cells = [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys]
             lines.append("| " + " | ".join(cells) + " |")
@@ -253,13 +303,15 @@ class ComparisonTable:
     def text(self) -> str:
         """The table as aligned plain text."""
         head = ["method", "source"] + [_label(k) for k in self.keys]
-        body = [[r.method, r.source] + [_format(k, r.values[k]) for k in self.keys]
-                for r in self.rows]
+        body = [
+            [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys] for r in self.rows
+        ]
         widths = [max(len(row[i]) for row in [head] + body) for i in range(len(head))]
 
         def line(cells):
-            return "  ".join(c.ljust(w) if i < 2 else c.rjust(w)
-                             for i, (c, w) in enumerate(zip(cells, widths)))
+            return "  ".join(
+                c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))
+            )
 
         return "\n".join([self.title, line(head)] + [line(b) for b in body])
 
@@ -323,7 +375,8 @@ def stored_evaluation(directory, filename: str = "eval_test.json") -> dict[str, 
     data = read_json(path, "metrics file")
     if not isinstance(data, dict):
         raise ValueError(
-            f"{path} must hold one flat JSON object of metrics, got {type(data).__name__}")
+            f"{path} must hold one flat JSON object of metrics, got {type(data).__name__}"
+        )
     out = {}
     for k, v in data.items():
         if v is None:
@@ -340,8 +393,9 @@ def _count_source(kind: str, count: float | None) -> str:
 # ---------------------------------------------------------------------- Table 3: tokens
 
 
-def token_lengths(count: int, seed_start: int = TEST_SEED_START,
-                  progress: bool = False) -> dict[str, np.ndarray]:
+def token_lengths(
+    count: int, seed_start: int = TEST_SEED_START, progress: bool = False
+) -> dict[str, np.ndarray]:
     """Tokens per ground-truth skeleton of test characters under every scheme.
 
     Parameters
@@ -360,15 +414,21 @@ def token_lengths(count: int, seed_start: int = TEST_SEED_START,
     """
     check_test_seeds(seed_start, count)
     specs = character_specs(count, seed_start)
-    skeletons = [make_character(f, s).skeleton
-                 for f, s in tqdm(specs, desc="ground truth", disable=not progress)]
+    skeletons = [
+        make_character(f, s).skeleton
+        for f, s in tqdm(specs, desc="ground truth", disable=not progress)
+    ]
     return sequence_lengths(skeletons)
 
 
 #: Our tokenization schemes and the paper's name for them in Table 3. Magic-hier and
 #: Magic-spatial write the same number of tokens (6 per bone), so both map to one row.
-PAPER_TOKEN_NAMES = {"Auto-Connect": "Ours", "Magic-hier": "MagicArticulate",
-                     "Magic-spatial": "MagicArticulate", "Chain (UniRig)": "UniRig"}
+PAPER_TOKEN_NAMES = {
+    "Auto-Connect": "Ours",
+    "Magic-hier": "MagicArticulate",
+    "Magic-spatial": "MagicArticulate",
+    "Chain (UniRig)": "UniRig",
+}
 
 
 def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
@@ -387,20 +447,32 @@ def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
     """
     if "Magic-hier" not in lengths:
         raise ValueError(
-            f"lengths need a 'Magic-hier' entry to compare with, got {sorted(lengths)}")
+            f"lengths need a 'Magic-hier' entry to compare with, got {sorted(lengths)}"
+        )
     n = len(next(iter(lengths.values())))
     paper = PAPER_TABLES["tokens"]
     paper_magic = paper.rows["MagicArticulate"]["mean_tokens"]
     table = ComparisonTable("Table 3 in miniature: tokens per skeleton", TOKEN_TABLE_KEYS)
     for name, mean, ratio in length_table(lengths):
         v = np.asarray(lengths[name])
-        table.add(name, f"live, {n} test chars", {"mean_tokens": mean, "ratio_to_magic": ratio,
-                                                  "min_tokens": v.min(), "max_tokens": v.max()})
+        table.add(
+            name,
+            f"live, {n} test chars",
+            {
+                "mean_tokens": mean,
+                "ratio_to_magic": ratio,
+                "min_tokens": v.min(),
+                "max_tokens": v.max(),
+            },
+        )
         paper_name = PAPER_TOKEN_NAMES.get(name)
         if paper_name is not None:
             tokens = paper.rows[paper_name]["mean_tokens"]
-            table.add(name, f"{paper.citation} ({paper_name})",
-                      {"mean_tokens": tokens, "ratio_to_magic": tokens / paper_magic})
+            table.add(
+                name,
+                f"{paper.citation} ({paper_name})",
+                {"mean_tokens": tokens, "ratio_to_magic": tokens / paper_magic},
+            )
     return table
 
 
@@ -437,9 +509,12 @@ class RigResult:
         return self.report.summary(self.extra)
 
 
-def evaluate_rig_checkpoints(checkpoints: Mapping[str, Path], count: int,
-                             seed_start: int = TEST_SEED_START,
-                             progress: bool = False) -> dict[str, RigResult]:
+def evaluate_rig_checkpoints(
+    checkpoints: Mapping[str, Path],
+    count: int,
+    seed_start: int = TEST_SEED_START,
+    progress: bool = False,
+) -> dict[str, RigResult]:
     """Evaluate RigFormer checkpoints on the same test characters, as ``evaluate-rig`` does.
 
     Greedy decoding; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
@@ -461,14 +536,18 @@ def evaluate_rig_checkpoints(checkpoints: Mapping[str, Path], count: int,
     check_test_seeds(seed_start, count)
     out = {}
     for label, (report, extra, preds, constrained) in evaluate_checkpoints(
-            checkpoints, seed_start, count, progress).items():
+        checkpoints, seed_start, count, progress
+    ).items():
         report.title = f"{label} on zoo seeds {seed_start}..{seed_start + count - 1}"
         out[label] = RigResult(label, Path(checkpoints[label]), constrained, report, extra, preds)
     return out
 
 
-def rig_table(title: str, results: Mapping[str, RigResult],
-              paper: Mapping[str, Sequence[tuple[str, str]]] | None = None) -> ComparisonTable:
+def rig_table(
+    title: str,
+    results: Mapping[str, RigResult],
+    paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
+) -> ComparisonTable:
     """Tables 1 and 4 in miniature: live figures, the shipped test evaluation, the paper.
 
     Parameters
@@ -509,8 +588,9 @@ def _paper_rows(paper, label) -> list[tuple[str, str]]:
 
 
 #: Metrics where a smaller value is better (the rest: larger is better).
-LOWER_IS_BETTER = frozenset({"cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "avg_l1",
-                             "avg_dist", "binding_error"})
+LOWER_IS_BETTER = frozenset(
+    {"cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "avg_l1", "avg_dist", "binding_error"}
+)
 
 
 @dataclass(frozen=True)
@@ -550,14 +630,20 @@ class PairedChange:
 
     def __str__(self) -> str:
         scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")
-        return (f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
-                f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
-                f"{self.verdict()}")
+        return (
+            f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
+            f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
+            f"{self.verdict()}"
+        )
 
 
-def paired_changes(results: Mapping[str, RigResult], baseline: str,
-                   keys: Sequence[str] = ("total", "cd_j2j"), n: int = 10000,
-                   seed: int = 0) -> list[PairedChange]:
+def paired_changes(
+    results: Mapping[str, RigResult],
+    baseline: str,
+    keys: Sequence[str] = ("total", "cd_j2j"),
+    n: int = 10000,
+    seed: int = 0,
+) -> list[PairedChange]:
     """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`) of every other
     result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
     if baseline not in results:
@@ -598,12 +684,20 @@ def stored_ablation(directory, filename: str = "ablation.json") -> dict | None:
         raise ValueError(f"{path} is not a compare-rigs result: {exc!r}") from None
     if baseline not in summaries:
         raise ValueError(f"{path}: the baseline {baseline!r} has no summary")
-    return {"characters": {**data["characters"], "count": count}, "baseline": baseline,
-            "summaries": summaries, "changes": changes}
+    return {
+        "characters": {**data["characters"], "count": count},
+        "baseline": baseline,
+        "summaries": summaries,
+        "changes": changes,
+    }
 
 
-def add_ablation_rows(table: ComparisonTable, ablation: Mapping, labels: Mapping[str, str],
-                      filename: str = "ablation.json") -> None:
+def add_ablation_rows(
+    table: ComparisonTable,
+    ablation: Mapping,
+    labels: Mapping[str, str],
+    filename: str = "ablation.json",
+) -> None:
     """Add a ``shipped <filename>`` row for every checkpoint of a stored ablation.
 
     Parameters
@@ -621,8 +715,9 @@ def add_ablation_rows(table: ComparisonTable, ablation: Mapping, labels: Mapping
             table.add(labels[name], source, summary)
 
 
-def ablation_changes(ablation: Mapping, labels: Mapping[str, str],
-                     keys: Sequence[str] = ("total", "cd_j2j")) -> list[PairedChange]:
+def ablation_changes(
+    ablation: Mapping, labels: Mapping[str, str], keys: Sequence[str] = ("total", "cd_j2j")
+) -> list[PairedChange]:
     """The stored paired bootstrap intervals of a :func:`stored_ablation`, as
     :class:`PairedChange` (``count`` = the characters it evaluated)."""
     base = labels.get(ablation["baseline"], ablation["baseline"])
@@ -633,8 +728,17 @@ def ablation_changes(ablation: Mapping, labels: Mapping[str, str],
             if key not in changes:
                 raise KeyError(f"the stored ablation has no interval for {key!r} of {name!r}")
             c = changes[key]
-            out.append(PairedChange(base, labels.get(name, name), key, float(c["mean_change"]),
-                                    float(c["low"]), float(c["high"]), count))
+            out.append(
+                PairedChange(
+                    base,
+                    labels.get(name, name),
+                    key,
+                    float(c["mean_change"]),
+                    float(c["low"]),
+                    float(c["high"]),
+                    count,
+                )
+            )
     return out
 
 
@@ -653,22 +757,29 @@ class SkinResult:
     rows: list
 
 
-def evaluate_skinning_checkpoints(checkpoints: Mapping[str, Path], count: int,
-                                  seed_start: int = TEST_SEED_START,
-                                  progress: bool = False) -> dict[str, SkinResult]:
+def evaluate_skinning_checkpoints(
+    checkpoints: Mapping[str, Path],
+    count: int,
+    seed_start: int = TEST_SEED_START,
+    progress: bool = False,
+) -> dict[str, SkinResult]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`)."""
     check_test_seeds(seed_start, count)
     out = {}
     for label, directory in checkpoints.items():
-        summary, rows = evaluate_zoo(load_checkpoint(directory), seed_start, count,
-                                     progress=progress)
+        summary, rows = evaluate_zoo(
+            load_checkpoint(directory), seed_start, count, progress=progress
+        )
         out[label] = SkinResult(label, Path(directory), summary, rows)
     return out
 
 
-def skinning_table(title: str, results: Mapping[str, SkinResult],
-                   paper: Mapping[str, Sequence[tuple[str, str]]] | None = None) -> ComparisonTable:
+def skinning_table(
+    title: str,
+    results: Mapping[str, SkinResult],
+    paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
+) -> ComparisonTable:
     """Table 2 in miniature: live figures, the shipped ``evaluation.json``, the paper.
 
     Parameters

@@ -35,8 +35,15 @@ def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
 
 
-def augment(points, normals, skeleton: Skeleton, influence_idx, influence_val,
-            aug: Augmentation, rng: np.random.Generator):
+def augment(
+    points,
+    normals,
+    skeleton: Skeleton,
+    influence_idx,
+    influence_val,
+    aug: Augmentation,
+    rng: np.random.Generator,
+):
     """Apply :class:`Augmentation` consistently to a point cloud and its skeleton.
 
     Parameters
@@ -60,7 +67,9 @@ def augment(points, normals, skeleton: Skeleton, influence_idx, influence_val,
         return p, n, skeleton
     joints = skeleton.joints.copy()
     if aug.bone_sigma_deg > 0:
-        movable = [j for j in range(skeleton.n_joints) if skeleton.children[j] and j != skeleton.root]
+        movable = [
+            j for j in range(skeleton.n_joints) if skeleton.children[j] and j != skeleton.root
+        ]
         if movable:
             j = int(rng.choice(movable))
             axis = rng.normal(size=3)

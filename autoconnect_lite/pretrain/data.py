@@ -162,7 +162,9 @@ class CharacterSet:
             return cls(**{k: f[k] for k in cls.__dataclass_fields__})
 
 
-def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool = True) -> CharacterSet:
+def build_character_set(
+    specs, pool: int = 4096, seed: int = 0, progress: bool = True
+) -> CharacterSet:
     """Generate zoo characters and sample their point pools.
 
     Parameters
@@ -207,9 +209,15 @@ def build_character_set(specs, pool: int = 4096, seed: int = 0, progress: bool =
     )
 
 
-def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress: bool = True,
-                         directory=None, fingerprint: str | None = None,
-                         build: bool = True) -> CharacterSet:
+def cached_character_set(
+    count: int,
+    seed_start: int,
+    pool: int = 4096,
+    progress: bool = True,
+    directory=None,
+    fingerprint: str | None = None,
+    build: bool = True,
+) -> CharacterSet:
     """The character set of :func:`character_specs`, built once and cached as ``.npz``.
 
     The seeds are checked by the zoo's training-seed guard: training and validation sets
@@ -232,7 +240,9 @@ def cached_character_set(count: int, seed_start: int, pool: int = 4096, progress
     """
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
-    name = f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint or zoo_fingerprint()}.npz"
+    name = (
+        f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint or zoo_fingerprint()}.npz"
+    )
     path = folder / name
     if path.is_file():
         return CharacterSet.load(path)
@@ -251,8 +261,9 @@ def joint_counts(data: CharacterSet) -> np.ndarray:
     return np.diff(data.offsets)
 
 
-def length_grouped_indices(lengths: np.ndarray, batch: int, rng: np.random.Generator,
-                           spread: int = 4) -> np.ndarray:
+def length_grouped_indices(
+    lengths: np.ndarray, batch: int, rng: np.random.Generator, spread: int = 4
+) -> np.ndarray:
     """Batch indices of characters of similar sequence length.
 
     Padding every sequence to the longest of its batch wastes compute; this draws a random
@@ -278,8 +289,14 @@ def length_grouped_indices(lengths: np.ndarray, batch: int, rng: np.random.Gener
     return order[start + rng.choice(window, size=batch, replace=batch > window)]
 
 
-def make_example(data: CharacterSet, i: int, n_points: int, tokenizer, aug: Augmentation,
-                 rng: np.random.Generator):
+def make_example(
+    data: CharacterSet,
+    i: int,
+    n_points: int,
+    tokenizer,
+    aug: Augmentation,
+    rng: np.random.Generator,
+):
     """One training example of character ``i``.
 
     Returns
@@ -293,14 +310,28 @@ def make_example(data: CharacterSet, i: int, n_points: int, tokenizer, aug: Augm
     p, n = data.points[i, pick], data.normals[i, pick]
     sk = data.skeleton(i)
     if aug.enabled:
-        p, n, sk = augment(p, n, sk, data.influence_idx[i, pick].astype(np.int64),
-                           data.influence_val[i, pick], aug, rng)
+        p, n, sk = augment(
+            p,
+            n,
+            sk,
+            data.influence_idx[i, pick].astype(np.int64),
+            data.influence_val[i, pick],
+            aug,
+            rng,
+        )
     tokens = tokenizer.encode(sk)
     return np.concatenate([p, n], axis=1).astype(np.float32), tokens, sk
 
 
-def make_batch(data: CharacterSet, indices, n_points: int, tokenizer, aug: Augmentation,
-               rng: np.random.Generator, max_len: int | None = None) -> dict[str, torch.Tensor]:
+def make_batch(
+    data: CharacterSet,
+    indices,
+    n_points: int,
+    tokenizer,
+    aug: Augmentation,
+    rng: np.random.Generator,
+    max_len: int | None = None,
+) -> dict[str, torch.Tensor]:
     """A padded training batch.
 
     Returns

@@ -54,8 +54,9 @@ def teacher_forced_skeletons(model, points, skeletons) -> tuple[list[Skeleton], 
     """
     cfg = model.config
     if not cfg.has_grammar:
-        raise ValueError("teacher-forced placement needs an Auto-Connect RigFormer, "
-                         f"not {cfg.tokenizer!r}")
+        raise ValueError(
+            f"teacher-forced placement needs an Auto-Connect RigFormer, not {cfg.tokenizer!r}"
+        )
     tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
     pts = torch.as_tensor(np.asarray(points, dtype=np.float32))
     if pts.ndim != 3 or pts.shape[0] != len(skeletons) or pts.shape[-1] != 6:
@@ -105,11 +106,15 @@ class ErrorSplit:
     def summary(self) -> dict[str, float]:
         """Means in normalized units and the bin-error distribution."""
         e = self.bin_errors
-        return {"count": len(self.ids), "cd_j2j_free": float(self.free.mean()),
-                "cd_j2j_placement": float(self.placement.mean()),
-                "bin_error_mean": float(e.mean()), "bin_error_median": float(np.median(e)),
-                "bin_error_within_1": float((e <= 1).mean()),
-                "bin_error_over_8": float((e > 8).mean())}
+        return {
+            "count": len(self.ids),
+            "cd_j2j_free": float(self.free.mean()),
+            "cd_j2j_placement": float(self.placement.mean()),
+            "bin_error_mean": float(e.mean()),
+            "bin_error_median": float(np.median(e)),
+            "bin_error_within_1": float((e <= 1).mean()),
+            "bin_error_over_8": float((e > 8).mean()),
+        }
 
 
 def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) -> ErrorSplit:
@@ -134,8 +139,9 @@ def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) 
     for start in range(0, count, batch):
         chunk = specs[start : start + batch]
         chars = [make_character(f, s) for f, s in chunk]
-        pts = np.stack([shape_points(c.mesh, model.config.n_points, s)
-                        for c, (_, s) in zip(chars, chunk)])
+        pts = np.stack(
+            [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+        )
         gts = [c.skeleton for c in chars]
         placed, e = teacher_forced_skeletons(model, pts, gts)
         placement += [cd_j2j(tf, gt) for tf, gt in zip(placed, gts)]

@@ -138,8 +138,14 @@ class _cpu_threads:
         torch.set_num_threads(self.old)
 
 
-def generate(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
-             seed: int = 0, tokenizer=None) -> list[list[int]]:
+def generate(
+    model,
+    points,
+    n_candidates: int = 1,
+    options: SamplingOptions | None = None,
+    seed: int = 0,
+    tokenizer=None,
+) -> list[list[int]]:
     """Write token sequences for one or more shapes.
 
     Parameters
@@ -240,22 +246,26 @@ def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
     try:
         if hasattr(tokenizer, "decode_with_report"):
             skeleton, report = tokenizer.decode_with_report(tokens)
-            return Prediction(tokens, skeleton, repairs=report.summary() if report.repaired else None)
+            return Prediction(
+                tokens, skeleton, repairs=report.summary() if report.repaired else None
+            )
         return Prediction(tokens, tokenizer.decode(tokens))
     except TokenizationError as exc:
         return Prediction(tokens, None, str(exc))
 
 
-def predict_skeletons(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
-                      seed: int = 0) -> list[Prediction]:
+def predict_skeletons(
+    model, points, n_candidates: int = 1, options: SamplingOptions | None = None, seed: int = 0
+) -> list[Prediction]:
     """:func:`generate`, then strict decoding of every sequence (normalized frame)."""
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
     seqs = generate(model, points, n_candidates, options, seed, tokenizer)
     return [decode_prediction(s, tokenizer) for s in seqs]
 
 
-def predict_character(model, mesh, n_candidates: int = 1, options: SamplingOptions | None = None,
-                      seed: int = 0) -> list[Prediction]:
+def predict_character(
+    model, mesh, n_candidates: int = 1, options: SamplingOptions | None = None, seed: int = 0
+) -> list[Prediction]:
     """Skeletons for a mesh already in the normalized frame (DESIGN §1).
 
     Samples ``model.config.n_points`` surface points (seeded by ``seed``) and generates.
@@ -283,8 +293,14 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
 
 
-def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions | None = None,
-                    batch: int = 16, progress: bool = True):
+def evaluate_on_zoo(
+    model,
+    seed_start: int,
+    count: int,
+    options: SamplingOptions | None = None,
+    batch: int = 16,
+    progress: bool = True,
+):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
     Each character's points are sampled with its own seed, so results are reproducible.
@@ -310,8 +326,9 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
             chunk = specs[start : start + batch]
             chars = [make_character(f, s) for f, s in chunk]
             t0 = time.perf_counter()
-            pts = np.stack([shape_points(c.mesh, model.config.n_points, s)
-                            for c, (_, s) in zip(chars, chunk)])
+            pts = np.stack(
+                [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+            )
             preds = predict_skeletons(model, pts, 1, options)
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
@@ -319,8 +336,11 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
                 tokens.append(len(pred.tokens))
             predictions += preds
             bar.update(len(chunk))
-    extra = {"mean_tokens": float(np.mean(tokens)), "seconds_per_character": seconds / count,
-             "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions]))}
+    extra = {
+        "mean_tokens": float(np.mean(tokens)),
+        "seconds_per_character": seconds / count,
+        "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions])),
+    }
     return report, extra, predictions
 
 

@@ -66,8 +66,9 @@ def learning_rate(step: int, config: RigFormerConfig) -> float:
 
 def make_optimizer(model: torch.nn.Module, config: RigFormerConfig) -> torch.optim.AdamW:
     """AdamW over :func:`parameter_groups` with the config's lr, betas and weight decay."""
-    return torch.optim.AdamW(parameter_groups(model, config.weight_decay), lr=config.lr,
-                             betas=config.betas)
+    return torch.optim.AdamW(
+        parameter_groups(model, config.weight_decay), lr=config.lr, betas=config.betas
+    )
 
 
 @dataclass
@@ -134,7 +135,9 @@ def _broadcast_text(text: str, world: int, size: int = 64) -> str:
 
 
 @torch.no_grad()
-def validation_loss(model: RigFormer, data, tokenizer, batch_size: int = 16, seed: int = 0) -> float:
+def validation_loss(
+    model: RigFormer, data, tokenizer, batch_size: int = 16, seed: int = 0
+) -> float:
     """Mean next-token loss over a character set, without augmentation (token-weighted)."""
     was = model.training
     model.eval()
@@ -142,8 +145,9 @@ def validation_loss(model: RigFormer, data, tokenizer, batch_size: int = 16, see
     total, count = 0.0, 0
     for start in range(0, len(data), batch_size):
         idx = range(start, min(start + batch_size, len(data)))
-        b = make_batch(data, idx, model.config.n_points, tokenizer, Augmentation(), rng,
-                       model.config.max_len)
+        b = make_batch(
+            data, idx, model.config.n_points, tokenizer, Augmentation(), rng, model.config.max_len
+        )
         logits = model(b["points"], b["tokens"], b["level_ids"])
         n = int(b["attention_mask"][:, 1:].sum())
         total += float(next_token_loss(logits, b["tokens"], b["attention_mask"])) * n
@@ -199,10 +203,17 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
 
     def character_sets(build: bool):
         return [
-            cached_character_set(count, start, fingerprint=fingerprint, build=build,
-                                 progress=options.progress and build)
-            for count, start in ((config.train_count, config.train_seed_start),
-                                 (config.val_count, config.val_seed_start))
+            cached_character_set(
+                count,
+                start,
+                fingerprint=fingerprint,
+                build=build,
+                progress=options.progress and build,
+            )
+            for count, start in (
+                (config.train_count, config.train_seed_start),
+                (config.val_count, config.val_seed_start),
+            )
         ]
 
     if rank == 0:
@@ -226,8 +237,23 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
         out.mkdir(parents=True, exist_ok=True)
         # a resumed log drops the rows an interrupted run wrote after its last checkpoint
         log = JsonlLog(out / LOG, resume_step=step if options.resume else None)
-    return _Run(config, options, rank, world, out, tokenizer, train_set, val_set, model, net,
-                optimizer, log, step, time.perf_counter() - elapsed, joint_counts(train_set))
+    return _Run(
+        config,
+        options,
+        rank,
+        world,
+        out,
+        tokenizer,
+        train_set,
+        val_set,
+        model,
+        net,
+        optimizer,
+        log,
+        step,
+        time.perf_counter() - elapsed,
+        joint_counts(train_set),
+    )
 
 
 def _train_step(run: _Run) -> dict:
@@ -239,31 +265,43 @@ def _train_step(run: _Run) -> dict:
     rng = np.random.default_rng((run.options.seed, run.rank, run.step))
     idx = length_grouped_indices(run.lengths, config.batch_size // run.world, rng)
     t0 = time.perf_counter()
-    batch = make_batch(run.train_set, idx, config.n_points, run.tokenizer, config.augment, rng,
-                       config.max_len)
+    batch = make_batch(
+        run.train_set, idx, config.n_points, run.tokenizer, config.augment, rng, config.max_len
+    )
     logits = run.net(batch["points"], batch["tokens"], batch["level_ids"])
     loss = next_token_loss(logits, batch["tokens"], batch["attention_mask"])
     run.optimizer.zero_grad(set_to_none=True)
     loss.backward()
-    grad_norm = float(torch.nn.utils.clip_grad_norm_(
-        run.model.parameters(), config.grad_clip if config.grad_clip > 0 else float("inf")))
+    grad_norm = float(
+        torch.nn.utils.clip_grad_norm_(
+            run.model.parameters(), config.grad_clip if config.grad_clip > 0 else float("inf")
+        )
+    )
     run.optimizer.step()
     run.step += 1
     run.last_loss = float(loss.detach())
     if not math.isfinite(run.last_loss):
         raise FloatingPointError(f"training loss became {run.last_loss} at step {run.step}")
     dt = time.perf_counter() - t0
-    return {"kind": "train", "step": run.step, "loss": round(run.last_loss, 5), "lr": lr,
-            "grad_norm": round(grad_norm, 4),
-            "tokens_per_s": round(int(batch["attention_mask"].sum()) * run.world / dt, 1),
-            "seconds": run.seconds}
+    return {
+        "kind": "train",
+        "step": run.step,
+        "loss": round(run.last_loss, 5),
+        "lr": lr,
+        "grad_norm": round(grad_norm, 4),
+        "tokens_per_s": round(int(batch["attention_mask"].sum()) * run.world / dt, 1),
+        "seconds": run.seconds,
+    }
 
 
 def _validate(run: _Run) -> dict:
     """The ``val`` row: loss on every validation character, metrics on the first few."""
     model, val_set = run.model, run.val_set
-    row = {"kind": "val", "step": run.step,
-           "val_loss": round(validation_loss(model, val_set, run.tokenizer), 5)}
+    row = {
+        "kind": "val",
+        "step": run.step,
+        "val_loss": round(validation_loss(model, val_set, run.tokenizer), 5),
+    }
     n = min(run.options.val_decode, len(val_set))
     if n:
         rng = np.random.default_rng(0)
@@ -278,8 +316,12 @@ def _validate(run: _Run) -> dict:
 
 def _save(run: _Run) -> None:
     """Checkpoint, optimizer state and ``train_state.json``, each written atomically."""
-    meta = {"step": run.step, "train_seconds": run.seconds, "world_size": run.world,
-            "seed": run.options.seed}
+    meta = {
+        "step": run.step,
+        "train_seconds": run.seconds,
+        "world_size": run.world,
+        "seed": run.options.seed,
+    }
     save_checkpoint(run.model, run.out, meta)
     with atomic_path(run.out / OPTIMIZER) as tmp:
         torch.save(run.optimizer.state_dict(), tmp)
@@ -311,12 +353,20 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             (run.out / STATE).unlink(missing_ok=True)
         config = run.config
         summary = {
-            "preset": config.name, "tokenizer": config.tokenizer, "steps": run.step,
-            "max_steps": config.max_steps, "completed": completed, "stopped_early": stopped_early,
-            "train_seconds": run.seconds, "world_size": run.world,
-            "batch_size": config.batch_size, "parameters": run.model.n_parameters(),
-            "train_characters": len(run.train_set), "final_train_loss": round(run.last_loss, 5),
-            "val": last_val, "weights": WEIGHTS,
+            "preset": config.name,
+            "tokenizer": config.tokenizer,
+            "steps": run.step,
+            "max_steps": config.max_steps,
+            "completed": completed,
+            "stopped_early": stopped_early,
+            "train_seconds": run.seconds,
+            "world_size": run.world,
+            "batch_size": config.batch_size,
+            "parameters": run.model.n_parameters(),
+            "train_characters": len(run.train_set),
+            "final_train_loss": round(run.last_loss, 5),
+            "val": last_val,
+            "weights": WEIGHTS,
         }
         write_json(run.out / SUMMARY, summary)
         run.log.close()
@@ -347,8 +397,12 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
         processes other than 0.
     """
     run = _set_up(config, options)
-    bar = tqdm(total=config.max_steps, initial=run.step, desc="train-rig",
-               disable=not (options.progress and run.rank == 0))
+    bar = tqdm(
+        total=config.max_steps,
+        initial=run.step,
+        desc="train-rig",
+        disable=not (options.progress and run.rank == 0),
+    )
     last_val, stopped_early = None, False
     while run.step < config.max_steps:
         row = _train_step(run)

@@ -46,8 +46,10 @@ def load_mesh(path) -> trimesh.Trimesh:
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in MESH_SUFFIXES:
-        raise RigInputError(f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
-                            f"use one of {', '.join(MESH_SUFFIXES)}")
+        raise RigInputError(
+            f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
+            f"use one of {', '.join(MESH_SUFFIXES)}"
+        )
     if not path.exists():
         raise RigInputError(f"{path}: no such file")
     if not path.is_file():
@@ -55,25 +57,29 @@ def load_mesh(path) -> trimesh.Trimesh:
     try:
         loaded = trimesh.load(path, process=False)
     except Exception as exc:  # noqa: BLE001 (trimesh raises many kinds for corrupt files)
-        raise RigInputError(f"{path}: cannot read it as {suffix[1:].upper()} "
-                            f"({type(exc).__name__}: {exc})") from None
+        raise RigInputError(
+            f"{path}: cannot read it as {suffix[1:].upper()} ({type(exc).__name__}: {exc})"
+        ) from None
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
         mesh = trimesh.util.concatenate(meshes) if meshes else None
     else:
         mesh = loaded if isinstance(loaded, trimesh.Trimesh) else None
     if mesh is None or len(mesh.faces) == 0:
-        raise RigInputError(f"{path}: the file holds no triangles (an empty file, points or "
-                            "lines only?)")
-    mesh = trimesh.Trimesh(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces),
-                           process=False)
+        raise RigInputError(
+            f"{path}: the file holds no triangles (an empty file, points or lines only?)"
+        )
+    mesh = trimesh.Trimesh(
+        np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces), process=False
+    )
     if suffix in (".glb", ".gltf"):
         mesh = trimesh.Trimesh(gltf_to_z_up(mesh.vertices), mesh.faces, process=False)
     return mesh
 
 
-def prepare_mesh(mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES,
-                 name: str = "mesh") -> tuple[trimesh.Trimesh, list[str]]:
+def prepare_mesh(
+    mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES, name: str = "mesh"
+) -> tuple[trimesh.Trimesh, list[str]]:
     """Check and clean a mesh for rigging; decimate it above ``max_vertices`` vertices.
 
     Parameters
@@ -103,15 +109,20 @@ def prepare_mesh(mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES,
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces)
     if len(vertices) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
-        raise RigInputError(f"{name}: the mesh has no triangles ({len(vertices)} vertices, "
-                            f"{len(faces)} faces)")
+        raise RigInputError(
+            f"{name}: the mesh has no triangles ({len(vertices)} vertices, {len(faces)} faces)"
+        )
     if faces.min() < 0 or faces.max() >= len(vertices):
-        raise RigInputError(f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
-                            f"{len(vertices)} vertices")
+        raise RigInputError(
+            f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
+            f"{len(vertices)} vertices"
+        )
     bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
     if len(bad):
-        raise RigInputError(f"{name}: vertex {bad[0]} has a non-finite coordinate "
-                            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)")
+        raise RigInputError(
+            f"{name}: vertex {bad[0]} has a non-finite coordinate "
+            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)"
+        )
     used = vertices[np.unique(faces)]
     extent = float((used.max(axis=0) - used.min(axis=0)).max())
     if not extent > 0:
@@ -125,13 +136,17 @@ def prepare_mesh(mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES,
     out.remove_unreferenced_vertices()
     notes = []
     if len(out.vertices) != n_in:
-        notes.append(f"{n_in} vertices -> {len(out.vertices)} after merging duplicates and "
-                     "dropping unused ones")
+        notes.append(
+            f"{n_in} vertices -> {len(out.vertices)} after merging duplicates and "
+            "dropping unused ones"
+        )
     if len(out.vertices) > max_vertices:
         before = len(out.vertices)
         out = decimate(out, max_vertices)
-        notes.append(f"decimated {before} -> {len(out.vertices)} vertices "
-                     f"(the limit is {max_vertices}; raise it with max_vertices)")
+        notes.append(
+            f"decimated {before} -> {len(out.vertices)} vertices "
+            f"(the limit is {max_vertices}; raise it with max_vertices)"
+        )
     return out, notes
 
 
@@ -162,18 +177,29 @@ def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
         if n_v <= max_vertices:
             return current
         reduction = min(1.0 - 0.97 * max_vertices / n_v, 0.999)
-        poly = pv.PolyData.from_regular_faces(np.asarray(current.vertices),
-                                              np.asarray(current.faces))
+        poly = pv.PolyData.from_regular_faces(
+            np.asarray(current.vertices), np.asarray(current.faces)
+        )
         small = poly.decimate(reduction, volume_preservation=True).triangulate().clean()
         if small.n_points == 0 or small.n_cells == 0:
             break
-        current = trimesh.Trimesh(np.asarray(small.points, dtype=np.float64),
-                                  small.regular_faces, process=False)
+        current = trimesh.Trimesh(
+            np.asarray(small.points, dtype=np.float64), small.regular_faces, process=False
+        )
         current.remove_unreferenced_vertices()
     if len(current.vertices) <= max_vertices:
         return current
-    raise RigInputError(f"mesh of {len(mesh.vertices)} vertices: decimation could not bring it "
-                        f"under the limit of {max_vertices} vertices")
+    raise RigInputError(
+        f"mesh of {len(mesh.vertices)} vertices: decimation could not bring it "
+        f"under the limit of {max_vertices} vertices"
+    )
 
 
-__all__ = ["MAX_VERTICES", "MESH_SUFFIXES", "RigInputError", "decimate", "load_mesh", "prepare_mesh"]
+__all__ = [
+    "MAX_VERTICES",
+    "MESH_SUFFIXES",
+    "RigInputError",
+    "decimate",
+    "load_mesh",
+    "prepare_mesh",
+]

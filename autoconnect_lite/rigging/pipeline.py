@@ -64,8 +64,17 @@ from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 
 #: The stages of :func:`rig_mesh`, in order.
-STAGES = ("models", "load", "prepare", "normalize", "points", "candidates", "choose",
-          "skinning", "output")
+STAGES = (
+    "models",
+    "load",
+    "prepare",
+    "normalize",
+    "points",
+    "candidates",
+    "choose",
+    "skinning",
+    "output",
+)
 
 
 @dataclass(frozen=True)
@@ -168,13 +177,17 @@ class RigResult:
         ch, sk = self.character, self.character.skeleton
         lines = [f"rigged {self.source}: {ch.n_vertices} vertices, {len(ch.mesh.faces)} faces"]
         lines += [f"  note: {n}" for n in self.notes]
-        lines.append(f"  skeleton: {sk.n_joints} joints, {sk.n_levels} levels, "
-                     f"{len(sk.leaves)} leaves")
+        lines.append(
+            f"  skeleton: {sk.n_joints} joints, {sk.n_levels} levels, {len(sk.leaves)} leaves"
+        )
         scores = ", ".join(
             ("-" if not np.isfinite(s) else f"{s:.3f}") + ("*" if k == self.chosen else "")
-            for k, s in enumerate(self.log_likelihoods))
-        lines.append(f"  candidates: {len(self.candidates)}, mean log-prob per token "
-                     f"[{scores}] (* chosen, candidate {self.chosen})")
+            for k, s in enumerate(self.log_likelihoods)
+        )
+        lines.append(
+            f"  candidates: {len(self.candidates)}, mean log-prob per token "
+            f"[{scores}] (* chosen, candidate {self.chosen})"
+        )
         stages = ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items())
         lines.append(f"  seconds: {stages}; total {self.total_seconds:.2f}")
         return "\n".join(lines)
@@ -224,12 +237,15 @@ def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple
 
     Explained in lesson 06.
     """
-    scores = np.asarray(sequence_log_likelihoods(model, points, token_lists, per_token=True),
-                        dtype=np.float64)
+    scores = np.asarray(
+        sequence_log_likelihoods(model, points, token_lists, per_token=True), dtype=np.float64
+    )
     scores[[s is None for s in skeletons]] = -np.inf
     if not np.isfinite(scores).any():
-        raise RuntimeError(f"none of the {len(skeletons)} candidates is a valid skeleton "
-                           "(they never closed within the model's length limit)")
+        raise RuntimeError(
+            f"none of the {len(skeletons)} candidates is a valid skeleton "
+            "(they never closed within the model's length limit)"
+        )
     return int(np.argmax(scores)), scores
 
 
@@ -259,8 +275,15 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
     return np.asarray(weights, dtype=np.float64)
 
 
-def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None, skinning=None,
-             progress: bool = True, **overrides) -> RigResult:
+def rig_mesh(
+    mesh_or_path,
+    options: RigOptions | None = None,
+    *,
+    rigformer=None,
+    skinning=None,
+    progress: bool = True,
+    **overrides,
+) -> RigResult:
     """Rig a mesh end to end: skeleton candidates, the model's choice, skin weights.
 
     Parameters
@@ -315,8 +338,9 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
         elif isinstance(mesh_or_path, (str, Path)):
             raw = load_mesh(mesh_or_path)
         else:
-            raise RigInputError(f"expected a mesh file path or a trimesh.Trimesh, got "
-                                f"{type(mesh_or_path).__name__}")
+            raise RigInputError(
+                f"expected a mesh file path or a trimesh.Trimesh, got {type(mesh_or_path).__name__}"
+            )
         done("load")
         mesh, notes = prepare_mesh(raw, options.max_vertices, name=source)
         done("prepare")
@@ -346,8 +370,9 @@ def rig_mesh(mesh_or_path, options: RigOptions | None = None, *, rigformer=None,
     finally:
         torch.set_num_threads(old_threads)
         bar.close()
-    return RigResult(character, normalized, transform, chosen, skeletons, seqs, scores, seconds,
-                     notes, source)
+    return RigResult(
+        character, normalized, transform, chosen, skeletons, seqs, scores, seconds, notes, source
+    )
 
 
 __all__ = [

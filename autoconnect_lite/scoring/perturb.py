@@ -187,8 +187,10 @@ class Perturbation:
                 name[key] = skeleton.names[_joint(skeleton, joint, key)]
         if self.reattach is not None:
             j, p = self.reattach
-            name["reattach"] = (skeleton.names[_joint(skeleton, j)],
-                                skeleton.names[_joint(skeleton, p, "new parent")])
+            name["reattach"] = (
+                skeleton.names[_joint(skeleton, j)],
+                skeleton.names[_joint(skeleton, p, "new parent")],
+            )
         rng = np.random.default_rng(self.seed)
         out = jitter(skeleton, self.jitter, rng) if self.jitter else skeleton
         if "reattach" in name:

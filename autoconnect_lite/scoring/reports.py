@@ -209,8 +209,7 @@ class Report:
             raise ValueError(f"report {self.title!r} has no rows: nothing to summarize")
         summary = self.summary(extra)
         clean = {
-            k: (None if isinstance(v, float) and math.isnan(v) else v)
-            for k, v in summary.items()
+            k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()
         }
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)

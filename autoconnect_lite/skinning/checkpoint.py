@@ -31,7 +31,9 @@ def save_checkpoint(model: SkinningModel, directory: Path) -> Path:
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
     with atomic_path(directory / "model.safetensors") as tmp:
         save_file(state, str(tmp))
-    write_json(directory / "config.json", {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()})
+    write_json(
+        directory / "config.json", {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()}
+    )
     return directory
 
 
@@ -59,10 +61,14 @@ def load_checkpoint(directory: Path) -> SkinningModel:
     cfg_path, w_path = directory / "config.json", directory / "model.safetensors"
     for p in (cfg_path, w_path):
         if not p.is_file():
-            raise FileNotFoundError(f"{directory} is not a skinning checkpoint: {p.name} is missing")
+            raise FileNotFoundError(
+                f"{directory} is not a skinning checkpoint: {p.name} is missing"
+            )
     raw = read_json(cfg_path, "skinning checkpoint")
     if not isinstance(raw, dict) or raw.get("kind") != CHECKPOINT_KIND:
-        raise ValueError(f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})")
+        raise ValueError(
+            f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})"
+        )
     model = SkinningModel(SkinningConfig.from_dict(raw["config"]))
     state = load_file(str(w_path))
     try:

@@ -72,8 +72,9 @@ class SkinRow:
         return self.near_contact_share >= NEAR_CONTACT_SHARE
 
 
-def score_character(model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0,
-                    char_id: str = "") -> tuple[SkinRow, np.ndarray]:
+def score_character(
+    model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0, char_id: str = ""
+) -> tuple[SkinRow, np.ndarray]:
     """Predict a character's weights and score them.
 
     Returns
@@ -83,8 +84,9 @@ def score_character(model: SkinningModel, character: Character, n_poses: int = 1
     """
     f = compute_features(character, model.config.resolution)
     pred, sel = model.predict(f)
-    m = skinning_metrics(pred, character.weights, character.vertices, character.skeleton,
-                         n_poses=n_poses, seed=seed).as_dict()
+    m = skinning_metrics(
+        pred, character.weights, character.vertices, character.skeleton, n_poses=n_poses, seed=seed
+    ).as_dict()
     m["binding_error"] = binding_error(sel, character.weights)
     return SkinRow(char_id, m, float(zoo.near_contact_share(character))), pred
 
@@ -122,8 +124,13 @@ def summarize(rows: list[SkinRow]) -> dict[str, float]:
     return out
 
 
-def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count: int = 32,
-                 families=None, progress: bool = True) -> tuple[dict[str, float], list[SkinRow]]:
+def evaluate_zoo(
+    model: SkinningModel,
+    seed_start: int = TEST_SEED_START,
+    count: int = 32,
+    families=None,
+    progress: bool = True,
+) -> tuple[dict[str, float], list[SkinRow]]:
     """Mean skinning figures of a model over zoo characters.
 
     Parameters
@@ -143,8 +150,9 @@ def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count:
     """
     rows = []
     t0 = time.perf_counter()
-    for fam, seed in tqdm(zoo_test_characters(seed_start, count, families), desc="evaluate-skin",
-                          disable=not progress):
+    for fam, seed in tqdm(
+        zoo_test_characters(seed_start, count, families), desc="evaluate-skin", disable=not progress
+    ):
         row, _ = score_character(model, make_character(fam, seed), char_id=f"{fam}/{seed}")
         rows.append(row)
     summary = summarize(rows)

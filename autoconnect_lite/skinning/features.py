@@ -78,8 +78,14 @@ class SkinFeatures:
 
     def subset(self, vertices: np.ndarray) -> SkinFeatures:
         """The features of the given vertex indices only."""
-        return SkinFeatures(self.positions[vertices], self.normals[vertices], self.joints,
-                            self.parents, self.end_joint[vertices], self.distances[vertices])
+        return SkinFeatures(
+            self.positions[vertices],
+            self.normals[vertices],
+            self.joints,
+            self.parents,
+            self.end_joint[vertices],
+            self.distances[vertices],
+        )
 
     def skeleton(self) -> Skeleton:
         """The skeleton (float32 joint positions)."""
@@ -94,9 +100,17 @@ class SkinFeatures:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, version=np.int64(FEATURE_VERSION), positions=self.positions,
-                 normals=self.normals, joints=self.joints, parents=self.parents, end_joint=self.end_joint,
-                 distances=self.distances, **extra)
+        np.savez(
+            tmp,
+            version=np.int64(FEATURE_VERSION),
+            positions=self.positions,
+            normals=self.normals,
+            joints=self.joints,
+            parents=self.parents,
+            end_joint=self.end_joint,
+            distances=self.distances,
+            **extra,
+        )
         tmp.replace(path)
 
     @classmethod
@@ -104,12 +118,22 @@ class SkinFeatures:
         """Read an ``.npz`` written by :meth:`save`; ``ValueError`` for a stale or foreign file."""
         with np.load(Path(path), allow_pickle=False) as z:
             if "version" not in z or int(z["version"]) != FEATURE_VERSION:
-                raise ValueError(f"{path} is not a skinning feature cache of version {FEATURE_VERSION}")
-            return cls(z["positions"], z["normals"], z["joints"], z["parents"], z["end_joint"],
-                       z["distances"])
+                raise ValueError(
+                    f"{path} is not a skinning feature cache of version {FEATURE_VERSION}"
+                )
+            return cls(
+                z["positions"],
+                z["normals"],
+                z["joints"],
+                z["parents"],
+                z["end_joint"],
+                z["distances"],
+            )
 
 
-def compute_features(character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION) -> SkinFeatures:
+def compute_features(
+    character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION
+) -> SkinFeatures:
     """All distances and geometric inputs of one character.
 
     Parameters
@@ -127,7 +151,9 @@ def compute_features(character: Character, resolution: int = geodesic.DEFAULT_RE
     vertices = character.vertices
     euclid, end_pts = geodesic.nearest_handle_segment(vertices, sk)
     # map end points back to joint indices (exact copies of joint coordinates)
-    end_joint = np.argmin(np.linalg.norm(end_pts[:, :, None, :] - sk.joints[None, None], axis=3), axis=2)
+    end_joint = np.argmin(
+        np.linalg.norm(end_pts[:, :, None, :] - sk.joints[None, None], axis=3), axis=2
+    )
     d = np.stack(
         [
             euclid,
@@ -188,16 +214,22 @@ def character_digest(character: Character) -> str:
     """A short hash of a character's mesh, skeleton and weights (the cache's validity key:
     when the zoo changes a character, its cached features are not reused)."""
     h = hashlib.sha256()
-    for a in (character.vertices, np.asarray(character.mesh.faces), character.skeleton.joints,
-              character.skeleton.parents, character.weights):
+    for a in (
+        character.vertices,
+        np.asarray(character.mesh.faces),
+        character.skeleton.joints,
+        character.skeleton.parents,
+        character.weights,
+    ):
         a = np.ascontiguousarray(a)
         h.update(str(a.shape).encode())
         h.update(a.tobytes())
     return h.hexdigest()[:16]
 
 
-def cached_zoo_features(family: str, seed: int, resolution: int, cache_dir: Path | None,
-                        max_vertices: int | None = None) -> tuple[SkinFeatures, np.ndarray]:
+def cached_zoo_features(
+    family: str, seed: int, resolution: int, cache_dir: Path | None, max_vertices: int | None = None
+) -> tuple[SkinFeatures, np.ndarray]:
     """Features and ground-truth weights of a zoo character, from the cache when present.
 
     The character is regenerated (cheap) and its :func:`character_digest` names the cache
@@ -235,7 +267,9 @@ def cached_zoo_features(family: str, seed: int, resolution: int, cache_dir: Path
     w = ch.weights.astype(np.float32)
     if max_vertices is not None and f.n_vertices > max_vertices:
         digest = int(hashlib.sha256(f"{family}/{seed}".encode()).hexdigest()[:8], 16)
-        keep = np.sort(np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False))
+        keep = np.sort(
+            np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False)
+        )
         f, w = f.subset(keep), w[keep]
     if path is not None:
         f.save(path, weights=w)

@@ -66,11 +66,15 @@ def field_views(
         raise ValueError("field_views needs at least one field")
     for name, f in items:
         if f.shape != (len(v),):
-            raise ValueError(f"field {name!r} must have one value per vertex ({len(v)}), got {f.shape}")
+            raise ValueError(
+                f"field {name!r} must have one value per vertex ({len(v)}), got {f.shape}"
+            )
     if clim is None:
         finite = np.concatenate([f[np.isfinite(f)] for _, f in items])
         clim = (float(finite.min()), float(finite.max())) if len(finite) else (0.0, 1.0)
-    plotter = new_plotter(shape=(1, len(items)), window_size=(panel_size[0] * len(items), panel_size[1]))
+    plotter = new_plotter(
+        shape=(1, len(items)), window_size=(panel_size[0] * len(items), panel_size[1])
+    )
     if skeleton is not None:
         joints = skeleton.joints if joints is None else np.asarray(joints, dtype=np.float64)
     points = v if skeleton is None else np.concatenate([v, joints])
@@ -78,15 +82,22 @@ def field_views(
         plotter.subplot(0, i)
         surface = scene.mesh_polydata(v, np.asarray(faces))
         surface.point_data["value"] = f
-        scene.add_surface(plotter, surface, opacity=1.0 if skeleton is None else 0.8,
-                          scalars="value", cmap=cmap, clim=clim,
-                          scalar_bar=bar if i == len(items) - 1 else None)
+        scene.add_surface(
+            plotter,
+            surface,
+            opacity=1.0 if skeleton is None else 0.8,
+            scalars="value",
+            cmap=cmap,
+            clim=clim,
+            scalar_bar=bar if i == len(items) - 1 else None,
+        )
         if skeleton is not None:
             colors = level_colors(skeleton.levels)
             if highlight is not None:
                 colors[int(highlight)] = (1.0, 0.85, 0.0)
-            geometry = scene.skeleton_geometry(skeleton, joints=joints, size=scene.extent_of(points),
-                                               colors=colors)
+            geometry = scene.skeleton_geometry(
+                skeleton, joints=joints, size=scene.extent_of(points), colors=colors
+            )
             scene.add_skeleton(plotter, geometry)
         plotter.add_text(name, font_size=9, color="black")
         scene.frame_camera(plotter, points)

@@ -161,7 +161,9 @@ def smoothed_vertices(mesh: trimesh.Trimesh, iterations: int) -> np.ndarray:
     _check_mesh(mesh)
     if iterations < 0:
         raise ValueError(f"iterations must be >= 0, got {iterations}")
-    copy = trimesh.Trimesh(np.array(mesh.vertices, dtype=np.float64), np.array(mesh.faces), process=False)
+    copy = trimesh.Trimesh(
+        np.array(mesh.vertices, dtype=np.float64), np.array(mesh.faces), process=False
+    )
     if iterations:
         trimesh.smoothing.filter_laplacian(copy, iterations=int(iterations))
     return np.asarray(copy.vertices, dtype=np.float64)
@@ -246,7 +248,9 @@ def voxelize(mesh: trimesh.Trimesh, resolution: int = DEFAULT_RESOLUTION) -> Vox
         raise ValueError("cannot voxelize a mesh of zero extent")
     origin = lo - pitch  # one empty voxel of padding on every side
     shape = np.ceil((hi - lo) / pitch).astype(np.int64) + 3
-    dense, _ = trimesh.remesh.subdivide_to_size(vertices, np.asarray(mesh.faces), max_edge=pitch / 2, max_iter=20)
+    dense, _ = trimesh.remesh.subdivide_to_size(
+        vertices, np.asarray(mesh.faces), max_edge=pitch / 2, max_iter=20
+    )
     grid = Voxelization(np.zeros(shape, dtype=bool), origin, pitch)
     idx = grid.index_of(dense)
     surface = np.zeros(shape, dtype=bool)
@@ -255,7 +259,13 @@ def voxelize(mesh: trimesh.Trimesh, resolution: int = DEFAULT_RESOLUTION) -> Vox
 
 
 _OFFSETS = np.array(
-    [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1) if (a, b, c) > (0, 0, 0)],
+    [
+        (a, b, c)
+        for a in (-1, 0, 1)
+        for b in (-1, 0, 1)
+        for c in (-1, 0, 1)
+        if (a, b, c) > (0, 0, 0)
+    ],
     dtype=np.int64,
 )  # the 13 "forward" offsets of the 26-neighbourhood
 
@@ -278,7 +288,11 @@ def _interior_graph(grid: Voxelization) -> tuple[sparse.csr_matrix, np.ndarray, 
         vals.append(np.full(len(src), grid.pitch * float(np.linalg.norm(off))))
     r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
     n = len(cells)
-    return sparse.coo_matrix((np.r_[w, w], (np.r_[r, c], np.r_[c, r])), shape=(n, n)).tocsr(), cells, number
+    return (
+        sparse.coo_matrix((np.r_[w, w], (np.r_[r, c], np.r_[c, r])), shape=(n, n)).tocsr(),
+        cells,
+        number,
+    )
 
 
 def volumetric_distances(
@@ -351,8 +365,10 @@ def volumetric_distances(
     g = graph.tocoo()
     n_all = n_cells + n_joints
     full = sparse.coo_matrix(
-        (np.r_[g.data, np.concatenate(src_w)],
-         (np.r_[g.row, np.concatenate(src_rows)], np.r_[g.col, np.concatenate(src_cols)])),
+        (
+            np.r_[g.data, np.concatenate(src_w)],
+            (np.r_[g.row, np.concatenate(src_rows)], np.r_[g.col, np.concatenate(src_cols)]),
+        ),
         shape=(n_all, n_all),
     ).tocsr()
     dist = csgraph.dijkstra(full, directed=True, indices=np.arange(n_cells, n_all))  # (J, n_all)

@@ -47,7 +47,9 @@ def _check_weights(name: str, w, shape) -> np.ndarray:
     if a.shape != shape:
         raise ValueError(f"{name} must have shape (V, J) = {shape}, got {a.shape}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{name} contain NaN or inf (vertex {int(np.flatnonzero(~np.isfinite(a).all(1))[0])})")
+        raise ValueError(
+            f"{name} contain NaN or inf (vertex {int(np.flatnonzero(~np.isfinite(a).all(1))[0])})"
+        )
     return a
 
 
@@ -124,5 +126,9 @@ def mean_metrics(rows: list[SkinningMetrics]) -> SkinningMetrics:
     """Mean of per-mesh metrics (DESIGN §7: per mesh, then averaged over meshes)."""
     if not rows:
         raise ValueError("cannot average an empty list of skinning metrics")
-    return SkinningMetrics(*(float(np.mean([getattr(r, k) for r in rows])) for k in
-                             ("precision", "recall", "avg_l1", "avg_dist")))
+    return SkinningMetrics(
+        *(
+            float(np.mean([getattr(r, k) for r in rows]))
+            for k in ("precision", "recall", "avg_l1", "avg_dist")
+        )
+    )

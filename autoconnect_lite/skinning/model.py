@@ -84,8 +84,10 @@ class BoneProbabilityModule(nn.Module):
     def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 256):
         super().__init__()
         self.net = nn.Sequential(
-            nn.Linear(n_in, hidden), nn.ReLU(),
-            nn.Linear(hidden, hidden), nn.ReLU(),
+            nn.Linear(n_in, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, hidden),
+            nn.ReLU(),
             nn.Linear(hidden, 1),
         )
 
@@ -103,7 +105,9 @@ class WeightPredictor(nn.Module):
 
     def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 128):
         super().__init__()
-        self.encode = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        self.encode = nn.Sequential(
+            nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU()
+        )
         self.score = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
 
     def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -145,7 +149,8 @@ class SkinningModel(nn.Module):
         self.config = config
         self.probability = (
             BoneProbabilityModule(config.n_pair_features, config.prob_hidden)
-            if config.selection == "geodesic" else None
+            if config.selection == "geodesic"
+            else None
         )
         self.weights = WeightPredictor(config.n_pair_features, config.weight_hidden)
 

@@ -89,7 +89,9 @@ def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     unknown = sorted(set(families) - set(zoo.FAMILIES))
     if unknown:
-        raise ValueError(f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})")
+        raise ValueError(
+            f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})"
+        )
     pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
@@ -100,8 +102,6 @@ def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     pairs = [(families[i % len(families)], zoo.VAL_SEED_START + i) for i in range(cfg.n_validation)]
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
-
-
 
 
 def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[str, torch.Tensor]:
@@ -151,8 +151,9 @@ def evaluate_features(model: SkinningModel, items) -> dict[str, float]:
     return out
 
 
-def load_training_set(pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None,
-                      desc: str = "features"):
+def load_training_set(
+    pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None, desc: str = "features"
+):
     """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
     return [
         cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices)
@@ -160,8 +161,9 @@ def load_training_set(pairs, resolution: int, cache_dir: Path | None, max_vertic
     ]
 
 
-def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True,
-          data=None) -> tuple[SkinningModel, dict]:
+def train(
+    cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True, data=None
+) -> tuple[SkinningModel, dict]:
     """Train a skinning model.
 
     Parameters
@@ -188,8 +190,13 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
     if data is None:
-        items = load_training_set(training_characters(cfg), cfg.model.resolution, cache_dir,
-                                  cfg.max_vertices, "training features")
+        items = load_training_set(
+            training_characters(cfg),
+            cfg.model.resolution,
+            cache_dir,
+            cfg.max_vertices,
+            "training features",
+        )
     else:
         items = list(data)
     if not items:
@@ -220,18 +227,21 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
         if step % 20 == 0:
             bar.set_postfix({k: f"{v:.4f}" for k, v in history[-1].items()})
     model.eval()
-    tail = history[-max(1, len(history) // 10):] if history else []
+    tail = history[-max(1, len(history) // 10) :] if history else []
     log = {
         "steps": cfg.steps,
         "seconds": round(time.perf_counter() - t0, 1),
         "feature_seconds": round(t_features, 1),
         "n_training_characters": len(items),
-        "final_losses": {k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})},
+        "final_losses": {
+            k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})
+        },
         "train_config": cfg.to_dict(),
     }
     if data is None and cfg.n_validation:
-        val = load_training_set(validation_characters(cfg), cfg.model.resolution, cache_dir, None,
-                                "validation features")
+        val = load_training_set(
+            validation_characters(cfg), cfg.model.resolution, cache_dir, None, "validation features"
+        )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
     log["seconds"] = round(time.perf_counter() - t0, 1)

@@ -15,8 +15,9 @@ from ..viz.colors import level_colors
 from .autoconnect import AutoConnectTokenizer
 
 
-def draw_tokens(tokenizer: AutoConnectTokenizer, tokens, ax=None, per_row: int = 20,
-                title: str | None = None):
+def draw_tokens(
+    tokenizer: AutoConnectTokenizer, tokens, ax=None, per_row: int = 20, title: str | None = None
+):
     """Draw a token sequence as rows of boxes, each coloured by the token's level id.
 
     Parameters
@@ -45,11 +46,27 @@ def draw_tokens(tokenizer: AutoConnectTokenizer, tokens, ax=None, per_row: int =
     for i, (name, color) in enumerate(zip(names, colors)):
         r, c = divmod(i, per_row)
         special = name[0] not in "xyz"
-        ax.add_patch(plt.Rectangle((c, -r), 0.92, 0.8, facecolor=color if not special else "white",
-                                   edgecolor=color, linewidth=2.0 if special else 0.5))
+        ax.add_patch(
+            plt.Rectangle(
+                (c, -r),
+                0.92,
+                0.8,
+                facecolor=color if not special else "white",
+                edgecolor=color,
+                linewidth=2.0 if special else 0.5,
+            )
+        )
         text_color = "black" if special or color.mean() > 0.5 else "white"
-        ax.text(c + 0.46, -r + 0.4, name, ha="center", va="center", fontsize=6.5,
-                color=text_color, fontweight="bold" if special else "normal")
+        ax.text(
+            c + 0.46,
+            -r + 0.4,
+            name,
+            ha="center",
+            va="center",
+            fontsize=6.5,
+            color=text_color,
+            fontweight="bold" if special else "normal",
+        )
     ax.set_xlim(-0.1, per_row)
     ax.set_ylim(-rows + 0.7, 0.9)
     ax.set_aspect("auto")

@@ -276,8 +276,13 @@ class AutoConnectGrammar:
         """Readable name of token id ``t`` (``"coordinate bin 17"``, ``"E1"``, …)."""
         if 0 <= t < self._n:
             return f"coordinate bin {t}"
-        names = {self._E1: "E1", self._E2: "E2", self._BOS: "BOS", self._EOS: "EOS",
-                 self._PAD: "PAD"}
+        names = {
+            self._E1: "E1",
+            self._E2: "E2",
+            self._BOS: "BOS",
+            self._EOS: "EOS",
+            self._PAD: "PAD",
+        }
         return names.get(t, f"id {t} (not in the vocabulary)")
 
     # ------------------------------------------------------------------ the rules

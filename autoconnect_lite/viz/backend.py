@@ -86,8 +86,12 @@ def _in_jupyter_kernel() -> bool:
 def _default_headless_gl() -> None:
     """On Linux without a display, render through EGL (VTK would otherwise try X first and
     warn); an explicit ``VTK_DEFAULT_OPENGL_WINDOW`` is left alone."""
-    if (sys.platform.startswith("linux") and "VTK_DEFAULT_OPENGL_WINDOW" not in os.environ
-            and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY")):
+    if (
+        sys.platform.startswith("linux")
+        and "VTK_DEFAULT_OPENGL_WINDOW" not in os.environ
+        and not os.environ.get("DISPLAY")
+        and not os.environ.get("WAYLAND_DISPLAY")
+    ):
         os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
 
 
@@ -117,8 +121,7 @@ def new_plotter(shape: tuple[int, int] = (1, 1), window_size=WINDOW_SIZE) -> pv.
         Pixels of the whole window.
     """
     _default_headless_gl()
-    plotter = pv.Plotter(off_screen=True, shape=shape, window_size=list(window_size),
-                         border=False)
+    plotter = pv.Plotter(off_screen=True, shape=shape, window_size=list(window_size), border=False)
     plotter.set_background(BACKGROUND)
     # no multisampling: software OpenGL renders 2-3x faster, and at 600x400 it barely shows
     plotter.render_window.SetMultiSamples(MULTI_SAMPLES)

@@ -81,8 +81,9 @@ TUBE_SIDES = 10
 
 @lru_cache(maxsize=1)
 def _unit_sphere() -> tuple[np.ndarray, np.ndarray]:
-    sphere = pv.Sphere(radius=1.0, theta_resolution=SPHERE_RESOLUTION,
-                       phi_resolution=SPHERE_RESOLUTION)
+    sphere = pv.Sphere(
+        radius=1.0, theta_resolution=SPHERE_RESOLUTION, phi_resolution=SPHERE_RESOLUTION
+    )
     pts = np.asarray(sphere.points, dtype=np.float64)
     return pts / np.linalg.norm(pts, axis=1, keepdims=True), np.asarray(sphere.regular_faces)
 
@@ -112,8 +113,9 @@ def _tubes(starts: np.ndarray, ends: np.ndarray, radius: float, rgb: np.ndarray)
     pts = np.concatenate([starts[:, None] + radius * ring, ends[:, None] + radius * ring], axis=1)
     k = np.arange(TUBE_SIDES)
     k1 = (k + 1) % TUBE_SIDES
-    quad = np.concatenate([np.stack([k, k1, k + TUBE_SIDES], 1),
-                           np.stack([k1, k1 + TUBE_SIDES, k + TUBE_SIDES], 1)])
+    quad = np.concatenate(
+        [np.stack([k, k1, k + TUBE_SIDES], 1), np.stack([k1, k1 + TUBE_SIDES, k + TUBE_SIDES], 1)]
+    )
     faces = (quad[None] + 2 * TUBE_SIDES * np.arange(len(starts))[:, None, None]).reshape(-1, 3)
     out = pv.PolyData.from_regular_faces(pts.reshape(-1, 3), faces)
     out.point_data["Normals"] = np.concatenate([ring, ring], axis=1).reshape(-1, 3)
@@ -178,8 +180,9 @@ def update_skeleton(drawn: SkeletonGeometry, new: SkeletonGeometry) -> None:
         old.Modified()
 
 
-def add_skeleton(plotter: pv.Plotter, geometry: SkeletonGeometry,
-                 opacity: float = 1.0) -> SkeletonGeometry:
+def add_skeleton(
+    plotter: pv.Plotter, geometry: SkeletonGeometry, opacity: float = 1.0
+) -> SkeletonGeometry:
     """Draw a :class:`SkeletonGeometry`.
 
     Returns
@@ -222,8 +225,14 @@ def add_surface(
             cmap=cmap,
             clim=clim,
             show_scalar_bar=scalar_bar is not None,
-            scalar_bar_args={"title": scalar_bar or "", "vertical": True, "position_x": 0.85,
-                             "position_y": 0.2, "height": 0.6, "width": 0.06},
+            scalar_bar_args={
+                "title": scalar_bar or "",
+                "vertical": True,
+                "position_x": 0.85,
+                "position_y": 0.2,
+                "height": 0.6,
+                "width": 0.06,
+            },
             **kwargs,
         )
     return actor.mapper.dataset

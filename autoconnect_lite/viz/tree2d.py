@@ -153,19 +153,38 @@ def draw_tree(
         height = min(max(2.5, 0.7 * skeleton.n_levels), 10.0)
         _, ax = plt.subplots(figsize=(width, height))
     b = skeleton.bones
-    edges = LineCollection(np.stack([pos[b[:, 0]], pos[b[:, 1]]], axis=1) if len(b) else [],
-                           colors="0.55", linewidths=1.2, zorder=1)
+    edges = LineCollection(
+        np.stack([pos[b[:, 0]], pos[b[:, 1]]], axis=1) if len(b) else [],
+        colors="0.55",
+        linewidths=1.2,
+        zorder=1,
+    )
     ax.add_collection(edges)
     edgecolors = np.tile([0.2, 0.2, 0.2, 1.0], (skeleton.n_joints, 1))
     edgecolors[skeleton.root, :3] = ROOT_COLOR
     linewidths = np.full(skeleton.n_joints, 0.6)
     linewidths[skeleton.root] = 2.5
-    nodes = ax.scatter(pos[:, 0], pos[:, 1], s=node_size, c=colors, edgecolors=edgecolors,
-                       linewidths=linewidths, zorder=2)
+    nodes = ax.scatter(
+        pos[:, 0],
+        pos[:, 1],
+        s=node_size,
+        c=colors,
+        edgecolors=edgecolors,
+        linewidths=linewidths,
+        zorder=2,
+    )
     if text is not None:
         for j, s in enumerate(text):
-            ax.annotate(s, pos[j], xytext=(0, -9), textcoords="offset points", ha="center",
-                        va="top", fontsize=7, rotation=30 if skeleton.n_joints > 12 else 0)
+            ax.annotate(
+                s,
+                pos[j],
+                xytext=(0, -9),
+                textcoords="offset points",
+                ha="center",
+                va="top",
+                fontsize=7,
+                rotation=30 if skeleton.n_joints > 12 else 0,
+            )
     ax.set_yticks(-np.arange(skeleton.n_levels))
     ax.set_yticklabels([f"level {k}" for k in range(skeleton.n_levels)])
     ax.set_xticks([])

@@ -53,8 +53,13 @@ def joint_index(skeleton: Skeleton, joint: int | str) -> int:
     return j
 
 
-def draw_character(plotter, character: Character, mesh_opacity: float = 0.35,
-                   show_skeleton: bool = True, joint_labels: bool = False):
+def draw_character(
+    plotter,
+    character: Character,
+    mesh_opacity: float = 0.35,
+    show_skeleton: bool = True,
+    joint_labels: bool = False,
+):
     """Add a character (mesh and skeleton) to the active subplot of ``plotter``.
 
     Returns
@@ -69,12 +74,18 @@ def draw_character(plotter, character: Character, mesh_opacity: float = 0.35,
     surface = scene.add_surface(plotter, surface, opacity=mesh_opacity)
     geometry = None
     if show_skeleton:
-        geometry = scene.add_skeleton(plotter,
-                                      scene.skeleton_geometry(character.skeleton, size=size))
+        geometry = scene.add_skeleton(
+            plotter, scene.skeleton_geometry(character.skeleton, size=size)
+        )
         if joint_labels:
-            plotter.add_point_labels(character.skeleton.joints, list(character.skeleton.names),
-                                     font_size=9, point_size=1, shape_opacity=0.4,
-                                     always_visible=True)
+            plotter.add_point_labels(
+                character.skeleton.joints,
+                list(character.skeleton.names),
+                font_size=9,
+                point_size=1,
+                shape_opacity=0.4,
+                always_visible=True,
+            )
     scene.frame_camera(plotter, np.concatenate([character.vertices, character.skeleton.joints]))
     return surface, geometry
 
@@ -109,9 +120,13 @@ def show_character(
     draw_character(plotter, character, mesh_opacity=mesh_opacity, joint_labels=joint_labels)
     sk = character.skeleton
     fam = f"{character.family}: " if character.family else ""
-    plotter.add_text(title if title is not None else
-                     f"{fam}{character.n_vertices} vertices, {sk.n_joints} joints, "
-                     f"{sk.n_levels} levels", font_size=10, color="black")
+    plotter.add_text(
+        title
+        if title is not None
+        else f"{fam}{character.n_vertices} vertices, {sk.n_joints} joints, {sk.n_levels} levels",
+        font_size=10,
+        color="black",
+    )
     return View(plotter)
 
 
@@ -121,9 +136,11 @@ def show_skeleton(skeleton: Skeleton, title: str | None = None, window_size=WIND
     plotter = new_plotter(window_size=window_size)
     scene.add_skeleton(plotter, scene.skeleton_geometry(skeleton))
     scene.frame_camera(plotter, skeleton.joints)
-    plotter.add_text(title if title is not None else
-                     f"{skeleton.n_joints} joints, {skeleton.n_levels} levels",
-                     font_size=10, color="black")
+    plotter.add_text(
+        title if title is not None else f"{skeleton.n_joints} joints, {skeleton.n_levels} levels",
+        font_size=10,
+        color="black",
+    )
     return View(plotter)
 
 
@@ -171,12 +188,12 @@ def compare_skeletons(
             scene.add_surface(plotter, surface, opacity=0.15)
         for sk, color in ((gt, GT_COLOR), (pred, PRED_COLOR)):
             colors = np.tile(color, (sk.n_joints, 1))
-            scene.add_skeleton(plotter, scene.skeleton_geometry(sk, size=size, colors=colors,
-                                                                root_color=None))
+            scene.add_skeleton(
+                plotter, scene.skeleton_geometry(sk, size=size, colors=colors, root_color=None)
+            )
         height = plotter.window_size[1]
         for row, (label, color) in enumerate(((labels[0], PRED_COLOR), (labels[1], GT_COLOR))):
-            plotter.add_text(label, position=(8, height - 24 - 20 * row),
-                             font_size=10, color=color)
+            plotter.add_text(label, position=(8, height - 24 - 20 * row), font_size=10, color=color)
         scene.frame_camera(plotter, allpts)
     else:
         plotter = new_plotter(shape=(1, 2), window_size=window_size or (900, 400))
@@ -185,8 +202,9 @@ def compare_skeletons(
             if surface is not None:
                 scene.add_surface(plotter, surface.copy(), opacity=0.15)
             scene.add_skeleton(plotter, scene.skeleton_geometry(sk, size=size))
-            plotter.add_text(f"{label}: {sk.n_joints} joints, {sk.n_levels} levels",
-                             font_size=9, color="black")
+            plotter.add_text(
+                f"{label}: {sk.n_joints} joints, {sk.n_levels} levels", font_size=9, color="black"
+            )
             scene.frame_camera(plotter, allpts)
         plotter.link_views()
     return View(plotter)
@@ -234,8 +252,9 @@ class WeightMapScene:
         The joint shown now.
     """
 
-    def __init__(self, character: Character, joint, mesh_opacity: float = 0.85,
-                 window_size=WINDOW_SIZE):
+    def __init__(
+        self, character: Character, joint, mesh_opacity: float = 0.85, window_size=WINDOW_SIZE
+    ):
         self.character = _check_character(character)
         sk = character.skeleton
         self.joint = joint_index(sk, joint)
@@ -243,9 +262,15 @@ class WeightMapScene:
         plotter = new_plotter(window_size=window_size)
         surface = scene.mesh_polydata(character.vertices, character.mesh.faces)
         surface.point_data["weight"] = character.weights[:, self.joint]
-        self.surface = scene.add_surface(plotter, surface, opacity=mesh_opacity,
-                                         scalars="weight", cmap=WEIGHT_CMAP, clim=(0.0, 1.0),
-                                         scalar_bar="weight")
+        self.surface = scene.add_surface(
+            plotter,
+            surface,
+            opacity=mesh_opacity,
+            scalars="weight",
+            cmap=WEIGHT_CMAP,
+            clim=(0.0, 1.0),
+            scalar_bar="weight",
+        )
         self.geometry = scene.add_skeleton(plotter, self._skeleton())
         self._title = plotter.add_text(self._title_text(), font_size=10, color="black")
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints]))
@@ -255,14 +280,20 @@ class WeightMapScene:
         sk = self.character.skeleton
         colors = level_colors(sk.levels)
         colors[self.joint] = PICKED_COLOR
-        return scene.skeleton_geometry(sk, size=self._size, colors=colors,
-                                       root_color=None if self.joint == sk.root else ROOT_COLOR)
+        return scene.skeleton_geometry(
+            sk,
+            size=self._size,
+            colors=colors,
+            root_color=None if self.joint == sk.root else ROOT_COLOR,
+        )
 
     def _title_text(self) -> str:
         sk = self.character.skeleton
         w = self.character.weights[:, self.joint]
-        return (f"weights of {sk.names[self.joint]!r} (joint {self.joint}, level "
-                f"{sk.levels[self.joint]}): {(w >= 0.05).sum()} vertices >= 0.05")
+        return (
+            f"weights of {sk.names[self.joint]!r} (joint {self.joint}, level "
+            f"{sk.levels[self.joint]}): {(w >= 0.05).sum()} vertices >= 0.05"
+        )
 
     def set_joint(self, joint: int | str) -> None:
         """Show the weight map of another joint (by index or name) and refresh the view."""
@@ -309,12 +340,16 @@ def gallery(
         raise ValueError(f"n_cols must be at least 1, got {n_cols}")
     n_cols = min(n_cols, len(characters))
     n_rows = -(-len(characters) // n_cols)
-    plotter = new_plotter(shape=(n_rows, n_cols),
-                          window_size=(cell_size[0] * n_cols, cell_size[1] * n_rows))
+    plotter = new_plotter(
+        shape=(n_rows, n_cols), window_size=(cell_size[0] * n_cols, cell_size[1] * n_rows)
+    )
     for i, ch in enumerate(characters):
         plotter.subplot(i // n_cols, i % n_cols)
         draw_character(plotter, ch, mesh_opacity=0.4)
-        text = titles[i] if titles is not None else (
-            f"{ch.family or 'character'}  J={ch.skeleton.n_joints}")
+        text = (
+            titles[i]
+            if titles is not None
+            else (f"{ch.family or 'character'}  J={ch.skeleton.n_joints}")
+        )
         plotter.add_text(text, font_size=8, color="black")
     return View(plotter)

@@ -93,8 +93,9 @@ class PosePlayer(ipywidgets.VBox):
     view : View
     """
 
-    def __init__(self, character: Character, poses, interval_ms: int = 150,
-                 window_size=WINDOW_SIZE):
+    def __init__(
+        self, character: Character, poses, interval_ms: int = 150, window_size=WINDOW_SIZE
+    ):
         self.character = _check_character(character)
         sk = character.skeleton
         poses = np.asarray(poses, dtype=np.float64)
@@ -115,10 +116,12 @@ class PosePlayer(ipywidgets.VBox):
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints, reach]))
         self._title = plotter.add_text("", font_size=10, color="black")
         self.view = View(plotter)
-        self.slider = ipywidgets.IntSlider(value=0, min=0, max=len(poses) - 1,
-                                           description="frame", continuous_update=True)
-        self.play = ipywidgets.Play(value=0, min=0, max=len(poses) - 1, interval=interval_ms,
-                                    description="play")
+        self.slider = ipywidgets.IntSlider(
+            value=0, min=0, max=len(poses) - 1, description="frame", continuous_update=True
+        )
+        self.play = ipywidgets.Play(
+            value=0, min=0, max=len(poses) - 1, interval=interval_ms, description="play"
+        )
         ipywidgets.jslink((self.play, "value"), (self.slider, "value"))
         self.slider.observe(self._on_change, names="value")
         self._show(0)
@@ -141,8 +144,10 @@ class PosePlayer(ipywidgets.VBox):
         vertices, joints = self.frame(t)
         self._title.SetText(2, f"frame {t} of {len(self.poses)}")  # 2 = upper-left corner
         scene.move_surface(self.surface, vertices)
-        scene.update_skeleton(self.geometry, scene.skeleton_geometry(
-            self.character.skeleton, joints=joints, size=self._size))
+        scene.update_skeleton(
+            self.geometry,
+            scene.skeleton_geometry(self.character.skeleton, joints=joints, size=self._size),
+        )
 
     def _on_change(self, change) -> None:
         t = int(change["new"])
@@ -150,8 +155,9 @@ class PosePlayer(ipywidgets.VBox):
         self.view.update(lambda: self._show(t))
 
 
-def pose_player(character: Character, poses, interval_ms: int = 150,
-                window_size=WINDOW_SIZE) -> PosePlayer:
+def pose_player(
+    character: Character, poses, interval_ms: int = 150, window_size=WINDOW_SIZE
+) -> PosePlayer:
     """A pose/animation player: a slider over the frames of a (T, J, 3, 3) pose sequence.
 
     See :class:`PosePlayer`.

@@ -121,9 +121,7 @@ class RigBuilder:
         """Dress the bone ``j -> child`` with a tapered capsule owned by ``j`` (``group``:
         see :class:`~autoconnect_lite.zoo.primitives.Capsule`)."""
         self.primitives.append(
-            Capsule(
-                self.positions[j], self.positions[child], float(r_j), float(r_child), j, group
-            )
+            Capsule(self.positions[j], self.positions[child], float(r_j), float(r_child), j, group)
         )
 
     def new_group(self) -> int:

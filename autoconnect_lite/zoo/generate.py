@@ -71,7 +71,8 @@ def make_character(family: str, seed: int, config: ZooConfig | None = None) -> C
 
 
 def iter_characters(
-    families: Iterable[str] | None = None, seeds: Iterable[int] = range(10),
+    families: Iterable[str] | None = None,
+    seeds: Iterable[int] = range(10),
     config: ZooConfig | None = None,
 ) -> Iterator[tuple[str, int, Character]]:
     """Yield ``(family, seed, character)`` for every family (outer loop) and seed.

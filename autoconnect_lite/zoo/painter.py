@@ -50,8 +50,9 @@ class PainterConfig:
     min_weight: float = 0.01
 
 
-def paint_weights(vertices, skeleton: Skeleton, primitives,
-                  config: PainterConfig = PainterConfig()):
+def paint_weights(
+    vertices, skeleton: Skeleton, primitives, config: PainterConfig = PainterConfig()
+):
     """Skinning weights (V, J) of a mesh built from owned primitives.
 
     Parameters

@@ -60,8 +60,16 @@ STATISTICS_FILE = DATA_SAMPLES / "zoo_statistics.json"
 FORMAT = "autoconnect-lite zoo statistics"
 VERSION = 1
 #: The keys of a character row, in order.
-COLUMNS = ("family", "seed", "n_joints", "n_levels", "max_branching", "n_limbs",
-           "n_vertices", "near_contact_share")
+COLUMNS = (
+    "family",
+    "seed",
+    "n_joints",
+    "n_levels",
+    "max_branching",
+    "n_limbs",
+    "n_vertices",
+    "near_contact_share",
+)
 #: The numeric columns that the summary aggregates.
 NUMERIC = COLUMNS[2:]
 
@@ -119,9 +127,7 @@ def summarize(rows: list[dict]) -> list[dict]:
     fams = [f for f in FAMILIES if any(r["family"] == f for r in rows)]
     fams += sorted({r["family"] for r in rows} - set(fams), key=str)
     out = []
-    for name, group in [(f, [r for r in rows if r["family"] == f]) for f in fams] + [
-        ("all", rows)
-    ]:
+    for name, group in [(f, [r for r in rows if r["family"] == f]) for f in fams] + [("all", rows)]:
         if not group:
             continue
         row = {"family": name, "count": len(group)}
@@ -137,8 +143,13 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
-def compute_statistics(count: int = 1000, seed_start: int = 0, families=None,
-                       progress: bool = True, command: str | None = None) -> dict:
+def compute_statistics(
+    count: int = 1000,
+    seed_start: int = 0,
+    families=None,
+    progress: bool = True,
+    command: str | None = None,
+) -> dict:
     """Generate ``count`` characters over the families and describe them.
 
     Parameters
@@ -164,10 +175,11 @@ def compute_statistics(count: int = 1000, seed_start: int = 0, families=None,
     fams = list(FAMILIES if families is None else families)
     for f in fams:
         family_index(f)
-    plan = [(f, seed_start + i) for f, n in seeds_per_family(count, fams).items()
-            for i in range(n)]
-    rows = [describe_character(make_character(f, s), s)
-            for f, s in tqdm(plan, desc="zoo statistics", disable=not progress)]
+    plan = [(f, seed_start + i) for f, n in seeds_per_family(count, fams).items() for i in range(n)]
+    rows = [
+        describe_character(make_character(f, s), s)
+        for f, s in tqdm(plan, desc="zoo statistics", disable=not progress)
+    ]
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -200,14 +212,18 @@ def load_statistics(path=None) -> dict:
     """
     path = Path(STATISTICS_FILE if path is None else path)
     if not path.is_file():
-        raise FileNotFoundError(f"no zoo statistics file at {path} (make it with "
-                                "`autoconnect-lite zoo-stats --out PATH`)")
+        raise FileNotFoundError(
+            f"no zoo statistics file at {path} (make it with "
+            "`autoconnect-lite zoo-stats --out PATH`)"
+        )
     stats = read_json(path, "zoo statistics file")
     if not isinstance(stats, dict) or stats.get("format") != FORMAT:
         raise ValueError(f"{path} is not a zoo statistics file (format {FORMAT!r})")
     if stats.get("version") != VERSION:
-        raise ValueError(f"{path} has zoo statistics version {stats.get('version')!r}, "
-                         f"this library reads version {VERSION}")
+        raise ValueError(
+            f"{path} has zoo statistics version {stats.get('version')!r}, "
+            f"this library reads version {VERSION}"
+        )
     return stats
 
 
@@ -220,12 +236,16 @@ def family_summary(stats: dict | None = None) -> list[dict]:
 def format_table(summary: list[dict]) -> str:
     """A Markdown table of summary rows: mean [min-max] of joints, levels, branching,
     limbs and vertices, mean near-contact share, and the share of characters with any."""
-    head = ("| family | n | joints | levels | max branching | limbs | vertices | "
-            "near contact (mean) | with near contact |")
+    head = (
+        "| family | n | joints | levels | max branching | limbs | vertices | "
+        "near contact (mean) | with near contact |"
+    )
     lines = [head, "|" + "---|" * 9]
     for r in summary:
+
         def rng(col, fmt="{:.1f}", r=r):
             return f"{fmt.format(r[col + '_mean'])} [{r[col + '_min']}-{r[col + '_max']}]"
+
         lines.append(
             f"| {r['family']} | {r['count']} | {rng('n_joints')} | {rng('n_levels')} | "
             f"{rng('max_branching')} | {rng('n_limbs')} | {rng('n_vertices', '{:.0f}')} | "

@@ -38,14 +38,21 @@ def build(rng: np.random.Generator) -> RigBuilder:
 
     hips = b.joint("hips", [0.0, 0.0, 0.0])
     lean = rng.uniform(-0.15, 0.25)
-    spine_pts = np.stack([
-        [0.0, -np.sin(lean) * t, np.cos(lean) * t]
-        for t in np.linspace(0, torso_len, n_spine + 1)[1:]
-    ])
-    spine = b.chain([f"spine_{i + 1}" for i in range(n_spine)], hips, spine_pts,
-                    np.full(n_spine, torso_w))
-    trunk(b, [hips] + spine, np.full(n_spine, torso_w) * np.linspace(0.9, 1.05, n_spine),
-          np.full(n_spine, torso_d))
+    spine_pts = np.stack(
+        [
+            [0.0, -np.sin(lean) * t, np.cos(lean) * t]
+            for t in np.linspace(0, torso_len, n_spine + 1)[1:]
+        ]
+    )
+    spine = b.chain(
+        [f"spine_{i + 1}" for i in range(n_spine)], hips, spine_pts, np.full(n_spine, torso_w)
+    )
+    trunk(
+        b,
+        [hips] + spine,
+        np.full(n_spine, torso_w) * np.linspace(0.9, 1.05, n_spine),
+        np.full(n_spine, torso_d),
+    )
     b.ellipsoid(hips, [0, 0, -0.02], [hip_w + leg_r, torso_d, 0.12 * girth])
     chest = spine[-1]
     top = b.position(chest)
@@ -55,18 +62,37 @@ def build(rng: np.random.Generator) -> RigBuilder:
     neck_dir = unit([0, -rng.uniform(-0.1, 0.4), 1])
     neck_len = rng.uniform(0.08, 0.16)
     neck_pts = top + np.outer(np.arange(1, n_neck + 1) / n_neck, neck_dir * neck_len)
-    neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, neck_pts,
-                   np.full(n_neck + 1, 0.045 * girth), connect=True)
+    neck = b.chain(
+        [f"neck_{i + 1}" for i in range(n_neck)],
+        chest,
+        neck_pts,
+        np.full(n_neck + 1, 0.045 * girth),
+        connect=True,
+    )
     head_dir = unit(rotation(X, rng.uniform(-0.3, 0.3)) @ Z)
-    h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
-             2 * head_r, [head_r * 1.05, head_r * 0.85, head_r * 0.95],
-             neck_radius=0.045 * girth)
+    h = head(
+        b,
+        neck[-1],
+        b.position(neck[-1]) + 0.3 * head_r * head_dir,
+        head_dir,
+        2 * head_r,
+        [head_r * 1.05, head_r * 0.85, head_r * 0.95],
+        neck_radius=0.045 * girth,
+    )
     if rng.random() < 0.25:
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + head_r * np.array([0.7 * s, 0, 1.2])
             ear_dir = unit([s * rng.uniform(0.3, 1.0), rng.uniform(-0.3, 0.3), 1])
-            limb(b, [f"ear_{side}_1", f"ear_{side}_2"], h, base, [ear_dir],
-                 [rng.uniform(0.06, 0.14)], [0.03, 0.015], connect=False)
+            limb(
+                b,
+                [f"ear_{side}_1", f"ear_{side}_2"],
+                h,
+                base,
+                [ear_dir],
+                [rng.uniform(0.06, 0.14)],
+                [0.03, 0.015],
+                connect=False,
+            )
 
     # arms
     shoulder_z = top[2] - 0.02
@@ -87,9 +113,15 @@ def build(rng: np.random.Generator) -> RigBuilder:
             fwd_axis = np.cross(u, -Y)
             f = rotation(fwd_axis, bend) @ u if np.linalg.norm(fwd_axis) > 1e-6 else u
         hand_dir = unit(f + rng.normal(scale=0.2, size=3))
-        limb(b, [f"arm_{side}_1", f"arm_{side}_2", f"hand_{side}", f"hand_{side}_end"], clav,
-             start, [u, f, hand_dir], [upper, fore, rng.uniform(0.12, 0.18)],
-             [arm_r * 1.1, arm_r * 0.9, arm_r * 0.75, arm_r * 0.55])
+        limb(
+            b,
+            [f"arm_{side}_1", f"arm_{side}_2", f"hand_{side}", f"hand_{side}_end"],
+            clav,
+            start,
+            [u, f, hand_dir],
+            [upper, fore, rng.uniform(0.12, 0.18)],
+            [arm_r * 1.1, arm_r * 0.9, arm_r * 0.75, arm_r * 0.55],
+        )
 
     # legs
     for side, s in (("l", 1.0), ("r", -1.0)):
@@ -100,16 +132,35 @@ def build(rng: np.random.Generator) -> RigBuilder:
         shin = rotation(axis, knee) @ u if np.linalg.norm(axis) > 1e-6 else u
         start = np.array([s * hip_w, 0.0, -0.04])
         foot = unit(-Y + np.array([0.1 * s * rng.normal(), 0, -0.3]))
-        limb(b, [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}", f"toe_{side}"], hips,
-             start, [u, shin, foot], [leg_len * 0.5, leg_len * 0.5, rng.uniform(0.14, 0.2)],
-             [leg_r, leg_r * 0.8, leg_r * 0.6, leg_r * 0.45])
+        limb(
+            b,
+            [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}", f"toe_{side}"],
+            hips,
+            start,
+            [u, shin, foot],
+            [leg_len * 0.5, leg_len * 0.5, rng.uniform(0.14, 0.2)],
+            [leg_r, leg_r * 0.8, leg_r * 0.6, leg_r * 0.45],
+        )
 
     if rng.random() < 0.3:
         n_tail = int(rng.integers(3, 8))
-        pts = curled_chain([0, 0.8 * torso_d, -0.05], unit([0, 1, -rng.uniform(0.2, 1.0)]),
-                           rng.uniform(0.4, 0.9), n_tail, rng.uniform(-1.5, 2.0), X, rng, 0.3)
-        b.chain([f"tail_{i + 1}" for i in range(n_tail)], hips, pts[1:],
-                tapered(leg_r * 0.8, leg_r * 0.3, n_tail + 1), connect=True)
+        pts = curled_chain(
+            [0, 0.8 * torso_d, -0.05],
+            unit([0, 1, -rng.uniform(0.2, 1.0)]),
+            rng.uniform(0.4, 0.9),
+            n_tail,
+            rng.uniform(-1.5, 2.0),
+            X,
+            rng,
+            0.3,
+        )
+        b.chain(
+            [f"tail_{i + 1}" for i in range(n_tail)],
+            hips,
+            pts[1:],
+            tapered(leg_r * 0.8, leg_r * 0.3, n_tail + 1),
+            connect=True,
+        )
     return b
 
 

@@ -27,26 +27,48 @@ def build(rng: np.random.Generator) -> RigBuilder:
     leg_r = body_r * 0.14
 
     hips = b.joint("hips", [0.0, body_len * 0.3, 0.0])
-    chest = b.chain(["spine_1", "chest"], hips,
-                    [[0, 0.0, 0.02], [0, -body_len * 0.35, 0.06]], [body_r, body_r])[-1]
+    chest = b.chain(
+        ["spine_1", "chest"], hips, [[0, 0.0, 0.02], [0, -body_len * 0.35, 0.06]], [body_r, body_r]
+    )[-1]
     trunk(b, [hips, b.n_joints - 2, chest], [body_r * 0.9, body_r], [body_r * 0.85, body_r])
     b.ellipsoid(hips, b.position(hips), [body_r * 0.8, body_r * 0.9, body_r * 0.8])
 
     # the neck starts inside the body: its length beyond the body sets its joint count
     neck_len = body_r + rng.uniform(0.05, 0.35)
     n_neck = int(np.clip(round((neck_len - 0.5 * body_r) / 0.08), 2, 5))
-    pts = curled_chain(b.position(chest), unit([0, -0.6, 1]), neck_len, n_neck,
-                       rng.uniform(-0.8, 0.8), X, rng, 0.2)
-    neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, pts[1:],
-                   tapered(body_r * 0.35, body_r * 0.25, n_neck + 1), connect=True)
+    pts = curled_chain(
+        b.position(chest), unit([0, -0.6, 1]), neck_len, n_neck, rng.uniform(-0.8, 0.8), X, rng, 0.2
+    )
+    neck = b.chain(
+        [f"neck_{i + 1}" for i in range(n_neck)],
+        chest,
+        pts[1:],
+        tapered(body_r * 0.35, body_r * 0.25, n_neck + 1),
+        connect=True,
+    )
     head_r = body_r * rng.uniform(0.35, 0.5)
     look = unit([0, -1, rng.uniform(-0.3, 0.3)])
-    h = head(b, neck[-1], b.position(neck[-1]) + 0.4 * head_r * look, look, head_r * 1.6,
-             [head_r * 1.1, head_r * 0.9, head_r * 0.9], neck_radius=body_r * 0.25)
+    h = head(
+        b,
+        neck[-1],
+        b.position(neck[-1]) + 0.4 * head_r * look,
+        look,
+        head_r * 1.6,
+        [head_r * 1.1, head_r * 0.9, head_r * 0.9],
+        neck_radius=body_r * 0.25,
+    )
     beak_len = head_r * rng.uniform(0.8, 2.5)
     base = b.position(h) + unit([0, -1, 0]) * head_r * 1.3
-    limb(b, ["beak", "beak_end"], h, base, [unit([0, -1, -rng.uniform(0.0, 0.6)])],
-         [beak_len], [head_r * 0.4, head_r * 0.12], connect=False)
+    limb(
+        b,
+        ["beak", "beak_end"],
+        h,
+        base,
+        [unit([0, -1, -rng.uniform(0.0, 0.6)])],
+        [beak_len],
+        [head_r * 0.4, head_r * 0.12],
+        connect=False,
+    )
 
     # wings: shoulder, elbow, wrist, tip
     for side, s in (("l", 1.0), ("r", -1.0)):
@@ -54,13 +76,21 @@ def build(rng: np.random.Generator) -> RigBuilder:
         lengths = span * np.array([0.3, 0.35, 0.35]) * rng.uniform(0.9, 1.1)
         dirs = _wing_directions(wing_pose, s, rng)
         names = [f"wing_{side}_{k}" for k in (1, 2, 3)] + [f"wing_{side}_tip"]
-        joints = limb(b, names, chest, start, dirs, lengths,
-                      [leg_r * 1.6, leg_r * 1.3, leg_r, leg_r * 0.6])
+        joints = limb(
+            b, names, chest, start, dirs, lengths, [leg_r * 1.6, leg_r * 1.3, leg_r, leg_r * 0.6]
+        )
         chord = body_len * rng.uniform(0.5, 0.9)
         trailing = Y if wing_pose != "folded" else -Z
         for k in range(3):
-            panel(b, joints[k], b.position(joints[k]), b.position(joints[k + 1]),
-                  chord * (1.0 - 0.25 * k), leg_r * 0.6, trailing)
+            panel(
+                b,
+                joints[k],
+                b.position(joints[k]),
+                b.position(joints[k + 1]),
+                chord * (1.0 - 0.25 * k),
+                leg_r * 0.6,
+                trailing,
+            )
 
     # legs with toes
     tucked = rng.random() < 0.25
@@ -71,8 +101,15 @@ def build(rng: np.random.Generator) -> RigBuilder:
             dirs = [unit([0, -1, -0.4]), unit([0, 1, -0.3])]
         else:
             dirs = [unit([0.1 * s, -0.5, -1]), unit([0.05 * s, 0.3, -1])]
-        joints = limb(b, [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}"], hips, start, dirs,
-                      leg_len * np.array([0.45, 0.55]), [leg_r * 1.6, leg_r, leg_r * 0.8])
+        joints = limb(
+            b,
+            [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}"],
+            hips,
+            start,
+            dirs,
+            leg_len * np.array([0.45, 0.55]),
+            [leg_r * 1.6, leg_r, leg_r * 0.8],
+        )
         foot = joints[-1]
         for t in range(n_toes):
             if t == n_toes - 1 and n_toes == 4:
@@ -80,22 +117,46 @@ def build(rng: np.random.Generator) -> RigBuilder:
             else:
                 d = rotation(Z, -s * (t - 1) * 0.7) @ unit([0, -1, -0.15])
             toe_len = leg_len * rng.uniform(0.2, 0.35)
-            limb(b, [f"toe_{side}{t + 1}_1", f"toe_{side}{t + 1}_2"], foot,
-                 b.position(foot) + 0.5 * toe_len * d, [d], [0.5 * toe_len],
-                 [leg_r * 0.7, leg_r * 0.5])
+            limb(
+                b,
+                [f"toe_{side}{t + 1}_1", f"toe_{side}{t + 1}_2"],
+                foot,
+                b.position(foot) + 0.5 * toe_len * d,
+                [d],
+                [0.5 * toe_len],
+                [leg_r * 0.7, leg_r * 0.5],
+            )
 
     # tail feathers
     n_tail = int(rng.integers(1, 4))
     tail_len = body_len * rng.uniform(0.3, 0.8)
-    pts = curled_chain(b.position(hips) + [0, body_r * 0.6, 0],
-                       unit([0, 1, rng.uniform(-0.3, 0.6)]),
-                       tail_len, n_tail, rng.uniform(-0.3, 0.3), X, rng)
-    tail = b.chain([f"tail_{i + 1}" for i in range(n_tail)], hips, pts[1:],
-                   tapered(leg_r * 1.5, leg_r, n_tail + 1), connect=True)
+    pts = curled_chain(
+        b.position(hips) + [0, body_r * 0.6, 0],
+        unit([0, 1, rng.uniform(-0.3, 0.6)]),
+        tail_len,
+        n_tail,
+        rng.uniform(-0.3, 0.3),
+        X,
+        rng,
+    )
+    tail = b.chain(
+        [f"tail_{i + 1}" for i in range(n_tail)],
+        hips,
+        pts[1:],
+        tapered(leg_r * 1.5, leg_r, n_tail + 1),
+        connect=True,
+    )
     chain = [hips] + tail
     for k in range(n_tail):
-        panel(b, chain[k], b.position(chain[k]), b.position(chain[k + 1]),
-              body_r * rng.uniform(0.8, 1.4), leg_r * 0.5, X)
+        panel(
+            b,
+            chain[k],
+            b.position(chain[k]),
+            b.position(chain[k + 1]),
+            body_r * rng.uniform(0.8, 1.4),
+            leg_r * 0.5,
+            X,
+        )
     return b
 
 

@@ -18,8 +18,9 @@ from .quadruped import four_legged_body
 
 def build(rng: np.random.Generator) -> RigBuilder:
     b = RigBuilder()
-    joints = four_legged_body(b, rng, tail_joints=int(rng.integers(5, 12)),
-                              neck_joints=int(rng.integers(3, 7)))
+    joints = four_legged_body(
+        b, rng, tail_joints=int(rng.integers(5, 12)), neck_joints=int(rng.integers(3, 7))
+    )
     chest, h = joints["chest"], joints["head"]
     folded = rng.random() < 0.45
     span = rng.uniform(0.6, 1.2)
@@ -33,17 +34,29 @@ def build(rng: np.random.Generator) -> RigBuilder:
             lift = rng.uniform(0.0, 1.2)
             arm = [unit([s, 0.1, lift]), unit([s, -0.2, lift * 0.6])]
             fingers = [unit([s, 0.3 + 0.7 * k, lift * 0.2 - 0.3 * k]) for k in range(3)]
-        w = limb(b, [f"wing_{side}_1", f"wing_{side}_2", f"wing_{side}_3"], chest, start, arm,
-                 span * np.array([0.25, 0.3]), [r * 1.5, r * 1.2, r])
+        w = limb(
+            b,
+            [f"wing_{side}_1", f"wing_{side}_2", f"wing_{side}_3"],
+            chest,
+            start,
+            arm,
+            span * np.array([0.25, 0.3]),
+            [r * 1.5, r * 1.2, r],
+        )
         wrist = w[-1]
         edge, edge_owner = b.position(w[1]), w[1]  # the membrane's leading edge so far
         for k, d in enumerate(fingers):
             finger = span * rng.uniform(0.45, 0.7)
-            tip = limb(b, [f"wing_{side}_finger{k + 1}_1", f"wing_{side}_finger{k + 1}_2"],
-                       wrist, b.position(wrist) + 0.35 * finger * d, [d], [0.65 * finger],
-                       [r * 0.8, r * 0.4])
-            membrane(b, (edge_owner, tip[0]), b.position(wrist), edge, b.position(tip[1]),
-                     r * 0.5)
+            tip = limb(
+                b,
+                [f"wing_{side}_finger{k + 1}_1", f"wing_{side}_finger{k + 1}_2"],
+                wrist,
+                b.position(wrist) + 0.35 * finger * d,
+                [d],
+                [0.65 * finger],
+                [r * 0.8, r * 0.4],
+            )
+            membrane(b, (edge_owner, tip[0]), b.position(wrist), edge, b.position(tip[1]), r * 0.5)
             edge, edge_owner = b.position(tip[1]), tip[0]
         # the last panel reaches back to the flank
         flank = b.position(joints["hips"]) + np.array([s * 0.12, -0.1, 0.05])
@@ -53,6 +66,14 @@ def build(rng: np.random.Generator) -> RigBuilder:
         for side, s in (("l", 1.0), ("r", -1.0)):
             base = b.position(h) + np.array([s * 0.035, -0.03 - 0.04 * pair, 0.05])
             d = unit([s * rng.uniform(0.1, 0.6), rng.uniform(0.5, 1.5), rng.uniform(0.3, 1.0)])
-            limb(b, [f"horn_{side}{pair + 1}_1", f"horn_{side}{pair + 1}_2"], h, base, [d],
-                 [rng.uniform(0.06, 0.16)], [0.02, 0.006], connect=False)
+            limb(
+                b,
+                [f"horn_{side}{pair + 1}_1", f"horn_{side}{pair + 1}_2"],
+                h,
+                base,
+                [d],
+                [rng.uniform(0.06, 0.16)],
+                [0.02, 0.006],
+                connect=False,
+            )
     return b

@@ -29,15 +29,23 @@ def build(rng: np.random.Generator) -> RigBuilder:
     root = b.joint("root", [0.0, 0.0, 0.0])
     # the back half: root -> spine_n -> tail, bending sideways (about z)
     seg = 0.62 * length / n_back
-    bends = amp * (np.sin(np.linspace(0, 2 * np.pi, n_back) + phase) if curve == "s"
-                   else np.full(n_back, 1.0)) / n_back
+    bends = (
+        amp
+        * (
+            np.sin(np.linspace(0, 2 * np.pi, n_back) + phase)
+            if curve == "s"
+            else np.full(n_back, 1.0)
+        )
+        / n_back
+    )
     pts, d = [b.position(root)], Y.copy()
     for bend in bends:
         d = rotation(Z, bend) @ d
         pts.append(pts[-1] + seg * d)
     taper = np.linspace(1.0, 0.25, n_back + 1)
-    back = b.chain([f"spine_{i + 1}" for i in range(n_back)], root, np.stack(pts[1:]),
-                   width * taper[1:])
+    back = b.chain(
+        [f"spine_{i + 1}" for i in range(n_back)], root, np.stack(pts[1:]), width * taper[1:]
+    )
     mid_taper = 0.5 * (taper[:-1] + taper[1:])
     trunk(b, [root] + back, width * mid_taper, height * mid_taper)
     tail = back[-1]
@@ -48,18 +56,32 @@ def build(rng: np.random.Generator) -> RigBuilder:
         tip_dir = unit(tail_dir + up * fork * Z)
         j = b.joint(name, b.position(tail) + fin_len * tip_dir, tail)
         b.bone(tail, j, width * 0.2, width * 0.1)
-        panel(b, tail, b.position(tail), b.position(j), fin_len * 0.5, width * 0.15,
-              -up * Z)
+        panel(b, tail, b.position(tail), b.position(j), fin_len * 0.5, width * 0.15, -up * Z)
 
     # the front: root -> head -> head_end
     head_len = rng.uniform(0.22, 0.34) * length
     front = rotation(Z, -bends[0] * 2) @ -Y
-    h = head(b, root, b.position(root) + 0.15 * head_len * front, front, head_len,
-             [head_len * 0.65, width * 0.95, height * 0.85], name="head")
+    h = head(
+        b,
+        root,
+        b.position(root) + 0.15 * head_len * front,
+        front,
+        head_len,
+        [head_len * 0.65, width * 0.95, height * 0.85],
+        name="head",
+    )
     if rng.random() < 0.4:
         jaw_base = b.position(h) + front * head_len * 0.5 - Z * height * 0.4
-        limb(b, ["jaw", "jaw_end"], h, jaw_base, [unit(front - 0.2 * Z)], [head_len * 0.55],
-             [width * 0.5, width * 0.3], connect=False)
+        limb(
+            b,
+            ["jaw", "jaw_end"],
+            h,
+            jaw_base,
+            [unit(front - 0.2 * Z)],
+            [head_len * 0.55],
+            [width * 0.5, width * 0.3],
+            connect=False,
+        )
 
     # fins
     fold = rng.random() < 0.5
@@ -69,10 +91,25 @@ def build(rng: np.random.Generator) -> RigBuilder:
             direction = unit([s * 0.15, 1.0, -0.1])
         else:
             direction = unit([s * 1.0, rng.uniform(0.0, 0.8), rng.uniform(-0.5, 0.2)])
-        joints = limb(b, [f"fin_pec_{side}_1", f"fin_pec_{side}_2"], root, base, [direction],
-                      [rng.uniform(0.1, 0.18)], [width * 0.2, width * 0.12], connect=False)
-        panel(b, joints[0], b.position(joints[0]), b.position(joints[1]),
-              rng.uniform(0.05, 0.09), width * 0.12, Y if not fold else -Z)
+        joints = limb(
+            b,
+            [f"fin_pec_{side}_1", f"fin_pec_{side}_2"],
+            root,
+            base,
+            [direction],
+            [rng.uniform(0.1, 0.18)],
+            [width * 0.2, width * 0.12],
+            connect=False,
+        )
+        panel(
+            b,
+            joints[0],
+            b.position(joints[0]),
+            b.position(joints[1]),
+            rng.uniform(0.05, 0.09),
+            width * 0.12,
+            Y if not fold else -Z,
+        )
     n_dorsal = int(rng.integers(1, 3))
     mid = back[min(1, n_back - 1)]
     for i in range(n_dorsal):
@@ -81,21 +118,57 @@ def build(rng: np.random.Generator) -> RigBuilder:
         base = b.position(anchor) + Z * height * 0.8 * (taper[k + 1] if i else 1.0)
         tip_dir = unit([0, rng.uniform(0.5, 1.5), 1])
         name = f"fin_dorsal_{i + 1}"
-        joints = limb(b, [name, f"{name}_end"], anchor, base, [tip_dir],
-                      [height * rng.uniform(0.6, 1.2)], [width * 0.2, width * 0.1],
-                      connect=False)
-        panel(b, joints[0], b.position(joints[0]), b.position(joints[1]),
-              height * 0.6, width * 0.12, Y)
+        joints = limb(
+            b,
+            [name, f"{name}_end"],
+            anchor,
+            base,
+            [tip_dir],
+            [height * rng.uniform(0.6, 1.2)],
+            [width * 0.2, width * 0.1],
+            connect=False,
+        )
+        panel(
+            b,
+            joints[0],
+            b.position(joints[0]),
+            b.position(joints[1]),
+            height * 0.6,
+            width * 0.12,
+            Y,
+        )
     if rng.random() < 0.5:
         base = b.position(mid) - Z * height * 0.8 * taper[min(2, n_back)]
-        joints = limb(b, ["fin_anal", "fin_anal_end"], mid, base, [unit([0, 1, -0.8])],
-                      [height * 0.6], [width * 0.2, width * 0.1], connect=False)
-        panel(b, joints[0], b.position(joints[0]), b.position(joints[1]), height * 0.4,
-              width * 0.12, Y)
+        joints = limb(
+            b,
+            ["fin_anal", "fin_anal_end"],
+            mid,
+            base,
+            [unit([0, 1, -0.8])],
+            [height * 0.6],
+            [width * 0.2, width * 0.1],
+            connect=False,
+        )
+        panel(
+            b,
+            joints[0],
+            b.position(joints[0]),
+            b.position(joints[1]),
+            height * 0.4,
+            width * 0.12,
+            Y,
+        )
     if rng.random() < 0.4:
         for side, s in (("l", 1.0), ("r", -1.0)):
             base = b.position(root) + np.array([s * width * 0.5, 0.05, -height * 0.85])
-            limb(b, [f"fin_pelvic_{side}_1", f"fin_pelvic_{side}_2"], root, base,
-                 [unit([s * 0.4, 0.6, -1])], [height * 0.5], [width * 0.2, width * 0.1],
-                 connect=False)
+            limb(
+                b,
+                [f"fin_pelvic_{side}_1", f"fin_pelvic_{side}_2"],
+                root,
+                base,
+                [unit([s * 0.4, 0.6, -1])],
+                [height * 0.5],
+                [width * 0.2, width * 0.1],
+                connect=False,
+            )
     return b

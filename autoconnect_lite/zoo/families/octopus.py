@@ -32,9 +32,12 @@ def build(rng: np.random.Generator) -> RigBuilder:
     m = b.joint("mantle", top * 0.45, root)
     end = b.joint("mantle_end", top, m)
     b.ellipsoid(root, [0, 0, 0], [mantle_r * 0.95, mantle_r * 0.95, mantle_r * 0.7])
-    b.ellipsoid(m, top * 0.55,
-                [mantle_r, mantle_r * rng.uniform(0.85, 1.1), np.linalg.norm(top) * 0.55],
-                _frame_up(top))
+    b.ellipsoid(
+        m,
+        top * 0.55,
+        [mantle_r, mantle_r * rng.uniform(0.85, 1.1), np.linalg.norm(top) * 0.55],
+        _frame_up(top),
+    )
     b.bone(m, end, mantle_r * 0.5, mantle_r * 0.3)
 
     ring = mantle_r * 0.6
@@ -52,8 +55,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
             direction = unit(out - Z * rng.uniform(0.2, 1.0))
             curl = rng.uniform(2.5, 5.0)
         axis = np.cross(out, Z)  # curling up/under towards the body
-        pts = curled_chain(start, direction, arm_len * rng.uniform(0.85, 1.15), n_seg,
-                           curl, -axis, rng, 0.3)
+        pts = curled_chain(
+            start, direction, arm_len * rng.uniform(0.85, 1.15), n_seg, curl, -axis, rng, 0.3
+        )
         names = [f"tentacle_{i + 1}_{k + 1}" for k in range(n_seg + 1)]
         b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, n_seg + 1))
     return b

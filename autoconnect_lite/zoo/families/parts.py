@@ -36,13 +36,16 @@ def trunk(builder: RigBuilder, joints, widths, heights, side=None) -> None:
             across = np.array([1.0, 0.0, 0.0])
         rot = frame_from(axis, across)
         builder.ellipsoid(
-            joints[i], (a + b) / 2, [0.75 * length + 0.5 * min(widths[i], heights[i]),
-                                     widths[i], heights[i]], rot
+            joints[i],
+            (a + b) / 2,
+            [0.75 * length + 0.5 * min(widths[i], heights[i]), widths[i], heights[i]],
+            rot,
         )
 
 
-def limb(builder: RigBuilder, names, parent: int, start, directions, lengths, radii,
-         connect: bool = True) -> list[int]:
+def limb(
+    builder: RigBuilder, names, parent: int, start, directions, lengths, radii, connect: bool = True
+) -> list[int]:
     """A limb: joint ``names[0]`` at ``start`` then one joint per segment direction.
 
     Parameters
@@ -75,8 +78,9 @@ def limb(builder: RigBuilder, names, parent: int, start, directions, lengths, ra
     return builder.chain(names, parent, np.stack(pts), radii, connect=connect)
 
 
-def curled_chain(start, direction, length: float, n: int, curl: float, axis, rng,
-                 wobble: float = 0.0) -> np.ndarray:
+def curled_chain(
+    start, direction, length: float, n: int, curl: float, axis, rng, wobble: float = 0.0
+) -> np.ndarray:
     """(n + 1, 3) points of a chain of total ``length`` that curls by ``curl`` radians in
     all, more towards its tip (a tail, a tentacle), with optional random ``wobble``."""
     seg = np.full(n, length / n)
@@ -91,8 +95,16 @@ def tapered(r0: float, r1: float, n: int) -> np.ndarray:
     return np.linspace(r0, r1, n)
 
 
-def head(builder: RigBuilder, parent: int, base, direction, length: float, radii,
-         name: str = "head", neck_radius: float | None = None) -> int:
+def head(
+    builder: RigBuilder,
+    parent: int,
+    base,
+    direction,
+    length: float,
+    radii,
+    name: str = "head",
+    neck_radius: float | None = None,
+) -> int:
     """A head: joint ``name`` at ``base`` and a leaf ``{name}_end`` ``length`` further along
     ``direction``, dressed by an ellipsoid of semi-axes ``radii`` (along, across, up); with
     ``neck_radius`` the bone from ``parent`` to the head is dressed by a capsule too."""
@@ -124,8 +136,12 @@ def membrane(builder: RigBuilder, owners, a, b, c, thickness: float) -> None:
         mid = (p + q) / 2
         rot = frame_from(mid - a, p - q)
         along = float(np.linalg.norm(mid - a))
-        builder.ellipsoid(owner, a + 0.55 * (mid - a),
-                          [0.55 * along, 0.45 * float(np.linalg.norm(p - q)), thickness], rot)
+        builder.ellipsoid(
+            owner,
+            a + 0.55 * (mid - a),
+            [0.55 * along, 0.45 * float(np.linalg.norm(p - q)), thickness],
+            rot,
+        )
 
 
 def panel(builder: RigBuilder, owner: int, a, b, chord, thickness: float, trailing) -> None:

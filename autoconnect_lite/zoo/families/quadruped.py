@@ -24,8 +24,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     return b
 
 
-def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
-                     neck_joints: int | None = None) -> dict[str, int]:
+def four_legged_body(
+    b: RigBuilder, rng: np.random.Generator, tail_joints: int, neck_joints: int | None = None
+) -> dict[str, int]:
     """Add a four-legged body (root ``hips`` at the rear) to an empty builder.
 
     Returns
@@ -47,13 +48,17 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
 
     hips = b.joint("hips", [0.0, body_len / 2, height])
     forward = unit(rotation(X, -pitch) @ -Y)  # the sitting body rises towards the chest
-    pts = np.stack([b.position(hips) + t * forward
-                    for t in np.linspace(0, body_len, n_spine + 1)[1:]])
+    pts = np.stack(
+        [b.position(hips) + t * forward for t in np.linspace(0, body_len, n_spine + 1)[1:]]
+    )
     pts[:, 2] += 0.03 * np.sin(np.linspace(0, np.pi, n_spine)) * rng.normal()
-    spine = b.chain([f"spine_{i + 1}" for i in range(n_spine)], hips, pts,
-                    np.full(n_spine, body_w))
-    trunk(b, [hips] + spine, body_w * rng.uniform(0.85, 1.1, n_spine),
-          body_h * rng.uniform(0.9, 1.1, n_spine))
+    spine = b.chain([f"spine_{i + 1}" for i in range(n_spine)], hips, pts, np.full(n_spine, body_w))
+    trunk(
+        b,
+        [hips] + spine,
+        body_w * rng.uniform(0.85, 1.1, n_spine),
+        body_h * rng.uniform(0.9, 1.1, n_spine),
+    )
     chest = spine[-1]
     b.ellipsoid(hips, b.position(hips), [body_w * 0.95, body_w, body_h * 0.9])
     b.ellipsoid(chest, b.position(chest) + [0, 0.02, 0], [body_w * 1.05, body_w * 1.1, body_h])
@@ -62,23 +67,37 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
     neck_up = rng.uniform(0.2, 1.2)
     neck_len = rng.uniform(0.2, 0.55)
     neck_dir = unit(rotation(X, -neck_up) @ forward)
-    neck_pts = curled_chain(b.position(chest), neck_dir, neck_len, n_neck,
-                            rng.uniform(-0.5, 0.3), X, rng, 0.2)[1:]
+    neck_pts = curled_chain(
+        b.position(chest), neck_dir, neck_len, n_neck, rng.uniform(-0.5, 0.3), X, rng, 0.2
+    )[1:]
     neck_r = tapered(body_w * 0.55, body_w * 0.4, n_neck + 1)
-    neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, neck_pts, neck_r,
-                   connect=True)
+    neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, neck_pts, neck_r, connect=True)
     head_r = rng.uniform(0.06, 0.1) * girth
     head_dir = unit(rotation(X, rng.uniform(-0.2, 0.7)) @ -Y)
-    h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
-             rng.uniform(2.0, 3.2) * head_r, [head_r * 1.4, head_r, head_r],
-             neck_radius=neck_r[-1])
+    h = head(
+        b,
+        neck[-1],
+        b.position(neck[-1]) + 0.3 * head_r * head_dir,
+        head_dir,
+        rng.uniform(2.0, 3.2) * head_r,
+        [head_r * 1.4, head_r, head_r],
+        neck_radius=neck_r[-1],
+    )
     if rng.random() < 0.6:
         ear_len = rng.uniform(0.05, 0.15)
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + head_r * np.array([0.6 * s, 0.2, 0.8])
             ear_dir = unit([s * rng.uniform(0.2, 1.0), rng.uniform(0.0, 0.8), 1])
-            limb(b, [f"ear_{side}_1", f"ear_{side}_2"], h, base, [ear_dir], [ear_len],
-                 [head_r * 0.35, head_r * 0.15], connect=False)
+            limb(
+                b,
+                [f"ear_{side}_1", f"ear_{side}_2"],
+                h,
+                base,
+                [ear_dir],
+                [ear_len],
+                [head_r * 0.35, head_r * 0.15],
+                connect=False,
+            )
 
     # legs: fl/fr from the chest, bl/br from the hips
     for where, parent in (("f", chest), ("b", hips)):
@@ -95,17 +114,46 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
     style = rng.choice(3)
     tail_len = rng.uniform(0.25, 0.8)
     if style == 0:  # up
-        pts = curled_chain(tail_start, unit([0, 1, 0.8]), tail_len, tail_joints,
-                           rng.uniform(-0.8, 0.5), X, rng, 0.3)
+        pts = curled_chain(
+            tail_start,
+            unit([0, 1, 0.8]),
+            tail_len,
+            tail_joints,
+            rng.uniform(-0.8, 0.5),
+            X,
+            rng,
+            0.3,
+        )
     elif style == 1:  # straight back, slightly down
-        pts = curled_chain(tail_start, unit([0, 1, -0.3]), tail_len, tail_joints,
-                           rng.uniform(-0.3, 0.3), X, rng, 0.2)
+        pts = curled_chain(
+            tail_start,
+            unit([0, 1, -0.3]),
+            tail_len,
+            tail_joints,
+            rng.uniform(-0.3, 0.3),
+            X,
+            rng,
+            0.2,
+        )
     else:  # down and curled forward against the hind legs (near contact)
         side = rng.choice([-1.0, 1.0])
-        pts = curled_chain(tail_start, unit([0.3 * side, 0.6, -1]), tail_len, tail_joints,
-                           -rng.uniform(0.8, 2.0), X, rng, 0.1)
-    b.chain([f"tail_{i + 1}" for i in range(tail_joints)], hips, pts[1:],
-            tapered(leg_r * 0.9, leg_r * 0.35, tail_joints + 1), connect=True)
+        pts = curled_chain(
+            tail_start,
+            unit([0.3 * side, 0.6, -1]),
+            tail_len,
+            tail_joints,
+            -rng.uniform(0.8, 2.0),
+            X,
+            rng,
+            0.1,
+        )
+    b.chain(
+        [f"tail_{i + 1}" for i in range(tail_joints)],
+        hips,
+        pts[1:],
+        tapered(leg_r * 0.9, leg_r * 0.35, tail_joints + 1),
+        connect=True,
+    )
     return {"hips": hips, "chest": chest, "head": h}
 
 

@@ -31,8 +31,9 @@ def build(rng: np.random.Generator) -> RigBuilder:
     pts = np.stack([np.interp(at, s, path[:, i]) for i in range(3)], axis=1)
 
     root = b.joint("neck", pts[0])
-    radii = radius * np.concatenate([np.linspace(0.8, 1.0, n // 4 + 1),
-                                     np.linspace(1.0, 0.25, n - n // 4 + 1)[1:]])
+    radii = radius * np.concatenate(
+        [np.linspace(0.8, 1.0, n // 4 + 1), np.linspace(1.0, 0.25, n - n // 4 + 1)[1:]]
+    )
     b.chain([f"spine_{i + 1}" for i in range(n)], root, pts[1:], radii, connect=True)
 
     # a raised head: neck rises from the path's start, looking forward
@@ -43,13 +44,27 @@ def build(rng: np.random.Generator) -> RigBuilder:
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
     head_r = radius * rng.uniform(1.1, 1.5)
     d = unit(look * [1, 1, 0] - [0, 0, 0.1])
-    head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
-         [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
+    head(
+        b,
+        neck_top,
+        head_base + 0.4 * head_r * d,
+        d,
+        head_r * 2.5,
+        [head_r * 1.5, head_r, head_r * 0.7],
+        neck_radius=radius * 0.85,
+    )
     if rng.random() < 0.3:
         snout = b.n_joints - 1  # head_end
         d = unit(look * [1, 1, 0])
-        limb(b, ["tongue_1", "tongue_2"], snout, b.position(snout) + 0.4 * head_r * d, [d],
-             [head_r * 1.2], [radius * 0.2, radius * 0.15])
+        limb(
+            b,
+            ["tongue_1", "tongue_2"],
+            snout,
+            b.position(snout) + 0.4 * head_r * d,
+            [d],
+            [head_r * 1.2],
+            [radius * 0.2, radius * 0.15],
+        )
     return b
 
 

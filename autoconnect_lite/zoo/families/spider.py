@@ -35,30 +35,61 @@ def build(rng: np.random.Generator) -> RigBuilder:
     abd_dir = unit([0, 1, rng.uniform(-0.1, 0.5)])
     abd = b.joint("abdomen", b.position(root) + abd_dir * body_r * 0.9, root)
     b.joint("abdomen_end", b.position(abd) + abd_dir * abd_len, abd)
-    b.ellipsoid(abd, b.position(abd) + abd_dir * abd_len * 0.5,
-                [abd_len * 0.55, body_r * rng.uniform(0.9, 1.5), body_r * 1.0],
-                frame_from(abd_dir, np.cross(Z, abd_dir)))
+    b.ellipsoid(
+        abd,
+        b.position(abd) + abd_dir * abd_len * 0.5,
+        [abd_len * 0.55, body_r * rng.uniform(0.9, 1.5), body_r * 1.0],
+        frame_from(abd_dir, np.cross(Z, abd_dir)),
+    )
     b.bone(root, abd, body_r * 0.5, body_r * 0.5)
 
     front = b.position(root) - Y * body_r * 1.0
     if insect:
-        h = head(b, root, front, unit([0, -1, 0.3]), body_r * 1.1,
-                 [body_r * 0.6, body_r * 0.65, body_r * 0.55])
+        h = head(
+            b,
+            root,
+            front,
+            unit([0, -1, 0.3]),
+            body_r * 1.1,
+            [body_r * 0.6, body_r * 0.65, body_r * 0.55],
+        )
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + body_r * np.array([0.3 * s, -0.6, 0.4])
             pts = [unit([0.4 * s, -1, 0.8]), unit([0.6 * s, -1, 0.1]), unit([0.6 * s, -1, -0.3])]
-            limb(b, [f"antenna_{side}_{k}" for k in (1, 2, 3, 4)], h, base, pts,
-                 np.full(3, body_r * rng.uniform(0.6, 1.2)), np.full(4, leg_r * 0.5),
-                 connect=False)
+            limb(
+                b,
+                [f"antenna_{side}_{k}" for k in (1, 2, 3, 4)],
+                h,
+                base,
+                pts,
+                np.full(3, body_r * rng.uniform(0.6, 1.2)),
+                np.full(4, leg_r * 0.5),
+                connect=False,
+            )
     else:
-        head(b, root, front, unit([0, -1, 0.1]), body_r * 0.6,
-                 [body_r * 0.4, body_r * 0.5, body_r * 0.4], name="chelicerae")
+        head(
+            b,
+            root,
+            front,
+            unit([0, -1, 0.1]),
+            body_r * 0.6,
+            [body_r * 0.4, body_r * 0.5, body_r * 0.4],
+            name="chelicerae",
+        )
         if rng.random() < 0.7:
             for side, s in (("l", 1), ("r", -1)):
                 base = b.position(root) + body_r * np.array([0.45 * s, -0.8, -0.1])
                 dirs = [unit([0.3 * s, -1, 0.2]), unit([0.1 * s, -1, -0.6])]
-                limb(b, [f"palp_{side}_{k}" for k in (1, 2, 3)], root, base, dirs,
-                     np.full(2, body_r * 0.6), np.full(3, leg_r * 0.8), connect=False)
+                limb(
+                    b,
+                    [f"palp_{side}_{k}" for k in (1, 2, 3)],
+                    root,
+                    base,
+                    dirs,
+                    np.full(2, body_r * 0.6),
+                    np.full(3, leg_r * 0.8),
+                    connect=False,
+                )
 
     spread = np.linspace(-0.9, 0.9, n_pairs) if insect else np.linspace(-1.1, 1.1, n_pairs)
     for i in range(n_pairs):
