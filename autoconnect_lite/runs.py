@@ -1,5 +1,6 @@
 """Run scaffolding that every training loop shares: the JSON-lines log, atomic saves,
-reading a JSON file that must be of a given kind, and the learning-rate schedule.
+reading a JSON file that must be of a given kind, configs from JSON, and the learning-rate
+schedule.
 
 Pre-training (:mod:`autoconnect_lite.pretrain.train`), DPO post-training
 (:mod:`autoconnect_lite.dpo.post_train`) and skinning training
@@ -12,6 +13,7 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -106,6 +108,29 @@ def read_json(path, kind: str):
         return json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path} is not valid JSON, so not a {kind}: {exc}") from None
+
+
+def dataclass_from_dict(cls, data: dict, what: str):
+    """``cls(**data)`` for a config dataclass, refusing unknown keys in one line naming them.
+
+    Parameters
+    ----------
+    cls : a dataclass type
+    data : dict
+        Field values (from a config's JSON or the command line).
+    what : str
+        The config's name in the message (``"RigFormerConfig"``, ``"augmentation"``).
+
+    Raises
+    ------
+    ValueError
+        ``unknown WHAT keys [...] (known: ...)``.
+    """
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"unknown {what} keys {unknown} (known: {', '.join(sorted(known))})")
+    return cls(**data)
 
 
 class JsonlLog:

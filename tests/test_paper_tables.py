@@ -108,8 +108,7 @@ def test_shipped_checkpoints_splits_present_from_missing():
 
 
 def test_tokenization_table_matches_the_tokenizers():
-    from autoconnect_lite.pretrain.data import character_specs
-    from autoconnect_lite.zoo import make_character
+    from autoconnect_lite.zoo import character_specs, make_character
 
     lengths = pt.token_lengths(4)
     gts = [make_character(f, s).skeleton for f, s in character_specs(4, TEST_START)]

@@ -19,7 +19,6 @@ from autoconnect_lite.pretrain.augment import augment
 from autoconnect_lite.pretrain.data import (
     CharacterSet,
     cached_character_set,
-    character_specs,
     length_grouped_indices,
     make_batch,
     sample_surface,
@@ -27,7 +26,7 @@ from autoconnect_lite.pretrain.data import (
 from autoconnect_lite.pretrain.sample import predict_skeletons
 from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
 from autoconnect_lite.tokenizer import make_tokenizer, stream_level_ids, strip_padding
-from autoconnect_lite.zoo import FAMILIES, VAL_SEED_START, make_character
+from autoconnect_lite.zoo import FAMILIES, VAL_SEED_START, character_specs, make_character
 
 
 @pytest.fixture

@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--zoo-seed-start",
         type=int,
         default=TEST_SEED_START,
-        help="first zoo seed (default 1,000,000: the test split)",
+        help=f"first zoo seed (default {TEST_SEED_START:,}: the test split)",
     )
     parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")

@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--zoo-seed-start",
         type=int,
         default=TEST_SEED_START,
-        help="first zoo seed (default 1,000,000: the test split)",
+        help=f"first zoo seed (default {TEST_SEED_START:,}: the test split)",
     )
     parser.add_argument("--count", type=int, default=64, help="characters (default 64)")
     parser.add_argument("--json", dest="json_out", help="write the mean metrics here")

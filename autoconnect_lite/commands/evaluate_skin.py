@@ -23,7 +23,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--zoo-seed-start",
         type=int,
         default=TEST_SEED_START,
-        help="first zoo seed (the test split starts at 1,000,000)",
+        help=f"first zoo seed (the test split starts at {TEST_SEED_START:,})",
     )
     parser.add_argument(
         "--count", type=int, default=32, help="characters, cycling over the families"

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import torch
 
+from ..zoo.splits import VAL_SEED_START
+
 HELP = "pre-train a RigFormer (next-token prediction on augmented zoo characters)"
 
 
@@ -34,7 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lr", type=float, help="peak learning rate")
     parser.add_argument("--max-len", type=int, help="longest token sequence (position table)")
     parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
-    parser.add_argument("--val-count", type=int, help="validation characters (seeds from 900,000)")
+    parser.add_argument(
+        "--val-count", type=int, help=f"validation characters (seeds from {VAL_SEED_START:,})"
+    )
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
     parser.add_argument(
         "--set",

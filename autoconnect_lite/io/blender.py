@@ -127,9 +127,7 @@ def inspect_many_in_blender(
         command += ["--pose-frame", str(int(frame))]
     command += [str(f) for f in files]
     try:
-        done = subprocess.run(
-            command, capture_output=True, text=True, timeout=timeout, check=False
-        )
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         raise BlenderImportError(
             f"Blender did not finish inspecting {len(files)} file(s) within {timeout:g} s"

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
 from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
 
@@ -77,13 +78,7 @@ class Augmentation:
         ...
         ValueError: unknown augmentation keys ['rotate_z'] (known: bone_sigma_deg, rotate_z_deg, scale, translate)
         """
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(
-                f"unknown augmentation keys {unknown} (known: {', '.join(sorted(known))})"
-            )
-        return cls(**data)
+        return dataclass_from_dict(cls, data, "augmentation")
 
 
 @dataclass
@@ -203,7 +198,9 @@ class RigFormerConfig:
         if self.val_seed_start + self.val_count > TEST_SEED_START or (
             self.train_seed_start + self.train_count > TEST_SEED_START
         ):
-            problems.append("training and validation seeds must stay below 1,000,000 (test split)")
+            problems.append(
+                f"training and validation seeds must stay below {TEST_SEED_START:,} (test split)"
+            )
         if problems:
             raise ValueError("invalid RigFormerConfig: " + "; ".join(problems))
 
@@ -228,11 +225,7 @@ class RigFormerConfig:
     @classmethod
     def from_dict(cls, data: dict) -> RigFormerConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown RigFormerConfig keys {unknown} (known: {sorted(known)})")
-        return cls(**data)
+        return dataclass_from_dict(cls, data, "RigFormerConfig")
 
     @classmethod
     def preset(cls, name: str, **overrides) -> RigFormerConfig:

@@ -39,7 +39,6 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..paths import checkpoint_dir
-from ..pretrain.data import character_specs
 from ..runs import read_json
 from ..scoring.reports import (
     LABELS,
@@ -52,7 +51,7 @@ from ..scoring.reports import (
 from ..skinning import load_checkpoint
 from ..skinning.evaluation import evaluate_zoo
 from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
-from ..zoo import TEST_SEED_START, make_character
+from ..zoo import TEST_SEED_START, character_specs, make_character
 from .ablation import evaluate_checkpoints
 
 # ---------------------------------------------------------------------- the paper's figures

@@ -26,7 +26,7 @@ from ..paths import REPO_ROOT
 from ..runs import atomic_path
 from ..skeleton import Skeleton
 from ..tokenizer import pad_sequences, stream_level_ids
-from ..zoo import FAMILIES, check_training_seeds, make_character
+from ..zoo import character_specs, check_training_seeds, make_character
 from .augment import augment
 
 #: Bumped whenever the cache layout changes.
@@ -90,13 +90,6 @@ def top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]
 
 
 # ---------------------------------------------------------------------- the cached set
-def character_specs(count: int, seed_start: int) -> list[tuple[str, int]]:
-    """``(family, seed)`` of the ``count`` zoo characters from ``seed_start``: families in
-    turn, ``FAMILIES[i % F]`` with seed ``seed_start + i``. Training, validation and the
-    test split (``evaluate-rig``) all enumerate characters this way."""
-    return [(FAMILIES[i % len(FAMILIES)], seed_start + i) for i in range(count)]
-
-
 def zoo_fingerprint() -> str:
     """Hash of the zoo's source, so a cache built by older zoo code is never reused."""
     root = Path(__file__).with_name("zoo")

@@ -22,8 +22,7 @@ from ..model.likelihood import sequence_batch
 from ..scoring.metrics import cd_j2j
 from ..skeleton import Skeleton
 from ..tokenizer import make_tokenizer
-from ..zoo import make_character
-from .data import character_specs
+from ..zoo import character_specs, make_character
 from .sample import SamplingOptions, predict_skeletons, shape_points
 
 

@@ -29,8 +29,8 @@ from ..tokenizer import (
     make_tokenizer,
     strip_padding,
 )
-from ..zoo import make_character
-from .data import character_specs, sample_surface
+from ..zoo import character_specs, make_character
+from .data import sample_surface
 
 
 @dataclass(frozen=True)

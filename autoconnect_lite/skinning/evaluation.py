@@ -97,8 +97,7 @@ def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tupl
         raise ValueError(f"count must be at least 1, got {count}")
     if seed_start < 0:
         raise ValueError(f"zoo seeds are non-negative, got {seed_start}")
-    fams = tuple(families or zoo.FAMILIES)
-    return [(fams[i % len(fams)], seed_start + i) for i in range(count)]
+    return zoo.character_specs(count, seed_start, families or None)
 
 
 def reports(rows: list[SkinRow]) -> tuple[Report, Report]:

@@ -17,12 +17,13 @@ Explained in lesson 05.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
+from ..runs import dataclass_from_dict
 from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
 
 SELECTIONS = ("geodesic", "knn")
@@ -71,11 +72,8 @@ class SkinningConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> SkinningConfig:
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(f"unknown skinning config keys: {', '.join(unknown)}")
-        return cls(**d)
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
+        return dataclass_from_dict(cls, d, "skinning config")
 
 
 class BoneProbabilityModule(nn.Module):

@@ -92,14 +92,14 @@ def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
         raise ValueError(
             f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})"
         )
-    pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
+    pairs = zoo.character_specs(cfg.n_characters, cfg.seed_start, families)
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 
 
 def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
-    pairs = [(families[i % len(families)], zoo.VAL_SEED_START + i) for i in range(cfg.n_validation)]
+    pairs = zoo.character_specs(cfg.n_validation, zoo.VAL_SEED_START, families)
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 

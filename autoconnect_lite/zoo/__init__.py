@@ -17,7 +17,14 @@ Explained in lesson 00.
 """
 
 from .contact import handle_distances, near_contact_mask, near_contact_share
-from .generate import FAMILIES, ZooConfig, family_index, iter_characters, make_character
+from .generate import (
+    FAMILIES,
+    ZooConfig,
+    character_specs,
+    family_index,
+    iter_characters,
+    make_character,
+)
 from .splits import TEST_SEED_START, VAL_SEED_START, check_seed, check_training_seeds
 from .stats import (
     STATISTICS_FILE,
@@ -34,6 +41,7 @@ __all__ = [
     "TEST_SEED_START",
     "VAL_SEED_START",
     "ZooConfig",
+    "character_specs",
     "check_seed",
     "check_training_seeds",
     "compute_statistics",

@@ -70,6 +70,34 @@ def make_character(family: str, seed: int, config: ZooConfig | None = None) -> C
     return Character(mesh, skeleton, weights, family=family)
 
 
+def character_specs(
+    count: int, seed_start: int, families: Iterable[str] | None = None
+) -> list[tuple[str, int]]:
+    """``(family, seed)`` of the ``count`` zoo characters from ``seed_start``: the families in
+    turn, character ``i`` is ``families[i % F]`` with seed ``seed_start + i``.
+
+    Training, validation and the test split (``evaluate-rig``, ``evaluate-skin``) all
+    enumerate characters this way.
+
+    Parameters
+    ----------
+    count, seed_start : int
+    families : iterable of str, optional
+        Defaults to all of :data:`FAMILIES`.
+
+    Returns
+    -------
+    list of (str, int)
+
+    Examples
+    --------
+    >>> character_specs(3, 10, families=("fish", "bird"))
+    [('fish', 10), ('bird', 11), ('fish', 12)]
+    """
+    fams = FAMILIES if families is None else tuple(families)
+    return [(fams[i % len(fams)], seed_start + i) for i in range(count)]
+
+
 def iter_characters(
     families: Iterable[str] | None = None,
     seeds: Iterable[int] = range(10),
