@@ -459,3 +459,24 @@ def test_baseline_specials_out_of_place_are_named():
         chain.decode([129, 1, 2, 3, 131, 130])
     with pytest.raises(TokenizationError, match="position 3: got BOS, expected the z"):
         chain.decode([129, 1, 2, 129, 130])
+
+
+def test_every_tokenizer_is_a_tokenizer_and_the_registry_builds_them():
+    from autoconnect_lite.tokenizer import (
+        TOKENIZERS,
+        ChainTokenizer,
+        MagicHierTokenizer,
+        MagicSpatialTokenizer,
+        Tokenizer,
+        make_tokenizer,
+    )
+
+    for cls in (AutoConnectTokenizer, MagicHierTokenizer, MagicSpatialTokenizer, ChainTokenizer):
+        assert isinstance(cls(bits=5), Tokenizer)
+    for name, cls in TOKENIZERS.items():
+        tok = make_tokenizer(name, bits=6)
+        assert type(tok) is cls and tok.bits == 6
+    with pytest.raises(
+        ValueError, match="unknown tokenizer 'chain'; choose 'autoconnect', 'magic_hier'"
+    ):
+        make_tokenizer("chain")

@@ -33,7 +33,7 @@ from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
 from ..pretrain.sample import evaluate_on_zoo
 from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
-from ..tokenizer import make_tokenizer
+from ..tokenizer import Tokenizer, make_tokenizer
 from ..zoo import VAL_SEED_START
 from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
 from .preferences import PreferenceSet
@@ -109,7 +109,7 @@ class DPOConfig:
         return warmup_cosine(step, self.lr, 0.0, self.warmup_steps, total)
 
 
-def pair_batch(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
+def pair_batch(prefs: PreferenceSet, tokenizer: Tokenizer, idx: np.ndarray) -> dict:
     """The tensors of preference pairs ``idx``: both sides of every pair in one batch.
 
     Returns
@@ -164,7 +164,7 @@ def reference_log_probs(
     return np.concatenate(good), np.concatenate(bad)
 
 
-def sft_term(model, prefs: PreferenceSet, tokenizer, chars: np.ndarray) -> torch.Tensor:
+def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarray) -> torch.Tensor:
     """Mean next-token loss on the ground truths of characters ``chars`` (their own clouds)."""
     batch = sequence_batch([prefs.ground_truth(c) for c in chars], tokenizer)
     logits = model(torch.from_numpy(prefs.points[chars]), batch["tokens"], batch["level_ids"])

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..tokenizer import make_tokenizer, pad_sequences, stream_level_ids
+from ..tokenizer import Tokenizer, make_tokenizer, pad_sequences, stream_level_ids
 
 
 def sequence_log_probs(
@@ -48,7 +48,7 @@ def sequence_log_probs(
     return (picked * mask.to(picked.dtype)).sum(dim=-1)
 
 
-def sequence_batch(token_lists, tokenizer) -> dict[str, torch.Tensor]:
+def sequence_batch(token_lists, tokenizer: Tokenizer) -> dict[str, torch.Tensor]:
     """Right-padded tensors of token sequences, with their level ids.
 
     Parameters

@@ -25,7 +25,7 @@ from ..model.config import Augmentation
 from ..paths import REPO_ROOT
 from ..runs import atomic_path
 from ..skeleton import Skeleton
-from ..tokenizer import pad_sequences, stream_level_ids
+from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
 from ..zoo import character_specs, check_training_seeds, make_character
 from .augment import augment
 
@@ -286,7 +286,7 @@ def make_example(
     data: CharacterSet,
     i: int,
     n_points: int,
-    tokenizer,
+    tokenizer: Tokenizer,
     aug: Augmentation,
     rng: np.random.Generator,
 ):
@@ -320,7 +320,7 @@ def make_batch(
     data: CharacterSet,
     indices,
     n_points: int,
-    tokenizer,
+    tokenizer: Tokenizer,
     aug: Augmentation,
     rng: np.random.Generator,
     max_len: int | None = None,

@@ -26,6 +26,7 @@ from ..tokenizer import (
     AutoConnectGrammar,
     LevelCounter,
     TokenizationError,
+    Tokenizer,
     make_tokenizer,
     strip_padding,
 )
@@ -185,7 +186,7 @@ def generate(
         return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer)
 
 
-def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[int]]:
+def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> list[list[int]]:
     cfg = model.config
     device = pts.device
     max_length = min(options.max_length or cfg.max_len, cfg.max_len)
@@ -237,7 +238,7 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
     return [strip_padding(s, tokenizer.PAD) for s in seqs]
 
 
-def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
+def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:
     """Strictly decode one generated sequence into a :class:`Prediction`.
 
     Baseline tokenizers repair what they can (merging endpoints, attaching loose pieces);

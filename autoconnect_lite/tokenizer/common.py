@@ -8,6 +8,8 @@ Explained in lesson 01.
 
 from __future__ import annotations
 
+from typing import Protocol, runtime_checkable
+
 import numpy as np
 import torch
 
@@ -18,6 +20,32 @@ from ..skeleton import Skeleton, quantize
 #: says; beyond it the skeleton was almost certainly not normalized, and clipping would
 #: silently move joints.
 OUTSIDE_MARGIN = 0.5
+
+
+@runtime_checkable
+class Tokenizer(Protocol):
+    """What the course's code needs of a tokenizer (DESIGN §0).
+
+    Coordinate bins are ids ``0 … n_bins - 1``; the special ids come after them.
+    Auto-Connect also has ``E1`` and ``E2`` (the level structure, read by
+    :class:`LevelCounter`); the baselines have their own. Data batches, grammar-constrained
+    sampling and likelihoods take any object of this shape.
+    """
+
+    bits: int
+    n_bins: int
+    vocab_size: int
+    BOS: int
+    EOS: int
+    PAD: int
+
+    def encode(self, skeleton: Skeleton) -> list[int]:
+        """Token ids of ``skeleton`` (normalized frame), ``BOS`` … ``EOS``."""
+        ...
+
+    def decode(self, tokens) -> Skeleton:
+        """The skeleton ``tokens`` spell; raises ``TokenizationError`` when malformed."""
+        ...
 
 
 class TokenizationError(ValueError):
@@ -166,7 +194,7 @@ class LevelCounter:
 
     __slots__ = ("_e2", "_eos", "done", "e2_seen")
 
-    def __init__(self, tokenizer):
+    def __init__(self, tokenizer: Tokenizer):
         e2 = getattr(tokenizer, "E2", None)
         self._e2 = None if e2 is None else int(e2)
         self._eos = int(tokenizer.EOS)
@@ -200,7 +228,7 @@ class LevelCounter:
         return level
 
 
-def stream_level_ids(tokens, tokenizer) -> list[int]:
+def stream_level_ids(tokens, tokenizer: Tokenizer) -> list[int]:
     """Level id of every token of a (possibly malformed) stream (:class:`LevelCounter`).
 
     Parameters

@@ -30,7 +30,7 @@ import operator
 
 import numpy as np
 
-from .common import LevelCounter, TokenizationError
+from .common import LevelCounter, TokenizationError, Tokenizer
 
 # phases of the machine
 _START, _ROOT, _ROOT_E2, _AFTER_E2, _SEGMENT, _LEVEL_E2, _DONE = range(7)
@@ -97,7 +97,9 @@ class AutoConnectGrammar:
         "position",
     )  # fmt: skip
 
-    def __init__(self, tokenizer, max_joints: int | None = None, max_length: int | None = None):
+    def __init__(
+        self, tokenizer: Tokenizer, max_joints: int | None = None, max_length: int | None = None
+    ):
         self._n = int(tokenizer.n_bins)
         self._E1, self._E2 = int(tokenizer.E1), int(tokenizer.E2)
         self._BOS, self._EOS, self._PAD = int(tokenizer.BOS), int(tokenizer.EOS), int(tokenizer.PAD)
