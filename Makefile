@@ -56,7 +56,7 @@ LAB_FLAGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 lab: $(STAMP)
 	$(BIN)/jupyter lab $(LAB_FLAGS) notebooks/
 
-test: test-lib test-notebooks test-browser
+test: lint test-lib test-notebooks test-browser
 
 lint: $(STAMP)
 	$(BIN)/ruff check autoconnect_lite tests

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite.evaluate import (
+from autoconnect_lite.scoring.reports import (
     RIG_KEYS,
     Report,
     paired_bootstrap,
@@ -76,8 +76,10 @@ def test_json_writes_null_for_a_mean_defined_nowhere(tmp_path):
 
 def test_table_prints_percent_and_points():
     rep = Report("demo")
-    rep.add("x", {"cd_j2j": 0.02572, "iou": 0.82806, "total": 4.25, "tree_edit_distance": 3,
-                  "avg_l1": 0.44})
+    rep.add(
+        "x",
+        {"cd_j2j": 0.02572, "iou": 0.82806, "total": 4.25, "tree_edit_distance": 3, "avg_l1": 0.44},
+    )
     text = rep.table(per_character=True)
     assert "CD-J2J%" in text and "2.572" in text and "82.806" in text
     assert "4.250" in text and "3.00" in text and "0.44" in text
@@ -137,7 +139,7 @@ def test_bootstrap_on_reports_aligns_by_id_and_skips_nan():
         ra.add(f"c{i}", {"total": v})
     for i in (3, 2, 1, 0):  # another order
         rb.add(f"c{i}", {"total": [0.3, 0.5, 0.9, 0.5][i]})
-    diff, lo, hi = paired_bootstrap(ra, rb, key="total", n=500)
+    diff, _, _ = paired_bootstrap(ra, rb, key="total", n=500)
     assert diff == pytest.approx(np.mean([0.2, 0.3, 0.1]))
     rc = Report("c")
     rc.add("other", {"total": 1.0})

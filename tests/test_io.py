@@ -630,7 +630,7 @@ def test_rignet_cyclic_hierarchy_is_wrapped(tube_character, tmp_path):
 def test_rignet_bad_weights(tube_character, tmp_path):
     path = save_character(tube_character, tmp_path / "r.txt")
     lines = path.read_text().splitlines()
-    skin = [i for i, line in enumerate(lines) if line.startswith("skin 4 ")][0]
+    skin = next(i for i, line in enumerate(lines) if line.startswith("skin 4 "))
     lines[skin] = "skin 4 bone_0 0.25"
     path.write_text("\n".join(lines))
     with pytest.raises(CharacterFileError, match="weights of vertex 4 sum to 0.25"):

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.distance import cdist
+from strategies import trees
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.metrics import (
@@ -163,7 +164,7 @@ def size(forest):
     return sum(1 + size(t) for t in forest)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def brute_ted(f, g):
     """Ordered forest edit distance by the textbook recursion on the rightmost trees:
     delete the rightmost root of f, insert the rightmost root of g, or map them (cost 0)."""
@@ -217,8 +218,13 @@ def test_ted_ignores_positions_and_numbering():
     p = random_skeleton(rng, 9)
     perm = np.concatenate([[p.root], rng.permutation(np.delete(np.arange(9), p.root))])
     assert tree_edit_distance(p.reordered(perm), g) == tree_edit_distance(p, g)
-    assert tree_edit_distance(g, g.transformed(0.5, [0.1, 0, 0])) in (0, brute_ted(
-        (as_nested(g),), (as_nested(g.transformed(0.5, [0.1, 0, 0])),)))
+    # a shift by whole bins keeps every quantized position's order: the same ordered tree
+    shifted = g.transformed(1.0, np.array([2, -3, 1]) / 128)
+    assert shifted.children == g.children
+    assert tree_edit_distance(g, shifted) == tree_edit_distance(shifted, g) == 0
+    # scaling can swap siblings in the canonical order: TED is then that of the ordered trees
+    scaled = g.transformed(0.5, [0.1, 0, 0])
+    assert tree_edit_distance(g, scaled) == brute_ted((as_nested(g),), (as_nested(scaled),))
 
 
 def postorder(sk: Skeleton, j=None) -> list[int]:
@@ -297,8 +303,8 @@ def test_hjs_wrong_parent():
 def test_metrics_on_real_rigs(real_rigs):
     from autoconnect_lite import normalize
     from autoconnect_lite.io import load_character
-    from autoconnect_lite.perturb import Perturbation, reattach
     from autoconnect_lite.reward import topology_reward
+    from autoconnect_lite.scoring.perturb import Perturbation, reattach
 
     for name in ("CesiumMan.glb", "Fox.glb", "KayKit_Knight.glb"):
         character = load_character(real_rigs / name)
@@ -312,3 +318,28 @@ def test_metrics_on_real_rigs(real_rigs):
         moved = reattach(gt, leaf, gt.root)
         r = topology_reward(moved, gt)
         assert cd_j2j(moved, gt) == 0 and r.total < 5.0, name
+
+
+# ---------------------------------------------------------------------- properties
+@settings(max_examples=40, deadline=None)
+@given(trees(max_joints=25), trees(max_joints=25))
+def test_metric_properties(p, g):
+    for cd in (cd_j2j, cd_j2b, cd_b2b):
+        assert cd(p, g) == pytest.approx(cd(g, p)) and cd(p, g) >= 0
+        assert cd(p, p) == 0
+    m = joint_matching_scores(p, g)
+    assert 0 <= m.precision <= 1 and 0 <= m.recall <= 1 and 0 <= m.iou <= 1
+    ted = tree_edit_distance(p, g)
+    assert ted == tree_edit_distance(g, p)
+    assert abs(p.n_joints - g.n_joints) <= ted <= p.n_joints + g.n_joints - 2
+    assert tree_edit_distance(p, p) == 0
+    assert 0 <= hierarchical_jaccard(p, g) <= 1
+    assert hierarchical_jaccard(p, p) == 1
+    self_match = joint_matching_scores(p, p)
+    assert (self_match.iou, self_match.precision, self_match.recall) == (1, 1, 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(trees(max_joints=6), trees(max_joints=6))
+def test_ted_is_the_ordered_tree_edit_distance(p, g):
+    assert tree_edit_distance(p, g) == brute_ted((as_nested(p),), (as_nested(g),))

@@ -5,30 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
+from strategies import trees
 
 from autoconnect_lite import Skeleton, SkeletonError
 from autoconnect_lite.skeleton import dequantize, quantize
 
 
-@st.composite
-def random_trees(draw, max_joints: int = 60):
-    """A random tree: joint i > 0 hangs from a random earlier joint, then indices shuffled."""
-    n = draw(st.integers(1, max_joints))
-    seed = draw(st.integers(0, 2**32 - 1))
-    rng = np.random.default_rng(seed)
-    parents = np.array([-1] + [int(rng.integers(0, i)) for i in range(1, n)])
-    perm = rng.permutation(n)  # new index of old joint
-    shuffled = np.empty(n, dtype=int)
-    shuffled[perm] = np.where(parents >= 0, perm[np.maximum(parents, 0)], -1)
-    joints = rng.uniform(-0.5, 0.5, size=(n, 3))
-    if draw(st.booleans()):  # coarse grid: many ties in the canonical order
-        joints = np.round(joints * 4) / 4
-    return Skeleton(joints, shuffled)
-
-
 @settings(max_examples=60, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_tree_invariants(sk: Skeleton):
     j = sk.n_joints
     assert len(sk.bones) == j - 1
@@ -55,7 +39,7 @@ def test_tree_invariants(sk: Skeleton):
 
 
 @settings(max_examples=60, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_canonical_child_order_is_quantized_zyx_then_index(sk: Skeleton):
     q = quantize(sk.joints)
     for ks in sk.children:
@@ -64,13 +48,13 @@ def test_canonical_child_order_is_quantized_zyx_then_index(sk: Skeleton):
 
 
 @settings(max_examples=40, deadline=None)
-@given(random_trees())
+@given(trees())
 def test_reordered_to_bfs_keeps_the_tree(sk: Skeleton):
     re = sk.reordered(sk.bfs_order)
     assert re.root == 0
     assert np.array_equal(re.bfs_order, np.arange(sk.n_joints))
     # same bones, expressed through names
-    names = lambda s: sorted((s.names[p], s.names[c]) for p, c in s.bones)  # noqa: E731
+    names = lambda s: sorted((s.names[p], s.names[c]) for p, c in s.bones)
     assert names(re) == names(sk)
     assert np.allclose(re.joints[re.index(sk.names[sk.root])], sk.joints[sk.root])
 

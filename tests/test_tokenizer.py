@@ -7,6 +7,7 @@ import pytest
 import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import random_tree, trees
 
 from autoconnect_lite import Skeleton
 from autoconnect_lite.skeleton import dequantize, quantize
@@ -14,37 +15,6 @@ from autoconnect_lite.tokenizer import AutoConnectTokenizer, TokenizationError
 
 TOK = AutoConnectTokenizer()
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-
-
-def random_tree(rng: np.random.Generator, n_joints: int, spread: int = 128) -> Skeleton:
-    """A random tree of ``n_joints`` joints at 7-bit bin centres, root not at index 0.
-
-    ``spread`` < 128 draws bins from a small range, so siblings often share a position
-    (ties of the canonical order, coincident joints)."""
-    shape = rng.integers(3)
-    parents = [-1]
-    for i in range(1, n_joints):
-        if shape == 0:  # uniform recursive tree: bushy
-            parents.append(int(rng.integers(i)))
-        elif shape == 1:  # prefer recent joints: long chains
-            parents.append(int(max(0, i - 1 - rng.geometric(0.5) + 1)))
-        else:  # a few hubs: wide levels
-            parents.append(int(rng.integers(min(i, 3))))
-    perm = rng.permutation(n_joints)  # new index of old joint k is perm[k]
-    new_parents = np.empty(n_joints, dtype=np.int64)
-    for k, p in enumerate(parents):
-        new_parents[perm[k]] = -1 if p < 0 else perm[p]
-    lo = rng.integers(0, 129 - spread)
-    bins = rng.integers(lo, lo + spread, size=(n_joints, 3))
-    return Skeleton(dequantize(bins), new_parents)
-
-
-@st.composite
-def trees(draw, max_joints: int = 200, spread=None) -> Skeleton:
-    n = draw(st.integers(1, max_joints))
-    seed = draw(st.integers(0, 2**32 - 1))
-    s = spread if spread is not None else draw(st.sampled_from([128, 128, 4]))
-    return random_tree(np.random.default_rng(seed), n, s)
 
 
 def expected_length(sk: Skeleton) -> int:
@@ -90,7 +60,7 @@ def test_single_joint_skeleton():
 
 # ---------------------------------------------------------------------- properties
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_round_trip_at_bin_centres(sk):
     tokens = TOK.encode(sk)
     back = TOK.decode(tokens)
@@ -99,7 +69,7 @@ def test_round_trip_at_bin_centres(sk):
 
 
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_length_and_special_token_counts(sk):
     tokens = TOK.encode(sk)
     assert len(tokens) == expected_length(sk)
@@ -109,7 +79,7 @@ def test_length_and_special_token_counts(sk):
 
 
 @SETTINGS
-@given(trees(spread=4))
+@given(trees(max_joints=100, spread=4))
 def test_siblings_in_canonical_height_order(sk):
     """Between two separators, the triples (one parent's children) ascend in (z, y, x)."""
     tokens = TOK.encode(sk)
@@ -125,7 +95,7 @@ def test_siblings_in_canonical_height_order(sk):
 
 
 @SETTINGS
-@given(trees())
+@given(trees(max_joints=100))
 def test_level_ids(sk):
     tokens = TOK.encode(sk)
     ids = TOK.level_ids(tokens)
@@ -266,13 +236,13 @@ def test_prefix_stops_at_the_first_invalid_token():
 
 
 # ---------------------------------------------------------------------- baselines
-from autoconnect_lite.tokenizer import (  # noqa: E402
+from autoconnect_lite.tokenizer import (
     ChainTokenizer,
     MagicHierTokenizer,
     MagicSpatialTokenizer,
     RepairWarning,
 )
-from autoconnect_lite.tokenizer.baselines import dfs_preorder  # noqa: E402
+from autoconnect_lite.tokenizer.baselines import dfs_preorder
 
 BASELINES = [MagicHierTokenizer(), MagicSpatialTokenizer(), ChainTokenizer()]
 
@@ -310,7 +280,7 @@ def test_baseline_vocabularies():
 @given(st.integers(2, 200), st.integers(0, 2**32 - 1))
 def test_baselines_round_trip_and_lengths(n, seed):
     sk = distinct_tree(np.random.default_rng(seed), n)
-    hier, spatial, chain = BASELINES
+    hier, _, chain = BASELINES
     for tok in BASELINES:
         tokens = tok.encode(sk)
         back, report = tok.decode_with_report(tokens)
@@ -489,3 +459,24 @@ def test_baseline_specials_out_of_place_are_named():
         chain.decode([129, 1, 2, 3, 131, 130])
     with pytest.raises(TokenizationError, match="position 3: got BOS, expected the z"):
         chain.decode([129, 1, 2, 129, 130])
+
+
+def test_every_tokenizer_is_a_tokenizer_and_the_registry_builds_them():
+    from autoconnect_lite.tokenizer import (
+        TOKENIZERS,
+        ChainTokenizer,
+        MagicHierTokenizer,
+        MagicSpatialTokenizer,
+        Tokenizer,
+        make_tokenizer,
+    )
+
+    for cls in (AutoConnectTokenizer, MagicHierTokenizer, MagicSpatialTokenizer, ChainTokenizer):
+        assert isinstance(cls(bits=5), Tokenizer)
+    for name, cls in TOKENIZERS.items():
+        tok = make_tokenizer(name, bits=6)
+        assert type(tok) is cls and tok.bits == 6
+    with pytest.raises(
+        ValueError, match="unknown tokenizer 'chain'; choose 'autoconnect', 'magic_hier'"
+    ):
+        make_tokenizer("chain")

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create the Blender environment .venv-blender: Blender as a Python module (PyPI bpy),
-# used by autoconnect_lite.blender to import the course's exports with Blender's own glTF
+# used by autoconnect_lite.io.blender to import the course's exports with Blender's own glTF
 # importer. It is kept apart from .venv because bpy is about 1 GB and pins numpy < 2.
 #
 #   bash tools/make_blender_env.sh          # create it, or do nothing when it is up to date

@@ -14,31 +14,52 @@ interval over the characters.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
+
+from ..runs import write_json
+from ..zoo.splits import TEST_SEED_START
+from . import add_device_argument
 
 HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoints", nargs="+", required=True,
-                        help="checkpoint folders; the first is the baseline")
-    parser.add_argument("--zoo-seed-start", type=int, default=1_000_000,
-                        help="first zoo seed (default 1,000,000: the test split)")
+    parser.add_argument(
+        "--checkpoints",
+        nargs="+",
+        required=True,
+        help="checkpoint folders; the first is the baseline",
+    )
+    parser.add_argument(
+        "--zoo-seed-start",
+        type=int,
+        default=TEST_SEED_START,
+        help=f"first zoo seed (default {TEST_SEED_START:,}: the test split)",
+    )
     parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
     parser.add_argument("--json", dest="json_out", help="write every summary and interval here")
     parser.add_argument("--no-progress", action="store_true")
+    add_device_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..devices import resolve_device
+
+    device = resolve_device(args.device)
     for path in args.checkpoints:
         if not (Path(path) / "config.json").is_file():
             raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
-    from ..ablation import compare_checkpoints
+    from ..paper.ablation import compare_checkpoints
 
-    result = compare_checkpoints(args.checkpoints, args.zoo_seed_start, args.count,
-                                 args.resamples, progress=not args.no_progress)
+    result = compare_checkpoints(
+        args.checkpoints,
+        args.zoo_seed_start,
+        args.count,
+        args.resamples,
+        progress=not args.no_progress,
+        device=device,
+    )
     names = list(result["summaries"])
     print(f"{'metric':<22}" + "".join(f"{n:>24}" for n in names))
     for key in ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate"):
@@ -46,8 +67,10 @@ def run(args: argparse.Namespace) -> int:
     for name, change in result["changes"].items():
         for key in ("total", "cd_j2j"):
             c = change[key]
-            print(f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
-                  f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})")
+            print(
+                f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
+                f"(95 % CI {c['low']:+.4f} .. {c['high']:+.4f})"
+            )
     if args.json_out:
-        Path(args.json_out).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json_out, result)
     return 0

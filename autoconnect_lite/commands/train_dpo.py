@@ -18,11 +18,14 @@ from pathlib import Path
 
 import torch
 
+from ..runs import write_json
+from . import add_device_argument
+
 HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pairs"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..post_train import LOSSES
+    from ..dpo.post_train import LOSSES
 
     parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
     parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
@@ -33,26 +36,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--epochs", type=float, default=5.0, help="passes over the pairs")
     parser.add_argument("--steps", type=int, default=0, help="optimizer steps (overrides --epochs)")
     parser.add_argument("--pairs-per-step", type=int, default=16)
-    parser.add_argument("--characters", type=int, default=1000,
-                        help="training characters to sample candidates for (seeds from 0)")
+    parser.add_argument(
+        "--characters",
+        type=int,
+        default=1000,
+        help="training characters to sample candidates for (seeds from 0)",
+    )
     parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
     parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
-    parser.add_argument("--sampled-only", action="store_true",
-                        help="sample every candidate (default: candidate 0 is the greedy skeleton)")
+    parser.add_argument(
+        "--sampled-only",
+        action="store_true",
+        help="sample every candidate (default: candidate 0 is the greedy skeleton)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
-    parser.add_argument("--prefs-only", action="store_true",
-                        help="build (or load) the preference data, print its statistics, stop")
+    parser.add_argument(
+        "--prefs-only",
+        action="store_true",
+        help="build (or load) the preference data, print its statistics, stop",
+    )
     parser.add_argument("--no-progress", action="store_true")
+    add_device_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
+    from ..devices import resolve_device
+    from ..dpo.post_train import DPOConfig, post_train
+    from ..dpo.preferences import PreferenceConfig, cached_preference_set
     from ..paths import checkpoint_dir
-    from ..post_train import DPOConfig, post_train
-    from ..preferences import PreferenceConfig, cached_preference_set
 
+    device = resolve_device(args.device)
     if args.threads:
         torch.set_num_threads(args.threads)
     init = Path(args.init) if args.init else checkpoint_dir("rigformer")
@@ -60,13 +76,26 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--init {init} is not a RigFormer checkpoint (no config.json)")
     if not args.prefs_only and not args.out:
         raise UserError("--out is required (or --prefs-only to build the preference data)")
-    config = DPOConfig(loss=args.loss, beta=args.beta, sft_weight=args.sft_weight, lr=args.lr,
-                       epochs=args.epochs, steps=args.steps, pairs_per_step=args.pairs_per_step,
-                       seed=args.seed)
-    prefs_config = PreferenceConfig(count=args.characters, candidates=args.candidates,
-                                    temperature=args.temperature, greedy_first=not args.sampled_only,
-                                    seed=args.seed)
-    prefs, path = cached_preference_set(init, prefs_config, progress=not args.no_progress)
+    config = DPOConfig(
+        loss=args.loss,
+        beta=args.beta,
+        sft_weight=args.sft_weight,
+        lr=args.lr,
+        epochs=args.epochs,
+        steps=args.steps,
+        pairs_per_step=args.pairs_per_step,
+        seed=args.seed,
+    )
+    prefs_config = PreferenceConfig(
+        count=args.characters,
+        candidates=args.candidates,
+        temperature=args.temperature,
+        greedy_first=not args.sampled_only,
+        seed=args.seed,
+    )
+    prefs, path = cached_preference_set(
+        init, prefs_config, progress=not args.no_progress, device=device
+    )
     stats = prefs.stats()
     print(f"preference data: {path}")
     print(json.dumps(stats, indent=2))
@@ -74,9 +103,15 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "preference_stats.json").write_text(
-        json.dumps({**stats, "config": prefs.config}, indent=2) + "\n")
-    summary = post_train(init, prefs, config, out, val_every=args.val_every,
-                         progress=not args.no_progress)
+    write_json(out / "preference_stats.json", {**stats, "config": prefs.config})
+    summary = post_train(
+        init,
+        prefs,
+        config,
+        out,
+        val_every=args.val_every,
+        progress=not args.no_progress,
+        device=device,
+    )
     print(json.dumps({k: v for k, v in summary.items() if k != "preference_stats"}, indent=2))
     return 0

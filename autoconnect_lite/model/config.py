@@ -18,10 +18,67 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..zoo.splits import TEST_SEED_START
+import numpy as np
 
-#: Tokenizers a RigFormer can be trained on (DESIGN §3).
-TOKENIZERS = ("autoconnect", "magic_hier")
+from ..runs import dataclass_from_dict
+from ..tokenizer import TOKENIZERS
+from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    """The paper's four augmentations (§4), each switched off by a zero
+    (:func:`autoconnect_lite.pretrain.augment.augment` applies them).
+
+    Attributes
+    ----------
+    translate : float
+        Translation drawn uniformly in ``[-translate, translate]^3`` (paper: 0.3).
+    rotate_z_deg : float
+        Rotation about the up axis, angle uniform in ``[-rotate_z_deg, rotate_z_deg]``
+        (180 = any facing).
+    scale : float
+        Per-axis scale factors uniform in ``[1 - scale, 1 + scale]``.
+    bone_sigma_deg : float
+        Standard deviation of the bone perturbation angle (paper: 25).
+    """
+
+    translate: float = 0.0
+    rotate_z_deg: float = 0.0
+    scale: float = 0.0
+    bone_sigma_deg: float = 0.0
+
+    def __post_init__(self):
+        for name in ("translate", "rotate_z_deg", "scale", "bone_sigma_deg"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"augmentation {name} must be a finite number >= 0, got {value}")
+        if self.scale >= 1:
+            raise ValueError(
+                f"augmentation scale must be < 1 (factors 1 +- scale), got {self.scale}"
+            )
+        if self.translate >= 0.5:
+            raise ValueError(f"augmentation translate must be < 0.5, got {self.translate}")
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any augmentation is on."""
+        return any((self.translate, self.rotate_z_deg, self.scale, self.bone_sigma_deg))
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Augmentation:
+        """Settings from a config's JSON; unknown keys are refused in one line naming them.
+
+        Examples
+        --------
+        >>> Augmentation.from_dict({"scale": 0.1}).scale
+        0.1
+        >>> Augmentation.from_dict({"rotate_z": True})
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown augmentation keys ['rotate_z'] (known: bone_sigma_deg, rotate_z_deg, scale, translate)
+        """
+        return dataclass_from_dict(cls, data, "augmentation")
 
 
 @dataclass
@@ -73,8 +130,9 @@ class RigFormerConfig:
         (seeds from ``val_seed_start``); both below the test split.
     train_seed_start, val_seed_start : int
         First zoo seed of each split.
-    augment : dict
-        Keyword arguments of :class:`autoconnect_lite.data.Augmentation`.
+    augment : Augmentation
+        The training augmentations (a dict of its fields is converted; unknown keys are
+        refused).
     """
 
     name: str = "course"
@@ -103,18 +161,34 @@ class RigFormerConfig:
     train_count: int = 2000
     val_count: int = 32
     train_seed_start: int = 0
-    val_seed_start: int = 900_000
-    augment: dict = field(default_factory=dict)
+    val_seed_start: int = VAL_SEED_START
+    augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
         self.betas = tuple(self.betas)
+        if isinstance(self.augment, dict):
+            self.augment = Augmentation.from_dict(self.augment)
+        elif not isinstance(self.augment, Augmentation):
+            raise ValueError(
+                f"augment must be an Augmentation or a dict of its fields, got {self.augment!r}"
+            )
         problems = []
         if self.tokenizer not in TOKENIZERS:
-            problems.append(f"tokenizer must be one of {TOKENIZERS}, got {self.tokenizer!r}")
+            problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
-        for name in ("d_model", "n_layers", "n_heads", "max_len", "max_levels", "n_points",
-                     "n_latents", "batch_size", "max_steps", "vocab_size"):
+        for name in (
+            "d_model",
+            "n_layers",
+            "n_heads",
+            "max_len",
+            "max_levels",
+            "n_points",
+            "n_latents",
+            "batch_size",
+            "max_steps",
+            "vocab_size",
+        ):
             if int(getattr(self, name)) < 1:
                 problems.append(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.encoder_layers < 0 or self.n_freqs < 0 or self.warmup_steps < 0:
@@ -124,7 +198,9 @@ class RigFormerConfig:
         if self.val_seed_start + self.val_count > TEST_SEED_START or (
             self.train_seed_start + self.train_count > TEST_SEED_START
         ):
-            problems.append("training and validation seeds must stay below 1,000,000 (test split)")
+            problems.append(
+                f"training and validation seeds must stay below {TEST_SEED_START:,} (test split)"
+            )
         if problems:
             raise ValueError("invalid RigFormerConfig: " + "; ".join(problems))
 
@@ -149,11 +225,7 @@ class RigFormerConfig:
     @classmethod
     def from_dict(cls, data: dict) -> RigFormerConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ValueError(f"unknown RigFormerConfig keys {unknown} (known: {sorted(known)})")
-        return cls(**data)
+        return dataclass_from_dict(cls, data, "RigFormerConfig")
 
     @classmethod
     def preset(cls, name: str, **overrides) -> RigFormerConfig:
@@ -171,19 +243,49 @@ class RigFormerConfig:
 
 PRESETS: dict[str, RigFormerConfig] = {
     "tiny": RigFormerConfig(
-        name="tiny", d_model=32, n_layers=2, n_heads=2, n_points=256, n_latents=16,
-        encoder_layers=1, n_freqs=4, batch_size=8, lr=3e-3, min_lr=3e-4, warmup_steps=10,
-        max_steps=100, train_count=16, val_count=4,
+        name="tiny",
+        d_model=32,
+        n_layers=2,
+        n_heads=2,
+        n_points=256,
+        n_latents=16,
+        encoder_layers=1,
+        n_freqs=4,
+        batch_size=8,
+        lr=3e-3,
+        min_lr=3e-4,
+        warmup_steps=10,
+        max_steps=100,
+        train_count=16,
+        val_count=4,
     ),
     "course": RigFormerConfig(
-        name="course", train_count=2000, warmup_steps=100, max_steps=5400,
-        augment=dict(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
+        name="course",
+        train_count=2000,
+        warmup_steps=100,
+        max_steps=5400,
+        augment=Augmentation(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
     ),
     "paper": RigFormerConfig(
-        name="paper", max_len=512, max_levels=64, d_model=1024, n_layers=24, n_heads=16,
-        n_points=20_000, n_latents=256, encoder_layers=8, batch_size=192, lr=5e-5,
-        min_lr=5e-6, weight_decay=0.001, betas=(0.9, 0.999), warmup_steps=1000,
-        max_steps=200_000, train_count=46_000, val_count=256, dropout=0.0,
-        augment=dict(translate=0.3, rotate_z=True, scale=0.2, bone_sigma_deg=25.0),
+        name="paper",
+        max_len=512,
+        max_levels=64,
+        d_model=1024,
+        n_layers=24,
+        n_heads=16,
+        n_points=20_000,
+        n_latents=256,
+        encoder_layers=8,
+        batch_size=192,
+        lr=5e-5,
+        min_lr=5e-6,
+        weight_decay=0.001,
+        betas=(0.9, 0.999),
+        warmup_steps=1000,
+        max_steps=200_000,
+        train_count=46_000,
+        val_count=256,
+        dropout=0.0,
+        augment=Augmentation(translate=0.3, rotate_z_deg=180.0, scale=0.2, bone_sigma_deg=25.0),
     ),
 }

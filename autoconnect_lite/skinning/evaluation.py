@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm.auto import tqdm
 
+from .. import zoo
 from ..character import Character
-from ..evaluate import Report
-from ..zoo import TEST_SEED_START
+from ..scoring.reports import Report
+from ..zoo import TEST_SEED_START, make_character
 from .features import compute_features
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
@@ -57,13 +58,6 @@ def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:
     return float((inf & ~chosen).sum() / total)
 
 
-def near_contact_share(character: Character) -> float:
-    """Fraction of vertices whose Euclidean-nearest handle does not influence them."""
-    from ..zoo import near_contact_share as share
-
-    return float(share(character))
-
-
 @dataclass(frozen=True)
 class SkinRow:
     """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_KEYS), and
@@ -78,8 +72,9 @@ class SkinRow:
         return self.near_contact_share >= NEAR_CONTACT_SHARE
 
 
-def score_character(model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0,
-                    char_id: str = "") -> tuple[SkinRow, np.ndarray]:
+def score_character(
+    model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0, char_id: str = ""
+) -> tuple[SkinRow, np.ndarray]:
     """Predict a character's weights and score them.
 
     Returns
@@ -89,26 +84,24 @@ def score_character(model: SkinningModel, character: Character, n_poses: int = 1
     """
     f = compute_features(character, model.config.resolution)
     pred, sel = model.predict(f)
-    m = skinning_metrics(pred, character.weights, character.vertices, character.skeleton,
-                         n_poses=n_poses, seed=seed).as_dict()
+    m = skinning_metrics(
+        pred, character.weights, character.vertices, character.skeleton, n_poses=n_poses, seed=seed
+    ).as_dict()
     m["binding_error"] = binding_error(sel, character.weights)
-    return SkinRow(char_id, m, near_contact_share(character)), pred
+    return SkinRow(char_id, m, float(zoo.near_contact_share(character))), pred
 
 
 def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tuple[str, int]]:
     """(family, seed) pairs: character ``i`` is ``FAMILIES[i % n]`` with seed ``seed_start + i``."""
-    from .. import zoo
-
     if count < 1:
         raise ValueError(f"count must be at least 1, got {count}")
     if seed_start < 0:
         raise ValueError(f"zoo seeds are non-negative, got {seed_start}")
-    fams = tuple(families or zoo.FAMILIES)
-    return [(fams[i % len(fams)], seed_start + i) for i in range(count)]
+    return zoo.character_specs(count, seed_start, families or None)
 
 
 def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
-    """The :class:`~autoconnect_lite.evaluate.Report` of all rows and of the near-contact
+    """The :class:`~autoconnect_lite.scoring.reports.Report` of all rows and of the near-contact
     rows alone."""
     everything, near = Report("skinning"), Report("skinning, near-contact characters")
     for r in rows:
@@ -130,8 +123,13 @@ def summarize(rows: list[SkinRow]) -> dict[str, float]:
     return out
 
 
-def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count: int = 32,
-                 families=None, progress: bool = True) -> tuple[dict[str, float], list[SkinRow]]:
+def evaluate_zoo(
+    model: SkinningModel,
+    seed_start: int = TEST_SEED_START,
+    count: int = 32,
+    families=None,
+    progress: bool = True,
+) -> tuple[dict[str, float], list[SkinRow]]:
     """Mean skinning figures of a model over zoo characters.
 
     Parameters
@@ -149,12 +147,11 @@ def evaluate_zoo(model: SkinningModel, seed_start: int = TEST_SEED_START, count:
         :func:`summarize` plus ``seconds_per_character``.
     rows : list of SkinRow
     """
-    from ..zoo import make_character
-
     rows = []
     t0 = time.perf_counter()
-    for fam, seed in tqdm(zoo_test_characters(seed_start, count, families), desc="evaluate-skin",
-                          disable=not progress):
+    for fam, seed in tqdm(
+        zoo_test_characters(seed_start, count, families), desc="evaluate-skin", disable=not progress
+    ):
         row, _ = score_character(model, make_character(fam, seed), char_id=f"{fam}/{seed}")
         rows.append(row)
     summary = summarize(rows)

@@ -17,12 +17,13 @@ Explained in lesson 05.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
+from ..runs import dataclass_from_dict
 from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
 
 SELECTIONS = ("geodesic", "knn")
@@ -71,11 +72,8 @@ class SkinningConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> SkinningConfig:
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(f"unknown skinning config keys: {', '.join(unknown)}")
-        return cls(**d)
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
+        return dataclass_from_dict(cls, d, "skinning config")
 
 
 class BoneProbabilityModule(nn.Module):
@@ -84,8 +82,10 @@ class BoneProbabilityModule(nn.Module):
     def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 256):
         super().__init__()
         self.net = nn.Sequential(
-            nn.Linear(n_in, hidden), nn.ReLU(),
-            nn.Linear(hidden, hidden), nn.ReLU(),
+            nn.Linear(n_in, hidden),
+            nn.ReLU(),
+            nn.Linear(hidden, hidden),
+            nn.ReLU(),
             nn.Linear(hidden, 1),
         )
 
@@ -103,7 +103,9 @@ class WeightPredictor(nn.Module):
 
     def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 128):
         super().__init__()
-        self.encode = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        self.encode = nn.Sequential(
+            nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU()
+        )
         self.score = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
 
     def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -145,7 +147,8 @@ class SkinningModel(nn.Module):
         self.config = config
         self.probability = (
             BoneProbabilityModule(config.n_pair_features, config.prob_hidden)
-            if config.selection == "geodesic" else None
+            if config.selection == "geodesic"
+            else None
         )
         self.weights = WeightPredictor(config.n_pair_features, config.weight_hidden)
 

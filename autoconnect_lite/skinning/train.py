@@ -27,17 +27,16 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ..paths import REPO_ROOT
 from .. import zoo
-from .features import SkinFeatures, cached_zoo_features
+from ..paths import REPO_ROOT
+from ..runs import warmup_cosine
 from .evaluation import binding_error
+from .features import SkinFeatures, cached_zoo_features
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
 from .model import SkinningConfig, SkinningModel
 
 #: Default cache of per-character features (ignored by git).
 DEFAULT_CACHE = REPO_ROOT / ".cache" / "skinning_features"
-#: First seed of the validation characters (still below the test split).
-VALIDATION_SEED_START = 900_000
 
 
 @dataclass(frozen=True)
@@ -52,7 +51,7 @@ class TrainConfig:
         with seed ``seed_start + i``.
     seed_start : int
     n_validation : int
-        Validation characters (seeds from ``VALIDATION_SEED_START``), scored at the end.
+        Validation characters (seeds from ``zoo.VAL_SEED_START``), scored at the end.
     steps : int
         Optimizer steps (one character, ``batch_vertices`` vertices each).
     batch_vertices : int
@@ -90,19 +89,19 @@ def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     unknown = sorted(set(families) - set(zoo.FAMILIES))
     if unknown:
-        raise ValueError(f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})")
-    pairs = [(families[i % len(families)], cfg.seed_start + i) for i in range(cfg.n_characters)]
+        raise ValueError(
+            f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})"
+        )
+    pairs = zoo.character_specs(cfg.n_characters, cfg.seed_start, families)
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
 
 
 def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
-    pairs = [(families[i % len(families)], VALIDATION_SEED_START + i) for i in range(cfg.n_validation)]
+    pairs = zoo.character_specs(cfg.n_validation, zoo.VAL_SEED_START, families)
     zoo.check_training_seeds([s for _, s in pairs])
     return pairs
-
-
 
 
 def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[str, torch.Tensor]:
@@ -152,8 +151,9 @@ def evaluate_features(model: SkinningModel, items) -> dict[str, float]:
     return out
 
 
-def load_training_set(pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None,
-                      desc: str = "features"):
+def load_training_set(
+    pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None, desc: str = "features"
+):
     """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
     return [
         cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices)
@@ -161,8 +161,9 @@ def load_training_set(pairs, resolution: int, cache_dir: Path | None, max_vertic
     ]
 
 
-def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True,
-          data=None) -> tuple[SkinningModel, dict]:
+def train(
+    cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True, data=None
+) -> tuple[SkinningModel, dict]:
     """Train a skinning model.
 
     Parameters
@@ -189,8 +190,13 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
     rng = np.random.default_rng(cfg.seed)
     t0 = time.perf_counter()
     if data is None:
-        items = load_training_set(training_characters(cfg), cfg.model.resolution, cache_dir,
-                                  cfg.max_vertices, "training features")
+        items = load_training_set(
+            training_characters(cfg),
+            cfg.model.resolution,
+            cache_dir,
+            cfg.max_vertices,
+            "training features",
+        )
     else:
         items = list(data)
     if not items:
@@ -198,8 +204,9 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
     t_features = time.perf_counter() - t0
     model = SkinningModel(cfg.model)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    # cosine from lr down to lr / 10 over the run, no warm-up
     sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: 0.1 + 0.9 * 0.5 * (1 + np.cos(np.pi * min(s, cfg.steps) / max(cfg.steps, 1)))
+        opt, lambda s: warmup_cosine(s, 1.0, 0.1, warmup=0, total=cfg.steps)
     )
     history: list[dict[str, float]] = []
     order = rng.permutation(len(items))
@@ -220,18 +227,21 @@ def train(cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bo
         if step % 20 == 0:
             bar.set_postfix({k: f"{v:.4f}" for k, v in history[-1].items()})
     model.eval()
-    tail = history[-max(1, len(history) // 10):] if history else []
+    tail = history[-max(1, len(history) // 10) :] if history else []
     log = {
         "steps": cfg.steps,
         "seconds": round(time.perf_counter() - t0, 1),
         "feature_seconds": round(t_features, 1),
         "n_training_characters": len(items),
-        "final_losses": {k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})},
+        "final_losses": {
+            k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})
+        },
         "train_config": cfg.to_dict(),
     }
     if data is None and cfg.n_validation:
-        val = load_training_set(validation_characters(cfg), cfg.model.resolution, cache_dir, None,
-                                "validation features")
+        val = load_training_set(
+            validation_characters(cfg), cfg.model.resolution, cache_dir, None, "validation features"
+        )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
     log["seconds"] = round(time.perf_counter() - t0, 1)

@@ -30,7 +30,7 @@ import operator
 
 import numpy as np
 
-from .common import TokenizationError
+from .common import LevelCounter, TokenizationError, Tokenizer
 
 # phases of the machine
 _START, _ROOT, _ROOT_E2, _AFTER_E2, _SEGMENT, _LEVEL_E2, _DONE = range(7)
@@ -76,13 +76,30 @@ class AutoConnectGrammar:
     """
 
     __slots__ = (
-        "_n", "_E1", "_E2", "_BOS", "_EOS", "_PAD", "_V",
-        "max_joints", "max_length",
-        "_phase", "_coord", "_level", "_parents", "_first", "_closed", "_members",
-        "n_joints", "position",
+        "_BOS",
+        "_E1",
+        "_E2",
+        "_EOS",
+        "_PAD",
+        "_V",
+        "_closed",
+        "_coord",
+        "_first",
+        "_level",
+        "_levels",
+        "_members",
+        "_n",
+        "_parents",
+        "_phase",
+        "max_joints",
+        "max_length",
+        "n_joints",
+        "position",
     )  # fmt: skip
 
-    def __init__(self, tokenizer, max_joints: int | None = None, max_length: int | None = None):
+    def __init__(
+        self, tokenizer: Tokenizer, max_joints: int | None = None, max_length: int | None = None
+    ):
         self._n = int(tokenizer.n_bins)
         self._E1, self._E2 = int(tokenizer.E1), int(tokenizer.E2)
         self._BOS, self._EOS, self._PAD = int(tokenizer.BOS), int(tokenizer.EOS), int(tokenizer.PAD)
@@ -98,6 +115,7 @@ class AutoConnectGrammar:
         self._members = 0  # joints written in the current level
         self.n_joints = 0
         self.position = 0
+        self._levels = LevelCounter(tokenizer)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -114,17 +132,11 @@ class AutoConnectGrammar:
         closed (the deepest). :meth:`level_of` gives the exact id of any token. After
         ``EOS`` the next token is padding, level 0.
         """
-        if self._phase == _AFTER_E2:
-            return self._level + 1
-        if self._phase == _DONE:
-            return 0
-        return self._level
+        return self._levels.level
 
     def level_of(self, token: int) -> int:
         """Level id that ``token`` would carry if fed now (see :attr:`level`)."""
-        if self._phase == _AFTER_E2 and token == self._EOS:
-            return self._level
-        return self.level
+        return self._levels.level_of(token)
 
     def allowed_mask(self) -> np.ndarray:
         """Which tokens may come next.
@@ -216,6 +228,7 @@ class AutoConnectGrammar:
         p = self._phase
         if p == _DONE:  # trailing padding
             return
+        self._levels.feed(t)
         self.position += 1
         if p == _START:
             self._phase = _ROOT
@@ -258,14 +271,20 @@ class AutoConnectGrammar:
         other = object.__new__(AutoConnectGrammar)
         for name in AutoConnectGrammar.__slots__:
             setattr(other, name, getattr(self, name))
+        other._levels = self._levels.copy()
         return other
 
     def token_name(self, t: int) -> str:
         """Readable name of token id ``t`` (``"coordinate bin 17"``, ``"E1"``, …)."""
         if 0 <= t < self._n:
             return f"coordinate bin {t}"
-        names = {self._E1: "E1", self._E2: "E2", self._BOS: "BOS", self._EOS: "EOS",
-                 self._PAD: "PAD"}
+        names = {
+            self._E1: "E1",
+            self._E2: "E2",
+            self._BOS: "BOS",
+            self._EOS: "EOS",
+            self._PAD: "PAD",
+        }
         return names.get(t, f"id {t} (not in the vocabulary)")
 
     # ------------------------------------------------------------------ the rules

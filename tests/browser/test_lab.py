@@ -63,14 +63,15 @@ MIN_DRAWN_SHARE = 0.01
 MIN_CHANGED_SHARE = 0.002
 
 if os.environ.get(GATE) != "1":
-    pytest.skip(f"the browser test runs with {GATE}=1 (make test-browser)",
-                allow_module_level=True)
+    pytest.skip(f"the browser test runs with {GATE}=1 (make test-browser)", allow_module_level=True)
 
 # JupyterLab settings for a test run: no news or update prompts over the notebook, never
 # save the notebook (the repository's copy stays as committed), every cell rendered.
 LAB_SETTINGS = {
-    "@jupyterlab/apputils-extension/notification.jupyterlab-settings":
-        {"fetchNews": "false", "checkForUpdates": False},
+    "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
+        "fetchNews": "false",
+        "checkForUpdates": False,
+    },
     "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {"autosave": False},
     "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
 }
@@ -86,26 +87,36 @@ BACKENDS = {
 }
 # What the kernel must not inherit from a headless test shell: these select static images
 # (the Makefile's HEADLESS settings) or a non-inline matplotlib backend.
-DROPPED_ENV = ("PYVISTA_OFF_SCREEN", "PYVISTA_JUPYTER_BACKEND", "AUTOCONNECT_VIEWER",
-               "MPLBACKEND", "JUPYTER_TOKEN", "JUPYTER_CONFIG_DIR", "JUPYTER_RUNTIME_DIR")
+DROPPED_ENV = (
+    "PYVISTA_OFF_SCREEN",
+    "PYVISTA_JUPYTER_BACKEND",
+    "AUTOCONNECT_VIEWER",
+    "MPLBACKEND",
+    "JUPYTER_TOKEN",
+    "JUPYTER_CONFIG_DIR",
+    "JUPYTER_RUNTIME_DIR",
+)
 
 
 def _uses_viewers(path: Path) -> bool:
     """Whether a notebook shows a 3D viewer or an ipywidgets control."""
     nb = json.loads(path.read_text(encoding="utf-8"))
-    code = "\n".join("".join(c.get("source", "")) for c in nb.get("cells", [])
-                     if c.get("cell_type") == "code")
-    return any(word in code for word in ("viz.", "autoconnect_lite.viz", "ipywidgets",
-                                         "interact("))
+    code = "\n".join(
+        "".join(c.get("source", "")) for c in nb.get("cells", []) if c.get("cell_type") == "code"
+    )
+    return any(word in code for word in ("viz.", "autoconnect_lite.viz", "ipywidgets", "interact("))
 
 
 def _cases() -> list:
     notebooks = sorted(p.name for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb") if _uses_viewers(p))
-    cases = [pytest.param("interactive", name, id=f"interactive-{Path(name).stem}")
-             for name in notebooks]
+    cases = [
+        pytest.param("interactive", name, id=f"interactive-{Path(name).stem}") for name in notebooks
+    ]
     if TOUR in notebooks:
-        cases += [pytest.param(backend, TOUR, id=f"{backend}-{Path(TOUR).stem}")
-                  for backend in ("webgl", "static")]
+        cases += [
+            pytest.param(backend, TOUR, id=f"{backend}-{Path(TOUR).stem}")
+            for backend in ("webgl", "static")
+        ]
     return cases
 
 
@@ -160,13 +171,21 @@ class LabServer:
             JUPYTER_CONFIG_DIR=str(self.home / "config"),
             JUPYTER_RUNTIME_DIR=str(self.home / "runtime"),
             IPYTHONDIR=str(self.home / "ipython"),
-            VTK_DEFAULT_OPENGL_WINDOW=os.environ.get("VTK_DEFAULT_OPENGL_WINDOW",
-                                                     "vtkEGLRenderWindow"),
+            VTK_DEFAULT_OPENGL_WINDOW=os.environ.get(
+                "VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow"
+            ),
         )
         cmd = [
-            sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root",
-            "--ip=127.0.0.1", f"--port={self.port}", "--ServerApp.port_retries=0",
-            f"--ServerApp.token={self.token}", f"--ServerApp.root_dir={NOTEBOOKS}",
+            sys.executable,
+            "-m",
+            "jupyterlab",
+            "--no-browser",
+            "--allow-root",
+            "--ip=127.0.0.1",
+            f"--port={self.port}",
+            "--ServerApp.port_retries=0",
+            f"--ServerApp.token={self.token}",
+            f"--ServerApp.root_dir={NOTEBOOKS}",
             "--LabApp.expose_app_in_browser=True",
             f"--LabApp.workspaces_dir={self.home / 'workspaces'}",
             f"--LabApp.user_settings_dir={settings}",
@@ -175,13 +194,20 @@ class LabServer:
             f"--FileCheckpoints.checkpoint_dir={self.home / 'checkpoints'}",
         ]
         self.log = open(self.home / "jupyterlab.log", "wb")
-        self.proc = subprocess.Popen(cmd, cwd=NOTEBOOKS, env=env, stdout=self.log,
-                                     stderr=subprocess.STDOUT, start_new_session=True)
+        self.proc = subprocess.Popen(
+            cmd,
+            cwd=NOTEBOOKS,
+            env=env,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.proc.poll() is not None:
-                raise RuntimeError(f"JupyterLab exited with {self.proc.returncode}:\n"
-                                   + self.log_tail())
+                raise RuntimeError(
+                    f"JupyterLab exited with {self.proc.returncode}:\n" + self.log_tail()
+                )
             try:
                 self.api("GET", "/api/status")
                 return
@@ -191,7 +217,8 @@ class LabServer:
 
     def api(self, method: str, path: str, timeout_s: float = 10):
         request = urllib.request.Request(
-            self.base + path, method=method, headers={"Authorization": f"token {self.token}"})
+            self.base + path, method=method, headers={"Authorization": f"token {self.token}"}
+        )
         with urllib.request.urlopen(request, timeout=timeout_s) as response:
             body = response.read()
         return json.loads(body) if body else None
@@ -224,14 +251,18 @@ class LabServer:
 
     def saved_files(self) -> list[str]:
         """The files JupyterLab saved (it must save none: the notebooks stay as committed)."""
-        return [line.split("Saving file at", 1)[1].strip()
-                for line in self.log_tail(1_000_000).splitlines() if "Saving file at" in line]
+        return [
+            line.split("Saving file at", 1)[1].strip()
+            for line in self.log_tail(1_000_000).splitlines()
+            if "Saving file at" in line
+        ]
 
     def crash_lines(self) -> str:
         """The lines of the server log that tell how a kernel died."""
         words = ("terminate called", "Segmentation", "Aborted", "restarting kernel", "ERR|")
-        lines = [line for line in self.log_tail(200_000).splitlines()
-                 if any(w in line for w in words)]
+        lines = [
+            line for line in self.log_tail(200_000).splitlines() if any(w in line for w in words)
+        ]
         return "\n".join(lines[-8:])
 
 
@@ -246,9 +277,10 @@ def fresh_artifacts():
 @pytest.fixture(scope="module")
 def lab(request, tmp_path_factory, fresh_artifacts):
     """A JupyterLab server whose kernels show views with ``request.param``'s backend."""
-    for need, hint in ((CHROMIUM, "run tests/browser/ensure_chromium.sh"),
-                       (REPO / "tools" / "node_modules" / "playwright-core",
-                        "run npm install --prefix tools")):
+    for need, hint in (
+        (CHROMIUM, "run tests/browser/ensure_chromium.sh"),
+        (REPO / "tools" / "node_modules" / "playwright-core", "run npm install --prefix tools"),
+    ):
         if not need.exists():
             pytest.fail(f"{need} is missing: {hint}")
     if shutil.which("node") is None:
@@ -276,10 +308,24 @@ def drive(server: LabServer, notebook: str, out: Path, *extra: str) -> dict:
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
-    cmd = ["node", str(DRIVER), "--base", server.base, "--token", server.token,
-           "--notebook", notebook, "--out", str(out), "--timeout", str(RUN_TIMEOUT_S), *extra]
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    cmd = [
+        "node",
+        str(DRIVER),
+        "--base",
+        server.base,
+        "--token",
+        server.token,
+        "--notebook",
+        notebook,
+        "--out",
+        str(out),
+        "--timeout",
+        str(RUN_TIMEOUT_S),
+        *extra,
+    ]
+    proc = subprocess.Popen(
+        cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True
+    )
     try:
         log, _ = proc.communicate(timeout=RUN_TIMEOUT_S + 180)
     except subprocess.TimeoutExpired:
@@ -291,8 +337,10 @@ def drive(server: LabServer, notebook: str, out: Path, *extra: str) -> dict:
     (out / "driver.log").write_bytes(log)
     report_path = out / "report.json"
     if not report_path.exists():
-        pytest.fail(f"the browser driver wrote no report (exit {proc.returncode}):\n"
-                    + log.decode(errors="replace")[-3000:])
+        pytest.fail(
+            f"the browser driver wrote no report (exit {proc.returncode}):\n"
+            + log.decode(errors="replace")[-3000:]
+        )
     return json.loads(report_path.read_text(encoding="utf-8"))
 
 
@@ -306,7 +354,7 @@ def load_rgb(path: Path) -> np.ndarray:
 def drawn_share(image: np.ndarray) -> float:
     """Share of the middle of ``image`` (central 60 % each way) off its most common colour."""
     h, w = image.shape[:2]
-    middle = image[int(0.2 * h):int(0.8 * h), int(0.2 * w):int(0.8 * w)].reshape(-1, 3)
+    middle = image[int(0.2 * h) : int(0.8 * h), int(0.2 * w) : int(0.8 * w)].reshape(-1, 3)
     colours, counts = np.unique(middle, axis=0, return_counts=True)
     background = colours[counts.argmax()]
     return float((np.abs(middle - background).max(axis=1) > 8).mean())
@@ -325,11 +373,14 @@ def describe_errors(report: dict) -> list[str]:
         for cell in cells:
             for out in cell["outputs"]:
                 if out["type"] == "error":
-                    errors.append(f"cell {cell['index']} ({cell['source'][:60]!r}): "
-                                  f"{out['ename']}: {out['evalue']}")
+                    errors.append(
+                        f"cell {cell['index']} ({cell['source'][:60]!r}): "
+                        f"{out['ename']}: {out['evalue']}"
+                    )
     for err in report.get("kernel_errors", []):
-        errors.append(f"kernel ({err['parent']}): {err['ename']}: {err['evalue']}\n"
-                      f"{err['traceback'][-1500:]}")
+        errors.append(
+            f"kernel ({err['parent']}): {err['ename']}: {err['evalue']}\n{err['traceback'][-1500:]}"
+        )
     return sorted(set(errors))
 
 
@@ -337,9 +388,11 @@ def describe_errors(report: dict) -> list[str]:
 def test_notebook_in_jupyterlab(lab, notebook):
     out = ARTIFACTS / lab.backend / Path(notebook).stem
     report = drive(lab, notebook, out)
-    line = (f"{lab.backend} {notebook}: {json.dumps(report.get('timings', {}))}; "
-            f"JupyterLab {report.get('jupyterlab')}; chromium {report.get('chromium')}; "
-            f"WebGL {report.get('webgl')}")
+    line = (
+        f"{lab.backend} {notebook}: {json.dumps(report.get('timings', {}))}; "
+        f"JupyterLab {report.get('jupyterlab')}; chromium {report.get('chromium')}; "
+        f"WebGL {report.get('webgl')}"
+    )
     print(line)
     with open(ARTIFACTS / "timings.txt", "a", encoding="utf-8") as f:
         f.write(line + "\n")
@@ -349,7 +402,8 @@ def test_notebook_in_jupyterlab(lab, notebook):
         f"the browser run failed:\n{report['failure']}\n"
         + (f"the page at that moment: {out / shot}\n" if shot else "")
         + "".join(f"dialog: {d}\n" for d in report.get("dialogs_at_failure", []))
-        + "\n".join(describe_errors(report)))
+        + "\n".join(describe_errors(report))
+    )
     assert not lab.saved_files(), f"JupyterLab saved {lab.saved_files()}: it must save nothing"
 
     # every code cell ran and nothing raised
@@ -377,8 +431,9 @@ def test_notebook_in_jupyterlab(lab, notebook):
         turn = report["rotation"]
         assert turn["before"] and turn["after"], f"viewer {turn['id']} went away when turned"
         a, b = load_rgb(out / turn["before"]), load_rgb(out / turn["after"])
-        assert changed_share(a, b) > MIN_CHANGED_SHARE, \
+        assert changed_share(a, b) > MIN_CHANGED_SHARE, (
             f"dragging the mouse over viewer {turn['id']} (cell {turn['cell']}) did not turn it"
+        )
         assert drawn_share(b) > MIN_DRAWN_SHARE, f"viewer {turn['id']} is blank once turned"
 
     # every slider and dropdown changes what its viewer shows (the one in its own cell, if
@@ -386,34 +441,42 @@ def test_notebook_in_jupyterlab(lab, notebook):
     interactions = report["interactions"]
     kinds = {i["kind"] for i in interactions}
     if notebook == TOUR:
-        assert {"slider", "dropdown"} <= kinds, f"lesson 00 needs a pose slider and a joint " \
-                                                f"picker, found {sorted(kinds)}"
+        assert {"slider", "dropdown"} <= kinds, (
+            f"lesson 00 needs a pose slider and a joint picker, found {sorted(kinds)}"
+        )
     for step in interactions:
         what = f"{step['kind']} {step['label']!r} in cell {step['cell']}"
-        assert step["operated"] and step["value_after"] != step["value_before"], \
+        assert step["operated"] and step["value_after"] != step["value_before"], (
             f"{what}: could not change its value ({step['value_before']!r})"
-        assert not step["kernel_events"] and not step["dialogs"], \
-            f"{what}: the kernel did not survive the change ({step['kernel_events']}, " \
+        )
+        assert not step["kernel_events"] and not step["dialogs"], (
+            f"{what}: the kernel did not survive the change ({step['kernel_events']}, "
             f"dialogs {step['dialogs']}); JupyterLab's log says:\n{lab.crash_lines()}"
+        )
         own = [v for v in step["viewers"] if v["cell"] == step["cell"]]
         changes = {}
         for v in own or step["viewers"]:
             if v["before"] is None or v["after"] is None:
                 # a picture appeared, or gave way to text (e.g. "not a valid perturbation")
-                changes[v["id"]] = (1.0, drawn_share(load_rgb(out / v["after"]))
-                                    if v["after"] else None)
+                changes[v["id"]] = (
+                    1.0,
+                    drawn_share(load_rgb(out / v["after"])) if v["after"] else None,
+                )
                 continue
             a, b = load_rgb(out / v["before"]), load_rgb(out / v["after"])
             share = changed_share(a, b)
             if share > MIN_CHANGED_SHARE:
                 changes[v["id"]] = (share, drawn_share(b))
-        assert changes, f"{what}: {step['value_before']} -> {step['value_after']} " \
-                        "changed no viewer"
-        broken = {k: round(d, 4) for k, (_, d) in changes.items()
-                  if d is not None and d <= MIN_DRAWN_SHARE}
+        assert changes, f"{what}: {step['value_before']} -> {step['value_after']} changed no viewer"
+        broken = {
+            k: round(d, 4)
+            for k, (_, d) in changes.items()
+            if d is not None and d <= MIN_DRAWN_SHARE
+        }
         assert not broken, f"{what}: after the change these viewers are blank: {broken}"
-    assert not report["kernel_events"], \
+    assert not report["kernel_events"], (
         f"the kernel died or restarted: {report['kernel_events']}\n{lab.crash_lines()}"
+    )
 
 
 @pytest.mark.parametrize("lab", ["static"], indirect=True)

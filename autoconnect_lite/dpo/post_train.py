@@ -20,7 +20,6 @@ Explained in lesson 04.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -30,12 +29,14 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from .data import make_tokenizer
-from .dpo import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
-from .likelihood import batch_log_probs, sequence_batch
-from .model import load_checkpoint, next_token_loss, save_checkpoint
+from ..model import load_checkpoint, next_token_loss, save_checkpoint
+from ..model.likelihood import batch_log_probs, sequence_batch
+from ..pretrain.sample import evaluate_on_zoo
+from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
+from ..tokenizer import Tokenizer, make_tokenizer
+from ..zoo import VAL_SEED_START
+from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
 from .preferences import PreferenceSet
-from .train import parameter_groups, warmup_cosine
 
 LOSSES = ("reward_weighted", "plain", "sft")
 LOG = "train_log.jsonl"
@@ -108,8 +109,9 @@ class DPOConfig:
         return warmup_cosine(step, self.lr, 0.0, self.warmup_steps, total)
 
 
-def pair_batch(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
-    """The tensors of preference pairs ``idx``: both sides of every pair in one batch.
+def pair_batch(prefs: PreferenceSet, tokenizer: Tokenizer, idx: np.ndarray, device="cpu") -> dict:
+    """The tensors of preference pairs ``idx``: both sides of every pair in one batch, on
+    ``device``.
 
     Returns
     -------
@@ -118,13 +120,17 @@ def pair_batch(prefs: PreferenceSet, tokenizer, idx: np.ndarray) -> dict:
     ``chars`` (the distinct characters, for the SFT term).
     """
     c, g, b = prefs.pairs[idx].T
-    points = torch.from_numpy(prefs.points[c])
+    points = torch.from_numpy(prefs.points[c]).to(device)
+    sequences = sequence_batch(
+        [prefs.candidate(ci, k) for ci, k in zip(c, g)]
+        + [prefs.candidate(ci, k) for ci, k in zip(c, b)],
+        tokenizer,
+    )
     return {
         "points": torch.cat([points, points]),
-        "sequences": sequence_batch([prefs.candidate(ci, k) for ci, k in zip(c, g)]
-                                    + [prefs.candidate(ci, k) for ci, k in zip(c, b)], tokenizer),
-        "r_good": torch.from_numpy(prefs.rewards[c, g]).float(),
-        "r_bad": torch.from_numpy(prefs.rewards[c, b]).float(),
+        "sequences": {k: v.to(device) for k, v in sequences.items()},
+        "r_good": torch.from_numpy(prefs.rewards[c, g]).float().to(device),
+        "r_bad": torch.from_numpy(prefs.rewards[c, b]).float().to(device),
         "chars": np.unique(c),
     }
 
@@ -138,41 +144,57 @@ def pair_log_probs(model, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 @torch.no_grad()
-def reference_log_probs(model, prefs: PreferenceSet, batch_size: int = 32,
-                        progress: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def reference_log_probs(
+    model, prefs: PreferenceSet, batch_size: int = 32, progress: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """(P,) log-probabilities of every pair's preferred and dispreferred sequence."""
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
+    device = next(model.parameters()).device
     was = model.training
     model.eval()
     good, bad = [], []
-    for start in tqdm(range(0, len(prefs), batch_size), desc="reference log-probs",
-                      disable=not progress, leave=False):
+    for start in tqdm(
+        range(0, len(prefs), batch_size),
+        desc="reference log-probs",
+        disable=not progress,
+        leave=False,
+    ):
         idx = np.arange(start, min(start + batch_size, len(prefs)))
-        g, b = pair_log_probs(model, pair_batch(prefs, tokenizer, idx))
-        good.append(g.double().numpy())
-        bad.append(b.double().numpy())
+        g, b = pair_log_probs(model, pair_batch(prefs, tokenizer, idx, device))
+        good.append(g.double().cpu().numpy())
+        bad.append(b.double().cpu().numpy())
     model.train(was)
     return np.concatenate(good), np.concatenate(bad)
 
 
-def sft_term(model, prefs: PreferenceSet, tokenizer, chars: np.ndarray) -> torch.Tensor:
+def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarray) -> torch.Tensor:
     """Mean next-token loss on the ground truths of characters ``chars`` (their own clouds)."""
+    device = next(model.parameters()).device
     batch = sequence_batch([prefs.ground_truth(c) for c in chars], tokenizer)
-    logits = model(torch.from_numpy(prefs.points[chars]), batch["tokens"], batch["level_ids"])
+    batch = {k: v.to(device) for k, v in batch.items()}
+    points = torch.from_numpy(prefs.points[chars]).to(device)
+    logits = model(points, batch["tokens"], batch["level_ids"])
     return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
 
 
 def _validate(model, seed_start: int, count: int) -> dict:
-    from .sample import evaluate_on_zoo
-
     report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
     means = report.summary(extra)
     return {f"val_{k}": round(means[k], 5) for k in ("total", "cd_j2j", "r_ted", "r_hjs")}
 
 
-def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: int = 10,
-               val_every: int = 100, val_count: int = 16, val_seed_start: int = 900_000,
-               progress: bool = True) -> dict:
+def post_train(
+    init,
+    prefs: PreferenceSet,
+    config: DPOConfig,
+    out,
+    log_every: int = 10,
+    val_every: int = 100,
+    val_count: int = 16,
+    val_seed_start: int = VAL_SEED_START,
+    progress: bool = True,
+    device="cpu",
+) -> dict:
     """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
 
     Parameters
@@ -180,7 +202,7 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     init : path-like
         The pre-trained (reference) checkpoint folder.
     prefs : PreferenceSet
-        Pairs sampled from that checkpoint (:func:`~autoconnect_lite.preferences.cached_preference_set`).
+        Pairs sampled from that checkpoint (:func:`~autoconnect_lite.dpo.preferences.cached_preference_set`).
     config : DPOConfig
     out : path-like
         Checkpoint folder (``model.safetensors``, ``config.json``, ``dpo_config.json``,
@@ -189,6 +211,8 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         Steps between log rows and validations (greedy decoding of ``val_count`` characters
         from ``val_seed_start``; 0 = only before and after).
     progress : bool
+    device : str or torch.device
+        Where the policy trains (the saved checkpoint is device-free safetensors).
 
     Returns
     -------
@@ -199,24 +223,20 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
-    policy = load_checkpoint(init)
+    policy = load_checkpoint(init, device=device)
     tokenizer = make_tokenizer(policy.config.tokenizer, policy.config.bits)
     ref_good, ref_bad = reference_log_probs(policy, prefs, progress=progress)
     policy.train()
-    optimizer = torch.optim.AdamW(parameter_groups(policy, config.weight_decay), lr=config.lr,
-                                  betas=config.betas)
+    optimizer = torch.optim.AdamW(
+        parameter_groups(policy, config.weight_decay), lr=config.lr, betas=config.betas
+    )
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
     order = np.zeros(0, dtype=np.int64)
-    log = (out / LOG).open("w")
-
-    def write(row):
-        log.write(json.dumps(row) + "\n")
-        log.flush()
-
+    log = JsonlLog(out / LOG)
     t0 = time.perf_counter()
     first_val = {"kind": "val", "step": 0, **_validate(policy, val_seed_start, val_count)}
-    write(first_val)
+    log.write(first_val)
     last_val, acc_rows = first_val, []
     for step in tqdm(range(total), desc=f"train-dpo ({config.loss})", disable=not progress):
         if len(order) < config.pairs_per_step:
@@ -224,18 +244,23 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         idx, order = order[: config.pairs_per_step], order[config.pairs_per_step :]
         for group in optimizer.param_groups:
             group["lr"] = config.learning_rate(step, total)
-        pb = pair_batch(prefs, tokenizer, idx)
+        pb = pair_batch(prefs, tokenizer, idx, device)
         pol_good, pol_bad = pair_log_probs(policy, pb)
-        rg = torch.from_numpy(ref_good[idx]).to(pol_good.dtype)
-        rb = torch.from_numpy(ref_bad[idx]).to(pol_good.dtype)
+        rg = torch.from_numpy(ref_good[idx]).to(pol_good)
+        rb = torch.from_numpy(ref_bad[idx]).to(pol_good)
         if config.loss == "reward_weighted":
-            dpo_term = reward_weighted_dpo_loss(pol_good, pol_bad, rg, rb, pb["r_good"],
-                                                pb["r_bad"], config.beta)
+            dpo_term = reward_weighted_dpo_loss(
+                pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta
+            )
         elif config.loss == "plain":
             dpo_term = dpo_loss(pol_good, pol_bad, rg, rb, config.beta)
         else:
-            dpo_term = torch.zeros(())
-        sft = sft_term(policy, prefs, tokenizer, pb["chars"]) if config.sft_weight else torch.zeros(())
+            dpo_term = torch.zeros((), device=pol_good.device)
+        sft = (
+            sft_term(policy, prefs, tokenizer, pb["chars"])
+            if config.sft_weight
+            else torch.zeros((), device=pol_good.device)
+        )
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -243,26 +268,55 @@ def post_train(init, prefs: PreferenceSet, config: DPOConfig, out, log_every: in
         optimizer.step()
         good_r, bad_r = implicit_rewards(pol_good.detach(), pol_bad.detach(), rg, rb, config.beta)
         margin = good_r - bad_r
-        acc_rows.append({"loss": loss.item(), "dpo": dpo_term.item(), "sft": sft.item(),
-                         "margin": float(margin.mean()), "accuracy": float((margin > 0).float().mean()),
-                         "chosen": float(good_r.mean()), "rejected": float(bad_r.mean())})
+        acc_rows.append(
+            {
+                "loss": loss.item(),
+                "dpo": dpo_term.item(),
+                "sft": sft.item(),
+                "margin": float(margin.mean()),
+                "accuracy": float((margin > 0).float().mean()),
+                "chosen": float(good_r.mean()),
+                "rejected": float(bad_r.mean()),
+            }
+        )
         done = step + 1
         if done % log_every == 0 or done == total:
             row = {k: round(float(np.mean([r[k] for r in acc_rows])), 5) for k in acc_rows[0]}
-            write({"kind": "train", "step": done, **row, "lr": config.learning_rate(step, total),
-                   "grad_norm": round(float(grad_norm), 4),
-                   "seconds": round(time.perf_counter() - t0, 1)})
+            log.write(
+                {
+                    "kind": "train",
+                    "step": done,
+                    **row,
+                    "lr": config.learning_rate(step, total),
+                    "grad_norm": round(float(grad_norm), 4),
+                    "seconds": round(time.perf_counter() - t0, 1),
+                }
+            )
             acc_rows = []
         if (val_every and done % val_every == 0) or done == total:
-            last_val = {"kind": "val", "step": done, **_validate(policy, val_seed_start, val_count),
-                        "seconds": round(time.perf_counter() - t0, 1)}
-            write(last_val)
+            last_val = {
+                "kind": "val",
+                "step": done,
+                **_validate(policy, val_seed_start, val_count),
+                "seconds": round(time.perf_counter() - t0, 1),
+            }
+            log.write(last_val)
     log.close()
     seconds = round(time.perf_counter() - t0, 1)
-    save_checkpoint(policy, out, extra={"stage": "dpo", "init": str(init), "steps": total,
-                                        "train_seconds": seconds})
-    (out / "dpo_config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2) + "\n")
-    summary = {"loss": config.loss, "steps": total, "pairs": len(prefs), "train_seconds": seconds,
-               "preference_stats": prefs.stats(), "val_before": first_val, "val_after": last_val}
-    (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
+    save_checkpoint(
+        policy,
+        out,
+        extra={"stage": "dpo", "init": str(init), "steps": total, "train_seconds": seconds},
+    )
+    write_json(out / "dpo_config.json", dataclasses.asdict(config))
+    summary = {
+        "loss": config.loss,
+        "steps": total,
+        "pairs": len(prefs),
+        "train_seconds": seconds,
+        "preference_stats": prefs.stats(),
+        "val_before": first_val,
+        "val_after": last_val,
+    }
+    write_json(out / SUMMARY, summary)
     return summary

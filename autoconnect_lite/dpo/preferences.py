@@ -2,7 +2,7 @@
 
 For each training character (zoo seeds below the test split) a RigFormer samples a few
 candidate skeletons from one fixed point cloud of its surface; the topology-aware reward
-(DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.pairs.preference_pairs`
+(DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.dpo.pairs.preference_pairs`
 keeps the pairs worth learning from (not both below 3, rewards more than 0.5 apart).
 
 :func:`build_preference_set` does it once; :func:`cached_preference_set` stores the result
@@ -18,17 +18,19 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from .data import cache_dir, cached_character_set, make_tokenizer, strip_padding
+from ..model import load_checkpoint
+from ..pretrain.data import cache_dir, cached_character_set
+from ..pretrain.sample import SamplingOptions, decode_prediction, generate
+from ..runs import atomic_path, write_json
+from ..scoring.reward import RewardModel
+from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
-from .reward import RewardModel
-from .sample import SamplingOptions, decode_prediction, generate
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,9 @@ class PreferenceConfig:
         if self.candidates < 2:
             raise ValueError(f"candidates must be >= 2 to form pairs, got {self.candidates}")
         if self.temperature <= 0:
-            raise ValueError(f"candidates are sampled: temperature must be > 0, got {self.temperature}")
+            raise ValueError(
+                f"candidates are sampled: temperature must be > 0, got {self.temperature}"
+            )
 
 
 @dataclass
@@ -151,13 +155,15 @@ class PreferenceSet:
         both_low = (r[:, i] < cfg["threshold"]) & (r[:, j] < cfg["threshold"])
         close = ~both_low & (np.abs(r[:, i] - r[:, j]) <= cfg["margin"])
         total_pairs = both_low.size
-        per_char = np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
+        per_char = (
+            np.bincount(self.pairs[:, 0], minlength=len(r)) if len(self.pairs) else np.zeros(len(r))
+        )
         gaps = self.reward_gaps() if len(self.pairs) else np.zeros(1)
         c, g, b = self.pairs.T if len(self.pairs) else (np.zeros(0, int),) * 3
         out = {
-            "characters": int(len(r)),
+            "characters": len(r),
             "candidates": int(k),
-            "pairs": int(len(self.pairs)),
+            "pairs": len(self.pairs),
             "pairs_per_character": float(per_char.mean()),
             "characters_without_pairs": float((per_char == 0).mean()),
             "discarded_share": float(1 - len(self.pairs) / total_pairs),
@@ -192,8 +198,11 @@ class PreferenceSet:
             missing = [k for k in (*cls._ARRAYS, "pad", "config") if k not in f]
             if missing:
                 raise ValueError(f"{path} is not a preference set (missing {missing})")
-            return cls(**{k: f[k] for k in cls._ARRAYS}, pad=int(f["pad"]),
-                       config=json.loads(str(f["config"])))
+            return cls(
+                **{k: f[k] for k in cls._ARRAYS},
+                pad=int(f["pad"]),
+                config=json.loads(str(f["config"])),
+            )
 
 
 def _padded(seqs: list[list[int]], pad: int, length: int) -> np.ndarray:
@@ -204,8 +213,9 @@ def _padded(seqs: list[list[int]], pad: int, length: int) -> np.ndarray:
     return out
 
 
-def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
-                         batch: int = 16, progress: bool = True) -> PreferenceSet:
+def build_preference_set(
+    model, config: PreferenceConfig = PreferenceConfig(), batch: int = 16, progress: bool = True
+) -> PreferenceSet:
     """Sample candidates for training characters, score them, keep the preference pairs.
 
     Parameters
@@ -232,15 +242,23 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
     with tqdm(total=len(data), desc="preference data", disable=not progress) as bar:
         for start in range(0, len(data), batch):
             idx = range(start, min(start + batch, len(data)))
-            pts = np.stack([data.point_cloud(i, cfg.n_points,
-                                             np.random.default_rng((config.seed, int(data.seeds[i]))))
-                            for i in idx])
+            pts = np.stack(
+                [
+                    data.point_cloud(
+                        i, cfg.n_points, np.random.default_rng((config.seed, int(data.seeds[i])))
+                    )
+                    for i in idx
+                ]
+            )
             seed = config.seed * 1_000_003 + start
             if config.greedy_first:
                 greedy = generate(model, pts, 1, SamplingOptions(constrained=True))
                 sampled = generate(model, pts, k - 1, options, seed=seed)
-                seqs = [s for n in range(len(idx))
-                        for s in (greedy[n], *sampled[n * (k - 1) : (n + 1) * (k - 1)])]
+                seqs = [
+                    s
+                    for n in range(len(idx))
+                    for s in (greedy[n], *sampled[n * (k - 1) : (n + 1) * (k - 1)])
+                ]
             else:
                 seqs = generate(model, pts, k, options, seed=seed)
             for n, i in enumerate(idx):
@@ -248,7 +266,9 @@ def build_preference_set(model, config: PreferenceConfig = PreferenceConfig(),
                 mine = seqs[n * k : (n + 1) * k]
                 r = RewardModel(gt).totals(decode_prediction(s, tokenizer).skeleton for s in mine)
                 c = len(rewards)
-                pairs += [(c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)]
+                pairs += [
+                    (c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)
+                ]
                 points.append(pts[n])
                 gts.append(tokenizer.encode(gt))
                 cands.append(mine)
@@ -275,29 +295,33 @@ def weights_digest(checkpoint) -> str:
     return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
-def cached_preference_set(checkpoint, config: PreferenceConfig = PreferenceConfig(),
-                          directory=None, progress: bool = True) -> tuple[PreferenceSet, Path]:
+def cached_preference_set(
+    checkpoint,
+    config: PreferenceConfig = PreferenceConfig(),
+    directory=None,
+    progress: bool = True,
+    device="cpu",
+) -> tuple[PreferenceSet, Path]:
     """The preference set of a checkpoint folder and a recipe, built once and cached.
 
     The cache file is named by the checkpoint's weights and the recipe; its statistics are
-    written beside it as JSON.
+    written beside it as JSON. ``device`` is where the candidates are sampled when the set
+    is built (a set sampled on a GPU may differ in the last bits from one sampled on the CPU).
 
     Returns
     -------
     (PreferenceSet, path of the cached ``.npz``)
     """
-    from .model import load_checkpoint
-
     recipe = hashlib.sha256(json.dumps(dataclasses.asdict(config), sort_keys=True).encode())
     folder = Path(directory) if directory is not None else cache_dir()
     path = folder / f"preferences_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
     if path.is_file():
         return PreferenceSet.load(path), path
-    prefs = build_preference_set(load_checkpoint(checkpoint), config, progress=progress)
+    model = load_checkpoint(checkpoint, device=device)
+    prefs = build_preference_set(model, config, progress=progress)
     prefs.config["checkpoint_weights"] = weights_digest(checkpoint)
     folder.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-    prefs.save(tmp)
-    tmp.replace(path)
-    path.with_suffix(".json").write_text(json.dumps(prefs.stats(), indent=2) + "\n")
+    with atomic_path(path) as tmp:
+        prefs.save(tmp)
+    write_json(path.with_suffix(".json"), prefs.stats())
     return prefs, path

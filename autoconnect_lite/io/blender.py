@@ -19,7 +19,7 @@ import subprocess
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from .paths import REPO_ROOT
+from ..paths import REPO_ROOT
 
 #: The script Blender's Python runs to import and describe files.
 INSPECT_SCRIPT = REPO_ROOT / "tools" / "blender_inspect.py"
@@ -127,9 +127,7 @@ def inspect_many_in_blender(
         command += ["--pose-frame", str(int(frame))]
     command += [str(f) for f in files]
     try:
-        done = subprocess.run(
-            command, capture_output=True, text=True, timeout=timeout, check=False
-        )
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         raise BlenderImportError(
             f"Blender did not finish inspecting {len(files)} file(s) within {timeout:g} s"

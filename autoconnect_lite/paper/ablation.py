@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: bool = True) -> dict:
+from ..model import load_checkpoint
+from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+from ..scoring.reports import paired_bootstrap
+from ..zoo import TEST_SEED_START
+
+
+def evaluate_checkpoints(
+    checkpoints, seed_start: int, count: int, progress: bool = True, device="cpu"
+) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
 
     Greedy; grammar-constrained for Auto-Connect checkpoints, unconstrained for the baselines
@@ -22,22 +30,21 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
     seed_start, count : int
         Characters ``(FAMILIES[i % F], seed_start + i)``.
     progress : bool
+    device : str or torch.device
+        Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
 
     Returns
     -------
     dict of label to (report, extra, predictions, constrained), in the order of
-    ``checkpoints`` (see :func:`~autoconnect_lite.sample.evaluate_on_zoo`).
+    ``checkpoints`` (see :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
     """
-    from .model import load_checkpoint
-    from .sample import SamplingOptions, evaluate_on_zoo
-
     out = {}
     for label, directory in checkpoints.items():
-        model = load_checkpoint(directory)
+        model = load_checkpoint(directory, device=device)
         constrained = model.config.has_grammar
-        report, extra, preds = evaluate_on_zoo(model, seed_start, count,
-                                               SamplingOptions(constrained=constrained),
-                                               progress=progress)
+        report, extra, preds = evaluate_on_zoo(
+            model, seed_start, count, SamplingOptions(constrained=constrained), progress=progress
+        )
         out[label] = (report, extra, preds, constrained)
     return out
 
@@ -46,12 +53,18 @@ def evaluate_checkpoints(checkpoints, seed_start: int, count: int, progress: boo
 KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
 
 
-def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 256,
-                        resamples: int = 10_000, progress: bool = True) -> dict:
+def compare_checkpoints(
+    checkpoints,
+    seed_start: int = TEST_SEED_START,
+    count: int = 256,
+    resamples: int = 10_000,
+    progress: bool = True,
+    device="cpu",
+) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
     Each checkpoint decodes the same zoo characters (greedy; grammar-constrained when it
-    writes Auto-Connect tokens) with :func:`~autoconnect_lite.sample.evaluate_on_zoo`.
+    writes Auto-Connect tokens) with :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`.
 
     Parameters
     ----------
@@ -62,20 +75,21 @@ def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 2
     resamples : int
         Bootstrap resamples.
     progress : bool
+    device : str or torch.device
+        Where the models run.
 
     Returns
     -------
     dict with ``characters`` (count, seed_start), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
-    from .evaluate import paired_bootstrap
-
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints):
         names = [Path(p).name for p in checkpoints]
-        raise ValueError(f"two checkpoints share a folder name among {names}; "
-                         "give folders distinct names")
-    results = evaluate_checkpoints(named, seed_start, count, progress)
+        raise ValueError(
+            f"two checkpoints share a folder name among {names}; give folders distinct names"
+        )
+    results = evaluate_checkpoints(named, seed_start, count, progress, device)
     reports = {name: r[0] for name, r in results.items()}
     summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
     base = Path(checkpoints[0]).name
@@ -87,5 +101,9 @@ def compare_checkpoints(checkpoints, seed_start: int = 1_000_000, count: int = 2
         for key in KEYS:
             diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
             changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
-    return {"characters": {"seed_start": seed_start, "count": count}, "baseline": base,
-            "summaries": summaries, "changes": changes}
+    return {
+        "characters": {"seed_start": seed_start, "count": count},
+        "baseline": base,
+        "summaries": summaries,
+        "changes": changes,
+    }

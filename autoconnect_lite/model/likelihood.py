@@ -15,11 +15,40 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from .data import make_tokenizer, pad_sequences, stream_level_ids
-from .dpo import sequence_log_probs
+from ..tokenizer import Tokenizer, make_tokenizer, pad_sequences, stream_level_ids
 
 
-def sequence_batch(token_lists, tokenizer) -> dict[str, torch.Tensor]:
+def sequence_log_probs(
+    logits: torch.Tensor, targets: torch.Tensor, mask: torch.Tensor
+) -> torch.Tensor:
+    """Sum of the log-probabilities of the target tokens of each sequence.
+
+    Parameters
+    ----------
+    logits : (B, T, V) float tensor
+        Next-token logits; ``logits[:, t]`` predicts ``targets[:, t]``.
+    targets : (B, T) long tensor
+        The tokens whose probability is scored (the sequence shifted by one).
+    mask : (B, T) bool tensor
+        True on generated tokens to count (EOS included); False on padding and on
+        anything that is condition rather than output.
+
+    Returns
+    -------
+    (B,) float tensor
+        ``sum_t mask[b, t] * log p(targets[b, t])``.
+    """
+    if logits.shape[:2] != targets.shape or targets.shape != mask.shape:
+        raise ValueError(
+            f"shapes disagree: logits {tuple(logits.shape)}, targets {tuple(targets.shape)}, "
+            f"mask {tuple(mask.shape)}"
+        )
+    logp = torch.log_softmax(logits.float(), dim=-1)
+    picked = logp.gather(-1, targets.clamp_min(0).unsqueeze(-1)).squeeze(-1)
+    return (picked * mask.to(picked.dtype)).sum(dim=-1)
+
+
+def sequence_batch(token_lists, tokenizer: Tokenizer) -> dict[str, torch.Tensor]:
     """Right-padded tensors of token sequences, with their level ids.
 
     Parameters
@@ -61,8 +90,9 @@ def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor])
     return sequence_log_probs(logits[:, :-1], tokens[:, 1:], mask[:, 1:])
 
 
-def sequence_log_likelihoods(model, points, token_lists, per_token: bool = False,
-                             batch_size: int = 32) -> np.ndarray:
+def sequence_log_likelihoods(
+    model, points, token_lists, per_token: bool = False, batch_size: int = 32
+) -> np.ndarray:
     """Log-likelihood of each of K token sequences under a RigFormer (no gradients).
 
     Parameters
@@ -83,7 +113,8 @@ def sequence_log_likelihoods(model, points, token_lists, per_token: bool = False
     """
     cfg = model.config
     tokenizer = make_tokenizer(cfg.tokenizer, cfg.bits)
-    pts = torch.as_tensor(np.asarray(points, dtype=np.float32))
+    device = next(model.parameters()).device
+    pts = torch.as_tensor(np.asarray(points, dtype=np.float32)).to(device)
     k = len(token_lists)
     if pts.ndim == 2:
         pts = pts.unsqueeze(0).expand(k, -1, -1)
@@ -95,10 +126,10 @@ def sequence_log_likelihoods(model, points, token_lists, per_token: bool = False
     with torch.no_grad():
         for start in range(0, k, batch_size):
             chunk = token_lists[start : start + batch_size]
-            batch = sequence_batch(chunk, tokenizer)
+            batch = {k: v.to(device) for k, v in sequence_batch(chunk, tokenizer).items()}
             lp = batch_log_probs(model, pts[start : start + len(chunk)], batch)
             if per_token:
                 lp = lp / batch["attention_mask"][:, 1:].sum(dim=1)
-            out.append(lp.double().numpy())
+            out.append(lp.double().cpu().numpy())
     model.train(was_training)
     return np.concatenate(out)

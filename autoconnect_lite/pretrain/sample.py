@@ -13,13 +13,25 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 import torch
+from tqdm.auto import tqdm
 
-from .data import make_tokenizer, sample_surface, stream_level_ids, strip_padding
-from .skeleton import Skeleton
+from ..scoring.reports import Report, skeleton_report_row
+from ..skeleton import Skeleton
+from ..tokenizer import (
+    AutoConnectGrammar,
+    LevelCounter,
+    TokenizationError,
+    Tokenizer,
+    make_tokenizer,
+    strip_padding,
+)
+from ..zoo import character_specs, make_character
+from .data import sample_surface
 
 
 @dataclass(frozen=True)
@@ -127,8 +139,14 @@ class _cpu_threads:
         torch.set_num_threads(self.old)
 
 
-def generate(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
-             seed: int = 0, tokenizer=None) -> list[list[int]]:
+def generate(
+    model,
+    points,
+    n_candidates: int = 1,
+    options: SamplingOptions | None = None,
+    seed: int = 0,
+    tokenizer=None,
+) -> list[list[int]]:
     """Write token sequences for one or more shapes.
 
     Parameters
@@ -168,7 +186,7 @@ def generate(model, points, n_candidates: int = 1, options: SamplingOptions | No
         return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer)
 
 
-def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[int]]:
+def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> list[list[int]]:
     cfg = model.config
     device = pts.device
     max_length = min(options.max_length or cfg.max_len, cfg.max_len)
@@ -179,16 +197,14 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
     state = model.start(latents, use_cache=options.use_cache)
     generator = torch.Generator(device="cpu").manual_seed(int(seed))
 
-    grammars = None
     if options.constrained:
-        from .tokenizer import AutoConnectGrammar
-
         grammars = [AutoConnectGrammar(tokenizer, max_length=max_length) for _ in range(b)]
-        for g in grammars:
-            g.feed(tokenizer.BOS)
+    else:  # only the level rule: any token may come next
+        grammars = [LevelCounter(tokenizer) for _ in range(b)]
+    for g in grammars:
+        g.feed(tokenizer.BOS)
     seqs = [[tokenizer.BOS] for _ in range(b)]
     levels = [[0] for _ in range(b)]
-    e2_seen = [0] * b
     done = [False] * b
     step_tokens = torch.full((b, 1), tokenizer.BOS, dtype=torch.long, device=device)
     step_levels = torch.zeros((b, 1), dtype=torch.long, device=device)
@@ -200,23 +216,17 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
             full_lv = torch.tensor(levels, dtype=torch.long, device=device)
             logits = model.decode(full, full_lv, state)[:, -1]
         logits = logits.float().cpu()
-        if grammars is not None:
+        if options.constrained:
             allowed = torch.from_numpy(np.stack([g.allowed_mask() for g in grammars]))
             logits = logits.masked_fill(~allowed, float("-inf"))
         chosen = _choose(logits, options, generator).tolist()
         new_levels = []
         for i, t in enumerate(chosen):
             if done[i]:
-                t = tokenizer.PAD
-            elif grammars is not None:
+                t, lv = tokenizer.PAD, 0
+            else:
                 lv = grammars[i].level_of(t)
                 grammars[i].feed(t)
-            else:
-                lv = max(e2_seen[i] - 1, 0) if t == tokenizer.EOS else e2_seen[i]
-            if done[i]:
-                lv = 0
-            else:
-                e2_seen[i] += t == getattr(tokenizer, "E2", -1)
                 done[i] = t == tokenizer.EOS
             chosen[i] = t
             seqs[i].append(t)
@@ -228,33 +238,35 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer) -> list[list[i
     return [strip_padding(s, tokenizer.PAD) for s in seqs]
 
 
-def decode_prediction(tokens: list[int], tokenizer) -> Prediction:
+def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:
     """Strictly decode one generated sequence into a :class:`Prediction`.
 
     Baseline tokenizers repair what they can (merging endpoints, attaching loose pieces);
     their repairs are recorded in :attr:`Prediction.repairs`.
     """
-    from .tokenizer import TokenizationError
-
     try:
         if hasattr(tokenizer, "decode_with_report"):
             skeleton, report = tokenizer.decode_with_report(tokens)
-            return Prediction(tokens, skeleton, repairs=report.summary() if report.repaired else None)
+            return Prediction(
+                tokens, skeleton, repairs=report.summary() if report.repaired else None
+            )
         return Prediction(tokens, tokenizer.decode(tokens))
     except TokenizationError as exc:
         return Prediction(tokens, None, str(exc))
 
 
-def predict_skeletons(model, points, n_candidates: int = 1, options: SamplingOptions | None = None,
-                      seed: int = 0) -> list[Prediction]:
+def predict_skeletons(
+    model, points, n_candidates: int = 1, options: SamplingOptions | None = None, seed: int = 0
+) -> list[Prediction]:
     """:func:`generate`, then strict decoding of every sequence (normalized frame)."""
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
     seqs = generate(model, points, n_candidates, options, seed, tokenizer)
     return [decode_prediction(s, tokenizer) for s in seqs]
 
 
-def predict_character(model, mesh, n_candidates: int = 1, options: SamplingOptions | None = None,
-                      seed: int = 0) -> list[Prediction]:
+def predict_character(
+    model, mesh, n_candidates: int = 1, options: SamplingOptions | None = None, seed: int = 0
+) -> list[Prediction]:
     """Skeletons for a mesh already in the normalized frame (DESIGN §1).
 
     Samples ``model.config.n_points`` surface points (seeded by ``seed``) and generates.
@@ -273,26 +285,30 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
 
     Returns
     -------
-    dict: the means of :func:`autoconnect_lite.evaluate.skeleton_report_row` (raw metrics
+    dict: the means of :func:`autoconnect_lite.scoring.reports.skeleton_report_row` (raw metrics
     over the valid predictions, reward parts over all), ``valid_rate`` and ``mean_tokens``.
     """
-    from .evaluate import Report, skeleton_report_row
-
     report = Report("predictions")
     for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
         report.add(str(i), skeleton_report_row(pred.skeleton, gt))
     return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
 
 
-def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions | None = None,
-                    batch: int = 16, progress: bool = True):
+def evaluate_on_zoo(
+    model,
+    seed_start: int,
+    count: int,
+    options: SamplingOptions | None = None,
+    batch: int = 16,
+    progress: bool = True,
+):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
     Each character's points are sampled with its own seed, so results are reproducible.
 
     Returns
     -------
-    report : autoconnect_lite.evaluate.Report
+    report : autoconnect_lite.scoring.reports.Report
         One row per character (id ``family/seed``).
     extra : dict
         ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
@@ -300,14 +316,6 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
         and ``not_a_tree_rate`` (outputs that failed to decode or needed repairs).
     predictions : list of Prediction
     """
-    import time
-
-    from tqdm.auto import tqdm
-
-    from .data import character_specs
-    from .evaluate import Report, skeleton_report_row
-    from .zoo import make_character
-
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)
@@ -319,8 +327,9 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
             chunk = specs[start : start + batch]
             chars = [make_character(f, s) for f, s in chunk]
             t0 = time.perf_counter()
-            pts = np.stack([shape_points(c.mesh, model.config.n_points, s)
-                            for c, (_, s) in zip(chars, chunk)])
+            pts = np.stack(
+                [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+            )
             preds = predict_skeletons(model, pts, 1, options)
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
@@ -328,20 +337,22 @@ def evaluate_on_zoo(model, seed_start: int, count: int, options: SamplingOptions
                 tokens.append(len(pred.tokens))
             predictions += preds
             bar.update(len(chunk))
-    extra = {"mean_tokens": float(np.mean(tokens)), "seconds_per_character": seconds / count,
-             "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions]))}
+    extra = {
+        "mean_tokens": float(np.mean(tokens)),
+        "seconds_per_character": seconds / count,
+        "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions])),
+    }
     return report, extra, predictions
 
 
 __all__ = [
-    "evaluate_on_zoo",
-    "evaluate_predictions",
     "Prediction",
     "SamplingOptions",
     "decode_prediction",
+    "evaluate_on_zoo",
+    "evaluate_predictions",
     "generate",
     "predict_character",
     "predict_skeletons",
     "shape_points",
-    "stream_level_ids",
 ]
