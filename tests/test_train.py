@@ -205,7 +205,7 @@ def test_resume_continues_where_it_stopped(cache, tmp_path):
     assert steps == sorted(set(steps)) and 9.0 not in [r.get("loss") for r in rows]
     a, b = load_checkpoint(tmp_path / "whole"), load_checkpoint(tmp_path / "half")
     for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
-        torch.testing.assert_close(x, y, atol=1e-5, rtol=1e-4, msg=name)
+        torch.testing.assert_close(x, y, atol=0, rtol=0, msg=name)
 
 
 def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
