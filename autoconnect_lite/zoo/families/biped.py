@@ -13,13 +13,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
+from ..dense import chains, digits, jaw
 from .parts import curled_chain, head, limb, tapered, trunk
 
 ARM_POSES = ("against_torso", "a_pose", "t_pose", "raised", "hands_on_hips")
 LEG_POSES = ("together", "apart", "stride", "seated")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A biped; with ``dense`` (the details' own random stream) also fingers, toes, a
+    jaw, ears, hair chains and sometimes a skirt of cloth chains."""
     b = RigBuilder()
     girth = rng.uniform(0.8, 1.25)
     leg_len = rng.uniform(0.75, 1.05)
@@ -61,7 +64,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
              2 * head_r, [head_r * 1.05, head_r * 0.85, head_r * 0.95],
              neck_radius=0.045 * girth)
-    if rng.random() < 0.25:
+    has_ears = rng.random() < 0.25
+    if has_ears:
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + head_r * np.array([0.7 * s, 0, 1.2])
             ear_dir = unit([s * rng.uniform(0.3, 1.0), rng.uniform(-0.3, 0.3), 1])
@@ -87,9 +91,11 @@ def build(rng: np.random.Generator) -> RigBuilder:
             fwd_axis = np.cross(u, -Y)
             f = rotation(fwd_axis, bend) @ u if np.linalg.norm(fwd_axis) > 1e-6 else u
         hand_dir = unit(f + rng.normal(scale=0.2, size=3))
-        limb(b, [f"arm_{side}_1", f"arm_{side}_2", f"hand_{side}", f"hand_{side}_end"], clav,
-             start, [u, f, hand_dir], [upper, fore, rng.uniform(0.12, 0.18)],
-             [arm_r * 1.1, arm_r * 0.9, arm_r * 0.75, arm_r * 0.55])
+        arm = limb(b, [f"arm_{side}_1", f"arm_{side}_2", f"hand_{side}", f"hand_{side}_end"],
+                   clav, start, [u, f, hand_dir], [upper, fore, rng.uniform(0.12, 0.18)],
+                   [arm_r * 1.1, arm_r * 0.9, arm_r * 0.75, arm_r * 0.55])
+        if dense is not None:
+            _fingers(b, dense, arm[2], arm[3], s, side, arm_r)
 
     # legs
     for side, s in (("l", 1.0), ("r", -1.0)):
@@ -100,9 +106,13 @@ def build(rng: np.random.Generator) -> RigBuilder:
         shin = rotation(axis, knee) @ u if np.linalg.norm(axis) > 1e-6 else u
         start = np.array([s * hip_w, 0.0, -0.04])
         foot = unit(-Y + np.array([0.1 * s * rng.normal(), 0, -0.3]))
-        limb(b, [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}", f"toe_{side}"], hips,
-             start, [u, shin, foot], [leg_len * 0.5, leg_len * 0.5, rng.uniform(0.14, 0.2)],
-             [leg_r, leg_r * 0.8, leg_r * 0.6, leg_r * 0.45])
+        leg = limb(b, [f"leg_{side}_1", f"leg_{side}_2", f"foot_{side}", f"toe_{side}"], hips,
+                   start, [u, shin, foot], [leg_len * 0.5, leg_len * 0.5, rng.uniform(0.14, 0.2)],
+                   [leg_r, leg_r * 0.8, leg_r * 0.6, leg_r * 0.45])
+        if dense is not None:
+            tip, heel = b.position(leg[3]), b.position(leg[2])
+            digits(b, dense, leg[2], tip, tip - heel, -Z, 5, 0.3 * np.linalg.norm(tip - heel),
+                   leg_r * 0.17, 2, f"toe_{side}", width=leg_r * 1.1, spread=0.12, curl=0.3)
 
     if rng.random() < 0.3:
         n_tail = int(rng.integers(3, 8))
@@ -110,7 +120,57 @@ def build(rng: np.random.Generator) -> RigBuilder:
                            rng.uniform(0.4, 0.9), n_tail, rng.uniform(-1.5, 2.0), X, rng, 0.3)
         b.chain([f"tail_{i + 1}" for i in range(n_tail)], hips, pts[1:],
                 tapered(leg_r * 0.8, leg_r * 0.3, n_tail + 1), connect=True)
+    if dense is not None:
+        _dense_head(b, dense, h, head_r, head_dir, has_ears)
+        if dense.random() < 0.4:  # a skirt: cloth chains around the hips
+            n = int(dense.integers(8, 13))
+            a = 2 * np.pi * (np.arange(n) + 0.5) / n
+            ring = np.stack([(hip_w + leg_r) * np.cos(a), 1.1 * torso_d * np.sin(a),
+                             np.full(n, 0.02)], axis=1)
+            dirs = np.stack([0.3 * np.cos(a), 0.3 * np.sin(a), -np.ones(n)], axis=1)
+            chains(b, hips, ring, dirs, leg_len * dense.uniform(0.3, 0.5), 3, 0.022, 0.016,
+                   "skirt_")
     return b
+
+
+def _fingers(b: RigBuilder, rng: np.random.Generator, hand: int, hand_end: int, s: float,
+             side: str, arm_r: float) -> None:
+    """Four fingers and a thumb on a hand (dense detail); the palm faces the body."""
+    tip = b.position(hand_end)
+    d = unit(tip - b.position(hand))
+    length = float(np.linalg.norm(tip - b.position(hand)))
+    normal = -s * X
+    digits(b, rng, hand, tip, d, normal, 4, 0.7 * length, arm_r * 0.3, 3, f"finger_{side}",
+           width=arm_r * 1.4, spread=0.08, curl=0.5, back=0.25)
+    nrm = unit(normal - (normal @ d) * d)
+    across = np.cross(d, nrm)
+    front = -1.0 if across @ -Y < 0 else 1.0  # the thumb is on the front side
+    base = b.position(hand) + 0.45 * length * d + front * arm_r * 0.9 * across
+    thumb = rotation(nrm, front * 0.7) @ d
+    chains(b, hand, [base], [thumb], 0.45 * length, 2, arm_r * 0.32, arm_r * 0.22,
+           f"thumb_{side}")
+
+
+def _dense_head(b: RigBuilder, rng: np.random.Generator, h: int, head_r: float, head_dir,
+                has_ears: bool) -> None:
+    """A jaw, ears (when the base has none) and, usually, hair chains down the back."""
+    c = b.position(h) + head_r * unit(head_dir)
+    jaw(b, h, b.position(h) + 0.35 * head_r * unit(head_dir) - 0.45 * head_r * Y, -Y,
+        0.9 * head_r, 0.3 * head_r)
+    if not has_ears:
+        for side, s in (("l", 1), ("r", -1)):
+            base = c + head_r * np.array([0.95 * s, 0.05, 0.0])
+            chains(b, h, [base], [[s, 0.3, 0.4]], head_r * rng.uniform(0.35, 0.6), 1,
+                   0.28 * head_r, 0.15 * head_r, f"ear_{side}")
+    if rng.random() < 0.7:
+        n = int(rng.integers(5, 10))
+        az = np.linspace(-1.2, 1.2, n)
+        el = rng.uniform(0.0, 0.5, n)
+        bases = c + 0.95 * head_r * np.stack(
+            [np.sin(az) * np.cos(el), np.cos(az) * np.cos(el), np.sin(el)], axis=1)
+        dirs = np.stack([0.25 * np.sin(az), 0.25 * np.cos(az), -np.ones(n)], axis=1)
+        chains(b, h, bases, dirs, rng.uniform(0.2, 0.45) * np.ones(n), 4, 0.02, 0.012,
+               "hair_", curl=-0.3)
 
 
 def _arm_angles(pose: str, rng: np.random.Generator):
