@@ -12,12 +12,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
+from ..dense import chains, jaw
 from .parts import curled_chain, head, limb, panel, tapered, trunk
 
 WING_POSES = ("spread", "half", "folded")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A bird; with ``dense`` also a lower beak, feather chains on the wings and the
+    tail, and sometimes a crest."""
     b = RigBuilder()
     body_len = rng.uniform(0.35, 0.5)
     body_r = body_len * rng.uniform(0.3, 0.42)
@@ -45,8 +48,16 @@ def build(rng: np.random.Generator) -> RigBuilder:
              [head_r * 1.1, head_r * 0.9, head_r * 0.9], neck_radius=body_r * 0.25)
     beak_len = head_r * rng.uniform(0.8, 2.5)
     base = b.position(h) + unit([0, -1, 0]) * head_r * 1.3
-    limb(b, ["beak", "beak_end"], h, base, [unit([0, -1, -rng.uniform(0.0, 0.6)])],
+    beak_dir = unit([0, -1, -rng.uniform(0.0, 0.6)])
+    limb(b, ["beak", "beak_end"], h, base, [beak_dir],
          [beak_len], [head_r * 0.4, head_r * 0.12], connect=False)
+    if dense is not None:
+        jaw(b, h, base - Z * head_r * 0.25, beak_dir, beak_len * 0.85, head_r * 0.3,
+            name="beak_lower")
+        if dense.random() < 0.5:
+            top = b.position(h) + Z * head_r * 0.8
+            chains(b, h, [top + Y * head_r * 0.3 * k for k in range(3)], [[0, 1, 1.5]] * 3,
+                   head_r * dense.uniform(0.8, 1.5), 2, head_r * 0.15, head_r * 0.08, "crest_")
 
     # wings: shoulder, elbow, wrist, tip
     for side, s in (("l", 1.0), ("r", -1.0)):
@@ -61,6 +72,15 @@ def build(rng: np.random.Generator) -> RigBuilder:
         for k in range(3):
             panel(b, joints[k], b.position(joints[k]), b.position(joints[k + 1]),
                   chord * (1.0 - 0.25 * k), leg_r * 0.6, trailing)
+        if dense is not None:  # flight feathers along the forearm and the hand
+            for k, count in ((1, 3), (2, 5)):
+                a, c = b.position(joints[k]), b.position(joints[k + 1])
+                bone = unit(c - a)
+                t = np.asarray(trailing, float) - (np.asarray(trailing, float) @ bone) * bone
+                bases = [a + u * (c - a) for u in np.linspace(0.15, 1.0, count)]
+                dirs = [unit(unit(t) + 0.5 * bone)] * count
+                chains(b, joints[k], bases, dirs, chord * (0.8 - 0.15 * k), 2, leg_r * 0.5,
+                       leg_r * 0.3, f"feather_{side}{k}_")
 
     # legs with toes
     tucked = rng.random() < 0.25
@@ -96,6 +116,13 @@ def build(rng: np.random.Generator) -> RigBuilder:
     for k in range(n_tail):
         panel(b, chain[k], b.position(chain[k]), b.position(chain[k + 1]),
               body_r * rng.uniform(0.8, 1.4), leg_r * 0.5, X)
+    if dense is not None:  # a fan of tail feathers
+        end = b.position(tail[-1])
+        d = unit(end - b.position(chain[-2]))
+        offs = np.linspace(-1, 1, 5)
+        chains(b, tail[-1], [end + o * body_r * 0.4 * X for o in offs],
+               [unit(d + 0.5 * o * X) for o in offs], tail_len * 0.6, 2, leg_r * 0.6,
+               leg_r * 0.4, "tail_feather_")
     return b
 
 

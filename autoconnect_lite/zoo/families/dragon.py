@@ -12,14 +12,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, Y, Z, unit
+from ..dense import chains
 from .parts import limb, membrane, panel
 from .quadruped import four_legged_body
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A dragon; with ``dense`` also a quadruped's dense details and spikes along
+    the back and tail."""
     b = RigBuilder()
     joints = four_legged_body(b, rng, tail_joints=int(rng.integers(5, 12)),
-                              neck_joints=int(rng.integers(3, 7)))
+                              neck_joints=int(rng.integers(3, 7)), dense=dense)
     chest, h = joints["chest"], joints["head"]
     folded = rng.random() < 0.45
     span = rng.uniform(0.6, 1.2)
@@ -55,4 +58,10 @@ def build(rng: np.random.Generator) -> RigBuilder:
             d = unit([s * rng.uniform(0.1, 0.6), rng.uniform(0.5, 1.5), rng.uniform(0.3, 1.0)])
             limb(b, [f"horn_{side}{pair + 1}_1", f"horn_{side}{pair + 1}_2"], h, base, [d],
                  [rng.uniform(0.06, 0.16)], [0.02, 0.006], connect=False)
+    if dense is not None:  # spikes along the spine and the tail
+        spine = [i for i, n in enumerate(b.names) if n.startswith(("spine_", "tail_"))]
+        for k, j in enumerate(spine[:-1]):
+            base = b.position(j) + Z * 0.06
+            chains(b, j, [base], [[0.0, 1.0, 1.2]], dense.uniform(0.04, 0.08), 1, 0.015,
+                   0.006, f"spike_{k + 1}_")
     return b

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..builder import RigBuilder, Y, Z, rotation, unit
+from ..builder import RigBuilder, X, Y, Z, rotation, unit
+from ..dense import chains
 from .parts import head, limb, panel, trunk
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A fish; with ``dense`` also a jaw, barbels (whisker chains) and fin rays."""
     b = RigBuilder()
     n_back = int(rng.integers(4, 10))
     length = 1.0
@@ -56,7 +58,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     front = rotation(Z, -bends[0] * 2) @ -Y
     h = head(b, root, b.position(root) + 0.15 * head_len * front, front, head_len,
              [head_len * 0.65, width * 0.95, height * 0.85], name="head")
-    if rng.random() < 0.4:
+    has_jaw = rng.random() < 0.4
+    if has_jaw:
         jaw_base = b.position(h) + front * head_len * 0.5 - Z * height * 0.4
         limb(b, ["jaw", "jaw_end"], h, jaw_base, [unit(front - 0.2 * Z)], [head_len * 0.55],
              [width * 0.5, width * 0.3], connect=False)
@@ -73,6 +76,12 @@ def build(rng: np.random.Generator) -> RigBuilder:
                       [rng.uniform(0.1, 0.18)], [width * 0.2, width * 0.12], connect=False)
         panel(b, joints[0], b.position(joints[0]), b.position(joints[1]),
               rng.uniform(0.05, 0.09), width * 0.12, Y if not fold else -Z)
+        if dense is not None:  # fin rays fanning over the fin
+            a, c = b.position(joints[0]), b.position(joints[1])
+            trail = Y if not fold else -Z
+            dirs = [unit(unit(c - a) + u * trail) for u in (0.3, 0.7, 1.1)]
+            chains(b, joints[0], [a] * 3, dirs, float(np.linalg.norm(c - a)), 2,
+                   width * 0.08, width * 0.05, f"fin_pec_{side}_ray")
     n_dorsal = int(rng.integers(1, 3))
     mid = back[min(1, n_back - 1)]
     for i in range(n_dorsal):
@@ -98,4 +107,19 @@ def build(rng: np.random.Generator) -> RigBuilder:
             limb(b, [f"fin_pelvic_{side}_1", f"fin_pelvic_{side}_2"], root, base,
                  [unit([s * 0.4, 0.6, -1])], [height * 0.5], [width * 0.2, width * 0.1],
                  connect=False)
+    if dense is not None:
+        if not has_jaw:
+            jaw_base = b.position(h) + front * head_len * 0.5 - Z * height * 0.4
+            limb(b, ["jaw", "jaw_end"], h, jaw_base, [unit(front - 0.2 * Z)],
+                 [head_len * 0.55], [width * 0.5, width * 0.3], connect=False)
+        snout = b.position(h) + front * head_len * 0.8 - Z * height * 0.3
+        for side, s in (("l", 1.0), ("r", -1.0)):  # barbels hanging back along the body
+            bases = [snout + s * width * 0.4 * X + k * 0.03 * (-front) for k in range(2)]
+            dirs = [unit(-front + s * 0.25 * X - 0.3 * Z)] * 2
+            chains(b, h, bases, dirs, head_len * dense.uniform(0.6, 1.0), 3, width * 0.1,
+                   width * 0.06, f"barbel_{side}")
+        for name, up in (("fin_tail_u", 1.0), ("fin_tail_d", -1.0)):  # tail fin rays
+            d = unit(tail_dir + up * fork * 0.5 * Z)
+            chains(b, tail, [b.position(tail)], [d], fin_len * 0.9, 2, width * 0.1,
+                   width * 0.06, f"{name}_ray")
     return b

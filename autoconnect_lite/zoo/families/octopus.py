@@ -12,12 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, X, Z, rotation, unit
+from ..dense import chains, subdivide
 from .parts import curled_chain, tapered
 
 POSES = ("spread", "hanging", "curled")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """An octopus; with ``dense`` twice the tentacle joints, eyes and a siphon."""
     b = RigBuilder()
     n_arms = int(rng.choice([6, 8], p=[0.3, 0.7]))
     n_seg = int(rng.integers(5, 9))  # at most 8 * 9 + 3 = 75 joints
@@ -54,8 +56,17 @@ def build(rng: np.random.Generator) -> RigBuilder:
         axis = np.cross(out, Z)  # curling up/under towards the body
         pts = curled_chain(start, direction, arm_len * rng.uniform(0.85, 1.15), n_seg,
                            curl, -axis, rng, 0.3)
-        names = [f"tentacle_{i + 1}_{k + 1}" for k in range(n_seg + 1)]
-        b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, n_seg + 1))
+        if dense is not None:
+            pts = subdivide(pts, 2)
+        names = [f"tentacle_{i + 1}_{k + 1}" for k in range(len(pts))]
+        b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, len(pts)))
+    if dense is not None:
+        for side, s in (("l", 1.0), ("r", -1.0)):
+            base = tilt @ np.array([s * mantle_r * 0.8, -mantle_r * 0.3, mantle_r * 0.3])
+            chains(b, m, [base], [tilt @ np.array([s, -0.5, 0.2])], mantle_r * 0.3, 1,
+                   arm_r * 0.7, arm_r * 0.5, f"eye_{side}")
+        chains(b, root, [np.array([0.0, mantle_r * 0.8, -mantle_r * 0.2])], [[0.0, 1.0, -0.6]],
+               mantle_r * 0.6, 2, arm_r * 0.8, arm_r * 0.5, "siphon_")
     return b
 
 

@@ -13,20 +13,26 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
+from ..dense import chains, digits, jaw
 from .parts import curled_chain, head, limb, tapered, trunk
 
 POSES = ("stand", "walk", "sit", "lie")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A quadruped; with ``dense`` (the details' own random stream) also toes, a jaw,
+    ears, whiskers and sometimes a mane of hair chains."""
     b = RigBuilder()
-    four_legged_body(b, rng, tail_joints=int(rng.integers(2, 9)))
+    four_legged_body(b, rng, tail_joints=int(rng.integers(2, 9)), dense=dense)
     return b
 
 
 def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
-                     neck_joints: int | None = None) -> dict[str, int]:
-    """Add a four-legged body (root ``hips`` at the rear) to an empty builder.
+                     neck_joints: int | None = None,
+                     dense: np.random.Generator | None = None) -> dict[str, int]:
+    """Add a four-legged body (root ``hips`` at the rear) to an empty builder; with
+    ``dense`` (the details' own random stream) also toes, a jaw, ears, whiskers and
+    sometimes a mane (:mod:`..dense`).
 
     Returns
     -------
@@ -72,7 +78,8 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
     h = head(b, neck[-1], b.position(neck[-1]) + 0.3 * head_r * head_dir, head_dir,
              rng.uniform(2.0, 3.2) * head_r, [head_r * 1.4, head_r, head_r],
              neck_radius=neck_r[-1])
-    if rng.random() < 0.6:
+    has_ears = rng.random() < 0.6
+    if has_ears:
         ear_len = rng.uniform(0.05, 0.15)
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + head_r * np.array([0.6 * s, 0.2, 0.8])
@@ -88,7 +95,12 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
             lengths = leg_len * np.array([0.45, 0.4, 0.15]) * rng.uniform(0.9, 1.1)
             names = [f"leg_{where}{side}_{i}" for i in (1, 2, 3)] + [f"paw_{where}{side}"]
             radii = leg_r * np.array([1.15 if where == "b" else 1.0, 0.75, 0.6, 0.55])
-            limb(b, names, parent, start, dirs, lengths, radii)
+            leg = limb(b, names, parent, start, dirs, lengths, radii)
+            if dense is not None:
+                tip, heel = b.position(leg[3]), b.position(leg[2])
+                digits(b, dense, leg[2], tip, tip - heel, -Z, 4, 0.5 * lengths[2],
+                       leg_r * 0.22, 2, f"toe_{where}{side}", width=leg_r * 0.9, spread=0.15,
+                       curl=0.3, back=0.3)
 
     # tail
     tail_start = b.position(hips) + np.array([0, body_w * 0.8, body_h * 0.2])
@@ -106,7 +118,34 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
                            -rng.uniform(0.8, 2.0), X, rng, 0.1)
     b.chain([f"tail_{i + 1}" for i in range(tail_joints)], hips, pts[1:],
             tapered(leg_r * 0.9, leg_r * 0.35, tail_joints + 1), connect=True)
+    if dense is not None:
+        _dense_head(b, dense, h, head_r, head_dir, has_ears)
+        if dense.random() < 0.5:  # a mane: one hair chain on top of each neck joint
+            for k, j in enumerate(neck):
+                d = unit(b.position(neck[k - 1] if k else chest) - b.position(j)) - 0.5 * Z
+                chains(b, j, [b.position(j) + Z * neck_r[k + 1] * 0.9], [d],
+                       dense.uniform(0.1, 0.18), 3, neck_r[k + 1] * 0.35, neck_r[k + 1] * 0.2,
+                       f"mane_{k + 1}_")
     return {"hips": hips, "chest": chest, "head": h}
+
+
+def _dense_head(b: RigBuilder, rng: np.random.Generator, h: int, head_r: float, head_dir,
+                has_ears: bool) -> None:
+    """A jaw, ears (when the base has none) and whiskers on the snout."""
+    length = float(np.linalg.norm(b.position(h + 1) - b.position(h)))  # head -> head_end
+    jaw(b, h, b.position(h) + 0.3 * length * head_dir - 0.55 * head_r * Z, head_dir,
+        0.65 * length, 0.4 * head_r)
+    if not has_ears:
+        for side, s in (("l", 1), ("r", -1)):
+            base = b.position(h) + head_r * np.array([0.6 * s, 0.2, 0.8])
+            chains(b, h, [base], [[s * 0.5, 0.5, 1.0]], rng.uniform(0.05, 0.12), 1,
+                   head_r * 0.35, head_r * 0.15, f"ear_{side}")
+    snout = b.position(h) + 0.85 * length * head_dir
+    for side, s in (("l", 1), ("r", -1)):
+        bases = [snout + head_r * np.array([0.5 * s, 0.0, 0.1 * k]) for k in range(3)]
+        dirs = [unit(np.array([s, 0.4, 0.1 * (k - 1)])) for k in range(3)]
+        chains(b, h, bases, dirs, head_r * rng.uniform(1.0, 1.6), 2, head_r * 0.12,
+               head_r * 0.08, f"whisker_{side}")
 
 
 def _leg_directions(pose: str, where: str, side: float, rng: np.random.Generator):

@@ -12,12 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, Z, unit
+from ..dense import chains, jaw
 from .parts import head, limb
 
 POSES = ("coil", "stack", "crawl")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A snake; with ``dense`` twice the spine joints, a jaw and a forked tongue."""
     b = RigBuilder()
     n = int(rng.integers(16, 41))
     radius = rng.uniform(0.028, 0.05)
@@ -27,6 +29,8 @@ def build(rng: np.random.Generator) -> RigBuilder:
     # joints at equal arc length along the path
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     s = np.concatenate([[0], np.cumsum(seg)])
+    if dense is not None:
+        n = 2 * n  # the same path with twice the joints
     at = np.linspace(0, s[-1], n + 1)
     pts = np.stack([np.interp(at, s, path[:, i]) for i in range(3)], axis=1)
 
@@ -43,9 +47,23 @@ def build(rng: np.random.Generator) -> RigBuilder:
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
     head_r = radius * rng.uniform(1.1, 1.5)
     d = unit(look * [1, 1, 0] - [0, 0, 0.1])
-    head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
-         [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
-    if rng.random() < 0.3:
+    h = head(b, neck_top, head_base + 0.4 * head_r * d, d, head_r * 2.5,
+             [head_r * 1.5, head_r, head_r * 0.7], neck_radius=radius * 0.85)
+    has_tongue = rng.random() < 0.3
+    if dense is not None:
+        jaw(b, h, b.position(h) + 0.3 * head_r * d - 0.4 * head_r * Z, d, head_r * 2.0,
+            head_r * 0.45)
+        snout = h + 1  # head_end
+        if not has_tongue:
+            t = b.position(snout) + 0.4 * head_r * d
+            chains(b, snout, [t], [d], head_r * 1.0, 1, radius * 0.2, radius * 0.15, "tongue_")
+        prong = b.n_joints - 1 if not has_tongue else None
+        fork = np.cross(d, Z)
+        tip = b.position(b.n_joints - 1)
+        if prong is not None:
+            chains(b, prong, [tip] * 2, [unit(d + 0.5 * fork), unit(d - 0.5 * fork)],
+                   head_r * 0.5, 1, radius * 0.15, radius * 0.1, "tongue_fork_")
+    if has_tongue:
         snout = b.n_joints - 1  # head_end
         d = unit(look * [1, 1, 0])
         limb(b, ["tongue_1", "tongue_2"], snout, b.position(snout) + 0.4 * head_r * d, [d],

@@ -13,12 +13,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..builder import RigBuilder, Y, Z, frame_from, rotation, unit
+from ..dense import chains
 from .parts import head, limb, tapered
 
 POSES = ("spread", "crouched", "folded")
 
 
-def build(rng: np.random.Generator) -> RigBuilder:
+def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+    """A spider or insect; with ``dense`` also claws on every leg, fangs or mandibles
+    and spinnerets."""
     b = RigBuilder()
     insect = rng.random() < 0.4
     n_pairs = 3 if insect else 4
@@ -69,7 +72,25 @@ def build(rng: np.random.Generator) -> RigBuilder:
             dirs = _leg_directions(pose, out, n_seg, rng)
             lengths = leg_len * _split(n_seg, rng) * rng.uniform(0.85, 1.1)
             names = [f"leg_{side}{i + 1}_{k + 1}" for k in range(n_seg + 1)]
-            limb(b, names, root, start, dirs, lengths, tapered(leg_r, leg_r * 0.5, n_seg + 1))
+            leg = limb(b, names, root, start, dirs, lengths,
+                       tapered(leg_r, leg_r * 0.5, n_seg + 1))
+            if dense is not None:  # two claws at the tip
+                tip = b.position(leg[-1])
+                d = unit(tip - b.position(leg[-2]))
+                across = np.cross(d, Z) if np.linalg.norm(np.cross(d, Z)) > 1e-6 else Y
+                chains(b, leg[-1], [tip] * 2,
+                       [unit(d + 0.6 * unit(across) - 0.3 * Z),
+                        unit(d - 0.6 * unit(across) - 0.3 * Z)],
+                       leg_len * 0.06, 1, leg_r * 0.4, leg_r * 0.25, f"claw_{side}{i + 1}_")
+    if dense is not None:
+        end = b.position(abd + 1)  # abdomen_end
+        chains(b, abd, [end + body_r * 0.2 * o * np.array([1.0, 0, 0]) for o in (-1, 0, 1)],
+               [[o * 0.4, 1.0, -0.3] for o in (-1, 0, 1)], body_r * 0.4, 1, leg_r * 0.5,
+               leg_r * 0.3, "spinneret_")
+        mouth = b.position(root) - Y * body_r * 1.3 - Z * body_r * 0.2
+        chains(b, root, [mouth + s * body_r * 0.25 * np.array([1.0, 0, 0]) for s in (1, -1)],
+               [[s * 0.2, -0.5, -1.0] for s in (1, -1)], body_r * 0.5, 2, leg_r * 0.6,
+               leg_r * 0.3, "fang_")
     return b
 
 
