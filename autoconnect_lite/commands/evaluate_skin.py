@@ -21,6 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write every character's figures here (evaluate.Report rows JSON)")
     parser.add_argument("--families", nargs="*", default=None, help="zoo families (all by default)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    from ..zoo.knobs import add_knob_arguments
+
+    add_knob_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,11 +32,16 @@ def run(args: argparse.Namespace) -> int:
     from ..paths import CHECKPOINTS
     from ..skinning import load_checkpoint
     from ..skinning.evaluation import evaluate_zoo, reports
+    from ..zoo.knobs import is_default
 
     torch.set_num_threads(max(1, args.threads))
     directory = args.checkpoint or CHECKPOINTS / "skinning"
     model = load_checkpoint(directory)
-    summary, rows = evaluate_zoo(model, args.zoo_seed_start, args.count, args.families)
+    if is_default(args.pose, args.detail):
+        summary, rows = evaluate_zoo(model, args.zoo_seed_start, args.count, args.families)
+    else:
+        summary, rows = evaluate_zoo_knobs(model, args.zoo_seed_start, args.count,
+                                           args.families, args.pose, args.detail)
     everything, near = reports(rows)
     print(everything.table())
     if len(near):
@@ -41,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     if args.rows:
         args.rows.parent.mkdir(parents=True, exist_ok=True)
         everything.rows_to_json(args.rows)
-    print(f"checkpoint {directory} ({model.config.selection} selection)")
+    print(f"checkpoint {directory} ({model.config.selection} selection, "
+          f"zoo pose {args.pose}, detail {args.detail})")
     clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
     text = json.dumps(clean, indent=2, allow_nan=False)
     if args.json:
@@ -51,3 +60,25 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(text)
     return 0
+
+
+def evaluate_zoo_knobs(model, seed_start: int, count: int, families, pose: str, detail: str):
+    """:func:`~autoconnect_lite.skinning.evaluation.evaluate_zoo` on the characters
+    ``make_character(family, seed, pose, detail)``: (summary dict, rows)."""
+    import time
+
+    from tqdm.auto import tqdm
+
+    from ..skinning.evaluation import score_character, summarize, zoo_test_characters
+    from ..zoo import make_character
+
+    rows = []
+    t0 = time.perf_counter()
+    for fam, seed in tqdm(zoo_test_characters(seed_start, count, families),
+                          desc=f"evaluate-skin ({pose}, {detail})"):
+        row, _ = score_character(model, make_character(fam, seed, pose, detail),
+                                 char_id=f"{fam}/{seed}/{pose}/{detail}")
+        rows.append(row)
+    summary = summarize(rows)
+    summary["seconds_per_character"] = (time.perf_counter() - t0) / len(rows)
+    return summary, rows

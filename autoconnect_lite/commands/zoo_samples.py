@@ -23,38 +23,54 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--per-family", type=int, default=2, help="characters per family (2)")
     parser.add_argument("--seed-start", type=int, default=0,
                         help="first seed (default 0; must stay below the test split)")
+    from ..zoo.knobs import add_knob_arguments
+
+    add_knob_arguments(parser)
 
 
-def sample_file_name(family: str, seed: int) -> str:
-    """``{family}_{seed:03d}.glb``."""
-    return f"{family}_{seed:03d}.glb"
+def sample_file_name(family: str, seed: int, pose: str = "rest", detail: str = "base") -> str:
+    """``{family}_{seed:03d}.glb`` (``{family}_{seed:03d}_{pose}_{detail}.glb`` off the
+    defaults)."""
+    from ..zoo.knobs import knob_suffix
+
+    return f"{family}_{seed:03d}{knob_suffix(pose, detail)}.glb"
 
 
-def write_samples(out: Path, per_family: int = 2, seed_start: int = 0) -> list[dict]:
+def write_samples(out: Path, per_family: int = 2, seed_start: int = 0, pose: str = "rest",
+                  detail: str = "base") -> list[dict]:
     """Write ``per_family`` characters of every family and the README; returns the rows."""
     from ..io import save_character
     from ..zoo import FAMILIES, check_training_seeds, make_character
+    from ..zoo.generate import check_knobs
 
+    check_knobs(pose, detail)
     seeds = check_training_seeds(range(seed_start, seed_start + per_family))
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for family in FAMILIES:
         for seed in seeds:
-            c = make_character(family, seed)
-            name = sample_file_name(family, seed)
+            c = make_character(family, seed, pose, detail)
+            name = sample_file_name(family, seed, pose, detail)
             save_character(c, out / name)
             rows.append({"family": family, "seed": seed, "V": c.n_vertices,
                          "J": c.skeleton.n_joints, "file": name})
-    (out / "README.md").write_text(readme(rows))
+    (out / "README.md").write_text(readme(rows, pose, detail))
     return rows
 
 
-def readme(rows: list[dict]) -> str:
+def readme(rows: list[dict], pose: str = "rest", detail: str = "base") -> str:
     """The folder's README: what the files are, the command that makes them, the table."""
+    from ..zoo.knobs import is_default
+
+    if is_default(pose, detail):
+        call, command = "make_character(family, seed)", COMMAND
+    else:
+        call = f"make_character(family, seed, pose={pose!r}, detail={detail!r})"
+        command = f"autoconnect-lite zoo-samples --pose {pose} --detail {detail} --out <folder>"
     lines = [
         "# Zoo sample characters",
         "",
-        "Procedural rigged characters from `autoconnect_lite.zoo.make_character(family, seed)`,",
+        f"Procedural rigged characters from `autoconnect_lite.zoo.{call}`,",
         "saved as skinned binary glTF (`autoconnect_lite.io.save_character`): mesh, joint",
         "hierarchy and skinning weights. In the library's frame they are normalized (DESIGN §1),",
         "z up, facing -y with their left side at +x (glTF: y up, facing +z).",
@@ -62,7 +78,7 @@ def readme(rows: list[dict]) -> str:
         "Regenerate them, byte for byte, from the repository root with:",
         "",
         "```",
-        COMMAND,
+        command,
         "```",
         "",
         "| family | seed | V | J | file |",
@@ -76,7 +92,8 @@ def readme(rows: list[dict]) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.per_family < 1:
         raise ValueError(f"--per-family must be at least 1, got {args.per_family}")
-    rows = write_samples(Path(args.out), args.per_family, args.seed_start)
+    rows = write_samples(Path(args.out), args.per_family, args.seed_start, args.pose,
+                         args.detail)
     for r in rows:
         print(f"{r['file']:<20} V={r['V']:>6}  J={r['J']:>3}")
     print(f"wrote {len(rows)} characters and README.md to {args.out}")

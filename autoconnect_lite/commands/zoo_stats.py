@@ -2,7 +2,10 @@
 
 The shipped ``data_samples/zoo_statistics.json`` is made by
 ``autoconnect-lite zoo-stats --count 1000 --out data_samples/zoo_statistics.json``; its
-layout is documented in :mod:`autoconnect_lite.zoo.stats`.
+layout is documented in :mod:`autoconnect_lite.zoo.stats`. With ``--nearest-miss`` it
+prints instead the share of ground-truth influence mass outside each vertex's 6 nearest
+handles per family and zoo setting (``autoconnect-lite zoo-stats --nearest-miss --count 64``:
+8 seeds per family; issue 18).
 """
 
 from __future__ import annotations
@@ -18,6 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed-start", type=int, default=0, help="first seed of each family")
     parser.add_argument("--out", help="write the statistics JSON here")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--nearest-miss", action="store_true",
+                        help="instead, print the share of ground-truth influence mass outside "
+                             "each vertex's 6 nearest handles per family and pose/detail "
+                             "setting (--count characters per setting in all)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,6 +36,12 @@ def run(args: argparse.Namespace) -> int:
     per_family = -(-args.count // len(FAMILIES))
     # statistics are for looking at the training distribution: keep off the test split
     check_training_seeds([args.seed_start, args.seed_start + per_family - 1])
+    if args.nearest_miss:
+        from ..zoo.stats import format_nearest_miss, nearest_miss_table
+
+        table = nearest_miss_table(per_family, args.seed_start, progress=not args.no_progress)
+        print(format_nearest_miss(table))
+        return 0
     command = f"autoconnect-lite zoo-stats --count {args.count}"
     if args.seed_start:
         command += f" --seed-start {args.seed_start}"

@@ -237,3 +237,61 @@ def format_table(summary: list[dict]) -> str:
             f"{100 * r['with_near_contact']:.0f} % |"
         )
     return "\n".join(lines)
+
+
+#: The (pose, detail) settings of :func:`nearest_miss_table`, in column order.
+SETTINGS = (("rest", "base"), ("rest", "dense"), ("contact", "base"), ("contact", "dense"))
+
+
+def nearest_miss_table(per_family: int = 8, seed_start: int = 0, families=None, k: int = 6,
+                       settings=SETTINGS, progress: bool = False) -> dict:
+    """Share of the ground-truth influence mass outside each vertex's ``k`` nearest handles
+    (:func:`~autoconnect_lite.zoo.contact.mass_outside_nearest_share`), per family and
+    setting, averaged over characters (issue 18; training-split seeds only).
+
+    Parameters
+    ----------
+    per_family : int
+        Characters per family: seeds ``seed_start .. seed_start + per_family - 1``.
+    seed_start : int
+    families : sequence of str, optional
+        Default: all of :data:`FAMILIES`.
+    k : int
+    settings : sequence of (pose, detail)
+    progress : bool
+
+    Returns
+    -------
+    dict
+        ``{"k", "seeds", "settings": ["rest/base", ...], "rows": [{"family": f,
+        "rest/base": share, ...}, ..., {"family": "mean", ...}]}``; shares are fractions
+        (the mean row averages the family means).
+    """
+    from .contact import mass_outside_nearest_share
+    from .splits import check_training_seeds
+
+    fams = tuple(families or FAMILIES)
+    seeds = check_training_seeds(range(seed_start, seed_start + per_family))
+    names = [f"{p}/{d}" for p, d in settings]
+    rows = []
+    work = [(f, p, d) for f in fams for p, d in settings]
+    values: dict = {}
+    for f, p, d in tqdm(work, desc="nearest-miss", disable=not progress):
+        values[(f, p, d)] = sum(
+            mass_outside_nearest_share(make_character(f, s, p, d), k) for s in seeds
+        ) / len(seeds)
+    for f in fams:
+        rows.append({"family": f, **{n: values[(f, p, d)] for n, (p, d) in zip(names, settings)}})
+    rows.append({"family": "mean", **{n: sum(r[n] for r in rows) / len(rows) for n in names}})
+    return {"k": k, "seeds": [seeds[0], seeds[-1]], "settings": names, "rows": rows}
+
+
+def format_nearest_miss(table: dict) -> str:
+    """A plain-text table of :func:`nearest_miss_table` (percent)."""
+    names = table["settings"]
+    lines = [f"mass outside the {table['k']} nearest handles (% of ground-truth weight), "
+             f"seeds {table['seeds'][0]}-{table['seeds'][1]} per family",
+             f"{'family':<10}" + "".join(f"{n:>15}" for n in names)]
+    for r in table["rows"]:
+        lines.append(f"{r['family']:<10}" + "".join(f"{100 * r[n]:>15.2f}" for n in names))
+    return "\n".join(lines)

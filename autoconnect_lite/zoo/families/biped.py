@@ -162,7 +162,7 @@ def _dense_head(b: RigBuilder, rng: np.random.Generator, h: int, head_r: float, 
             base = c + head_r * np.array([0.95 * s, 0.05, 0.0])
             chains(b, h, [base], [[s, 0.3, 0.4]], head_r * rng.uniform(0.35, 0.6), 1,
                    0.28 * head_r, 0.15 * head_r, f"ear_{side}")
-    if rng.random() < 0.7:
+    if rng.random() < 0.9:
         n = int(rng.integers(5, 10))
         az = np.linspace(-1.2, 1.2, n)
         el = rng.uniform(0.0, 0.5, n)

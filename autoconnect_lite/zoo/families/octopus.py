@@ -61,6 +61,14 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         names = [f"tentacle_{i + 1}_{k + 1}" for k in range(len(pts))]
         b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, len(pts)))
     if dense is not None:
+        starts = [b.position(b.names.index(f"tentacle_{i + 1}_1")) for i in range(n_arms)]
+        seconds = [b.position(b.names.index(f"tentacle_{i + 1}_3")) for i in range(n_arms)]
+        for i in range(n_arms):  # the web: a chain between each pair of neighbouring arms
+            j = (i + 1) % n_arms
+            a = 0.5 * (starts[i] + starts[j])
+            c = 0.5 * (seconds[i] + seconds[j])
+            chains(b, root, [a], [c - a], 1.2 * float(np.linalg.norm(c - a)), 3, arm_r * 0.5,
+                   arm_r * 0.3, f"web_{i + 1}_")
         for side, s in (("l", 1.0), ("r", -1.0)):
             base = tilt @ np.array([s * mantle_r * 0.8, -mantle_r * 0.3, mantle_r * 0.3])
             chains(b, m, [base], [tilt @ np.array([s, -0.5, 0.2])], mantle_r * 0.3, 1,

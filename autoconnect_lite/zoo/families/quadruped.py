@@ -120,7 +120,7 @@ def four_legged_body(b: RigBuilder, rng: np.random.Generator, tail_joints: int,
             tapered(leg_r * 0.9, leg_r * 0.35, tail_joints + 1), connect=True)
     if dense is not None:
         _dense_head(b, dense, h, head_r, head_dir, has_ears)
-        if dense.random() < 0.5:  # a mane: one hair chain on top of each neck joint
+        if dense.random() < 0.8:  # a mane: one hair chain on top of each neck joint
             for k, j in enumerate(neck):
                 d = unit(b.position(neck[k - 1] if k else chest) - b.position(j)) - 0.5 * Z
                 chains(b, j, [b.position(j) + Z * neck_r[k + 1] * 0.9], [d],

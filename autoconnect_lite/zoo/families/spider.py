@@ -83,6 +83,13 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
                         unit(d - 0.6 * unit(across) - 0.3 * Z)],
                        leg_len * 0.06, 1, leg_r * 0.4, leg_r * 0.25, f"claw_{side}{i + 1}_")
     if dense is not None:
+        frame = frame_from(abd_dir, np.cross(Z, abd_dir))
+        n_hair = int(dense.integers(6, 11))
+        for k, az in enumerate(np.linspace(-1.3, 1.3, n_hair)):  # hairs over the abdomen
+            across = np.cos(az) * frame[:, 2] + np.sin(az) * frame[:, 1]
+            base = b.position(abd) + abd_dir * abd_len * 0.15 + across * body_r * 0.95
+            chains(b, abd, [base], [abd_dir - 0.2 * across], abd_len * 0.8, 3, leg_r * 0.45,
+                   leg_r * 0.3, f"hair_{k + 1}_", curl=-0.5, curl_axes=[np.cross(abd_dir, across)])
         end = b.position(abd + 1)  # abdomen_end
         chains(b, abd, [end + body_r * 0.2 * o * np.array([1.0, 0, 0]) for o in (-1, 0, 1)],
                [[o * 0.4, 1.0, -0.3] for o in (-1, 0, 1)], body_r * 0.4, 1, leg_r * 0.5,
