@@ -40,13 +40,13 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     spine = b.chain([f"spine_{i + 1}" for i in range(n)], root, pts[1:], radii, connect=True)
     if dense is not None:  # a frill: short chains lying back along the top of the body
         chain = [root] + spine
-        for k in range(0, n - n // 4, 2):
+        for k in range(0, n - n // 4):
             a, c = pts[k], pts[k + 1]
             d = unit(c - a)
             up = unit(Z - (Z @ d) * d) if abs(d @ Z) < 0.95 else unit(np.cross(d, [1.0, 0, 0]))
             chains(b, chain[k], [a + 0.9 * radii[k] * up], [d],
-                   3.0 * float(np.linalg.norm(c - a)), 2, 0.3 * radii[k], 0.2 * radii[k],
-                   f"frill_{k // 2 + 1}_")
+                   1.1 * float(np.linalg.norm(c - a)), 2, 0.3 * radii[k], 0.2 * radii[k],
+                   f"frill_{k + 1}_")
 
     # a raised head: neck rises from the path's start, looking forward
     back = unit(pts[1] - pts[0])
