@@ -9,14 +9,32 @@ side at +x). The same ``(family, seed)`` always gives the same character.
 - :data:`FAMILIES`: biped, quadruped, bird, fish, snake, spider, octopus, dragon.
 - Seeds below :data:`TEST_SEED_START` (1,000,000) are for training and validation; the
   rest are the test split, and :func:`check_training_seeds` refuses them.
-- :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them.
+- ``make_character(family, seed, pose="rest", detail="base")``: ``pose="contact"`` poses
+  the character into near contact with its rest weights (:mod:`.posing`), ``detail="dense"``
+  adds dense joints (:mod:`.dense`); the defaults are the original characters.
+- :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them;
+  :func:`mass_outside_nearest_share`: ground-truth weight outside the 6 nearest handles.
 - :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON.
 
 Explained in lesson 00.
 """
 
-from .contact import handle_distances, near_contact_mask, near_contact_share
-from .generate import FAMILIES, ZooConfig, family_index, iter_characters, make_character
+from .contact import (
+    handle_distances,
+    mass_outside_nearest,
+    mass_outside_nearest_share,
+    near_contact_mask,
+    near_contact_share,
+)
+from .generate import (
+    DETAILS,
+    FAMILIES,
+    POSES,
+    ZooConfig,
+    family_index,
+    iter_characters,
+    make_character,
+)
 from .splits import TEST_SEED_START, check_seed, check_training_seeds
 from .stats import (
     STATISTICS_FILE,
@@ -28,7 +46,9 @@ from .stats import (
 )
 
 __all__ = [
+    "DETAILS",
     "FAMILIES",
+    "POSES",
     "STATISTICS_FILE",
     "TEST_SEED_START",
     "ZooConfig",
@@ -43,6 +63,8 @@ __all__ = [
     "iter_characters",
     "load_statistics",
     "make_character",
+    "mass_outside_nearest",
+    "mass_outside_nearest_share",
     "near_contact_mask",
     "near_contact_share",
 ]
