@@ -41,7 +41,7 @@ from .builder import X, Y, Z, rotation, unit
 #: Angle factors tried in turn until the posed mesh is valid (0 is the rest pose).
 ANGLE_SCALES = (1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0)
 #: Rounds of reducing only the joints that turn inverted faces, and the factor per round.
-REDUCTION_ROUNDS = 30
+REDUCTION_ROUNDS = 40
 REDUCTION_STEP = 0.8
 #: A face is inverted when its normal turns more than 90 degrees plus this (degrees) from
 #: its rest normal carried by the face's blended rotation.
@@ -268,9 +268,11 @@ def reduce_until_valid(character: Character, rotations,
     """Scale a pose's angles down until the posed mesh is valid (:func:`pose_is_valid`).
 
     First, for up to ``max_rounds`` rounds, only the joints that turn the inverted faces
-    are reduced: for every inverted face, the joints on the tree paths between the joints
-    that weigh its vertices (the rotations that differ across the face) have their angles
-    multiplied by :data:`REDUCTION_STEP`. If faces are still inverted, every angle of that
+    are reduced: for every inverted face, of the tree branches joining the joints that
+    weigh its vertices (below their deepest common ancestor: the rotations that differ
+    across the face), the one whose angles add up to most has its angles multiplied by
+    :data:`REDUCTION_STEP` (a face that bridges two parts fused in the rest mesh, a hand
+    on a hip, keeps the part that moves least where it was). If faces are still inverted, every angle of that
     pose is scaled by the factors of :data:`ANGLE_SCALES` in turn (factor 0, the rest pose,
     is always valid). Deterministic.
 
@@ -305,9 +307,13 @@ def reduce_until_valid(character: Character, rotations,
                 return rot, posed
             break
         turned = np.zeros(sk.n_joints, dtype=bool)
-        for members in {tuple(np.flatnonzero(w[f].sum(axis=0) > 0)) for f in faces[bad]}:
-            turned[_between(members, ancestors)] = True
-        turned &= np.linalg.norm(rotvec, axis=1) * factor > 1e-6
+        angle = np.linalg.norm(rotvec, axis=1) * factor
+        for members in sorted({tuple(np.flatnonzero(w[f].sum(axis=0) > 0))
+                               for f in faces[bad]}):
+            paths = [p for p in _between(members, ancestors) if angle[p].sum() > 1e-6]
+            if paths:  # reduce the branch that turns most across this face
+                turned[max(paths, key=lambda p: angle[p].sum())] = True
+        turned &= angle > 1e-6
         if not turned.any():
             break
         factor[turned] *= REDUCTION_STEP
@@ -330,18 +336,20 @@ def _ancestor_lists(parents) -> list[list[int]]:
     return out
 
 
-def _between(members, ancestors) -> list[int]:
-    """The joints whose local rotations differ along the tree paths joining ``members``:
-    each member and its ancestors below the members' deepest common ancestor."""
+def _between(members, ancestors) -> list[list[int]]:
+    """The branches along which local rotations differ across ``members``: for each member,
+    itself and its ancestors below the members' deepest common ancestor (one list each)."""
     common = set(ancestors[members[0]])
     for m in members[1:]:
         common &= set(ancestors[m])
     out = []
     for m in members:
+        path = []
         for j in ancestors[m]:
             if j in common:
                 break
-            out.append(j)
+            path.append(j)
+        out.append(path)
     return out
 
 
@@ -373,35 +381,59 @@ def _thick(poser: Poser, thick: np.ndarray, name: str, fallback: float = 0.02) -
     return float(thick[j]) if j is not None and thick[j] > 0 else fallback
 
 
+def _together(p: Poser, name: str, s: float, x: float) -> np.ndarray | None:
+    """Aim the bone ``name -> first child`` so that the child lands at ``x`` across (the
+    sagittal plane at 0), keeping its height and depth as far as the bone length allows;
+    returns the child's target (``None`` when ``name`` is missing)."""
+    if not p.has(name):
+        return None
+    top = p.position(name)
+    child = p.rest[p.children[p.index[name]][0]]
+    length = p.length(name)
+    d = child - top
+    dx = x - top[0]
+    rest_yz = d[1:]
+    yz = np.sqrt(max(length * length - dx * dx, 1e-12))
+    yz_dir = rest_yz / np.linalg.norm(rest_yz) if np.linalg.norm(rest_yz) > 1e-9 else -Z[1:]
+    target = top + np.array([dx, *(yz * yz_dir)])
+    p.aim(name, point=target)
+    return target
+
+
 def _biped(p: Poser, thick: np.ndarray) -> None:
     """Legs together, arms against the torso with the hands resting on the thighs, a tail
-    hanging against the back of the legs, hair and cloth hanging against the body."""
+    hanging against the back of the legs."""
+    thighs = {}
     for side, s in (("l", 1.0), ("r", -1.0)):
-        hip = p.position(f"leg_{side}_1")
-        r = _thick(p, thick, f"leg_{side}_1")
-        upper = p.length(f"leg_{side}_1")
-        dx = s * r - hip[0]
-        p.aim(f"leg_{side}_1", [dx, 0.0, -np.sqrt(max(upper * upper - dx * dx, 1e-6))])
-        p.aim(f"leg_{side}_2", -Z)
-        p.aim(f"foot_{side}", [0.0, -1.0, -0.25])
+        knee = _together(p, f"leg_{side}_1", s, s * 1.0 * _thick(p, thick, f"leg_{side}_1"))
+        if knee is not None:
+            thighs[side] = (p.position(f"leg_{side}_1"), knee)
     for side, s in (("l", 1.0), ("r", -1.0)):
-        if not p.has(f"arm_{side}_1"):
+        if not p.has(f"arm_{side}_1") or side not in thighs:
             continue
         shoulder = p.position(f"arm_{side}_1")
         upper, lower = p.length(f"arm_{side}_1"), p.length(f"arm_{side}_2")
         r_leg = _thick(p, thick, f"leg_{side}_1")
         r_hand = _thick(p, thick, f"hand_{side}")
-        hip = p.position(f"leg_{side}_1")
-        # the wrist on the front-outer side of the thigh, as far down as the arm reaches
-        x, y = s * 1.5 * r_leg, hip[1] - 0.8 * r_leg - r_hand
+        hip, knee = thighs[side]
+        axis = unit(knee - hip)
         reach = 0.97 * (upper + lower)
-        dz2 = reach ** 2 - (x - shoulder[0]) ** 2 - (y - shoulder[1]) ** 2
-        z = shoulder[2] - np.sqrt(max(dz2, 0.0))
-        wrist = np.array([x, y, z])
+        wrist = None
+        for t in np.linspace(0.7, 0.0, 15):  # as far down the thigh as the arm reaches
+            q = hip + t * (knee - hip)
+            out = shoulder - q
+            out = out - (out @ axis) * axis
+            out = unit(out) if np.linalg.norm(out) > 1e-9 else s * X
+            w = q + (r_leg + r_hand) * out
+            if np.linalg.norm(w - shoulder) <= reach:
+                wrist = w
+                break
+        if wrist is None:
+            wrist = hip + (r_leg + r_hand) * s * X
         elbow = _two_bone(shoulder, wrist, upper, lower, [s * 0.6, 1.0, 0.0])
         p.aim(f"arm_{side}_1", point=elbow)
         p.aim(f"arm_{side}_2", point=wrist)
-        p.aim(f"hand_{side}", [0.0, -0.15, -1.0])
+        p.aim(f"hand_{side}", axis - 0.3 * unit(wrist - hip - ((wrist - hip) @ axis) * axis))
     tail = _names(p, "tail_")
     for name in tail:
         p.aim(name, [0.0, -0.35, -1.0])
@@ -415,13 +447,7 @@ def _four_legged(p: Poser, thick: np.ndarray) -> None:
             name = f"leg_{where}{side}_1"
             if not p.has(name):
                 continue
-            top = p.position(name)
-            r = _thick(p, thick, name)
-            upper = p.length(name)
-            dx = s * 0.9 * r - top[0]
-            p.aim(name, [dx, 0.0, -np.sqrt(max(upper * upper - dx * dx, 1e-6))])
-            p.aim(f"leg_{where}{side}_2", -Z)
-            p.aim(f"leg_{where}{side}_3", [0.0, -1.0, -0.6])
+            _together(p, name, s, s * 0.9 * _thick(p, thick, name))
     for name in _names(p, "tail_"):
         p.aim(name, [0.0, -0.2, -1.0])
     if p.has("head") and p.has("head_end"):
@@ -522,7 +548,7 @@ def _spider(p: Poser, thick: np.ndarray) -> None:
             out = p.position(names[0]) - centre
             out[2] = 0.0
             az = np.arctan2(out[1], s * out[0])
-            out = rotation(Z, s * 0.45 * az) @ np.array([s, 0.0, 0.0])  # drawn together
+            out = rotation(Z, s * 0.2 * az) @ np.array([s, 0.0, 0.0])  # drawn together
             angles = np.linspace(0.6, -2.2, len(names) - 1)
             for name, ang in zip(names[:-1], angles):
                 p.aim(name, np.cos(ang) * out + np.sin(ang) * Z)
