@@ -568,6 +568,15 @@ def _octopus(p: Poser, thick: np.ndarray) -> None:
             c = 0.15 + 1.4 * (k / max(n - 1, 1)) ** 2
             p.aim(name, -np.cos(c) * Z - np.sin(c) * out)
         i += 1
+    i = 1
+    while p.has(f"web_{i}_1"):  # the web between two arms follows them down
+        names = _names(p, f"web_{i}_")
+        out = p.position(names[0]) - (p.position("body") if p.has("body") else 0.0)
+        out[2] = 0.0
+        out = unit(out) if np.linalg.norm(out) > 1e-9 else X
+        for name in names[:-1]:
+            p.aim(name, -np.cos(0.15) * Z - np.sin(0.15) * out)
+        i += 1
 
 
 #: Family name -> rule that sets a :class:`Poser`'s targets for the contact pose.

@@ -289,8 +289,9 @@ def nearest_miss_table(per_family: int = 8, seed_start: int = 0, families=None, 
 def format_nearest_miss(table: dict) -> str:
     """A plain-text table of :func:`nearest_miss_table` (percent)."""
     names = table["settings"]
-    lines = [f"mass outside the {table['k']} nearest handles (% of ground-truth weight), "
-             f"seeds {table['seeds'][0]}-{table['seeds'][1]} per family",
+    title = (f"mass outside the {table['k']} nearest handles (% of ground-truth weight), "
+             f"seeds {table['seeds'][0]}-{table['seeds'][1]} per family")
+    lines = [title,
              f"{'family':<10}" + "".join(f"{n:>15}" for n in names)]
     for r in table["rows"]:
         lines.append(f"{r['family']:<10}" + "".join(f"{100 * r[n]:>15.2f}" for n in names))

@@ -122,7 +122,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
                 tapered(leg_r * 0.8, leg_r * 0.3, n_tail + 1), connect=True)
     if dense is not None:
         _dense_head(b, dense, h, head_r, head_dir, has_ears)
-        if dense.random() < 0.4:  # a skirt: cloth chains around the hips
+        if dense.random() < 0.6:  # a skirt: cloth chains around the hips
             n = int(dense.integers(8, 13))
             a = 2 * np.pi * (np.arange(n) + 0.5) / n
             ring = np.stack([(hip_w + leg_r) * np.cos(a), 1.1 * torso_d * np.sin(a),
@@ -162,7 +162,7 @@ def _dense_head(b: RigBuilder, rng: np.random.Generator, h: int, head_r: float, 
             base = c + head_r * np.array([0.95 * s, 0.05, 0.0])
             chains(b, h, [base], [[s, 0.3, 0.4]], head_r * rng.uniform(0.35, 0.6), 1,
                    0.28 * head_r, 0.15 * head_r, f"ear_{side}")
-    if rng.random() < 0.9:
+    if rng.random() < 0.95:
         n = int(rng.integers(5, 10))
         az = np.linspace(-1.2, 1.2, n)
         el = rng.uniform(0.0, 0.5, n)

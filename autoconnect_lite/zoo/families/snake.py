@@ -40,7 +40,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     spine = b.chain([f"spine_{i + 1}" for i in range(n)], root, pts[1:], radii, connect=True)
     if dense is not None:  # a frill: short chains lying back along the top of the body
         chain = [root] + spine
-        for k in range(0, n - n // 4):
+        for k in range(n - n // 4):
             a, c = pts[k], pts[k + 1]
             d = unit(c - a)
             up = unit(Z - (Z @ d) * d) if abs(d @ Z) < 0.95 else unit(np.cross(d, [1.0, 0, 0]))

@@ -84,7 +84,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
                        leg_len * 0.06, 1, leg_r * 0.4, leg_r * 0.25, f"claw_{side}{i + 1}_")
     if dense is not None:
         frame = frame_from(abd_dir, np.cross(Z, abd_dir))
-        n_hair = int(dense.integers(6, 11))
+        n_hair = int(dense.integers(10, 17))
         for k, az in enumerate(np.linspace(-1.3, 1.3, n_hair)):  # hairs over the abdomen
             across = np.cos(az) * frame[:, 2] + np.sin(az) * frame[:, 1]
             base = b.position(abd) + abd_dir * abd_len * 0.15 + across * body_r * 0.95
