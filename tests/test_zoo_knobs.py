@@ -76,7 +76,7 @@ DENSE_KINDS = {  # joint-name prefixes that dense details add to every character
     "fish": ("barbel_", "fin_pec_l_ray", "fin_tail_u_ray"),
     "snake": ("jaw", "frill_"),
     "spider": ("claw_", "spinneret_", "fang_", "hair_"),
-    "octopus": ("web_", "eye_", "siphon_"),
+    "octopus": ("web_", "ridge_", "eye_", "siphon_"),
     "dragon": ("toe_", "jaw", "spike_"),
 }
 

@@ -19,7 +19,8 @@ POSES = ("spread", "hanging", "curled")
 
 
 def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
-    """An octopus; with ``dense`` twice the tentacle joints, eyes and a siphon."""
+    """An octopus; with ``dense`` twice the tentacle joints, the web between the arms,
+    skin ridges on the mantle, eyes and a siphon."""
     b = RigBuilder()
     n_arms = int(rng.choice([6, 8], p=[0.3, 0.7]))
     n_seg = int(rng.integers(5, 9))  # at most 8 * 9 + 3 = 75 joints
@@ -61,6 +62,16 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         names = [f"tentacle_{i + 1}_{k + 1}" for k in range(len(pts))]
         b.chain(names, root, pts, tapered(arm_r, arm_r * 0.2, len(pts)))
     if dense is not None:
+        # skin ridges (papillae): chains lying along the mantle's meridians
+        shell = next(q for q in b.primitives if q.owner == m and hasattr(q, "radii"))
+        n_ridge = int(dense.integers(6, 11))
+        theta = np.linspace(0.35, 1.75, 4)
+        for k, az in enumerate(2 * np.pi * (np.arange(n_ridge) + dense.uniform()) / n_ridge):
+            unit_pts = np.stack([np.sin(theta) * np.cos(az), np.sin(theta) * np.sin(az),
+                                 np.cos(theta)], axis=1)
+            pts = shell.center + (shell.rotation @ (shell.radii * unit_pts).T).T
+            b.chain([f"ridge_{k + 1}_{i + 1}" for i in range(len(pts))], m, pts,
+                    np.full(len(pts), arm_r * 0.3))
         starts = [b.position(b.names.index(f"tentacle_{i + 1}_1")) for i in range(n_arms)]
         seconds = [b.position(b.names.index(f"tentacle_{i + 1}_3")) for i in range(n_arms)]
         for i in range(n_arms):  # the web: a chain between each pair of neighbouring arms
