@@ -10,15 +10,27 @@ side at +x). The same ``(family, seed)`` always gives the same character.
 - Seeds below :data:`VAL_SEED_START` are for training, those up to :data:`TEST_SEED_START`
   for validation; the rest are the test split, and :func:`check_training_seeds` refuses
   them (DESIGN §9).
-- :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them.
+- ``make_character(family, seed, pose="rest", detail="base")``: ``pose="contact"`` poses
+  the character into near contact with its rest weights (:mod:`.posing`), ``detail="dense"``
+  adds dense joints (:mod:`.dense`); the defaults are the original characters.
+- :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them;
+  :func:`mass_outside_nearest_share`: ground-truth weight outside the 6 nearest handles.
 - :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON.
 
 Explained in lesson 00.
 """
 
-from .contact import handle_distances, near_contact_mask, near_contact_share
+from .contact import (
+    handle_distances,
+    mass_outside_nearest,
+    mass_outside_nearest_share,
+    near_contact_mask,
+    near_contact_share,
+)
 from .generate import (
+    DETAILS,
     FAMILIES,
+    POSES,
     ZooConfig,
     character_specs,
     family_index,
@@ -36,7 +48,9 @@ from .stats import (
 )
 
 __all__ = [
+    "DETAILS",
     "FAMILIES",
+    "POSES",
     "STATISTICS_FILE",
     "TEST_SEED_START",
     "VAL_SEED_START",
@@ -53,6 +67,8 @@ __all__ = [
     "iter_characters",
     "load_statistics",
     "make_character",
+    "mass_outside_nearest",
+    "mass_outside_nearest_share",
     "near_contact_mask",
     "near_contact_share",
 ]
