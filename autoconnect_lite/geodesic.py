@@ -115,14 +115,16 @@ def nearest_handle_segment(points, skeleton: Skeleton) -> tuple[np.ndarray, np.n
     p = _as_points(points)
     starts, ends, owner = handle_segments(skeleton)
     seg_d, _ = _segment_distances(p, starts, ends)
-    n_joints = skeleton.n_joints
-    dist = np.full((len(p), n_joints), np.inf)
-    best = np.zeros((len(p), n_joints), dtype=np.int64)
-    for s, j in enumerate(owner):  # a few segments per joint; S = J - 1 + leaves
-        closer = seg_d[:, s] < dist[:, j]
-        dist[closer, j] = seg_d[closer, s]
-        best[closer, j] = s
-    return dist, ends[best]
+    # (J, K) segments of every joint (K = most children), padded with a column of inf: the
+    # first nearest segment of each joint is an argmin over K instead of a loop over S
+    n_seg = np.bincount(owner, minlength=skeleton.n_joints)
+    first = np.r_[0, np.cumsum(n_seg)[:-1]]  # owner is sorted: a joint's segments are adjacent
+    k = np.arange(n_seg.max())
+    table = np.where(k < n_seg[:, None], first[:, None] + k, len(owner))
+    padded = np.concatenate([seg_d, np.full((len(p), 1), np.inf)], axis=1)[:, table]  # (V, J, K)
+    pick = np.argmin(padded, axis=2)
+    best = table[np.arange(skeleton.n_joints), pick]
+    return np.take_along_axis(padded, pick[..., None], axis=2)[..., 0], ends[best]
 
 
 def euclidean_distances(points, skeleton: Skeleton) -> np.ndarray:

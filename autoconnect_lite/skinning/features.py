@@ -125,8 +125,14 @@ def compute_features(character: Character, resolution: int = geodesic.DEFAULT_RE
     mesh, sk = character.mesh, character.skeleton
     vertices = character.vertices
     euclid, end_pts = geodesic.nearest_handle_segment(vertices, sk)
-    # map end points back to joint indices (exact copies of joint coordinates)
-    end_joint = np.argmin(np.linalg.norm(end_pts[:, :, None, :] - sk.joints[None, None], axis=3), axis=2)
+    # map end points back to joint indices: they are exact copies of segment ends, so each
+    # segment's end is matched once (the first joint at that position, as an argmin over
+    # all joints would give) and written where a pair's end point is that segment's end
+    _, ends, owner = geodesic.handle_segments(sk)
+    seg_end = np.argmin(np.linalg.norm(ends[:, None] - sk.joints[None], axis=2), axis=1)  # (S,)
+    end_joint = np.zeros(euclid.shape, dtype=np.int64)
+    for s, j in enumerate(owner):
+        end_joint[(end_pts[:, j] == ends[s]).all(axis=1), j] = seg_end[s]
     d = np.stack(
         [
             euclid,
