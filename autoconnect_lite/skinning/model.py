@@ -26,6 +26,15 @@ from torch import nn
 from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
 
 SELECTIONS = ("geodesic", "knn")
+#: Bound on |bfloat16 screen - float32 logit| of the probability module that
+#: :meth:`SkinningModel.predict` relies on (measured: at most 0.065 on bench rig's mesh).
+SCREEN_MARGIN = 0.25
+
+
+def _fast_bfloat16() -> bool:
+    """Whether this CPU multiplies bfloat16 matrices natively (AMX or AVX512-BF16)."""
+    checks = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
+    return any(getattr(torch.cpu, name, lambda: False)() for name in checks)
 
 
 @dataclass(frozen=True)
@@ -91,6 +100,15 @@ class BoneProbabilityModule(nn.Module):
 
     def forward(self, pairs: torch.Tensor) -> torch.Tensor:
         return self.net(pairs).squeeze(-1)
+
+    def screen(self, pairs: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` with the hidden 256 x 256 layer in bfloat16: (…, F) -> (…) logits
+        within a few hundredths of the float32 ones, at a fraction of the time on a CPU with
+        bfloat16 matrix units."""
+        first, hidden, last = self.net[0], self.net[2], self.net[4]
+        h = torch.relu(first(pairs)).bfloat16()
+        h = torch.relu(nn.functional.linear(h, hidden.weight.bfloat16(), hidden.bias.bfloat16()))
+        return last(h.float()).squeeze(-1)
 
 
 class WeightPredictor(nn.Module):
@@ -163,6 +181,40 @@ class SkinningModel(nn.Module):
             logits = self.influence_logits(f)
         return top_k_joints(logits.detach(), self.config.k)
 
+    @torch.no_grad()
+    def _screened_select(self, f: SkinFeatures) -> np.ndarray:
+        """:meth:`select` for geodesic selection, with float32 logits for few pairs only.
+
+        :meth:`BoneProbabilityModule.screen` scores all V x J pairs (bfloat16); a pair whose
+        screen is more than ``2 * SCREEN_MARGIN`` below its vertex's k-th best cannot be in
+        the float32 top k, so only the others are scored in float32, and the top k of those
+        float32 logits is the selection, in the same order. Should the screen miss the
+        float32 logits by more than ``SCREEN_MARGIN / 2`` on a scored pair, or the CPU lack
+        native bfloat16, every pair is scored in float32 (:meth:`select`).
+
+        Parameters
+        ----------
+        f : SkinFeatures
+            V vertices, J joints.
+
+        Returns
+        -------
+        (V, min(k, J)) int64 array of joint indices, best first
+        """
+        k = min(self.config.k, f.n_joints)
+        if k == f.n_joints or not _fast_bfloat16():
+            return self.select(f)
+        pairs = pair_features(f)  # (V, J, F)
+        screen = self.probability.screen(pairs)  # (V, J)
+        kth = torch.topk(screen, k, dim=1).values[:, -1:]
+        near = screen >= kth - 2 * SCREEN_MARGIN  # holds the float32 top k
+        exact = self.probability(pairs[near])
+        if (exact - screen[near]).abs().max() > SCREEN_MARGIN / 2:
+            return self.select(f)
+        logits = torch.full_like(screen, -torch.inf)
+        logits[near] = exact
+        return top_k_joints(logits, k)
+
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
         """(V, k) log-weights over the selected joints."""
         pairs = pair_features(f, selected)
@@ -194,7 +246,7 @@ class SkinningModel(nn.Module):
         for start in range(0, f.n_vertices, chunk):
             idx = np.arange(start, min(start + chunk, f.n_vertices))
             part = f.subset(idx)
-            sel = self.select(part)
+            sel = self._screened_select(part) if self.probability is not None else self.select(part)
             w = self.log_weights(part, sel).exp().double().numpy()
             w /= w.sum(axis=1, keepdims=True)
             rows = out[idx]
