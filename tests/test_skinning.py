@@ -251,3 +251,87 @@ def test_field_views_draw_one_panel_per_field(tube):
         view.close()
     with pytest.raises(ValueError, match="one value per vertex"):
         field_views(ch.vertices, ch.mesh.faces, {"bad": np.zeros(3)})
+
+
+# ---------------------------------------------------------------------- fast path = reference
+def _reference_end_joint(points, sk):
+    """The straightforward nearest-segment loop and (V, J, J) end-point match."""
+    from autoconnect_lite.geodesic import _segment_distances, handle_segments
+
+    starts, ends, owner = handle_segments(sk)
+    seg_d, _ = _segment_distances(np.asarray(points, dtype=np.float64), starts, ends)
+    dist = np.full((len(points), sk.n_joints), np.inf)
+    best = np.zeros((len(points), sk.n_joints), dtype=np.int64)
+    for s, j in enumerate(owner):
+        closer = seg_d[:, s] < dist[:, j]
+        dist[closer, j] = seg_d[closer, s]
+        best[closer, j] = s
+    end_pts = ends[best]
+    gaps = np.linalg.norm(end_pts[:, :, None] - sk.joints[None, None], axis=3)  # (V, J, J)
+    end_joint = np.argmin(gaps, axis=2)
+    return dist, end_pts, end_joint
+
+
+def _reference_predict(model, f):
+    """Every pair scored in float32, top k, and the weight predictor's [pair, context] input."""
+    with torch.no_grad():
+        sel = top_k_joints(model.probability(pair_features(f)), model.config.k)
+        wp = model.weights
+        h = wp.encode(pair_features(f, sel))
+        ctx = h.max(dim=1).values
+        logits = wp.score(torch.cat([h, ctx[:, None].expand_as(h)], dim=2)).squeeze(-1)
+        w = torch.softmax(logits, dim=1).double().numpy()
+    out = np.zeros((f.n_vertices, f.n_joints))
+    np.put_along_axis(out, sel, w / w.sum(axis=1, keepdims=True), axis=1)
+    return out, sel
+
+
+@pytest.fixture(scope="module")
+def dragon():
+    from autoconnect_lite.zoo import make_character
+
+    ch = make_character("dragon", 1_000_000)  # 4,652 vertices, 56 joints (a branchy tree)
+    return ch, compute_features(ch)
+
+
+def test_features_match_the_reference_loops(dragon):
+    from autoconnect_lite.geodesic import nearest_handle_segment
+
+    ch, f = dragon
+    some = np.arange(0, ch.n_vertices, 4)  # the reference holds (V, J, J, 3) floats
+    dist, end_pts, end_joint = _reference_end_joint(ch.vertices[some], ch.skeleton)
+    got_d, got_ends = nearest_handle_segment(ch.vertices[some], ch.skeleton)
+    np.testing.assert_array_equal(got_d, dist)
+    np.testing.assert_array_equal(got_ends, end_pts)
+    np.testing.assert_array_equal(f.end_joint[some], end_joint)
+    np.testing.assert_array_equal(f.euclidean()[some], np.minimum(dist, 2.0).astype(np.float32))
+
+
+@pytest.mark.parametrize("bfloat16", [True, False])
+def test_predict_matches_the_reference(dragon, monkeypatch, bfloat16):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning import model as model_module
+
+    # the screen's result does not depend on the CPU, only its speed: run it everywhere
+    monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: bfloat16)
+    f = dragon[1].subset(np.arange(0, dragon[0].n_vertices, 4))
+    model = load_checkpoint(checkpoint_dir("skinning"))
+    ref_w, ref_sel = _reference_predict(model, f)
+    w, sel = model.predict(f)
+    np.testing.assert_array_equal(sel, ref_sel)  # same joints, best first
+    assert np.abs(w - ref_w).max() < 1e-5
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-9)
+
+
+def test_a_screen_that_misses_falls_back_to_float32(dragon, monkeypatch):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning import model as model_module
+
+    monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: True)
+    _, f = dragon
+    part = f.subset(np.arange(300))
+    model = load_checkpoint(checkpoint_dir("skinning"))
+    exact = model.select(part)
+    bad = model.probability.screen
+    monkeypatch.setattr(model.probability, "screen", lambda x: 0.5 * bad(x))  # far too flat
+    np.testing.assert_array_equal(model._screened_select(part), exact)

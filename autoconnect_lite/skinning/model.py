@@ -106,8 +106,8 @@ class BoneProbabilityModule(nn.Module):
         within a few hundredths of the float32 ones, at a fraction of the time on a CPU with
         bfloat16 matrix units."""
         first, hidden, last = self.net[0], self.net[2], self.net[4]
-        h = torch.relu(first(pairs)).bfloat16()
-        h = torch.relu(nn.functional.linear(h, hidden.weight.bfloat16(), hidden.bias.bfloat16()))
+        h = first(pairs).relu_().bfloat16()
+        h = nn.functional.linear(h, hidden.weight.bfloat16(), hidden.bias.bfloat16()).relu_()
         return last(h.float()).squeeze(-1)
 
 
@@ -127,7 +127,11 @@ class WeightPredictor(nn.Module):
     def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         h = self.encode(pairs)  # (V, k, H)
         ctx = h.masked_fill(~mask[..., None], -1e4).max(dim=1).values  # (V, H)
-        logits = self.score(torch.cat([h, ctx[:, None].expand_as(h)], dim=2)).squeeze(-1)
+        # score[0] of [h, ctx] = h W_h^T + (ctx W_c^T + b): the context half once per vertex
+        first, n_h = self.score[0], h.shape[2]
+        own = nn.functional.linear(h, first.weight[:, :n_h])
+        shared = nn.functional.linear(ctx, first.weight[:, n_h:], first.bias)
+        logits = self.score[1:](own + shared[:, None]).squeeze(-1)
         return torch.log_softmax(logits.masked_fill(~mask, -1e9), dim=1)
 
 
@@ -185,12 +189,13 @@ class SkinningModel(nn.Module):
     def _screened_select(self, f: SkinFeatures) -> np.ndarray:
         """:meth:`select` for geodesic selection, with float32 logits for few pairs only.
 
-        :meth:`BoneProbabilityModule.screen` scores all V x J pairs (bfloat16); a pair whose
-        screen is more than ``2 * SCREEN_MARGIN`` below its vertex's k-th best cannot be in
-        the float32 top k, so only the others are scored in float32, and the top k of those
-        float32 logits is the selection, in the same order. Should the screen miss the
-        float32 logits by more than ``SCREEN_MARGIN / 2`` on a scored pair, or the CPU lack
-        native bfloat16, every pair is scored in float32 (:meth:`select`).
+        :meth:`BoneProbabilityModule.screen` scores all V x J pairs (bfloat16). Taking it to
+        be within ``m = SCREEN_MARGIN`` of the float32 logit, a pair screened more than
+        ``2m`` below its vertex's k-th best cannot be in the float32 top k, and a pair more
+        than ``2m`` from every other one has a known rank among them; only the rest are
+        scored in float32, so the top k, best first, are those of the float32 logits. Should
+        the screen miss a float32 logit by more than ``m / 2``, or the CPU lack native
+        bfloat16, every pair is scored in float32 (:meth:`select`).
 
         Parameters
         ----------
@@ -205,15 +210,20 @@ class SkinningModel(nn.Module):
         if k == f.n_joints or not _fast_bfloat16():
             return self.select(f)
         pairs = pair_features(f)  # (V, J, F)
-        screen = self.probability.screen(pairs)  # (V, J)
-        kth = torch.topk(screen, k, dim=1).values[:, -1:]
-        near = screen >= kth - 2 * SCREEN_MARGIN  # holds the float32 top k
-        exact = self.probability(pairs[near])
-        if (exact - screen[near]).abs().max() > SCREEN_MARGIN / 2:
-            return self.select(f)
-        logits = torch.full_like(screen, -torch.inf)
-        logits[near] = exact
-        return top_k_joints(logits, k)
+        screen, order = torch.sort(self.probability.screen(pairs), dim=1, descending=True)
+        near = screen >= screen[:, k - 1:k] - 2 * SCREEN_MARGIN  # holds the float32 top k
+        close = screen[:, :-1] - screen[:, 1:] <= 2 * SCREEN_MARGIN  # (V, J - 1) neighbours
+        unsure = torch.zeros_like(near)
+        unsure[:, 1:] = close
+        unsure[:, :-1] |= close
+        rows, cols = torch.nonzero(unsure & near, as_tuple=True)
+        key = screen.masked_fill(~near, -torch.inf)  # (V, J), in screen order
+        if len(rows):
+            exact = self.probability(pairs[rows, order[rows, cols]])
+            if (exact - key[rows, cols]).abs().max() > SCREEN_MARGIN / 2:
+                return self.select(f)
+            key[rows, cols] = exact
+        return torch.gather(order, 1, torch.topk(key, k, dim=1).indices).numpy()
 
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
         """(V, k) log-weights over the selected joints."""
@@ -222,7 +232,7 @@ class SkinningModel(nn.Module):
         return self.weights(pairs, mask)
 
     @torch.no_grad()
-    def predict(self, f: SkinFeatures, chunk: int = 1024) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, f: SkinFeatures, chunk: int = 128) -> tuple[np.ndarray, np.ndarray]:
         """Skinning weights of a whole character.
 
         Parameters
