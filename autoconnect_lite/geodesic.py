@@ -92,8 +92,11 @@ def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray)
     rel = points[:, None, :] - starts[None, :, :]  # (V, S, 3)
     t = np.einsum("vsa,sa->vs", rel, d) / np.where(len2 > 0, len2, 1.0)
     t = np.clip(np.where(len2 > 0, t, 0.0), 0.0, 1.0)
-    closest = starts[None] + t[..., None] * d[None]
-    return np.linalg.norm(points[:, None, :] - closest, axis=2), t
+    sq = np.zeros(t.shape)
+    for a in range(3):  # |point - (start + t d)|^2 a coordinate at a time: no (V, S, 3) copies
+        gap = points[:, a, None] - (starts[:, a] + t * d[:, a])
+        sq += gap * gap
+    return np.sqrt(sq), t
 
 
 def nearest_handle_segment(points, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
