@@ -11,6 +11,8 @@
 - :class:`SkinningModel`: both together. ``selection="geodesic"`` picks the k joints with
   the probability module; ``selection="knn"`` is the static baseline that picks the k
   Euclidean-nearest handles (RigNet vs RigNet* in the paper) and has no probability module.
+  :meth:`SkinningModel.predict` scores the pairs with a bfloat16 screen first and in float32
+  only where the top k could depend on it: the same selection as float32 everywhere.
 
 Explained in lesson 05.
 """
@@ -27,7 +29,8 @@ from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
 
 SELECTIONS = ("geodesic", "knn")
 #: Bound on |bfloat16 screen - float32 logit| of the probability module that
-#: :meth:`SkinningModel.predict` relies on (measured: at most 0.065 on bench rig's mesh).
+#: :meth:`SkinningModel.predict` relies on (measured: at most 0.083 on bench rig's mesh and
+#: 16 zoo test characters).
 SCREEN_MARGIN = 0.25
 
 
