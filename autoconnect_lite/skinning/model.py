@@ -235,15 +235,17 @@ class SkinningModel(nn.Module):
         return self.weights(pairs, mask)
 
     @torch.no_grad()
-    def predict(self, f: SkinFeatures, chunk: int = 128) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, f: SkinFeatures, chunk: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Skinning weights of a whole character.
 
         Parameters
         ----------
         f : SkinFeatures
             V vertices, J joints.
-        chunk : int
-            Vertices per forward pass (bounds memory).
+        chunk : int, optional
+            Vertices per forward pass (bounds memory). By default 128 on one torch thread
+            (the fastest on bench rig's mesh) and 2048 on more, where small matrices cost
+            more in thread hand-offs than in arithmetic.
 
         Returns
         -------
@@ -252,6 +254,10 @@ class SkinningModel(nn.Module):
         selected : (V, k) int64
             The selected joints.
         """
+        if chunk is None:
+            chunk = 128 if torch.get_num_threads() == 1 else 2048
+        if int(chunk) != chunk or chunk < 1:
+            raise ValueError(f"chunk must be a whole number >= 1, got {chunk}")
         was_training = self.training
         self.eval()
         out = np.zeros((f.n_vertices, f.n_joints))
