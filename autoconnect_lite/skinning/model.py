@@ -11,6 +11,8 @@
 - :class:`SkinningModel`: both together. ``selection="geodesic"`` picks the k joints with
   the probability module; ``selection="knn"`` is the static baseline that picks the k
   Euclidean-nearest handles (RigNet vs RigNet* in the paper) and has no probability module.
+  :meth:`SkinningModel.predict` scores the pairs with a bfloat16 screen first and in float32
+  only where the top k could depend on it: the same selection as float32 everywhere.
 
 Explained in lesson 05.
 """
@@ -27,6 +29,16 @@ from ..runs import dataclass_from_dict
 from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
 
 SELECTIONS = ("geodesic", "knn")
+#: Bound on |bfloat16 screen - float32 logit| of the probability module that
+#: :meth:`SkinningModel.predict` relies on (measured: at most 0.083 on bench rig's mesh and
+#: 16 zoo test characters).
+SCREEN_MARGIN = 0.25
+
+
+def _fast_bfloat16() -> bool:
+    """Whether this CPU multiplies bfloat16 matrices natively (AMX or AVX512-BF16)."""
+    checks = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
+    return any(getattr(torch.cpu, name, lambda: False)() for name in checks)
 
 
 @dataclass(frozen=True)
@@ -92,6 +104,15 @@ class BoneProbabilityModule(nn.Module):
     def forward(self, pairs: torch.Tensor) -> torch.Tensor:
         return self.net(pairs).squeeze(-1)
 
+    def screen(self, pairs: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` with the hidden 256 x 256 layer in bfloat16: (…, F) -> (…) logits
+        within a few hundredths of the float32 ones, at a fraction of the time on a CPU with
+        bfloat16 matrix units."""
+        first, hidden, last = self.net[0], self.net[2], self.net[4]
+        h = first(pairs).relu_().bfloat16()
+        h = nn.functional.linear(h, hidden.weight.bfloat16(), hidden.bias.bfloat16()).relu_()
+        return last(h.float()).squeeze(-1)
+
 
 class WeightPredictor(nn.Module):
     """Per-vertex weights over k selected joints.
@@ -111,7 +132,11 @@ class WeightPredictor(nn.Module):
     def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         h = self.encode(pairs)  # (V, k, H)
         ctx = h.masked_fill(~mask[..., None], -1e4).max(dim=1).values  # (V, H)
-        logits = self.score(torch.cat([h, ctx[:, None].expand_as(h)], dim=2)).squeeze(-1)
+        # score[0] of [h, ctx] = h W_h^T + (ctx W_c^T + b): the context half once per vertex
+        first, n_h = self.score[0], h.shape[2]
+        own = nn.functional.linear(h, first.weight[:, :n_h])
+        shared = nn.functional.linear(ctx, first.weight[:, n_h:], first.bias)
+        logits = self.score[1:](own + shared[:, None]).squeeze(-1)
         return torch.log_softmax(logits.masked_fill(~mask, -1e9), dim=1)
 
 
@@ -166,6 +191,46 @@ class SkinningModel(nn.Module):
             logits = self.influence_logits(f)
         return top_k_joints(logits.detach(), self.config.k)
 
+    @torch.no_grad()
+    def _screened_select(self, f: SkinFeatures) -> np.ndarray:
+        """:meth:`select` for geodesic selection, with float32 logits for few pairs only.
+
+        :meth:`BoneProbabilityModule.screen` scores all V x J pairs (bfloat16). Taking it to
+        be within ``m = SCREEN_MARGIN`` of the float32 logit, a pair screened more than
+        ``2m`` below its vertex's k-th best cannot be in the float32 top k, and a pair more
+        than ``2m`` from every other one has a known rank among them; only the rest are
+        scored in float32, so the top k, best first, are those of the float32 logits. Should
+        the screen miss a float32 logit by more than ``m / 2``, or the CPU lack native
+        bfloat16, every pair is scored in float32 (:meth:`select`).
+
+        Parameters
+        ----------
+        f : SkinFeatures
+            V vertices, J joints.
+
+        Returns
+        -------
+        (V, min(k, J)) int64 array of joint indices, best first
+        """
+        k = min(self.config.k, f.n_joints)
+        if k == f.n_joints or not _fast_bfloat16():
+            return self.select(f)
+        pairs = pair_features(f)  # (V, J, F)
+        screen, order = torch.sort(self.probability.screen(pairs), dim=1, descending=True)
+        near = screen >= screen[:, k - 1 : k] - 2 * SCREEN_MARGIN  # holds the float32 top k
+        close = screen[:, :-1] - screen[:, 1:] <= 2 * SCREEN_MARGIN  # (V, J - 1) neighbours
+        unsure = torch.zeros_like(near)
+        unsure[:, 1:] = close
+        unsure[:, :-1] |= close
+        rows, cols = torch.nonzero(unsure & near, as_tuple=True)
+        key = screen.masked_fill(~near, -torch.inf)  # (V, J), in screen order
+        if len(rows):
+            exact = self.probability(pairs[rows, order[rows, cols]])
+            if (exact - key[rows, cols]).abs().max() > SCREEN_MARGIN / 2:
+                return self.select(f)
+            key[rows, cols] = exact
+        return torch.gather(order, 1, torch.topk(key, k, dim=1).indices).numpy()
+
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
         """(V, k) log-weights over the selected joints."""
         pairs = pair_features(f, selected)
@@ -173,15 +238,17 @@ class SkinningModel(nn.Module):
         return self.weights(pairs, mask)
 
     @torch.no_grad()
-    def predict(self, f: SkinFeatures, chunk: int = 1024) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, f: SkinFeatures, chunk: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Skinning weights of a whole character.
 
         Parameters
         ----------
         f : SkinFeatures
             V vertices, J joints.
-        chunk : int
-            Vertices per forward pass (bounds memory).
+        chunk : int, optional
+            Vertices per forward pass (bounds memory). By default 128 on one torch thread
+            (the fastest on bench rig's mesh) and 2048 on more, where small matrices cost
+            more in thread hand-offs than in arithmetic.
 
         Returns
         -------
@@ -190,6 +257,10 @@ class SkinningModel(nn.Module):
         selected : (V, k) int64
             The selected joints.
         """
+        if chunk is None:
+            chunk = 128 if torch.get_num_threads() == 1 else 2048
+        if int(chunk) != chunk or chunk < 1:
+            raise ValueError(f"chunk must be a whole number >= 1, got {chunk}")
         was_training = self.training
         self.eval()
         out = np.zeros((f.n_vertices, f.n_joints))
@@ -197,7 +268,7 @@ class SkinningModel(nn.Module):
         for start in range(0, f.n_vertices, chunk):
             idx = np.arange(start, min(start + chunk, f.n_vertices))
             part = f.subset(idx)
-            sel = self.select(part)
+            sel = self._screened_select(part) if self.probability is not None else self.select(part)
             w = self.log_weights(part, sel).exp().double().numpy()
             w /= w.sum(axis=1, keepdims=True)
             rows = out[idx]
