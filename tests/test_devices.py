@@ -69,7 +69,9 @@ def test_bf16_autocast_only_on_cuda():
 MODEL_COMMANDS = {
     "train-rig": ["--preset", "tiny", "--out", "{tmp}/run"],
     "train-dpo": ["--out", "{tmp}/dpo"],
+    "train-skin": ["--out", "{tmp}/skin"],
     "evaluate-rig": ["--count", "1"],
+    "evaluate-skin": ["--count", "1"],
     "compare-rigs": ["--checkpoints", "{ckpt}", "--count", "1"],
     "rig": ["{mesh}", "-o", "{tmp}/out.glb"],
 }

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from ..zoo.splits import TEST_SEED_START
+from . import add_device_argument
 
 HELP = "score a skinning checkpoint on zoo test characters (precision, recall, avg_l1, avg_dist)"
 
@@ -40,19 +41,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..zoo.knobs import add_knob_arguments
 
     add_knob_arguments(parser)
+    add_device_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     import torch
 
+    from ..devices import resolve_device
     from ..paths import CHECKPOINTS
     from ..skinning import load_checkpoint
     from ..skinning.evaluation import evaluate_zoo, reports
     from ..zoo.knobs import is_default
 
+    device = resolve_device(args.device)
     torch.set_num_threads(max(1, args.threads))
     directory = args.checkpoint or CHECKPOINTS / "skinning"
-    model = load_checkpoint(directory)
+    model = load_checkpoint(directory, device=device)
     if is_default(args.pose, args.detail):
         summary, rows = evaluate_zoo(model, args.zoo_seed_start, args.count, args.families)
     else:

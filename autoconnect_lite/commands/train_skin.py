@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..runs import write_json
 from ..zoo.splits import VAL_SEED_START
+from . import add_device_argument
 
 HELP = "train the skinning networks (geodesic-aware or Euclidean-knn selection) on the zoo"
 
@@ -56,15 +57,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..zoo.knobs import add_knob_arguments
 
     add_knob_arguments(parser)
+    add_device_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     import torch
 
+    from ..devices import resolve_device
     from ..skinning import SkinningConfig, save_checkpoint
     from ..skinning.train import DEFAULT_CACHE, TrainConfig, train
     from ..zoo.knobs import is_default
 
+    device = resolve_device(args.device)
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
         if getattr(args, name) < 1:
             raise ValueError(
@@ -88,9 +92,9 @@ def run(args: argparse.Namespace) -> int:
     )
     cache = args.cache or DEFAULT_CACHE
     if is_default(args.pose, args.detail):
-        model, log = train(cfg, cache_dir=cache)
+        model, log = train(cfg, cache_dir=cache, device=device)
     else:
-        model, log = train_knobs(cfg, cache, args.pose, args.detail)
+        model, log = train_knobs(cfg, cache, args.pose, args.detail, device)
     log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
@@ -262,7 +266,7 @@ def knob_features(
     return f, w
 
 
-def train_knobs(cfg, cache_dir: Path | None, pose: str, detail: str):
+def train_knobs(cfg, cache_dir: Path | None, pose: str, detail: str, device="cpu"):
     """``skinning.train.train`` on ``make_character(family, seed, pose, detail)``: the same
     training and validation characters as ``cfg`` names, in that pose and detail."""
     from ..skinning.train import (
@@ -279,7 +283,10 @@ def train_knobs(cfg, cache_dir: Path | None, pose: str, detail: str):
         ]
 
     model, log = train(
-        cfg, cache_dir=cache_dir, data=items(training_characters(cfg), cfg.max_vertices)
+        cfg,
+        cache_dir=cache_dir,
+        data=items(training_characters(cfg), cfg.max_vertices),
+        device=device,
     )
     if cfg.n_validation:
         log["validation"] = evaluate_features(model, items(validation_characters(cfg), None))

@@ -101,8 +101,8 @@ class RigOptions:
         vertices and 61 joints).
     device : str
         Where the networks run: ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``
-        (:func:`autoconnect_lite.devices.resolve_device`); models passed in as objects are
-        moved there.
+        (:func:`autoconnect_lite.devices.resolve_device`), for the checkpoints loaded from
+        folders; models passed in as objects run where they already are.
     """
 
     candidates: int = 4
@@ -205,14 +205,14 @@ def _rigformer(model, device: torch.device):
         return load_rigformer(checkpoint_dir("rigformer"), device=device)
     if isinstance(model, (str, Path)):
         return load_rigformer(Path(model), device=device)
-    return model.to(device)
+    return model
 
 
-def _skinning(model):
+def _skinning(model, device: torch.device):
     if model is None:
-        return load_skinning(checkpoint_dir("skinning"))
+        return load_skinning(checkpoint_dir("skinning"), device=device)
     if isinstance(model, (str, Path)):
-        return load_skinning(Path(model))
+        return load_skinning(Path(model), device=device)
     return model
 
 
@@ -337,8 +337,8 @@ def rig_mesh(
         if options.threads is not None:
             torch.set_num_threads(int(options.threads))
         bar.set_postfix_str(STAGES[0])
-        model = _rigformer(rigformer, resolve_device(options.device))
-        skin_model = _skinning(skinning)
+        device = resolve_device(options.device)
+        model, skin_model = _rigformer(rigformer, device), _skinning(skinning, device)
         done("models")
         if isinstance(mesh_or_path, trimesh.Trimesh):
             raw = mesh_or_path

@@ -37,13 +37,15 @@ def save_checkpoint(model: SkinningModel, directory: Path) -> Path:
     return directory
 
 
-def load_checkpoint(directory: Path) -> SkinningModel:
+def load_checkpoint(directory: Path, device="cpu") -> SkinningModel:
     """Read a checkpoint written by :func:`save_checkpoint` (no pickle involved).
 
     Parameters
     ----------
     directory : Path
         Holds ``config.json`` and ``model.safetensors``.
+    device : str or torch.device
+        Where the model is put.
 
     Returns
     -------
@@ -76,7 +78,7 @@ def load_checkpoint(directory: Path) -> SkinningModel:
     except RuntimeError as exc:
         first = str(exc).splitlines()[0]
         raise ValueError(f"{w_path} does not match its config.json: {first}") from None
-    return model.eval()
+    return model.to(device).eval()
 
 
 __all__ = ["CHECKPOINT_KIND", "load_checkpoint", "save_checkpoint"]

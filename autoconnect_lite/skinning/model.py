@@ -177,11 +177,16 @@ class SkinningModel(nn.Module):
         )
         self.weights = WeightPredictor(config.n_pair_features, config.weight_hidden)
 
+    @property
+    def device(self) -> torch.device:
+        """Where the model's parameters are (its inputs are moved there)."""
+        return next(self.parameters()).device
+
     def influence_logits(self, f: SkinFeatures) -> torch.Tensor:
         """(V, J) logits of P(joint influences vertex); geodesic selection only."""
         if self.probability is None:
             raise ValueError("a knn-selection model has no bone probability module")
-        return self.probability(pair_features(f))
+        return self.probability(pair_features(f).to(self.device))
 
     def select(self, f: SkinFeatures, logits: torch.Tensor | None = None) -> np.ndarray:
         """(V, k) selected joints per vertex: top-k probabilities, or the k nearest handles."""
@@ -201,7 +206,8 @@ class SkinningModel(nn.Module):
         than ``2m`` from every other one has a known rank among them; only the rest are
         scored in float32, so the top k, best first, are those of the float32 logits. Should
         the screen miss a float32 logit by more than ``m / 2``, or the CPU lack native
-        bfloat16, every pair is scored in float32 (:meth:`select`).
+        bfloat16 (or the model not be on the CPU), every pair is scored in float32
+        (:meth:`select`).
 
         Parameters
         ----------
@@ -213,7 +219,7 @@ class SkinningModel(nn.Module):
         (V, min(k, J)) int64 array of joint indices, best first
         """
         k = min(self.config.k, f.n_joints)
-        if k == f.n_joints or not _fast_bfloat16():
+        if k == f.n_joints or self.device.type != "cpu" or not _fast_bfloat16():
             return self.select(f)
         pairs = pair_features(f)  # (V, J, F)
         screen, order = torch.sort(self.probability.screen(pairs), dim=1, descending=True)
@@ -233,8 +239,8 @@ class SkinningModel(nn.Module):
 
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
         """(V, k) log-weights over the selected joints."""
-        pairs = pair_features(f, selected)
-        mask = torch.ones(selected.shape, dtype=torch.bool)
+        pairs = pair_features(f, selected).to(self.device)
+        mask = torch.ones(selected.shape, dtype=torch.bool, device=self.device)
         return self.weights(pairs, mask)
 
     @torch.no_grad()
@@ -269,7 +275,7 @@ class SkinningModel(nn.Module):
             idx = np.arange(start, min(start + chunk, f.n_vertices))
             part = f.subset(idx)
             sel = self._screened_select(part) if self.probability is not None else self.select(part)
-            w = self.log_weights(part, sel).exp().double().numpy()
+            w = self.log_weights(part, sel).exp().double().cpu().numpy()
             w /= w.sum(axis=1, keepdims=True)
             rows = out[idx]
             np.put_along_axis(rows, sel, w, axis=1)

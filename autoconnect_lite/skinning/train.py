@@ -120,7 +120,7 @@ def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[s
     dict
         ``loss`` (to minimize), ``kl`` and, for geodesic selection, ``bce``.
     """
-    gt_t = torch.as_tensor(np.asarray(gt, dtype=np.float32))
+    gt_t = torch.as_tensor(np.asarray(gt, dtype=np.float32)).to(model.device)
     out = {}
     logits = None
     if model.config.selection == "geodesic":
@@ -129,7 +129,7 @@ def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[s
         out["bce"] = torch.nn.functional.binary_cross_entropy_with_logits(logits, labels)
     sel = model.select(f, logits)
     logw = model.log_weights(f, sel)
-    q = torch.gather(gt_t, 1, torch.as_tensor(sel))
+    q = torch.gather(gt_t, 1, torch.as_tensor(sel, device=model.device))
     mass = q.sum(dim=1)
     keep = mass > 1e-6
     q = q[keep] / mass[keep, None]
@@ -162,7 +162,11 @@ def load_training_set(
 
 
 def train(
-    cfg: TrainConfig, cache_dir: Path | None = DEFAULT_CACHE, progress: bool = True, data=None
+    cfg: TrainConfig,
+    cache_dir: Path | None = DEFAULT_CACHE,
+    progress: bool = True,
+    data=None,
+    device="cpu",
 ) -> tuple[SkinningModel, dict]:
     """Train a skinning model.
 
@@ -176,6 +180,8 @@ def train(
     data : list of (SkinFeatures, (V, J) array), optional
         Training items to use instead of the zoo characters of ``cfg`` (for tests and
         lessons on hand-made characters); no validation is run then.
+    device : str or torch.device
+        Where the networks train (features are computed on the CPU and moved there).
 
     Returns
     -------
@@ -202,7 +208,7 @@ def train(
     if not items:
         raise ValueError("no training characters")
     t_features = time.perf_counter() - t0
-    model = SkinningModel(cfg.model)
+    model = SkinningModel(cfg.model).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     # cosine from lr down to lr / 10 over the run, no warm-up
     sched = torch.optim.lr_scheduler.LambdaLR(
