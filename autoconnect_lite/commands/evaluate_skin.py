@@ -51,18 +51,19 @@ def run(args: argparse.Namespace) -> int:
     from ..paths import CHECKPOINTS
     from ..skinning import load_checkpoint
     from ..skinning.evaluation import evaluate_zoo, reports
-    from ..zoo.knobs import is_default
 
     device = resolve_device(args.device)
     torch.set_num_threads(max(1, args.threads))
     directory = args.checkpoint or CHECKPOINTS / "skinning"
     model = load_checkpoint(directory, device=device)
-    if is_default(args.pose, args.detail):
-        summary, rows = evaluate_zoo(model, args.zoo_seed_start, args.count, args.families)
-    else:
-        summary, rows = evaluate_zoo_knobs(
-            model, args.zoo_seed_start, args.count, args.families, args.pose, args.detail
-        )
+    summary, rows = evaluate_zoo(
+        model,
+        args.zoo_seed_start,
+        args.count,
+        args.families,
+        pose=args.pose,
+        detail=args.detail,
+    )
     everything, near = reports(rows)
     print(everything.table())
     if len(near):
@@ -83,27 +84,3 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(text)
     return 0
-
-
-def evaluate_zoo_knobs(model, seed_start: int, count: int, families, pose: str, detail: str):
-    """:func:`~autoconnect_lite.skinning.evaluation.evaluate_zoo` on the characters
-    ``make_character(family, seed, pose, detail)``: (summary dict, rows)."""
-    import time
-
-    from tqdm.auto import tqdm
-
-    from ..skinning.evaluation import score_character, summarize, zoo_test_characters
-    from ..zoo import make_character
-
-    rows = []
-    t0 = time.perf_counter()
-    for fam, seed in tqdm(
-        zoo_test_characters(seed_start, count, families), desc=f"evaluate-skin ({pose}, {detail})"
-    ):
-        row, _ = score_character(
-            model, make_character(fam, seed, pose, detail), char_id=f"{fam}/{seed}/{pose}/{detail}"
-        )
-        rows.append(row)
-    summary = summarize(rows)
-    summary["seconds_per_character"] = (time.perf_counter() - t0) / len(rows)
-    return summary, rows

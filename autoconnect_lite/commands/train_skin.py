@@ -66,7 +66,6 @@ def run(args: argparse.Namespace) -> int:
     from ..devices import resolve_device
     from ..skinning import SkinningConfig, save_checkpoint
     from ..skinning.train import DEFAULT_CACHE, TrainConfig, train
-    from ..zoo.knobs import is_default
 
     device = resolve_device(args.device)
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
@@ -89,12 +88,11 @@ def run(args: argparse.Namespace) -> int:
         max_vertices=args.max_vertices,
         seed=args.seed,
         families=tuple(args.families),
+        pose=args.pose,
+        detail=args.detail,
     )
     cache = args.cache or DEFAULT_CACHE
-    if is_default(args.pose, args.detail):
-        model, log = train(cfg, cache_dir=cache, device=device)
-    else:
-        model, log = train_knobs(cfg, cache, args.pose, args.detail, device)
+    model, log = train(cfg, cache_dir=cache, device=device)
     log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
@@ -204,91 +202,3 @@ def _readme(log: dict) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def knob_features(
-    family: str,
-    seed: int,
-    pose: str,
-    detail: str,
-    resolution: int,
-    cache_dir: Path | None,
-    max_vertices: int | None = None,
-):
-    """Features and ground-truth weights of ``make_character(family, seed, pose, detail)``,
-    cached like :func:`~autoconnect_lite.skinning.features.cached_zoo_features` under a
-    name that carries the pose, the detail and the character's digest
-    (``<family>_<seed>_<pose>_<detail>_<digest>_r<res>_v<version>[_m<max>].npz``).
-
-    Returns
-    -------
-    features : SkinFeatures
-    weights : (V, J) float32 ground-truth weights of the kept vertices
-    """
-    import hashlib
-
-    import numpy as np
-
-    from ..skinning.features import (
-        FEATURE_VERSION,
-        SkinFeatures,
-        character_digest,
-        compute_features,
-    )
-    from ..zoo import make_character
-
-    ch = make_character(family, seed, pose, detail)
-    path = None
-    if cache_dir is not None:
-        tag = "" if max_vertices is None else f"_m{max_vertices}"
-        name = (
-            f"{family}_{seed}_{pose}_{detail}_{character_digest(ch)}_r{resolution}"
-            f"_v{FEATURE_VERSION}{tag}.npz"
-        )
-        path = Path(cache_dir) / name
-        if path.is_file():
-            f = SkinFeatures.load(path)
-            with np.load(path, allow_pickle=False) as z:
-                return f, z["weights"]
-    f = compute_features(ch, resolution)
-    w = ch.weights.astype(np.float32)
-    if max_vertices is not None and f.n_vertices > max_vertices:
-        digest = int(
-            hashlib.sha256(f"{family}/{seed}/{pose}/{detail}".encode()).hexdigest()[:8], 16
-        )
-        keep = np.sort(
-            np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False)
-        )
-        f, w = f.subset(keep), w[keep]
-    if path is not None:
-        Path(cache_dir).mkdir(parents=True, exist_ok=True)
-        f.save(path, weights=w)
-    return f, w
-
-
-def train_knobs(cfg, cache_dir: Path | None, pose: str, detail: str, device="cpu"):
-    """``skinning.train.train`` on ``make_character(family, seed, pose, detail)``: the same
-    training and validation characters as ``cfg`` names, in that pose and detail."""
-    from ..skinning.train import (
-        evaluate_features,
-        train,
-        training_characters,
-        validation_characters,
-    )
-
-    def items(pairs, max_vertices):
-        return [
-            knob_features(fam, seed, pose, detail, cfg.model.resolution, cache_dir, max_vertices)
-            for fam, seed in pairs
-        ]
-
-    model, log = train(
-        cfg,
-        cache_dir=cache_dir,
-        data=items(training_characters(cfg), cfg.max_vertices),
-        device=device,
-    )
-    if cfg.n_validation:
-        log["validation"] = evaluate_features(model, items(validation_characters(cfg), None))
-        log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
-    return model, log

@@ -22,6 +22,7 @@ from .. import zoo
 from ..character import Character
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
+from ..zoo.knobs import knob_suffix
 from .features import compute_features
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
@@ -129,6 +130,8 @@ def evaluate_zoo(
     count: int = 32,
     families=None,
     progress: bool = True,
+    pose: str = "rest",
+    detail: str = "base",
 ) -> tuple[dict[str, float], list[SkinRow]]:
     """Mean skinning figures of a model over zoo characters.
 
@@ -140,6 +143,9 @@ def evaluate_zoo(
         1,000,000.
     families : sequence of str, optional
     progress : bool
+    pose, detail : str
+        The characters' pose and detail (``make_character(family, seed, pose, detail)``);
+        rows of other than the defaults are named ``family/seed/pose/detail``.
 
     Returns
     -------
@@ -149,10 +155,15 @@ def evaluate_zoo(
     """
     rows = []
     t0 = time.perf_counter()
+    knobs = knob_suffix(pose, detail)
     for fam, seed in tqdm(
-        zoo_test_characters(seed_start, count, families), desc="evaluate-skin", disable=not progress
+        zoo_test_characters(seed_start, count, families),
+        desc=f"evaluate-skin{knobs.replace('_', ' ')}",
+        disable=not progress,
     ):
-        row, _ = score_character(model, make_character(fam, seed), char_id=f"{fam}/{seed}")
+        character = make_character(fam, seed, pose, detail)
+        char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
+        row, _ = score_character(model, character, char_id=char_id)
         rows.append(row)
     summary = summarize(rows)
     summary["seconds_per_character"] = (time.perf_counter() - t0) / len(rows)

@@ -29,6 +29,7 @@ import torch
 from ..character import Character
 from ..skeleton import Skeleton
 from ..zoo import make_character
+from ..zoo.knobs import knob_suffix
 from . import geodesic
 
 #: Distance kinds, in the order of the last axis of :attr:`SkinFeatures.distances`.
@@ -232,13 +233,20 @@ def character_digest(character: Character) -> str:
 
 
 def cached_zoo_features(
-    family: str, seed: int, resolution: int, cache_dir: Path | None, max_vertices: int | None = None
+    family: str,
+    seed: int,
+    resolution: int,
+    cache_dir: Path | None,
+    max_vertices: int | None = None,
+    pose: str = "rest",
+    detail: str = "base",
 ) -> tuple[SkinFeatures, np.ndarray]:
     """Features and ground-truth weights of a zoo character, from the cache when present.
 
     The character is regenerated (cheap) and its :func:`character_digest` names the cache
-    file ``<family>_<seed>_<digest>_r<resolution>_v<version>[_m<max_vertices>].npz``, so a
-    changed zoo never serves stale features.
+    file ``<family>_<seed>[_<pose>_<detail>]_<digest>_r<resolution>_v<version>[_m<max>].npz``
+    (pose and detail only when not the defaults), so a changed zoo never serves stale
+    features.
 
     Parameters
     ----------
@@ -250,18 +258,25 @@ def cached_zoo_features(
         The cache folder; no caching when None.
     max_vertices : int, optional
         Keep at most this many vertices (a fixed random subset per character, seeded by
-        family and seed), to keep the training cache small.
+        family and seed, and pose and detail off the defaults), to keep the training cache
+        small.
+    pose, detail : str
+        ``make_character(family, seed, pose, detail)``.
 
     Returns
     -------
     features : SkinFeatures
     weights : (V, J) float32 ground-truth weights of the kept vertices
     """
-    ch = make_character(family, seed)
+    ch = make_character(family, seed, pose, detail)
+    knobs = knob_suffix(pose, detail)
     path = None
     if cache_dir is not None:
         tag = "" if max_vertices is None else f"_m{max_vertices}"
-        name = f"{family}_{seed}_{character_digest(ch)}_r{resolution}_v{FEATURE_VERSION}{tag}.npz"
+        name = (
+            f"{family}_{seed}{knobs}_{character_digest(ch)}_r{resolution}_v{FEATURE_VERSION}"
+            f"{tag}.npz"
+        )
         path = Path(cache_dir) / name
         if path.is_file():
             f = SkinFeatures.load(path)
@@ -270,7 +285,8 @@ def cached_zoo_features(
     f = compute_features(ch, resolution)
     w = ch.weights.astype(np.float32)
     if max_vertices is not None and f.n_vertices > max_vertices:
-        digest = int(hashlib.sha256(f"{family}/{seed}".encode()).hexdigest()[:8], 16)
+        key = f"{family}/{seed}" + knobs.replace("_", "/")
+        digest = int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
         keep = np.sort(
             np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False)
         )

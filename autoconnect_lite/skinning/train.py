@@ -64,6 +64,9 @@ class TrainConfig:
         Torch and sampling seed.
     families : tuple of str
         Zoo families; all of them when empty.
+    pose, detail : str
+        The zoo characters' pose (``rest`` or ``contact``) and detail (``base`` or
+        ``dense``), for training and validation alike.
     """
 
     model: SkinningConfig = field(default_factory=SkinningConfig)
@@ -77,6 +80,8 @@ class TrainConfig:
     max_vertices: int = 3000
     seed: int = 0
     families: tuple[str, ...] = ()
+    pose: str = "rest"
+    detail: str = "base"
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -152,11 +157,17 @@ def evaluate_features(model: SkinningModel, items) -> dict[str, float]:
 
 
 def load_training_set(
-    pairs, resolution: int, cache_dir: Path | None, max_vertices: int | None, desc: str = "features"
+    pairs,
+    resolution: int,
+    cache_dir: Path | None,
+    max_vertices: int | None,
+    desc: str = "features",
+    pose: str = "rest",
+    detail: str = "base",
 ):
     """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
     return [
-        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices)
+        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail)
         for fam, seed in tqdm(pairs, desc=desc, leave=False)
     ]
 
@@ -202,6 +213,8 @@ def train(
             cache_dir,
             cfg.max_vertices,
             "training features",
+            cfg.pose,
+            cfg.detail,
         )
     else:
         items = list(data)
@@ -246,7 +259,13 @@ def train(
     }
     if data is None and cfg.n_validation:
         val = load_training_set(
-            validation_characters(cfg), cfg.model.resolution, cache_dir, None, "validation features"
+            validation_characters(cfg),
+            cfg.model.resolution,
+            cache_dir,
+            None,
+            "validation features",
+            cfg.pose,
+            cfg.detail,
         )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
