@@ -271,6 +271,16 @@ BAD_INPUTS = {
         lambda d: _write(d / "line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"),
         "zero area",
     ),
+    "flat": (
+        lambda d: _write(d / "plane.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n"),
+        "the mesh is flat: 0 thick in its thinnest direction",
+    ),
+    "tilted_flat": (
+        lambda d: _write(
+            d / "tilted.obj", "v 0 0 0\nv 1 0 1\nv 1 1 1\nv 0 1 0\nf 1 2 3\nf 1 3 4\n"
+        ),
+        "the mesh is flat",
+    ),
     "corrupt_glb": (
         lambda d: _write(d / "broken.glb", "glTF\x02\x00\x00\x00garbage"),
         "cannot read",

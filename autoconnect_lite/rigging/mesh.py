@@ -77,6 +77,12 @@ def load_mesh(path) -> trimesh.Trimesh:
     return mesh
 
 
+#: A mesh thinner in its thinnest principal direction than this share of its extent in the
+#: widest one is flat (a plane, a sheet): no skeleton can sit inside it. The zoo's thinnest characters,
+#: snakes, measured 0.083 at the least over six seeds of every family.
+FLAT_RATIO = 0.01
+
+
 def prepare_mesh(
     mesh: trimesh.Trimesh, max_vertices: int = MAX_VERTICES, name: str = "mesh"
 ) -> tuple[trimesh.Trimesh, list[str]]:
@@ -101,8 +107,9 @@ def prepare_mesh(
     Raises
     ------
     RigInputError
-        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent
-        or zero area.
+        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent,
+        a flat mesh (thinner than :data:`FLAT_RATIO` of its size in some direction) or zero
+        area.
     """
     if not isinstance(mesh, trimesh.Trimesh):
         raise RigInputError(f"{name}: expected a trimesh.Trimesh, got {type(mesh).__name__}")
@@ -124,7 +131,7 @@ def prepare_mesh(
             f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)"
         )
     used = vertices[np.unique(faces)]
-    extent = float((used.max(axis=0) - used.min(axis=0)).max())
+    extent = float(np.ptp(used, axis=0).max())
     if not extent > 0:
         raise RigInputError(f"{name}: degenerate mesh: all its vertices coincide (zero extent)")
     n_in = len(vertices)
@@ -133,6 +140,16 @@ def prepare_mesh(
     out.update_faces(out.nondegenerate_faces(height=extent * 1e-9))
     if len(out.faces) == 0 or not out.area > 0:
         raise RigInputError(f"{name}: degenerate mesh: every triangle has zero area")
+    # thickness along the mesh's thinnest principal direction (a tilted sheet is flat too)
+    centred = used - used.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]  # (3, 3) principal directions
+    spans = np.ptp(centred @ axes.T, axis=0)  # (3,) extent along each, largest first
+    if spans[-1] < FLAT_RATIO * spans[0]:
+        raise RigInputError(
+            f"{name}: the mesh is flat: {spans[-1]:.3g} thick in its thinnest direction against "
+            f"{spans[0]:.3g} across, and a skeleton needs a body with volume to sit inside "
+            "(a plane, a sheet or a curve cannot be rigged)"
+        )
     out.remove_unreferenced_vertices()
     notes = []
     if len(out.vertices) != n_in:
