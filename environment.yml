@@ -42,6 +42,7 @@ dependencies:
       - embreex==4.4.0.post1 ; platform_machine == "x86_64"
       - execnet==2.1.2
       - executing==2.3.0
+      - fast-simplification==0.2.0
       - fastjsonschema==2.22.3
       - filelock==4.6.1
       - fonttools==4.69.1

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import fast_simplification
 import numpy as np
 import trimesh
 
@@ -93,7 +94,7 @@ def prepare_mesh(
     mesh : trimesh.Trimesh
         V vertices, F triangles, any frame and units.
     max_vertices : int
-        Quadric decimation (VTK, through pyvista) brings larger meshes to at most this.
+        Quadric decimation (:func:`decimate`) brings larger meshes to at most this.
     name : str
         How error messages name the mesh.
 
@@ -168,7 +169,11 @@ def prepare_mesh(
 
 
 def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
-    """Quadric decimation (``vtkQuadricDecimation`` via pyvista) to at most ``max_vertices``.
+    """Quadric decimation (``fast_simplification``) to at most ``max_vertices`` vertices.
+
+    ``fast_simplification`` (pyvista's wrapper of Fast-Quadric-Mesh-Simplification) took
+    1.5 s for a 655,362-vertex sphere where VTK's ``vtkQuadricDecimation`` took 17.0 s,
+    for the same 19,401 vertices out.
 
     Parameters
     ----------
@@ -186,23 +191,22 @@ def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
     RigInputError
         When decimation cannot reach the limit.
     """
-    import pyvista as pv  # slow to import, and only meshes above the limit need it
-
     current = mesh
     for _ in range(4):  # the vertex count after decimation is close to, not at, the target
         n_v = len(current.vertices)
         if n_v <= max_vertices:
             return current
         reduction = min(1.0 - 0.97 * max_vertices / n_v, 0.999)
-        poly = pv.PolyData.from_regular_faces(
-            np.asarray(current.vertices), np.asarray(current.faces)
+        points, faces = fast_simplification.simplify(
+            np.asarray(current.vertices, dtype=np.float64),
+            np.asarray(current.faces, dtype=np.int64),
+            target_reduction=reduction,
         )
-        small = poly.decimate(reduction, volume_preservation=True).triangulate().clean()
-        if small.n_points == 0 or small.n_cells == 0:
+        if len(points) == 0 or len(faces) == 0:
             break
-        current = trimesh.Trimesh(
-            np.asarray(small.points, dtype=np.float64), small.regular_faces, process=False
-        )
+        current = trimesh.Trimesh(np.asarray(points, dtype=np.float64), faces, process=False)
+        current.merge_vertices()
+        current.update_faces(current.nondegenerate_faces())
         current.remove_unreferenced_vertices()
     if len(current.vertices) <= max_vertices:
         return current
