@@ -169,11 +169,14 @@ def prepare_mesh(
 
 
 def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
-    """Quadric decimation (``fast_simplification``) to at most ``max_vertices`` vertices.
+    """Quadric decimation to at most ``max_vertices`` vertices.
 
-    ``fast_simplification`` (pyvista's wrapper of Fast-Quadric-Mesh-Simplification) took
-    1.5 s for a 655,362-vertex sphere where VTK's ``vtkQuadricDecimation`` took 17.0 s,
-    for the same 19,401 vertices out.
+    The first pass is ``fast_simplification`` (pyvista's wrapper of Fast-Quadric-Mesh-
+    Simplification), which does the bulk of the work quickly: 1.5 s for a 655,362-vertex
+    sphere (straight to 19,401 vertices) where VTK's ``vtkQuadricDecimation`` took 17.0 s.
+    On some meshes it stops short of the target (a 687,618-vertex subdivided zoo biped:
+    31,055 vertices after 5.3 s); the passes after it are VTK's quadric decimation (through
+    pyvista), quick on what is left (0.5 s from 31k to 19.4k; 29 s from the full mesh).
 
     Parameters
     ----------
@@ -192,16 +195,22 @@ def decimate(mesh: trimesh.Trimesh, max_vertices: int) -> trimesh.Trimesh:
         When decimation cannot reach the limit.
     """
     current = mesh
-    for _ in range(4):  # the vertex count after decimation is close to, not at, the target
+    for attempt in range(4):  # the vertex count after decimation is close to, not at, the target
         n_v = len(current.vertices)
         if n_v <= max_vertices:
             return current
         reduction = min(1.0 - 0.97 * max_vertices / n_v, 0.999)
-        points, faces = fast_simplification.simplify(
-            np.asarray(current.vertices, dtype=np.float64),
-            np.asarray(current.faces, dtype=np.int64),
-            target_reduction=reduction,
-        )
+        vertices = np.asarray(current.vertices, dtype=np.float64)
+        if attempt == 0:
+            points, faces = fast_simplification.simplify(
+                vertices, np.asarray(current.faces, dtype=np.int64), target_reduction=reduction
+            )
+        else:
+            import pyvista as pv  # slow to import, and only a first pass that fell short needs it
+
+            poly = pv.PolyData.from_regular_faces(vertices, np.asarray(current.faces))
+            small = poly.decimate(reduction, volume_preservation=True).triangulate().clean()
+            points, faces = np.asarray(small.points), small.regular_faces
         if len(points) == 0 or len(faces) == 0:
             break
         current = trimesh.Trimesh(np.asarray(points, dtype=np.float64), faces, process=False)
