@@ -3,7 +3,7 @@
 #   make test   run every test: lint, the library tests, every notebook under nbval, and the
 #               lessons in a real JupyterLab in headless chromium (test-browser)
 # Both create the virtual environment .venv when it is missing, from the lock
-# requirements/course.txt: every package at the exact version the course was tested with.
+# requirements.txt: every package at the exact version the course was tested with.
 #
 # Upgrades, on purpose:
 #   make lock          regenerate the locks from pyproject.toml's ranges (pip-compile)
@@ -14,7 +14,7 @@
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV ?= .venv
 BIN := $(VENV)/bin
-LOCK := requirements/course.txt
+LOCK := requirements.txt
 BLENDER_LOCK := requirements/blender.txt
 # Where pip finds the CPU build of torch the lock names (torch==2.13.0+cpu) when no local wheel
 # folder has it: set it to PyTorch's CPU wheel index, e.g. make env TORCH_INDEX=<that index>.

@@ -1,4 +1,4 @@
-# Conda environment for autoconnect-lite, generated from the lock requirements/course.txt by
+# Conda environment for autoconnect-lite, generated from the lock requirements.txt by
 # `make lock` (tools/write_environment_yml.py): the same exact versions as `make env`.
 # Do not edit by hand. Create it with
 #   conda env create -f environment.yml && conda activate autoconnect-lite

@@ -1,6 +1,6 @@
 """What moved between the lock and an environment installed from the ranges.
 
-    python tools/lock_diff.py requirements/course.txt .venv-latest/resolved.txt
+    python tools/lock_diff.py requirements.txt .venv-latest/resolved.txt
 
 The second file is ``pip list --format=freeze``. Prints one line per package whose version
 differs, is new, or is gone; ``make test-latest`` shows it before running the suite.

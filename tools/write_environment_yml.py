@@ -1,6 +1,6 @@
 """Write environment.yml (the conda environment) from the lock, so both install the same versions.
 
-    python tools/write_environment_yml.py requirements/course.txt environment.yml
+    python tools/write_environment_yml.py requirements.txt environment.yml
 
 Run by ``make lock``; ``tests/test_packaging.py`` checks that the two files agree.
 """
@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 HEADER = """\
-# Conda environment for autoconnect-lite, generated from the lock requirements/course.txt by
+# Conda environment for autoconnect-lite, generated from the lock requirements.txt by
 # `make lock` (tools/write_environment_yml.py): the same exact versions as `make env`.
 # Do not edit by hand. Create it with
 #   conda env create -f environment.yml && conda activate autoconnect-lite
