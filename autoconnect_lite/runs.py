@@ -1,6 +1,6 @@
-"""Run scaffolding that every training loop shares: the JSON-lines log, atomic saves,
-reading a JSON file that must be of a given kind, configs from JSON, and the learning-rate
-schedule.
+"""Run scaffolding that every training loop shares: the JSON-lines log, atomic saves, the
+resume point (a group of files saved all together or not at all), reading a JSON file that
+must be of a given kind, configs from JSON, and the learning-rate schedule.
 
 Pre-training (:mod:`autoconnect_lite.pretrain.train`), DPO post-training
 (:mod:`autoconnect_lite.dpo.post_train`) and skinning training
@@ -17,7 +17,8 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Iterator
+import shutil
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -79,6 +80,96 @@ def write_json(path, obj, indent: int | None = 2, allow_nan: bool = True) -> Pat
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return path
+
+
+#: The folder inside a run folder that holds the resume points' files.
+RESUME_DIR = "resume"
+
+
+def save_resume_point(folder, state_file: str, state: dict, write: Callable[[Path], None]) -> Path:
+    """Save what a run resumes from (weights, optimizer state, ...) as one group.
+
+    Several files written one after another are not atomic together: a run killed between
+    the weights and the optimizer state would resume new weights with old moments. So
+    ``write`` fills a fresh folder ``resume/step-NNNNNNNN.partial``, which is renamed to
+    ``resume/step-NNNNNNNN`` when complete; then ``state_file`` is written (atomically) with
+    ``state`` and the folder's name. That last write is the commit: until it happens the
+    previous resume point is the one ``state_file`` names, whole. Older step folders and
+    partial ones left by a killed run are removed after the commit.
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder (created when missing).
+    state_file : str
+        Name of the state file in ``folder`` (``train_state.json``).
+    state : dict
+        JSON-serializable; must hold ``step`` (int).
+    write : callable
+        ``write(directory)`` writes the point's files into ``directory``.
+
+    Returns
+    -------
+    Path
+        The new resume point's folder.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> run = Path(tempfile.mkdtemp())
+    >>> _ = save_resume_point(run, "state.json", {"step": 1}, lambda d: (d / "w").write_text("1"))
+    >>> _ = save_resume_point(run, "state.json", {"step": 2}, lambda d: (d / "w").write_text("2"))
+    >>> state, files = load_resume_point(run, "state.json")
+    >>> state["step"], (files / "w").read_text(), sorted(p.name for p in (run / RESUME_DIR).iterdir())
+    (2, '2', ['step-00000002'])
+    """
+    folder = Path(folder)
+    root = folder / RESUME_DIR
+    root.mkdir(parents=True, exist_ok=True)
+    name = f"step-{int(state['step']):08d}"
+    partial = root / f"{name}.partial"
+    final = root / name
+    for stale in (partial, final):  # left by a run killed at this very step
+        if stale.exists():
+            shutil.rmtree(stale)
+    partial.mkdir()
+    write(partial)
+    partial.rename(final)
+    write_json(folder / state_file, {**state, "files": f"{RESUME_DIR}/{name}"}, indent=None)
+    for other in root.iterdir():
+        if other.name != name:
+            shutil.rmtree(other, ignore_errors=True)
+    return final
+
+
+def load_resume_point(folder, state_file: str) -> tuple[dict, Path] | None:
+    """The committed resume point of a run folder: ``(state, files folder)``, or ``None``
+    when the run has none (never saved one, or completed and dropped it).
+
+    Raises
+    ------
+    ValueError
+        When the state file names a folder that is not there (the run folder was edited by
+        hand, or copied without it).
+    """
+    folder = Path(folder)
+    path = folder / state_file
+    if not path.is_file():
+        return None
+    state = read_json(path, "training state")
+    files = folder / str(state.get("files", ""))
+    if "files" not in state or not files.is_dir():
+        raise ValueError(
+            f"{path} names the resume point {state.get('files')!r}, which is not in {folder}"
+        )
+    return state, files
+
+
+def drop_resume_point(folder, state_file: str) -> None:
+    """Remove a run's resume point and its state file (a completed run needs neither)."""
+    folder = Path(folder)
+    (folder / state_file).unlink(missing_ok=True)
+    shutil.rmtree(folder / RESUME_DIR, ignore_errors=True)
 
 
 def read_json(path, kind: str):

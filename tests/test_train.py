@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import torch
 
 from autoconnect_lite.model import PRESETS, Augmentation, RigFormerConfig, load_checkpoint
 from autoconnect_lite.paths import REPO_ROOT
+from autoconnect_lite.pretrain import train as train_module
 from autoconnect_lite.pretrain.augment import augment
 from autoconnect_lite.pretrain.data import (
     CharacterSet,
@@ -184,28 +186,81 @@ def test_a_tiny_model_overfits_one_character(cache, tmp_path):
     assert pred.valid and pred.tokens == make_tokenizer("autoconnect").encode(data.skeleton(0))
 
 
-def test_resume_continues_where_it_stopped(cache, tmp_path):
-    torch.set_num_threads(1)
-    cfg = _tiny(max_steps=12)
-    opts = {"val_every": 0, "save_every": 0, "progress": False, "val_decode": 0}
-    train(cfg, TrainOptions(out=tmp_path / "whole", **opts))
-    train(
-        cfg.replace(max_steps=6), TrainOptions(out=tmp_path / "half", keep_optimizer=True, **opts)
-    )
-    assert (tmp_path / "half" / "optimizer.pt").is_file()
-    with open(tmp_path / "half" / "train_log.jsonl", "a") as log:  # a row after the checkpoint
-        log.write(json.dumps({"kind": "train", "step": 7, "loss": 9.0}) + "\n")
-    summary = train(cfg, TrainOptions(out=tmp_path / "half", resume=True, **opts))
-    assert summary["steps"] == 12
-    rows = [
-        json.loads(line)
-        for line in (tmp_path / "half" / "train_log.jsonl").read_text().splitlines()
-    ]
-    steps = [r["step"] for r in rows if r["kind"] == "train"]
-    assert steps == sorted(set(steps)) and 9.0 not in [r.get("loss") for r in rows]
-    a, b = load_checkpoint(tmp_path / "whole"), load_checkpoint(tmp_path / "half")
+class _Killed(BaseException):
+    """Stands for the process being killed (not an ``Exception``, so nothing catches it)."""
+
+
+def _assert_same_weights(a_dir, b_dir):
+    a, b = load_checkpoint(a_dir), load_checkpoint(b_dir)
     for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
         torch.testing.assert_close(x, y, atol=0, rtol=0, msg=name)
+
+
+def _log_steps(run_dir):
+    rows = [json.loads(line) for line in (run_dir / "train_log.jsonl").read_text().splitlines()]
+    return [r["step"] for r in rows if r["kind"] == "train"]
+
+
+def test_ten_steps_a_kill_and_ten_resumed_steps_equal_twenty_straight(cache, tmp_path, monkeypatch):
+    torch.set_num_threads(1)
+    cfg = _tiny(max_steps=20, warmup_steps=4)  # the cosine part of the schedule is crossed
+    opts = {"val_every": 0, "save_every": 10, "log_every": 1, "progress": False, "val_decode": 0}
+    train(cfg, TrainOptions(out=tmp_path / "straight", **opts))
+
+    real_step = train_module._train_step
+
+    def killed_at_step_13(run):
+        if run.step == 12:  # three steps past the step-10 checkpoint
+            raise _Killed
+        return real_step(run)
+
+    monkeypatch.setattr(train_module, "_train_step", killed_at_step_13)
+    with pytest.raises(_Killed):
+        train(cfg, TrainOptions(out=tmp_path / "resumed", **opts))
+    monkeypatch.setattr(train_module, "_train_step", real_step)
+    assert _log_steps(tmp_path / "resumed")[-1] == 12  # logged past its checkpoint
+    summary = train(cfg, TrainOptions(out=tmp_path / "resumed", resume=True, **opts))
+    assert summary["steps"] == 20 and summary["completed"]
+    assert _log_steps(tmp_path / "resumed") == list(range(1, 21))  # rows 11, 12 written once
+    _assert_same_weights(tmp_path / "straight", tmp_path / "resumed")
+    assert not (tmp_path / "resumed" / "train_state.json").exists()  # completed: nothing to resume
+    assert not (tmp_path / "resumed" / "resume").exists()
+
+
+def test_a_run_killed_while_saving_keeps_its_previous_resume_point(cache, tmp_path, monkeypatch):
+    torch.set_num_threads(1)
+    cfg = _tiny(max_steps=12, warmup_steps=4)
+    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0}
+    train(cfg, TrainOptions(out=tmp_path / "straight", **opts))
+
+    real_save, saves = torch.save, []
+
+    def killed_in_the_second_save(obj, f, *args, **kwargs):
+        saves.append(f)
+        if len(saves) == 2:  # step 8: its weights are written, the optimizer state is not
+            Path(f).write_bytes(b"half an optimizer")
+            raise _Killed
+        return real_save(obj, f, *args, **kwargs)
+
+    monkeypatch.setattr(torch, "save", killed_in_the_second_save)
+    run = tmp_path / "killed"
+    with pytest.raises(_Killed):
+        train(cfg, TrainOptions(out=run, **opts))
+    monkeypatch.setattr(torch, "save", real_save)
+    state = json.loads((run / "train_state.json").read_text())
+    assert state["step"] == 4 and (run / state["files"] / "optimizer.pt").is_file()
+    summary = train(cfg, TrainOptions(out=run, resume=True, **opts))
+    assert summary["steps"] == 12
+    _assert_same_weights(tmp_path / "straight", run)
+    assert not (run / "resume").exists()  # the half-written step-8 folder went with the rest
+
+
+def test_a_state_file_naming_a_missing_resume_point_is_refused(cache, tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "train_state.json").write_text('{"step": 5, "files": "resume/step-00000005"}')
+    with pytest.raises(ValueError, match="step-00000005"):
+        train(_tiny(max_steps=6), TrainOptions(out=run, resume=True, progress=False))
 
 
 def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):

@@ -5,8 +5,9 @@ AdamW with decoupled weight decay on matrices and embeddings, linear warm-up the
 decay, gradient-norm clipping, a tqdm bar, a JSONL log (one object per line: ``train`` rows
 with loss, learning rate, gradient norm, throughput; ``val`` rows with the validation loss
 and the metrics of greedy constrained decoding on held-out seeds), checkpoints
-(``model.safetensors`` + ``config.json``, and ``optimizer.pt`` + ``train_state.json`` to
-resume), length-grouped batches (:func:`~autoconnect_lite.pretrain.data.length_grouped_indices`,
+(``model.safetensors`` + ``config.json``) and a resume point beside them (the same weights
+and ``optimizer.pt`` in ``resume/step-N/``, committed by ``train_state.json``; a run killed
+while saving keeps the previous one whole, :func:`~autoconnect_lite.runs.save_resume_point`), length-grouped batches (:func:`~autoconnect_lite.pretrain.data.length_grouped_indices`,
 so little compute goes to padding), and fixed seeds: the batch of step ``s`` on process ``r`` is drawn from
 ``numpy.random.default_rng((seed, r, s))``, so a resumed run continues exactly where it
 stopped.
@@ -45,7 +46,15 @@ from ..model import (
     save_checkpoint,
 )
 from ..model.checkpoint import WEIGHTS
-from ..runs import JsonlLog, atomic_path, parameter_groups, read_json, warmup_cosine, write_json
+from ..runs import (
+    JsonlLog,
+    drop_resume_point,
+    load_resume_point,
+    parameter_groups,
+    save_resume_point,
+    warmup_cosine,
+    write_json,
+)
 from ..tokenizer import make_tokenizer
 from .data import (
     cached_character_set,
@@ -96,8 +105,8 @@ class TrainOptions:
     progress : bool
         tqdm bar on process 0.
     keep_optimizer : bool
-        Keep ``optimizer.pt`` and ``train_state.json`` after a completed run (they are always
-        kept when a run stops early, so it can be resumed).
+        Keep the resume point (``resume/`` and ``train_state.json``) after a completed run
+        (it is always kept when a run stops early, so it can be resumed).
     device : str
         ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``; under torchrun on GPUs each
         process takes the GPU of its ``LOCAL_RANK``.
@@ -249,11 +258,12 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     model = RigFormer(config).to(device)
     optimizer = make_optimizer(model, config)
     step, elapsed = 0, 0.0
-    if options.resume and (out / STATE).is_file():
-        state = read_json(out / STATE, "training state")
-        model.load_state_dict(load_checkpoint(out, device=device).state_dict())
+    point = load_resume_point(out, STATE) if options.resume else None
+    if point is not None:
+        state, files = point
+        model.load_state_dict(load_checkpoint(files, device=device).state_dict())
         optimizer.load_state_dict(
-            torch.load(out / OPTIMIZER, weights_only=True, map_location=device)
+            torch.load(files / OPTIMIZER, weights_only=True, map_location=device)
         )
         step, elapsed = int(state["step"]), float(state["train_seconds"])
     model.train()
@@ -348,17 +358,21 @@ def _validate(run: _Run) -> dict:
 
 
 def _save(run: _Run) -> None:
-    """Checkpoint, optimizer state and ``train_state.json``, each written atomically."""
+    """The checkpoint (``model.safetensors`` + ``config.json``) and the resume point (the
+    same weights and ``optimizer.pt``, committed together by ``train_state.json``)."""
     meta = {
         "step": run.step,
         "train_seconds": run.seconds,
         "world_size": run.world,
         "seed": run.options.seed,
     }
+
+    def write(folder: Path) -> None:
+        save_checkpoint(run.model, folder, meta)
+        torch.save(run.optimizer.state_dict(), folder / OPTIMIZER)
+
+    save_resume_point(run.out, STATE, meta, write)
     save_checkpoint(run.model, run.out, meta)
-    with atomic_path(run.out / OPTIMIZER) as tmp:
-        torch.save(run.optimizer.state_dict(), tmp)
-    write_json(run.out / STATE, meta, indent=None)
 
 
 def _out_of_time(run: _Run) -> bool:
@@ -382,8 +396,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
         _save(run)
         completed = run.step >= run.config.max_steps
         if completed and not run.options.keep_optimizer:  # nothing left to resume
-            (run.out / OPTIMIZER).unlink(missing_ok=True)
-            (run.out / STATE).unlink(missing_ok=True)
+            drop_resume_point(run.out, STATE)
         config = run.config
         summary = {
             "preset": config.name,
