@@ -195,7 +195,7 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> 
     latents = model.encode(pts).repeat_interleave(n_candidates, dim=0)
     b = latents.shape[0]
     state = model.start(latents, use_cache=options.use_cache)
-    generator = torch.Generator(device="cpu").manual_seed(int(seed))
+    generator = torch.Generator(device=device).manual_seed(int(seed))
 
     if options.constrained:
         grammars = [AutoConnectGrammar(tokenizer, max_length=max_length) for _ in range(b)]
@@ -215,10 +215,12 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> 
             full = torch.tensor(seqs, dtype=torch.long, device=device)
             full_lv = torch.tensor(levels, dtype=torch.long, device=device)
             logits = model.decode(full, full_lv, state)[:, -1]
-        logits = logits.float().cpu()
-        if options.constrained:
-            allowed = torch.from_numpy(np.stack([g.allowed_mask() for g in grammars]))
+        logits = logits.float()
+        if options.constrained:  # the grammar's (B, V) mask goes to the device, not the logits
+            allowed = np.stack([g.allowed_mask() for g in grammars])
+            allowed = torch.from_numpy(allowed).to(device, non_blocking=True)
             logits = logits.masked_fill(~allowed, float("-inf"))
+        # the step's one device-to-host copy: B token ids for the grammars on the host
         chosen = _choose(logits, options, generator).tolist()
         new_levels = []
         for i, t in enumerate(chosen):
