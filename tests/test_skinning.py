@@ -396,3 +396,23 @@ def test_a_screen_that_misses_falls_back_to_float32(dragon, monkeypatch):
     bad = model.probability.screen
     monkeypatch.setattr(model.probability, "screen", lambda x: 0.5 * bad(x))  # far too flat
     np.testing.assert_array_equal(model._screened_select(part), exact)
+
+
+def test_a_mixed_training_set_takes_every_zoo_setting_in_turn():
+    from autoconnect_lite.skinning.train import MIX, training_characters, validation_characters
+
+    assert set(MIX) == {(p, d) for p in ("rest", "contact") for d in ("base", "dense")}
+    cfg = TrainConfig(n_characters=8, n_validation=4, settings=MIX)
+    chars = training_characters(cfg)
+    assert [(p, d) for _, _, p, d in chars] == list(MIX) * 2
+    assert [s for _, s, _, _ in chars] == list(range(8))  # the seeds do not change
+    assert [(p, d) for _, _, p, d in validation_characters(cfg)] == list(MIX)
+    plain = TrainConfig(n_characters=3, pose="contact", detail="dense")
+    assert {(p, d) for _, _, p, d in training_characters(plain)} == {("contact", "dense")}
+
+
+def test_train_skin_mix_refuses_a_single_setting_beside_it(tmp_path, capsys):
+    rc = main(["train-skin", "--out", str(tmp_path / "ck"), "--mix", "--pose", "contact"])
+    assert rc == 2
+    assert "--mix" in capsys.readouterr().err
+    assert not (tmp_path / "ck").exists()

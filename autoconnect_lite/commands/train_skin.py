@@ -57,6 +57,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..zoo.knobs import add_knob_arguments
 
     add_knob_arguments(parser)
+    parser.add_argument(
+        "--mix",
+        action="store_true",
+        help="train and validate on every zoo setting in turn (rest/base, contact/base, "
+        "rest/dense, contact/dense) instead of one --pose/--detail",
+    )
     add_device_argument(parser)
 
 
@@ -65,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..devices import resolve_device
     from ..skinning import SkinningConfig, save_checkpoint
-    from ..skinning.train import DEFAULT_CACHE, TrainConfig, train
+    from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train
 
     device = resolve_device(args.device)
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
@@ -90,10 +96,16 @@ def run(args: argparse.Namespace) -> int:
         families=tuple(args.families),
         pose=args.pose,
         detail=args.detail,
+        settings=MIX if args.mix else (),
     )
+    if args.mix and (args.pose, args.detail) != MIX[0]:
+        raise ValueError("--mix trains on every --pose and --detail; give it without them")
     cache = args.cache or DEFAULT_CACHE
     model, log = train(cfg, cache_dir=cache, device=device)
-    log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
+    if args.mix:
+        log["zoo_settings"] = [f"{pose}/{detail}" for pose, detail in MIX]
+    else:
+        log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
     out = save_checkpoint(model, args.out)
@@ -161,6 +173,8 @@ def _command_from_args(args: argparse.Namespace) -> str:
         parts += ["--pose", args.pose]
     if getattr(args, "detail", "base") != "base":
         parts += ["--detail", args.detail]
+    if getattr(args, "mix", False):
+        parts.append("--mix")
     return " ".join(shlex.quote(p) for p in parts)
 
 
@@ -179,6 +193,11 @@ def _readme(log: dict) -> str:
         (
             f"- training characters: {log['n_training_characters']} zoo characters, seeds "
             f"{cfg['seed_start']} to {cfg['seed_start'] + cfg['n_characters'] - 1}"
+            + (
+                f", settings in turn: {', '.join(log['zoo_settings'])}"
+                if "zoo_settings" in log
+                else ""
+            )
         ),
         f"- time: {log['seconds']} s on CPU (features {log['feature_seconds']} s)",
         f"- repository commit: {log.get('git_commit')}",

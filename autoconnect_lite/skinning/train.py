@@ -30,6 +30,7 @@ from tqdm.auto import tqdm
 from .. import zoo
 from ..paths import REPO_ROOT
 from ..runs import warmup_cosine
+from ..zoo.knobs import knob_suffix
 from .evaluation import binding_error
 from .features import SkinFeatures, cached_zoo_features
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
@@ -67,6 +68,10 @@ class TrainConfig:
     pose, detail : str
         The zoo characters' pose (``rest`` or ``contact``) and detail (``base`` or
         ``dense``), for training and validation alike.
+    settings : tuple of (pose, detail) pairs
+        A mix instead: training and validation character ``i`` takes
+        ``settings[i % len(settings)]`` (``pose`` and ``detail`` are then unused). Empty: no
+        mix. :data:`MIX` is every setting of the zoo.
     """
 
     model: SkinningConfig = field(default_factory=SkinningConfig)
@@ -82,31 +87,46 @@ class TrainConfig:
     families: tuple[str, ...] = ()
     pose: str = "rest"
     detail: str = "base"
+    settings: tuple[tuple[str, str], ...] = ()
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["families"] = list(self.families)
+        d["settings"] = [list(pair) for pair in self.settings]
         return d
 
+    def setting(self, i: int) -> tuple[str, str]:
+        """(pose, detail) of training or validation character ``i``."""
+        if self.settings:
+            return self.settings[i % len(self.settings)]
+        return self.pose, self.detail
 
-def training_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
-    """(family, seed) of the training characters; refuses test-split seeds."""
+
+#: Every (pose, detail) setting of the zoo, the mix of ``train-skin --mix``.
+MIX = tuple((pose, detail) for detail in zoo.DETAILS for pose in zoo.POSES)
+
+
+def _characters(cfg: TrainConfig, count: int, seed_start: int) -> list[tuple[str, int, str, str]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     unknown = sorted(set(families) - set(zoo.FAMILIES))
     if unknown:
         raise ValueError(
             f"unknown zoo families: {', '.join(unknown)} (known: {', '.join(zoo.FAMILIES)})"
         )
-    pairs = zoo.character_specs(cfg.n_characters, cfg.seed_start, families)
+    pairs = zoo.character_specs(count, seed_start, families)
     zoo.check_training_seeds([s for _, s in pairs])
-    return pairs
+    return [(fam, seed, *cfg.setting(i)) for i, (fam, seed) in enumerate(pairs)]
 
 
-def validation_characters(cfg: TrainConfig) -> list[tuple[str, int]]:
-    families = tuple(cfg.families) or tuple(zoo.FAMILIES)
-    pairs = zoo.character_specs(cfg.n_validation, zoo.VAL_SEED_START, families)
-    zoo.check_training_seeds([s for _, s in pairs])
-    return pairs
+def training_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str]]:
+    """(family, seed, pose, detail) of the training characters; refuses test-split seeds."""
+    return _characters(cfg, cfg.n_characters, cfg.seed_start)
+
+
+def validation_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str]]:
+    """(family, seed, pose, detail) of the validation characters (seeds from
+    ``zoo.VAL_SEED_START``)."""
+    return _characters(cfg, cfg.n_validation, zoo.VAL_SEED_START)
 
 
 def step_losses(model: SkinningModel, f: SkinFeatures, gt: np.ndarray) -> dict[str, torch.Tensor]:
@@ -157,18 +177,17 @@ def evaluate_features(model: SkinningModel, items) -> dict[str, float]:
 
 
 def load_training_set(
-    pairs,
+    characters,
     resolution: int,
     cache_dir: Path | None,
     max_vertices: int | None,
     desc: str = "features",
-    pose: str = "rest",
-    detail: str = "base",
 ):
-    """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
+    """[(features, gt weights)] of zoo characters given as (family, seed, pose, detail),
+    computed once and cached on disk."""
     return [
         cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail)
-        for fam, seed in tqdm(pairs, desc=desc, leave=False)
+        for fam, seed, pose, detail in tqdm(characters, desc=desc, leave=False)
     ]
 
 
@@ -213,8 +232,6 @@ def train(
             cache_dir,
             cfg.max_vertices,
             "training features",
-            cfg.pose,
-            cfg.detail,
         )
     else:
         items = list(data)
@@ -264,10 +281,11 @@ def train(
             cache_dir,
             None,
             "validation features",
-            cfg.pose,
-            cfg.detail,
         )
         log["validation"] = evaluate_features(model, val)
-        log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]
+        log["validation_characters"] = [
+            f"{fam}/{seed}" + knob_suffix(pose, detail).replace("_", "/")
+            for fam, seed, pose, detail in validation_characters(cfg)
+        ]
     log["seconds"] = round(time.perf_counter() - t0, 1)
     return model, log
