@@ -12,6 +12,7 @@ from autoconnect_lite.pretrain.sample import (
     evaluate_on_zoo,
     generate,
     predict_character,
+    predict_chosen,
     predict_skeletons,
     shape_points,
 )
@@ -143,3 +144,28 @@ def test_predict_character_and_evaluate_on_zoo(model, tube_character):
     assert summary["count"] == 2 and summary["valid_rate"] == 1.0
     assert {"cd_j2j", "r_ted", "total", "mean_tokens", "seconds_per_character"} <= set(summary)
     assert summary["not_a_tree_rate"] == 0.0
+
+
+def test_the_chosen_candidate_is_the_models_most_likely_per_token(model, points):
+    from autoconnect_lite.model.likelihood import sequence_log_likelihoods
+
+    sampled = SamplingOptions(temperature=1.0, top_p=0.95)
+    chosen = predict_chosen(model, points, 3, sampled, seed=4)
+    greedy = predict_skeletons(model, points, 1, SamplingOptions())
+    others = predict_skeletons(model, points, 2, sampled, seed=4)
+    for s, pick in enumerate(chosen):
+        cands = [greedy[s], *others[2 * s : 2 * s + 2]]
+        assert pick.tokens in [c.tokens for c in cands]
+        scores = sequence_log_likelihoods(
+            model, points[s], [c.tokens for c in cands], per_token=True
+        )
+        best = max(range(3), key=lambda i: scores[i] if cands[i].valid else -np.inf)
+        assert pick.tokens == cands[best].tokens
+    assert [p.tokens for p in predict_chosen(model, points, 1, sampled)] == [
+        g.tokens for g in greedy
+    ]
+
+
+def test_candidates_must_be_sampled_after_the_first(model):
+    with pytest.raises(ValueError, match="sampled"):
+        evaluate_on_zoo(model, TEST_SEED_START, 1, SamplingOptions(), candidates=2, progress=False)

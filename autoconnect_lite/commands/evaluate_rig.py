@@ -26,8 +26,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--count", type=int, default=64, help="characters (default 64)")
     parser.add_argument("--json", dest="json_out", help="write the mean metrics here")
-    parser.add_argument("--temperature", type=float, default=0.0, help="0 = greedy (default)")
-    parser.add_argument("--top-p", type=float, default=1.0)
+    parser.add_argument(
+        "--temperature",
+        type=float,
+        default=None,
+        help="0 = greedy (the default with one candidate; with --candidates, that of the "
+        "sampled ones, default the rig command's)",
+    )
+    parser.add_argument("--top-p", type=float, default=None)
+    parser.add_argument(
+        "--candidates",
+        type=int,
+        default=1,
+        help="score the rig command's choice among a greedy and N-1 sampled candidates "
+        "(the model's most likely per token) instead of greedy decoding",
+    )
     parser.add_argument(
         "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
     )
@@ -53,12 +66,25 @@ def run(args: argparse.Namespace) -> int:
     device = resolve_device(args.device)
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"), device=device)
     constrained = not args.unconstrained and model.config.has_grammar
-    options = SamplingOptions(
-        temperature=args.temperature, top_p=args.top_p, constrained=constrained
-    )
+    if args.candidates > 1:  # the rig command's sampling unless told otherwise
+        from ..rigging import RigOptions
+
+        rig = RigOptions()
+        temperature = rig.temperature if args.temperature is None else args.temperature
+        top_p = rig.top_p if args.top_p is None else args.top_p
+    else:
+        temperature = args.temperature or 0.0
+        top_p = 1.0 if args.top_p is None else args.top_p
+    options = SamplingOptions(temperature=temperature, top_p=top_p, constrained=constrained)
     report, extra, _ = evaluate_on_zoo(
-        model, args.zoo_seed_start, args.count, options, progress=not args.no_progress
+        model,
+        args.zoo_seed_start,
+        args.count,
+        options,
+        progress=not args.no_progress,
+        candidates=args.candidates,
     )
+    extra["candidates"] = args.candidates
     print(report.table(per_character=args.per_character))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
     print(json.dumps(summary, indent=2))
@@ -66,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         from ..pretrain.error_analysis import error_split
 
         # greedy constrained decoding is what the split compares with: reuse its rows then
-        reuse = report if options == SamplingOptions() else None
+        reuse = report if options == SamplingOptions() and args.candidates == 1 else None
         split = error_split(model, args.zoo_seed_start, args.count, free=reuse)
         print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
         print(json.dumps(split.summary(), indent=2))

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from ..model.likelihood import sequence_log_likelihoods
 from ..scoring.reports import Report, skeleton_report_row
 from ..skeleton import Skeleton
 from ..tokenizer import (
@@ -277,6 +278,44 @@ def predict_character(
     return predict_skeletons(model, pts, n_candidates, options, seed)
 
 
+def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple[int, np.ndarray]:
+    """The candidate the model itself finds most likely.
+
+    Parameters
+    ----------
+    model : RigFormer
+    points : (N, 6) float array
+        The shape condition the candidates were generated from.
+    token_lists : list of K token sequences (BOS ... EOS)
+    skeletons : list of K Skeleton or None
+        Their decodings; ``None`` candidates are never chosen.
+
+    Returns
+    -------
+    chosen : int
+        Index of the highest mean log-probability per token among decodable candidates.
+    scores : (K,) float64 array
+        Mean log-probability per token (``-inf`` where the skeleton is ``None``).
+
+    Raises
+    ------
+    RuntimeError
+        When no candidate decodes to a skeleton.
+
+    Explained in lesson 06.
+    """
+    scores = np.asarray(
+        sequence_log_likelihoods(model, points, token_lists, per_token=True), dtype=np.float64
+    )
+    scores[[s is None for s in skeletons]] = -np.inf
+    if not np.isfinite(scores).any():
+        raise RuntimeError(
+            f"none of the {len(skeletons)} candidates is a valid skeleton "
+            "(they never closed within the model's length limit)"
+        )
+    return int(np.argmax(scores)), scores
+
+
 def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     """Mean rig metrics (DESIGN §4-§5) of predictions against their ground truths.
 
@@ -296,6 +335,47 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
 
 
+def predict_chosen(
+    model, points, candidates: int, sampled: SamplingOptions, seed: int = 0
+) -> list[Prediction]:
+    """One prediction per shape, chosen as ``rig`` chooses: a greedy candidate and
+    ``candidates - 1`` sampled ones, the most likely per token by the model itself
+    (:func:`choose_candidate`).
+
+    Parameters
+    ----------
+    model : RigFormer
+    points : (S, N, 6) array
+    candidates : int
+        Candidates per shape (1: greedy only).
+    sampled : SamplingOptions
+        How candidates 1 ... N-1 are sampled.
+    seed : int
+
+    Returns
+    -------
+    list of S Prediction
+    """
+    greedy = predict_skeletons(model, points, 1, SamplingOptions(constrained=sampled.constrained))
+    if candidates == 1:
+        return greedy
+    others = predict_skeletons(model, points, candidates - 1, sampled, seed)
+    chosen = []
+    for s, first in enumerate(greedy):
+        preds = [first, *others[s * (candidates - 1) : (s + 1) * (candidates - 1)]]
+        if not any(p.valid for p in preds):
+            chosen.append(first)
+            continue
+        i, _ = choose_candidate(
+            model,
+            points[s],
+            [p.tokens for p in preds],
+            [p.skeleton if p.valid else None for p in preds],
+        )
+        chosen.append(preds[i])
+    return chosen
+
+
 def evaluate_on_zoo(
     model,
     seed_start: int,
@@ -303,10 +383,14 @@ def evaluate_on_zoo(
     options: SamplingOptions | None = None,
     batch: int = 16,
     progress: bool = True,
+    candidates: int = 1,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
     Each character's points are sampled with its own seed, so results are reproducible.
+    With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
+    drawn with ``options`` (which must then sample), and the model's most likely one per
+    token is scored (:func:`predict_chosen`, the ``rig`` command's rule).
 
     Returns
     -------
@@ -320,6 +404,12 @@ def evaluate_on_zoo(
     """
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
+    options = options or SamplingOptions()
+    if candidates < 1 or (candidates > 1 and options.temperature == 0):
+        raise ValueError(
+            f"candidates must be >= 1, and candidates after the first must be sampled "
+            f"(temperature > 0); got {candidates} at temperature {options.temperature}"
+        )
     specs = character_specs(count, seed_start)
     report = Report(f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}")
     predictions, tokens = [], []
@@ -332,7 +422,10 @@ def evaluate_on_zoo(
             pts = np.stack(
                 [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
             )
-            preds = predict_skeletons(model, pts, 1, options)
+            if candidates == 1:
+                preds = predict_skeletons(model, pts, 1, options)
+            else:
+                preds = predict_chosen(model, pts, candidates, options, seed=seed_start + start)
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
                 report.add(f"{family}/{s}", skeleton_report_row(pred.skeleton, c.skeleton))
@@ -350,11 +443,13 @@ def evaluate_on_zoo(
 __all__ = [
     "Prediction",
     "SamplingOptions",
+    "choose_candidate",
     "decode_prediction",
     "evaluate_on_zoo",
     "evaluate_predictions",
     "generate",
     "predict_character",
+    "predict_chosen",
     "predict_skeletons",
     "shape_points",
 ]

@@ -55,9 +55,14 @@ from tqdm.auto import tqdm
 from ..character import Character, CharacterError, Similarity, normalize
 from ..devices import resolve_device
 from ..model import load_checkpoint as load_rigformer
-from ..model.likelihood import sequence_log_likelihoods
 from ..paths import checkpoint_dir
-from ..pretrain.sample import SamplingOptions, decode_prediction, generate, shape_points
+from ..pretrain.sample import (
+    SamplingOptions,
+    choose_candidate,
+    decode_prediction,
+    generate,
+    shape_points,
+)
 from ..skeleton import Skeleton
 from ..skinning import compute_features
 from ..skinning import load_checkpoint as load_skinning
@@ -217,44 +222,6 @@ def _skinning(model, device: torch.device):
 
 
 # ---------------------------------------------------------------------------- stages
-def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple[int, np.ndarray]:
-    """The candidate the model itself finds most likely.
-
-    Parameters
-    ----------
-    model : RigFormer
-    points : (N, 6) float array
-        The shape condition the candidates were generated from.
-    token_lists : list of K token sequences (BOS ... EOS)
-    skeletons : list of K Skeleton or None
-        Their decodings; ``None`` candidates are never chosen.
-
-    Returns
-    -------
-    chosen : int
-        Index of the highest mean log-probability per token among decodable candidates.
-    scores : (K,) float64 array
-        Mean log-probability per token (``-inf`` where the skeleton is ``None``).
-
-    Raises
-    ------
-    RuntimeError
-        When no candidate decodes to a skeleton.
-
-    Explained in lesson 06.
-    """
-    scores = np.asarray(
-        sequence_log_likelihoods(model, points, token_lists, per_token=True), dtype=np.float64
-    )
-    scores[[s is None for s in skeletons]] = -np.inf
-    if not np.isfinite(scores).any():
-        raise RuntimeError(
-            f"none of the {len(skeletons)} candidates is a valid skeleton "
-            "(they never closed within the model's length limit)"
-        )
-    return int(np.argmax(scores)), scores
-
-
 def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -> np.ndarray:
     """Skin weights of a normalized mesh for a normalized skeleton.
 
