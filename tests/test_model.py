@@ -102,6 +102,14 @@ def test_level_embedding_changes_the_logits(tiny):
     assert not torch.allclose(tiny(points, tokens, levels), tiny(points, tokens, levels + 1))
 
 
+def test_without_the_level_embedding_levels_are_ignored():
+    torch.manual_seed(0)
+    model = RigFormer(RigFormerConfig.preset("tiny", level_embedding=False)).eval()
+    assert not any("level_emb" in name for name, _ in model.named_parameters())
+    points, tokens, levels = _inputs(model.config)
+    torch.testing.assert_close(model(points, tokens, levels), model(points, tokens, levels + 1))
+
+
 def test_kv_cache_equals_the_uncached_forward(tiny):
     points, tokens, levels = _inputs(tiny.config, t=20)
     full = tiny(points, tokens, levels)

@@ -95,6 +95,28 @@ def test_siblings_in_canonical_height_order(sk):
 
 
 @SETTINGS
+@given(trees(max_joints=60, spread=4), st.integers(0, 2**16))
+def test_the_unsorted_ablation_keeps_the_tree_in_any_sibling_order(sk, seed):
+    from autoconnect_lite.tokenizer import make_tokenizer
+
+    unsorted = make_tokenizer("autoconnect_unsorted")
+    shuffled = sk.reordered(np.random.default_rng(seed).permutation(sk.n_joints))
+    tokens = unsorted.encode(shuffled)
+    assert len(tokens) == expected_length(sk)
+    back = unsorted.decode(tokens)  # the same tree, perhaps in another order than TOK's
+
+    def bones(s):  # the tree as a multiset of (parent bin, child bin) bones
+        q = quantize(s.joints, TOK.bits).tolist()
+        return sorted((tuple(q[p]), tuple(q[c])) for c, p in enumerate(s.parents) if p >= 0)
+
+    assert bones(back) == bones(sk)
+    # siblings come in the skeleton's joint order: the first child written is the lowest index
+    kids = [c for c in range(sk.n_joints) if shuffled.parents[c] == shuffled.root]
+    if kids:
+        assert tokens[5:8] == quantize(shuffled.joints[min(kids)], TOK.bits).tolist()
+
+
+@SETTINGS
 @given(trees(max_joints=100))
 def test_level_ids(sk):
     tokens = TOK.encode(sk)

@@ -408,3 +408,24 @@ def test_augmentation_refuses_unknown_keys_in_one_line(capsys):
     )
     err = capsys.readouterr().err.strip()
     assert "unknown augmentation keys ['rotate_z']" in err and len(err.splitlines()) == 1
+
+
+def test_the_unsorted_ablation_sees_a_fresh_sibling_order_in_every_example(small_set):
+    from autoconnect_lite.pretrain.data import make_example
+
+    unsorted = make_tokenizer("autoconnect_unsorted")
+    biped = 0  # its root has legs and a spine: siblings to order
+    seqs = {
+        tuple(
+            make_example(small_set, biped, 64, unsorted, Augmentation(), np.random.default_rng(s))[
+                1
+            ]
+        )
+        for s in range(6)
+    }
+    assert len(seqs) > 1  # the order changes from example to example ...
+    sorted_tok = make_tokenizer("autoconnect")
+    canonical = {
+        tuple(sorted_tok.encode(unsorted.decode(list(s)))) for s in seqs
+    }  # ... the tree does not
+    assert len(canonical) == 1

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import torch
 
+from ..tokenizer import TOKENIZERS
 from ..zoo.splits import VAL_SEED_START
 from . import add_device_argument
 
@@ -28,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="checkpoint and log folder")
     parser.add_argument(
         "--tokenizer",
-        choices=("autoconnect", "magic_hier"),
+        choices=tuple(TOKENIZERS),
         help="token scheme (default: the preset's, autoconnect)",
     )
     parser.add_argument("--steps", type=int, help="optimizer steps (default: the preset's)")

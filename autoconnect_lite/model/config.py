@@ -90,7 +90,8 @@ class RigFormerConfig:
     name : str
         Preset name (or any label).
     tokenizer : str
-        ``"autoconnect"`` (Auto-Connect, DESIGN §3) or ``"magic_hier"`` (the ablation).
+        ``"autoconnect"`` (Auto-Connect, DESIGN §3), ``"magic_hier"`` (the tokenization
+        ablation) or ``"autoconnect_unsorted"`` (siblings unsorted, the ordering ablation).
     bits : int
         Coordinate quantization bits; the vocabulary follows from the tokenizer.
     vocab_size : int
@@ -99,6 +100,9 @@ class RigFormerConfig:
         Longest token sequence, BOS and EOS included (the position-embedding table).
     max_levels : int
         Size of the level-position-embedding table; deeper level ids share the last row.
+    level_embedding : bool
+        Add the level position embedding to every token (the paper's design); ``False`` is
+        the ablation of lesson 02, where the network must count ``E2`` tokens itself.
     d_model, n_layers, n_heads : int
         Width, number of decoder blocks and attention heads of the decoder.
     mlp_ratio : int
@@ -141,6 +145,7 @@ class RigFormerConfig:
     vocab_size: int = 133
     max_len: int = 448
     max_levels: int = 32
+    level_embedding: bool = True
     d_model: int = 128
     n_layers: int = 4
     n_heads: int = 4
@@ -214,7 +219,7 @@ class RigFormerConfig:
 
         Only Auto-Connect sequences do; Magic-hier bone pairs are decoded unconstrained.
         """
-        return self.tokenizer == "autoconnect"
+        return self.tokenizer in ("autoconnect", "autoconnect_unsorted")
 
     def to_dict(self) -> dict:
         """JSON-ready dict (``betas`` as a list)."""

@@ -6,7 +6,8 @@ Each input token is embedded as the sum of three vectors,
 
 where ``l_t`` is the token's skeleton level (DESIGN §3: root segment 0, BOS level 0, EOS
 the deepest level). The level position embedding tells the network which level of the tree
-it is writing. The blocks apply causal self-attention over the tokens so far,
+it is writing (``level_embedding=False`` in the config drops ``E_level``: the ablation of
+lesson 02). The blocks apply causal self-attention over the tokens so far,
 cross-attention to the shape latents of :class:`PointEncoder`, and an MLP. Training
 minimizes the next-token loss
 
@@ -66,7 +67,7 @@ class RigFormer(nn.Module):
         self.encoder = PointEncoder(config)
         self.token_emb = nn.Embedding(config.vocab_size, d)
         self.pos_emb = nn.Embedding(config.max_len, d)
-        self.level_emb = nn.Embedding(config.max_levels, d)
+        self.level_emb = nn.Embedding(config.max_levels, d) if config.level_embedding else None
         self.drop = nn.Dropout(config.dropout)
         self.blocks = nn.ModuleList(
             DecoderBlock(d, config.n_heads, config.mlp_ratio, config.dropout)
@@ -113,8 +114,10 @@ class RigFormer(nn.Module):
         ):
             raise ValueError(f"token ids must lie in [0, {self.config.vocab_size - 1}]")
         pos = torch.arange(start, start + t, device=tokens.device)
-        levels = level_ids.clamp(0, self.config.max_levels - 1)
-        return self.drop(self.token_emb(tokens) + self.pos_emb(pos) + self.level_emb(levels))
+        x = self.token_emb(tokens) + self.pos_emb(pos)
+        if self.level_emb is not None:
+            x = x + self.level_emb(level_ids.clamp(0, self.config.max_levels - 1))
+        return self.drop(x)
 
     def start(self, latents: torch.Tensor, use_cache: bool = True) -> DecodeState:
         """Prepare generation for (B, S, C) shape latents."""

@@ -312,6 +312,8 @@ def make_example(
             aug,
             rng,
         )
+    if getattr(tokenizer, "sibling_order", "height") == "index":  # the unsorted ablation
+        sk = sk.reordered(rng.permutation(sk.n_joints))  # a fresh sibling order every time
     tokens = tokenizer.encode(sk)
     return np.concatenate([p, n], axis=1).astype(np.float32), tokens, sk
 

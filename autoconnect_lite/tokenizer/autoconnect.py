@@ -42,6 +42,20 @@ from .grammar import AutoConnectGrammar
 
 _AXES = "xyz"
 
+#: How siblings are ordered: ``height`` is the paper's canonical (height-aware) order;
+#: ``index`` writes them in the skeleton's joint order, which training shuffles for every
+#: example (:func:`autoconnect_lite.pretrain.data.make_example`): the unsorted ablation.
+SIBLING_ORDERS = ("height", "index")
+
+
+def _index_children(skeleton: Skeleton) -> list[list[int]]:
+    """Children of every joint in ascending joint index."""
+    kids: list[list[int]] = [[] for _ in range(skeleton.n_joints)]
+    for c, p in enumerate(skeleton.parents.tolist()):
+        if p >= 0:
+            kids[p].append(c)
+    return kids
+
 
 @dataclass
 class _Parse:
@@ -89,7 +103,12 @@ class AutoConnectTokenizer:
     [-1, 0, 1]
     """
 
-    def __init__(self, bits: int = 7):
+    def __init__(self, bits: int = 7, sibling_order: str = "height"):
+        if sibling_order not in SIBLING_ORDERS:
+            raise ValueError(
+                f"sibling_order must be one of {', '.join(SIBLING_ORDERS)}, got {sibling_order!r}"
+            )
+        self.sibling_order = sibling_order
         self.bits = check_bits(bits)
         self.n_bins = 2**self.bits
         n = self.n_bins
@@ -97,7 +116,8 @@ class AutoConnectTokenizer:
         self.vocab_size = n + 5
 
     def __repr__(self) -> str:
-        return f"AutoConnectTokenizer(bits={self.bits})"
+        order = "" if self.sibling_order == "height" else f", sibling_order={self.sibling_order!r}"
+        return f"AutoConnectTokenizer(bits={self.bits}{order})"
 
     # ------------------------------------------------------------------ encoding
     def encode(self, skeleton: Skeleton) -> list[int]:
@@ -109,7 +129,8 @@ class AutoConnectTokenizer:
             In the normalized frame; coordinates are clipped into the outer bins (joints
             far outside the cube are refused, see :func:`.common.quantize_skeleton`).
             Siblings are written in the skeleton's canonical child order, which DESIGN §2
-            fixes at 7 bits whatever ``bits`` is.
+            fixes at 7 bits whatever ``bits`` is (with ``sibling_order="index"``, the
+            ablation, in the skeleton's own joint order instead).
 
         Returns
         -------
@@ -119,7 +140,9 @@ class AutoConnectTokenizer:
         Explained in lesson 01.
         """
         q = quantize_skeleton(skeleton, self.bits).tolist()
-        children = skeleton.children
+        children = (
+            skeleton.children if self.sibling_order == "height" else _index_children(skeleton)
+        )
         out = [self.BOS, *q[skeleton.root], self.E2]
         level = [skeleton.root]
         while True:
