@@ -1,7 +1,9 @@
-"""Where the course's files are: shipped samples and checkpoints, and the shared real rigs."""
+"""Where the course's files are: shipped samples and checkpoints, and the real rigs (in the
+shared folder, or fetched into a cache)."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -11,6 +13,8 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 DATA_SAMPLES = REPO_ROOT / "data_samples"
 #: Shipped model checkpoints, one folder each (``model.safetensors`` + ``config.json``).
 CHECKPOINTS = DATA_SAMPLES / "checkpoints"
+#: Overrides where ``autoconnect-lite fetch-real-rigs`` puts the real rigs.
+REAL_RIGS_VAR = "AUTOCONNECT_REAL_RIGS"
 
 
 def shared_dir() -> Path | None:
@@ -21,12 +25,37 @@ def shared_dir() -> Path | None:
     return path if path.is_dir() else None
 
 
+def real_rigs_cache_dir() -> Path:
+    """Where ``autoconnect-lite fetch-real-rigs`` puts the real rigs by default:
+    ``$AUTOCONNECT_REAL_RIGS``, else ``$XDG_CACHE_HOME/autoconnect-lite/real_rigs``, else
+    ``~/.cache/autoconnect-lite/real_rigs``."""
+    env = os.environ.get(REAL_RIGS_VAR)
+    if env:
+        return Path(env).expanduser()
+    cache = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(cache) / "autoconnect-lite" / "real_rigs"
+
+
 def real_rigs_dir() -> Path | None:
-    """``shared/real_rigs``: real rigged characters made by others (glTF), or ``None``."""
+    """The real rigged characters made by others (glTF, with ``manifest.json``), or ``None``.
+
+    Looked for in this order:
+
+    1. ``shared/real_rigs`` in the project's shared folder (:func:`shared_dir`);
+    2. the folder ``autoconnect-lite fetch-real-rigs`` downloads them to
+       (:func:`real_rigs_cache_dir`), once complete: its ``manifest.json``, written after
+       every file was verified, is there and so is every file it lists.
+    """
     shared = shared_dir()
-    if shared is None or not (shared / "real_rigs").is_dir():
+    if shared is not None and (shared / "real_rigs").is_dir():
+        return shared / "real_rigs"
+    cache = real_rigs_cache_dir()
+    try:
+        items = json.loads((cache / "manifest.json").read_text())["items"]
+        files = [name for item in items for name in item["sha256"]]
+    except (OSError, ValueError, KeyError, TypeError):  # not fetched, or not completely
         return None
-    return shared / "real_rigs"
+    return cache if all((cache / name).is_file() for name in files) else None
 
 
 def checkpoint_dir(name: str) -> Path:

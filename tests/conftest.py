@@ -45,8 +45,12 @@ def tube_character() -> Character:
 
 @pytest.fixture
 def real_rigs():
-    """Path of ``shared/real_rigs``; the test is skipped, saying why, when it is absent."""
+    """The real rigs' folder (``shared/real_rigs``, else the fetched cache); the test is
+    skipped, saying why, when neither is there."""
     path = real_rigs_dir()
     if path is None:
-        pytest.skip("../shared/real_rigs is absent: real-rig tests need the shared folder")
+        pytest.skip(
+            "the real rigs are absent: real-rig tests need ../shared/real_rigs or "
+            "`autoconnect-lite fetch-real-rigs`"
+        )
     return path
