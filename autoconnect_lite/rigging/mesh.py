@@ -82,6 +82,64 @@ def load_mesh(path) -> trimesh.Trimesh:
 #: widest one is flat (a plane, a sheet): no skeleton can sit inside it. The zoo's thinnest characters,
 #: snakes, measured 0.083 at the least over six seeds of every family.
 FLAT_RATIO = 0.01
+#: A triangle lower than this share of the mesh's extent is degenerate (dropped by
+#: :func:`prepare_mesh`; a mesh with no other triangles is refused).
+DEGENERATE_HEIGHT = 1e-9
+
+
+def check_mesh(mesh: trimesh.Trimesh, name: str = "mesh") -> None:
+    """Refuse a mesh that no skeleton can be fitted to or skinned in.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        V vertices, F triangles, any frame and units; not modified.
+    name : str
+        How error messages name the mesh.
+
+    Raises
+    ------
+    RigInputError
+        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent,
+        zero area, or a flat mesh (thinner than :data:`FLAT_RATIO` of its size in some
+        direction).
+    """
+    if not isinstance(mesh, trimesh.Trimesh):
+        raise RigInputError(f"{name}: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    if len(vertices) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise RigInputError(
+            f"{name}: the mesh has no triangles ({len(vertices)} vertices, {len(faces)} faces)"
+        )
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise RigInputError(
+            f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
+            f"{len(vertices)} vertices"
+        )
+    bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
+    if len(bad):
+        raise RigInputError(
+            f"{name}: vertex {bad[0]} has a non-finite coordinate "
+            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)"
+        )
+    used = vertices[np.unique(faces)]
+    extent = float(np.ptp(used, axis=0).max())
+    if not extent > 0:
+        raise RigInputError(f"{name}: degenerate mesh: all its vertices coincide (zero extent)")
+    probe = trimesh.Trimesh(vertices, faces, process=False)
+    if not probe.nondegenerate_faces(height=extent * DEGENERATE_HEIGHT).any():
+        raise RigInputError(f"{name}: degenerate mesh: every triangle has zero area")
+    # thickness along the mesh's thinnest principal direction (a tilted sheet is flat too)
+    centred = used - used.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]  # (3, 3) principal directions
+    spans = np.ptp(centred @ axes.T, axis=0)  # (3,) extent along each, largest first
+    if spans[-1] < FLAT_RATIO * spans[0]:
+        raise RigInputError(
+            f"{name}: the mesh is flat: {spans[-1]:.3g} thick in its thinnest direction against "
+            f"{spans[0]:.3g} across, and a skeleton needs a body with volume to sit inside "
+            "(a plane, a sheet or a curve cannot be rigged)"
+        )
 
 
 def prepare_mesh(
@@ -108,49 +166,16 @@ def prepare_mesh(
     Raises
     ------
     RigInputError
-        No triangles, faces indexing missing vertices, non-finite coordinates, zero extent,
-        a flat mesh (thinner than :data:`FLAT_RATIO` of its size in some direction) or zero
-        area.
+        What :func:`check_mesh` refuses.
     """
-    if not isinstance(mesh, trimesh.Trimesh):
-        raise RigInputError(f"{name}: expected a trimesh.Trimesh, got {type(mesh).__name__}")
+    check_mesh(mesh, name)
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces)
-    if len(vertices) == 0 or faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
-        raise RigInputError(
-            f"{name}: the mesh has no triangles ({len(vertices)} vertices, {len(faces)} faces)"
-        )
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise RigInputError(
-            f"{name}: a face uses vertex {int(faces.max())} but the mesh has "
-            f"{len(vertices)} vertices"
-        )
-    bad = np.flatnonzero(~np.isfinite(vertices).all(axis=1))
-    if len(bad):
-        raise RigInputError(
-            f"{name}: vertex {bad[0]} has a non-finite coordinate "
-            f"({vertices[bad[0]].tolist()}; {len(bad)} such vertices)"
-        )
-    used = vertices[np.unique(faces)]
-    extent = float(np.ptp(used, axis=0).max())
-    if not extent > 0:
-        raise RigInputError(f"{name}: degenerate mesh: all its vertices coincide (zero extent)")
+    extent = float(np.ptp(vertices[np.unique(faces)], axis=0).max())
     n_in = len(vertices)
     out = trimesh.Trimesh(vertices, faces, process=False)
     out.merge_vertices()
-    out.update_faces(out.nondegenerate_faces(height=extent * 1e-9))
-    if len(out.faces) == 0 or not out.area > 0:
-        raise RigInputError(f"{name}: degenerate mesh: every triangle has zero area")
-    # thickness along the mesh's thinnest principal direction (a tilted sheet is flat too)
-    centred = used - used.mean(axis=0)
-    axes = np.linalg.svd(centred, full_matrices=False)[2]  # (3, 3) principal directions
-    spans = np.ptp(centred @ axes.T, axis=0)  # (3,) extent along each, largest first
-    if spans[-1] < FLAT_RATIO * spans[0]:
-        raise RigInputError(
-            f"{name}: the mesh is flat: {spans[-1]:.3g} thick in its thinnest direction against "
-            f"{spans[0]:.3g} across, and a skeleton needs a body with volume to sit inside "
-            "(a plane, a sheet or a curve cannot be rigged)"
-        )
+    out.update_faces(out.nondegenerate_faces(height=extent * DEGENERATE_HEIGHT))
     out.remove_unreferenced_vertices()
     notes = []
     if len(out.vertices) != n_in:
@@ -229,6 +254,7 @@ __all__ = [
     "MAX_VERTICES",
     "MESH_SUFFIXES",
     "RigInputError",
+    "check_mesh",
     "decimate",
     "load_mesh",
     "prepare_mesh",

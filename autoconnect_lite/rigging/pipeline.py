@@ -31,8 +31,7 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     with every token written and would always prefer the skeleton with the fewest joints.
 ``skinning``
     Geodesic-aware skin weights from a skinning checkpoint
-    (:func:`autoconnect_lite.skinning.compute_features` and
-    :meth:`autoconnect_lite.skinning.SkinningModel.predict`), in the normalized frame.
+    (:func:`autoconnect_lite.skinning.predict_weights`), in the normalized frame.
 ``output``
     The joints mapped back with the inverse similarity; the mesh keeps its own prepared
     vertices, so the character is in the input's frame and units.
@@ -43,14 +42,12 @@ Explained in lesson 06.
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
 import trimesh
-from tqdm.auto import tqdm
 
 from ..character import Character, CharacterError, Similarity, normalize
 from ..devices import resolve_device
@@ -59,10 +56,11 @@ from ..model.likelihood import sequence_log_likelihoods
 from ..paths import checkpoint_dir
 from ..pretrain.sample import SamplingOptions, decode_prediction, generate, shape_points
 from ..skeleton import Skeleton
-from ..skinning import compute_features
 from ..skinning import load_checkpoint as load_skinning
+from ..skinning import predict_weights
 from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
+from .stages import seconds_line, timed_stages
 
 #: The stages of :func:`rig_mesh`, in order.
 STAGES = (
@@ -194,8 +192,7 @@ class RigResult:
             f"  candidates: {len(self.candidates)}, mean log-prob per token "
             f"[{scores}] (* chosen, candidate {self.chosen})"
         )
-        stages = ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items())
-        lines.append(f"  seconds: {stages}; total {self.total_seconds:.2f}")
+        lines.append(f"  {seconds_line(self.seconds)}")
         return "\n".join(lines)
 
 
@@ -208,7 +205,9 @@ def _rigformer(model, device: torch.device):
     return model
 
 
-def _skinning(model, device: torch.device):
+def skinning_model(model, device: torch.device):
+    """A skinning model: ``model`` itself, or loaded from a checkpoint folder (a path), or
+    the shipped ``skinning`` checkpoint (``None``), on ``device``."""
     if model is None:
         return load_skinning(checkpoint_dir("skinning"), device=device)
     if isinstance(model, (str, Path)):
@@ -255,32 +254,6 @@ def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple
     return int(np.argmax(scores)), scores
 
 
-def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -> np.ndarray:
-    """Skin weights of a normalized mesh for a normalized skeleton.
-
-    Parameters
-    ----------
-    skinning_model : SkinningModel
-    mesh : trimesh.Trimesh
-        V vertices, normalized frame.
-    skeleton : Skeleton
-        J joints, normalized frame.
-
-    Returns
-    -------
-    (V, J) float64 array: non-negative rows summing to 1 (DESIGN §7).
-
-    Explained in lesson 06.
-    """
-    # compute_features reads only the mesh and the skeleton of a Character: the uniform
-    # weights are there to make a valid Character, never to be used.
-    n_j = skeleton.n_joints
-    unskinned = Character(mesh, skeleton, np.full((len(mesh.vertices), n_j), 1.0 / n_j))
-    features = compute_features(unskinned, skinning_model.config.resolution)
-    weights, _ = skinning_model.predict(features)
-    return np.asarray(weights, dtype=np.float64)
-
-
 def rig_mesh(
     mesh_or_path,
     options: RigOptions | None = None,
@@ -320,26 +293,10 @@ def rig_mesh(
     """
     options = dataclasses.replace(options or RigOptions(), **overrides)
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)
-    seconds: dict[str, float] = {}
-    bar = tqdm(total=len(STAGES), desc="rig", disable=not progress, leave=False)
-    clock = [time.perf_counter()]
-
-    def done(stage: str) -> None:
-        now = time.perf_counter()
-        seconds[stage] = now - clock[0]
-        clock[0] = now
-        bar.update(1)
-        if len(seconds) < len(STAGES):
-            bar.set_postfix_str(STAGES[len(seconds)])
-
-    old_threads = torch.get_num_threads()
-    try:
-        if options.threads is not None:
-            torch.set_num_threads(int(options.threads))
-        bar.set_postfix_str(STAGES[0])
+    with timed_stages(STAGES, "rig", options.threads, progress) as clock:
         device = resolve_device(options.device)
-        model, skin_model = _rigformer(rigformer, device), _skinning(skinning, device)
-        done("models")
+        model, skin_model = _rigformer(rigformer, device), skinning_model(skinning, device)
+        clock.done("models")
         if isinstance(mesh_or_path, trimesh.Trimesh):
             raw = mesh_or_path
         elif isinstance(mesh_or_path, (str, Path)):
@@ -348,37 +305,43 @@ def rig_mesh(
             raise RigInputError(
                 f"expected a mesh file path or a trimesh.Trimesh, got {type(mesh_or_path).__name__}"
             )
-        done("load")
+        clock.done("load")
         mesh, notes = prepare_mesh(raw, options.max_vertices, name=source)
-        done("prepare")
+        clock.done("prepare")
         try:
             norm_mesh, _, transform = normalize(mesh)
         except CharacterError as exc:
             raise RigInputError(f"{source}: {exc}") from None
-        done("normalize")
+        clock.done("normalize")
         points = shape_points(norm_mesh, model.config.n_points, options.seed)
-        done("points")
+        clock.done("points")
         seqs = generate(model, points, 1, SamplingOptions(temperature=0.0))
         if options.candidates > 1:
             sampled = SamplingOptions(temperature=options.temperature, top_p=options.top_p)
             seqs += generate(model, points, options.candidates - 1, sampled, seed=options.seed)
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
-        done("candidates")
+        clock.done("candidates")
         chosen, scores = choose_candidate(model, points, seqs, skeletons)
         norm_skeleton = skeletons[chosen]
-        done("choose")
+        clock.done("choose")
         weights = predict_weights(skin_model, norm_mesh, norm_skeleton)
-        done("skinning")
+        clock.done("skinning")
         normalized = Character(norm_mesh, norm_skeleton, weights)
         skeleton = norm_skeleton.with_joints(transform.invert(norm_skeleton.joints))
         character = Character(mesh, skeleton, weights)
-        done("output")
-    finally:
-        torch.set_num_threads(old_threads)
-        bar.close()
+        clock.done("output")
     return RigResult(
-        character, normalized, transform, chosen, skeletons, seqs, scores, seconds, notes, source
+        character,
+        normalized,
+        transform,
+        chosen,
+        skeletons,
+        seqs,
+        scores,
+        clock.seconds,
+        notes,
+        source,
     )
 
 
@@ -389,4 +352,5 @@ __all__ = [
     "choose_candidate",
     "predict_weights",
     "rig_mesh",
+    "skinning_model",
 ]

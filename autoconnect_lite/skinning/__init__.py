@@ -3,8 +3,11 @@
 - :mod:`.metrics`: :func:`skinning_metrics` (precision, recall, avg L1, avg dist);
 - :mod:`.features`: per-(vertex, joint) inputs built from :mod:`autoconnect_lite.skinning.geodesic`;
 - :mod:`.model`: the bone probability module, top-k selection, the weight predictor;
+- :mod:`.predict`: weights for any mesh and skeleton, by a model or by inverse distance;
 - :mod:`.train`: training on the zoo; :mod:`.checkpoint`: safetensors I/O;
-- :mod:`.evaluation`: scoring a checkpoint on zoo test characters (``evaluate-skin``).
+- :mod:`.evaluation`: scoring a checkpoint on zoo test characters (``evaluate-skin``);
+- :mod:`.real_rigs`: scoring weights against the artists' weights of real rigs
+  (``evaluate-skin --real-rigs``).
 
 Explained in lesson 05.
 """
@@ -19,6 +22,7 @@ from .model import (
     WeightPredictor,
     top_k_joints,
 )
+from .predict import inverse_distance_weights, predict_weights, weld
 
 __all__ = [
     "INFLUENCE_THRESHOLD",
@@ -29,10 +33,13 @@ __all__ = [
     "SkinningModel",
     "WeightPredictor",
     "compute_features",
+    "inverse_distance_weights",
     "load_checkpoint",
     "mean_metrics",
     "pair_features",
+    "predict_weights",
     "save_checkpoint",
     "skinning_metrics",
     "top_k_joints",
+    "weld",
 ]
