@@ -74,6 +74,7 @@ MODEL_COMMANDS = {
     "evaluate-skin": ["--count", "1"],
     "compare-rigs": ["--checkpoints", "{ckpt}", "--count", "1"],
     "rig": ["{mesh}", "-o", "{tmp}/out.glb"],
+    "skin": ["{mesh}", "-o", "{tmp}/out.glb"],
 }
 
 

@@ -1,4 +1,6 @@
-"""``autoconnect-lite evaluate-skin``: a skinning checkpoint's mean metrics on zoo characters."""
+"""``autoconnect-lite evaluate-skin``: a skinning checkpoint's mean metrics on zoo characters,
+or (``--real-rigs``) skinning checkpoints and the inverse-distance baseline against the
+artists' weights of real rigs (:mod:`autoconnect_lite.skinning.real_rigs`)."""
 
 from __future__ import annotations
 
@@ -7,18 +9,36 @@ import json
 import math
 from pathlib import Path
 
+from ..cli import UserError
 from ..zoo.splits import TEST_SEED_START
 from . import add_device_argument
 
-HELP = "score a skinning checkpoint on zoo test characters (precision, recall, avg_l1, avg_dist)"
+HELP = (
+    "score a skinning checkpoint on zoo test characters, or checkpoints against the artists' "
+    "weights of real rigs (precision, recall, avg_l1, avg_dist)"
+)
+#: The checkpoints ``--real-rigs`` compares when no ``--checkpoint`` is given.
+REAL_RIG_CHECKPOINTS = ("skinning", "skinning_knn")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--checkpoint",
         type=Path,
+        action="append",
         default=None,
-        help="checkpoint folder (default: data_samples/checkpoints/skinning)",
+        help="checkpoint folder (default: data_samples/checkpoints/skinning); with --real-rigs "
+        "repeat it to compare several (default: the shipped skinning and skinning_knn)",
+    )
+    parser.add_argument(
+        "--real-rigs",
+        type=Path,
+        nargs="*",
+        default=None,
+        metavar="FILE",
+        help="instead of zoo characters, score against the artists' weights of these skinned "
+        "glTF files, beside inverse distance to the 6 nearest bones (power 4); no FILE: the "
+        "real rigs of ../shared/real_rigs. The zoo options are not used",
     )
     parser.add_argument(
         "--zoo-seed-start",
@@ -29,7 +49,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--count", type=int, default=32, help="characters, cycling over the families"
     )
-    parser.add_argument("--json", type=Path, default=None, help="write the flat mean metrics here")
+    parser.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        help="write the flat mean metrics here (--real-rigs: every method's means and rows)",
+    )
     parser.add_argument(
         "--rows",
         type=Path,
@@ -48,13 +73,25 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from ..devices import resolve_device
+
+    device = resolve_device(args.device)
+    torch.set_num_threads(max(1, args.threads))
+    if args.real_rigs is not None:
+        return _run_real_rigs(args, device)
+    return _run_zoo(args, device)
+
+
+def _run_zoo(args: argparse.Namespace, device) -> int:
     from ..paths import CHECKPOINTS
     from ..skinning import load_checkpoint
     from ..skinning.evaluation import evaluate_zoo, reports
 
-    device = resolve_device(args.device)
-    torch.set_num_threads(max(1, args.threads))
-    directory = args.checkpoint or CHECKPOINTS / "skinning"
+    if args.checkpoint and len(args.checkpoint) > 1:
+        raise UserError(
+            f"the zoo evaluation scores one --checkpoint at a time, got {len(args.checkpoint)} "
+            "(--real-rigs compares several)"
+        )
+    directory = args.checkpoint[0] if args.checkpoint else CHECKPOINTS / "skinning"
     model = load_checkpoint(directory, device=device)
     summary, rows = evaluate_zoo(
         model,
@@ -75,12 +112,74 @@ def run(args: argparse.Namespace) -> int:
         f"checkpoint {directory} ({model.config.selection} selection, "
         f"zoo pose {args.pose}, detail {args.detail})"
     )
-    clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
-    text = json.dumps(clean, indent=2, allow_nan=False)
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(text + "\n")
-        print(f"wrote {args.json}")
+    _write_or_print(args.json, summary)
+    return 0
+
+
+def _run_real_rigs(args: argparse.Namespace, device) -> int:
+    from ..paths import checkpoint_dir, real_rigs_dir
+    from ..skinning import load_checkpoint
+    from ..skinning.real_rigs import (
+        REAL_RIGS,
+        checkpoint_method,
+        inverse_distance_method,
+        score_real_rigs,
+    )
+
+    files = list(args.real_rigs)
+    if not files:
+        root = real_rigs_dir()
+        if root is None:
+            raise UserError(
+                "--real-rigs without files scores ../shared/real_rigs, which is absent "
+                "(set AUTOCONNECT_SHARED, or name the files)"
+            )
+        files = [root / name for name in REAL_RIGS]
+    directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
+    methods, sources = [], {}
+    for directory in directories:
+        model = load_checkpoint(directory, device=device)
+        name = f"{Path(directory).name} ({model.config.selection})"
+        if name in sources:
+            raise UserError(f"two checkpoints would both be called {name!r}: {directory}")
+        methods.append(checkpoint_method(model, name))
+        sources[name] = str(directory)
+    methods.append(inverse_distance_method())
+    sources[methods[-1].name] = None
+    reports = score_real_rigs(files, methods)
+    for report in reports.values():
+        print(report.table(per_character=True))
+    means = {name: report.means() for name, report in reports.items()}
+    print("mean avg_l1: " + ", ".join(f"{n} {m['avg_l1']:.3f}" for n, m in means.items()))
+    result = {
+        "rigs": [str(f) for f in files],
+        "methods": {
+            name: {
+                "checkpoint": sources[name],
+                "mean": means[name],
+                "rigs": {row.id: row.values for row in report.rows},
+            }
+            for name, report in reports.items()
+        },
+    }
+    _write_or_print(args.json, result)
+    return 0
+
+
+def _write_or_print(path: Path | None, result: dict) -> None:
+    text = json.dumps(_no_nan(result), indent=2, allow_nan=False)
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text + "\n")
+        print(f"wrote {path}")
     else:
         print(text)
-    return 0
+
+
+def _no_nan(value):
+    """``value`` with NaN floats, at any depth, written as ``None`` (JSON ``null``)."""
+    if isinstance(value, dict):
+        return {k: _no_nan(v) for k, v in value.items()}
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    return value

@@ -17,6 +17,10 @@ Where the OBJ is looked for, in order (the first that exists is used):
 2. ``<folder>/<stem>.obj`` beside the text file;
 3. ``<folder>/../obj/<stem>.obj``, RigNet's dataset layout (``rig_info/`` beside ``obj/``).
 
+:func:`load_rignet_skeleton` reads the skeleton alone (no OBJ needed, ``skin`` lines not
+used), for ``autoconnect-lite skin``, which finds the rig_info of a mesh by
+:func:`rig_candidates`.
+
 Explained in lesson 00.
 """
 
@@ -69,29 +73,7 @@ def load_rignet(path: Path, obj_path=None) -> Character:
     vertices, faces = read_obj(mesh_file)
     names, joints, root, bones, skin = _parse(path)
     index = {n: i for i, n in enumerate(names)}
-    parents = np.full(len(names), -1, dtype=np.int64)
-    for number, parent, child in bones:
-        for name in (parent, child):
-            if name not in index:
-                raise CharacterFileError(path, f"line {number}: hier names unknown joint {name!r}")
-        if parents[index[child]] >= 0:
-            raise CharacterFileError(
-                path,
-                f"line {number}: joint {child!r} gets a second parent {parent!r} "
-                f"(already under {names[parents[index[child]]]!r})",
-            )
-        parents[index[child]] = index[parent]
-    if root is None:
-        raise CharacterFileError(path, "no 'root' line")
-    if root not in index:
-        raise CharacterFileError(path, f"the root {root!r} is not a joint")
-    if parents[index[root]] >= 0:
-        raise CharacterFileError(
-            path, f"the root {root!r} has a parent ({names[parents[index[root]]]!r})"
-        )
-    orphans = [names[i] for i in np.flatnonzero(parents < 0) if i != index[root]]
-    if orphans:
-        raise CharacterFileError(path, f"joint {orphans[0]!r} has no parent and is not the root")
+    parents = _parents(path, names, root, bones)
     weights = np.zeros((len(vertices), len(names)))
     seen = np.zeros(len(vertices), dtype=bool)
     for number, v, pairs in skin:
@@ -120,6 +102,84 @@ def load_rignet(path: Path, obj_path=None) -> Character:
         return Character(mesh, skeleton, weights)
     except (SkeletonError, CharacterError) as exc:
         raise CharacterFileError(path, str(exc)) from exc
+
+
+def _parents(path: Path, names: list[str], root, bones) -> np.ndarray:
+    """(J,) parent of every joint from the ``root`` and ``hier`` records (-1 for the root)."""
+    index = {n: i for i, n in enumerate(names)}
+    parents = np.full(len(names), -1, dtype=np.int64)
+    for number, parent, child in bones:
+        for name in (parent, child):
+            if name not in index:
+                raise CharacterFileError(path, f"line {number}: hier names unknown joint {name!r}")
+        if parents[index[child]] >= 0:
+            raise CharacterFileError(
+                path,
+                f"line {number}: joint {child!r} gets a second parent {parent!r} "
+                f"(already under {names[parents[index[child]]]!r})",
+            )
+        parents[index[child]] = index[parent]
+    if root is None:
+        raise CharacterFileError(path, "no 'root' line")
+    if root not in index:
+        raise CharacterFileError(path, f"the root {root!r} is not a joint")
+    if parents[index[root]] >= 0:
+        raise CharacterFileError(
+            path, f"the root {root!r} has a parent ({names[parents[index[root]]]!r})"
+        )
+    orphans = [names[i] for i in np.flatnonzero(parents < 0) if i != index[root]]
+    if orphans:
+        raise CharacterFileError(path, f"joint {orphans[0]!r} has no parent and is not the root")
+    return parents
+
+
+def load_rignet_skeleton(path) -> Skeleton:
+    """The skeleton of a RigNet rig_info ``.txt``, without its mesh or weights.
+
+    Its ``skin`` lines, if any, are read (so a malformed one is still reported) but not
+    used; no OBJ is needed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The rig_info text file.
+
+    Returns
+    -------
+    Skeleton
+        The joints in file order, with their names; coordinates as written.
+
+    Raises
+    ------
+    CharacterFileError
+        Missing or unreadable file, unknown record, unknown joint name, a joint with two
+        parents or none, a cyclic hierarchy, non-finite coordinates.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CharacterFileError(path, "no such file" if not path.exists() else "not a file")
+    try:
+        names, joints, root, bones, _ = _parse(path)
+    except OSError as exc:
+        raise CharacterFileError(path, f"cannot read the file ({exc})") from None
+    parents = _parents(path, names, root, bones)
+    try:
+        return Skeleton(joints, parents, names)
+    except SkeletonError as exc:
+        raise CharacterFileError(path, str(exc)) from exc
+
+
+def rig_candidates(mesh_path) -> list[Path]:
+    """Where the rig_info of the mesh ``<folder>/<stem>.<ext>`` is looked for, in order:
+    ``<stem>_rig.txt`` and ``<stem>.txt`` beside it, then ``<folder>/../rig_info/<stem>.txt``
+    (RigNet's dataset layout, the mirror of :func:`obj_candidates`)."""
+    mesh_path = Path(mesh_path)
+    folder, stem = mesh_path.parent, mesh_path.stem
+    return [
+        folder / f"{stem}_rig.txt",
+        folder / f"{stem}.txt",
+        folder.parent / "rig_info" / f"{stem}.txt",
+    ]
 
 
 def _parse(path: Path):

@@ -1,25 +1,52 @@
 """Rig any mesh (lesson 06): a mesh in, a skinned character out, in the mesh's own frame.
 
-- :mod:`.mesh`: loading any mesh file z up and preparing it (cleaning, decimation);
-- :mod:`.pipeline`: :func:`rig_mesh`, its stages, options and result.
+- :mod:`.mesh`: loading any mesh file z up, checking and preparing it (cleaning, decimation);
+- :mod:`.pipeline`: :func:`rig_mesh`, its stages, options and result;
+- :mod:`.skin`: :func:`skin_mesh`, skin weights for a skeleton the mesh already has;
+- :mod:`.stages`: the stage timing both share.
 
 Explained in lesson 06.
 """
 
-from .mesh import MAX_VERTICES, MESH_SUFFIXES, RigInputError, decimate, load_mesh, prepare_mesh
+from .mesh import (
+    MAX_VERTICES,
+    MESH_SUFFIXES,
+    RigInputError,
+    check_mesh,
+    decimate,
+    load_mesh,
+    prepare_mesh,
+)
 from .pipeline import STAGES, RigOptions, RigResult, choose_candidate, predict_weights, rig_mesh
+from .skin import (
+    OUTSIDE_TOLERANCE,
+    SKIN_STAGES,
+    SkeletonInput,
+    SkinMeshResult,
+    check_skeleton_fits,
+    load_skeleton_input,
+    skin_mesh,
+)
 
 __all__ = [
     "MAX_VERTICES",
     "MESH_SUFFIXES",
+    "OUTSIDE_TOLERANCE",
+    "SKIN_STAGES",
     "STAGES",
     "RigInputError",
     "RigOptions",
     "RigResult",
+    "SkeletonInput",
+    "SkinMeshResult",
+    "check_mesh",
+    "check_skeleton_fits",
     "choose_candidate",
     "decimate",
     "load_mesh",
+    "load_skeleton_input",
     "predict_weights",
     "prepare_mesh",
     "rig_mesh",
+    "skin_mesh",
 ]
