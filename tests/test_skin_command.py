@@ -564,7 +564,7 @@ def test_evaluate_skin_real_rigs_scores_every_method_on_every_rig(real_rigs, tmp
         artist.skeleton,
     ).as_dict()
     assert result["methods"][names[2]]["rigs"]["RiggedSimple"] == pytest.approx(want)
-    assert result["methods"][names[0]]["checkpoint"] == str(checkpoint_dir("skinning"))
+    assert result["methods"][names[0]]["checkpoint"] == "data_samples/checkpoints/skinning"
 
 
 def test_evaluate_skin_real_rigs_without_the_shared_folder_says_so(tmp_path, capsys, monkeypatch):

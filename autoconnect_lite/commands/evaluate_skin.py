@@ -117,7 +117,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
 
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
-    from ..paths import checkpoint_dir, real_rigs_dir
+    from ..paths import REPO_ROOT, checkpoint_dir, real_rigs_dir
     from ..skinning import load_checkpoint
     from ..skinning.real_rigs import (
         REAL_RIGS,
@@ -126,7 +126,7 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
         score_real_rigs,
     )
 
-    files = list(args.real_rigs)
+    files, shown = list(args.real_rigs), [str(f) for f in args.real_rigs]
     if not files:
         root = real_rigs_dir()
         if root is None:
@@ -134,7 +134,7 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
                 "--real-rigs without files scores ../shared/real_rigs, which is absent "
                 "(set AUTOCONNECT_SHARED, or name the files)"
             )
-        files = [root / name for name in REAL_RIGS]
+        files, shown = [root / name for name in REAL_RIGS], [f"real_rigs/{n}" for n in REAL_RIGS]
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
     methods, sources = [], {}
     for directory in directories:
@@ -143,7 +143,9 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
         if name in sources:
             raise UserError(f"two checkpoints would both be called {name!r}: {directory}")
         methods.append(checkpoint_method(model, name))
-        sources[name] = str(directory)
+        resolved = Path(directory).resolve()
+        inside = resolved.is_relative_to(REPO_ROOT)
+        sources[name] = str(resolved.relative_to(REPO_ROOT) if inside else directory)
     methods.append(inverse_distance_method())
     sources[methods[-1].name] = None
     reports = score_real_rigs(files, methods)
@@ -152,7 +154,7 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
     means = {name: report.means() for name, report in reports.items()}
     print("mean avg_l1: " + ", ".join(f"{n} {m['avg_l1']:.3f}" for n, m in means.items()))
     result = {
-        "rigs": [str(f) for f in files],
+        "rigs": shown,
         "methods": {
             name: {
                 "checkpoint": sources[name],
