@@ -582,3 +582,18 @@ def _run_fails_command(argv, capsys, match: str) -> None:
     assert main(argv) == 2
     err = [line for line in capsys.readouterr().err.strip().splitlines() if line.strip()]
     assert len(err) == 1 and match in err[0], err
+
+
+@pytest.mark.real_rigs
+def test_evaluate_skin_real_rigs_scores_the_checkpoints_it_is_given(real_rigs, tmp_path, capsys):
+    out = tmp_path / "real.json"
+    knn = str(checkpoint_dir("skinning_knn"))
+    rig = str(real_rigs / "RiggedSimple.glb")
+    assert main(["evaluate-skin", "--real-rigs", rig, "--checkpoint", knn, "--json", str(out)]) == 0
+    assert list(json.loads(out.read_text())["methods"]) == [
+        "skinning_knn (knn)",
+        "inverse distance (k=6, power 4)",
+    ]
+    capsys.readouterr()
+    argv = ["evaluate-skin", "--real-rigs", rig, "--checkpoint", knn, "--checkpoint", knn]
+    _run_fails_command(argv, capsys, "two checkpoints would both be called 'skinning_knn (knn)'")
