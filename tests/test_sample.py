@@ -11,6 +11,7 @@ from autoconnect_lite.pretrain.sample import (
     SamplingOptions,
     evaluate_on_zoo,
     generate,
+    nucleus_mask,
     predict_character,
     predict_skeletons,
     shape_points,
@@ -73,6 +74,23 @@ def test_greedy_is_deterministic_and_tiny_top_p_is_greedy(model, points):
     assert nucleus == greedy
     hot = generate(model, points, 3, SamplingOptions(temperature=2.0, max_length=60), seed=1)
     assert len({tuple(s) for s in hot}) > 1  # candidates differ when sampling
+
+
+def test_nucleus_mask_keeps_the_smallest_most_probable_set_reaching_top_p():
+    rng = np.random.default_rng(4)
+    probs = torch.softmax(torch.tensor(rng.normal(size=(50, 30)) * 2), dim=-1)
+    for top_p in (0.05, 0.5, 0.9):
+        keep = nucleus_mask(probs, top_p)
+        for p, k in zip(probs, keep):
+            kept = p[k]
+            assert kept.sum() >= top_p  # the kept mass reaches top_p ...
+            assert kept.sum() - kept.min() < top_p  # ... and no smaller set does
+            if (~k).any():
+                assert p[~k].max() <= kept.min()  # ... of the most probable tokens
+    # a mass that reaches top_p exactly stops there: 0.5 + 0.25 = 0.75
+    exact = nucleus_mask(torch.tensor([0.125, 0.5, 0.125, 0.25], dtype=torch.float64), 0.75)
+    assert exact.tolist() == [False, True, False, True]
+    assert nucleus_mask(probs, 1.0).all()
 
 
 def test_sampling_options_and_inputs_are_checked(model, points):

@@ -107,16 +107,41 @@ def shape_points(mesh, n_points: int, seed: int = 0) -> np.ndarray:
     return np.concatenate([p, n], axis=1).astype(np.float32)
 
 
+def nucleus_mask(probs: torch.Tensor, top_p: float) -> torch.Tensor:
+    """The tokens top-p (nucleus) sampling keeps.
+
+    The smallest set of tokens, most probable first, whose probabilities sum to at least
+    ``top_p``: a token is kept when the mass of the tokens more probable than it is still
+    below ``top_p``. ``top_p >= 1`` keeps every token.
+
+    Parameters
+    ----------
+    probs : (..., V) float tensor
+        Probabilities over the vocabulary (each row sums to 1).
+    top_p : float
+        In (0, 1].
+
+    Returns
+    -------
+    (..., V) bool tensor
+        True on the kept tokens.
+
+    Explained in lesson 02.
+    """
+    if top_p >= 1:
+        return torch.ones_like(probs, dtype=torch.bool)
+    sorted_p, order = probs.sort(dim=-1, descending=True)
+    before = sorted_p.cumsum(dim=-1) - sorted_p  # mass strictly above each token
+    return torch.zeros_like(probs, dtype=torch.bool).scatter(-1, order, before < top_p)
+
+
 def _choose(logits: torch.Tensor, options: SamplingOptions, generator) -> torch.Tensor:
     """(B, V) logits (masked entries -inf) -> (B,) chosen ids."""
     if options.temperature == 0:
         return logits.argmax(dim=-1)
     probs = torch.softmax(logits / options.temperature, dim=-1)
     if options.top_p < 1:
-        sorted_p, order = probs.sort(dim=-1, descending=True)
-        before = sorted_p.cumsum(dim=-1) - sorted_p  # mass strictly above each token
-        sorted_p = sorted_p.masked_fill(before >= options.top_p, 0.0)
-        probs = torch.zeros_like(probs).scatter(-1, order, sorted_p)
+        probs = probs.masked_fill(~nucleus_mask(probs, options.top_p), 0.0)
     return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
 
 
@@ -352,6 +377,7 @@ __all__ = [
     "evaluate_on_zoo",
     "evaluate_predictions",
     "generate",
+    "nucleus_mask",
     "predict_character",
     "predict_skeletons",
     "shape_points",
