@@ -29,6 +29,7 @@ LAYERS = [
     {"dpo"},  # lesson 04
     {"rigging"},  # lesson 06
     {"paper"},  # lesson 07
+    {"exercises"},  # every lesson's exercise checks
     {"benchmarks"},
     {"cli"},
 ]

@@ -1,0 +1,42 @@
+"""Solutions of lesson 00's exercises (00_tour.ipynb), one function per exercise.
+
+Reveal one in the notebook with ``%load -s my_levels solutions/00_tour.py``.
+"""
+
+import numpy as np
+
+
+def my_levels(parents):
+    """Level of every joint: 0 for the root, one more than its parent's for the others."""
+    parents = np.asarray(parents)
+    levels = np.full(len(parents), -1)
+    for j in range(len(parents)):
+        path = []  # walk up until a joint whose level is known (or the root)
+        k = j
+        while levels[k] < 0 and parents[k] >= 0:
+            path.append(k)
+            k = parents[k]
+        if levels[k] < 0:  # k is the root
+            levels[k] = 0
+        for step, joint in enumerate(reversed(path), start=1):
+            levels[joint] = levels[k] + step
+    return levels
+
+
+def my_skinning_matrices(skeleton, rotations):
+    """M_j = G_j T(-p_j), with G_root = T(p_root) R_root and G_j = G_parent T(p_j - p_parent) R_j."""
+    p = skeleton.joints
+    world = np.zeros((skeleton.n_joints, 4, 4))
+    for j in skeleton.bfs_order:  # parents before children
+        local = np.eye(4)
+        local[:3, :3] = rotations[j]
+        parent = skeleton.parents[j]
+        if parent < 0:
+            local[:3, 3] = p[j]
+            world[j] = local
+        else:
+            local[:3, 3] = p[j] - p[parent]
+            world[j] = world[parent] @ local
+    to_rest = np.tile(np.eye(4), (skeleton.n_joints, 1, 1))
+    to_rest[:, :3, 3] = -p
+    return world @ to_rest

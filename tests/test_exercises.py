@@ -1,0 +1,361 @@
+"""The lessons' exercises: every cell tagged ``exercise`` is a stub its check calls "not
+attempted", the solution in ``notebooks/solutions/`` passes it, and typical wrong answers
+fail it with the case, the expected and the returned value."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch.nn.functional as F
+
+from autoconnect_lite import metrics
+from autoconnect_lite.exercises import CORRECT, NOT_ATTEMPTED, WRONG, all_exercises
+from autoconnect_lite.paths import REPO_ROOT
+from autoconnect_lite.skeleton import quantize
+
+NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+SOLUTIONS = REPO_ROOT / "notebooks" / "solutions"
+EXERCISES = all_exercises()
+
+
+def exercise_cells(notebook: Path) -> list[tuple[str, str, str]]:
+    """(function name, stub source, source of the next code cell) of every cell tagged
+    ``exercise``."""
+    cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
+    code = [c for c in cells if c["cell_type"] == "code"]
+    out = []
+    for i, cell in enumerate(code):
+        if "exercise" not in cell["metadata"].get("tags", []):
+            continue
+        source = "".join(cell["source"])
+        names = [n.name for n in ast.parse(source).body if isinstance(n, ast.FunctionDef)]
+        assert len(names) == 1, f"{notebook.name}: an exercise cell defines one function: {names}"
+        after = "".join(code[i + 1]["source"]) if i + 1 < len(code) else ""
+        out.append((names[0], source, after))
+    return out
+
+
+def notebook_names(notebook: Path) -> set[str]:
+    """Every name a notebook's code cells bind: imports, assignments, definitions."""
+    names: set[str] = set()
+    for cell in json.loads(notebook.read_text(encoding="utf-8"))["cells"]:
+        if cell["cell_type"] != "code":
+            continue
+        source = "".join(l for l in cell["source"] if not l.lstrip().startswith(("%", "!")))
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                names |= {(a.asname or a.name).split(".")[0] for a in node.names}
+            elif isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                names.add(node.name)
+            elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+                names.add(node.id)
+    return names
+
+
+def global_names(function) -> set[str]:
+    """The module-level names ``function`` (and the functions inside it) refers to."""
+    names, codes = set(), [function.__code__]
+    while codes:
+        code = codes.pop()
+        names |= set(code.co_names)
+        codes += [c for c in code.co_consts if hasattr(c, "co_names")]
+    return names & set(function.__globals__)
+
+
+CELLS = {nb.name: exercise_cells(nb) for nb in NOTEBOOKS}
+STUBS = [(nb, name, source, after) for nb, cells in CELLS.items() for name, source, after in cells]
+
+
+def solution(name: str):
+    """The function ``name`` of the lesson's solutions file."""
+    lesson = EXERCISES[name].lesson
+    (path,) = SOLUTIONS.glob(f"{lesson}_*.py")
+    spec = importlib.util.spec_from_file_location(f"solutions_{lesson}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, name)
+
+
+def test_every_lesson_has_at_least_two_exercises_and_each_is_checked():
+    assert len(NOTEBOOKS) == 8
+    for notebook, cells in CELLS.items():
+        assert len(cells) >= 2, f"{notebook} has {len(cells)} exercises"
+        for name, _, _ in cells:
+            assert EXERCISES[name].lesson == notebook[:2], (notebook, name)
+    assert sorted(name for _, name, _, _ in STUBS) == sorted(EXERCISES)
+
+
+@pytest.mark.parametrize("notebook, name, source, after", STUBS, ids=[s[1] for s in STUBS])
+def test_the_stub_is_not_attempted_and_the_next_cell_checks_it(notebook, name, source, after):
+    check = EXERCISES[name].check
+    assert f"{check.__name__}({name})" in after, f"{notebook}: the cell after {name} checks it"
+    assert f"from autoconnect_lite.exercises.{check.__module__.rsplit('.', 1)[1]} import" in after
+    namespace: dict = {}
+    exec(compile(source, f"{notebook}:{name}", "exec"), namespace)  # noqa: S102 (the stub)
+    result = check(namespace[name])
+    assert result.status == NOT_ATTEMPTED, result
+    assert "not attempted yet" in repr(result)
+    assert 5 <= len(source.splitlines()) <= 30, "a small stub"
+
+
+@pytest.mark.parametrize("name", sorted(EXERCISES))
+def test_the_solution_passes(name):
+    result = EXERCISES[name].check(solution(name))
+    assert result.status == CORRECT, result
+    assert result.passed and repr(result).startswith(f"Exercise {EXERCISES[name].lesson}.")
+
+
+@pytest.mark.parametrize("name", sorted(EXERCISES))
+def test_a_revealed_solution_runs_in_its_notebook(name):
+    # `%load -s name solutions/NN_x.py` pastes the function alone: what it uses at module
+    # level must be a name the notebook has
+    (notebook,) = [nb for nb in NOTEBOOKS if nb.name.startswith(EXERCISES[name].lesson)]
+    missing = global_names(solution(name)) - notebook_names(notebook)
+    assert not missing, f"{name} uses {missing}, which {notebook.name} does not define"
+
+
+# ---------------------------------------------------------------------- wrong answers
+# Typical mistakes, at least one per exercise. Each must be reported as wrong, naming the
+# case and what was expected.
+
+
+def levels_in_index_order(parents):
+    levels = np.zeros(len(parents), dtype=int)
+    for j, p in enumerate(parents):  # a parent numbered after its child is still 0 here
+        levels[j] = 0 if p < 0 else levels[p] + 1
+    return levels
+
+
+def world_transforms(skeleton, rotations):  # G_j, forgetting M_j = G_j T(-p_j)
+    m = solution("my_skinning_matrices")(skeleton, rotations)
+    to_joint = np.tile(np.eye(4), (skeleton.n_joints, 1, 1))
+    to_joint[:, :3, 3] = skeleton.joints
+    return m @ to_joint
+
+
+def encode_with_e1_everywhere(skeleton, tok):  # the deepest level's joints keep their E1
+    q = quantize(skeleton.joints)
+    out, level = [tok.BOS, *q[skeleton.root], tok.E2], [skeleton.root]
+    while level:
+        below = [c for j in level for c in skeleton.children[j]]
+        for j in level:
+            for c in skeleton.children[j]:
+                out.extend(q[c])
+            out.append(tok.E1)
+        out.append(tok.E2)
+        level = below
+    return [int(t) for t in out] + [tok.EOS]
+
+
+def encode_children_by_index(skeleton, tok):  # siblings in index order, not canonical
+    q = quantize(skeleton.joints)
+    out, level = [tok.BOS, *q[skeleton.root], tok.E2], [skeleton.root]
+    children = [sorted(c) for c in skeleton.children]
+    while any(children[j] for j in level):
+        below = []
+        for j in level:
+            for c in children[j]:
+                out.extend(q[c])
+                below.append(c)
+            out.append(tok.E1)
+        out.append(tok.E2)
+        level = below
+    return [int(t) for t in out] + [tok.EOS]
+
+
+def parents_without_e1(tokens, tok):  # every joint of a level hangs from its first parent
+    parents, coords, previous, current = [-1], 0, [0], []
+    for t in tokens[5:]:
+        if t < tok.n_bins:
+            coords += 1
+            if coords % 3 == 0:
+                current.append(len(parents))
+                parents.append(previous[0])
+        elif t == tok.E2:
+            previous, current = current, []
+    return parents
+
+
+def level_ids_eos_not_lowered(tokens, tok):
+    out, seen = [], 0
+    for t in tokens:
+        out.append(seen)
+        seen += t == tok.E2
+    return out
+
+
+def learning_rate_off_by_one(step, lr, min_lr, warmup, total):
+    if step < warmup:
+        return lr * step / warmup
+    progress = min((step - warmup) / max(total - warmup, 1), 1.0)
+    return min_lr + 0.5 * (lr - min_lr) * (1 + math.cos(math.pi * progress))
+
+
+def nucleus_cumsum_within(probs, top_p):  # stops one token early: the mass may not reach top_p
+    order = np.argsort(-probs)
+    keep = np.cumsum(probs[order]) <= top_p
+    out = np.zeros_like(probs)
+    out[order[keep]] = probs[order[keep]]
+    return out / max(out.sum(), 1e-300)
+
+
+def nucleus_not_renormalized(probs, top_p):
+    kept = solution("my_nucleus")(probs, top_p) > 0
+    return np.where(kept, probs, 0.0)
+
+
+def loss_with_the_wrong_mask(logits, tokens, mask):  # counts the first PAD as a target
+    m = mask[:, :-1]
+    return F.cross_entropy(logits[:, :-1][m], tokens[:, 1:][m])
+
+
+def cd_j2b_own_bones(pred, gt):
+    def one_way(a, b):
+        return np.linalg.norm(a[:, None] - b[None], axis=2).min(axis=1).mean()
+
+    return 0.5 * (
+        one_way(pred.joints, metrics.bone_samples(pred))
+        + one_way(gt.joints, metrics.bone_samples(gt))
+    )
+
+
+def reward_without_the_clamp(pred, gt):
+    if pred is None:
+        return 0.0
+    r_cd = sum(
+        1 - cd / 0.10
+        for cd in (metrics.cd_j2j(pred, gt), metrics.cd_j2b(pred, gt), metrics.cd_b2b(pred, gt))
+    )
+    r_ted = 1 - metrics.tree_edit_distance(pred, gt) / (pred.n_joints + gt.n_joints)
+    return r_cd + r_ted + metrics.hierarchical_jaccard(pred, gt)
+
+
+def pairs_with_a_strict_margin(rewards, threshold=3.0, margin=0.5):
+    return [
+        (i, j) if rewards[i] > rewards[j] else (j, i)
+        for i in range(len(rewards))
+        for j in range(i + 1, len(rewards))
+        if max(rewards[i], rewards[j]) >= threshold and abs(rewards[i] - rewards[j]) >= margin
+    ]
+
+
+def dpo_loss_naive_sigmoid(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    with np.errstate(over="ignore", divide="ignore"):
+        return float(np.mean(-np.log(1 / (1 + np.exp(-beta * margin))) * (r_good - r_bad)))
+
+
+def plain_dpo_loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    return float(np.mean(np.logaddexp(0.0, -beta * margin)))
+
+
+def gradient_without_beta(margin, gap, beta=0.3):
+    return -gap / (1 + np.exp(beta * margin))
+
+
+def distance_to_the_line(x, a, b):  # no clamp of t to [0, 1]
+    ab = b - a
+    t = (x - a) @ ab / max(ab @ ab, 1e-12)
+    return np.linalg.norm(x - (a + t[:, None] * ab), axis=1)
+
+
+def binding_error_of_the_least_probable(prob, weights, k):
+    return solution("my_top_k_binding_error")(-prob, weights, k)
+
+
+def precision_and_recall_swapped(pred, gt):
+    precision, recall, l1 = solution("my_influence_scores")(pred, gt)
+    return recall, precision, l1
+
+
+def scaled_the_wrong_way(points, vertices):
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    return points * (hi - lo).max() ** -1 + (lo + hi) / 2
+
+
+def centred_on_the_mean(points, vertices):
+    return points * (vertices.max(axis=0) - vertices.min(axis=0)).max() + vertices.mean(axis=0)
+
+
+def lbs_without_translation(x, w, matrices):
+    return np.einsum("j,jab->ab", w, matrices)[:3, :3] @ x
+
+
+def unpaired_bootstrap(a, b, n=10000, seed=0, confidence=0.95):
+    keep = ~(np.isnan(a) | np.isnan(b))
+    a, b = a[keep], b[keep]
+    rng = np.random.default_rng(seed)
+    means = b[rng.integers(0, len(b), (n, len(b)))].mean(axis=1) - a[
+        rng.integers(0, len(a), (n, len(a)))
+    ].mean(axis=1)
+    alpha = (1 - confidence) / 2
+    lo, hi = np.quantile(means, [alpha, 1 - alpha])
+    return (b - a).mean(), lo, hi
+
+
+def verdict_ignoring_direction(key, mean_diff, lo, hi):
+    if lo <= 0 <= hi:
+        return "no clear change"
+    return "better" if mean_diff > 0 else "worse"
+
+
+WRONG_ANSWERS = {
+    "my_levels": [levels_in_index_order],
+    "my_skinning_matrices": [world_transforms],
+    "my_encode": [encode_with_e1_everywhere, encode_children_by_index],
+    "my_decode_parents": [parents_without_e1],
+    "my_level_ids": [level_ids_eos_not_lowered],
+    "my_learning_rate": [learning_rate_off_by_one],
+    "my_nucleus": [nucleus_cumsum_within, nucleus_not_renormalized],
+    "my_next_token_loss": [loss_with_the_wrong_mask],
+    "my_cd_j2b": [cd_j2b_own_bones],
+    "my_reward": [reward_without_the_clamp],
+    "my_preference_pairs": [pairs_with_a_strict_margin],
+    "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss],
+    "my_margin_gradient": [gradient_without_beta],
+    "my_segment_distance": [distance_to_the_line],
+    "my_top_k_binding_error": [binding_error_of_the_least_probable],
+    "my_influence_scores": [precision_and_recall_swapped],
+    "my_to_input_frame": [scaled_the_wrong_way, centred_on_the_mean],
+    "my_lbs_vertex": [lbs_without_translation],
+    "my_paired_bootstrap": [unpaired_bootstrap],
+    "my_verdict": [verdict_ignoring_direction],
+}
+WRONG_CASES = [(name, f) for name, fs in WRONG_ANSWERS.items() for f in fs]
+
+
+def test_every_exercise_has_a_wrong_answer():
+    assert set(WRONG_ANSWERS) == set(EXERCISES)
+
+
+@pytest.mark.parametrize("name, answer", WRONG_CASES, ids=[f.__name__ for _, f in WRONG_CASES])
+def test_a_wrong_answer_fails_and_says_what_was_expected(name, answer):
+    result = EXERCISES[name].check(answer)
+    assert result.status == WRONG, result
+    assert "not quite" in repr(result) and "case " in result.message
+    assert "expected" in result.message, result
+    assert result.inputs is not None  # the failing case's arguments, to retry by hand
+    got = answer(*result.inputs)
+    assert got is not None
+
+
+def test_an_answer_that_raises_is_wrong_not_an_error():
+    def broken(parents):
+        return parents[len(parents) + 5]
+
+    result = EXERCISES["my_levels"].check(broken)
+    assert result.status == WRONG and "raised IndexError" in result.message
+
+
+def test_a_stub_that_returns_none_is_not_attempted():
+    def my_reward(pred, gt):
+        """Write the body."""
+
+    assert EXERCISES["my_reward"].check(my_reward).status == NOT_ATTEMPTED
