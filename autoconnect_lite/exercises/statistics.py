@@ -66,10 +66,18 @@ def check_paired_bootstrap(my_paired_bootstrap) -> CheckResult:
         if problem is None:
             return None
         values = [float(as_array(v)) for v in got]
-        if len(values) == 3 and values[2] - values[1] > 1.5 * (expected[2] - expected[1]) > 0:
+        if len(values) != 3:
+            return problem
+        width, yours = expected[2] - expected[1], values[2] - values[1]
+        if yours > 1.5 * width > 0:
             problem += (
                 " (much wider than the paired interval: resample the differences "
                 "b - a, one index per character for both methods)"
+            )
+        elif np.isclose(values[0], expected[0]) and abs(yours - width) < 0.3 * width:
+            problem += (
+                " (close: draw every resample from rng = np.random.default_rng(seed) with "
+                "rng.integers(0, N, (n, N)) to draw the same ones)"
             )
         return problem
 

@@ -7,19 +7,14 @@ import numpy as np
 
 
 def my_levels(parents):
-    """Level of every joint: 0 for the root, one more than its parent's for the others."""
+    """Level of every joint: the number of steps from it up to the root."""
     parents = np.asarray(parents)
-    levels = np.full(len(parents), -1)
+    levels = np.zeros(len(parents), dtype=int)
     for j in range(len(parents)):
-        path = []  # walk up until a joint whose level is known (or the root)
         k = j
-        while levels[k] < 0 and parents[k] >= 0:
-            path.append(k)
+        while parents[k] >= 0:  # walk up to the root, counting the steps
             k = parents[k]
-        if levels[k] < 0:  # k is the root
-            levels[k] = 0
-        for step, joint in enumerate(reversed(path), start=1):
-            levels[joint] = levels[k] + step
+            levels[j] += 1
     return levels
 
 

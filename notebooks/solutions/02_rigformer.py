@@ -32,4 +32,6 @@ def my_nucleus(probs, top_p):
 def my_next_token_loss(logits, tokens, mask):
     """Mean cross-entropy of tokens[:, t + 1] under logits[:, t], over real target tokens."""
     target_mask = mask[:, 1:]  # a target counts when it is a real token (BOS never is one)
-    return torch.nn.functional.cross_entropy(logits[:, :-1][target_mask], tokens[:, 1:][target_mask])
+    return torch.nn.functional.cross_entropy(
+        logits[:, :-1][target_mask], tokens[:, 1:][target_mask]
+    )

@@ -14,17 +14,20 @@ def my_cd_j2b(pred, gt):
     def one_way(a, b):  # mean distance from each point of a to its nearest point of b
         return np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2).min(axis=1).mean()
 
-    return 0.5 * (one_way(pred.joints, metrics.bone_samples(gt))
-                  + one_way(gt.joints, metrics.bone_samples(pred)))
+    return 0.5 * (
+        one_way(pred.joints, metrics.bone_samples(gt))
+        + one_way(gt.joints, metrics.bone_samples(pred))
+    )
 
 
 def my_reward(pred, gt):
     """R_CD + R_TED + R_HJS (DESIGN §5); 0 for a prediction that failed to decode."""
     if pred is None:
         return 0.0
-    r_cd = sum(max(1 - cd / 0.10, 0.0)
-               for cd in (metrics.cd_j2j(pred, gt), metrics.cd_j2b(pred, gt),
-                          metrics.cd_b2b(pred, gt)))
+    r_cd = sum(
+        max(1 - cd / 0.10, 0.0)
+        for cd in (metrics.cd_j2j(pred, gt), metrics.cd_j2b(pred, gt), metrics.cd_b2b(pred, gt))
+    )
     ted = metrics.tree_edit_distance(pred, gt)
     r_ted = max(0.0, 1 - ted / (pred.n_joints + gt.n_joints))
     return r_cd + r_ted + metrics.hierarchical_jaccard(pred, gt)

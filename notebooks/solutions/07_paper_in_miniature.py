@@ -19,7 +19,7 @@ def my_paired_bootstrap(a, b, n=10000, seed=0, confidence=0.95):
 
 
 def my_verdict(key, mean_diff, lo, hi):
-    """"better"/"worse" when the interval excludes 0, by the metric's direction."""
+    """ "better"/"worse" when the interval excludes 0, by the metric's direction."""
     if not (lo > 0 or hi < 0):
         return "no clear change"
     improved = mean_diff < 0 if key in LOWER_IS_BETTER else mean_diff > 0
