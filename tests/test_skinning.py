@@ -416,3 +416,52 @@ def test_train_skin_mix_refuses_a_single_setting_beside_it(tmp_path, capsys):
     assert rc == 2
     assert "--mix" in capsys.readouterr().err
     assert not (tmp_path / "ck").exists()
+
+
+def test_compare_skin_pairs_the_same_characters_and_reports_relative_changes(tmp_path, capsys):
+    zoo = pytest.importorskip("autoconnect_lite.zoo")
+    family = zoo.FAMILIES[0]
+    for selection in ("knn", "geodesic"):
+        common = ["--characters", "1", "--steps", "3", "--batch-vertices", "64"]
+        common += ["--validation", "0", "--families", family, "--cache", str(tmp_path / "c")]
+        assert (
+            main(
+                [
+                    "train-skin",
+                    "--selection",
+                    selection,
+                    "--out",
+                    str(tmp_path / selection),
+                    *common,
+                ]
+            )
+            == 0
+        )
+    out = tmp_path / "compare.json"
+    args = ["compare-skin", "--checkpoints", str(tmp_path / "knn"), str(tmp_path / "geodesic")]
+    assert (
+        main([*args, "--count", "2", "--no-progress", "--resamples", "200", "--json", str(out)])
+        == 0
+    )
+    result = json.loads(out.read_text())
+    assert result["baseline"] == "knn" and result["characters"]["count"] == 2
+    change = result["changes"]["geodesic"]["avg_l1"]
+    a, b = (result["summaries"][n]["avg_l1"] for n in ("knn", "geodesic"))
+    assert change["mean_change"] == pytest.approx(b - a)
+    assert change["relative_change"] == pytest.approx(b / a - 1)
+    assert change["relative_low"] <= change["relative_change"] <= change["relative_high"]
+    assert "avg_l1" in capsys.readouterr().out
+    assert main(["compare-skin", "--checkpoints", str(tmp_path / "knn"), "--count", "1"]) == 2
+    assert "two skinning checkpoints" in capsys.readouterr().err
+
+
+def test_a_relative_change_interval_covers_the_truth_and_refuses_a_zero_baseline():
+    from autoconnect_lite.scoring.reports import paired_relative_change
+
+    rng = np.random.default_rng(0)
+    a = rng.uniform(0.5, 1.5, 400)
+    b = a * 0.8 + rng.normal(0, 0.05, 400)  # 20 % lower
+    change, lo, hi = paired_relative_change(a, b, n=2000)
+    assert lo < -0.2 < hi and lo < change < hi < -0.15
+    with pytest.raises(ValueError, match="baseline mean"):
+        paired_relative_change([0.0, 0.0], [1.0, 2.0])

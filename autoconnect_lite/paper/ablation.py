@@ -107,3 +107,89 @@ def compare_checkpoints(
         "summaries": summaries,
         "changes": changes,
     }
+
+
+#: Skinning means whose change is reported (paired bootstrap, and relative for ``avg_l1``).
+SKIN_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall", "binding_error")
+
+
+def compare_skinning(
+    checkpoints,
+    seed_start: int = TEST_SEED_START,
+    count: int = 64,
+    pose: str = "rest",
+    detail: str = "base",
+    resamples: int = 10_000,
+    progress: bool = True,
+    device="cpu",
+) -> dict:
+    """Skinning checkpoints on the same zoo characters, each change against the first with
+    a paired bootstrap interval (the paper's Table 2 comparison in miniature).
+
+    Parameters
+    ----------
+    checkpoints : list of path-like
+        Skinning checkpoint folders with distinct names; the first is the baseline.
+    seed_start, count : int
+        The characters (default: 64 from the test split).
+    pose, detail : str
+        Their zoo setting (``contact`` + ``dense`` is the hard split).
+    resamples : int
+    progress : bool
+    device : str or torch.device
+
+    Returns
+    -------
+    dict with ``characters``, ``baseline``, ``summaries`` (name -> :func:`evaluate_zoo`
+    means) and ``changes`` (name -> key -> ``mean_change``, ``low``, ``high``, and
+    ``relative_change``, ``relative_low``, ``relative_high``: the change of the mean as a
+    fraction of the baseline's, 95 % intervals).
+    """
+    from ..scoring.reports import paired_relative_change
+    from ..skinning import load_checkpoint as load_skinning
+    from ..skinning.evaluation import evaluate_zoo
+
+    named = {Path(path).name: path for path in checkpoints}
+    if len(named) < len(checkpoints) or len(named) < 2:
+        raise ValueError(
+            f"compare at least two skinning checkpoints with distinct folder names, got "
+            f"{[Path(p).name for p in checkpoints]}"
+        )
+    summaries, values = {}, {}
+    for name, directory in named.items():
+        summary, rows = evaluate_zoo(
+            load_skinning(Path(directory), device=device),
+            seed_start,
+            count,
+            progress=progress,
+            pose=pose,
+            detail=detail,
+        )
+        summaries[name] = summary
+        values[name] = {r.id: r.metrics for r in rows}
+    base = Path(checkpoints[0]).name
+    ids = list(values[base])
+    changes = {}
+    for name in named:
+        if name == base:
+            continue
+        changes[name] = {}
+        for key in SKIN_CHANGE_KEYS:
+            a = [values[base][i][key] for i in ids]
+            b = [values[name][i][key] for i in ids]
+            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
+            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
+            changes[name][key] = {
+                "mean_change": diff,
+                "low": lo,
+                "high": hi,
+                "relative_change": rel,
+                "relative_low": rlo,
+                "relative_high": rhi,
+            }
+    return {
+        "characters": {"seed_start": seed_start, "count": count, "pose": pose, "detail": detail},
+        "baseline": base,
+        "summaries": summaries,
+        "changes": changes,
+    }

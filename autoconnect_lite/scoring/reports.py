@@ -376,3 +376,47 @@ def paired_bootstrap(
     alpha = (1 - confidence) / 2
     lo, hi = np.quantile(means, [alpha, 1 - alpha])
     return float(d.mean()), float(lo), float(hi)
+
+
+def paired_relative_change(
+    a, b, n: int = 10000, seed: int = 0, confidence: float = 0.95
+) -> tuple[float, float, float]:
+    """Relative change of a mean from ``a`` to ``b``, ``mean(b) / mean(a) - 1``, with a
+    paired bootstrap interval (the same characters resampled for both means).
+
+    For claims such as "L1 at least 15 % lower": the interval's upper end below -0.15.
+
+    Parameters
+    ----------
+    a, b : (N,) array_like of float
+        Per-character values, the same characters in the same order (pairs with a NaN are
+        left out); ``mean(a)`` must not be 0.
+    n, seed, confidence
+        As in :func:`paired_bootstrap`.
+
+    Returns
+    -------
+    (relative_change, lo, hi) : tuple of float
+
+    Examples
+    --------
+    >>> change, lo, hi = paired_relative_change([1.0, 2.0, 3.0], [0.5, 1.0, 1.5])
+    >>> round(change, 6), round(lo, 6), round(hi, 6)
+    (-0.5, -0.5, -0.5)
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 1 or a.shape != b.shape:
+        raise ValueError(
+            f"paired values need two 1-D arrays of one length, got {a.shape}, {b.shape}"
+        )
+    keep = ~(np.isnan(a) | np.isnan(b))
+    a, b = a[keep], b[keep]
+    if len(a) == 0 or a.mean() == 0:
+        raise ValueError("a relative change needs characters with a baseline mean other than 0")
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(a), (int(n), len(a)))
+    ratios = b[idx].mean(axis=1) / a[idx].mean(axis=1) - 1
+    alpha = (1 - confidence) / 2
+    lo, hi = np.nanquantile(ratios, [alpha, 1 - alpha])
+    return float(b.mean() / a.mean() - 1), float(lo), float(hi)
