@@ -25,6 +25,23 @@ class RigInputError(ValueError):
     """A mesh that cannot be rigged: the message names the input and what is wrong."""
 
 
+def check_mesh_path(path) -> tuple[Path, str]:
+    """``(path, lower-case suffix)`` of a mesh file that exists and has a format
+    :data:`MESH_SUFFIXES` lists; otherwise :class:`RigInputError` saying which is wrong."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise RigInputError(
+            f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
+            f"use one of {', '.join(MESH_SUFFIXES)}"
+        )
+    if not path.exists():
+        raise RigInputError(f"{path}: no such file")
+    if not path.is_file():
+        raise RigInputError(f"{path}: not a file")
+    return path, suffix
+
+
 def load_mesh(path) -> trimesh.Trimesh:
     """Read a mesh file as one triangle mesh in the canonical z-up frame.
 
@@ -44,17 +61,7 @@ def load_mesh(path) -> trimesh.Trimesh:
     RigInputError
         Missing file, unsupported suffix, unreadable content, or no triangles in the file.
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in MESH_SUFFIXES:
-        raise RigInputError(
-            f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
-            f"use one of {', '.join(MESH_SUFFIXES)}"
-        )
-    if not path.exists():
-        raise RigInputError(f"{path}: no such file")
-    if not path.is_file():
-        raise RigInputError(f"{path}: not a file")
+    path, suffix = check_mesh_path(path)
     try:
         loaded = trimesh.load(path, process=False)
     except Exception as exc:  # noqa: BLE001 (trimesh raises many kinds for corrupt files)

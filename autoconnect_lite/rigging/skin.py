@@ -43,7 +43,7 @@ from ..io.obj import read_obj
 from ..io.rignet import load_rignet_skeleton, rig_candidates
 from ..skeleton import Skeleton
 from ..skinning import INFLUENCE_THRESHOLD, predict_weights
-from .mesh import MESH_SUFFIXES, RigInputError, check_mesh, load_mesh
+from .mesh import RigInputError, check_mesh, check_mesh_path, load_mesh
 from .pipeline import skinning_model
 from .stages import seconds_line, timed_stages
 
@@ -100,15 +100,7 @@ def load_skeleton_input(path, rig=None) -> SkeletonInput:
         (both ``ValueError``) naming the file and the problem: a missing or unreadable
         file, no skeleton, a malformed or cyclic rig.
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in MESH_SUFFIXES:
-        raise RigInputError(
-            f"{path}: unsupported mesh format {suffix or '(no suffix)'!r}: "
-            f"use one of {', '.join(MESH_SUFFIXES)}"
-        )
-    if not path.is_file():
-        raise RigInputError(f"{path}: {'not a file' if path.exists() else 'no such file'}")
+    path, suffix = check_mesh_path(path)
     if rig is None and suffix in _GLTF_SUFFIXES:
         found = load_gltf_skeleton(path)
         return SkeletonInput(found.mesh, found.skeleton, f"the file's {found.source}")
