@@ -29,6 +29,16 @@ def real_rigs_dir() -> Path | None:
     return shared / "real_rigs"
 
 
+#: The rigged characters among the real rigs (``SimpleSkin`` is a strip and ``RiggedSimple``
+#: a two-bone cylinder), as paths inside :func:`real_rigs_dir`.
+REAL_CHARACTERS = (
+    "CesiumMan.glb",
+    "RiggedFigure/RiggedFigure.gltf",
+    "Fox.glb",
+    "KayKit_Knight.glb",
+)
+
+
 def checkpoint_dir(name: str) -> Path:
     """The folder of the shipped checkpoint ``name``; ``FileNotFoundError`` when absent."""
     path = CHECKPOINTS / name

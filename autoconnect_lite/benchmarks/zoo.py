@@ -4,7 +4,8 @@ Generates ``--count`` characters of every family (seeds ``--seed-start …``), t
 with ``time.perf_counter``, and prints characters per second per family and overall, with
 the mean vertex and joint counts and the share of the time spent meshing. With
 ``--workers N`` the same characters are also made by N worker processes, which is how a
-dataset builder on a multi-core machine would use the zoo.
+dataset builder on a multi-core machine would use the zoo. ``--shape varied`` times the
+varied zoo (issue 17).
 """
 
 from __future__ import annotations
@@ -24,13 +25,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, default=1, help="also time generation with this many processes (> 1)"
     )
+    from ..zoo.knobs import add_shape_argument
+
+    add_shape_argument(parser)
 
 
 def _make(job):
     from ..zoo import make_character
 
-    family, seed = job
-    c = make_character(family, seed)
+    family, seed, shape = job
+    c = make_character(family, seed, shape=shape)
     return c.n_vertices, c.skeleton.n_joints
 
 
@@ -39,14 +43,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.count < 1 or args.workers < 1 or args.seed_start < 0:
         raise ValueError("--count and --workers must be >= 1 and --seed-start >= 0")
-    make_character(FAMILIES[0], args.seed_start)  # warm-up: imports, caches
+    make_character(FAMILIES[0], args.seed_start, shape=args.shape)  # warm-up: imports, caches
     print(f"{'family':<11}{'chars/s':>9}{'ms/char':>9}{'mean V':>9}{'mean J':>8}")
     total_t, all_v, all_j = 0.0, [], []
     for family in FAMILIES:
         times, vs, js = [], [], []
         for seed in range(args.seed_start, args.seed_start + args.count):
             t = time.perf_counter()
-            c = make_character(family, seed)
+            c = make_character(family, seed, shape=args.shape)
             times.append(time.perf_counter() - t)
             vs.append(c.n_vertices)
             js.append(c.skeleton.n_joints)
@@ -64,7 +68,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.workers > 1:
         jobs = [
-            (f, s) for f in FAMILIES for s in range(args.seed_start, args.seed_start + args.count)
+            (f, s, args.shape)
+            for f in FAMILIES
+            for s in range(args.seed_start, args.seed_start + args.count)
         ]
         t = time.perf_counter()
         with ProcessPoolExecutor(args.workers) as pool:

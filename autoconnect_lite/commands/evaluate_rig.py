@@ -3,6 +3,7 @@
 Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized units) plus
 ``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``. With
 ``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
+``--shape varied`` scores the varied zoo's characters of the same seeds (issue 17).
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(greedy decoding; lesson 02)",
     )
     parser.add_argument("--no-progress", action="store_true")
+    from ..zoo.knobs import add_shape_argument
+
+    add_shape_argument(parser)
     add_device_argument(parser)
 
 
@@ -57,7 +61,12 @@ def run(args: argparse.Namespace) -> int:
         temperature=args.temperature, top_p=args.top_p, constrained=constrained
     )
     report, extra, _ = evaluate_on_zoo(
-        model, args.zoo_seed_start, args.count, options, progress=not args.no_progress
+        model,
+        args.zoo_seed_start,
+        args.count,
+        options,
+        progress=not args.no_progress,
+        shape=args.shape,
     )
     print(report.table(per_character=args.per_character))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
@@ -67,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
 
         # greedy constrained decoding is what the split compares with: reuse its rows then
         reuse = report if options == SamplingOptions() else None
-        split = error_split(model, args.zoo_seed_start, args.count, free=reuse)
+        split = error_split(model, args.zoo_seed_start, args.count, free=reuse, shape=args.shape)
         print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
         print(json.dumps(split.summary(), indent=2))
     return 0

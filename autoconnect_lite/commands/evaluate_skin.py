@@ -63,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         args.families,
         pose=args.pose,
         detail=args.detail,
+        shape=args.shape,
     )
     everything, near = reports(rows)
     print(everything.table())
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         everything.rows_to_json(args.rows)
     print(
         f"checkpoint {directory} ({model.config.selection} selection, "
-        f"zoo pose {args.pose}, detail {args.detail})"
+        f"zoo pose {args.pose}, detail {args.detail}, shape {args.shape})"
     )
     clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in summary.items()}
     text = json.dumps(clean, indent=2, allow_nan=False)

@@ -4,6 +4,10 @@ The shipped checkpoint is made by::
 
     autoconnect-lite train-rig --preset course --out data_samples/checkpoints/rigformer
 
+On the varied zoo (stylized proportions, surfaces of separate pieces; issue 17), add
+``--shape varied`` (the config's ``zoo_shape``; its character caches are files of their
+own).
+
 Multi-process (DDP, gloo on CPU / NCCL on GPUs)::
 
     torchrun --nproc_per_node 2 -m autoconnect_lite train-rig --preset course --out runs/x
@@ -40,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--val-count", type=int, help=f"validation characters (seeds from {VAL_SEED_START:,})"
     )
+    from ..zoo.knobs import add_shape_argument
+
+    add_shape_argument(parser, default=None)
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
     parser.add_argument(
         "--set",
@@ -113,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
         "max_len": args.max_len,
         "train_count": args.train_count,
         "val_count": args.val_count,
+        "zoo_shape": args.shape,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     overrides.update(parse_settings(args.settings))

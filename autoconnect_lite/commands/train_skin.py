@@ -90,10 +90,11 @@ def run(args: argparse.Namespace) -> int:
         families=tuple(args.families),
         pose=args.pose,
         detail=args.detail,
+        shape=args.shape,
     )
     cache = args.cache or DEFAULT_CACHE
     model, log = train(cfg, cache_dir=cache, device=device)
-    log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
+    log["zoo_pose"], log["zoo_detail"], log["zoo_shape"] = args.pose, args.detail, args.shape
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
     out = save_checkpoint(model, args.out)
@@ -161,6 +162,8 @@ def _command_from_args(args: argparse.Namespace) -> str:
         parts += ["--pose", args.pose]
     if getattr(args, "detail", "base") != "base":
         parts += ["--detail", args.detail]
+    if getattr(args, "shape", "base") != "base":
+        parts += ["--shape", args.shape]
     return " ".join(shlex.quote(p) for p in parts)
 
 

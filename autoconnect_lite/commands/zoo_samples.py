@@ -35,30 +35,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_knob_arguments(parser)
 
 
-def sample_file_name(family: str, seed: int, pose: str = "rest", detail: str = "base") -> str:
-    """``{family}_{seed:03d}.glb`` (``{family}_{seed:03d}_{pose}_{detail}.glb`` off the
-    defaults)."""
+def sample_file_name(
+    family: str, seed: int, pose: str = "rest", detail: str = "base", shape: str = "base"
+) -> str:
+    """``{family}_{seed:03d}.glb``, with :func:`~autoconnect_lite.zoo.knobs.knob_suffix`
+    before ``.glb`` off the defaults (``fish_000_contact_dense.glb``, ``fish_000_varied.glb``)."""
     from ..zoo.knobs import knob_suffix
 
-    return f"{family}_{seed:03d}{knob_suffix(pose, detail)}.glb"
+    return f"{family}_{seed:03d}{knob_suffix(pose, detail, shape)}.glb"
 
 
 def write_samples(
-    out: Path, per_family: int = 2, seed_start: int = 0, pose: str = "rest", detail: str = "base"
+    out: Path,
+    per_family: int = 2,
+    seed_start: int = 0,
+    pose: str = "rest",
+    detail: str = "base",
+    shape: str = "base",
 ) -> list[dict]:
     """Write ``per_family`` characters of every family and the README; returns the rows."""
     from ..io import save_character
     from ..zoo import FAMILIES, check_training_seeds, make_character
     from ..zoo.generate import check_knobs
 
-    check_knobs(pose, detail)
+    check_knobs(pose, detail, shape)
     seeds = check_training_seeds(range(seed_start, seed_start + per_family))
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for family in FAMILIES:
         for seed in seeds:
-            c = make_character(family, seed, pose, detail)
-            name = sample_file_name(family, seed, pose, detail)
+            c = make_character(family, seed, pose, detail, shape)
+            name = sample_file_name(family, seed, pose, detail, shape)
             save_character(c, out / name)
             rows.append(
                 {
@@ -69,19 +76,23 @@ def write_samples(
                     "file": name,
                 }
             )
-    (out / "README.md").write_text(readme(rows, pose, detail))
+    (out / "README.md").write_text(readme(rows, pose, detail, shape))
     return rows
 
 
-def readme(rows: list[dict], pose: str = "rest", detail: str = "base") -> str:
+def readme(rows: list[dict], pose: str = "rest", detail: str = "base", shape: str = "base") -> str:
     """The folder's README: what the files are, the command that makes them, the table."""
     from ..zoo.knobs import is_default
 
-    if is_default(pose, detail):
+    if is_default(pose, detail, shape):
         call, command = "make_character(family, seed)", COMMAND
     else:
-        call = f"make_character(family, seed, pose={pose!r}, detail={detail!r})"
-        command = f"autoconnect-lite zoo-samples --pose {pose} --detail {detail} --out <folder>"
+        knobs = {"pose": (pose, "rest"), "detail": (detail, "base"), "shape": (shape, "base")}
+        given = {k: v for k, (v, default) in knobs.items() if v != default}
+        call = "make_character(family, seed, " + ", ".join(f"{k}={v!r}" for k, v in given.items())
+        call += ")"
+        flags = " ".join(f"--{k} {v}" for k, v in given.items())
+        command = f"autoconnect-lite zoo-samples {flags} --out <folder>"
     lines = [
         "# Zoo sample characters",
         "",
@@ -108,7 +119,9 @@ def readme(rows: list[dict], pose: str = "rest", detail: str = "base") -> str:
 def run(args: argparse.Namespace) -> int:
     if args.per_family < 1:
         raise ValueError(f"--per-family must be at least 1, got {args.per_family}")
-    rows = write_samples(Path(args.out), args.per_family, args.seed_start, args.pose, args.detail)
+    rows = write_samples(
+        Path(args.out), args.per_family, args.seed_start, args.pose, args.detail, args.shape
+    )
     for r in rows:
         print(f"{r['file']:<20} V={r['V']:>6}  J={r['J']:>3}")
     print(f"wrote {len(rows)} characters and README.md to {args.out}")

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
+from ..zoo.generate import SHAPES
 from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
 
 
@@ -130,6 +131,10 @@ class RigFormerConfig:
         (seeds from ``val_seed_start``); both below the test split.
     train_seed_start, val_seed_start : int
         First zoo seed of each split.
+    zoo_shape : str
+        The zoo shape of the training and validation characters: ``"base"`` (the original
+        zoo; configs written before the knob existed load as this) or ``"varied"``
+        (stylized proportions and surfaces of separate pieces, issue 17).
     augment : Augmentation
         The training augmentations (a dict of its fields is converted; unknown keys are
         refused).
@@ -162,6 +167,7 @@ class RigFormerConfig:
     val_count: int = 32
     train_seed_start: int = 0
     val_seed_start: int = VAL_SEED_START
+    zoo_shape: str = "base"
     augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
@@ -175,6 +181,8 @@ class RigFormerConfig:
         problems = []
         if self.tokenizer not in TOKENIZERS:
             problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
+        if self.zoo_shape not in SHAPES:
+            problems.append(f"zoo_shape must be one of {SHAPES}, got {self.zoo_shape!r}")
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
         for name in (

@@ -27,6 +27,8 @@ from ..runs import atomic_path
 from ..skeleton import Skeleton
 from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
 from ..zoo import character_specs, check_training_seeds, make_character
+from ..zoo.generate import check_knobs
+from ..zoo.knobs import knob_suffix
 from .augment import augment
 
 #: Bumped whenever the cache layout changes.
@@ -156,7 +158,7 @@ class CharacterSet:
 
 
 def build_character_set(
-    specs, pool: int = 4096, seed: int = 0, progress: bool = True
+    specs, pool: int = 4096, seed: int = 0, progress: bool = True, shape: str = "base"
 ) -> CharacterSet:
     """Generate zoo characters and sample their point pools.
 
@@ -169,10 +171,12 @@ def build_character_set(
         Seed of the point sampling.
     progress : bool
         Show a tqdm bar.
+    shape : str
+        The zoo shape (``make_character(..., shape=shape)``).
     """
     fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
     for family, s in tqdm(specs, desc="zoo characters", disable=not progress, leave=False):
-        ch = make_character(family, int(s))
+        ch = make_character(family, int(s), shape=shape)
         rng = np.random.default_rng((seed, int(s)))
         p, n, w = sample_surface(ch.mesh, pool, rng, ch.weights)
         top_i, top_v = top_influences(w, TOP_INFLUENCES)
@@ -210,11 +214,16 @@ def cached_character_set(
     directory=None,
     fingerprint: str | None = None,
     build: bool = True,
+    shape: str = "base",
 ) -> CharacterSet:
     """The character set of :func:`character_specs`, built once and cached as ``.npz``.
 
     The seeds are checked by the zoo's training-seed guard: training and validation sets
-    never touch the test split (seeds >= 1,000,000).
+    never touch the test split (seeds >= 1,000,000). The file is
+    ``zoo{knobs}_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint}.npz``, ``knobs``
+    being :func:`~autoconnect_lite.zoo.knobs.knob_suffix` of the shape (empty for the base
+    shape, whose names are unchanged; ``_varied``), so the two shapes never share a file;
+    the fingerprint hashes the zoo's whole source, so any change to it builds new files.
 
     Parameters
     ----------
@@ -230,18 +239,24 @@ def cached_character_set(
         on disk now). DDP processes share process 0's so they read exactly its files.
     build : bool
         Build the set when no cache exists; otherwise raise ``FileNotFoundError``.
+    shape : str
+        The zoo shape, ``base`` or ``varied``.
     """
+    check_knobs("rest", "base", shape)
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
     name = (
-        f"zoo_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint or zoo_fingerprint()}.npz"
+        f"zoo{knob_suffix('rest', 'base', shape)}_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_"
+        f"{fingerprint or zoo_fingerprint()}.npz"
     )
     path = folder / name
     if path.is_file():
         return CharacterSet.load(path)
     if not build:
         raise FileNotFoundError(f"no cached character set {path}")
-    data = build_character_set(character_specs(count, seed_start), pool=pool, progress=progress)
+    data = build_character_set(
+        character_specs(count, seed_start), pool=pool, progress=progress, shape=shape
+    )
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         data.save(tmp)

@@ -116,7 +116,9 @@ class ErrorSplit:
         }
 
 
-def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) -> ErrorSplit:
+def error_split(
+    model, seed_start: int, count: int, batch: int = 16, free=None, shape: str = "base"
+) -> ErrorSplit:
     """:class:`ErrorSplit` over zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
     The points are those :func:`autoconnect_lite.pretrain.sample.evaluate_on_zoo` draws, so ``free``
@@ -127,6 +129,8 @@ def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) 
     free : autoconnect_lite.scoring.reports.Report, optional
         The report of :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` on the same characters
         with greedy, constrained decoding: its CD-J2J rows are taken instead of decoding again.
+    shape : str
+        The zoo shape of the characters (``make_character(..., shape=shape)``).
     """
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
@@ -137,7 +141,7 @@ def error_split(model, seed_start: int, count: int, batch: int = 16, free=None) 
     placement, decoded, errors = [], [], []
     for start in range(0, count, batch):
         chunk = specs[start : start + batch]
-        chars = [make_character(f, s) for f, s in chunk]
+        chars = [make_character(f, s, shape=shape) for f, s in chunk]
         pts = np.stack(
             [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
         )

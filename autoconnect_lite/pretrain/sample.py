@@ -301,8 +301,10 @@ def evaluate_on_zoo(
     options: SamplingOptions | None = None,
     batch: int = 16,
     progress: bool = True,
+    shape: str = "base",
 ):
-    """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)``.
+    """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
+    ``shape`` (``make_character(..., shape=shape)``).
 
     Each character's points are sampled with its own seed, so results are reproducible.
 
@@ -319,13 +321,14 @@ def evaluate_on_zoo(
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     specs = character_specs(count, seed_start)
-    report = Report(f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}")
+    title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
+    report = Report(title + ("" if shape == "base" else f" ({shape} shape)"))
     predictions, tokens = [], []
     seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
             chunk = specs[start : start + batch]
-            chars = [make_character(f, s) for f, s in chunk]
+            chars = [make_character(f, s, shape=shape) for f, s in chunk]
             t0 = time.perf_counter()
             pts = np.stack(
                 [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]

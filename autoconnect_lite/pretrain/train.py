@@ -233,6 +233,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
                 fingerprint=fingerprint,
                 build=build,
                 progress=options.progress and build,
+                shape=config.zoo_shape,
             )
             for count, start in (
                 (config.train_count, config.train_seed_start),
@@ -397,6 +398,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "batch_size": config.batch_size,
             "parameters": run.model.n_parameters(),
             "train_characters": len(run.train_set),
+            "zoo_shape": config.zoo_shape,
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
             "weights": WEIGHTS,

@@ -132,6 +132,7 @@ def evaluate_zoo(
     progress: bool = True,
     pose: str = "rest",
     detail: str = "base",
+    shape: str = "base",
 ) -> tuple[dict[str, float], list[SkinRow]]:
     """Mean skinning figures of a model over zoo characters.
 
@@ -143,9 +144,10 @@ def evaluate_zoo(
         1,000,000.
     families : sequence of str, optional
     progress : bool
-    pose, detail : str
-        The characters' pose and detail (``make_character(family, seed, pose, detail)``);
-        rows of other than the defaults are named ``family/seed/pose/detail``.
+    pose, detail, shape : str
+        The characters' knobs (``make_character(family, seed, pose, detail, shape)``); rows
+        of other than the defaults are named ``family/seed`` plus
+        :func:`~autoconnect_lite.zoo.knobs.knob_suffix` with ``/`` for ``_``.
 
     Returns
     -------
@@ -155,13 +157,13 @@ def evaluate_zoo(
     """
     rows = []
     t0 = time.perf_counter()
-    knobs = knob_suffix(pose, detail)
+    knobs = knob_suffix(pose, detail, shape)
     for fam, seed in tqdm(
         zoo_test_characters(seed_start, count, families),
         desc=f"evaluate-skin{knobs.replace('_', ' ')}",
         disable=not progress,
     ):
-        character = make_character(fam, seed, pose, detail)
+        character = make_character(fam, seed, pose, detail, shape)
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
         row, _ = score_character(model, character, char_id=char_id)
         rows.append(row)

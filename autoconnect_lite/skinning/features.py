@@ -240,13 +240,14 @@ def cached_zoo_features(
     max_vertices: int | None = None,
     pose: str = "rest",
     detail: str = "base",
+    shape: str = "base",
 ) -> tuple[SkinFeatures, np.ndarray]:
     """Features and ground-truth weights of a zoo character, from the cache when present.
 
     The character is regenerated (cheap) and its :func:`character_digest` names the cache
-    file ``<family>_<seed>[_<pose>_<detail>]_<digest>_r<resolution>_v<version>[_m<max>].npz``
-    (pose and detail only when not the defaults), so a changed zoo never serves stale
-    features.
+    file ``<family>_<seed><knobs>_<digest>_r<resolution>_v<version>[_m<max>].npz`` (``knobs``
+    is :func:`~autoconnect_lite.zoo.knobs.knob_suffix`: empty for the defaults), so a
+    changed zoo never serves stale features.
 
     Parameters
     ----------
@@ -258,18 +259,17 @@ def cached_zoo_features(
         The cache folder; no caching when None.
     max_vertices : int, optional
         Keep at most this many vertices (a fixed random subset per character, seeded by
-        family and seed, and pose and detail off the defaults), to keep the training cache
-        small.
-    pose, detail : str
-        ``make_character(family, seed, pose, detail)``.
+        family and seed, and the knobs off the defaults), to keep the training cache small.
+    pose, detail, shape : str
+        ``make_character(family, seed, pose, detail, shape)``.
 
     Returns
     -------
     features : SkinFeatures
     weights : (V, J) float32 ground-truth weights of the kept vertices
     """
-    ch = make_character(family, seed, pose, detail)
-    knobs = knob_suffix(pose, detail)
+    ch = make_character(family, seed, pose, detail, shape)
+    knobs = knob_suffix(pose, detail, shape)
     path = None
     if cache_dir is not None:
         tag = "" if max_vertices is None else f"_m{max_vertices}"

@@ -64,9 +64,9 @@ class TrainConfig:
         Torch and sampling seed.
     families : tuple of str
         Zoo families; all of them when empty.
-    pose, detail : str
-        The zoo characters' pose (``rest`` or ``contact``) and detail (``base`` or
-        ``dense``), for training and validation alike.
+    pose, detail, shape : str
+        The zoo characters' pose (``rest`` or ``contact``), detail (``base`` or
+        ``dense``) and shape (``base`` or ``varied``), for training and validation alike.
     """
 
     model: SkinningConfig = field(default_factory=SkinningConfig)
@@ -82,6 +82,7 @@ class TrainConfig:
     families: tuple[str, ...] = ()
     pose: str = "rest"
     detail: str = "base"
+    shape: str = "base"
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -164,10 +165,11 @@ def load_training_set(
     desc: str = "features",
     pose: str = "rest",
     detail: str = "base",
+    shape: str = "base",
 ):
     """[(features, gt weights)] of zoo characters, computed once and cached on disk."""
     return [
-        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail)
+        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape)
         for fam, seed in tqdm(pairs, desc=desc, leave=False)
     ]
 
@@ -215,6 +217,7 @@ def train(
             "training features",
             cfg.pose,
             cfg.detail,
+            cfg.shape,
         )
     else:
         items = list(data)
@@ -266,6 +269,7 @@ def train(
             "validation features",
             cfg.pose,
             cfg.detail,
+            cfg.shape,
         )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [f"{fam}/{s}" for fam, s in validation_characters(cfg)]

@@ -10,12 +10,17 @@ side at +x). The same ``(family, seed)`` always gives the same character.
 - Seeds below :data:`VAL_SEED_START` are for training, those up to :data:`TEST_SEED_START`
   for validation; the rest are the test split, and :func:`check_training_seeds` refuses
   them (DESIGN §9).
-- ``make_character(family, seed, pose="rest", detail="base")``: ``pose="contact"`` poses
-  the character into near contact with its rest weights (:mod:`.posing`), ``detail="dense"``
-  adds dense joints (:mod:`.dense`); the defaults are the original characters.
+- ``make_character(family, seed, pose="rest", detail="base", shape="base")``:
+  ``pose="contact"`` poses the character into near contact with its rest weights
+  (:mod:`.posing`), ``detail="dense"`` adds dense joints (:mod:`.dense`),
+  ``shape="varied"`` widens the proportions (:mod:`.proportions`) and builds the surface
+  of several separate, intersecting and open pieces (:mod:`.outfits`, :mod:`.pieces`); the
+  defaults are the original characters. :func:`character_parts`: the body and pieces
+  before they are joined.
 - :func:`near_contact_mask`: vertices whose Euclidean-nearest bone does not move them;
   :func:`mass_outside_nearest_share`: ground-truth weight outside the 6 nearest handles.
-- :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON.
+- :mod:`.stats`: per-character statistics, per-family summaries, the shipped JSON;
+  :mod:`.likeness`: head, limb and surface measures shared with real characters.
 
 Explained in lesson 00.
 """
@@ -31,7 +36,9 @@ from .generate import (
     DETAILS,
     FAMILIES,
     POSES,
+    SHAPES,
     ZooConfig,
+    character_parts,
     character_specs,
     family_index,
     iter_characters,
@@ -51,10 +58,12 @@ __all__ = [
     "DETAILS",
     "FAMILIES",
     "POSES",
+    "SHAPES",
     "STATISTICS_FILE",
     "TEST_SEED_START",
     "VAL_SEED_START",
     "ZooConfig",
+    "character_parts",
     "character_specs",
     "check_seed",
     "check_training_seeds",

@@ -1,11 +1,12 @@
 """``make_character(family, seed)``: a family builder, the mesher and the painter together.
 
-A character is deterministic per ``(family, seed, pose, detail)``: its random numbers come
-from ``numpy.random.default_rng([family_index, seed])`` and, for the dense details only,
-from ``numpy.random.default_rng([family_index, seed, DETAIL_STREAM])`` (a stream of their
-own, so adding details never changes a draw of the base character). It is returned in the
-normalized frame (DESIGN §1: z up, the mesh's bounding box centred and its longest side 1),
-facing **-y** with its left side towards ``+x``.
+A character is deterministic per ``(family, seed, pose, detail, shape)``: its random
+numbers come from ``numpy.random.default_rng([family_index, seed])``, for the dense details
+only from ``numpy.random.default_rng([family_index, seed, DETAIL_STREAM])`` and for the
+varied shape only from ``numpy.random.default_rng([family_index, seed, SHAPE_STREAM])``
+(streams of their own, so a knob never changes a draw of the base character). It is
+returned in the normalized frame (DESIGN §1: z up, the mesh's bounding box centred and its
+longest side 1), facing **-y** with its left side towards ``+x``.
 
 Two knobs make the hard cases of the paper's skinning experiments (issue 18), where the
 Euclidean-nearest bones are not the bones that move a vertex:
@@ -17,7 +18,16 @@ Euclidean-nearest bones are not the bones that move a vertex:
   coiled; :mod:`.posing`) with the rest pose's weights, carried by linear blend skinning
   (DESIGN §7: contact changes distances, not ownership).
 
-The defaults (``pose="rest", detail="base"``) are the original characters, byte for byte.
+A third knob makes characters look like real ones (issue 17): ``shape="varied"`` widens
+the families' proportions (:mod:`.proportions`: bipeds with heads up to 3x larger, short
+or long limbs and torsos, T and A poses; animals with big heads, stubby or long legs, long
+necks and tails) and builds the surface from several separate, intersecting and often open
+pieces (:mod:`.outfits`: clothes, armour, helmets and hair, belts, eyes, props), each vertex
+of them weighted by the joint it is attached to or the nearest body vertex; the skeleton is
+the body's. :func:`character_parts` returns the body and the pieces before they are joined.
+
+The defaults (``pose="rest", detail="base", shape="base"``) are the original characters,
+byte for byte.
 
 Explained in lesson 00.
 """
@@ -28,11 +38,16 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+import trimesh
 
 from ..character import Character, normalize
+from ..skeleton import Skeleton
 from .families import FAMILY_BUILDERS
 from .mesher import MesherConfig, mesh_primitives
+from .outfits import dress, join
 from .painter import PainterConfig, paint_weights
+from .pieces import Piece
+from .proportions import BASE, draw_proportions
 from .splits import check_seed
 
 #: The morphology families, in the order that fixes their index in the random seed.
@@ -40,8 +55,11 @@ FAMILIES: tuple[str, ...] = tuple(FAMILY_BUILDERS)
 #: The values of ``make_character``'s knobs (the first of each is the default).
 POSES: tuple[str, ...] = ("rest", "contact")
 DETAILS: tuple[str, ...] = ("base", "dense")
+SHAPES: tuple[str, ...] = ("base", "varied")
 #: The third entry of the dense details' random seed (their own stream).
 DETAIL_STREAM = 18
+#: The third entry of the varied shape's random seed (proportions, then the outfit).
+SHAPE_STREAM = 17
 
 
 @dataclass(frozen=True)
@@ -62,12 +80,66 @@ def family_index(family: str) -> int:
         ) from None
 
 
-def check_knobs(pose: str, detail: str) -> None:
-    """``ValueError`` (one line naming the allowed values) for an unknown pose or detail."""
+def check_knobs(pose: str, detail: str, shape: str = "base") -> None:
+    """``ValueError`` (one line naming the allowed values) for an unknown pose, detail or
+    shape."""
     if pose not in POSES:
         raise ValueError(f"unknown zoo pose {pose!r}; the poses are {', '.join(POSES)}")
     if detail not in DETAILS:
         raise ValueError(f"unknown zoo detail {detail!r}; the details are {', '.join(DETAILS)}")
+    if shape not in SHAPES:
+        raise ValueError(f"unknown zoo shape {shape!r}; the shapes are {', '.join(SHAPES)}")
+
+
+@dataclass
+class CharacterParts:
+    """A character before its pieces are joined and it is normalized (builder frame).
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+        J joints.
+    body : trimesh.Trimesh
+        The meshed smooth union of the primitives (one closed surface, V vertices).
+    body_weights : (V, J) array
+        The painter's weights of its vertices.
+    primitives : list of Capsule or Ellipsoid
+        The primitives as meshed.
+    pieces : list of Piece
+        The separate pieces worn (``shape="varied"``; empty for the base shape).
+    """
+
+    skeleton: Skeleton
+    body: trimesh.Trimesh
+    body_weights: np.ndarray
+    primitives: list
+    pieces: list[Piece]
+
+
+def character_parts(
+    family: str,
+    seed: int,
+    detail: str = "base",
+    shape: str = "base",
+    config: ZooConfig | None = None,
+) -> CharacterParts:
+    """The skeleton, body and pieces of a rest character (see :func:`make_character`)."""
+    check_knobs("rest", detail, shape)
+    config = config or ZooConfig()
+    index = family_index(family)
+    seed = check_seed(seed)
+    rng = np.random.default_rng([index, seed])
+    dense = np.random.default_rng([index, seed, DETAIL_STREAM]) if detail == "dense" else None
+    varied = np.random.default_rng([index, seed, SHAPE_STREAM]) if shape == "varied" else None
+    proportions = BASE if varied is None else draw_proportions(family, varied)
+    builder = FAMILY_BUILDERS[family](rng, dense=dense, proportions=proportions)
+    skeleton = builder.skeleton()
+    mesh, primitives = mesh_primitives(builder.primitives, config.mesher)
+    weights, _ = paint_weights(mesh.vertices, skeleton, primitives, config.painter)
+    pieces = []
+    if varied is not None:
+        pieces = dress(family, skeleton, primitives, mesh.vertices, weights, varied)
+    return CharacterParts(skeleton, mesh, weights, primitives, pieces)
 
 
 def make_character(
@@ -75,6 +147,7 @@ def make_character(
     seed: int,
     pose: str = "rest",
     detail: str = "base",
+    shape: str = "base",
     config: ZooConfig | None = None,
 ) -> Character:
     """Generate one rigged character of a family.
@@ -91,6 +164,10 @@ def make_character(
         mesh, the skeleton the posed joints, the weights unchanged.
     detail : {"base", "dense"}
         ``"dense"``: the same character with dense joints added (:mod:`.dense`).
+    shape : {"base", "varied"}
+        ``"varied"``: widened proportions (:mod:`.proportions`) and a surface of several
+        separate, intersecting and open pieces (:mod:`.outfits`); the vertices of the body
+        come first, those of the pieces after them.
     config : ZooConfig, optional
         (For compatibility, a ZooConfig given as the third argument is taken as ``config``.)
 
@@ -101,20 +178,12 @@ def make_character(
     """
     if isinstance(pose, ZooConfig):  # the old call make_character(family, seed, config)
         pose, config = "rest", pose
-    check_knobs(pose, detail)
-    config = config or ZooConfig()
-    index = family_index(family)
-    seed = check_seed(seed)
-    rng = np.random.default_rng([index, seed])
-    if detail == "base":
-        builder = FAMILY_BUILDERS[family](rng)
-    else:
-        dense_rng = np.random.default_rng([index, seed, DETAIL_STREAM])
-        builder = FAMILY_BUILDERS[family](rng, dense=dense_rng)
-    skeleton = builder.skeleton()
-    mesh, primitives = mesh_primitives(builder.primitives, config.mesher)
-    weights, _ = paint_weights(mesh.vertices, skeleton, primitives, config.painter)
-    mesh, skeleton, _ = normalize(mesh, skeleton)
+    check_knobs(pose, detail, shape)
+    parts = character_parts(family, seed, detail, shape, config)
+    mesh, weights = parts.body, parts.body_weights
+    if parts.pieces:
+        mesh, weights = join(mesh, weights, parts.pieces)
+    mesh, skeleton, _ = normalize(mesh, parts.skeleton)
     character = Character(mesh, skeleton, weights, family=family)
     if pose == "contact":
         from .posing import contact_pose
@@ -157,6 +226,7 @@ def iter_characters(
     config: ZooConfig | None = None,
     pose: str = "rest",
     detail: str = "base",
+    shape: str = "base",
 ) -> Iterator[tuple[str, int, Character]]:
     """Yield ``(family, seed, character)`` for every family (outer loop) and seed.
 
@@ -166,14 +236,14 @@ def iter_characters(
         Defaults to all of :data:`FAMILIES`.
     seeds : iterable of int
     config : ZooConfig, optional
-    pose, detail : str
+    pose, detail, shape : str
         As for :func:`make_character`.
     """
-    check_knobs(pose, detail)
+    check_knobs(pose, detail, shape)
     fams = FAMILIES if families is None else tuple(families)
     for f in fams:
         family_index(f)
     seeds = [check_seed(s) for s in seeds]
     for f in fams:
         for s in seeds:
-            yield f, s, make_character(f, s, pose, detail, config)
+            yield f, s, make_character(f, s, pose, detail, shape, config)

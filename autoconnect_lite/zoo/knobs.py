@@ -1,7 +1,9 @@
-"""The zoo's knobs on the command line: ``--pose rest|contact`` and ``--detail base|dense``.
+"""The zoo's knobs on the command line: ``--pose rest|contact``, ``--detail base|dense`` and
+``--shape base|varied``.
 
-``train-skin``, ``evaluate-skin`` and ``zoo-samples`` take both (DESIGN §0); the defaults are
-the original characters. :func:`add_knob_arguments` adds them to a parser and
+``train-skin``, ``evaluate-skin``, ``zoo-samples`` and ``zoo-stats`` take all three
+(DESIGN §0); ``train-rig`` and ``evaluate-rig`` take ``--shape``. The defaults are the
+original characters. :func:`add_knob_arguments` adds them to a parser and
 :func:`knob_suffix` names a setting in file names and logs.
 
 Explained in lesson 00.
@@ -11,11 +13,12 @@ from __future__ import annotations
 
 import argparse
 
-from .generate import DETAILS, POSES
+from .generate import DETAILS, POSES, SHAPES
 
 
 def add_knob_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--pose`` and ``--detail`` (choices :data:`POSES`, :data:`DETAILS`)."""
+    """Add ``--pose``, ``--detail`` and ``--shape`` (choices :data:`POSES`,
+    :data:`DETAILS`, :data:`SHAPES`)."""
     parser.add_argument(
         "--pose",
         choices=POSES,
@@ -30,13 +33,37 @@ def add_knob_arguments(parser: argparse.ArgumentParser) -> None:
         help="zoo detail: base (default) or dense (fingers, toes, faces, "
         "hair, cloth and other chains)",
     )
+    add_shape_argument(parser)
 
 
-def is_default(pose: str, detail: str) -> bool:
-    """True for the original characters (``rest``, ``base``)."""
-    return pose == POSES[0] and detail == DETAILS[0]
+def add_shape_argument(parser: argparse.ArgumentParser, default: str | None = SHAPES[0]) -> None:
+    """Add ``--shape`` (choices :data:`SHAPES`); ``default=None`` leaves it unset when not
+    given (``train-rig``: the config's ``zoo_shape``)."""
+    said = default or "the config's zoo_shape"
+    parser.add_argument(
+        "--shape",
+        choices=SHAPES,
+        default=default,
+        help="zoo shape: base or varied (stylized proportions, T and A poses, a surface of "
+        f"separate, intersecting and open pieces); default {said}",
+    )
 
 
-def knob_suffix(pose: str, detail: str) -> str:
-    """``""`` for the defaults, else ``"_{pose}_{detail}"`` (for cache and file names)."""
-    return "" if is_default(pose, detail) else f"_{pose}_{detail}"
+def is_default(pose: str, detail: str, shape: str = "base") -> bool:
+    """True for the original characters (``rest``, ``base``, ``base``)."""
+    return pose == POSES[0] and detail == DETAILS[0] and shape == SHAPES[0]
+
+
+def knob_suffix(pose: str, detail: str, shape: str = "base") -> str:
+    """``""`` for the defaults, else ``"_{pose}_{detail}"`` when either differs, then
+    ``"_{shape}"`` when the shape does (for cache and file names).
+
+    Examples
+    --------
+    >>> knob_suffix("rest", "base"), knob_suffix("contact", "dense")
+    ('', '_contact_dense')
+    >>> knob_suffix("rest", "base", "varied"), knob_suffix("contact", "base", "varied")
+    ('_varied', '_contact_base_varied')
+    """
+    knobs = "" if pose == POSES[0] and detail == DETAILS[0] else f"_{pose}_{detail}"
+    return knobs + ("" if shape == SHAPES[0] else f"_{shape}")

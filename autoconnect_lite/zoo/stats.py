@@ -11,6 +11,7 @@ JSON layout (``format = "autoconnect-lite zoo statistics"``, ``version = 1``)::
       "format": "autoconnect-lite zoo statistics",
       "version": 1,
       "command": "autoconnect-lite zoo-stats --count 1000 --out ...",
+      "knobs": {"pose": "rest", "detail": "base", "shape": "varied"},  # absent: defaults
       "count": 1000,                   # characters described
       "seed_start": 0,                 # family f uses seeds seed_start, seed_start + 1, ...
       "families": ["biped", ...],      # in FAMILIES order
@@ -53,7 +54,8 @@ from ..character import Character
 from ..paths import DATA_SAMPLES
 from ..runs import read_json, write_json
 from .contact import near_contact_share
-from .generate import FAMILIES, family_index, make_character
+from .generate import FAMILIES, check_knobs, family_index, make_character
+from .knobs import is_default
 
 #: The statistics file shipped with the course.
 STATISTICS_FILE = DATA_SAMPLES / "zoo_statistics.json"
@@ -149,6 +151,9 @@ def compute_statistics(
     families=None,
     progress: bool = True,
     command: str | None = None,
+    pose: str = "rest",
+    detail: str = "base",
+    shape: str = "base",
 ) -> dict:
     """Generate ``count`` characters over the families and describe them.
 
@@ -164,6 +169,9 @@ def compute_statistics(
         Show a progress bar.
     command : str, optional
         The command line recorded in the result.
+    pose, detail, shape : str
+        The zoo's knobs (:func:`~autoconnect_lite.zoo.make_character`); recorded under
+        ``knobs`` when not the defaults.
 
     Returns
     -------
@@ -172,18 +180,21 @@ def compute_statistics(
     """
     if count < 1:
         raise ValueError(f"--count must be at least 1, got {count}")
+    check_knobs(pose, detail, shape)
     fams = list(FAMILIES if families is None else families)
     for f in fams:
         family_index(f)
     plan = [(f, seed_start + i) for f, n in seeds_per_family(count, fams).items() for i in range(n)]
     rows = [
-        describe_character(make_character(f, s), s)
+        describe_character(make_character(f, s, pose, detail, shape), s)
         for f, s in tqdm(plan, desc="zoo statistics", disable=not progress)
     ]
+    knobs = {"pose": pose, "detail": detail, "shape": shape}
     return {
         "format": FORMAT,
         "version": VERSION,
         "command": command,
+        **({} if is_default(pose, detail, shape) else {"knobs": knobs}),
         "count": len(rows),
         "seed_start": int(seed_start),
         "families": fams,

@@ -1,4 +1,4 @@
-"""One builder per morphology family: ``build(rng) -> RigBuilder``.
+"""One builder per morphology family: ``build(rng, dense=None, proportions=BASE) -> RigBuilder``.
 
 Explained in lesson 00.
 """

@@ -14,21 +14,28 @@ import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
 from ..dense import chains, digits, jaw
+from ..proportions import BASE, Proportions
 from .parts import curled_chain, head, limb, tapered, trunk
 
 ARM_POSES = ("against_torso", "a_pose", "t_pose", "raised", "hands_on_hips")
 LEG_POSES = ("together", "apart", "stride", "seated")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """A biped; with ``dense`` (the details' own random stream) also fingers, toes, a
-    jaw, ears, hair chains and sometimes a skirt of cloth chains."""
+    jaw, ears, hair chains and sometimes a skirt of cloth chains; ``proportions`` scale
+    the drawn head, neck, torso, girth, arms, legs and tail, and may set the arm pose."""
     b = RigBuilder()
-    girth = rng.uniform(0.8, 1.25)
-    leg_len = rng.uniform(0.75, 1.05)
-    torso_len = rng.uniform(0.5, 0.72)
-    arm_len = rng.uniform(0.62, 0.9)
-    head_r = rng.uniform(0.09, 0.15)
+    p = proportions
+    girth = rng.uniform(0.8, 1.25) * p.girth
+    leg_len = rng.uniform(0.75, 1.05) * p.legs
+    torso_len = rng.uniform(0.5, 0.72) * p.torso
+    arm_len = rng.uniform(0.62, 0.9) * p.arms
+    head_r = rng.uniform(0.09, 0.15) * p.head
     hip_w = 0.09 * girth
     torso_w = rng.uniform(0.12, 0.16) * girth
     torso_d = torso_w * rng.uniform(0.6, 0.8)
@@ -38,6 +45,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     n_neck = int(rng.integers(1, 3))
     leg_pose = LEG_POSES[rng.choice(4, p=[0.35, 0.3, 0.2, 0.15])]
     arm_pose = ARM_POSES[rng.choice(5, p=[0.35, 0.2, 0.15, 0.1, 0.2])]
+    arm_pose = p.arm_pose or arm_pose  # varied: a T or an A pose, as characters are modelled
 
     hips = b.joint("hips", [0.0, 0.0, 0.0])
     lean = rng.uniform(-0.15, 0.25)
@@ -63,7 +71,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
 
     # neck and head
     neck_dir = unit([0, -rng.uniform(-0.1, 0.4), 1])
-    neck_len = rng.uniform(0.08, 0.16)
+    neck_len = rng.uniform(0.08, 0.16) * p.neck
     neck_pts = top + np.outer(np.arange(1, n_neck + 1) / n_neck, neck_dir * neck_len)
     neck = b.chain(
         [f"neck_{i + 1}" for i in range(n_neck)],
@@ -171,7 +179,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         pts = curled_chain(
             [0, 0.8 * torso_d, -0.05],
             unit([0, 1, -rng.uniform(0.2, 1.0)]),
-            rng.uniform(0.4, 0.9),
+            rng.uniform(0.4, 0.9) * p.tail,
             n_tail,
             rng.uniform(-1.5, 2.0),
             X,

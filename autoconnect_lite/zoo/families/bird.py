@@ -13,20 +13,27 @@ import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
 from ..dense import chains, jaw
+from ..proportions import BASE, Proportions
 from .parts import curled_chain, head, limb, panel, tapered, trunk
 
 WING_POSES = ("spread", "half", "folded")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """A bird; with ``dense`` also a lower beak, feather chains on the wings and the
-    tail, and sometimes a crest."""
+    tail, and sometimes a crest; ``proportions`` scale the drawn head, neck, girth, wing
+    span (``arms``), legs and tail."""
     b = RigBuilder()
+    p = proportions
     body_len = rng.uniform(0.35, 0.5)
-    body_r = body_len * rng.uniform(0.3, 0.42)
+    body_r = body_len * rng.uniform(0.3, 0.42) * p.girth
     wing_pose = WING_POSES[rng.choice(3, p=[0.35, 0.25, 0.4])]
-    span = rng.uniform(0.5, 1.0)
-    leg_len = rng.uniform(0.15, 0.4)
+    span = rng.uniform(0.5, 1.0) * p.arms
+    leg_len = rng.uniform(0.15, 0.4) * p.legs
     leg_r = body_r * 0.14
 
     hips = b.joint("hips", [0.0, body_len * 0.3, 0.0])
@@ -37,7 +44,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     b.ellipsoid(hips, b.position(hips), [body_r * 0.8, body_r * 0.9, body_r * 0.8])
 
     # the neck starts inside the body: its length beyond the body sets its joint count
-    neck_len = body_r + rng.uniform(0.05, 0.35)
+    neck_len = body_r + rng.uniform(0.05, 0.35) * p.neck
     n_neck = int(np.clip(round((neck_len - 0.5 * body_r) / 0.08), 2, 5))
     pts = curled_chain(
         b.position(chest), unit([0, -0.6, 1]), neck_len, n_neck, rng.uniform(-0.8, 0.8), X, rng, 0.2
@@ -49,7 +56,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         tapered(body_r * 0.35, body_r * 0.25, n_neck + 1),
         connect=True,
     )
-    head_r = body_r * rng.uniform(0.35, 0.5)
+    head_r = body_r * rng.uniform(0.35, 0.5) * p.head
     look = unit([0, -1, rng.uniform(-0.3, 0.3)])
     h = head(
         b,
@@ -174,7 +181,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
 
     # tail feathers
     n_tail = int(rng.integers(1, 4))
-    tail_len = body_len * rng.uniform(0.3, 0.8)
+    tail_len = body_len * rng.uniform(0.3, 0.8) * p.tail
     pts = curled_chain(
         b.position(hips) + [0, body_r * 0.6, 0],
         unit([0, 1, rng.uniform(-0.3, 0.6)]),

@@ -13,13 +13,19 @@ import numpy as np
 
 from ..builder import RigBuilder, Y, Z, unit
 from ..dense import chains
+from ..proportions import BASE, Proportions
 from .parts import limb, membrane, panel
 from .quadruped import four_legged_body
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """A dragon; with ``dense`` also a quadruped's dense details and spikes along
-    the back and tail."""
+    the back and tail; ``proportions`` scale a quadruped's parameters and the wing span
+    (``arms``)."""
     b = RigBuilder()
     joints = four_legged_body(
         b,
@@ -27,10 +33,11 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         tail_joints=int(rng.integers(5, 12)),
         neck_joints=int(rng.integers(3, 7)),
         dense=dense,
+        proportions=proportions,
     )
     chest, h = joints["chest"], joints["head"]
     folded = rng.random() < 0.45
-    span = rng.uniform(0.6, 1.2)
+    span = rng.uniform(0.6, 1.2) * proportions.arms
     r = rng.uniform(0.02, 0.03)
     for side, s in (("l", 1.0), ("r", -1.0)):
         start = b.position(chest) + np.array([s * 0.1, 0.05, 0.12])
@@ -71,7 +78,8 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         panel(b, w[0], b.position(w[0]), b.position(wrist), span * 0.15, r * 0.5, Y - 0.5 * Z)
     for pair in range(int(rng.integers(1, 3))):
         for side, s in (("l", 1.0), ("r", -1.0)):
-            base = b.position(h) + np.array([s * 0.035, -0.03 - 0.04 * pair, 0.05])
+            offset = np.array([s * 0.035, -0.03 - 0.04 * pair, 0.05]) * proportions.head
+            base = b.position(h) + offset
             d = unit([s * rng.uniform(0.1, 0.6), rng.uniform(0.5, 1.5), rng.uniform(0.3, 1.0)])
             limb(
                 b,
@@ -79,7 +87,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
                 h,
                 base,
                 [d],
-                [rng.uniform(0.06, 0.16)],
+                [rng.uniform(0.06, 0.16) * proportions.head],
                 [0.02, 0.006],
                 connect=False,
             )

@@ -14,15 +14,23 @@ import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
 from ..dense import chains
+from ..proportions import BASE, Proportions
 from .parts import head, limb, panel, trunk
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
-    """A fish; with ``dense`` also a jaw, barbels (whisker chains) and fin rays."""
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
+    """A fish; with ``dense`` also a jaw, barbels (whisker chains) and fin rays;
+    ``proportions`` scale the drawn head length, body height (``girth``), paired and
+    dorsal fins (``arms``) and the tail fin."""
     b = RigBuilder()
+    p = proportions
     n_back = int(rng.integers(4, 10))
     length = 1.0
-    height = rng.uniform(0.09, 0.2)
+    height = rng.uniform(0.09, 0.2) * p.girth
     width = height * rng.uniform(0.35, 0.6)
     curve = rng.choice(["c", "s"])
     amp = rng.uniform(0.0, 0.9)
@@ -53,7 +61,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     tail = back[-1]
     fork = rng.uniform(0.4, 1.0)
     tail_dir = unit(b.position(tail) - b.position(back[-2]))
-    fin_len = rng.uniform(0.1, 0.2)
+    fin_len = rng.uniform(0.1, 0.2) * p.tail
     for name, up in (("fin_tail_u", 1.0), ("fin_tail_d", -1.0)):
         tip_dir = unit(tail_dir + up * fork * Z)
         j = b.joint(name, b.position(tail) + fin_len * tip_dir, tail)
@@ -61,7 +69,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
         panel(b, tail, b.position(tail), b.position(j), fin_len * 0.5, width * 0.15, -up * Z)
 
     # the front: root -> head -> head_end
-    head_len = rng.uniform(0.22, 0.34) * length
+    head_len = rng.uniform(0.22, 0.34) * length * p.head
     front = rotation(Z, -bends[0] * 2) @ -Y
     h = head(
         b,
@@ -100,7 +108,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
             root,
             base,
             [direction],
-            [rng.uniform(0.1, 0.18)],
+            [rng.uniform(0.1, 0.18) * p.arms],
             [width * 0.2, width * 0.12],
             connect=False,
         )
@@ -109,7 +117,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
             joints[0],
             b.position(joints[0]),
             b.position(joints[1]),
-            rng.uniform(0.05, 0.09),
+            rng.uniform(0.05, 0.09) * p.arms,
             width * 0.12,
             Y if not fold else -Z,
         )
@@ -142,7 +150,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
             anchor,
             base,
             [tip_dir],
-            [height * rng.uniform(0.6, 1.2)],
+            [height * rng.uniform(0.6, 1.2) * p.arms],
             [width * 0.2, width * 0.1],
             connect=False,
         )

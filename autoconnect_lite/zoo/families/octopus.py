@@ -13,20 +13,26 @@ import numpy as np
 
 from ..builder import RigBuilder, X, Z, rotation, unit
 from ..dense import chains, subdivide
+from ..proportions import BASE, Proportions
 from .parts import curled_chain, tapered
 
 POSES = ("spread", "hanging", "curled")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """An octopus; with ``dense`` twice the tentacle joints, the web between the arms,
-    skin ridges on the mantle, eyes and a siphon."""
+    skin ridges on the mantle, eyes and a siphon; ``proportions`` scale the drawn mantle
+    (``head``), tentacle length (``arms``) and thickness (``girth``)."""
     b = RigBuilder()
     n_arms = int(rng.choice([6, 8], p=[0.3, 0.7]))
     n_seg = int(rng.integers(5, 9))  # at most 8 * 9 + 3 = 75 joints
-    mantle_r = rng.uniform(0.14, 0.22)
-    arm_len = rng.uniform(0.6, 1.1)
-    arm_r = rng.uniform(0.035, 0.055)
+    mantle_r = rng.uniform(0.14, 0.22) * proportions.head
+    arm_len = rng.uniform(0.6, 1.1) * proportions.arms
+    arm_r = rng.uniform(0.035, 0.055) * proportions.girth
     pose = POSES[rng.choice(3)]
     tilt = rotation(X, rng.uniform(-0.5, 0.5))
 

@@ -14,16 +14,24 @@ import numpy as np
 
 from ..builder import RigBuilder, X, Y, Z, rotation, unit
 from ..dense import chains, digits, jaw
+from ..proportions import BASE, Proportions
 from .parts import curled_chain, head, limb, tapered, trunk
 
 POSES = ("stand", "walk", "sit", "lie")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """A quadruped; with ``dense`` (the details' own random stream) also toes, a jaw,
-    ears, whiskers and sometimes a mane of hair chains."""
+    ears, whiskers and sometimes a mane of hair chains; ``proportions`` scale the drawn
+    head, neck, body length, girth, legs and tail."""
     b = RigBuilder()
-    four_legged_body(b, rng, tail_joints=int(rng.integers(2, 9)), dense=dense)
+    four_legged_body(
+        b, rng, tail_joints=int(rng.integers(2, 9)), dense=dense, proportions=proportions
+    )
     return b
 
 
@@ -33,19 +41,22 @@ def four_legged_body(
     tail_joints: int,
     neck_joints: int | None = None,
     dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
 ) -> dict[str, int]:
     """Add a four-legged body (root ``hips`` at the rear) to an empty builder; with
     ``dense`` (the details' own random stream) also toes, a jaw, ears, whiskers and
-    sometimes a mane (:mod:`..dense`).
+    sometimes a mane (:mod:`..dense`); ``proportions`` scale the drawn head, neck, body
+    length, girth, legs and tail.
 
     Returns
     -------
     dict
         Named joints others attach to: ``hips``, ``chest``, ``head``.
     """
-    body_len = 1.0
-    girth = rng.uniform(0.8, 1.3)
-    leg_len = rng.uniform(0.45, 1.0)
+    p = proportions
+    body_len = 1.0 * p.torso
+    girth = rng.uniform(0.8, 1.3) * p.girth
+    leg_len = rng.uniform(0.45, 1.0) * p.legs
     body_w = rng.uniform(0.12, 0.17) * girth
     body_h = body_w * rng.uniform(1.0, 1.3)
     leg_r = rng.uniform(0.045, 0.065) * girth
@@ -74,14 +85,14 @@ def four_legged_body(
 
     # neck and head
     neck_up = rng.uniform(0.2, 1.2)
-    neck_len = rng.uniform(0.2, 0.55)
+    neck_len = rng.uniform(0.2, 0.55) * p.neck
     neck_dir = unit(rotation(X, -neck_up) @ forward)
     neck_pts = curled_chain(
         b.position(chest), neck_dir, neck_len, n_neck, rng.uniform(-0.5, 0.3), X, rng, 0.2
     )[1:]
     neck_r = tapered(body_w * 0.55, body_w * 0.4, n_neck + 1)
     neck = b.chain([f"neck_{i + 1}" for i in range(n_neck)], chest, neck_pts, neck_r, connect=True)
-    head_r = rng.uniform(0.06, 0.1) * girth
+    head_r = rng.uniform(0.06, 0.1) * girth * p.head
     head_dir = unit(rotation(X, rng.uniform(-0.2, 0.7)) @ -Y)
     h = head(
         b,
@@ -141,7 +152,7 @@ def four_legged_body(
     # tail
     tail_start = b.position(hips) + np.array([0, body_w * 0.8, body_h * 0.2])
     style = rng.choice(3)
-    tail_len = rng.uniform(0.25, 0.8)
+    tail_len = rng.uniform(0.25, 0.8) * p.tail
     if style == 0:  # up
         pts = curled_chain(
             tail_start,

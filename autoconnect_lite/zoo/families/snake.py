@@ -13,17 +13,23 @@ import numpy as np
 
 from ..builder import RigBuilder, Z, unit
 from ..dense import chains, jaw
+from ..proportions import BASE, Proportions
 from .parts import head, limb
 
 POSES = ("coil", "stack", "crawl")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
-    """A snake; with ``dense`` twice the spine joints, a jaw and a forked tongue."""
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
+    """A snake; with ``dense`` twice the spine joints, a jaw and a forked tongue;
+    ``proportions`` scale the drawn head, thickness (``girth``) and length (``torso``)."""
     b = RigBuilder()
     n = int(rng.integers(16, 41))
-    radius = rng.uniform(0.028, 0.05)
-    length = rng.uniform(1.8, 3.0)
+    radius = rng.uniform(0.028, 0.05) * proportions.girth
+    length = rng.uniform(1.8, 3.0) * proportions.torso
     pose = POSES[rng.choice(3, p=[0.4, 0.2, 0.4])]
     path = _path(pose, length, radius, rng)  # (M, 3), from the neck to the tail tip
     # joints at equal arc length along the path
@@ -63,7 +69,7 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
     head_base = pts[0] + np.array([0, 0, rng.uniform(0.0, 4.0) * radius]) - 0.5 * radius * back
     neck_top = b.joint("neck_top", head_base, root)
     b.bone(root, neck_top, radius * 0.85, radius * 0.85)
-    head_r = radius * rng.uniform(1.1, 1.5)
+    head_r = radius * rng.uniform(1.1, 1.5) * proportions.head
     d = unit(look * [1, 1, 0] - [0, 0, 0.1])
     h = head(
         b,

@@ -14,27 +14,34 @@ import numpy as np
 
 from ..builder import RigBuilder, Y, Z, frame_from, rotation, unit
 from ..dense import chains
+from ..proportions import BASE, Proportions
 from .parts import head, limb, tapered
 
 POSES = ("spread", "crouched", "folded")
 
 
-def build(rng: np.random.Generator, dense: np.random.Generator | None = None) -> RigBuilder:
+def build(
+    rng: np.random.Generator,
+    dense: np.random.Generator | None = None,
+    proportions: Proportions = BASE,
+) -> RigBuilder:
     """A spider or insect; with ``dense`` also claws on every leg, fangs or mandibles
-    and spinnerets."""
+    and spinnerets; ``proportions`` scale the drawn head, abdomen (``torso``), leg
+    thickness (``girth``) and legs."""
     b = RigBuilder()
+    p = proportions
     insect = rng.random() < 0.4
     n_pairs = 3 if insect else 4
     body_r = rng.uniform(0.1, 0.16)
-    leg_len = rng.uniform(0.6, 1.2)
-    leg_r = rng.uniform(0.022, 0.035)
+    leg_len = rng.uniform(0.6, 1.2) * p.legs
+    leg_r = rng.uniform(0.022, 0.035) * p.girth
     n_seg = int(rng.integers(3, 5))
     pose = POSES[rng.choice(3, p=[0.4, 0.3, 0.3])]
     height = {"spread": 0.35, "crouched": 0.18, "folded": 0.3}[pose] * leg_len
 
     root = b.joint("thorax", [0.0, 0.0, height])
     b.ellipsoid(root, b.position(root), [body_r, body_r * 1.2, body_r * 0.7])
-    abd_len = body_r * rng.uniform(2.0, 3.5)
+    abd_len = body_r * rng.uniform(2.0, 3.5) * p.torso
     abd_dir = unit([0, 1, rng.uniform(-0.1, 0.5)])
     abd = b.joint("abdomen", b.position(root) + abd_dir * body_r * 0.9, root)
     b.joint("abdomen_end", b.position(abd) + abd_dir * abd_len, abd)
@@ -53,8 +60,8 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
             root,
             front,
             unit([0, -1, 0.3]),
-            body_r * 1.1,
-            [body_r * 0.6, body_r * 0.65, body_r * 0.55],
+            body_r * 1.1 * p.head,
+            np.array([body_r * 0.6, body_r * 0.65, body_r * 0.55]) * p.head,
         )
         for side, s in (("l", 1), ("r", -1)):
             base = b.position(h) + body_r * np.array([0.3 * s, -0.6, 0.4])
@@ -75,8 +82,8 @@ def build(rng: np.random.Generator, dense: np.random.Generator | None = None) ->
             root,
             front,
             unit([0, -1, 0.1]),
-            body_r * 0.6,
-            [body_r * 0.4, body_r * 0.5, body_r * 0.4],
+            body_r * 0.6 * p.head,
+            np.array([body_r * 0.4, body_r * 0.5, body_r * 0.4]) * p.head,
             name="chelicerae",
         )
         if rng.random() < 0.7:
