@@ -1,4 +1,5 @@
-"""Tests of the zoo's knobs (issue 18): ``detail="dense"`` and ``pose="contact"``."""
+"""Tests of the zoo's knobs: ``detail="dense"`` and ``pose="contact"`` (issue 18),
+``shape="varied"`` (issue 17)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from autoconnect_lite.zoo import (
     FAMILIES,
     TEST_SEED_START,
     ZooConfig,
+    character_parts,
     check_training_seeds,
     iter_characters,
     make_character,
@@ -25,6 +27,7 @@ from autoconnect_lite.zoo.contact import (
     mass_outside_nearest,
     mass_outside_nearest_share,
 )
+from autoconnect_lite.zoo.likeness import describe_build
 from autoconnect_lite.zoo.stats import format_nearest_miss, nearest_miss_table
 
 #: Digests of the default characters computed on main before the knobs existed
@@ -71,6 +74,7 @@ def test_defaults_are_the_characters_of_main(family, seed):
     expected = MAIN_DIGESTS[(family, seed)]
     assert digest(make_character(family, seed)) == expected
     assert digest(make_character(family, seed, pose="rest", detail="base")) == expected
+    assert digest(make_character(family, seed, shape="base")) == expected
 
 
 # ---------------------------------------------------------------- the knobs
@@ -180,13 +184,20 @@ def test_an_inverting_pose_is_reduced_until_valid():
 
 
 @pytest.mark.parametrize(
-    "pose,detail", [("rest", "dense"), ("contact", "base"), ("contact", "dense")]
+    "pose,detail,shape",
+    [
+        ("rest", "dense", "base"),
+        ("contact", "base", "base"),
+        ("contact", "dense", "base"),
+        ("rest", "base", "varied"),
+        ("contact", "dense", "varied"),
+    ],
 )
-def test_knobs_are_deterministic_per_seed(pose, detail):
-    a = make_character("octopus", 3, pose, detail)
-    b = make_character("octopus", 3, pose=pose, detail=detail)
+def test_knobs_are_deterministic_per_seed(pose, detail, shape):
+    a = make_character("octopus", 3, pose, detail, shape)
+    b = make_character("octopus", 3, pose=pose, detail=detail, shape=shape)
     assert digest(a) == digest(b)
-    assert digest(a) != digest(make_character("octopus", 4, pose, detail))
+    assert digest(a) != digest(make_character("octopus", 4, pose, detail, shape))
 
 
 def test_unknown_knob_values_are_refused_naming_the_allowed_ones():
@@ -204,6 +215,10 @@ def test_unknown_knob_values_are_refused_naming_the_allowed_ones():
         make_character("biped", 0, detail="fine")
     with pytest.raises(ValueError, match="poses are rest, contact"):
         list(iter_characters(["biped"], [0], pose="bent"))
+    with pytest.raises(
+        ValueError, match=r"^unknown zoo shape 'chibi'; the shapes are base, varied$"
+    ):
+        make_character("biped", 0, shape="chibi")
 
 
 def test_the_test_split_rule_applies_to_the_knobs():
@@ -211,6 +226,11 @@ def test_the_test_split_rule_applies_to_the_knobs():
         check_training_seeds([TEST_SEED_START])
     c = make_character("fish", TEST_SEED_START, pose="contact", detail="dense")
     assert c.family == "fish"  # test seeds can be generated, for evaluation only
+    assert make_character("fish", TEST_SEED_START, shape="varied").family == "fish"
+    from autoconnect_lite.pretrain.data import cached_character_set
+
+    with pytest.raises(ValueError, match="test split"):
+        cached_character_set(2, TEST_SEED_START - 1, shape="varied", build=False)
 
 
 def test_old_positional_config_still_works():
@@ -310,16 +330,25 @@ def test_zoo_samples_writes_knob_characters(tmp_path):
     assert "--pose contact --detail dense" in readme
 
 
-@pytest.mark.parametrize("command", ["train-skin", "evaluate-skin", "zoo-samples"])
-def test_commands_take_pose_and_detail(command, capsys):
+@pytest.mark.parametrize("command", ["train-skin", "evaluate-skin", "zoo-samples", "zoo-stats"])
+def test_commands_take_pose_detail_and_shape(command, capsys):
     with pytest.raises(SystemExit):
         main([command, "--help"])
     out = capsys.readouterr().out
     assert "--pose {rest,contact}" in out and "--detail {base,dense}" in out
-    with pytest.raises(SystemExit) as e:
-        main([command, "--pose", "sitting"])
-    assert e.value.code == 2
-    assert "rest" in capsys.readouterr().err
+    assert "--shape {base,varied}" in out
+    for flag, value in (("--pose", "sitting"), ("--shape", "chibi")):
+        with pytest.raises(SystemExit) as e:
+            main([command, flag, value])
+        assert e.value.code == 2
+        assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["train-rig", "evaluate-rig", "bench zoo"])
+def test_rig_commands_take_shape(command, capsys):
+    with pytest.raises(SystemExit):
+        main([*command.split(), "--help"])
+    assert "--shape {base,varied}" in capsys.readouterr().out
 
 
 def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
@@ -350,6 +379,8 @@ def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
                 "contact",
                 "--detail",
                 "dense",
+                "--shape",
+                "varied",
                 "--cache",
                 str(tmp_path / "c"),
             ]
@@ -358,8 +389,10 @@ def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
     )
     log = json.loads((out / "training_log.json").read_text())
     assert log["zoo_pose"] == "contact" and log["zoo_detail"] == "dense"
-    assert "--pose contact --detail dense" in log["command"] and "validation" in log
-    assert any("_contact_dense_" in p.name for p in (tmp_path / "c").glob("*.npz"))
+    assert log["zoo_shape"] == "varied" and log["train_config"]["shape"] == "varied"
+    assert "--pose contact --detail dense --shape varied" in log["command"]
+    assert "validation" in log
+    assert any("_contact_dense_varied_" in p.name for p in (tmp_path / "c").glob("*.npz"))
     js = tmp_path / "m.json"
     assert (
         main(
@@ -377,6 +410,8 @@ def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
                 "contact",
                 "--detail",
                 "dense",
+                "--shape",
+                "varied",
                 "--json",
                 str(js),
             ]
@@ -385,3 +420,271 @@ def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
     )
     m = json.loads(js.read_text())
     assert 0 <= m["precision"] <= 1 and m["count"] == 1
+
+
+# ---------------------------------------------------------------- the varied shape
+VARIED_SEEDS = (0, 1, 2)
+
+
+@pytest.fixture(scope="module")
+def varied():
+    """{(family, seed): (varied character, its parts)} for every family."""
+    return {
+        (f, s): (make_character(f, s, shape="varied"), character_parts(f, s, shape="varied"))
+        for f in FAMILIES
+        for s in VARIED_SEEDS
+    }
+
+
+def test_varied_characters_are_valid_rigged_characters(varied):
+    import trimesh
+
+    for (family, seed), (c, parts) in varied.items():
+        sk, w = c.skeleton, c.weights
+        assert c.family == family and np.isfinite(c.vertices).all()
+        lo, hi = c.mesh.bounds
+        assert np.isclose((hi - lo).max(), 1.0) and np.allclose((hi + lo) / 2, 0, atol=1e-9)
+        # every vertex weighted: a sparse partition of unity, nothing on leaves (DESIGN §7)
+        assert w.shape == (c.n_vertices, sk.n_joints)
+        assert (w >= 0).all() and np.allclose(w.sum(axis=1), 1.0) and (w.max(axis=1) > 0).all()
+        assert (np.count_nonzero(w, axis=1) <= 4).all(), (family, seed)
+        assert not w[:, sk.leaves].any(), (family, seed)
+        # the skeleton is a tree (Skeleton checks it) of distinct joints inside the body
+        d = np.linalg.norm(sk.joints[:, None] - sk.joints[None], axis=2) + np.eye(sk.n_joints)
+        assert d.min() > 1e-3, (family, seed)
+        nb = len(parts.body.vertices)
+        body = trimesh.Trimesh(c.vertices[:nb], parts.body.faces, process=False)
+        assert body.is_watertight
+        inside = body.contains(sk.joints)
+        if not inside.all():
+            _, dist, _ = trimesh.proximity.closest_point(body, sk.joints[~inside])
+            assert dist.max() < 0.02, (family, seed, dist.max())
+
+
+def test_pieces_leave_the_skeleton_and_the_body_as_painted(varied):
+    for c, parts in varied.values():
+        everything = np.concatenate([parts.body.vertices] + [p.vertices for p in parts.pieces])
+        lo, hi = everything.min(axis=0), everything.max(axis=0)
+        scale, center = 1.0 / (hi - lo).max(), (lo + hi) / 2
+        # the joints are the builder's, moved by the normalization of the whole mesh only
+        assert c.skeleton.names == parts.skeleton.names
+        assert np.array_equal(c.skeleton.parents, parts.skeleton.parents)
+        assert np.allclose(c.skeleton.joints, (parts.skeleton.joints - center) * scale)
+        nb = len(parts.body.vertices)
+        assert np.allclose(c.vertices[:nb], (parts.body.vertices - center) * scale)
+        assert np.allclose(c.weights[:nb], parts.body_weights)
+        assert c.n_vertices == nb + sum(len(p.vertices) for p in parts.pieces)
+
+
+def test_piece_weights_are_their_joint_or_the_nearest_body_vertex(varied):
+    kinds = set()
+    for (family, seed), (c, parts) in varied.items():
+        body_v, body_w = parts.body.vertices, parts.body_weights
+        main = body_w.argmax(axis=1)
+        start = len(body_v)
+        for p in parts.pieces:
+            w = c.weights[start : start + len(p.vertices)]
+            start += len(p.vertices)
+            kinds.add("rigid" if p.owner >= 0 else "skinned")
+            if p.owner >= 0:  # moved by its joint alone, a joint with bones
+                assert c.skeleton.children[p.owner], (family, seed, p.kind)
+                assert np.allclose(w[:, p.owner], 1.0), (family, seed, p.kind)
+                continue
+            candidates = np.flatnonzero(np.isin(main, p.follow))
+            for i in range(0, len(p.vertices), 7):  # every 7th vertex, by brute force
+                dist = np.linalg.norm(body_v[candidates] - p.vertices[i], axis=1)
+                assert np.allclose(w[i], body_w[candidates[np.argmin(dist)]]), (family, p.kind)
+    assert kinds == {"rigid", "skinned"}
+
+
+def test_varied_surfaces_have_several_pieces_some_of_them_open():
+    base, shaped = [], []
+    for f in FAMILIES:
+        for s in range(4):
+            base.append(describe_build(make_character(f, s)))
+            shaped.append(describe_build(make_character(f, s, shape="varied")))
+    assert all(r["pieces"] == 1 and r["open"] == 0 for r in base)
+    assert np.mean([r["pieces"] > 1 for r in shaped]) >= 0.8
+    assert np.mean([r["open"] > 0 for r in shaped]) >= 0.25
+    assert max(r["pieces"] for r in shaped) >= 8
+    bipeds = shaped[:4]
+    assert all(r["pieces"] > 1 for r in bipeds) and all(r["open"] > 0 for r in bipeds)
+
+
+def test_varied_bipeds_cover_stylized_proportions_and_t_and_a_poses():
+    base = [describe_build(make_character("biped", s)) for s in range(16)]
+    shaped = [describe_build(make_character("biped", s, shape="varied")) for s in range(16)]
+
+    def values(rows, key):
+        return np.array([r[key] for r in rows])
+
+    # heads from ordinary to chibi (a third of the height and more), the base's stay small
+    assert values(base, "head").max() < 0.25
+    assert values(shaped, "head").max() > 0.4 and values(shaped, "head").min() < 0.25
+    assert np.ptp(values(shaped, "head")) > 2 * np.ptp(values(base, "head"))
+    # short legs and arms appear; long ones stay
+    assert values(shaped, "legs").min() < values(base, "legs").min() - 0.1
+    assert values(shaped, "arms").min() < values(base, "arms").min() - 0.05
+    assert values(shaped, "legs").max() > 0.55
+    # most are modelled in a T (arms near horizontal) or an A pose
+    angle = values(shaped, "arm_angle")
+    assert (angle > 70).mean() >= 0.25 and ((angle > 25) & (angle < 70)).mean() >= 0.2
+    assert (values(base, "arm_angle") > 70).mean() < (angle > 70).mean()
+
+
+@pytest.mark.parametrize("family", ["quadruped", "bird", "snake", "spider", "octopus"])
+def test_varied_animals_widen_their_proportions(family):
+    from autoconnect_lite.zoo.proportions import BASE, draw_proportions
+    from autoconnect_lite.zoo.splits import check_seed
+
+    draws = [
+        draw_proportions(family, np.random.default_rng([0, check_seed(s), 17])) for s in range(32)
+    ]
+    fields = [k for k in BASE.__dataclass_fields__ if k != "arm_pose"]
+    widened = [k for k in fields if np.ptp([getattr(p, k) for p in draws]) > 0.3]
+    assert len(widened) >= 2, (family, widened)
+    heads = [
+        describe_build(make_character(family, s, shape=sh))["head"]
+        for s in range(4)
+        for sh in ("base", "varied")
+    ]
+    if heads[0] is not None:
+        assert not np.allclose(heads[0::2], heads[1::2])
+
+
+def test_likeness_counts_pieces_and_open_area_of_a_toy():
+    import trimesh
+
+    from autoconnect_lite.zoo import pieces
+
+    bv, bf = pieces.box([0, 0, 0], [0.1, 0.1, 0.4], np.eye(3))  # closed, area 0.4
+    cv, cf = pieces.sheet(np.array([[[0.2, 0, 0], [0.2, 0, 0.1]], [[0.3, 0, 0], [0.3, 0, 0.1]]]))
+    v = np.concatenate([bv, cv])
+    mesh = trimesh.Trimesh(v, np.concatenate([bf, cf + len(bv)]), process=False)
+    sk = Skeleton(
+        [[0, 0, -0.3], [0, 0, 0.1], [0, 0, 0.3]], [-1, 0, 1], ["hips", "head", "head_end"]
+    )
+    w = np.zeros((len(v), 3))
+    w[:, 0] = 1.0
+    w[v[:, 2] > 0.2, :] = [0, 1, 0]
+    r = describe_build(Character(mesh, sk, w))
+    assert r["pieces"] == 2
+    area = mesh.area_faces
+    assert np.isclose(r["open"], area[len(bf) :].sum() / area.sum())
+    assert np.isclose(r["head"], (0.4 - 0.1) / 0.8)  # from the head joint to the top
+    assert r["arms"] is None and r["legs"] is None
+
+
+def test_zoo_samples_and_stats_take_the_shape(tmp_path, capsys):
+    from autoconnect_lite.io import load_character
+    from autoconnect_lite.zoo.stats import load_statistics
+
+    assert (
+        main(["zoo-samples", "--out", str(tmp_path), "--per-family", "1", "--shape", "varied"]) == 0
+    )
+    c = load_character(tmp_path / "biped_000_varied.glb")
+    ref = make_character("biped", 0, shape="varied")
+    assert c.n_vertices == ref.n_vertices and c.skeleton.n_joints == ref.skeleton.n_joints
+    assert np.allclose(c.weights, ref.weights, atol=1e-3)
+    assert "--shape varied --out" in (tmp_path / "README.md").read_text()
+    out = tmp_path / "stats.json"
+    args = ["zoo-stats", "--count", "8", "--shape", "varied", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    stats = load_statistics(out)
+    assert stats["knobs"]["shape"] == "varied" and "--shape varied" in stats["command"]
+    row = next(r for r in stats["characters"] if r["family"] == "fish")
+    assert row["n_vertices"] == make_character("fish", 0, shape="varied").n_vertices
+    capsys.readouterr()
+    assert main(["zoo-stats", "--build", "--count", "8", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "| biped/base | 1 |" in text and "| biped/varied | 1 |" in text
+    from autoconnect_lite.paths import real_rigs_dir
+
+    if real_rigs_dir() is not None:
+        assert "| KayKit_Knight | 1 |" in text
+
+
+def test_rigformer_caches_and_configs_keep_the_shapes_apart(tmp_path, monkeypatch):
+    from autoconnect_lite.model import RigFormerConfig
+    from autoconnect_lite.pretrain.data import cached_character_set
+
+    base = cached_character_set(2, 0, pool=64, progress=False, directory=tmp_path)
+    shaped = cached_character_set(2, 0, pool=64, progress=False, directory=tmp_path, shape="varied")
+    names = sorted(p.name for p in tmp_path.glob("*.npz"))
+    assert len(names) == 2
+    assert names[0].startswith("zoo_0_2_p64_f") and names[1].startswith("zoo_varied_0_2_p64_f")
+    assert not np.allclose(base.points, shaped.points)
+    assert np.array_equal(
+        shaped.parents,
+        np.concatenate(
+            [
+                make_character(f, s, shape="varied").skeleton.parents
+                for f, s in (("biped", 0), ("quadruped", 1))
+            ]
+        ),
+    )
+    # configs written before the knob load as the base zoo; a wrong value is refused
+    old = RigFormerConfig.preset("tiny").to_dict()
+    del old["zoo_shape"]
+    assert RigFormerConfig.from_dict(old).zoo_shape == "base"
+    with pytest.raises(ValueError, match="zoo_shape must be one of"):
+        RigFormerConfig.preset("tiny", zoo_shape="chibi")
+
+
+def test_train_and_evaluate_rig_on_the_varied_zoo(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("AUTOCONNECT_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "rig"
+    args = [
+        "train-rig",
+        "--preset",
+        "tiny",
+        "--out",
+        str(out),
+        "--steps",
+        "1",
+        "--train-count",
+        "2",
+        "--val-count",
+        "1",
+        "--val-decode",
+        "0",
+        "--no-progress",
+        "--threads",
+        "1",
+        "--shape",
+        "varied",
+    ]
+    assert main(args) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["zoo_shape"] == "varied"
+    caches = sorted(p.name for p in (tmp_path / "cache").glob("*.npz"))
+    assert caches and all(n.startswith("zoo_varied_") for n in caches)
+    js = tmp_path / "m.json"
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "evaluate-rig",
+                "--checkpoint",
+                str(out),
+                "--count",
+                "1",
+                "--shape",
+                "varied",
+                "--json",
+                str(js),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
+    assert "(varied shape)" in capsys.readouterr().out
+    assert json.loads(js.read_text())["count"] == 1
+
+
+def test_shipped_rigformer_config_loads_as_the_base_zoo():
+    from autoconnect_lite.model.checkpoint import read_config
+    from autoconnect_lite.paths import checkpoint_dir
+
+    config, _ = read_config(checkpoint_dir("rigformer"))
+    assert config.zoo_shape == "base"
