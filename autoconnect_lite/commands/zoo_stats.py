@@ -41,8 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--build",
         action="store_true",
         help="instead, print head/arm/leg proportions, arm angle, surface pieces and open "
-        "surface per family for the base and varied shapes (--count characters per shape "
-        "in all) beside the real characters of shared/real_rigs",
+        "surface per family for the base and varied shapes (at --pose and --detail; "
+        "--count characters per shape in all) beside the real characters of shared/real_rigs",
     )
     from ..zoo.knobs import add_knob_arguments
 
@@ -84,7 +84,14 @@ def run(args: argparse.Namespace) -> int:
         from ..zoo.likeness import build_table, format_build_table
 
         real = real_characters()
-        table = build_table(per_family, args.seed_start, real, progress=not args.no_progress)
+        table = build_table(
+            per_family,
+            args.seed_start,
+            real,
+            progress=not args.no_progress,
+            pose=args.pose,
+            detail=args.detail,
+        )
         print(f"zoo seeds {table['seeds'][0]}-{table['seeds'][1]} per family and shape")
         print(format_build_table(table))
         if not real:

@@ -121,6 +121,33 @@ def _pieces(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return keep, piece, open_piece
 
 
+def _limbs(sk: Skeleton, head: int, height: float) -> dict:
+    """``arms``, ``arm_angle`` and ``legs`` of a skeleton whose head joint is ``head`` (the
+    keys that apply)."""
+    out = {}
+    branching = [j for j in sk.ancestors(head) if len(sk.children[j]) > 1]
+    if not branching:
+        return out
+    chest = branching[0]
+    toward = next(c for c in sk.children[chest] if head in sk.subtree(c))
+    arms = _limb_pair(sk, chest, toward)
+    if arms is not None:
+        out["arms"] = arms[0] / height
+        angles = []
+        for first, leaf in arms[1]:
+            d = sk.joints[leaf] - sk.joints[first]
+            cos = -d[2] / max(float(np.linalg.norm(d)), 1e-12)
+            angles.append(float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))))
+        out["arm_angle"] = float(np.mean(angles))
+    hips = [j for j in sk.ancestors(chest) if len(sk.children[j]) > 1]
+    if hips:  # the branching joint nearest the root
+        below = next(c for c in sk.children[hips[-1]] if chest in sk.subtree(c))
+        legs = _limb_pair(sk, hips[-1], below)
+        if legs is not None:
+            out["legs"] = legs[0] / height
+    return out
+
+
 def describe_build(character: Character) -> dict:
     """The measures of :data:`MEASURES` (see the module docstring) of one character.
 
@@ -144,26 +171,7 @@ def describe_build(character: Character) -> dict:
         z = v[np.isin(main, sk.subtree(h)), 2]
         if len(z):  # from the head joint (the top of the neck) or lower, to the top
             out["head"] = (float(z.max()) - min(float(z.min()), sk.joints[h, 2])) / height
-        up = [j for j in [h] + sk.ancestors(h) if j != h and len(sk.children[j]) > 1]
-        if up:
-            chest = up[0]
-            toward = next(c for c in sk.children[chest] if h in sk.subtree(c))
-            arms = _limb_pair(sk, chest, toward)
-            if arms is not None:
-                out["arms"] = arms[0] / height
-                angles = []
-                for first, leaf in arms[1]:
-                    d = sk.joints[leaf] - sk.joints[first]
-                    cos = -d[2] / max(float(np.linalg.norm(d)), 1e-12)
-                    angles.append(float(np.degrees(np.arccos(np.clip(cos, -1, 1)))))
-                out["arm_angle"] = float(np.mean(angles))
-            path = [chest] + sk.ancestors(chest)
-            hips = [j for j in path[1:] if len(sk.children[j]) > 1]
-            if hips:
-                below = next(c for c in sk.children[hips[-1]] if chest in sk.subtree(c))
-                legs = _limb_pair(sk, hips[-1], below)
-                if legs is not None:
-                    out["legs"] = legs[0] / height
+        out.update(_limbs(sk, h, height))
     keep, piece, open_piece = _pieces(character.mesh)
     tri = v[np.asarray(character.mesh.faces)]
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
@@ -193,6 +201,8 @@ def build_table(
     families=None,
     shapes=SHAPES,
     progress: bool = False,
+    pose: str = "rest",
+    detail: str = "base",
 ) -> dict:
     """:func:`describe_build` per family and zoo shape, beside real characters.
 
@@ -207,6 +217,8 @@ def build_table(
         Default: all of :data:`FAMILIES`.
     shapes : sequence of str
     progress : bool
+    pose, detail : str
+        The zoo's other knobs, the same for every shape.
 
     Returns
     -------
@@ -222,7 +234,7 @@ def build_table(
     work = [(f, shape) for f in fams for shape in shapes]
     rows = []
     for f, shape in tqdm(work, desc="build measures", disable=not progress):
-        described = [describe_build(make_character(f, s, shape=shape)) for s in seeds]
+        described = [describe_build(make_character(f, s, pose, detail, shape)) for s in seeds]
         rows.append({"name": f"{f}/{shape}", **_summary(described)})
     for name, character in (real or {}).items():
         rows.append({"name": name, **_summary([describe_build(character)])})

@@ -233,7 +233,7 @@ def _biped(b: _Body, rng: np.random.Generator) -> list[Piece]:
         )
     if rng.random() < 0.5:
         out += _eyes(b, "head", -Y, rng)
-    top = b.pos(chest) + 0.3 * (b.pos(chest) - b.pos(spine[0] if spine else "hips"))
+    top = b.pos(chest) + 0.3 * (b.pos(chest) - b.pos(spine[0]))
     if rng.random() < 0.55:  # a tunic from below the hips to the chest
         path = _along(
             [b.pos("hips") - 0.06 * b.size * Z] + [b.pos(j) for j in spine] + [top], 0, 1, 8
@@ -375,8 +375,8 @@ def _held(b: _Body, rng) -> list[Piece]:
     d = unit(b.pos(end) - b.pos(hand))
     forward = -Y - (-Y @ d) * d
     forward = unit(forward) if np.linalg.norm(forward) > 0.2 else unit(Z - (Z @ d) * d)
-    kind = rng.uniform()
-    if kind < 0.35:  # a sword: grip, guard and blade, pointing forward out of the fist
+    prop = rng.uniform()
+    if prop < 0.35:  # a sword: grip, guard and blade, pointing forward out of the fist
         blade = rng.uniform(0.18, 0.35) * b.size
         width = rng.uniform(0.018, 0.03) * b.size
         rot = frame_from(forward, d)
@@ -407,7 +407,7 @@ def _held(b: _Body, rng) -> list[Piece]:
                 owner=hand,
             )
         )
-    elif kind < 0.5:  # a staff through the fist
+    elif prop < 0.5:  # a staff through the fist
         up = Z - (Z @ d) * d
         up = unit(up) if np.linalg.norm(up) > 0.2 else forward
         length = rng.uniform(0.5, 0.9) * b.size
