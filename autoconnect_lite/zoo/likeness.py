@@ -23,7 +23,8 @@ Measures that do not apply (no head joint, no paired limbs) are ``None``.
 :func:`build_table` summarizes them per family for each zoo shape beside real characters,
 and :func:`format_build_table` prints it (``autoconnect-lite zoo-stats --build``).
 
-Explained in lesson 00.
+Lesson 00 tours the base zoo; the varied shape is not in a lesson yet (its measures
+beside the real characters are in ``data_samples/README.md``).
 """
 
 from __future__ import annotations

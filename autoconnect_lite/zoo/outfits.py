@@ -16,7 +16,8 @@ primitive a joint owns; a skinned piece (a sleeve, a cape, a saddle) takes, vert
 vertex, the weights of the nearest body vertex moved mostly by the joints it follows. No
 joint is added or moved: the skeleton is the body's.
 
-Explained in lesson 00.
+Lesson 00 tours the base zoo; the varied shape is not in a lesson yet (its measures
+beside the real characters are in ``data_samples/README.md``).
 """
 
 from __future__ import annotations

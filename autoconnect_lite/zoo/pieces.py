@@ -12,7 +12,8 @@ Every generator returns ``(vertices (n, 3), faces (m, 3))`` with faces oriented 
 (counter-clockwise seen from outside) on closed pieces; an open piece (a cap short of a
 full ellipsoid, a tube without end caps, a sheet) has a boundary.
 
-Explained in lesson 00.
+Lesson 00 tours the base zoo; the varied shape is not in a lesson yet (its measures
+beside the real characters are in ``data_samples/README.md``).
 """
 
 from __future__ import annotations

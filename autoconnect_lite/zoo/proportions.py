@@ -14,7 +14,8 @@ Bipeds are drawn along one stylization axis ``t ~ U(0, 1)``: ``t = 0`` is a real
 heroic figure (head 1x, limbs up to 1.3x), ``t = 1`` a chibi (head 3x, legs about 0.4x,
 short torso and neck), with independent jitter around it.
 
-Explained in lesson 00.
+Lesson 00 tours the base zoo; the varied shape is not in a lesson yet (its measures
+beside the real characters are in ``data_samples/README.md``).
 """
 
 from __future__ import annotations
