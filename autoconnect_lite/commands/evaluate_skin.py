@@ -100,6 +100,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
         args.families,
         pose=args.pose,
         detail=args.detail,
+        shape=args.shape,
     )
     everything, near = reports(rows)
     print(everything.table())
@@ -110,7 +111,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
         everything.rows_to_json(args.rows)
     print(
         f"checkpoint {directory} ({model.config.selection} selection, "
-        f"zoo pose {args.pose}, detail {args.detail})"
+        f"zoo pose {args.pose}, detail {args.detail}, shape {args.shape})"
     )
     _write_or_print(args.json, summary)
     return 0

@@ -97,11 +97,13 @@ def run(args: argparse.Namespace) -> int:
         pose=args.pose,
         detail=args.detail,
         settings=MIX if args.mix else (),
+        shape=args.shape,
     )
     if args.mix and (args.pose, args.detail) != MIX[0]:
         raise ValueError("--mix trains on every --pose and --detail; give it without them")
     cache = args.cache or DEFAULT_CACHE
     model, log = train(cfg, cache_dir=cache, device=device)
+    log["zoo_shape"] = args.shape
     if args.mix:
         log["zoo_settings"] = [f"{pose}/{detail}" for pose, detail in MIX]
     else:
@@ -175,6 +177,8 @@ def _command_from_args(args: argparse.Namespace) -> str:
         parts += ["--detail", args.detail]
     if getattr(args, "mix", False):
         parts.append("--mix")
+    if getattr(args, "shape", "base") != "base":
+        parts += ["--shape", args.shape]
     return " ".join(shlex.quote(p) for p in parts)
 
 

@@ -65,13 +65,13 @@ class TrainConfig:
         Torch and sampling seed.
     families : tuple of str
         Zoo families; all of them when empty.
-    pose, detail : str
-        The zoo characters' pose (``rest`` or ``contact``) and detail (``base`` or
-        ``dense``), for training and validation alike.
+    pose, detail, shape : str
+        The zoo characters' pose (``rest`` or ``contact``), detail (``base`` or
+        ``dense``) and shape (``base`` or ``varied``), for training and validation alike.
     settings : tuple of (pose, detail) pairs
         A mix instead: training and validation character ``i`` takes
-        ``settings[i % len(settings)]`` (``pose`` and ``detail`` are then unused). Empty: no
-        mix. :data:`MIX` is every setting of the zoo.
+        ``settings[i % len(settings)]`` (``pose`` and ``detail`` are then unused; ``shape``
+        applies to all). Empty: no mix. :data:`MIX` is every setting of the zoo.
     """
 
     model: SkinningConfig = field(default_factory=SkinningConfig)
@@ -87,6 +87,7 @@ class TrainConfig:
     families: tuple[str, ...] = ()
     pose: str = "rest"
     detail: str = "base"
+    shape: str = "base"
     settings: tuple[tuple[str, str], ...] = ()
 
     def to_dict(self) -> dict:
@@ -182,11 +183,12 @@ def load_training_set(
     cache_dir: Path | None,
     max_vertices: int | None,
     desc: str = "features",
+    shape: str = "base",
 ):
     """[(features, gt weights)] of zoo characters given as (family, seed, pose, detail),
     computed once and cached on disk."""
     return [
-        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail)
+        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape)
         for fam, seed, pose, detail in tqdm(characters, desc=desc, leave=False)
     ]
 
@@ -232,6 +234,7 @@ def train(
             cache_dir,
             cfg.max_vertices,
             "training features",
+            cfg.shape,
         )
     else:
         items = list(data)
@@ -281,10 +284,11 @@ def train(
             cache_dir,
             None,
             "validation features",
+            cfg.shape,
         )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [
-            f"{fam}/{seed}" + knob_suffix(pose, detail).replace("_", "/")
+            f"{fam}/{seed}" + knob_suffix(pose, detail, cfg.shape).replace("_", "/")
             for fam, seed, pose, detail in validation_characters(cfg)
         ]
     log["seconds"] = round(time.perf_counter() - t0, 1)
