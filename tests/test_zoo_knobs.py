@@ -344,11 +344,18 @@ def test_commands_take_pose_detail_and_shape(command, capsys):
         assert "invalid choice" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["train-rig", "evaluate-rig", "bench zoo"])
-def test_rig_commands_take_shape(command, capsys):
+@pytest.mark.parametrize(
+    ("command", "shapes"),
+    [
+        ("train-rig", "base,varied,mixed"),
+        ("evaluate-rig", "base,varied"),
+        ("bench zoo", "base,varied"),
+    ],
+)
+def test_rig_commands_take_shape(command, shapes, capsys):
     with pytest.raises(SystemExit):
         main([*command.split(), "--help"])
-    assert "--shape {base,varied}" in capsys.readouterr().out
+    assert f"--shape {{{shapes}}}" in capsys.readouterr().out
 
 
 def test_train_and_evaluate_skin_on_contact_dense(tmp_path):
@@ -629,6 +636,21 @@ def test_rigformer_caches_and_configs_keep_the_shapes_apart(tmp_path, monkeypatc
     assert RigFormerConfig.from_dict(old).zoo_shape == "base"
     with pytest.raises(ValueError, match="zoo_shape must be one of"):
         RigFormerConfig.preset("tiny", zoo_shape="chibi")
+
+
+def test_a_mixed_training_set_is_half_base_half_varied_of_distinct_seeds(tmp_path):
+    from autoconnect_lite.model import RigFormerConfig
+    from autoconnect_lite.pretrain.data import cached_character_set
+
+    kw = {"pool": 64, "progress": False, "directory": tmp_path}
+    mixed = cached_character_set(5, 0, shape="mixed", **kw)
+    base = cached_character_set(2, 0, **kw)
+    varied = cached_character_set(3, 2, shape="varied", **kw)
+    assert mixed.seeds.tolist() == [0, 1, 2, 3, 4]
+    assert np.array_equal(mixed.points, np.concatenate([base.points, varied.points]))
+    for i, (s, c) in enumerate([(base, 0), (base, 1), (varied, 0), (varied, 1), (varied, 2)]):
+        assert mixed.skeleton(i).allclose(s.skeleton(c), atol=0)
+    assert RigFormerConfig.preset("tiny", zoo_shape="mixed").zoo_shape == "mixed"
 
 
 def test_train_and_evaluate_rig_on_the_varied_zoo(tmp_path, monkeypatch, capsys):

@@ -45,9 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--val-count", type=int, help=f"validation characters (seeds from {VAL_SEED_START:,})"
     )
+    from ..model.config import TRAINING_SHAPES
     from ..zoo.knobs import add_shape_argument
 
-    add_shape_argument(parser, default=None)
+    add_shape_argument(parser, default=None, choices=TRAINING_SHAPES)
     parser.add_argument("--no-augment", action="store_true", help="switch every augmentation off")
     parser.add_argument(
         "--set",

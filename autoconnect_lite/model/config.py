@@ -23,6 +23,10 @@ import numpy as np
 from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
 from ..zoo.generate import SHAPES
+
+#: What a training set's ``zoo_shape`` may be: a zoo shape, or ``mixed`` (the first half of
+#: the characters base, the second half varied; :func:`~autoconnect_lite.pretrain.data.cached_character_set`).
+TRAINING_SHAPES: tuple[str, ...] = (*SHAPES, "mixed")
 from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
 
 
@@ -137,8 +141,9 @@ class RigFormerConfig:
         First zoo seed of each split.
     zoo_shape : str
         The zoo shape of the training and validation characters: ``"base"`` (the original
-        zoo; configs written before the knob existed load as this) or ``"varied"``
-        (stylized proportions and surfaces of separate pieces, issue 17).
+        zoo; configs written before the knob existed load as this), ``"varied"``
+        (stylized proportions and surfaces of separate pieces, issue 17) or ``"mixed"``
+        (half of each, :data:`TRAINING_SHAPES`).
     augment : Augmentation
         The training augmentations (a dict of its fields is converted; unknown keys are
         refused).
@@ -186,8 +191,8 @@ class RigFormerConfig:
         problems = []
         if self.tokenizer not in TOKENIZERS:
             problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
-        if self.zoo_shape not in SHAPES:
-            problems.append(f"zoo_shape must be one of {SHAPES}, got {self.zoo_shape!r}")
+        if self.zoo_shape not in TRAINING_SHAPES:
+            problems.append(f"zoo_shape must be one of {TRAINING_SHAPES}, got {self.zoo_shape!r}")
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
         for name in (

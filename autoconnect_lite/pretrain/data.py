@@ -149,6 +149,22 @@ class CharacterSet:
         np.savez(path, **{k: getattr(self, k) for k in self.__dataclass_fields__})
 
     @classmethod
+    def concatenate(cls, sets) -> CharacterSet:
+        """The characters of several sets, in order (their point pools must be equal)."""
+        sets = list(sets)
+        pools = {s.points.shape[1] for s in sets}
+        if len(pools) != 1:
+            raise ValueError(f"cannot join character sets of different pools {sorted(pools)}")
+        starts = np.cumsum([0] + [len(s.joints) for s in sets[:-1]])
+        offsets = [sets[0].offsets[:1]] + [s.offsets[1:] + a for s, a in zip(sets, starts)]
+        joined = {
+            k: np.concatenate([getattr(s, k) for s in sets])
+            for k in cls.__dataclass_fields__
+            if k != "offsets"
+        }
+        return cls(**joined, offsets=np.concatenate(offsets))
+
+    @classmethod
     def load(cls, path) -> CharacterSet:
         with np.load(path, allow_pickle=False) as f:
             missing = [k for k in cls.__dataclass_fields__ if k not in f]
@@ -240,8 +256,17 @@ def cached_character_set(
     build : bool
         Build the set when no cache exists; otherwise raise ``FileNotFoundError``.
     shape : str
-        The zoo shape, ``base`` or ``varied``.
+        The zoo shape, ``base`` or ``varied``; or ``mixed``: the first ``count // 2``
+        characters base, the rest varied (two cached sets, joined).
     """
+    if shape == "mixed":
+        half = count // 2
+        parts = [(half, seed_start, "base"), (count - half, seed_start + half, "varied")]
+        return CharacterSet.concatenate(
+            cached_character_set(n, start, pool, progress, directory, fingerprint, build, part)
+            for n, start, part in parts
+            if n
+        )
     check_knobs("rest", "base", shape)
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()

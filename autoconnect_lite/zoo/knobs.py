@@ -36,16 +36,22 @@ def add_knob_arguments(parser: argparse.ArgumentParser) -> None:
     add_shape_argument(parser)
 
 
-def add_shape_argument(parser: argparse.ArgumentParser, default: str | None = SHAPES[0]) -> None:
-    """Add ``--shape`` (choices :data:`SHAPES`); ``default=None`` leaves it unset when not
-    given (``train-rig``: the config's ``zoo_shape``)."""
+def add_shape_argument(
+    parser: argparse.ArgumentParser,
+    default: str | None = SHAPES[0],
+    choices: tuple[str, ...] = SHAPES,
+) -> None:
+    """Add ``--shape`` (choices :data:`SHAPES`, or ``choices``: ``train-rig`` also takes
+    ``mixed``); ``default=None`` leaves it unset when not given (``train-rig``: the
+    config's ``zoo_shape``)."""
     said = default or "the config's zoo_shape"
+    mixed = ", or mixed (half of each)" if "mixed" in choices else ""
     parser.add_argument(
         "--shape",
-        choices=SHAPES,
+        choices=choices,
         default=default,
         help="zoo shape: base or varied (stylized proportions, T and A poses, a surface of "
-        f"separate, intersecting and open pieces); default {said}",
+        f"separate, intersecting and open pieces){mixed}; default {said}",
     )
 
 
