@@ -74,6 +74,33 @@ def test_greedy_first_makes_candidate_zero_the_greedy_skeleton(cache, tiny_check
     assert np.isclose(stats["greedy_reward_mean"], prefs.rewards[:, 0].mean())
 
 
+def test_beats_greedy_keeps_the_pairs_of_the_rule_that_point_past_the_greedy_answer(
+    cache, tiny_checkpoint
+):
+    model = load_checkpoint(tiny_checkpoint)
+    common = {"count": 3, "candidates": 4, "threshold": 0.5, "margin": 0.1}
+    everything = build_preference_set(model, PreferenceConfig(**common), progress=False)
+    prefs = build_preference_set(
+        model, PreferenceConfig(**common, pairing="beats_greedy"), progress=False
+    )
+    assert np.array_equal(prefs.rewards, everything.rewards)  # the same candidates
+    r = prefs.rewards
+    expected = [tuple(p) for p in everything.pairs if r[p[0], p[1]] > r[p[0], 0]]
+    assert [tuple(p) for p in prefs.pairs] == expected
+    assert not (prefs.pairs[:, 1] == 0).any()  # greedy never wins a kept pair
+    stats = prefs.stats()
+    assert np.isclose(
+        stats["discarded_both_low_share"]
+        + stats["discarded_close_share"]
+        + stats["discarded_not_past_greedy_share"],
+        stats["discarded_share"],
+    )
+    with pytest.raises(ValueError, match="greedy_first"):
+        PreferenceConfig(pairing="beats_greedy", greedy_first=False)
+    with pytest.raises(ValueError, match="pairing must be one of"):
+        PreferenceConfig(pairing="best")
+
+
 def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint):
     config = PreferenceConfig(count=2, candidates=2)
     first, path = cached_preference_set(tiny_checkpoint, config, progress=False)

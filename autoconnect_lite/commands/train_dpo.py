@@ -5,7 +5,8 @@ The shipped ``rigformer_dpo`` checkpoint is made by::
     autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer --out data_samples/checkpoints/rigformer_dpo
 
 Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
-``--sampled-only`` samples all four candidates instead of starting with the greedy one.
+``--sampled-only`` samples all four candidates instead of starting with the greedy one;
+``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one.
 The preference data (candidates, rewards, pairs) is built on first use and cached under
 ``.cache/``; ``--prefs-only`` builds it, prints its statistics and stops.
 """
@@ -49,6 +50,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="sample every candidate (default: candidate 0 is the greedy skeleton)",
     )
+    parser.add_argument(
+        "--pairing",
+        choices=("all", "beats_greedy"),
+        default="all",
+        help="keep every pair of the rule (default, the paper) or only pairs whose preferred "
+        "side beats the greedy candidate's reward",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
@@ -91,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         candidates=args.candidates,
         temperature=args.temperature,
         greedy_first=not args.sampled_only,
+        pairing=args.pairing,
         seed=args.seed,
     )
     prefs, path = cached_preference_set(

@@ -32,6 +32,9 @@ from ..scoring.reward import RewardModel
 from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
 
+#: The pairings of :class:`PreferenceConfig`.
+PAIRINGS = ("all", "beats_greedy")
+
 
 @dataclass(frozen=True)
 class PreferenceConfig:
@@ -55,6 +58,12 @@ class PreferenceConfig:
         answers did not improve (lesson 04).
     threshold, margin : float
         The pair rule of DESIGN §6 (3.0 and 0.5).
+    pairing : str
+        Which of the rule's pairs are kept: ``"all"`` (the paper) or ``"beats_greedy"``
+        (needs ``greedy_first``): only pairs whose preferred side has a higher reward than
+        the greedy candidate's, so every pair points past what greedy decoding already
+        writes (issue 18: with ``"all"``, the greedy candidate is the preferred side of
+        most pairs).
     seed : int
         Seed of the point clouds and of the sampling.
     """
@@ -67,6 +76,7 @@ class PreferenceConfig:
     greedy_first: bool = True
     threshold: float = 3.0
     margin: float = 0.5
+    pairing: str = "all"
     seed: int = 0
 
     def __post_init__(self):
@@ -78,6 +88,10 @@ class PreferenceConfig:
             raise ValueError(
                 f"candidates are sampled: temperature must be > 0, got {self.temperature}"
             )
+        if self.pairing not in PAIRINGS:
+            raise ValueError(f"pairing must be one of {PAIRINGS}, got {self.pairing!r}")
+        if self.pairing == "beats_greedy" and not self.greedy_first:
+            raise ValueError("pairing 'beats_greedy' needs the greedy candidate (greedy_first)")
 
 
 @dataclass
@@ -146,7 +160,8 @@ class PreferenceSet:
             ``best_candidate_reward_mean``, ``preferred_reward_mean`` and
             ``dispreferred_reward_mean``; with ``greedy_first`` also ``greedy_reward_mean``
             and the pairs the greedy candidate wins and loses (``greedy_preferred_pairs``,
-            ``greedy_dispreferred_pairs``).
+            ``greedy_dispreferred_pairs``); with ``pairing="beats_greedy"`` also
+            ``discarded_not_past_greedy_share``.
         """
         cfg = self.config
         r = self.rewards
@@ -177,6 +192,9 @@ class PreferenceSet:
             "preferred_reward_mean": float(r[c, g].mean()) if len(c) else float("nan"),
             "dispreferred_reward_mean": float(r[c, b].mean()) if len(c) else float("nan"),
         }
+        if cfg.get("pairing") == "beats_greedy":  # pairs of the rule not past greedy's reward
+            rule = int((~both_low & ~close).sum())
+            out["discarded_not_past_greedy_share"] = float((rule - len(self.pairs)) / total_pairs)
         if cfg.get("greedy_first"):
             out["greedy_reward_mean"] = float(r[:, 0].mean())
             out["greedy_preferred_pairs"] = int((g == 0).sum())
@@ -266,9 +284,10 @@ def build_preference_set(
                 mine = seqs[n * k : (n + 1) * k]
                 r = RewardModel(gt).totals(decode_prediction(s, tokenizer).skeleton for s in mine)
                 c = len(rewards)
-                pairs += [
-                    (c, g, b) for g, b in preference_pairs(r, config.threshold, config.margin)
-                ]
+                kept = preference_pairs(r, config.threshold, config.margin)
+                if config.pairing == "beats_greedy":  # candidate 0 is the greedy one
+                    kept = [(g, b) for g, b in kept if r[g] > r[0]]
+                pairs += [(c, g, b) for g, b in kept]
                 points.append(pts[n])
                 gts.append(tokenizer.encode(gt))
                 cands.append(mine)
