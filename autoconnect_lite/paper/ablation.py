@@ -147,7 +147,7 @@ def compare_skinning(
     """
     from ..scoring.reports import paired_relative_change
     from ..skinning import load_checkpoint as load_skinning
-    from ..skinning.evaluation import evaluate_zoo
+    from ..skinning.evaluation import evaluate_zoo_models
 
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints) or len(named) < 2:
@@ -155,18 +155,12 @@ def compare_skinning(
             f"compare at least two skinning checkpoints with distinct folder names, got "
             f"{[Path(p).name for p in checkpoints]}"
         )
-    summaries, values = {}, {}
-    for name, directory in named.items():
-        summary, rows = evaluate_zoo(
-            load_skinning(Path(directory), device=device),
-            seed_start,
-            count,
-            progress=progress,
-            pose=pose,
-            detail=detail,
-        )
-        summaries[name] = summary
-        values[name] = {r.id: r.metrics for r in rows}
+    models = {name: load_skinning(Path(d), device=device) for name, d in named.items()}
+    results = evaluate_zoo_models(
+        models, seed_start, count, progress=progress, pose=pose, detail=detail
+    )
+    summaries = {name: summary for name, (summary, _) in results.items()}
+    values = {name: {r.id: r.metrics for r in rows} for name, (_, rows) in results.items()}
     base = Path(checkpoints[0]).name
     ids = list(values[base])
     changes = {}

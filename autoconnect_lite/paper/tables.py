@@ -49,7 +49,7 @@ from ..scoring.reports import (
     paired_values,
 )
 from ..skinning import load_checkpoint
-from ..skinning.evaluation import evaluate_zoo
+from ..skinning.evaluation import evaluate_zoo_models
 from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
 from ..zoo import TEST_SEED_START, character_specs, make_character
 from .ablation import evaluate_checkpoints
@@ -763,15 +763,14 @@ def evaluate_skinning_checkpoints(
     progress: bool = False,
 ) -> dict[str, SkinResult]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
-    (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`)."""
+    (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`, the features of each character computed once)."""
     check_test_seeds(seed_start, count)
-    out = {}
-    for label, directory in checkpoints.items():
-        summary, rows = evaluate_zoo(
-            load_checkpoint(directory), seed_start, count, progress=progress
-        )
-        out[label] = SkinResult(label, Path(directory), summary, rows)
-    return out
+    models = {label: load_checkpoint(directory) for label, directory in checkpoints.items()}
+    results = evaluate_zoo_models(models, seed_start, count, progress=progress)
+    return {
+        label: SkinResult(label, Path(checkpoints[label]), summary, rows)
+        for label, (summary, rows) in results.items()
+    }
 
 
 def skinning_table(

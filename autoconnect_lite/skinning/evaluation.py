@@ -74,16 +74,24 @@ class SkinRow:
 
 
 def score_character(
-    model: SkinningModel, character: Character, n_poses: int = 10, seed: int = 0, char_id: str = ""
+    model: SkinningModel,
+    character: Character,
+    n_poses: int = 10,
+    seed: int = 0,
+    char_id: str = "",
+    features=None,
 ) -> tuple[SkinRow, np.ndarray]:
     """Predict a character's weights and score them.
+
+    ``features`` (the character's :func:`compute_features` at the model's resolution) may
+    be passed when already computed, e.g. to score several models on one character.
 
     Returns
     -------
     row : SkinRow
     weights : (V, J) float64 predicted weights
     """
-    f = compute_features(character, model.config.resolution)
+    f = features if features is not None else compute_features(character, model.config.resolution)
     pred, sel = model.predict(f)
     m = skinning_metrics(
         pred, character.weights, character.vertices, character.skeleton, n_poses=n_poses, seed=seed
@@ -155,18 +163,56 @@ def evaluate_zoo(
         :func:`summarize` plus ``seconds_per_character``.
     rows : list of SkinRow
     """
-    rows = []
-    t0 = time.perf_counter()
+    return evaluate_zoo_models(
+        {"model": model}, seed_start, count, families, progress, pose, detail, shape
+    )["model"]
+
+
+def evaluate_zoo_models(
+    models,
+    seed_start: int = TEST_SEED_START,
+    count: int = 32,
+    families=None,
+    progress: bool = True,
+    pose: str = "rest",
+    detail: str = "base",
+    shape: str = "base",
+) -> dict[str, tuple[dict[str, float], list[SkinRow]]]:
+    """:func:`evaluate_zoo` of several models on the same characters, each character's
+    features computed once per resolution and shared by the models.
+
+    Parameters
+    ----------
+    models : mapping of str to SkinningModel
+    seed_start, count, families, progress, pose, detail, shape
+        As in :func:`evaluate_zoo`.
+
+    Returns
+    -------
+    dict of label to (summary, rows), in the order of ``models``; ``seconds_per_character``
+    counts each model's prediction and scoring plus the shared feature time.
+    """
+    rows = {label: [] for label in models}
+    seconds = dict.fromkeys(models, 0.0)
     knobs = knob_suffix(pose, detail, shape)
+    specs = zoo_test_characters(seed_start, count, families)
     for fam, seed in tqdm(
-        zoo_test_characters(seed_start, count, families),
-        desc=f"evaluate-skin{knobs.replace('_', ' ')}",
-        disable=not progress,
+        specs, desc=f"evaluate-skin{knobs.replace('_', ' ')}", disable=not progress
     ):
         character = make_character(fam, seed, pose, detail, shape)
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
-        row, _ = score_character(model, character, char_id=char_id)
-        rows.append(row)
-    summary = summarize(rows)
-    summary["seconds_per_character"] = (time.perf_counter() - t0) / len(rows)
-    return summary, rows
+        features = {}
+        for label, model in models.items():
+            t0 = time.perf_counter()
+            res = model.config.resolution
+            if res not in features:
+                features[res] = compute_features(character, res)
+            row, _ = score_character(model, character, char_id=char_id, features=features[res])
+            rows[label].append(row)
+            seconds[label] += time.perf_counter() - t0
+    out = {}
+    for label in models:
+        summary = summarize(rows[label])
+        summary["seconds_per_character"] = seconds[label] / len(specs)
+        out[label] = (summary, rows[label])
+    return out
