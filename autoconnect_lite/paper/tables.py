@@ -763,7 +763,8 @@ def evaluate_skinning_checkpoints(
     progress: bool = False,
 ) -> dict[str, SkinResult]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
-    (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`, the features of each character computed once)."""
+    (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`: the features of each
+    character computed once)."""
     check_test_seeds(seed_start, count)
     models = {label: load_checkpoint(directory) for label, directory in checkpoints.items()}
     results = evaluate_zoo_models(models, seed_start, count, progress=progress)
