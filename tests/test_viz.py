@@ -363,3 +363,47 @@ def test_a_lone_joint_is_drawn():
     finally:
         view.close()
     assert viz.tree_layout(lone).tolist() == [[0.0, 0.0]]
+
+
+# ---------------------------------------------------------------------- the pipeline map
+def test_pipeline_draws_every_stage_in_order_and_colours_the_highlighted():
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
+
+    from autoconnect_lite.viz.pipeline import HIGHLIGHT_COLOR, OTHER_COLOR, STAGE_NAMES
+
+    drawing = viz.pipeline_figure(highlight=["DPO", "reward"])
+    try:
+        assert list(drawing.boxes) == list(STAGE_NAMES)
+        assert STAGE_NAMES[0] == "mesh" and STAGE_NAMES[-1] == "glb"
+        assert drawing.highlighted == ("reward", "DPO")  # in pipeline order
+        xs = [box.get_x() for box in drawing.boxes.values()]
+        assert xs == sorted(xs), "the boxes follow the data, left to right"
+        for name, box in drawing.boxes.items():
+            want = HIGHLIGHT_COLOR if name in ("reward", "DPO") else OTHER_COLOR
+            assert box.get_facecolor() == to_rgba(want), name
+        dashed = {n for n, b in drawing.boxes.items() if b.get_linestyle() == "--"}
+        assert dashed == {"reward", "DPO"}, "the training-only stages are dashed"
+        texts = [t.get_text() for t in drawing.ax.texts]
+        assert "lesson 03" in texts and "lesson 05" in texts, "each box names its lessons"
+        assert "reward, DPO" in drawing.ax.get_title()
+    finally:
+        plt.close(drawing.figure)
+
+
+def test_pipeline_one_stage_by_name_and_none_at_all():
+    import matplotlib.pyplot as plt
+
+    one = viz.pipeline_figure(highlight="skinning")
+    plain = viz.pipeline_figure()
+    try:
+        assert one.highlighted == ("skinning",)
+        assert plain.highlighted == () and plain.ax.get_title() == "the pipeline"
+    finally:
+        plt.close(one.figure)
+        plt.close(plain.figure)
+
+
+def test_pipeline_refuses_a_stage_it_does_not_have():
+    with pytest.raises(ValueError, match=r"no pipeline stage \['skin'\]; the stages: mesh, "):
+        viz.pipeline_figure(highlight=["skin"])

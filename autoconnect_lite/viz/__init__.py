@@ -12,6 +12,7 @@ What there is
   posed with :func:`autoconnect_lite.lbs.linear_blend_skinning`.
 - :func:`gallery`: a grid of characters.
 - :func:`draw_tree`: the tree in 2D with matplotlib, levels as rows, canonical child order.
+- :func:`pipeline_figure`: the course's map, mesh to ``.glb``, a lesson's stages highlighted.
 
 The 3D viewers return a :class:`View` (display it as a cell's last expression; ``.image()``
 gives the pixels); the two widgets return ``ipywidgets.VBox`` subclasses.
@@ -67,6 +68,7 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
 """
 
 from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
+from .pipeline import PipelineDrawing, pipeline_figure
 from .tree2d import TreeDrawing, draw_tree, tree_layout
 from .viewers import (
     WeightMapScene,
@@ -82,6 +84,7 @@ from .widgets import PosePlayer, WeightPicker, pose_player, weight_picker
 __all__ = [
     "VIEWER_ENV",
     "WINDOW_SIZE",
+    "PipelineDrawing",
     "PosePlayer",
     "TreeDrawing",
     "View",
@@ -92,6 +95,7 @@ __all__ = [
     "gallery",
     "joint_index",
     "new_plotter",
+    "pipeline_figure",
     "pose_player",
     "show_character",
     "show_skeleton",

@@ -1,0 +1,307 @@
+"""The shipped figures the lessons quote, read from the files beside the checkpoints.
+
+A lesson never types a figure from a run: it prints what these readers return, so two
+lessons that state the same figure read it from the same file and cannot disagree.
+
+- :func:`training_summary`, :func:`training_log`, :func:`checkpoint_config`: a checkpoint's
+  ``summary.json``, ``train_log.jsonl`` and ``config.json`` (RigFormer pre-training and DPO
+  post-training alike);
+- :func:`pretraining_budget`: the equal-budget statement of two pre-training runs (lessons
+  02 and 07);
+- :func:`dpo_effect`: what DPO changed, from ``rigformer_dpo/ablation.json`` with its paired
+  bootstrap intervals (lessons 04 and 07);
+- :func:`skinning_effect`: the geodesic-aware module against the k-nearest baseline, from
+  the two skinning checkpoints' ``evaluation.json`` and ``training_log.json`` beside the
+  paper's Table 2 (lessons 05 and 07).
+
+Explained in lessons 02, 04, 05 and 07.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from ..paths import checkpoint_dir
+from ..runs import read_json
+from ..scoring.reports import PERCENT_KEYS
+from .tables import (
+    LOWER_IS_BETTER,
+    PAPER_TABLES,
+    PairedChange,
+    ablation_changes,
+    stored_ablation,
+    stored_evaluation,
+)
+
+#: The DPO ablation's checkpoints and what the lessons call them.
+DPO_LABELS = {
+    "rigformer": "pre-trained",
+    "rigformer_dpo": "reward-weighted DPO",
+    "rigformer_dpo_plain": "plain DPO",
+}
+#: The metrics whose change the DPO ablation reports (in ``ablation.json``), in this order.
+DPO_KEYS = ("total", "cd_j2j", "iou", "r_cd", "r_ted", "r_hjs", "tree_edit_distance")
+#: The two skinning checkpoints and what the lessons call them.
+SKINNING_LABELS = {"skinning": "geodesic-aware (RigNet*)", "skinning_knn": "k-nearest (RigNet)"}
+#: The skinning metrics of the paper's Table 2, then the course's binding error.
+SKINNING_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
+#: The coverage of every interval stored in the shipped ablations.
+CONFIDENCE = 0.95
+
+
+def checkpoint_config(name: str) -> dict:
+    """The ``config.json`` of the shipped checkpoint ``name`` (``config`` and ``meta``)."""
+    return read_json(checkpoint_dir(name) / "config.json", "checkpoint config")
+
+
+def training_summary(name: str) -> dict:
+    """The ``summary.json`` of the shipped checkpoint ``name``: steps, ``train_seconds``,
+    ``batch_size``, ``parameters`` (RigFormer) or ``pairs`` (DPO), validation figures."""
+    return read_json(checkpoint_dir(name) / "summary.json", "training summary")
+
+
+def training_log(name: str, kind: str | None = None) -> list[dict]:
+    """The rows of the shipped checkpoint's ``train_log.jsonl``, optionally only one ``kind``
+    (``"train"`` or ``"val"``)."""
+    path = checkpoint_dir(name) / "train_log.jsonl"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing (expected a training log)")
+    try:
+        rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not a JSON-lines training log: {exc}") from None
+    return [r for r in rows if kind is None or r.get("kind") == kind]
+
+
+def pretraining_budget(names: Sequence[str]) -> str:
+    """One sentence stating the budget of shipped pre-training runs from their
+    ``summary.json``: steps, batch, training characters and minutes each run took.
+
+    Raises
+    ------
+    ValueError
+        When the runs did not have the same steps, batch size and training characters (the
+        sentence says they did).
+    """
+    summaries = {name: training_summary(name) for name in names}
+    budgets = {
+        (s.get("steps"), s.get("batch_size"), s.get("train_characters")) for s in summaries.values()
+    }
+    if len(budgets) != 1:
+        raise ValueError(f"the runs {list(names)} did not have one budget: {sorted(budgets)}")
+    ((steps, batch, characters),) = budgets
+    times = ", ".join(
+        f"`{name}` {s['train_seconds'] / 60:.1f} min" for name, s in summaries.items()
+    )
+    return (
+        f"the same budget: {steps:,} steps of batch {batch} on the same {characters:,} "
+        f"augmented training characters (wall clock, from `summary.json`: {times})"
+    )
+
+
+def _interval(change: PairedChange) -> str:
+    scale, unit = (100, " % points") if change.key in PERCENT_KEYS else (1, "")
+    return (
+        f"{scale * change.mean_diff:+.3f}{unit} "
+        f"[{scale * change.lo:+.3f}, {scale * change.hi:+.3f}]"
+    )
+
+
+@dataclass(frozen=True)
+class DpoEffect:
+    """What the shipped DPO ablation shows.
+
+    Attributes
+    ----------
+    count : int
+        Test characters every checkpoint decoded (the same ones, greedy, constrained).
+    summaries : dict of str to dict
+        Lesson label (:data:`DPO_LABELS`) to the mean metrics over those characters.
+    changes : list of PairedChange
+        Every post-trained model against the pre-trained one, for each key of
+        :data:`DPO_KEYS`, with its 95 % paired bootstrap interval.
+    """
+
+    count: int
+    summaries: dict
+    changes: list
+
+    def change(self, method: str, key: str) -> PairedChange:
+        """The change of ``key`` for ``method`` (a label of :data:`DPO_LABELS`)."""
+        for c in self.changes:
+            if c.method == method and c.key == key:
+                return c
+        raise KeyError(f"no change of {key!r} for {method!r} in the DPO ablation")
+
+    @property
+    def clear(self) -> list[PairedChange]:
+        """The changes whose interval excludes 0."""
+        return [c for c in self.changes if c.excludes_zero]
+
+    def markdown(self) -> str:
+        """The account lessons 04 and 07 both print: every interval, which exclude 0, and
+        how many would by chance alone."""
+        base = DPO_LABELS["rigformer"]
+        lines = [
+            (
+                f"**What the shipped files show** (`rigformer_dpo/ablation.json`: the same "
+                f"{self.count} test characters decoded greedily by each checkpoint; each change "
+                f"against the {base} model with its {CONFIDENCE:.0%} paired bootstrap interval, "
+                f"lesson 03 §9):"
+            ),
+            "",
+            "| change | " + " | ".join(DPO_KEYS) + " |",
+            "|---" * (len(DPO_KEYS) + 1) + "|",
+        ]
+        for method in dict.fromkeys(c.method for c in self.changes):
+            cells = []
+            for key in DPO_KEYS:
+                c = self.change(method, key)
+                mark = f" **{c.verdict()}**" if c.excludes_zero else ""
+                cells.append(_interval(c) + mark)
+            lines.append(f"| {method} − {base} | " + " | ".join(cells) + " |")
+        clear = self.clear
+        n = len(self.changes)
+        found = (
+            "; ".join(f"{c.method}, {c.key} ({c.verdict()})" for c in clear) if clear else "none"
+        )
+        lines += [
+            "",
+            (
+                f"Intervals that exclude 0: {found}. Everything else is within the noise of "
+                f"{self.count} characters. Read {n} intervals at once and, even if DPO changed "
+                f"nothing, about {n * (1 - CONFIDENCE):.1f} of them would exclude 0 by chance; "
+                f"and they are not independent (`r_ted` is the tree edit distance normalized, "
+                f"`total` adds `r_cd`, `r_ted` and `r_hjs`). So a clear change here is a lead "
+                f"to test on more characters, not a result."
+            ),
+        ]
+        return "\n".join(lines)
+
+
+def dpo_effect() -> DpoEffect:
+    """The shipped DPO ablation (``rigformer_dpo/ablation.json``, made by
+    ``autoconnect-lite compare-rigs``), with the lessons' labels."""
+    ablation = stored_ablation(checkpoint_dir("rigformer_dpo"))
+    if ablation is None:
+        raise FileNotFoundError(f"{checkpoint_dir('rigformer_dpo') / 'ablation.json'} is missing")
+    summaries = {DPO_LABELS.get(k, k): v for k, v in ablation["summaries"].items()}
+    changes = ablation_changes(ablation, DPO_LABELS, keys=DPO_KEYS)
+    return DpoEffect(ablation["characters"]["count"], summaries, changes)
+
+
+def _direction(key: str, new: float, old: float) -> str:
+    if new == old:
+        return "equal"
+    lower = new < old
+    return "better" if lower == (key in LOWER_IS_BETTER) else "worse"
+
+
+@dataclass(frozen=True)
+class SkinningEffect:
+    """The two shipped skinning checkpoints side by side.
+
+    Attributes
+    ----------
+    evaluations : dict of str to dict
+        Lesson label (:data:`SKINNING_LABELS`) to its ``evaluation.json``.
+    training : dict of str to dict
+        Lesson label to its ``training_log.json``.
+    """
+
+    evaluations: dict
+    training: dict
+
+    @property
+    def module(self) -> dict:
+        return self.evaluations[SKINNING_LABELS["skinning"]]
+
+    @property
+    def baseline(self) -> dict:
+        return self.evaluations[SKINNING_LABELS["skinning_knn"]]
+
+    def directions(self) -> dict[str, str]:
+        """Metric to ``"better"``, ``"worse"`` or ``"equal"``: the module against the
+        baseline, in each metric's direction."""
+        return {k: _direction(k, self.module[k], self.baseline[k]) for k in SKINNING_KEYS}
+
+    def markdown(self) -> str:
+        """The account lessons 05 and 07 both print, beside the paper's Table 2."""
+        (steps,) = {t["steps"] for t in self.training.values()}
+        (chars,) = {t["n_training_characters"] for t in self.training.values()}
+        (count,) = {int(e["count"]) for e in self.evaluations.values()}
+        paper = PAPER_TABLES["skinning"]
+        geo, knn = paper.rows["RigNet*"], paper.rows["RigNet"]
+        directions = self.directions()
+
+        def fmt(key, value):
+            return (
+                f"{value:.2%}"
+                if key in ("precision", "recall", "binding_error")
+                else (f"{value:.4f}" if key == "avg_l1" else f"{value:.5f}")
+            )
+
+        lines = [
+            (
+                f"**What the shipped files show** (`evaluation.json` of each checkpoint, "
+                f"{count} test characters; both trained on the same {chars} zoo characters for "
+                f"{steps:,} steps, `training_log.json`), beside the paper's {paper.number} "
+                f"(RigNet vs RigNet*, {paper.dataset}):"
+            ),
+            "",
+            (
+                "| metric | k-nearest | geodesic-aware | the module is | paper "
+                f"{paper.number}: RigNet → RigNet* |"
+            ),
+            "|---|---|---|---|---|",
+        ]
+        for key in SKINNING_KEYS:
+            paper_cell = (
+                f"{fmt(key, knn[key])} → {fmt(key, geo[key])}" if key in geo else "not reported"
+            )
+            lines.append(
+                f"| {key} | {fmt(key, self.baseline[key])} | {fmt(key, self.module[key])} | "
+                f"{directions[key]} | {paper_cell} |"
+            )
+        held = 1 - self.baseline["binding_error"]
+        lines += [
+            "",
+            (
+                f"The k nearest handles already hold {held:.1%} of the true influences on these "
+                f"characters (1 − the baseline's binding error), so the module has little left "
+                f"to fix on the zoo; the paper improves all four of its metrics."
+            ),
+        ]
+        return "\n".join(lines)
+
+
+def skinning_effect(labels: Mapping[str, str] = SKINNING_LABELS) -> SkinningEffect:
+    """The shipped skinning checkpoints' ``evaluation.json`` and ``training_log.json``."""
+    evaluations, training = {}, {}
+    for name, label in labels.items():
+        folder = checkpoint_dir(name)
+        stored = stored_evaluation(folder, "evaluation.json")
+        if stored is None:
+            raise FileNotFoundError(f"{folder / 'evaluation.json'} is missing")
+        evaluations[label] = stored
+        training[label] = read_json(folder / "training_log.json", "skinning training log")
+    return SkinningEffect(evaluations, training)
+
+
+__all__ = [
+    "CONFIDENCE",
+    "DPO_KEYS",
+    "DPO_LABELS",
+    "SKINNING_KEYS",
+    "SKINNING_LABELS",
+    "DpoEffect",
+    "SkinningEffect",
+    "checkpoint_config",
+    "dpo_effect",
+    "pretraining_budget",
+    "skinning_effect",
+    "training_log",
+    "training_summary",
+]

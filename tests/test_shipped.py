@@ -1,0 +1,89 @@
+"""The shipped figures the lessons quote: each reader returns what the file beside the
+checkpoint holds, and the accounts of DPO and of the skinning module state exactly the
+stored figures and intervals."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from autoconnect_lite.paper import shipped
+from autoconnect_lite.paper.tables import PAPER_TABLES
+from autoconnect_lite.paths import checkpoint_dir
+
+
+def stored(name: str, filename: str) -> dict:
+    return json.loads((checkpoint_dir(name) / filename).read_text())
+
+
+def test_readers_return_the_files():
+    assert shipped.training_summary("rigformer") == stored("rigformer", "summary.json")
+    assert shipped.checkpoint_config("rigformer_dpo") == stored("rigformer_dpo", "config.json")
+    rows = (checkpoint_dir("rigformer") / "train_log.jsonl").read_text().splitlines()
+    log = shipped.training_log("rigformer")
+    assert log == [json.loads(r) for r in rows if r.strip()]
+    val = shipped.training_log("rigformer", kind="val")
+    assert val and all(r["kind"] == "val" for r in val) and len(val) < len(log)
+
+
+def test_a_missing_file_is_named():
+    with pytest.raises(FileNotFoundError, match="summary.json is missing"):
+        shipped.training_summary("skinning")  # a skinning checkpoint has no summary.json
+    with pytest.raises(FileNotFoundError, match="no shipped checkpoint 'nope'"):
+        shipped.training_log("nope")
+
+
+def test_the_budget_sentence_states_both_runs_and_refuses_unequal_ones():
+    a, b = stored("rigformer", "summary.json"), stored("rigformer_magic_hier", "summary.json")
+    text = shipped.pretraining_budget(["rigformer", "rigformer_magic_hier"])
+    assert f"{a['steps']:,} steps of batch {a['batch_size']}" in text
+    assert f"`rigformer` {a['train_seconds'] / 60:.1f} min" in text
+    assert f"`rigformer_magic_hier` {b['train_seconds'] / 60:.1f} min" in text
+    with pytest.raises(ValueError, match="did not have one budget"):
+        shipped.pretraining_budget(["rigformer", "rigformer_dpo"])  # DPO: 486 steps
+
+
+def test_the_dpo_effect_is_the_stored_ablation():
+    ablation = stored("rigformer_dpo", "ablation.json")
+    effect = shipped.dpo_effect()
+    assert effect.count == ablation["characters"]["count"]
+    assert len(effect.changes) == 2 * len(shipped.DPO_KEYS)
+    for name, label in (
+        ("rigformer_dpo", "reward-weighted DPO"),
+        ("rigformer_dpo_plain", "plain DPO"),
+    ):
+        for key in shipped.DPO_KEYS:
+            c, want = effect.change(label, key), ablation["changes"][name][key]
+            assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+        assert effect.summaries[label] == ablation["summaries"][name]
+    clear = {(c.method, c.key) for c in effect.clear}
+    assert clear == {
+        (shipped.DPO_LABELS[n], k)
+        for n, ch in ablation["changes"].items()
+        for k in shipped.DPO_KEYS
+        if ch[k]["low"] > 0 or ch[k]["high"] < 0
+    }
+    text = effect.markdown()
+    ted = ablation["changes"]["rigformer_dpo"]["tree_edit_distance"]
+    assert f"{ted['mean_change']:+.3f} [{ted['low']:+.3f}, {ted['high']:+.3f}]" in text
+    assert f"{len(effect.changes) * 0.05:.1f} of them would exclude 0 by chance" in text
+    with pytest.raises(KeyError, match="no change of 'avg_l1'"):
+        effect.change("plain DPO", "avg_l1")
+
+
+def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
+    effect = shipped.skinning_effect()
+    geo, knn = stored("skinning", "evaluation.json"), stored("skinning_knn", "evaluation.json")
+    assert effect.module["binding_error"] == geo["binding_error"]
+    assert effect.baseline["recall"] == knn["recall"]
+    directions = effect.directions()
+    assert directions["binding_error"] == (
+        "better" if geo["binding_error"] < knn["binding_error"] else "worse"
+    )
+    assert directions["precision"] == ("better" if geo["precision"] > knn["precision"] else "worse")
+    text = effect.markdown()
+    assert f"| avg_l1 | {knn['avg_l1']:.4f} | {geo['avg_l1']:.4f} |" in text
+    paper = PAPER_TABLES["skinning"].rows
+    assert f"{paper['RigNet']['avg_l1']:.4f} → {paper['RigNet*']['avg_l1']:.4f}" in text
+    assert f"{1 - knn['binding_error']:.1%} of the true influences" in text
