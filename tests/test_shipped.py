@@ -85,5 +85,7 @@ def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
     text = effect.markdown()
     assert f"| avg_l1 | {knn['avg_l1']:.4f} | {geo['avg_l1']:.4f} |" in text
     paper = PAPER_TABLES["skinning"].rows
-    assert f"{paper['RigNet']['avg_l1']:.4f} → {paper['RigNet*']['avg_l1']:.4f}" in text
+    assert (
+        f"{paper['RigNet']['avg_l1']:.2f} → {paper['RigNet*']['avg_l1']:.2f}" in text
+    )  # as printed
     assert f"{1 - knn['binding_error']:.1%} of the true influences" in text

@@ -236,12 +236,10 @@ class SkinningEffect:
         geo, knn = paper.rows["RigNet*"], paper.rows["RigNet"]
         directions = self.directions()
 
-        def fmt(key, value):
-            return (
-                f"{value:.2%}"
-                if key in ("precision", "recall", "binding_error")
-                else (f"{value:.4f}" if key == "avg_l1" else f"{value:.5f}")
-            )
+        def fmt(key, value, digits=(4, 5)):
+            if key in ("precision", "recall", "binding_error"):
+                return f"{value:.2%}"
+            return f"{value:.{digits[0] if key == 'avg_l1' else digits[1]}f}"
 
         lines = [
             (
@@ -259,7 +257,9 @@ class SkinningEffect:
         ]
         for key in SKINNING_KEYS:
             paper_cell = (
-                f"{fmt(key, knn[key])} → {fmt(key, geo[key])}" if key in geo else "not reported"
+                f"{fmt(key, knn[key], (2, 4))} → {fmt(key, geo[key], (2, 4))}"  # as printed
+                if key in geo
+                else "not reported"
             )
             lines.append(
                 f"| {key} | {fmt(key, self.baseline[key])} | {fmt(key, self.module[key])} | "
@@ -270,8 +270,9 @@ class SkinningEffect:
             "",
             (
                 f"The k nearest handles already hold {held:.1%} of the true influences on these "
-                f"characters (1 − the baseline's binding error), so the module has little left "
-                f"to fix on the zoo; the paper improves all four of its metrics."
+                f"characters (1 − the baseline's binding error); only the rest is there for a "
+                f"better selection to win back. The paper reports all four of its metrics "
+                f"better with the module."
             ),
         ]
         return "\n".join(lines)
