@@ -137,6 +137,8 @@ def test_definitions_labelled_paper_figures_and_code_are_not_figures(text):
 # ---------------------------------------------------------------------- the lessons
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
 def test_no_run_figure_is_typed_into_a_lessons_prose(notebook):
+    """Every markdown cell but the exercise statements and the self-check questions, whose
+    numbers are made-up inputs; a figure from a run belongs in a cell's output."""
     found = []
     for cell in cells(notebook):
         if cell["cell_type"] != "markdown" or is_exercise_statement(cell):
