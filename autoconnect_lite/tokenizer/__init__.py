@@ -5,7 +5,7 @@ one registry of trainable tokenizers with the level rule they share.
 Explained in lesson 01.
 """
 
-from .autoconnect import AutoConnectTokenizer
+from .autoconnect import AutoConnectTokenizer, UnsortedAutoConnectTokenizer
 from .baselines import (
     ChainTokenizer,
     MagicHierTokenizer,
@@ -35,6 +35,7 @@ __all__ = [
     "RepairWarning",
     "TokenizationError",
     "Tokenizer",
+    "UnsortedAutoConnectTokenizer",
     "make_tokenizer",
     "pad_sequences",
     "stream_level_ids",

@@ -116,8 +116,7 @@ class AutoConnectTokenizer:
         self.vocab_size = n + 5
 
     def __repr__(self) -> str:
-        order = "" if self.sibling_order == "height" else f", sibling_order={self.sibling_order!r}"
-        return f"AutoConnectTokenizer(bits={self.bits}{order})"
+        return f"{type(self).__name__}(bits={self.bits})"
 
     # ------------------------------------------------------------------ encoding
     def encode(self, skeleton: Skeleton) -> list[int]:
@@ -370,3 +369,12 @@ class AutoConnectTokenizer:
         except _Stop as s:
             return _Parse(bins, parents, False, str(s), s.at_end)
         return _Parse(bins, parents, True, None, False)
+
+
+class UnsortedAutoConnectTokenizer(AutoConnectTokenizer):
+    """Auto-Connect with siblings in the skeleton's own joint order instead of the height
+    order (``sibling_order="index"``): the sorting ablation of lesson 02, whose training
+    shuffles the joint order of every example."""
+
+    def __init__(self, bits: int = 7):
+        super().__init__(bits, sibling_order="index")

@@ -9,19 +9,17 @@ Explained in lesson 01.
 
 from __future__ import annotations
 
-from functools import partial
-
-from .autoconnect import AutoConnectTokenizer
+from .autoconnect import AutoConnectTokenizer, UnsortedAutoConnectTokenizer
 from .baselines import MagicHierTokenizer
 from .common import Tokenizer
 
 #: Tokenizers a RigFormer can be trained on, by config name (DESIGN §3):
 #: ``autoconnect_unsorted`` is Auto-Connect with siblings in no particular order (the
 #: height-sorting ablation of lesson 02).
-TOKENIZERS: dict[str, object] = {
+TOKENIZERS: dict[str, type] = {
     "autoconnect": AutoConnectTokenizer,
-    "autoconnect_unsorted": partial(AutoConnectTokenizer, sibling_order="index"),
     "magic_hier": MagicHierTokenizer,
+    "autoconnect_unsorted": UnsortedAutoConnectTokenizer,
 }
 
 
