@@ -451,3 +451,40 @@ def test_the_paper_preset_shrunk_with_set_trains_a_step_on_the_cpu(cache, tmp_pa
     assert config["name"] == "paper" and config["max_len"] == 512 and config["d_model"] == 32
     assert config["augment"] == dataclasses.asdict(PRESETS["paper"].augment)  # its recipe kept
     assert json.loads((out / "summary.json").read_text())["steps"] == 1
+
+
+def test_a_held_out_family_is_never_trained_or_validated_on(cache, tmp_path, capsys):
+    from autoconnect_lite.cli import main
+
+    assert RigFormerConfig.preset("tiny", held_out_family="fish").training_families == tuple(
+        f for f in FAMILIES if f != "fish"
+    )
+    with pytest.raises(ValueError, match="held_out_family must be one of"):
+        RigFormerConfig.preset("tiny", held_out_family="unicorn")
+    everything = cached_character_set(3, 0, pool=64, progress=False)
+    assert cached_character_set(
+        3, 0, pool=64, progress=False, families=FAMILIES
+    ).seeds.tolist() == (everything.seeds.tolist())  # all families: the default set and its file
+    out = tmp_path / "held_out"
+    args = [
+        "train-rig",
+        "--preset",
+        "tiny",
+        "--out",
+        str(out),
+        "--steps",
+        "1",
+        "--hold-out",
+        "fish",
+    ]
+    args += ["--train-count", "9", "--val-count", "2", "--val-decode", "0", "--no-progress"]
+    assert main(args) == 0
+    config = json.loads((out / "config.json").read_text())["config"]
+    assert config["held_out_family"] == "fish"
+    seen = [np.load(f)["families"].tolist() for f in sorted(cache.glob("zoo_only-*.npz"))]
+    assert len(seen) == 2 and all(fams and "fish" not in fams for fams in seen)
+    assert set(seen[0]) | set(seen[1]) == set(FAMILIES) - {"fish"}
+    evaluate = ["evaluate-rig", "--checkpoint", str(out), "--count", "2", "--families", "fish"]
+    assert main([*evaluate, "--no-progress", "--per-character"]) == 0
+    printed = capsys.readouterr().out
+    assert "fish/1000000" in printed and "fish/1000001" in printed and "biped/" not in printed

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..zoo.generate import FAMILIES
 from ..zoo.splits import TEST_SEED_START
 from . import add_device_argument
 
@@ -52,6 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also split CD-J2J into teacher-forced placement and the rest "
         "(greedy decoding; lesson 02)",
     )
+    parser.add_argument(
+        "--families",
+        nargs="+",
+        choices=FAMILIES,
+        help="zoo families that take turns (default all; one alone tests a held-out family)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     from ..zoo.knobs import add_shape_argument
 
@@ -87,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         options,
         progress=not args.no_progress,
         candidates=args.candidates,
+        families=args.families or None,
         shape=args.shape,
     )
     extra["candidates"] = args.candidates

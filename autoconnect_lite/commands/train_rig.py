@@ -22,6 +22,7 @@ from pathlib import Path
 import torch
 
 from ..tokenizer import TOKENIZERS
+from ..zoo.generate import FAMILIES
 from ..zoo.splits import VAL_SEED_START
 from . import add_device_argument
 
@@ -44,6 +45,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--train-count", type=int, help="training characters (seeds from 0)")
     parser.add_argument(
         "--val-count", type=int, help=f"validation characters (seeds from {VAL_SEED_START:,})"
+    )
+    parser.add_argument(
+        "--hold-out",
+        choices=FAMILIES,
+        help="train and validate without this zoo family (test it with evaluate-rig --families)",
     )
     from ..model.config import TRAINING_SHAPES
     from ..zoo.knobs import add_shape_argument
@@ -123,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
         "train_count": args.train_count,
         "val_count": args.val_count,
         "zoo_shape": args.shape,
+        "held_out_family": args.hold_out,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     overrides.update(parse_settings(args.settings))

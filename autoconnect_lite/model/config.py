@@ -22,7 +22,7 @@ import numpy as np
 
 from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
-from ..zoo.generate import SHAPES
+from ..zoo.generate import FAMILIES, SHAPES
 
 #: What a training set's ``zoo_shape`` may be: a zoo shape, or ``mixed`` (the first half of
 #: the characters base, the second half varied; :func:`~autoconnect_lite.pretrain.data.cached_character_set`).
@@ -144,6 +144,9 @@ class RigFormerConfig:
         zoo; configs written before the knob existed load as this), ``"varied"``
         (stylized proportions and surfaces of separate pieces, issue 17) or ``"mixed"``
         (half of each, :data:`TRAINING_SHAPES`).
+    held_out_family : str or None
+        A zoo family left out of training and validation (the other families take turns),
+        to test generalization to a family never seen (lesson 07); ``None``: every family.
     augment : Augmentation
         The training augmentations (a dict of its fields is converted; unknown keys are
         refused).
@@ -178,6 +181,7 @@ class RigFormerConfig:
     train_seed_start: int = 0
     val_seed_start: int = VAL_SEED_START
     zoo_shape: str = "base"
+    held_out_family: str | None = None
     augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
@@ -193,6 +197,10 @@ class RigFormerConfig:
             problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
         if self.zoo_shape not in TRAINING_SHAPES:
             problems.append(f"zoo_shape must be one of {TRAINING_SHAPES}, got {self.zoo_shape!r}")
+        if self.held_out_family is not None and self.held_out_family not in FAMILIES:
+            problems.append(
+                f"held_out_family must be one of {FAMILIES} or None, got {self.held_out_family!r}"
+            )
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
         for name in (
@@ -225,6 +233,11 @@ class RigFormerConfig:
     @property
     def head_dim(self) -> int:
         return self.d_model // self.n_heads
+
+    @property
+    def training_families(self) -> tuple[str, ...]:
+        """The zoo families of the training and validation characters, in turn."""
+        return tuple(f for f in FAMILIES if f != self.held_out_family)
 
     @property
     def has_grammar(self) -> bool:

@@ -26,7 +26,7 @@ from ..paths import REPO_ROOT
 from ..runs import atomic_path
 from ..skeleton import Skeleton
 from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
-from ..zoo import character_specs, check_training_seeds, make_character
+from ..zoo import FAMILIES, character_specs, check_training_seeds, make_character
 from ..zoo.generate import check_knobs
 from ..zoo.knobs import knob_suffix
 from .augment import augment
@@ -231,6 +231,7 @@ def cached_character_set(
     fingerprint: str | None = None,
     build: bool = True,
     shape: str = "base",
+    families: tuple[str, ...] | None = None,
 ) -> CharacterSet:
     """The character set of :func:`character_specs`, built once and cached as ``.npz``.
 
@@ -258,20 +259,31 @@ def cached_character_set(
     shape : str
         The zoo shape, ``base`` or ``varied``; or ``mixed``: the first ``count // 2``
         characters base, the rest varied (two cached sets, joined).
+    families : tuple of str, optional
+        The families that take turns (default: all of them); a subset is named in the file
+        (``_only-fish+bird``), so sets of other families never share a file.
     """
     if shape == "mixed":
         half = count // 2
         parts = [(half, seed_start, "base"), (count - half, seed_start + half, "varied")]
         return CharacterSet.concatenate(
-            cached_character_set(n, start, pool, progress, directory, fingerprint, build, part)
+            cached_character_set(
+                n, start, pool, progress, directory, fingerprint, build, part, families
+            )
             for n, start, part in parts
             if n
         )
+    families = None if families is None or tuple(families) == FAMILIES else tuple(families)
+    unknown = sorted(set(families or ()) - set(FAMILIES))
+    if unknown or families == ():
+        raise ValueError(f"families must be some of {FAMILIES}, got {families}")
     check_knobs("rest", "base", shape)
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
     name = (
-        f"zoo{knob_suffix('rest', 'base', shape)}_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_"
+        f"zoo{knob_suffix('rest', 'base', shape)}"
+        + ("" if families is None else "_only-" + "+".join(families))
+        + f"_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_"
         f"{fingerprint or zoo_fingerprint()}.npz"
     )
     path = folder / name
@@ -280,7 +292,7 @@ def cached_character_set(
     if not build:
         raise FileNotFoundError(f"no cached character set {path}")
     data = build_character_set(
-        character_specs(count, seed_start), pool=pool, progress=progress, shape=shape
+        character_specs(count, seed_start, families), pool=pool, progress=progress, shape=shape
     )
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:

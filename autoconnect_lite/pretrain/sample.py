@@ -410,6 +410,7 @@ def evaluate_on_zoo(
     progress: bool = True,
     candidates: int = 1,
     shape: str = "base",
+    families=None,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
     ``shape`` (``make_character(..., shape=shape)``).
@@ -417,7 +418,8 @@ def evaluate_on_zoo(
     Each character's points are sampled with its own seed, so results are reproducible.
     With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
     drawn with ``options`` (which must then sample), and the model's most likely one per
-    token is scored (:func:`predict_chosen`, the ``rig`` command's rule).
+    token is scored (:func:`predict_chosen`, the ``rig`` command's rule). ``families``
+    (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
 
     Returns
     -------
@@ -437,7 +439,7 @@ def evaluate_on_zoo(
             f"candidates must be >= 1, and candidates after the first must be sampled "
             f"(temperature > 0); got {candidates} at temperature {options.temperature}"
         )
-    specs = character_specs(count, seed_start)
+    specs = character_specs(count, seed_start, families)
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
     report = Report(title + ("" if shape == "base" else f" ({shape} shape)"))
     predictions, tokens = [], []

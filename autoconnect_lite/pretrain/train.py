@@ -243,6 +243,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
                 build=build,
                 progress=options.progress and build,
                 shape=config.zoo_shape,
+                families=config.training_families,
             )
             for count, start in (
                 (config.train_count, config.train_seed_start),
