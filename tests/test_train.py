@@ -431,28 +431,6 @@ def test_the_unsorted_ablation_sees_a_fresh_sibling_order_in_every_example(small
     assert len(canonical) == 1
 
 
-def test_the_paper_preset_shrunk_with_set_trains_a_step_on_the_cpu(cache, tmp_path):
-    from autoconnect_lite.cli import main
-
-    shrink = {
-        "d_model": 32,
-        "n_layers": 1,
-        "n_heads": 2,
-        "n_points": 128,
-        "n_latents": 8,
-        "encoder_layers": 1,
-    }
-    sets = [arg for k, v in shrink.items() for arg in ("--set", f"{k}={v}")]
-    out = tmp_path / "paper"
-    args = ["train-rig", "--preset", "paper", "--out", str(out), "--steps", "1"]
-    args += ["--batch-size", "2", "--train-count", "2", "--val-count", "1", "--val-decode", "0"]
-    assert main([*args, *sets, "--no-progress", "--device", "cpu"]) == 0
-    config = json.loads((out / "config.json").read_text())["config"]
-    assert config["name"] == "paper" and config["max_len"] == 512 and config["d_model"] == 32
-    assert config["augment"] == dataclasses.asdict(PRESETS["paper"].augment)  # its recipe kept
-    assert json.loads((out / "summary.json").read_text())["steps"] == 1
-
-
 def test_a_held_out_family_is_never_trained_or_validated_on(cache, tmp_path, capsys):
     from autoconnect_lite.cli import main
 

@@ -16,3 +16,15 @@ def add_device_argument(parser: argparse.ArgumentParser) -> None:
         help=f"where the model runs: {DEVICE_CHOICES} (default auto: the first CUDA GPU "
         "when torch sees one, else the CPU)",
     )
+
+
+def add_rigging_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--threads``, ``--quiet`` and ``--device``: how ``rig`` and ``skin`` run."""
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch CPU threads (one is fastest on a busy 2-core machine)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_device_argument(parser)

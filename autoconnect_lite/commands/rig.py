@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ..cli import UserError
-from . import add_device_argument
+from . import add_rigging_run_arguments
 
 HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb"
 
@@ -76,14 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=MAX_VERTICES,
         help="decimate meshes with more vertices than this",
     )
-    parser.add_argument(
-        "--threads",
-        type=int,
-        default=1,
-        help="torch CPU threads (one is fastest on a busy 2-core machine)",
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_device_argument(parser)
+    add_rigging_run_arguments(parser)
 
 
 def check_output(path: Path, suffixes: tuple[str, ...], what: str) -> None:

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 
 from ..cli import UserError
-from . import add_device_argument
+from . import add_rigging_run_arguments
 from .rig import GLTF_SUFFIXES, check_output, write_atomically
 
 HELP = (
@@ -53,14 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="skinning checkpoint folder (default: the shipped skinning)",
     )
-    parser.add_argument(
-        "--threads",
-        type=int,
-        default=1,
-        help="torch CPU threads (one is fastest on a busy 2-core machine)",
-    )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_device_argument(parser)
+    add_rigging_run_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
