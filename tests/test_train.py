@@ -19,11 +19,13 @@ from autoconnect_lite.paths import REPO_ROOT
 from autoconnect_lite.pretrain import train as train_module
 from autoconnect_lite.pretrain.augment import augment
 from autoconnect_lite.pretrain.data import (
+    ZOO_SOURCE,
     CharacterSet,
     cached_character_set,
     length_grouped_indices,
     make_batch,
     sample_surface,
+    zoo_fingerprint,
 )
 from autoconnect_lite.pretrain.sample import predict_skeletons
 from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
@@ -54,6 +56,20 @@ def test_cached_set_is_built_once_and_loads_without_pickle(cache, small_set):
     np.savez(cache / "bad.npz", points=np.zeros(3))
     with pytest.raises(ValueError, match="missing"):
         CharacterSet.load(cache / "bad.npz")
+
+
+def test_the_cache_fingerprint_hashes_the_zoo_source_and_changes_with_it(tmp_path):
+    # A cache built by older zoo code must never be reused, so the name must follow the code.
+    assert (ZOO_SOURCE / "generate.py").is_file()
+    copy = tmp_path / "zoo"
+    for path in ZOO_SOURCE.rglob("*.py"):
+        (copy / path.relative_to(ZOO_SOURCE)).parent.mkdir(parents=True, exist_ok=True)
+        (copy / path.relative_to(ZOO_SOURCE)).write_bytes(path.read_bytes())
+    assert zoo_fingerprint(copy) == zoo_fingerprint()
+    (copy / "generate.py").write_text((copy / "generate.py").read_text() + "\n# changed\n")
+    assert zoo_fingerprint(copy) != zoo_fingerprint()
+    with pytest.raises(FileNotFoundError, match="no zoo source"):
+        zoo_fingerprint(tmp_path / "empty")
 
 
 def test_surface_samples_lie_on_the_mesh_with_unit_normals(tube_character):

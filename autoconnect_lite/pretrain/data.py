@@ -92,11 +92,24 @@ def top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]
 
 
 # ---------------------------------------------------------------------- the cached set
-def zoo_fingerprint() -> str:
-    """Hash of the zoo's source, so a cache built by older zoo code is never reused."""
-    root = Path(__file__).with_name("zoo")
+#: The zoo package, whose source :func:`zoo_fingerprint` hashes.
+ZOO_SOURCE = Path(__file__).resolve().parents[1] / "zoo"
+
+
+def zoo_fingerprint(root: Path = ZOO_SOURCE) -> str:
+    """Hash of the zoo's source, so a cache built by older zoo code is never reused.
+
+    Parameters
+    ----------
+    root : Path
+        The folder whose ``*.py`` files are hashed (default: the zoo package); one without
+        any is an error, since its hash would name every cache alike.
+    """
+    files = sorted(Path(root).rglob("*.py"))
+    if not files:
+        raise FileNotFoundError(f"no zoo source under {root} to fingerprint the cache with")
     h = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in files:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:12]
