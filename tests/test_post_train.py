@@ -24,6 +24,7 @@ from autoconnect_lite.pretrain.data import cached_character_set
 from autoconnect_lite.pretrain.sample import decode_prediction
 from autoconnect_lite.reward import RewardModel
 from autoconnect_lite.tokenizer import make_tokenizer
+from autoconnect_lite.zoo import TEST_SEED_START
 
 
 @pytest.fixture
@@ -223,9 +224,21 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
                 "--no-progress",
                 "--json",
                 str(out),
+                "--families",
+                "snake",
+                "--pose",
+                "contact",
             ]
         )
         == 0
     )
-    assert json.loads(out.read_text())["baseline"] == "tiny"
+    written = json.loads(out.read_text())
+    assert written["baseline"] == "tiny"
+    assert written["characters"] == {
+        "seed_start": TEST_SEED_START,
+        "count": 2,
+        "shape": "base",
+        "pose": "contact",
+        "families": ["snake"],
+    }
     assert "other - tiny: total" in capsys.readouterr().out

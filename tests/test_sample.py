@@ -164,6 +164,18 @@ def test_predict_character_and_evaluate_on_zoo(model, tube_character):
     assert summary["not_a_tree_rate"] == 0.0
 
 
+def test_evaluate_on_zoo_scores_the_characters_its_knobs_name(model):
+    # lesson 07's held-out-family and pose-shift tests: the knobs must reach the characters
+    opts = SamplingOptions(max_length=60)
+    rest, _, _ = evaluate_on_zoo(model, TEST_SEED_START, 2, opts, progress=False, families=["fish"])
+    posed, _, _ = evaluate_on_zoo(
+        model, TEST_SEED_START, 2, opts, progress=False, families=["fish"], pose="contact"
+    )
+    assert rest.ids == posed.ids == [f"fish/{TEST_SEED_START}", f"fish/{TEST_SEED_START + 1}"]
+    assert "contact pose" in posed.title and "pose" not in rest.title
+    assert not np.array_equal(rest.column("cd_j2j"), posed.column("cd_j2j"))
+
+
 def test_the_chosen_candidate_is_the_models_most_likely_per_token(model, points):
     from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 

@@ -18,6 +18,22 @@ def add_device_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_character_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--families``, ``--shape`` and ``--pose``: which zoo characters a RigFormer is
+    scored on (``evaluate-rig``, ``compare-rigs``)."""
+    from ..zoo.generate import FAMILIES
+    from ..zoo.knobs import add_pose_argument, add_shape_argument
+
+    parser.add_argument(
+        "--families",
+        nargs="+",
+        choices=FAMILIES,
+        help="zoo families that take turns (default all; one alone tests a held-out family)",
+    )
+    add_shape_argument(parser)
+    add_pose_argument(parser)
+
+
 def add_rigging_run_arguments(parser: argparse.ArgumentParser) -> None:
     """``--threads``, ``--quiet`` and ``--device``: how ``rig`` and ``skin`` run."""
     parser.add_argument(

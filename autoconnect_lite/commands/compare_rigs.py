@@ -8,7 +8,8 @@ The DPO ablation (the paper's Table 4, ``tab:ab dpo``) is::
 
 Each checkpoint decodes the same characters (greedy, grammar-constrained where it can); the
 change of every mean against the first checkpoint comes with a paired bootstrap confidence
-interval over the characters.
+interval over the characters. ``--families``, ``--shape`` and ``--pose`` pick the characters
+as ``evaluate-rig`` does (lesson 07's held-out-family and pose-shift tests).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from pathlib import Path
 
 from ..runs import write_json
 from ..zoo.splits import TEST_SEED_START
-from . import add_device_argument
+from . import add_character_arguments, add_device_argument
 
 HELP = "evaluate checkpoints on the same test characters, with paired bootstrap intervals"
 
@@ -40,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
     parser.add_argument("--json", dest="json_out", help="write every summary and interval here")
     parser.add_argument("--no-progress", action="store_true")
+    add_character_arguments(parser)
     add_device_argument(parser)
 
 
@@ -59,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
         args.resamples,
         progress=not args.no_progress,
         device=device,
+        shape=args.shape,
+        pose=args.pose,
+        families=args.families,
     )
     names = list(result["summaries"])
     print(f"{'metric':<22}" + "".join(f"{n:>24}" for n in names))

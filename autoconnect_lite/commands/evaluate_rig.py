@@ -3,7 +3,8 @@
 Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized units) plus
 ``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``. With
 ``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
-``--shape varied`` scores the varied zoo's characters of the same seeds (issue 17).
+``--shape varied`` scores the varied zoo's characters of the same seeds (issue 17),
+``--pose contact`` the same characters posed into contact (lesson 07's pose-shift test).
 """
 
 from __future__ import annotations
@@ -11,9 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..zoo.generate import FAMILIES
 from ..zoo.splits import TEST_SEED_START
-from . import add_device_argument
+from . import add_character_arguments, add_device_argument
 
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"
 
@@ -53,16 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also split CD-J2J into teacher-forced placement and the rest "
         "(greedy decoding; lesson 02)",
     )
-    parser.add_argument(
-        "--families",
-        nargs="+",
-        choices=FAMILIES,
-        help="zoo families that take turns (default all; one alone tests a held-out family)",
-    )
     parser.add_argument("--no-progress", action="store_true")
-    from ..zoo.knobs import add_shape_argument
-
-    add_shape_argument(parser)
+    add_character_arguments(parser)
     add_device_argument(parser)
 
 
@@ -96,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         candidates=args.candidates,
         families=args.families or None,
         shape=args.shape,
+        pose=args.pose,
     )
     extra["candidates"] = args.candidates
     print(report.table(per_character=args.per_character))
@@ -106,7 +99,15 @@ def run(args: argparse.Namespace) -> int:
 
         # greedy constrained decoding is what the split compares with: reuse its rows then
         reuse = report if options == SamplingOptions() and args.candidates == 1 else None
-        split = error_split(model, args.zoo_seed_start, args.count, free=reuse, shape=args.shape)
+        split = error_split(
+            model,
+            args.zoo_seed_start,
+            args.count,
+            free=reuse,
+            shape=args.shape,
+            pose=args.pose,
+            families=args.families or None,
+        )
         print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
         print(json.dumps(split.summary(), indent=2))
     return 0

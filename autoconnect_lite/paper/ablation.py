@@ -16,7 +16,12 @@ from ..zoo import TEST_SEED_START
 
 
 def evaluate_checkpoints(
-    checkpoints, seed_start: int, count: int, progress: bool = True, device="cpu"
+    checkpoints,
+    seed_start: int,
+    count: int,
+    progress: bool = True,
+    device="cpu",
+    characters: dict | None = None,
 ) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
 
@@ -32,6 +37,10 @@ def evaluate_checkpoints(
     progress : bool
     device : str or torch.device
         Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
+    characters : dict, optional
+        Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
+        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
+        shape, rest pose, every family).
 
     Returns
     -------
@@ -43,7 +52,12 @@ def evaluate_checkpoints(
         model = load_checkpoint(directory, device=device)
         constrained = model.config.has_grammar
         report, extra, preds = evaluate_on_zoo(
-            model, seed_start, count, SamplingOptions(constrained=constrained), progress=progress
+            model,
+            seed_start,
+            count,
+            SamplingOptions(constrained=constrained),
+            progress=progress,
+            **(characters or {}),
         )
         out[label] = (report, extra, preds, constrained)
     return out
@@ -60,6 +74,9 @@ def compare_checkpoints(
     resamples: int = 10_000,
     progress: bool = True,
     device="cpu",
+    shape: str = "base",
+    pose: str = "rest",
+    families=None,
 ) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
@@ -77,10 +94,14 @@ def compare_checkpoints(
     progress : bool
     device : str or torch.device
         Where the models run.
+    shape, pose : str
+        Zoo knobs of the characters (``pose="contact"``: the pose-shift test of lesson 07).
+    families : sequence of str, optional
+        Zoo families that take turns (default all; one alone tests a held-out family).
 
     Returns
     -------
-    dict with ``characters`` (count, seed_start), ``summaries`` (name -> mean metrics) and
+    dict with ``characters`` (count, seed_start, shape, pose, families), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
     named = {Path(path).name: path for path in checkpoints}
@@ -89,7 +110,12 @@ def compare_checkpoints(
         raise ValueError(
             f"two checkpoints share a folder name among {names}; give folders distinct names"
         )
-    results = evaluate_checkpoints(named, seed_start, count, progress, device)
+    knobs = {
+        "shape": shape,
+        "pose": pose,
+        "families": None if families is None else tuple(families),
+    }
+    results = evaluate_checkpoints(named, seed_start, count, progress, device, knobs)
     reports = {name: r[0] for name, r in results.items()}
     summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
     base = Path(checkpoints[0]).name
@@ -102,7 +128,12 @@ def compare_checkpoints(
             diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
             changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
     return {
-        "characters": {"seed_start": seed_start, "count": count},
+        "characters": {
+            "seed_start": seed_start,
+            "count": count,
+            **knobs,
+            "families": None if families is None else list(families),
+        },
         "baseline": base,
         "summaries": summaries,
         "changes": changes,

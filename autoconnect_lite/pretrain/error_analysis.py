@@ -117,7 +117,14 @@ class ErrorSplit:
 
 
 def error_split(
-    model, seed_start: int, count: int, batch: int = 16, free=None, shape: str = "base"
+    model,
+    seed_start: int,
+    count: int,
+    batch: int = 16,
+    free=None,
+    shape: str = "base",
+    pose: str = "rest",
+    families=None,
 ) -> ErrorSplit:
     """:class:`ErrorSplit` over zoo characters ``(FAMILIES[i % F], seed_start + i)``.
 
@@ -129,19 +136,21 @@ def error_split(
     free : autoconnect_lite.scoring.reports.Report, optional
         The report of :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` on the same characters
         with greedy, constrained decoding: its CD-J2J rows are taken instead of decoding again.
-    shape : str
-        The zoo shape of the characters (``make_character(..., shape=shape)``).
+    shape, pose : str
+        The zoo knobs of the characters (``make_character(..., pose=pose, shape=shape)``).
+    families : sequence of str, optional
+        The families that take turns (default all), as in ``evaluate_on_zoo``.
     """
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
-    specs = character_specs(count, seed_start)
+    specs = character_specs(count, seed_start, families)
     ids = [f"{family}/{s}" for family, s in specs]
     if free is not None and free.ids != ids:
         raise ValueError("the given report is not of the same characters")
     placement, decoded, errors = [], [], []
     for start in range(0, count, batch):
         chunk = specs[start : start + batch]
-        chars = [make_character(f, s, shape=shape) for f, s in chunk]
+        chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
         pts = np.stack(
             [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
         )

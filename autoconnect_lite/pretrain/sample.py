@@ -411,9 +411,11 @@ def evaluate_on_zoo(
     candidates: int = 1,
     shape: str = "base",
     families=None,
+    pose: str = "rest",
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
-    ``shape`` (``make_character(..., shape=shape)``).
+    ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
+    poses are unlike the rest poses training sees: lesson 07's pose-shift test).
 
     Each character's points are sampled with its own seed, so results are reproducible.
     With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
@@ -441,13 +443,14 @@ def evaluate_on_zoo(
         )
     specs = character_specs(count, seed_start, families)
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
-    report = Report(title + ("" if shape == "base" else f" ({shape} shape)"))
+    knobs = [f"{shape} shape"] * (shape != "base") + [f"{pose} pose"] * (pose != "rest")
+    report = Report(title + (f" ({', '.join(knobs)})" if knobs else ""))
     predictions, tokens = [], []
     seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
             chunk = specs[start : start + batch]
-            chars = [make_character(f, s, shape=shape) for f, s in chunk]
+            chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
             t0 = time.perf_counter()
             pts = np.stack(
                 [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]

@@ -19,13 +19,7 @@ from .generate import DETAILS, POSES, SHAPES
 def add_knob_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--pose``, ``--detail`` and ``--shape`` (choices :data:`POSES`,
     :data:`DETAILS`, :data:`SHAPES`)."""
-    parser.add_argument(
-        "--pose",
-        choices=POSES,
-        default=POSES[0],
-        help="zoo pose: rest (default) or contact (posed into near contact "
-        "by LBS with the rest weights)",
-    )
+    add_pose_argument(parser)
     parser.add_argument(
         "--detail",
         choices=DETAILS,
@@ -34,6 +28,17 @@ def add_knob_arguments(parser: argparse.ArgumentParser) -> None:
         "hair, cloth and other chains)",
     )
     add_shape_argument(parser)
+
+
+def add_pose_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--pose`` (choices :data:`POSES`, default ``rest``)."""
+    parser.add_argument(
+        "--pose",
+        choices=POSES,
+        default=POSES[0],
+        help="zoo pose: rest (default) or contact (posed into near contact "
+        "by LBS with the rest weights)",
+    )
 
 
 def add_shape_argument(
