@@ -441,3 +441,35 @@ def test_rig_mesh_restores_the_torch_thread_count():
         assert torch.get_num_threads() == before
     finally:
         torch.set_num_threads(original)
+
+
+# ---------------------------------------------------------------------------- real characters
+def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_artists(
+    real_rigs, tmp_path, capsys
+):
+    from autoconnect_lite.metrics import cd_j2j
+    from autoconnect_lite.rigging import rig_real_characters
+    from autoconnect_lite.scoring.reports import Report
+
+    path = real_rigs / "CesiumMan.glb"
+    report, results = rig_real_characters([path], RigOptions(candidates=1))
+    (row,) = report.rows
+    result = results["CesiumMan"]
+    own = load_character(path)
+    assert row.id == "CesiumMan" and row.values["artist_joints"] == own.skeleton.n_joints
+    # the artist's joints are carried into the rig's normalized frame, where both are scored
+    assert np.allclose(result.rigged.transform.apply(own.skeleton.joints), result.artist.joints)
+    predicted = result.rigged.normalized.skeleton
+    assert row.values["joints"] == predicted.n_joints
+    assert np.isclose(row.values["joint_ratio"], predicted.n_joints / own.skeleton.n_joints)
+    assert np.isclose(row.values["cd_j2j"], cd_j2j(predicted, result.artist))
+
+    out = tmp_path / "real.json"
+    argv = ["evaluate-rig", "--real-rigs", str(path), "--candidates", "1", "--no-progress"]
+    assert main([*argv, "--json", str(out)]) == 0
+    assert "CesiumMan" in capsys.readouterr().out
+    again = Report.from_rows_json(out)
+    assert again.ids == ["CesiumMan"]
+    assert np.isclose(again.rows[0].values["cd_j2j"], row.values["cd_j2j"])
+    assert main(["evaluate-rig", "--real-rigs", str(tmp_path / "none.glb")]) == 2
+    assert "no such real rig" in capsys.readouterr().err

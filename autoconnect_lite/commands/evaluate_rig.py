@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from ..zoo.splits import TEST_SEED_START
 from . import add_character_arguments, add_device_argument
@@ -39,9 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--candidates",
         type=int,
-        default=1,
+        default=None,
         help="score the rig command's choice among a greedy and N-1 sampled candidates "
-        "(the model's most likely per token) instead of greedy decoding",
+        "(the model's most likely per token) instead of greedy decoding (default 1; with "
+        "--real-rigs the rig command's 4)",
     )
     parser.add_argument(
         "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
@@ -52,6 +54,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="also split CD-J2J into teacher-forced placement and the rest "
         "(greedy decoding; lesson 02)",
+    )
+    parser.add_argument(
+        "--real-rigs",
+        type=Path,
+        nargs="*",
+        default=None,
+        metavar="FILE",
+        help="instead of zoo characters, rig the bare meshes of these rigged glTF files as "
+        "the rig command does and score against the artists' skeletons; no FILE: the "
+        "characters of ../shared/real_rigs (or the fetch-real-rigs cache). --json writes "
+        "every row. The zoo options are not used",
     )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
@@ -68,6 +81,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
     device = resolve_device(args.device)
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"), device=device)
+    if args.real_rigs is not None:
+        return _run_real_rigs(args, model)
+    args.candidates = args.candidates or 1
     constrained = not args.unconstrained and model.config.has_grammar
     if args.candidates > 1:  # the rig command's sampling unless told otherwise
         from ..rigging import RigOptions
@@ -110,4 +126,37 @@ def run(args: argparse.Namespace) -> int:
         )
         print("CD-J2J of greedy decoding beside teacher-forced placement (the true tree):")
         print(json.dumps(split.summary(), indent=2))
+    return 0
+
+
+def _run_real_rigs(args: argparse.Namespace, model) -> int:
+    from ..cli import UserError
+    from ..paths import real_rigs_dir
+    from ..rigging import RIGGED_CHARACTERS, RigOptions, rig_real_characters
+
+    paths, shown = list(args.real_rigs), [str(f) for f in args.real_rigs]
+    if not paths:
+        root = real_rigs_dir()
+        if root is None:
+            raise UserError(
+                "--real-rigs without files rigs the characters of ../shared/real_rigs, which "
+                "is absent (run autoconnect-lite fetch-real-rigs, or name the files)"
+            )
+        paths = [root / name for name in RIGGED_CHARACTERS]
+        shown = [f"real_rigs/{name}" for name in RIGGED_CHARACTERS]
+    rig = RigOptions()
+    options = RigOptions(
+        candidates=args.candidates or rig.candidates,
+        temperature=args.temperature or rig.temperature,
+        top_p=rig.top_p if args.top_p is None else args.top_p,
+        device=str(next(model.parameters()).device),
+    )
+    report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
+    keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total"]
+    print(report.table(per_character=True, keys=keys + ["artist_joints", "joints"]))
+    if args.json_out:
+        report.rows_to_json(
+            args.json_out,
+            {"rigs": shown, "candidates": options.candidates, "mean": report.means()},
+        )
     return 0

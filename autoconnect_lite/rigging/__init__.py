@@ -3,6 +3,8 @@
 - :mod:`.mesh`: loading any mesh file z up, checking and preparing it (cleaning, decimation);
 - :mod:`.pipeline`: :func:`rig_mesh`, its stages, options and result;
 - :mod:`.skin`: :func:`skin_mesh`, skin weights for a skeleton the mesh already has;
+- :mod:`.real_rigs`: :func:`rig_real_characters`, real characters rigged from their bare
+  meshes and scored against their artists' skeletons;
 - :mod:`.stages`: the stage timing both share.
 
 Explained in lesson 06.
@@ -18,6 +20,7 @@ from .mesh import (
     prepare_mesh,
 )
 from .pipeline import STAGES, RigOptions, RigResult, choose_candidate, predict_weights, rig_mesh
+from .real_rigs import RIGGED_CHARACTERS, RealRigResult, rig_real_characters
 from .skin import (
     OUTSIDE_TOLERANCE,
     SKIN_STAGES,
@@ -32,8 +35,10 @@ __all__ = [
     "MAX_VERTICES",
     "MESH_SUFFIXES",
     "OUTSIDE_TOLERANCE",
+    "RIGGED_CHARACTERS",
     "SKIN_STAGES",
     "STAGES",
+    "RealRigResult",
     "RigInputError",
     "RigOptions",
     "RigResult",
@@ -48,5 +53,6 @@ __all__ = [
     "predict_weights",
     "prepare_mesh",
     "rig_mesh",
+    "rig_real_characters",
     "skin_mesh",
 ]

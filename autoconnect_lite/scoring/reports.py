@@ -216,13 +216,15 @@ class Report:
         write_json(path, clean, allow_nan=False)
         return summary
 
-    def rows_to_json(self, path) -> None:
-        """Write every row (not just the means) to ``path``, for :meth:`from_rows_json`."""
+    def rows_to_json(self, path, extra: Mapping | None = None) -> None:
+        """Write every row (not just the means) to ``path``, for :meth:`from_rows_json`;
+        ``extra`` entries (e.g. how the rows were made) go beside ``title`` and ``rows``."""
         rows = [
             {"id": r.id, **{k: (None if math.isnan(v) else v) for k, v in r.values.items()}}
             for r in self._rows
         ]
-        write_json(path, {"title": self.title, "rows": rows}, indent=None, allow_nan=False)
+        data = {"title": self.title, "rows": rows, **(extra or {})}
+        write_json(path, data, indent=None, allow_nan=False)
 
     @classmethod
     def from_rows_json(cls, path) -> Report:
