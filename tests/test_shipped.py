@@ -10,7 +10,8 @@ import pytest
 
 from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES
-from autoconnect_lite.paths import checkpoint_dir
+from autoconnect_lite.paths import CHECKPOINTS, checkpoint_dir
+from autoconnect_lite.zoo import TEST_SEED_START
 
 
 def stored(name: str, filename: str) -> dict:
@@ -89,3 +90,32 @@ def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
         f"{paper['RigNet']['avg_l1']:.2f} → {paper['RigNet*']['avg_l1']:.2f}" in text
     )  # as printed
     assert f"{1 - knn['binding_error']:.1%} of the true influences" in text
+
+
+@pytest.mark.parametrize("name", sorted(shipped.ABLATIONS))
+def test_each_ablation_account_states_its_stored_comparison(name):
+    source, _ = shipped.ABLATIONS[name]
+    ablation = json.loads((CHECKPOINTS / source).read_text())
+    effect = shipped.ablation_effect(name)
+    assert effect.count == ablation["characters"]["count"]
+    # the characters are those the account names
+    pose, families = {
+        "recipe": ("rest", None),
+        "pose_shift": ("contact", None),
+        "held_out": ("rest", ["quadruped"]),
+    }[name]
+    knobs = ablation["characters"]
+    assert (knobs["pose"], knobs["families"], knobs["shape"]) == (pose, families, "base")
+    assert knobs["seed_start"] == TEST_SEED_START
+    assert effect.baseline == shipped.ABLATION_LABELS[ablation["baseline"]]
+    assert effect.methods == [shipped.ABLATION_LABELS[n] for n in ablation["changes"]]
+    for folder, changes in ablation["changes"].items():
+        for key in shipped.ABLATION_KEYS:
+            c, want = effect.change(shipped.ABLATION_LABELS[folder], key), changes[key]
+            assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+    text = effect.markdown()
+    assert f"`{source}`: the same {effect.count} " in text
+    # every checkpoint compared is shipped with the same budget as the baseline
+    shipped.pretraining_budget([f"ablations/{n}" for n in ablation["summaries"]])
+    with pytest.raises(ValueError, match="unknown ablation"):
+        shipped.ablation_effect("nothing")

@@ -9,7 +9,9 @@ lessons that state the same figure read it from the same file and cannot disagre
 - :func:`pretraining_budget`: the equal-budget statement of two pre-training runs (lessons
   02 and 07);
 - :func:`dpo_effect`: what DPO changed, from ``rigformer_dpo/ablation.json`` with its paired
-  bootstrap intervals (lessons 04 and 07);
+  bootstrap intervals (lessons 04 and 07), a :class:`ShippedComparison` as are
+- :func:`ablation_effect`: the equal-budget ablations of ``ablations/`` (augmentation, level
+  embedding, sibling order, a held-out family; lessons 02 and 07);
 - :func:`skinning_effect`: the geodesic-aware module against the k-nearest baseline, from
   the two skinning checkpoints' ``evaluation.json`` and ``training_log.json`` beside the
   paper's Table 2 (lessons 05 and 07).
@@ -23,7 +25,7 @@ import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from ..paths import checkpoint_dir
+from ..paths import CHECKPOINTS, checkpoint_dir
 from ..runs import read_json
 from ..scoring.reports import PERCENT_KEYS
 from .tables import (
@@ -110,30 +112,47 @@ def _interval(change: PairedChange) -> str:
 
 
 @dataclass(frozen=True)
-class DpoEffect:
-    """What the shipped DPO ablation shows.
+class ShippedComparison:
+    """A paired comparison shipped beside checkpoints (``compare-rigs --json``).
 
     Attributes
     ----------
+    source : str
+        The file, relative to ``data_samples/checkpoints`` (``rigformer_dpo/ablation.json``).
+    characters : str
+        Which characters every checkpoint decoded, in words (``"test characters"``).
     count : int
-        Test characters every checkpoint decoded (the same ones, greedy, constrained).
+        How many (the same ones, greedy, constrained where a grammar exists).
+    baseline : str
+        The label of the checkpoint every change is measured against.
     summaries : dict of str to dict
-        Lesson label (:data:`DPO_LABELS`) to the mean metrics over those characters.
+        Label to the mean metrics over those characters.
     changes : list of PairedChange
-        Every post-trained model against the pre-trained one, for each key of
-        :data:`DPO_KEYS`, with its 95 % paired bootstrap interval.
+        Every other checkpoint against the baseline, for each key of ``keys``, with its
+        95 % paired bootstrap interval.
+    keys : tuple of str
+        The metrics, in table order.
     """
 
+    source: str
+    characters: str
     count: int
+    baseline: str
     summaries: dict
     changes: list
+    keys: tuple
 
     def change(self, method: str, key: str) -> PairedChange:
-        """The change of ``key`` for ``method`` (a label of :data:`DPO_LABELS`)."""
+        """The change of ``key`` for ``method`` (a label)."""
         for c in self.changes:
             if c.method == method and c.key == key:
                 return c
-        raise KeyError(f"no change of {key!r} for {method!r} in the DPO ablation")
+        raise KeyError(f"no change of {key!r} for {method!r} in {self.source}")
+
+    @property
+    def methods(self) -> list[str]:
+        """The labels compared with the baseline, in the file's order."""
+        return list(dict.fromkeys(c.method for c in self.changes))
 
     @property
     def clear(self) -> list[PairedChange]:
@@ -141,27 +160,26 @@ class DpoEffect:
         return [c for c in self.changes if c.excludes_zero]
 
     def markdown(self) -> str:
-        """The account lessons 04 and 07 both print: every interval, which exclude 0, and
-        how many would by chance alone."""
-        base = DPO_LABELS["rigformer"]
+        """The account the lessons print: every interval, which exclude 0, and how many
+        would by chance alone."""
         lines = [
             (
-                f"**What the shipped files show** (`rigformer_dpo/ablation.json`: the same "
-                f"{self.count} test characters decoded greedily by each checkpoint; each change "
-                f"against the {base} model with its {CONFIDENCE:.0%} paired bootstrap interval, "
+                f"**What the shipped files show** (`{self.source}`: the same {self.count} "
+                f"{self.characters} decoded greedily by each checkpoint; each change against "
+                f"the {self.baseline} model with its {CONFIDENCE:.0%} paired bootstrap interval, "
                 f"lesson 03 §9):"
             ),
             "",
-            "| change | " + " | ".join(DPO_KEYS) + " |",
-            "|---" * (len(DPO_KEYS) + 1) + "|",
+            "| change | " + " | ".join(self.keys) + " |",
+            "|---" * (len(self.keys) + 1) + "|",
         ]
-        for method in dict.fromkeys(c.method for c in self.changes):
+        for method in self.methods:
             cells = []
-            for key in DPO_KEYS:
+            for key in self.keys:
                 c = self.change(method, key)
                 mark = f" **{c.verdict()}**" if c.excludes_zero else ""
                 cells.append(_interval(c) + mark)
-            lines.append(f"| {method} − {base} | " + " | ".join(cells) + " |")
+            lines.append(f"| {method} − {self.baseline} | " + " | ".join(cells) + " |")
         clear = self.clear
         n = len(self.changes)
         found = (
@@ -171,25 +189,80 @@ class DpoEffect:
             "",
             (
                 f"Intervals that exclude 0: {found}. Everything else is within the noise of "
-                f"{self.count} characters. Read {n} intervals at once and, even if DPO changed "
-                f"nothing, about {n * (1 - CONFIDENCE):.1f} of them would exclude 0 by chance; "
+                f"{self.count} characters. Read {n} intervals at once and, even if nothing "
+                f"changed, about {n * (1 - CONFIDENCE):.1f} of them would exclude 0 by chance; "
                 f"and they are not independent (`r_ted` is the tree edit distance normalized, "
-                f"`total` adds `r_cd`, `r_ted` and `r_hjs`). So a clear change here is a lead "
+                f"`total` adds `r_cd`, `r_ted` and `r_hjs`). So a lone clear change is a lead "
                 f"to test on more characters, not a result."
             ),
         ]
         return "\n".join(lines)
 
 
-def dpo_effect() -> DpoEffect:
+def shipped_comparison(
+    source: str, labels: Mapping[str, str], keys: Sequence[str], characters: str
+) -> ShippedComparison:
+    """Read a ``compare-rigs --json`` file shipped under ``data_samples/checkpoints``.
+
+    Parameters
+    ----------
+    source : str
+        Its path relative to ``data_samples/checkpoints``.
+    labels : mapping of str to str
+        Checkpoint folder name to the label lessons use (others keep their name).
+    keys : sequence of str
+        The metrics to read intervals of (each must be stored).
+    characters : str
+        Which characters, in words.
+    """
+    path = CHECKPOINTS / source
+    folder, filename = path.parent, path.name
+    ablation = stored_ablation(folder, filename)
+    if ablation is None:
+        raise FileNotFoundError(f"{path} is missing (made by autoconnect-lite compare-rigs)")
+    summaries = {labels.get(k, k): v for k, v in ablation["summaries"].items()}
+    changes = ablation_changes(ablation, labels, keys=keys)
+    base = labels.get(ablation["baseline"], ablation["baseline"])
+    count = ablation["characters"]["count"]
+    return ShippedComparison(source, characters, count, base, summaries, changes, tuple(keys))
+
+
+def dpo_effect() -> ShippedComparison:
     """The shipped DPO ablation (``rigformer_dpo/ablation.json``, made by
     ``autoconnect-lite compare-rigs``), with the lessons' labels."""
-    ablation = stored_ablation(checkpoint_dir("rigformer_dpo"))
-    if ablation is None:
-        raise FileNotFoundError(f"{checkpoint_dir('rigformer_dpo') / 'ablation.json'} is missing")
-    summaries = {DPO_LABELS.get(k, k): v for k, v in ablation["summaries"].items()}
-    changes = ablation_changes(ablation, DPO_LABELS, keys=DPO_KEYS)
-    return DpoEffect(ablation["characters"]["count"], summaries, changes)
+    return shipped_comparison(
+        "rigformer_dpo/ablation.json", DPO_LABELS, DPO_KEYS, "test characters"
+    )
+
+
+#: The equal-budget ablation checkpoints (``data_samples/checkpoints/ablations``) and what
+#: the lessons call them.
+ABLATION_LABELS = {
+    "baseline": "baseline",
+    "no_augment": "no augmentation",
+    "no_level_embedding": "no level embedding",
+    "unsorted_siblings": "unsorted siblings",
+    "held_out_quadruped": "quadrupeds held out",
+}
+#: The metrics whose change the ablations report.
+ABLATION_KEYS = ("total", "cd_j2j", "iou", "r_ted", "tree_edit_distance")
+#: Each shipped ablation comparison: its file and which characters it decoded.
+ABLATIONS = {
+    "recipe": ("ablations/recipe.json", "test characters"),
+    "pose_shift": ("ablations/pose_shift.json", "test characters posed into contact"),
+    "held_out": ("ablations/held_out.json", "quadruped test characters"),
+}
+
+
+def ablation_effect(name: str) -> ShippedComparison:
+    """One of the equal-budget ablations of :data:`ABLATIONS` (lessons 02 and 07):
+    ``"recipe"`` (augmentation, level embedding, sibling order), ``"pose_shift"``
+    (augmentation on characters posed unlike training) or ``"held_out"`` (a family never
+    seen)."""
+    if name not in ABLATIONS:
+        raise ValueError(f"unknown ablation {name!r}; choose one of {sorted(ABLATIONS)}")
+    source, characters = ABLATIONS[name]
+    return shipped_comparison(source, ABLATION_LABELS, ABLATION_KEYS, characters)
 
 
 def _direction(key: str, new: float, old: float) -> str:
@@ -292,16 +365,21 @@ def skinning_effect(labels: Mapping[str, str] = SKINNING_LABELS) -> SkinningEffe
 
 
 __all__ = [
+    "ABLATIONS",
+    "ABLATION_KEYS",
+    "ABLATION_LABELS",
     "CONFIDENCE",
     "DPO_KEYS",
     "DPO_LABELS",
     "SKINNING_KEYS",
     "SKINNING_LABELS",
-    "DpoEffect",
+    "ShippedComparison",
     "SkinningEffect",
+    "ablation_effect",
     "checkpoint_config",
     "dpo_effect",
     "pretraining_budget",
+    "shipped_comparison",
     "skinning_effect",
     "training_log",
     "training_summary",
