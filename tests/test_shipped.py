@@ -115,6 +115,9 @@ def test_each_ablation_account_states_its_stored_comparison(name):
             assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
     text = effect.markdown()
     assert f"`{source}`: the same {effect.count} " in text
+    every = len(effect.clear) == len(effect.changes)
+    assert ("Every interval excludes 0" in text) == every
+    assert ("Intervals that exclude 0:" in text) == (not every)
     # every checkpoint compared is shipped with the same budget as the baseline
     shipped.pretraining_budget([f"ablations/{n}" for n in ablation["summaries"]])
     with pytest.raises(ValueError, match="unknown ablation"):

@@ -185,17 +185,24 @@ class ShippedComparison:
         found = (
             "; ".join(f"{c.method}, {c.key} ({c.verdict()})" for c in clear) if clear else "none"
         )
-        lines += [
-            "",
-            (
+        chance = (
+            f"Read {n} intervals at once and, even if nothing changed, about "
+            f"{n * (1 - CONFIDENCE):.1f} of them would exclude 0 by chance"
+        )
+        if len(clear) == n:
+            verdict = (
+                f"Every interval excludes 0 (each verdict is marked). {chance}: all {n} is a "
+                f"consistent change, not a chance finding."
+            )
+        else:
+            verdict = (
                 f"Intervals that exclude 0: {found}. Everything else is within the noise of "
-                f"{self.count} characters. Read {n} intervals at once and, even if nothing "
-                f"changed, about {n * (1 - CONFIDENCE):.1f} of them would exclude 0 by chance; "
-                f"and they are not independent (`r_ted` is the tree edit distance normalized, "
-                f"`total` adds `r_cd`, `r_ted` and `r_hjs`). So a lone clear change is a lead "
-                f"to test on more characters, not a result."
-            ),
-        ]
+                f"{self.count} characters. {chance}; and they are not independent (`r_ted` is "
+                f"the tree edit distance normalized, `total` adds `r_cd`, `r_ted` and "
+                f"`r_hjs`). So a lone clear change is a lead to test on more characters, not "
+                f"a result."
+            )
+        lines += ["", verdict]
         return "\n".join(lines)
 
 
