@@ -473,3 +473,15 @@ def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_a
     assert np.isclose(again.rows[0].values["cd_j2j"], row.values["cd_j2j"])
     assert main(["evaluate-rig", "--real-rigs", str(tmp_path / "none.glb")]) == 2
     assert "no such real rig" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["evaluate-rig", "evaluate-skin"])
+def test_real_rigs_without_the_folder_is_one_line_naming_the_fetch_command(
+    command, monkeypatch, capsys
+):
+    import autoconnect_lite.paths
+
+    monkeypatch.setattr(autoconnect_lite.paths, "real_rigs_dir", lambda: None)
+    assert main([command, "--real-rigs"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "absent" in err[0] and "fetch-real-rigs" in err[0]

@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from ..zoo.splits import TEST_SEED_START
-from . import add_character_arguments, add_device_argument
+from . import add_character_arguments, add_device_argument, real_rig_files
 
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"
 
@@ -130,20 +130,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_real_rigs(args: argparse.Namespace, model) -> int:
-    from ..cli import UserError
-    from ..paths import real_rigs_dir
     from ..rigging import RIGGED_CHARACTERS, RigOptions, rig_real_characters
 
-    paths, shown = list(args.real_rigs), [str(f) for f in args.real_rigs]
-    if not paths:
-        root = real_rigs_dir()
-        if root is None:
-            raise UserError(
-                "--real-rigs without files rigs the characters of ../shared/real_rigs, which "
-                "is absent (run autoconnect-lite fetch-real-rigs, or name the files)"
-            )
-        paths = [root / name for name in RIGGED_CHARACTERS]
-        shown = [f"real_rigs/{name}" for name in RIGGED_CHARACTERS]
+    paths, shown = real_rig_files(args.real_rigs, RIGGED_CHARACTERS, "rigs the characters of")
     rig = RigOptions()
     options = RigOptions(
         candidates=args.candidates or rig.candidates,

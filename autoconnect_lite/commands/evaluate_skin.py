@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..cli import UserError
 from ..zoo.splits import TEST_SEED_START
-from . import add_device_argument
+from . import add_device_argument, real_rig_files
 
 HELP = (
     "score a skinning checkpoint on zoo test characters, or checkpoints against the artists' "
@@ -118,7 +118,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
 
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
-    from ..paths import REPO_ROOT, checkpoint_dir, real_rigs_dir
+    from ..paths import REPO_ROOT, checkpoint_dir
     from ..skinning import load_checkpoint
     from ..skinning.real_rigs import (
         REAL_RIGS,
@@ -127,15 +127,7 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
         score_real_rigs,
     )
 
-    files, shown = list(args.real_rigs), [str(f) for f in args.real_rigs]
-    if not files:
-        root = real_rigs_dir()
-        if root is None:
-            raise UserError(
-                "--real-rigs without files scores ../shared/real_rigs, which is absent "
-                "(set AUTOCONNECT_SHARED, or name the files)"
-            )
-        files, shown = [root / name for name in REAL_RIGS], [f"real_rigs/{n}" for n in REAL_RIGS]
+    files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "scores the artists' weights of")
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
     methods, sources = [], {}
     for directory in directories:
