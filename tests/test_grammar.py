@@ -241,3 +241,62 @@ def test_garbage_only_raises_tokenization_error(tokens):
             call(tokens)
         except TokenizationError:
             pass
+
+
+# ---------------------------------------------------------------------- the batched grammar
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([None, 6, 20, 60, 200]))
+def test_the_batched_grammar_follows_the_grammar_state_for_state(seed, max_length):
+    """Eight streams sampled through the one-sequence machines (by kind, so the trees vary):
+    at every step the batched masks and levels equal theirs, ended rows take PAD."""
+    import torch
+
+    from autoconnect_lite.tokenizer import BatchedGrammar
+
+    rng = np.random.default_rng(seed)
+    b = 8
+    singles = [AutoConnectGrammar(TOK, max_length=max_length) for _ in range(b)]
+    batched = BatchedGrammar(TOK, b, max_length=max_length)
+    for _ in range(max_length or 400):
+        masks = np.stack([g.allowed_mask() if not g.done else _pad_only() for g in singles])
+        assert np.array_equal(batched.allowed_mask().numpy(), masks)
+        if all(g.done for g in singles):
+            break
+        step = []
+        for g, mask in zip(singles, masks):
+            allowed = np.flatnonzero(mask)
+            coords, specials = allowed[allowed < TOK.n_bins], allowed[allowed >= TOK.n_bins]
+            kinds = [k for k in (coords, *[[t] for t in specials]) if len(k)]
+            pick = kinds[rng.integers(len(kinds))]
+            step.append(int(pick[rng.integers(len(pick))]))
+        want = [g.level_of(t) if not g.done else 0 for g, t in zip(singles, step)]
+        for g, t in zip(singles, step):
+            if not g.done:
+                g.feed(t)
+        assert batched.feed(torch.tensor(step)).tolist() == want
+        assert batched.done.tolist() == [g.done for g in singles]
+    assert all(g.done for g in singles)
+
+
+def _pad_only() -> np.ndarray:
+    mask = np.zeros(TOK.vocab_size, dtype=bool)
+    mask[TOK.PAD] = True
+    return mask
+
+
+def test_the_batched_level_counter_alone_allows_everything_and_counts_levels():
+    import torch
+
+    from autoconnect_lite.tokenizer import BatchedGrammar, LevelCounter, MagicHierTokenizer
+
+    stream = [TOK.BOS, 5, 5, 5, TOK.E2, TOK.E1, TOK.E2, TOK.E2, TOK.EOS, TOK.E2, TOK.PAD]
+    counter, batched = LevelCounter(TOK), BatchedGrammar(TOK, 1, constrained=False)
+    for t in stream:
+        assert batched.allowed_mask().all()
+        assert batched.feed(torch.tensor([t])).item() == counter.feed(t)
+    assert batched.done.item()
+    magic = MagicHierTokenizer()
+    plain = BatchedGrammar(magic, 2, constrained=False)
+    assert plain.feed(torch.tensor([magic.BOS, magic.EOS])).tolist() == [0, 0]
+    with pytest.raises(ValueError, match="at least 6"):
+        BatchedGrammar(TOK, 1, max_length=5)

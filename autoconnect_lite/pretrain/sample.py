@@ -1,9 +1,10 @@
 """Generating skeletons with a RigFormer: greedy, temperature and top-p sampling, batches
 of candidates, a key/value cache, and grammar-constrained decoding.
 
-Constrained decoding feeds every sequence's tokens to an
-:class:`~autoconnect_lite.tokenizer.AutoConnectGrammar` and sets the logits of the tokens
-the grammar forbids to minus infinity before choosing, so every finished sequence decodes
+Constrained decoding feeds every sequence's tokens to the Auto-Connect grammar (the
+:class:`~autoconnect_lite.tokenizer.BatchedGrammar` of the whole batch, tensors on the
+model's device, so the loop never copies a token to the host) and sets the logits of the
+tokens the grammar forbids to minus infinity before choosing, so every finished sequence decodes
 to a connected tree (the grammar's length budget, the model's ``max_len``, forces it to
 close in time). With ``constrained=False`` the model writes what it likes and the strict
 decoder decides whether the result is a skeleton at all.
@@ -24,8 +25,7 @@ from ..model.likelihood import sequence_log_likelihoods
 from ..scoring.reports import Report, skeleton_report_row
 from ..skeleton import Skeleton
 from ..tokenizer import (
-    AutoConnectGrammar,
-    LevelCounter,
+    BatchedGrammar,
     TokenizationError,
     Tokenizer,
     make_tokenizer,
@@ -212,6 +212,12 @@ def generate(
         return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer)
 
 
+#: Steps between the decoding loop's checks that every sequence has ended, on a GPU (each
+#: check reads one flag on the host, which waits for the queued steps; on the CPU there is
+#: nothing to wait for, so it checks every step).
+DEVICE_CHECK_EVERY = 16
+
+
 def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> list[list[int]]:
     cfg = model.config
     device = pts.device
@@ -222,48 +228,33 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> 
     b = latents.shape[0]
     state = model.start(latents, use_cache=options.use_cache)
     generator = torch.Generator(device=device).manual_seed(int(seed))
-
-    if options.constrained:
-        grammars = [AutoConnectGrammar(tokenizer, max_length=max_length) for _ in range(b)]
-    else:  # only the level rule: any token may come next
-        grammars = [LevelCounter(tokenizer) for _ in range(b)]
-    for g in grammars:
-        g.feed(tokenizer.BOS)
-    seqs = [[tokenizer.BOS] for _ in range(b)]
-    levels = [[0] for _ in range(b)]
-    done = [False] * b
-    step_tokens = torch.full((b, 1), tokenizer.BOS, dtype=torch.long, device=device)
-    step_levels = torch.zeros((b, 1), dtype=torch.long, device=device)
-    while not all(done) and len(seqs[0]) < max_length:
+    # the grammar (or, unconstrained, only the level rule) as (B,) tensors on the device, so
+    # the loop never copies a token to the host
+    grammar = BatchedGrammar(
+        tokenizer, b, device, constrained=options.constrained, max_length=max_length
+    )
+    tokens = torch.full((b, max_length), tokenizer.PAD, dtype=torch.long, device=device)
+    levels = torch.zeros((b, max_length), dtype=torch.long, device=device)
+    tokens[:, 0] = tokenizer.BOS
+    grammar.feed(tokens[:, 0])
+    check_every = 1 if device.type == "cpu" else DEVICE_CHECK_EVERY
+    end = max_length
+    for t in range(1, max_length):
         if options.use_cache:
-            logits = model.decode(step_tokens, step_levels, state)[:, -1]
+            logits = model.decode(tokens[:, t - 1 : t], levels[:, t - 1 : t], state)[:, -1]
         else:
-            full = torch.tensor(seqs, dtype=torch.long, device=device)
-            full_lv = torch.tensor(levels, dtype=torch.long, device=device)
-            logits = model.decode(full, full_lv, state)[:, -1]
+            logits = model.decode(tokens[:, :t], levels[:, :t], state)[:, -1]
         logits = logits.float()
-        if options.constrained:  # the grammar's (B, V) mask goes to the device, not the logits
-            allowed = np.stack([g.allowed_mask() for g in grammars])
-            allowed = torch.from_numpy(allowed).to(device, non_blocking=True)
-            logits = logits.masked_fill(~allowed, float("-inf"))
-        # the step's one device-to-host copy: B token ids for the grammars on the host
-        chosen = _choose(logits, options, generator).tolist()
-        new_levels = []
-        for i, t in enumerate(chosen):
-            if done[i]:
-                t, lv = tokenizer.PAD, 0
-            else:
-                lv = grammars[i].level_of(t)
-                grammars[i].feed(t)
-                done[i] = t == tokenizer.EOS
-            chosen[i] = t
-            seqs[i].append(t)
-            levels[i].append(lv)
-            new_levels.append(lv)
-        step_tokens = torch.tensor(chosen, dtype=torch.long, device=device).unsqueeze(1)
-        step_levels = torch.tensor(new_levels, dtype=torch.long, device=device).unsqueeze(1)
+        if options.constrained:
+            logits = logits.masked_fill(~grammar.allowed_mask(), float("-inf"))
+        chosen = torch.where(grammar.done, tokenizer.PAD, _choose(logits, options, generator))
+        levels[:, t] = grammar.feed(chosen)
+        tokens[:, t] = chosen
+        if t % check_every == 0 and bool(grammar.done.all()):
+            end = t + 1
+            break
     model.train(was_training)
-    return [strip_padding(s, tokenizer.PAD) for s in seqs]
+    return [strip_padding(row, tokenizer.PAD) for row in tokens[:, :end].tolist()]
 
 
 def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:

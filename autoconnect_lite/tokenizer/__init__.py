@@ -1,5 +1,5 @@
 """Skeletons as token sequences: Auto-Connect's connectivity-preserving tokenizer, its
-grammar for constrained decoding, the baselines it is compared with (DESIGN §3), and the
+grammar for constrained decoding (one sequence at a time, or a batch as tensors), the baselines it is compared with (DESIGN §3), and the
 one registry of trainable tokenizers with the level rule they share.
 
 Explained in lesson 01.
@@ -13,6 +13,7 @@ from .baselines import (
     RepairReport,
     RepairWarning,
 )
+from .batched import BatchedGrammar
 from .common import (
     LevelCounter,
     TokenizationError,
@@ -27,6 +28,7 @@ __all__ = [
     "TOKENIZERS",
     "AutoConnectGrammar",
     "AutoConnectTokenizer",
+    "BatchedGrammar",
     "ChainTokenizer",
     "LevelCounter",
     "MagicHierTokenizer",
