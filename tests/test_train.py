@@ -243,6 +243,31 @@ def test_ten_steps_a_kill_and_ten_resumed_steps_equal_twenty_straight(cache, tmp
     assert not (tmp_path / "resumed" / "resume").exists()
 
 
+def test_the_time_limit_counts_this_launch_not_the_run(cache, tmp_path, monkeypatch):
+    # each launch of a long run is one session: --time-limit gives it the minutes again
+    torch.set_num_threads(1)
+    cfg = _tiny(max_steps=12, warmup_steps=4)
+    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0}
+    real_step = train_module._train_step
+
+    def killed_at_step_6(run):
+        if run.step == 6:
+            raise _Killed
+        return real_step(run)
+
+    monkeypatch.setattr(train_module, "_train_step", killed_at_step_6)
+    with pytest.raises(_Killed):
+        train(cfg, TrainOptions(out=tmp_path / "run", **opts))
+    monkeypatch.setattr(train_module, "_train_step", real_step)
+    state_file = tmp_path / "run" / "train_state.json"
+    state = json.loads(state_file.read_text())
+    state["train_seconds"] = 10 * 3600.0  # ten hours of earlier sessions
+    state_file.write_text(json.dumps(state))
+    summary = train(cfg, TrainOptions(out=tmp_path / "run", resume=True, time_limit_min=1, **opts))
+    assert summary["completed"] and not summary["stopped_early"] and summary["steps"] == 12
+    assert summary["train_seconds"] >= 10 * 3600  # the run's own clock still counts them
+
+
 def test_a_run_killed_while_saving_keeps_its_previous_resume_point(cache, tmp_path, monkeypatch):
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=12, warmup_steps=4)

@@ -76,7 +76,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=16,
         help="validation characters decoded for metrics at each validation",
     )
-    parser.add_argument("--time-limit", type=float, help="stop and save after this many minutes")
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        help="stop and save after this many minutes of this launch (a resumed run gets them again)",
+    )
     parser.add_argument("--threads", type=int, help="torch CPU threads per process")
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bar")
     add_device_argument(parser)

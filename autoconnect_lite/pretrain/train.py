@@ -27,7 +27,7 @@ import datetime
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -101,7 +101,8 @@ class TrainOptions:
     val_decode : int
         Validation characters decoded greedily for the metrics (the loss uses all).
     time_limit_min : float or None
-        Stop (and save) after this many minutes even before ``max_steps``.
+        Stop (and save) after this many minutes of this launch even before ``max_steps``
+        (a resumed run gets the minutes again: each launch of a long run is one session).
     progress : bool
         tqdm bar on process 0.
     keep_optimizer : bool
@@ -206,9 +207,10 @@ class _Run:
     optimizer: torch.optim.AdamW
     log: JsonlLog | None
     step: int
-    t_start: float
+    t_start: float  # the clock of the whole run: now minus the training time before a resume
     lengths: np.ndarray  # (C,) joints of every training character, for length grouping
     last_loss: float = float("nan")
+    t_launch: float = field(default_factory=time.perf_counter)  # when this launch began
 
     @property
     def seconds(self) -> float:
@@ -380,7 +382,7 @@ def _save(run: _Run) -> None:
 def _out_of_time(run: _Run) -> bool:
     """Whether the time limit has passed; every process gets the same answer."""
     limit = run.options.time_limit_min
-    too_long = limit is not None and time.perf_counter() - run.t_start > 60 * limit
+    too_long = limit is not None and time.perf_counter() - run.t_launch > 60 * limit
     if run.world > 1:  # every process stops at the same step
         flag = torch.tensor([int(too_long)], device=run.device)  # NCCL reduces on the GPU
         dist.all_reduce(flag)
