@@ -233,6 +233,21 @@ def test_a_mesh_above_the_limit_is_decimated_with_a_note(tmp_path, capsys):
     np.testing.assert_allclose(extent, np.ptp(tube.vertices, axis=0), rtol=0.1)
 
 
+def test_a_large_mesh_is_decimated_quickly_and_keeps_its_thin_parts():
+    # clustering first, then edge collapse: the spider keeps its legs (edge collapse alone
+    # lost them: mean distance 2.6e-3 of the longest side instead of 5e-5)
+    from autoconnect_lite.rigging.mesh import CLUSTER_TARGET, decimate
+
+    spider = make_character("spider", 1_000_001).mesh
+    while len(spider.vertices) <= 2 * CLUSTER_TARGET * 20_000:
+        spider = spider.subdivide()
+    out = decimate(spider, 20_000)
+    assert 10_000 < len(out.vertices) <= 20_000
+    samples = trimesh.sample.sample_surface(spider, 5000, seed=0)[0]
+    distance = trimesh.proximity.closest_point(out, samples)[1]
+    assert distance.mean() < 2e-4 * np.ptp(spider.vertices, axis=0).max()
+
+
 def test_prepare_merges_duplicates_and_drops_unused_vertices():
     tube = make_tube_character()
     split = tube.mesh.vertices[tube.mesh.faces].reshape(-1, 3)  # every face its own vertices
