@@ -206,6 +206,21 @@ class _Killed(BaseException):
     """Stands for the process being killed (not an ``Exception``, so nothing catches it)."""
 
 
+def _train_killed_after(steps: int, cfg, options, monkeypatch) -> None:
+    """Train, the process killed once ``steps`` steps are done (before step ``steps + 1``)."""
+    real_step = train_module._train_step
+
+    def killed(run):
+        if run.step == steps:
+            raise _Killed
+        return real_step(run)
+
+    monkeypatch.setattr(train_module, "_train_step", killed)
+    with pytest.raises(_Killed):
+        train(cfg, options)
+    monkeypatch.setattr(train_module, "_train_step", real_step)
+
+
 def _assert_same_weights(a_dir, b_dir):
     a, b = load_checkpoint(a_dir), load_checkpoint(b_dir)
     for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
@@ -223,18 +238,8 @@ def test_ten_steps_a_kill_and_ten_resumed_steps_equal_twenty_straight(cache, tmp
     opts = {"val_every": 0, "save_every": 10, "log_every": 1, "progress": False, "val_decode": 0}
     train(cfg, TrainOptions(out=tmp_path / "straight", **opts))
 
-    real_step = train_module._train_step
-
-    def killed_at_step_13(run):
-        if run.step == 12:  # three steps past the step-10 checkpoint
-            raise _Killed
-        return real_step(run)
-
-    monkeypatch.setattr(train_module, "_train_step", killed_at_step_13)
-    with pytest.raises(_Killed):
-        train(cfg, TrainOptions(out=tmp_path / "resumed", **opts))
-    monkeypatch.setattr(train_module, "_train_step", real_step)
-    assert _log_steps(tmp_path / "resumed")[-1] == 12  # logged past its checkpoint
+    _train_killed_after(12, cfg, TrainOptions(out=tmp_path / "resumed", **opts), monkeypatch)
+    assert _log_steps(tmp_path / "resumed")[-1] == 12  # logged past its step-10 checkpoint
     summary = train(cfg, TrainOptions(out=tmp_path / "resumed", resume=True, **opts))
     assert summary["steps"] == 20 and summary["completed"]
     assert _log_steps(tmp_path / "resumed") == list(range(1, 21))  # rows 11, 12 written once
@@ -248,17 +253,7 @@ def test_the_time_limit_counts_this_launch_not_the_run(cache, tmp_path, monkeypa
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=12, warmup_steps=4)
     opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0}
-    real_step = train_module._train_step
-
-    def killed_at_step_6(run):
-        if run.step == 6:
-            raise _Killed
-        return real_step(run)
-
-    monkeypatch.setattr(train_module, "_train_step", killed_at_step_6)
-    with pytest.raises(_Killed):
-        train(cfg, TrainOptions(out=tmp_path / "run", **opts))
-    monkeypatch.setattr(train_module, "_train_step", real_step)
+    _train_killed_after(6, cfg, TrainOptions(out=tmp_path / "run", **opts), monkeypatch)
     state_file = tmp_path / "run" / "train_state.json"
     state = json.loads(state_file.read_text())
     state["train_seconds"] = 10 * 3600.0  # ten hours of earlier sessions
