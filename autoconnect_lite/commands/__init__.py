@@ -4,6 +4,7 @@ Every command that runs a model takes ``--device`` (:func:`add_device_argument`)
 """
 
 import argparse
+from pathlib import Path
 
 from ..devices import DEVICE_CHOICES
 
@@ -32,6 +33,14 @@ def add_character_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_shape_argument(parser)
     add_pose_argument(parser)
+
+
+def add_real_rigs_argument(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--real-rigs [FILE ...]``: real rigged glTF files instead of zoo characters (none
+    given: the shared real rigs, resolved by :func:`real_rig_files`)."""
+    parser.add_argument(
+        "--real-rigs", type=Path, nargs="*", default=None, metavar="FILE", help=help
+    )
 
 
 def real_rig_files(files, names, what: str) -> tuple[list, list[str]]:

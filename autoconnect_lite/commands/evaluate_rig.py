@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from ..zoo.splits import TEST_SEED_START
-from . import add_character_arguments, add_device_argument, real_rig_files
+from . import (
+    add_character_arguments,
+    add_device_argument,
+    add_real_rigs_argument,
+    real_rig_files,
+)
 
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"
 
@@ -55,13 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also split CD-J2J into teacher-forced placement and the rest "
         "(greedy decoding; lesson 02)",
     )
-    parser.add_argument(
-        "--real-rigs",
-        type=Path,
-        nargs="*",
-        default=None,
-        metavar="FILE",
-        help="instead of zoo characters, rig the bare meshes of these rigged glTF files as "
+    add_real_rigs_argument(
+        parser,
+        "instead of zoo characters, rig the bare meshes of these rigged glTF files as "
         "the rig command does and score against the artists' skeletons; no FILE: the "
         "characters of ../shared/real_rigs (or the fetch-real-rigs cache). --json writes "
         "every row. The zoo options are not used",

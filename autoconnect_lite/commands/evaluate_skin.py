@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..cli import UserError
 from ..zoo.splits import TEST_SEED_START
-from . import add_device_argument, real_rig_files
+from . import add_device_argument, add_real_rigs_argument, real_rig_files
 
 HELP = (
     "score a skinning checkpoint on zoo test characters, or checkpoints against the artists' "
@@ -30,13 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="checkpoint folder (default: data_samples/checkpoints/skinning); with --real-rigs "
         "repeat it to compare several (default: the shipped skinning and skinning_knn)",
     )
-    parser.add_argument(
-        "--real-rigs",
-        type=Path,
-        nargs="*",
-        default=None,
-        metavar="FILE",
-        help="instead of zoo characters, score against the artists' weights of these skinned "
+    add_real_rigs_argument(
+        parser,
+        "instead of zoo characters, score against the artists' weights of these skinned "
         "glTF files, beside inverse distance to the 6 nearest bones (power 4); no FILE: the "
         "real rigs of ../shared/real_rigs. The zoo options are not used",
     )
