@@ -136,6 +136,27 @@ class Character:
         """(V, J) bool: joint j influences vertex v when its weight is ``>= threshold``."""
         return self.weights >= threshold
 
+    def without_end_joints(self) -> Character:
+        """This character as game rigs are usually exported: weightless leaves removed.
+
+        A zoo skeleton ends every chain in a tip joint (the crown of the head, a fingertip)
+        that owns no part and carries no weight; an artist's deforming joints usually stop
+        one joint earlier, so the last joint of a chain (head, hand, foot) is a leaf whose
+        handle is its own point (DESIGN §7) and which moves the whole part beyond it. Here
+        every leaf with zero weight on all vertices is dropped; mesh and weights of the
+        other joints are unchanged.
+
+        Returns
+        -------
+        Character
+            The same mesh, J' <= J joints, weights (V, J') (the dropped columns were 0).
+        """
+        sk = self.skeleton
+        weightless = np.flatnonzero(self.weights.max(axis=0) <= 0)
+        ends = [int(j) for j in np.intersect1d(sk.leaves, weightless) if j != sk.root]
+        skeleton, kept = sk.without_leaves(ends)
+        return Character(self.mesh, skeleton, self.weights[:, kept], self.family)
+
     def __repr__(self) -> str:
         fam = f", family={self.family!r}" if self.family else ""
         return (

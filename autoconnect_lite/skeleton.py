@@ -261,6 +261,47 @@ class Skeleton:
         parents = np.where(old_parents >= 0, new_index[np.maximum(old_parents, 0)], -1)
         return Skeleton(self.joints[order], parents, [self.names[i] for i in order])
 
+    def without_leaves(self, leaves) -> tuple[Skeleton, np.ndarray]:
+        """The skeleton with some of its leaves removed, the other joints renumbered in order.
+
+        Parameters
+        ----------
+        leaves : (n,) array_like of int
+            Distinct leaf joints (no children) to remove; the root cannot be removed.
+
+        Returns
+        -------
+        skeleton : Skeleton
+            J - n joints, names kept.
+        kept : (J - n,) int64 array
+            New joint ``i`` is old joint ``kept[i]``.
+
+        Raises
+        ------
+        SkeletonError
+            For an index that is out of range, repeated, not a leaf, or the root.
+
+        Examples
+        --------
+        >>> sk = Skeleton([[0, 0, 0], [0, 0, 1], [0, 0, 2], [1, 0, 1]], [-1, 0, 1, 1])
+        >>> short, kept = sk.without_leaves([2])
+        >>> short.parents.tolist(), kept.tolist()
+        ([-1, 0, 1], [0, 1, 3])
+        """
+        drop = np.asarray(leaves, dtype=np.int64).reshape(-1)
+        for j in drop:
+            self._check_index(j)
+            if self.children[j] or j == self.root:
+                raise SkeletonError(f"joint {j} is not a leaf other than the root")
+        if len(set(drop.tolist())) != len(drop):
+            raise SkeletonError(f"repeated leaves to remove: {drop.tolist()}")
+        kept = np.setdiff1d(np.arange(self.n_joints), drop)
+        new_index = np.full(self.n_joints, -1, dtype=np.int64)
+        new_index[kept] = np.arange(len(kept))
+        old_parents = self.parents[kept]
+        parents = np.where(old_parents >= 0, new_index[np.maximum(old_parents, 0)], -1)
+        return Skeleton(self.joints[kept], parents, [self.names[i] for i in kept]), kept
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Skeleton):
             return NotImplemented

@@ -98,3 +98,20 @@ def test_character_errors_are_value_errors():
     assert issubclass(CharacterError, ValueError)
     with pytest.raises(ValueError):
         Character(trimesh.Trimesh(), Skeleton([[0, 0, 0]], [-1]), np.ones((0, 1)))
+
+
+@pytest.mark.parametrize("family", ["biped", "spider", "snake"])
+def test_without_end_joints_drops_the_weightless_tips_only(family):
+    from autoconnect_lite.zoo import make_character
+
+    ch = make_character(family, 3)
+    bare = ch.without_end_joints()
+    tips = [j for j in ch.skeleton.leaves if ch.weights[:, j].max() == 0]
+    assert tips, "zoo chains end in tip joints that carry no weight"
+    assert bare.skeleton.n_joints == ch.skeleton.n_joints - len(tips)
+    kept = [j for j in range(ch.skeleton.n_joints) if j not in tips]
+    np.testing.assert_allclose(bare.weights, ch.weights[:, kept], atol=1e-12)
+    np.testing.assert_array_equal(bare.skeleton.joints, ch.skeleton.joints[kept])
+    # the leaves now carry weight: each moves the part beyond it, as in an artist's rig
+    assert (bare.weights[:, bare.skeleton.leaves].sum(axis=0) > 0).all()
+    assert bare.without_end_joints().skeleton == bare.skeleton  # nothing left to drop

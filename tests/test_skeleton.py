@@ -145,3 +145,29 @@ def test_skeleton_is_immutable():
 
 def test_skeleton_error_is_a_value_error():
     assert issubclass(SkeletonError, ValueError)
+
+
+@settings(max_examples=60, deadline=None)
+@given(trees())
+def test_removing_leaves_keeps_the_rest_of_the_tree(sk: Skeleton):
+    drop = [int(j) for j in sk.leaves if j != sk.root][::2]
+    short, kept = sk.without_leaves(drop)
+    assert short.n_joints == sk.n_joints - len(drop)
+    np.testing.assert_array_equal(short.joints, sk.joints[kept])
+    # every kept joint keeps its parent (renumbered)
+    for new, old in enumerate(kept):
+        p = sk.parents[old]
+        assert (short.parents[new] == -1) if p < 0 else (kept[short.parents[new]] == p)
+
+
+def test_only_leaves_other_than_the_root_can_be_removed():
+    sk = Skeleton([[0, 0, 0], [0, 0, 1], [0, 0, 2]], [-1, 0, 1])
+    with pytest.raises(SkeletonError, match="joint 1 is not a leaf"):
+        sk.without_leaves([1])
+    with pytest.raises(SkeletonError, match="repeated"):
+        sk.without_leaves([2, 2])
+    with pytest.raises(SkeletonError, match="out of range"):
+        sk.without_leaves([3])
+    single = Skeleton([[0, 0, 0]], [-1])
+    with pytest.raises(SkeletonError, match="joint 0 is not a leaf other than the root"):
+        single.without_leaves([0])

@@ -404,11 +404,11 @@ def test_a_mixed_training_set_takes_every_zoo_setting_in_turn():
     assert set(MIX) == {(p, d) for p in ("rest", "contact") for d in ("base", "dense")}
     cfg = TrainConfig(n_characters=8, n_validation=4, settings=MIX)
     chars = training_characters(cfg)
-    assert [(p, d) for _, _, p, d in chars] == list(MIX) * 2
-    assert [s for _, s, _, _ in chars] == list(range(8))  # the seeds do not change
-    assert [(p, d) for _, _, p, d in validation_characters(cfg)] == list(MIX)
+    assert [(p, d) for _, _, p, d, _ in chars] == list(MIX) * 2
+    assert [s for _, s, *_ in chars] == list(range(8))  # the seeds do not change
+    assert [(p, d) for _, _, p, d, _ in validation_characters(cfg)] == list(MIX)
     plain = TrainConfig(n_characters=3, pose="contact", detail="dense")
-    assert {(p, d) for _, _, p, d in training_characters(plain)} == {("contact", "dense")}
+    assert {(p, d) for _, _, p, d, _ in training_characters(plain)} == {("contact", "dense")}
 
 
 def test_train_skin_mix_refuses_a_single_setting_beside_it(tmp_path, capsys):
@@ -465,3 +465,28 @@ def test_a_relative_change_interval_covers_the_truth_and_refuses_a_zero_baseline
     assert lo < -0.2 < hi and lo < change < hi < -0.15
     with pytest.raises(ValueError, match="baseline mean"):
         paired_relative_change([0.0, 0.0], [1.0, 2.0])
+
+
+def test_end_joints_mix_drops_them_in_every_other_round_of_the_families():
+    from autoconnect_lite.skinning.train import training_characters
+
+    cfg = TrainConfig(n_characters=32, end_joints="mix", families=("biped", "fish"))
+    ends = [e for *_, e in training_characters(cfg)]
+    assert ends == (["keep"] * 2 + ["drop"] * 2) * 8  # each family both ways
+    assert {e for *_, e in training_characters(TrainConfig(n_characters=4))} == {"keep"}
+    with pytest.raises(ValueError, match="end_joints must be one of"):
+        TrainConfig(end_joints="trim")
+
+
+def test_features_without_end_joints_are_cached_under_their_own_name(tmp_path):
+    from autoconnect_lite.skinning.features import cached_zoo_features
+
+    kept, _ = cached_zoo_features("fish", 5, 16, tmp_path, 200)
+    dropped, w = cached_zoo_features("fish", 5, 16, tmp_path, 200, end_joints="drop")
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert len(names) == 2 and any("_noends_" in n for n in names)
+    assert dropped.n_joints < kept.n_joints and w.shape == (200, dropped.n_joints)
+    again, _ = cached_zoo_features("fish", 5, 16, tmp_path, 200, end_joints="drop")
+    np.testing.assert_array_equal(again.distances, dropped.distances)
+    with pytest.raises(ValueError, match="end_joints must be one of"):
+        cached_zoo_features("fish", 5, 16, None, end_joints="tips")

@@ -62,6 +62,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..zoo.knobs import add_knob_arguments
 
     add_knob_arguments(parser)
+    parser.add_argument(
+        "--end-joints",
+        choices=("keep", "drop"),
+        default="keep",
+        help="zoo characters with their end joints, or without them as artists export rigs",
+    )
     add_device_argument(parser)
 
 
@@ -97,6 +103,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
         pose=args.pose,
         detail=args.detail,
         shape=args.shape,
+        end_joints=args.end_joints,
     )
     everything, near = reports(rows)
     print(everything.table())
@@ -107,7 +114,8 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
         everything.rows_to_json(args.rows)
     print(
         f"checkpoint {directory} ({model.config.selection} selection, "
-        f"zoo pose {args.pose}, detail {args.detail}, shape {args.shape})"
+        f"zoo pose {args.pose}, detail {args.detail}, shape {args.shape}, "
+        f"end joints {args.end_joints})"
     )
     _write_or_print(args.json, summary)
     return 0

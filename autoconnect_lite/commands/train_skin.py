@@ -63,6 +63,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="train and validate on every zoo setting in turn (rest/base, contact/base, "
         "rest/dense, contact/dense) instead of one --pose/--detail",
     )
+    parser.add_argument(
+        "--end-joints",
+        choices=("keep", "drop", "mix"),
+        default="keep",
+        help="the zoo's end joints (tips that carry no weight): keep them, drop them as "
+        "artists' exported rigs do (the chain's last joint then moves the part beyond it), "
+        "or mix: dropped in every other round of the families",
+    )
     add_device_argument(parser)
 
 
@@ -98,12 +106,14 @@ def run(args: argparse.Namespace) -> int:
         detail=args.detail,
         settings=MIX if args.mix else (),
         shape=args.shape,
+        end_joints=args.end_joints,
     )
     if args.mix and (args.pose, args.detail) != MIX[0]:
         raise ValueError("--mix trains on every --pose and --detail; give it without them")
     cache = args.cache or DEFAULT_CACHE
     model, log = train(cfg, cache_dir=cache, device=device)
     log["zoo_shape"] = args.shape
+    log["end_joints"] = args.end_joints
     if args.mix:
         log["zoo_settings"] = [f"{pose}/{detail}" for pose, detail in MIX]
     else:
@@ -179,6 +189,8 @@ def _command_from_args(args: argparse.Namespace) -> str:
         parts.append("--mix")
     if getattr(args, "shape", "base") != "base":
         parts += ["--shape", args.shape]
+    if getattr(args, "end_joints", "keep") != "keep":
+        parts += ["--end-joints", args.end_joints]
     return " ".join(shlex.quote(p) for p in parts)
 
 
@@ -200,6 +212,11 @@ def _readme(log: dict) -> str:
             + (
                 f", settings in turn: {', '.join(log['zoo_settings'])}"
                 if "zoo_settings" in log
+                else ""
+            )
+            + (
+                f"; end joints: {log['end_joints']}"
+                if log.get("end_joints", "keep") != "keep"
                 else ""
             )
         ),

@@ -23,7 +23,7 @@ from ..character import Character
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
 from ..zoo.knobs import knob_suffix
-from .features import compute_features
+from .features import END_JOINTS, compute_features, end_joints_suffix
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
 
@@ -141,6 +141,7 @@ def evaluate_zoo(
     pose: str = "rest",
     detail: str = "base",
     shape: str = "base",
+    end_joints: str = "keep",
 ) -> tuple[dict[str, float], list[SkinRow]]:
     """Mean skinning figures of a model over zoo characters.
 
@@ -156,6 +157,10 @@ def evaluate_zoo(
         The characters' knobs (``make_character(family, seed, pose, detail, shape)``); rows
         of other than the defaults are named ``family/seed`` plus
         :func:`~autoconnect_lite.zoo.knobs.knob_suffix` with ``/`` for ``_``.
+    end_joints : str
+        ``keep``, or ``drop``: each character skinned without its end joints, as artists
+        export rigs (:meth:`~autoconnect_lite.character.Character.without_end_joints`; rows
+        named with ``/noends``).
 
     Returns
     -------
@@ -164,7 +169,7 @@ def evaluate_zoo(
     rows : list of SkinRow
     """
     return evaluate_zoo_models(
-        {"model": model}, seed_start, count, families, progress, pose, detail, shape
+        {"model": model}, seed_start, count, families, progress, pose, detail, shape, end_joints
     )["model"]
 
 
@@ -177,6 +182,7 @@ def evaluate_zoo_models(
     pose: str = "rest",
     detail: str = "base",
     shape: str = "base",
+    end_joints: str = "keep",
 ) -> dict[str, tuple[dict[str, float], list[SkinRow]]]:
     """:func:`evaluate_zoo` of several models on the same characters, each character's
     features computed once per resolution and shared by the models.
@@ -184,7 +190,7 @@ def evaluate_zoo_models(
     Parameters
     ----------
     models : mapping of str to SkinningModel
-    seed_start, count, families, progress, pose, detail, shape
+    seed_start, count, families, progress, pose, detail, shape, end_joints
         As in :func:`evaluate_zoo`.
 
     Returns
@@ -194,12 +200,16 @@ def evaluate_zoo_models(
     """
     rows = {label: [] for label in models}
     seconds = dict.fromkeys(models, 0.0)
-    knobs = knob_suffix(pose, detail, shape)
+    if end_joints not in END_JOINTS:
+        raise ValueError(f"end_joints must be one of {END_JOINTS}, got {end_joints!r}")
+    knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)
     specs = zoo_test_characters(seed_start, count, families)
     for fam, seed in tqdm(
         specs, desc=f"evaluate-skin{knobs.replace('_', ' ')}", disable=not progress
     ):
         character = make_character(fam, seed, pose, detail, shape)
+        if end_joints == "drop":
+            character = character.without_end_joints()
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
         features = {}
         for label, model in models.items():

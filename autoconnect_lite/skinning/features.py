@@ -40,6 +40,14 @@ DISTANCE_CAP = 2.0
 N_PAIR_FEATURES = 3 + 3 + 3 + 3 + 2 * len(DISTANCE_KINDS)
 #: Bumped whenever the cached arrays change meaning.
 FEATURE_VERSION = 1
+#: What becomes of a zoo character's end joints (:meth:`Character.without_end_joints`):
+#: ``keep`` the zoo's tips, or ``drop`` them as artists' exported rigs do.
+END_JOINTS = ("keep", "drop")
+
+
+def end_joints_suffix(end_joints: str) -> str:
+    """What names a character skinned without its end joints: ``_noends``, else ``""``."""
+    return "_noends" if end_joints == "drop" else ""
 
 
 @dataclass
@@ -241,13 +249,14 @@ def cached_zoo_features(
     pose: str = "rest",
     detail: str = "base",
     shape: str = "base",
+    end_joints: str = "keep",
 ) -> tuple[SkinFeatures, np.ndarray]:
     """Features and ground-truth weights of a zoo character, from the cache when present.
 
     The character is regenerated (cheap) and its :func:`character_digest` names the cache
-    file ``<family>_<seed><knobs>_<digest>_r<resolution>_v<version>[_m<max>].npz`` (``knobs``
-    is :func:`~autoconnect_lite.zoo.knobs.knob_suffix`: empty for the defaults), so a
-    changed zoo never serves stale features.
+    file ``<family>_<seed><knobs>[_noends]_<digest>_r<resolution>_v<version>[_m<max>].npz``
+    (``knobs`` is :func:`~autoconnect_lite.zoo.knobs.knob_suffix`: empty for the defaults),
+    so a changed zoo never serves stale features.
 
     Parameters
     ----------
@@ -262,14 +271,21 @@ def cached_zoo_features(
         family and seed, and the knobs off the defaults), to keep the training cache small.
     pose, detail, shape : str
         ``make_character(family, seed, pose, detail, shape)``.
+    end_joints : str
+        One of :data:`END_JOINTS`: ``drop`` skins the character without its end joints
+        (:meth:`~autoconnect_lite.character.Character.without_end_joints`).
 
     Returns
     -------
     features : SkinFeatures
     weights : (V, J) float32 ground-truth weights of the kept vertices
     """
+    if end_joints not in END_JOINTS:
+        raise ValueError(f"end_joints must be one of {END_JOINTS}, got {end_joints!r}")
     ch = make_character(family, seed, pose, detail, shape)
-    knobs = knob_suffix(pose, detail, shape)
+    if end_joints == "drop":
+        ch = ch.without_end_joints()
+    knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)
     path = None
     if cache_dir is not None:
         tag = "" if max_vertices is None else f"_m{max_vertices}"

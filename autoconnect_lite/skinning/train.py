@@ -32,7 +32,7 @@ from ..paths import REPO_ROOT
 from ..runs import warmup_cosine
 from ..zoo.knobs import knob_suffix
 from .evaluation import binding_error
-from .features import SkinFeatures, cached_zoo_features
+from .features import END_JOINTS, SkinFeatures, cached_zoo_features, end_joints_suffix
 from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
 from .model import SkinningConfig, SkinningModel
 
@@ -72,6 +72,11 @@ class TrainConfig:
         A mix instead: training and validation character ``i`` takes
         ``settings[i % len(settings)]`` (``pose`` and ``detail`` are then unused; ``shape``
         applies to all). Empty: no mix. :data:`MIX` is every setting of the zoo.
+    end_joints : str
+        ``keep`` the zoo's end joints, ``drop`` them (the character skinned as artists
+        export rigs, :meth:`~autoconnect_lite.character.Character.without_end_joints`), or
+        ``mix``: kept in even rounds of the families, dropped in odd ones (characters ``i``
+        with ``i // n_families`` odd), for training and validation alike.
     """
 
     model: SkinningConfig = field(default_factory=SkinningConfig)
@@ -89,6 +94,13 @@ class TrainConfig:
     detail: str = "base"
     shape: str = "base"
     settings: tuple[tuple[str, str], ...] = ()
+    end_joints: str = "keep"
+
+    def __post_init__(self):
+        if self.end_joints not in END_JOINT_CHOICES:
+            raise ValueError(
+                f"end_joints must be one of {END_JOINT_CHOICES}, got {self.end_joints!r}"
+            )
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -102,12 +114,23 @@ class TrainConfig:
             return self.settings[i % len(self.settings)]
         return self.pose, self.detail
 
+    def ends(self, i: int, n_families: int) -> str:
+        """``keep`` or ``drop``: the end joints of training or validation character ``i``."""
+        if self.end_joints == "mix":
+            return ("keep", "drop")[(i // n_families) % 2]
+        return self.end_joints
+
+
+#: The values of :attr:`TrainConfig.end_joints`.
+END_JOINT_CHOICES = (*END_JOINTS, "mix")
 
 #: Every (pose, detail) setting of the zoo, the mix of ``train-skin --mix``.
 MIX = tuple((pose, detail) for detail in zoo.DETAILS for pose in zoo.POSES)
 
 
-def _characters(cfg: TrainConfig, count: int, seed_start: int) -> list[tuple[str, int, str, str]]:
+def _characters(
+    cfg: TrainConfig, count: int, seed_start: int
+) -> list[tuple[str, int, str, str, str]]:
     families = tuple(cfg.families) or tuple(zoo.FAMILIES)
     unknown = sorted(set(families) - set(zoo.FAMILIES))
     if unknown:
@@ -116,16 +139,20 @@ def _characters(cfg: TrainConfig, count: int, seed_start: int) -> list[tuple[str
         )
     pairs = zoo.character_specs(count, seed_start, families)
     zoo.check_training_seeds([s for _, s in pairs])
-    return [(fam, seed, *cfg.setting(i)) for i, (fam, seed) in enumerate(pairs)]
+    return [
+        (fam, seed, *cfg.setting(i), cfg.ends(i, len(families)))
+        for i, (fam, seed) in enumerate(pairs)
+    ]
 
 
-def training_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str]]:
-    """(family, seed, pose, detail) of the training characters; refuses test-split seeds."""
+def training_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str, str]]:
+    """(family, seed, pose, detail, end joints) of the training characters; refuses
+    test-split seeds."""
     return _characters(cfg, cfg.n_characters, cfg.seed_start)
 
 
-def validation_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str]]:
-    """(family, seed, pose, detail) of the validation characters (seeds from
+def validation_characters(cfg: TrainConfig) -> list[tuple[str, int, str, str, str]]:
+    """(family, seed, pose, detail, end joints) of the validation characters (seeds from
     ``zoo.VAL_SEED_START``)."""
     return _characters(cfg, cfg.n_validation, zoo.VAL_SEED_START)
 
@@ -185,11 +212,13 @@ def load_training_set(
     desc: str = "features",
     shape: str = "base",
 ):
-    """[(features, gt weights)] of zoo characters given as (family, seed, pose, detail),
-    computed once and cached on disk."""
+    """[(features, gt weights)] of zoo characters given as (family, seed, pose, detail,
+    end joints), computed once and cached on disk."""
     return [
-        cached_zoo_features(fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape)
-        for fam, seed, pose, detail in tqdm(characters, desc=desc, leave=False)
+        cached_zoo_features(
+            fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape, ends
+        )
+        for fam, seed, pose, detail, ends in tqdm(characters, desc=desc, leave=False)
     ]
 
 
@@ -288,8 +317,9 @@ def train(
         )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [
-            f"{fam}/{seed}" + knob_suffix(pose, detail, cfg.shape).replace("_", "/")
-            for fam, seed, pose, detail in validation_characters(cfg)
+            f"{fam}/{seed}"
+            + (knob_suffix(pose, detail, cfg.shape) + end_joints_suffix(ends)).replace("_", "/")
+            for fam, seed, pose, detail, ends in validation_characters(cfg)
         ]
     log["seconds"] = round(time.perf_counter() - t0, 1)
     return model, log
