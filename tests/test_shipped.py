@@ -92,6 +92,28 @@ def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
     assert f"{1 - knn['binding_error']:.1%} of the true influences" in text
 
 
+@pytest.mark.parametrize("file", ["real_rigs.json", "real_rigs_before_end_joints.json"])
+def test_the_real_rig_skinning_table_is_the_stored_one(file, tmp_path, monkeypatch):
+    table = shipped.real_rig_skinning(file)
+    raw = stored("skinning", file)["methods"]
+    assert list(table.methods) == list(shipped.REAL_RIG_SKINNING_LABELS.values())
+    for name, label in shipped.REAL_RIG_SKINNING_LABELS.items():
+        assert table.mean(label, "avg_l1") == raw[name]["mean"]["avg_l1"]
+    l1 = {label: table.mean(label, "avg_l1") for label in table.methods}
+    assert table.best() == min(l1, key=l1.get)
+    geo = raw["skinning (geodesic)"]
+    row = next(line for line in table.markdown().splitlines() if line.startswith("| geodesic"))
+    assert f"{geo['rigs']['CesiumMan']['avg_l1']:.3f}" in row
+    assert f"{geo['mean']['recall']:.4f}" in row
+    # a table without one of the methods is refused, naming it
+    broken = {"methods": {k: v for k, v in raw.items() if k != "skinning_knn (knn)"}}
+    (tmp_path / "skinning").mkdir()
+    (tmp_path / "skinning" / "real_rigs.json").write_text(json.dumps(broken))
+    monkeypatch.setattr(shipped, "checkpoint_dir", lambda name: tmp_path / name)
+    with pytest.raises(ValueError, match="no figures for \\['skinning_knn \\(knn\\)'\\]"):
+        shipped.real_rig_skinning()
+
+
 @pytest.mark.parametrize("name", sorted(shipped.ABLATIONS))
 def test_each_ablation_account_states_its_stored_comparison(name):
     source, _ = shipped.ABLATIONS[name]

@@ -14,7 +14,9 @@ lessons that state the same figure read it from the same file and cannot disagre
   embedding, sibling order, a held-out family; lessons 02 and 07);
 - :func:`skinning_effect`: the geodesic-aware module against the k-nearest baseline, from
   the two skinning checkpoints' ``evaluation.json`` and ``training_log.json`` beside the
-  paper's Table 2 (lessons 05 and 07).
+  paper's Table 2 (lessons 05 and 07);
+- :func:`real_rig_skinning`: both checkpoints and the inverse-distance heuristic against the
+  artists' weights of the real rigs, from ``skinning/real_rigs.json`` (lessons 05 and 07).
 
 Explained in lessons 02, 04, 05 and 07.
 """
@@ -28,6 +30,7 @@ from dataclasses import dataclass
 from ..paths import CHECKPOINTS, checkpoint_dir
 from ..runs import read_json
 from ..scoring.reports import PERCENT_KEYS
+from ..skinning.real_rigs import inverse_distance_method
 from .tables import (
     LOWER_IS_BETTER,
     PAPER_TABLES,
@@ -371,6 +374,76 @@ def skinning_effect(labels: Mapping[str, str] = SKINNING_LABELS) -> SkinningEffe
     return SkinningEffect(evaluations, training)
 
 
+#: The methods of ``skinning/real_rigs.json`` (``evaluate-skin --real-rigs``), as that
+#: command names them, and what the lessons call them.
+REAL_RIG_SKINNING_LABELS = {
+    "skinning (geodesic)": "geodesic-aware",
+    "skinning_knn (knn)": "k-nearest",
+    inverse_distance_method().name: "inverse distance",
+}
+
+
+@dataclass(frozen=True)
+class RealRigSkinning:
+    """Skinning methods scored against the artists' weights of the real rigs.
+
+    Attributes
+    ----------
+    methods : dict of str to dict
+        Lesson label (:data:`REAL_RIG_SKINNING_LABELS`) to ``{"mean": {metric: value},
+        "rigs": {rig: {metric: value}}}``, as ``evaluate-skin --real-rigs`` writes them.
+    """
+
+    methods: dict
+
+    def mean(self, label: str, key: str) -> float:
+        """The mean of metric ``key`` over the rigs for the method ``label``."""
+        return float(self.methods[label]["mean"][key])
+
+    def best(self, key: str = "avg_l1") -> str:
+        """The label with the lowest mean ``key`` (a lower-is-better metric)."""
+        return min(self.methods, key=lambda label: self.mean(label, key))
+
+    def markdown(self) -> str:
+        """avg L1 per rig, then the means of the four metrics, one row per method."""
+        rigs = list(next(iter(self.methods.values()))["rigs"])
+        keys = ("precision", "recall", "avg_l1", "avg_dist")
+        lines = [
+            "| method | "
+            + " | ".join(f"{r} L1" for r in rigs)
+            + " | "
+            + " | ".join(f"mean {k}" for k in keys)
+            + " |",
+            "|---" * (1 + len(rigs) + len(keys)) + "|",
+        ]
+        for label, m in self.methods.items():
+            lines.append(
+                f"| {label} | "
+                + " | ".join(f"{m['rigs'][r]['avg_l1']:.3f}" for r in rigs)
+                + " | "
+                + " | ".join(f"{m['mean'][k]:.4f}" for k in keys)
+                + " |"
+            )
+        return "\n".join(lines)
+
+
+def real_rig_skinning(file: str = "real_rigs.json") -> RealRigSkinning:
+    """The real-rig skinning table stored beside the ``skinning`` checkpoint.
+
+    Parameters
+    ----------
+    file : str
+        ``real_rigs.json`` (the shipped checkpoints) or ``real_rigs_before_end_joints.json``
+        (the previous ones, trained with the zoo's end joints only).
+    """
+    stored = read_json(checkpoint_dir("skinning") / file, "real-rig skinning table")
+    found = stored.get("methods", {})
+    missing = sorted(set(REAL_RIG_SKINNING_LABELS) - set(found))
+    if missing:
+        raise ValueError(f"{file} has no figures for {missing}")
+    return RealRigSkinning({label: found[name] for name, label in REAL_RIG_SKINNING_LABELS.items()})
+
+
 __all__ = [
     "ABLATIONS",
     "ABLATION_KEYS",
@@ -378,14 +451,17 @@ __all__ = [
     "CONFIDENCE",
     "DPO_KEYS",
     "DPO_LABELS",
+    "REAL_RIG_SKINNING_LABELS",
     "SKINNING_KEYS",
     "SKINNING_LABELS",
+    "RealRigSkinning",
     "ShippedComparison",
     "SkinningEffect",
     "ablation_effect",
     "checkpoint_config",
     "dpo_effect",
     "pretraining_budget",
+    "real_rig_skinning",
     "shipped_comparison",
     "skinning_effect",
     "training_log",
