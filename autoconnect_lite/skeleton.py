@@ -302,6 +302,22 @@ class Skeleton:
         parents = np.where(old_parents >= 0, new_index[np.maximum(old_parents, 0)], -1)
         return Skeleton(self.joints[kept], parents, [self.names[i] for i in kept]), kept
 
+    def without_end_joints(self) -> Skeleton:
+        """The skeleton without its end joints: every leaf but a lone root removed.
+
+        A zoo skeleton, and so a RigFormer prediction, ends each chain in a tip joint (the
+        crown of the head, a fingertip) that moves nothing; an artist's exported rig usually
+        stops one joint earlier, at the head, hand or foot, whose handle is then its own
+        point (DESIGN §7). See :meth:`Character.without_end_joints` for the weights.
+
+        Examples
+        --------
+        >>> sk = Skeleton([[0, 0, 0], [0, 0, 1], [0, 0, 2], [1, 0, 1]], [-1, 0, 1, 1])
+        >>> sk.without_end_joints().parents.tolist()
+        [-1, 0]
+        """
+        return self.without_leaves([int(j) for j in self.leaves if j != self.root])[0]
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Skeleton):
             return NotImplemented

@@ -415,6 +415,27 @@ def test_bad_options_are_one_line_errors(tmp_path, capsys):
     assert not (tmp_path / "o.glb").exists()
 
 
+def test_dropping_end_joints_skins_the_chosen_skeleton_without_its_tips(unit_result, zoo_mesh):
+    bare = rig_mesh(zoo_mesh, candidates=CANDIDATES, seed=0, end_joints="drop", progress=False)
+    chosen = unit_result.normalized.skeleton  # the same candidates and choice, tips kept
+    assert bare.chosen == unit_result.chosen
+    assert bare.normalized.skeleton == chosen.without_end_joints()
+    assert bare.character.weights.shape == (
+        len(zoo_mesh.vertices),
+        chosen.n_joints - len(chosen.leaves),
+    )
+    # every leaf left was a joint with children: a head, hand or foot that moves its part
+    assert (bare.character.weights[:, bare.normalized.skeleton.leaves].sum(axis=0) > 0).all()
+    with pytest.raises(ValueError, match="end_joints must be one of"):
+        RigOptions(end_joints="tips")
+
+
+def test_evaluate_rig_drops_end_joints_only_against_artists(capsys):
+    assert main(["evaluate-rig", "--end-joints", "drop", "--count", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "give it with --real-rigs" in err and len(err.strip().splitlines()) == 1
+
+
 def test_rig_mesh_rejects_what_is_not_a_mesh():
     with pytest.raises(RigInputError, match="trimesh.Trimesh"):
         rig_mesh(np.zeros((10, 3)), progress=False)

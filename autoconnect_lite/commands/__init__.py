@@ -43,6 +43,17 @@ def add_real_rigs_argument(parser: argparse.ArgumentParser, help: str) -> None:
     )
 
 
+def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> None:
+    """``--end-joints keep|drop``: :attr:`~autoconnect_lite.rigging.RigOptions.end_joints`."""
+    parser.add_argument(
+        "--end-joints",
+        choices=("keep", "drop"),
+        default="keep",
+        help=when + "keep the predicted skeleton's end joints (tips that move nothing, the zoo's "
+        "convention) or drop them before skinning, as artists' rigs for game engines end",
+    )
+
+
 def real_rig_files(files, names, what: str) -> tuple[list, list[str]]:
     """The files a ``--real-rigs [FILE ...]`` option names, and how to show them.
 

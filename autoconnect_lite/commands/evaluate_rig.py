@@ -12,10 +12,12 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..cli import UserError
 from ..zoo.splits import TEST_SEED_START
 from . import (
     add_character_arguments,
     add_device_argument,
+    add_end_joints_argument,
     add_real_rigs_argument,
     real_rig_files,
 )
@@ -66,6 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "characters of ../shared/real_rigs (or the fetch-real-rigs cache). --json writes "
         "every row. The zoo options are not used",
     )
+    add_end_joints_argument(parser, "with --real-rigs: ")
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
     add_device_argument(parser)
@@ -83,6 +86,11 @@ def run(args: argparse.Namespace) -> int:
     model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"), device=device)
     if args.real_rigs is not None:
         return _run_real_rigs(args, model)
+    if args.end_joints != "keep":
+        raise UserError(
+            "--end-joints drop scores skeletons against artists' ones: give it with --real-rigs "
+            "(the zoo's own skeletons keep their end joints)"
+        )
     args.candidates = args.candidates or 1
     constrained = not args.unconstrained and model.config.has_grammar
     if args.candidates > 1:  # the rig command's sampling unless told otherwise
@@ -139,6 +147,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         temperature=args.temperature or rig.temperature,
         top_p=rig.top_p if args.top_p is None else args.top_p,
         device=str(next(model.parameters()).device),
+        end_joints=args.end_joints,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
     keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total"]
@@ -146,6 +155,11 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
     if args.json_out:
         report.rows_to_json(
             args.json_out,
-            {"rigs": shown, "candidates": options.candidates, "mean": report.means()},
+            {
+                "rigs": shown,
+                "candidates": options.candidates,
+                "end_joints": options.end_joints,
+                "mean": report.means(),
+            },
         )
     return 0

@@ -68,6 +68,8 @@ from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
 #: The stages of :func:`rig_mesh`, in order.
+#: What :attr:`RigOptions.end_joints` may be.
+END_JOINTS = ("keep", "drop")
 STAGES = (
     "models",
     "load",
@@ -106,6 +108,12 @@ class RigOptions:
         Where the networks run: ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``
         (:func:`autoconnect_lite.devices.resolve_device`), for the checkpoints loaded from
         folders; models passed in as objects run where they already are.
+    end_joints : str
+        ``keep`` the chosen skeleton's end joints (the zoo's convention: each chain ends in a
+        tip joint that moves nothing), or ``drop`` them before skinning
+        (:meth:`~autoconnect_lite.skeleton.Skeleton.without_end_joints`), as artists' rigs
+        for game engines usually end: at the head, hand and foot, each moving the part
+        beyond it.
     """
 
     candidates: int = 4
@@ -115,6 +123,7 @@ class RigOptions:
     max_vertices: int = MAX_VERTICES
     threads: int | None = 1
     device: str = "cpu"
+    end_joints: str = "keep"
 
     def __post_init__(self):
         if int(self.candidates) != self.candidates or self.candidates < 1:
@@ -129,6 +138,8 @@ class RigOptions:
             raise ValueError(f"max_vertices must be a whole number >= 100, got {self.max_vertices}")
         if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
             raise ValueError(f"threads must be a whole number >= 1 or None, got {self.threads}")
+        if self.end_joints not in END_JOINTS:
+            raise ValueError(f"end_joints must be one of {END_JOINTS}, got {self.end_joints!r}")
 
 
 @dataclass
@@ -293,6 +304,8 @@ def rig_mesh(
         clock.done("candidates")
         chosen, scores = choose_candidate(model, points, seqs, skeletons)
         norm_skeleton = skeletons[chosen]
+        if options.end_joints == "drop":
+            norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("choose")
         weights = predict_weights(skin_model, norm_mesh, norm_skeleton)
         clock.done("skinning")
