@@ -63,13 +63,12 @@ from ..pretrain.sample import (
 from ..skeleton import Skeleton
 from ..skinning import load_checkpoint as load_skinning
 from ..skinning import predict_weights
+from ..skinning.features import END_JOINTS
 from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
 #: The stages of :func:`rig_mesh`, in order.
-#: What :attr:`RigOptions.end_joints` may be.
-END_JOINTS = ("keep", "drop")
 STAGES = (
     "models",
     "load",
