@@ -144,3 +144,16 @@ def test_each_ablation_account_states_its_stored_comparison(name):
     shipped.pretraining_budget([f"ablations/{n}" for n in ablation["summaries"]])
     with pytest.raises(ValueError, match="unknown ablation"):
         shipped.ablation_effect("nothing")
+
+
+def test_a_validation_curve_is_the_logged_rows_against_the_examples_seen():
+    curve = shipped.validation_curve("rigformer")
+    rows = [
+        r for r in shipped.training_log("rigformer", kind="val") if r.get("val_cd_j2j") is not None
+    ]
+    batch = stored("rigformer", "summary.json")["batch_size"]
+    assert curve.steps.tolist() == [r["step"] for r in rows]
+    assert curve.examples.tolist() == [r["step"] * batch for r in rows]
+    assert curve.val_loss.tolist() == [r["val_loss"] for r in rows]
+    assert curve.val_cd_j2j[-1] == rows[-1]["val_cd_j2j"]
+    assert curve.summary == stored("rigformer", "summary.json")

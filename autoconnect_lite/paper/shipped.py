@@ -8,6 +8,8 @@ lessons that state the same figure read it from the same file and cannot disagre
   post-training alike);
 - :func:`pretraining_budget`: the equal-budget statement of two pre-training runs (lessons
   02 and 07);
+- :func:`validation_curve`: a pre-training run's validation loss and CD-J2J against the
+  training examples it had seen (the scaling curves of lesson 02);
 - :func:`dpo_effect`: what DPO changed, from ``rigformer_dpo/ablation.json`` with its paired
   bootstrap intervals (lessons 04 and 07), a :class:`ShippedComparison` as are
 - :func:`ablation_effect`: the equal-budget ablations of ``ablations/`` (augmentation, level
@@ -26,6 +28,8 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..paths import CHECKPOINTS, checkpoint_dir
 from ..runs import read_json
@@ -103,6 +107,60 @@ def pretraining_budget(names: Sequence[str]) -> str:
     return (
         f"the same budget: {steps:,} steps of batch {batch} on the same {characters:,} "
         f"augmented training characters (wall clock, from `summary.json`: {times})"
+    )
+
+
+@dataclass(frozen=True)
+class ValidationCurve:
+    """A shipped pre-training run's validation rows, against what it had seen.
+
+    Attributes
+    ----------
+    name : str
+        The checkpoint (``"rigformer"``, ``"ablations/baseline"``, ...).
+    steps, examples : (R,) int arrays
+        Optimizer steps at each validation, and training examples seen by then
+        (steps x global batch).
+    val_loss, val_cd_j2j : (R,) float arrays
+        Validation loss, and CD-J2J of greedy decoding (normalized units).
+    summary : dict
+        The run's ``summary.json`` (``parameters``, ``train_characters``, ``batch_size``,
+        ``zoo_shape``, ...).
+    """
+
+    name: str
+    steps: np.ndarray
+    examples: np.ndarray
+    val_loss: np.ndarray
+    val_cd_j2j: np.ndarray
+    summary: dict
+
+
+def validation_curve(name: str) -> ValidationCurve:
+    """The validation rows of the shipped pre-training run ``name`` (``train_log.jsonl``)
+    against the examples seen (``summary.json``'s ``batch_size``).
+
+    Raises
+    ------
+    ValueError
+        When the log has no validation row with both the loss and CD-J2J.
+    """
+    summary = training_summary(name)
+    rows = [
+        r
+        for r in training_log(name, kind="val")
+        if r.get("val_loss") is not None and r.get("val_cd_j2j") is not None
+    ]
+    if not rows:
+        raise ValueError(f"the training log of {name!r} has no validation loss and CD-J2J rows")
+    steps = np.array([r["step"] for r in rows], dtype=np.int64)
+    return ValidationCurve(
+        name,
+        steps,
+        steps * int(summary["batch_size"]),
+        np.array([r["val_loss"] for r in rows], dtype=np.float64),
+        np.array([r["val_cd_j2j"] for r in rows], dtype=np.float64),
+        summary,
     )
 
 
@@ -457,6 +515,7 @@ __all__ = [
     "RealRigSkinning",
     "ShippedComparison",
     "SkinningEffect",
+    "ValidationCurve",
     "ablation_effect",
     "checkpoint_config",
     "dpo_effect",
@@ -466,4 +525,5 @@ __all__ = [
     "skinning_effect",
     "training_log",
     "training_summary",
+    "validation_curve",
 ]
