@@ -30,25 +30,26 @@ from autoconnect_lite.zoo.contact import (
 from autoconnect_lite.zoo.likeness import describe_build
 from autoconnect_lite.zoo.stats import format_nearest_miss, nearest_miss_table
 
-#: Digests of the default characters computed on main before the knobs existed
-#: (vertices, faces, joints, parents, weights, joint names).
+#: Digests of the default characters computed by the code of main before the knobs existed
+#: (359da48~1): vertices, faces, joints, parents, weights (floats as float32, so that the last
+#: bits of another CPU's floating point do not count), joint names.
 MAIN_DIGESTS = {
-    ("biped", 0): "3357a27aa84798c3",
-    ("biped", 7): "f71eebc204ead596",
-    ("quadruped", 0): "d83a278fa2fec8a4",
-    ("quadruped", 7): "0dd31cfadb13e37b",
-    ("bird", 0): "4abf93a20285ba06",
-    ("bird", 7): "1dd949ccd37d1be9",
-    ("fish", 0): "1ba7c11418ee3f11",
-    ("fish", 7): "5801c550b5c54624",
-    ("snake", 0): "321df5325097adcb",
-    ("snake", 7): "25698078668649f7",
-    ("spider", 0): "f9c723088bf02ec9",
-    ("spider", 7): "5049dfca55fe1bf1",
-    ("octopus", 0): "54263f66d0e3b85e",
-    ("octopus", 7): "398ffb93c7aa4c34",
-    ("dragon", 0): "8309c1a5128cf965",
-    ("dragon", 7): "a7534a6a70cb7de3",
+    ("biped", 0): "963c9a63fc7a3b5a",
+    ("biped", 7): "53c888f21123517c",
+    ("quadruped", 0): "f6089c0c954d7175",
+    ("quadruped", 7): "a86383c7672025d2",
+    ("bird", 0): "a96a2bc246a41b8a",
+    ("bird", 7): "83cf8ca8be632219",
+    ("fish", 0): "8bcd7883dbad0341",
+    ("fish", 7): "d95b012345734d29",
+    ("snake", 0): "7c1740b272892883",
+    ("snake", 7): "a34fe7bc81a0a754",
+    ("spider", 0): "2720f4de001705cc",
+    ("spider", 7): "9ecce0610fa6f969",
+    ("octopus", 0): "bf338ed8e4fe49c4",
+    ("octopus", 7): "2735d725d0ff1b48",
+    ("dragon", 0): "398a7096383f8093",
+    ("dragon", 7): "0b33de5f35e1f6c7",
 }
 
 
@@ -62,6 +63,8 @@ def digest(c) -> str:
         c.weights,
     ):
         a = np.ascontiguousarray(a)
+        if a.dtype.kind == "f":
+            a = a.astype(np.float32)
         h.update(str(a.dtype).encode())
         h.update(str(a.shape).encode())
         h.update(a.tobytes())
