@@ -63,7 +63,7 @@ from ..pretrain.sample import (
 from ..skeleton import Skeleton
 from ..skinning import load_checkpoint as load_skinning
 from ..skinning import predict_weights
-from ..skinning.features import END_JOINTS
+from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
@@ -137,8 +137,7 @@ class RigOptions:
             raise ValueError(f"max_vertices must be a whole number >= 100, got {self.max_vertices}")
         if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
             raise ValueError(f"threads must be a whole number >= 1 or None, got {self.threads}")
-        if self.end_joints not in END_JOINTS:
-            raise ValueError(f"end_joints must be one of {END_JOINTS}, got {self.end_joints!r}")
+        check_end_joints(self.end_joints)
 
 
 @dataclass

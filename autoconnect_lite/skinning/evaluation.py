@@ -23,7 +23,7 @@ from ..character import Character
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
 from ..zoo.knobs import knob_suffix
-from .features import END_JOINTS, compute_features, end_joints_suffix
+from .features import check_end_joints, compute_features, end_joints_suffix, with_end_joints
 from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
 from .model import SkinningModel
 
@@ -200,16 +200,13 @@ def evaluate_zoo_models(
     """
     rows = {label: [] for label in models}
     seconds = dict.fromkeys(models, 0.0)
-    if end_joints not in END_JOINTS:
-        raise ValueError(f"end_joints must be one of {END_JOINTS}, got {end_joints!r}")
+    check_end_joints(end_joints)
     knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)
     specs = zoo_test_characters(seed_start, count, families)
     for fam, seed in tqdm(
         specs, desc=f"evaluate-skin{knobs.replace('_', ' ')}", disable=not progress
     ):
-        character = make_character(fam, seed, pose, detail, shape)
-        if end_joints == "drop":
-            character = character.without_end_joints()
+        character = with_end_joints(make_character(fam, seed, pose, detail, shape), end_joints)
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
         features = {}
         for label, model in models.items():

@@ -45,6 +45,21 @@ FEATURE_VERSION = 1
 END_JOINTS = ("keep", "drop")
 
 
+def check_end_joints(end_joints: str) -> str:
+    """``end_joints`` itself when it is one of :data:`END_JOINTS`; ``ValueError`` naming it."""
+    if end_joints not in END_JOINTS:
+        raise ValueError(f"end_joints must be one of {END_JOINTS}, got {end_joints!r}")
+    return end_joints
+
+
+def with_end_joints(character: Character, end_joints: str) -> Character:
+    """The character as :data:`END_JOINTS` says: unchanged (``keep``), or without its end
+    joints (``drop``, :meth:`Character.without_end_joints`)."""
+    if check_end_joints(end_joints) == "drop":
+        return character.without_end_joints()
+    return character
+
+
 def end_joints_suffix(end_joints: str) -> str:
     """What names a character skinned without its end joints: ``_noends``, else ``""``."""
     return "_noends" if end_joints == "drop" else ""
@@ -280,11 +295,7 @@ def cached_zoo_features(
     features : SkinFeatures
     weights : (V, J) float32 ground-truth weights of the kept vertices
     """
-    if end_joints not in END_JOINTS:
-        raise ValueError(f"end_joints must be one of {END_JOINTS}, got {end_joints!r}")
-    ch = make_character(family, seed, pose, detail, shape)
-    if end_joints == "drop":
-        ch = ch.without_end_joints()
+    ch = with_end_joints(make_character(family, seed, pose, detail, shape), end_joints)
     knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)
     path = None
     if cache_dir is not None:
