@@ -106,13 +106,25 @@ def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint)
     config = PreferenceConfig(count=2, candidates=2)
     first, path = cached_preference_set(tiny_checkpoint, config, progress=False)
     again, path2 = cached_preference_set(tiny_checkpoint, config, progress=False)
-    assert path == path2 and path.is_file() and path.with_suffix(".json").is_file()
+    assert path == path2 and path.is_file()
     assert np.array_equal(first.candidate_tokens, again.candidate_tokens)
     assert again.config["checkpoint_weights"] in path.name
     _, other = cached_preference_set(
         tiny_checkpoint, PreferenceConfig(count=2, candidates=3), progress=False
     )
     assert other != path
+    # another pair rule or pairing reuses the sampling and re-pairs its rewards
+    strict = PreferenceConfig(
+        count=2, candidates=2, threshold=0.0, margin=0.0, pairing="beats_greedy"
+    )
+    repaired, path3 = cached_preference_set(tiny_checkpoint, strict, progress=False)
+    assert path3 == path and np.array_equal(repaired.rewards, first.rewards)
+    r = first.rewards
+    expected = [(c, 1, 0) for c in range(2) if r[c, 1] > r[c, 0]]
+    assert [tuple(p) for p in repaired.pairs] == expected
+    assert repaired.config["pairing"] == "beats_greedy"
+    with pytest.raises(ValueError, match="sampled by"):
+        first.repaired(PreferenceConfig(count=2, candidates=2, temperature=0.5))
     np.savez(cache / "bad.npz", pairs=np.zeros((1, 3)))
     with pytest.raises(ValueError, match="missing"):
         PreferenceSet.load(cache / "bad.npz")
@@ -242,3 +254,77 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
         "families": ["snake"],
     }
     assert "other - tiny: total" in capsys.readouterr().out
+
+
+def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_checkpoint, tmp_path):
+    from autoconnect_lite.dpo.preferences import weights_digest
+    from autoconnect_lite.dpo.rounds import post_train_rounds
+
+    prefs_config = PreferenceConfig(count=2, candidates=3, threshold=0.0, margin=0.0)
+    config = DPOConfig(steps=2, pairs_per_step=2, lr=1e-3)
+    out = tmp_path / "rounds"
+    summary = post_train_rounds(
+        tiny_checkpoint,
+        prefs_config,
+        config,
+        out,
+        rounds=2,
+        val_every=0,
+        val_count=1,
+        progress=False,
+    )
+    first, second = summary["rounds"]
+    assert first["init"] == str(tiny_checkpoint) and second["init"] == str(out / "round_1")
+    # round 2's candidates were sampled by round 1's weights, which differ from the start
+    assert weights_digest(tiny_checkpoint) in first["preferences"]
+    assert weights_digest(out / "round_1") in second["preferences"]
+    assert weights_digest(out / "round_1") != weights_digest(tiny_checkpoint)
+    assert weights_digest(out) == weights_digest(out / "round_2")
+    assert json.loads((out / "summary.json").read_text())["rounds"][1]["round"] == 2
+    with pytest.raises(ValueError, match="rounds must be"):
+        post_train_rounds(tiny_checkpoint, prefs_config, config, out, rounds=0)
+
+
+def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache, tmp_path):
+    import dataclasses
+
+    from autoconnect_lite.model import next_token_loss
+    from autoconnect_lite.model.config import Augmentation
+    from autoconnect_lite.pretrain.data import make_batch
+
+    torch.manual_seed(0)
+    # pre-trained on characters 10..12; the pairs are of characters 0 and 1
+    config = dataclasses.replace(RigFormerConfig.preset("tiny"), train_count=3, train_seed_start=10)
+    start = save_checkpoint(RigFormer(config), tmp_path / "start")
+    prefs = _handmade_pairs(cache, load_checkpoint(start))
+    tokenizer = make_tokenizer("autoconnect")
+
+    @torch.no_grad()
+    def loss_on(model, train_set):
+        batch = make_batch(
+            train_set,
+            range(len(train_set)),
+            256,
+            tokenizer,
+            Augmentation(),
+            np.random.default_rng(0),
+        )
+        logits = model(batch["points"], batch["tokens"], batch["level_ids"])
+        return float(next_token_loss(logits, batch["tokens"], batch["attention_mask"]))
+
+    own, paired = (
+        cached_character_set(3, 10, progress=False),
+        cached_character_set(2, 0, progress=False),
+    )
+    losses = {}
+    for data in ("pretraining", "pairs"):
+        dpo = DPOConfig(loss="sft", sft_data=data, lr=3e-3, warmup_steps=1, steps=10)
+        post_train(start, prefs, dpo, tmp_path / data, val_every=0, val_count=1, progress=False)
+        model = load_checkpoint(tmp_path / data)
+        losses[data] = loss_on(model, own), loss_on(model, paired)
+    assert losses["pretraining"][0] < losses["pairs"][0], "its own characters are what it learned"
+    assert losses["pairs"][1] < losses["pretraining"][1], "the pair characters are what it learned"
+    stored = json.loads((tmp_path / "pretraining" / "dpo_config.json").read_text())
+    assert stored["sft_data"] == "pretraining"
+    with pytest.raises(ValueError, match="sft_data must be one of"):
+        DPOConfig(sft_data="everything")

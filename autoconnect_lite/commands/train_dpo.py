@@ -6,7 +6,8 @@ The shipped ``rigformer_dpo`` checkpoint is made by::
 
 Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
 ``--sampled-only`` samples all four candidates instead of starting with the greedy one;
-``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one.
+``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one;
+``--rounds N`` samples new pairs from each round's result and trains again.
 The preference data (candidates, rewards, pairs) is built on first use and cached under
 ``.cache/``; ``--prefs-only`` builds it, prints its statistics and stops.
 """
@@ -19,7 +20,6 @@ from pathlib import Path
 
 import torch
 
-from ..runs import write_json
 from . import add_device_argument
 
 HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pairs"
@@ -33,6 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--loss", choices=LOSSES, default="reward_weighted")
     parser.add_argument("--beta", type=float, default=0.3)
     parser.add_argument("--sft-weight", type=float, default=1.0, help="lambda (default 1)")
+    parser.add_argument(
+        "--sft-data",
+        choices=("pairs", "pretraining"),
+        default="pairs",
+        help="the SFT term's ground truths: the pair characters on their sampled clouds "
+        "(default, the paper) or fresh augmented examples of the checkpoint's pre-training "
+        "characters",
+    )
     parser.add_argument("--lr", type=float, default=2e-5)
     parser.add_argument("--epochs", type=float, default=5.0, help="passes over the pairs")
     parser.add_argument("--steps", type=int, default=0, help="optimizer steps (overrides --epochs)")
@@ -57,6 +65,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="keep every pair of the rule (default, the paper) or only pairs whose preferred "
         "side beats the greedy candidate's reward",
     )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=1,
+        help="rounds of sampling from the current policy, re-pairing and DPO (default 1)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--val-every", type=int, default=100)
     parser.add_argument("--threads", type=int, help="torch CPU threads")
@@ -72,8 +86,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
     from ..devices import resolve_device
-    from ..dpo.post_train import DPOConfig, post_train
+    from ..dpo.post_train import DPOConfig
     from ..dpo.preferences import PreferenceConfig, cached_preference_set
+    from ..dpo.rounds import post_train_rounds
     from ..paths import checkpoint_dir
 
     device = resolve_device(args.device)
@@ -84,10 +99,13 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--init {init} is not a RigFormer checkpoint (no config.json)")
     if not args.prefs_only and not args.out:
         raise UserError("--out is required (or --prefs-only to build the preference data)")
+    if args.rounds < 1:
+        raise UserError(f"--rounds must be at least 1, got {args.rounds}")
     config = DPOConfig(
         loss=args.loss,
         beta=args.beta,
         sft_weight=args.sft_weight,
+        sft_data=args.sft_data,
         lr=args.lr,
         epochs=args.epochs,
         steps=args.steps,
@@ -110,17 +128,17 @@ def run(args: argparse.Namespace) -> int:
     print(json.dumps(stats, indent=2))
     if args.prefs_only:
         return 0
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "preference_stats.json", {**stats, "config": prefs.config})
-    summary = post_train(
+    summary = post_train_rounds(
         init,
-        prefs,
+        prefs_config,
         config,
-        out,
+        Path(args.out),
+        rounds=args.rounds,
         val_every=args.val_every,
         progress=not args.no_progress,
         device=device,
     )
-    print(json.dumps({k: v for k, v in summary.items() if k != "preference_stats"}, indent=2))
+    keep = ("loss", "steps", "pairs", "train_seconds", "val_before", "val_after")
+    for row in summary["rounds"]:
+        print(json.dumps({"round": row["round"], **{k: row[k] for k in keep}}))
     return 0

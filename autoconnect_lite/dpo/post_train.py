@@ -10,7 +10,11 @@ of pairs and minimizes
 
 with ``L_DPO`` the reward-weighted loss (``loss="reward_weighted"``, the paper), plain DPO
 (``"plain"``, its ablation) or nothing (``"sft"``: the SFT term alone, a control that tells
-how much of a change is just more supervised training). The log records the loss, both terms,
+how much of a change is just more supervised training). ``L_SFT`` is the next-token loss on
+the ground truths of the batch's characters, on the clouds their candidates were sampled from
+(``sft_data="pairs"``, the paper), or on fresh augmented examples of the checkpoint's own
+pre-training characters (``"pretraining"``): with few characters in the pairs, the first
+revisits the same inputs many times and overfits them. The log records the loss, both terms,
 the implicit reward margins ``beta * [(log pi - log pi_ref)(y_g) - (...)(y_b)]``, the pair
 accuracy (share of pairs with a positive margin) and validation rewards of greedy decoding.
 
@@ -31,6 +35,7 @@ from tqdm.auto import tqdm
 
 from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
+from ..pretrain.data import CharacterSet, cached_character_set, make_batch
 from ..pretrain.sample import evaluate_on_zoo
 from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
 from ..tokenizer import Tokenizer, make_tokenizer
@@ -39,6 +44,8 @@ from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2
 from .preferences import PreferenceSet
 
 LOSSES = ("reward_weighted", "plain", "sft")
+#: Where the SFT term's ground truths come from (:class:`DPOConfig`).
+SFT_DATA = ("pairs", "pretraining")
 LOG = "train_log.jsonl"
 SUMMARY = "summary.json"
 
@@ -55,6 +62,10 @@ class DPOConfig:
         Tie to the reference (0.3 in the paper).
     sft_weight : float
         lambda, the weight of the next-token loss on the ground truth (1 in the paper).
+    sft_data : str
+        ``"pairs"``: the ground truths of the batch's pair characters, on their fixed clouds
+        (the paper); ``"pretraining"``: as many fresh examples of the checkpoint's pre-training
+        characters, augmented as in pre-training.
     lr : float
         Peak learning rate (the paper divides its pre-training rate by 50 for this stage).
     weight_decay : float
@@ -78,6 +89,7 @@ class DPOConfig:
     loss: str = "reward_weighted"
     beta: float = 0.3
     sft_weight: float = 1.0
+    sft_data: str = "pairs"
     lr: float = 2e-5
     weight_decay: float = 0.001
     betas: tuple[float, float] = (0.9, 0.999)
@@ -91,6 +103,8 @@ class DPOConfig:
     def __post_init__(self):
         if self.loss not in LOSSES:
             raise ValueError(f"loss must be one of {LOSSES}, got {self.loss!r}")
+        if self.sft_data not in SFT_DATA:
+            raise ValueError(f"sft_data must be one of {SFT_DATA}, got {self.sft_data!r}")
         if not (self.beta > 0 and self.lr > 0 and self.sft_weight >= 0):
             raise ValueError("beta and lr must be > 0 and sft_weight >= 0")
         if self.loss == "sft" and self.sft_weight == 0:
@@ -177,6 +191,21 @@ def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarra
     return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
 
 
+def pretraining_sft_term(
+    model, train_set: CharacterSet, tokenizer: Tokenizer, count: int, rng: np.random.Generator
+) -> torch.Tensor:
+    """Mean next-token loss on ``count`` fresh examples of the pre-training characters
+    ``train_set``: random characters, each with a new point cloud and the checkpoint's
+    pre-training augmentations."""
+    cfg = model.config
+    device = next(model.parameters()).device
+    idx = rng.choice(len(train_set), size=count, replace=False)
+    batch = make_batch(train_set, idx, cfg.n_points, tokenizer, cfg.augment, rng, cfg.max_len)
+    batch = {k: v.to(device) for k, v in batch.items()}
+    logits = model(batch["points"], batch["tokens"], batch["level_ids"])
+    return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+
+
 def _validate(model, seed_start: int, count: int) -> dict:
     report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
     means = report.summary(extra)
@@ -232,6 +261,15 @@ def post_train(
     )
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
+    if config.sft_data == "pretraining":  # its own generator: the pair order stays the same
+        sft_rng, cfg = np.random.default_rng((config.seed, 1)), policy.config
+        train_set = cached_character_set(
+            cfg.train_count,
+            cfg.train_seed_start,
+            progress=progress,
+            shape=cfg.zoo_shape,
+            families=cfg.training_families,
+        )
     order = np.zeros(0, dtype=np.int64)
     log = JsonlLog(out / LOG)
     t0 = time.perf_counter()
@@ -256,11 +294,12 @@ def post_train(
             dpo_term = dpo_loss(pol_good, pol_bad, rg, rb, config.beta)
         else:
             dpo_term = torch.zeros((), device=pol_good.device)
-        sft = (
-            sft_term(policy, prefs, tokenizer, pb["chars"])
-            if config.sft_weight
-            else torch.zeros((), device=pol_good.device)
-        )
+        if not config.sft_weight:
+            sft = torch.zeros((), device=pol_good.device)
+        elif config.sft_data == "pretraining":
+            sft = pretraining_sft_term(policy, train_set, tokenizer, len(pb["chars"]), sft_rng)
+        else:
+            sft = sft_term(policy, prefs, tokenizer, pb["chars"])
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -5,9 +5,10 @@ candidate skeletons from one fixed point cloud of its surface; the topology-awar
 (DESIGN §5) scores each against the ground truth, and :func:`~autoconnect_lite.dpo.pairs.preference_pairs`
 keeps the pairs worth learning from (not both below 3, rewards more than 0.5 apart).
 
-:func:`build_preference_set` does it once; :func:`cached_preference_set` stores the result
-under ``.cache/`` named by the checkpoint's weights and the recipe, so ``train-dpo`` and
-lesson 04 reuse it. :meth:`PreferenceSet.stats` summarizes it (pairs per character, reward
+:func:`build_preference_set` does it once; :func:`cached_preference_set` stores the
+candidates and rewards under ``.cache/`` named by the checkpoint's weights and the sampling
+recipe, so ``train-dpo`` and lesson 04 reuse them, and recipes that differ only in which pairs
+they keep (:func:`pair_candidates`) share one sampling. :meth:`PreferenceSet.stats` summarizes it (pairs per character, reward
 gaps, share of candidate pairs discarded).
 
 Explained in lesson 04.
@@ -27,7 +28,7 @@ from tqdm.auto import tqdm
 from ..model import load_checkpoint
 from ..pretrain.data import cache_dir, cached_character_set
 from ..pretrain.sample import SamplingOptions, decode_prediction, generate
-from ..runs import atomic_path, write_json
+from ..runs import atomic_path
 from ..scoring.reward import RewardModel
 from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
@@ -93,6 +94,43 @@ class PreferenceConfig:
         if self.pairing == "beats_greedy" and not self.greedy_first:
             raise ValueError("pairing 'beats_greedy' needs the greedy candidate (greedy_first)")
 
+    def sampling(self) -> dict:
+        """The fields that decide the candidates (all but the pair rule and the pairing):
+        two configs that agree on them sample the same candidates."""
+        rule = ("threshold", "margin", "pairing")
+        return {k: v for k, v in dataclasses.asdict(self).items() if k not in rule}
+
+
+def pair_candidates(
+    rewards: np.ndarray, threshold: float = 3.0, margin: float = 0.5, pairing: str = "all"
+) -> np.ndarray:
+    """The preference pairs of every character's candidates.
+
+    Parameters
+    ----------
+    rewards : (C, K) float array
+        Total rewards of K candidates for each of C characters (candidate 0 the greedy one
+        when ``pairing="beats_greedy"``).
+    threshold, margin : float
+        The pair rule (:func:`~autoconnect_lite.dpo.pairs.preference_pairs`).
+    pairing : str
+        ``"all"`` keeps every pair of the rule, ``"beats_greedy"`` only those whose preferred
+        side has a higher reward than candidate 0.
+
+    Returns
+    -------
+    (P, 3) int64 array of ``(character, better candidate, worse candidate)`` rows.
+    """
+    if pairing not in PAIRINGS:
+        raise ValueError(f"pairing must be one of {PAIRINGS}, got {pairing!r}")
+    rows = []
+    for c, r in enumerate(np.asarray(rewards, dtype=np.float64)):
+        kept = preference_pairs(r, threshold, margin)
+        if pairing == "beats_greedy":
+            kept = [(g, b) for g, b in kept if r[g] > r[0]]
+        rows += [(c, g, b) for g, b in kept]
+    return np.asarray(rows, dtype=np.int64).reshape(-1, 3)
+
 
 @dataclass
 class PreferenceSet:
@@ -133,6 +171,17 @@ class PreferenceSet:
 
     def __len__(self) -> int:
         return len(self.pairs)
+
+    def repaired(self, config: PreferenceConfig) -> PreferenceSet:
+        """The same candidates paired by ``config``'s rule and pairing (the sampling fields
+        of ``config`` must be the ones these candidates were drawn with)."""
+        wanted = config.sampling()
+        if any(self.config.get(k, v) != v for k, v in wanted.items()):
+            raise ValueError(f"these candidates were sampled by {self.config}, not by {wanted}")
+        pairs = pair_candidates(self.rewards, config.threshold, config.margin, config.pairing)
+        return dataclasses.replace(
+            self, pairs=pairs, config={**self.config, **dataclasses.asdict(config)}
+        )
 
     def candidate(self, c: int, k: int) -> list[int]:
         """Token list of candidate ``k`` of character ``c``."""
@@ -256,7 +305,7 @@ def build_preference_set(
     data = cached_character_set(config.count, config.seed_start, progress=progress)
     options = SamplingOptions(temperature=config.temperature, top_p=config.top_p, constrained=True)
     k = config.candidates
-    points, gts, cands, rewards, pairs = [], [], [], [], []
+    points, gts, cands, rewards = [], [], [], []
     with tqdm(total=len(data), desc="preference data", disable=not progress) as bar:
         for start in range(0, len(data), batch):
             idx = range(start, min(start + batch, len(data)))
@@ -283,11 +332,6 @@ def build_preference_set(
                 gt = data.skeleton(i)
                 mine = seqs[n * k : (n + 1) * k]
                 r = RewardModel(gt).totals(decode_prediction(s, tokenizer).skeleton for s in mine)
-                c = len(rewards)
-                kept = preference_pairs(r, config.threshold, config.margin)
-                if config.pairing == "beats_greedy":  # candidate 0 is the greedy one
-                    kept = [(g, b) for g, b in kept if r[g] > r[0]]
-                pairs += [(c, g, b) for g, b in kept]
                 points.append(pts[n])
                 gts.append(tokenizer.encode(gt))
                 cands.append(mine)
@@ -296,14 +340,15 @@ def build_preference_set(
     longest = max(max(len(s) for s in gts), max(len(s) for c in cands for s in c))
     flat = [s for mine in cands for s in mine]
     cand_arr = _padded(flat, tokenizer.PAD, longest).reshape(len(cands), k, longest)
+    rewards = np.stack(rewards).astype(np.float64)
     return PreferenceSet(
         families=np.asarray(data.families, dtype=str),
         seeds=np.asarray(data.seeds, dtype=np.int64),
         points=np.stack(points),
         gt_tokens=_padded(gts, tokenizer.PAD, longest),
         candidate_tokens=cand_arr,
-        rewards=np.stack(rewards).astype(np.float64),
-        pairs=np.asarray(pairs, dtype=np.int64).reshape(-1, 3),
+        rewards=rewards,
+        pairs=pair_candidates(rewards, config.threshold, config.margin, config.pairing),
         pad=int(tokenizer.PAD),
         config=dataclasses.asdict(config),
     )
@@ -321,26 +366,28 @@ def cached_preference_set(
     progress: bool = True,
     device="cpu",
 ) -> tuple[PreferenceSet, Path]:
-    """The preference set of a checkpoint folder and a recipe, built once and cached.
+    """The preference set of a checkpoint folder and a recipe, sampled once and cached.
 
-    The cache file is named by the checkpoint's weights and the recipe; its statistics are
-    written beside it as JSON. ``device`` is where the candidates are sampled when the set
-    is built (a set sampled on a GPU may differ in the last bits from one sampled on the CPU).
+    The cache file holds the candidates and their rewards; it is named by the checkpoint's
+    weights and the sampling fields of the recipe (:meth:`PreferenceConfig.sampling`), so
+    recipes that differ only in the pair rule or the pairing share one sampling, and the
+    pairs are drawn from the rewards on every load. ``device`` is where the candidates are
+    sampled when the set is built (a set sampled on a GPU may differ in the last bits from
+    one sampled on the CPU).
 
     Returns
     -------
     (PreferenceSet, path of the cached ``.npz``)
     """
-    recipe = hashlib.sha256(json.dumps(dataclasses.asdict(config), sort_keys=True).encode())
+    recipe = hashlib.sha256(json.dumps(config.sampling(), sort_keys=True).encode())
     folder = Path(directory) if directory is not None else cache_dir()
-    path = folder / f"preferences_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
+    path = folder / f"candidates_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
     if path.is_file():
-        return PreferenceSet.load(path), path
+        return PreferenceSet.load(path).repaired(config), path
     model = load_checkpoint(checkpoint, device=device)
     prefs = build_preference_set(model, config, progress=progress)
     prefs.config["checkpoint_weights"] = weights_digest(checkpoint)
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         prefs.save(tmp)
-    write_json(path.with_suffix(".json"), prefs.stats())
     return prefs, path

@@ -1,0 +1,90 @@
+"""Rounds of DPO: sample from the current policy, re-pair, train again (issue 18).
+
+One round of :func:`~autoconnect_lite.dpo.post_train.post_train` learns from candidates the
+pre-trained model wrote. Once it has learned them, its own samples differ: the pairs that
+would teach it more are pairs of *its* candidates. :func:`post_train_rounds` runs ``rounds``
+rounds; round ``r > 1`` samples its preference data from the policy round ``r - 1`` saved
+and takes that policy, frozen, as its reference (so ``beta`` ties each round to where it
+started, not to the pre-trained model). Each round's checkpoint is kept in ``round_<r>/``
+beside the final one.
+
+Explained in lesson 04.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+
+from ..runs import write_json
+from .post_train import SUMMARY, DPOConfig, post_train
+from .preferences import PreferenceConfig, cached_preference_set
+
+
+def post_train_rounds(
+    init,
+    prefs_config: PreferenceConfig,
+    config: DPOConfig,
+    out,
+    rounds: int = 1,
+    val_every: int = 100,
+    val_count: int = 16,
+    progress: bool = True,
+    device="cpu",
+) -> dict:
+    """``rounds`` rounds of sampling, pairing and DPO from the checkpoint ``init``.
+
+    Parameters
+    ----------
+    init : path-like
+        The pre-trained checkpoint folder (round 1's sampler and reference).
+    prefs_config : PreferenceConfig
+        How every round's preference data is sampled and paired (each round samples new
+        candidates from its own starting policy, with the same seeds).
+    config : DPOConfig
+        Every round's recipe (its step count is per round).
+    out : path-like
+        The final checkpoint folder; round ``r`` is also kept in ``out/round_<r>``.
+    rounds : int
+        1 is plain :func:`~autoconnect_lite.dpo.post_train.post_train`.
+    val_every, val_count : int
+        Steps between validations inside each round, and the validation characters.
+    progress : bool
+    device : str or torch.device
+
+    Returns
+    -------
+    dict: the last round's summary, with ``rounds`` (every round's summary and the
+    statistics of its preference data) added; also ``out/summary.json``.
+    """
+    if rounds < 1:
+        raise ValueError(f"rounds must be >= 1, got {rounds}")
+    out = Path(out)
+    start, history = Path(init), []
+    for r in range(1, rounds + 1):
+        prefs, cache = cached_preference_set(start, prefs_config, progress=progress, device=device)
+        folder = out if rounds == 1 else out / f"round_{r}"
+        summary = post_train(
+            start,
+            prefs,
+            config,
+            folder,
+            val_every=val_every,
+            val_count=val_count,
+            progress=progress,
+            device=device,
+        )
+        write_json(folder / "preference_stats.json", {**prefs.stats(), "config": prefs.config})
+        history.append({"round": r, "init": str(start), "preferences": cache.name, **summary})
+        start = folder
+    if rounds > 1:  # the last round is the result
+        for item in start.iterdir():
+            shutil.copy2(item, out / item.name)
+    summary = {
+        **history[-1],
+        "rounds": history,
+        "preference_config": dataclasses.asdict(prefs_config),
+    }
+    write_json(out / SUMMARY, summary)
+    return summary
