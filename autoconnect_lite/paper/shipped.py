@@ -10,6 +10,9 @@ lessons that state the same figure read it from the same file and cannot disagre
   02 and 07);
 - :func:`validation_curve`: a pre-training run's validation loss and CD-J2J against the
   training examples it had seen (the scaling curves of lesson 02);
+- :func:`step_times`: seconds and FLOPs per pre-training step of each width, from
+  ``scaling/step_times.json`` (``bench training``), the compute axis of lesson 02's width
+  comparison;
 - :func:`dpo_effect`: what DPO changed, from ``rigformer_dpo/ablation.json`` with its paired
   bootstrap intervals (lessons 04 and 07), a :class:`ShippedComparison` as are
 - :func:`ablation_effect`: the equal-budget ablations of ``ablations/`` (augmentation, level
@@ -162,6 +165,24 @@ def validation_curve(name: str) -> ValidationCurve:
         np.array([r["val_cd_j2j"] for r in rows], dtype=np.float64),
         summary,
     )
+
+
+def step_times(file: str = "scaling/step_times.json") -> dict[int, dict]:
+    """The shipped ``bench training`` figures, keyed by width (``d_model``).
+
+    Each value holds ``n_layers``, ``n_heads``, ``parameters``, ``seconds_per_step`` (one
+    optimizer step of the file's ``batch_size`` on its ``threads``) and ``gflops_per_step``.
+
+    Raises
+    ------
+    ValueError
+        When the file lists no widths, or a width without its seconds per step.
+    """
+    stored = read_json(CHECKPOINTS / file, "bench training figures")
+    rows = stored.get("widths") if isinstance(stored, dict) else None
+    if not rows or any("d_model" not in r or "seconds_per_step" not in r for r in rows):
+        raise ValueError(f"{file} lists no widths with their seconds per step")
+    return {int(r["d_model"]): r for r in rows}
 
 
 def _interval(change: PairedChange) -> str:
@@ -523,6 +544,7 @@ __all__ = [
     "real_rig_skinning",
     "shipped_comparison",
     "skinning_effect",
+    "step_times",
     "training_log",
     "training_summary",
     "validation_curve",
