@@ -157,3 +157,43 @@ def test_a_validation_curve_is_the_logged_rows_against_the_examples_seen():
     assert curve.val_loss.tolist() == [r["val_loss"] for r in rows]
     assert curve.val_cd_j2j[-1] == rows[-1]["val_cd_j2j"]
     assert curve.summary == stored("rigformer", "summary.json")
+
+
+#: The scaling sweep of lesson 02 §12: training characters at the ablations' budget, and
+#: widths at equal compute, each beside ``ablations/baseline``.
+CHARACTER_RUNS = ("scaling/characters_500", "ablations/baseline", "scaling/characters_8000")
+WIDTH_RUNS = ("scaling/width_64", "ablations/baseline", "scaling/width_256")
+
+
+def test_the_step_times_are_the_stored_benchmark():
+    times = shipped.step_times()
+    rows = json.loads((CHECKPOINTS / "scaling" / "step_times.json").read_text())["widths"]
+    assert times == {r["d_model"]: r for r in rows}
+    assert sorted(times) == [64, 128, 256]
+    with pytest.raises(FileNotFoundError, match="expected a bench training figures"):
+        shipped.step_times("scaling/nothing.json")
+
+
+def test_the_character_runs_differ_only_in_their_characters():
+    summaries = [shipped.training_summary(n) for n in CHARACTER_RUNS]
+    assert [s["train_characters"] for s in summaries] == [500, 2000, 8000]
+    assert {(s["steps"], s["batch_size"], s["parameters"]) for s in summaries} == {
+        (2000, 16, summaries[1]["parameters"])
+    }
+    configs = [shipped.checkpoint_config(n)["config"] for n in CHARACTER_RUNS]
+    assert [{**c, "train_count": 0} for c in configs] == [{**configs[1], "train_count": 0}] * 3
+
+
+def test_the_width_runs_differ_only_in_width_and_steps():
+    times = shipped.step_times()
+    configs = [shipped.checkpoint_config(n)["config"] for n in WIDTH_RUNS]
+    assert [c["d_model"] for c in configs] == [64, 128, 256]
+    assert {c["d_model"] // c["n_heads"] for c in configs} == {32}  # the course's head size
+    moved = ("d_model", "n_heads", "max_steps")
+    assert [{**c, **dict.fromkeys(moved)} for c in configs] == [
+        {**configs[1], **dict.fromkeys(moved)}
+    ] * 3
+    # fewer steps for a wider model: the slower its step, the fewer
+    steps = [shipped.training_summary(n)["steps"] for n in WIDTH_RUNS]
+    seconds = [times[c["d_model"]]["seconds_per_step"] for c in configs]
+    assert steps == sorted(steps, reverse=True) and seconds == sorted(seconds)
