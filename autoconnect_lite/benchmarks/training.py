@@ -4,10 +4,10 @@ For each width in ``--widths`` (a preset with ``d_model`` set to it and as many 
 keep the preset's head size), a short :func:`~autoconnect_lite.pretrain.train.train` run of
 ``--warmup + --steps`` optimizer steps, logged every step; a step's seconds are the mean over
 the timed steps (the log's clock, rounded to 0.1 s, read after the warm-up steps and at the
-end). The floating-point operations of one step
-(forward and backward, counted by ``torch.utils.flop_counter``) are counted on a batch of
-the first training characters. Lesson 02 (§12) compares widths at equal compute with these
-figures: the shipped ``scaling/step_times.json`` is this benchmark's ``--json`` output.
+end). The floating-point operations of one step (forward and backward, counted by
+``torch.utils.flop_counter``) are counted on one batch of the first training characters, the
+same for every width. Lesson 02 (§12) compares widths at equal compute with these figures:
+the shipped ``scaling/step_times.json`` is this benchmark's ``--json`` output.
 """
 
 from __future__ import annotations
@@ -35,13 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="also write the figures to this JSON file")
 
 
-def step_flops(model, config, batch_size: int) -> int:
-    """Floating-point operations of one training step's forward and backward pass on a
-    batch of the first ``batch_size`` training characters of ``config``."""
+def flops_batch(config, batch_size: int) -> dict:
+    """A training batch of the first ``batch_size`` training characters of ``config`` (the
+    same for every width: the data and the tokenizer do not depend on it)."""
     import numpy as np
-    from torch.utils.flop_counter import FlopCounterMode
 
-    from ..model import next_token_loss
     from ..pretrain.data import cached_character_set, make_batch
     from ..tokenizer import make_tokenizer
 
@@ -50,9 +48,18 @@ def step_flops(model, config, batch_size: int) -> int:
     )
     tokenizer = make_tokenizer(config.tokenizer, config.bits)
     rng = np.random.default_rng(0)
-    batch = make_batch(
+    return make_batch(
         data, range(batch_size), config.n_points, tokenizer, config.augment, rng, config.max_len
     )
+
+
+def step_flops(model, batch: dict) -> int:
+    """Floating-point operations of one training step's forward and backward pass of
+    ``model`` on ``batch`` (:func:`flops_batch`)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from ..model import next_token_loss
+
     counter = FlopCounterMode(display=False)
     with counter:
         logits = model(batch["points"], batch["tokens"], batch["level_ids"])
@@ -75,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     if args.steps < 2 or args.warmup < 0 or characters < args.batch_size:
         raise ValueError("need --steps >= 2, --warmup >= 0 and --characters >= --batch-size")
     torch.set_num_threads(args.threads)
-    rows = []
+    rows, batch = [], None
     for width in widths:
         config = RigFormerConfig.preset(
             args.preset,
@@ -96,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         # seconds[k]: the clock after step k (step 0: the start)
         seconds = np.array([0.0] + [r["seconds"] for r in log if r["kind"] == "train"])
         per_step = float(seconds[-1] - seconds[args.warmup]) / args.steps
+        batch = batch if batch is not None else flops_batch(config, args.batch_size)
         torch.manual_seed(0)
         model = RigFormer(config)
         row = {
@@ -104,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
             "n_heads": config.n_heads,
             "parameters": model.n_parameters(),
             "seconds_per_step": round(per_step, 4),
-            "gflops_per_step": round(step_flops(model, config, args.batch_size) / 1e9, 3),
+            "gflops_per_step": round(step_flops(model, batch) / 1e9, 3),
         }
         rows.append(row)
         print(
