@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from autoconnect_lite.cli import main
@@ -18,6 +19,7 @@ TESTED_ELSEWHERE = {
 }
 #: Tiny arguments of the others.
 TINY = {
+    "candidates": ["--count", "2", "--candidates", "1,2", "--batch", "2"],
     "sampling": ["--candidates", "1", "--max-length", "24"],
     "geodesic": ["--joints", "6", "--resolution", "16", "--repeats", "1", "--no-surface"],
     "rig": ["--vertices", "1500", "--candidates", "1", "--repeats", "1"],
@@ -60,3 +62,27 @@ def test_training_benchmark_writes_its_figures(tmp_path, capsys):
     assert large["gflops_per_step"] > 2 * small["gflops_per_step"] > 0
     assert min(small["seconds_per_step"], large["seconds_per_step"]) >= 0
     assert "GFLOP/step" in capsys.readouterr().out
+
+
+def test_candidate_rules_keep_what_they_promise():
+    from autoconnect_lite.benchmarks.candidates import choose
+
+    inf = np.inf
+    truth = np.array([0.05, 0.02, 0.04, inf])  # candidate 3 is not a valid skeleton
+    log_probs = np.array([-0.3, -0.5, -0.2, -inf])
+    # candidate 2 sits between the others: the smallest mean distance to them
+    between = np.array(
+        [[0.0, 0.04, 0.02, inf], [0.04, 0.0, 0.03, inf], [0.02, 0.03, 0.0, inf], [inf] * 4]
+    )
+    assert choose("greedy", truth, log_probs, between) == 0
+    assert choose("model", truth, log_probs, between) == 2
+    assert choose("consensus", truth, log_probs, between) == 2
+    assert choose("oracle", truth, log_probs, between) == 1
+    assert choose("consensus", truth[:2], log_probs[:2], between[:2, :2]) in (0, 1)
+    with pytest.raises(ValueError, match="rule must be one of"):
+        choose("vote", truth, log_probs, between)
+
+
+def test_candidates_benchmark_refuses_bad_counts():
+    with pytest.raises(SystemExit, match="--candidates must be"):
+        main(["bench", "candidates", "--candidates", "0,4"])
