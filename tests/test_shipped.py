@@ -114,6 +114,35 @@ def test_the_real_rig_skinning_table_is_the_stored_one(file, tmp_path, monkeypat
         shipped.real_rig_skinning()
 
 
+@pytest.mark.parametrize("split", sorted(shipped.SKINNING_MIX_SPLITS))
+def test_the_skinning_split_comparison_is_the_stored_one(split, tmp_path, monkeypatch):
+    comparison = shipped.skinning_split_comparison(split)
+    folder, file = shipped.SKINNING_MIX_SPLITS[split].split("/")
+    raw = stored(folder, file)
+    assert comparison.characters == raw["characters"]
+    assert comparison.summaries["k-nearest"] == raw["summaries"]["mix_knn"]
+    assert comparison.changes == raw["changes"]["mix_geodesic"]
+    l1 = raw["changes"]["mix_geodesic"]["avg_l1"]
+    row = next(line for line in comparison.markdown().splitlines() if line.startswith("| avg_l1"))
+    assert f"{l1['mean_change']:+.4f} [{l1['low']:+.4f}, {l1['high']:+.4f}]" in row
+    assert f"{100 * l1['relative_change']:+.1f} %" in row
+    if split == "hard":
+        assert raw["characters"]["pose"] == "contact" and raw["characters"]["detail"] == "dense"
+    # a comparison of other checkpoints, or one without an interval, is refused
+    (tmp_path / folder).mkdir()
+    monkeypatch.setattr(shipped, "CHECKPOINTS", tmp_path)
+    other = {**raw, "summaries": {**raw["summaries"], "extra": {}}}
+    (tmp_path / folder / file).write_text(json.dumps(other))
+    with pytest.raises(ValueError, match="does not compare mix_knn and mix_geodesic"):
+        shipped.skinning_split_comparison(split)
+    changes = {k: v for k, v in raw["changes"]["mix_geodesic"].items() if k != "recall"}
+    (tmp_path / folder / file).write_text(json.dumps({**raw, "changes": {"mix_geodesic": changes}}))
+    with pytest.raises(ValueError, match="no interval for recall"):
+        shipped.skinning_split_comparison(split)
+    with pytest.raises(ValueError, match="unknown split"):
+        shipped.skinning_split_comparison("easy")
+
+
 @pytest.mark.parametrize("name", sorted(shipped.ABLATIONS))
 def test_each_ablation_account_states_its_stored_comparison(name):
     source, _ = shipped.ABLATIONS[name]

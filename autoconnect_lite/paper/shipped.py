@@ -20,6 +20,9 @@ lessons that state the same figure read it from the same file and cannot disagre
 - :func:`skinning_effect`: the geodesic-aware module against the k-nearest baseline, from
   the two skinning checkpoints' ``evaluation.json`` and ``training_log.json`` beside the
   paper's Table 2 (lessons 05 and 07);
+- :func:`skinning_split_comparison`: the module against the k nearest handles, both
+  retrained on the mix of zoo settings, on the hard split (contact poses, dense joints) and
+  the rest split, with paired intervals (lessons 05 and 07);
 - :func:`real_rig_skinning`: both checkpoints and the inverse-distance heuristic against the
   artists' weights of the real rigs, from ``skinning/real_rigs.json`` (lessons 05 and 07).
 
@@ -523,6 +526,79 @@ def real_rig_skinning(file: str = "real_rigs.json") -> RealRigSkinning:
     return RealRigSkinning({label: found[name] for name, label in REAL_RIG_SKINNING_LABELS.items()})
 
 
+#: The skinning networks retrained on the mix of zoo settings (``train-skin --mix``, not
+#: shipped: their comparisons are, beside ``skinning/``) and what the lessons call them.
+SKINNING_MIX_LABELS = {"mix_knn": "k-nearest", "mix_geodesic": "geodesic-aware"}
+#: Each split of those comparisons (``compare-skin --json``) and its file.
+SKINNING_MIX_SPLITS = {
+    "hard": "skinning/mix_compare_hard.json",
+    "rest": "skinning/mix_compare_rest.json",
+}
+
+
+@dataclass(frozen=True)
+class SkinningSplitComparison:
+    """The geodesic-aware module against the k nearest handles on one split of the zoo,
+    paired over the same test characters (``compare-skin --json``).
+
+    Attributes
+    ----------
+    source : str
+        The file, relative to ``data_samples/checkpoints``.
+    characters : dict
+        ``seed_start``, ``count`` and, for the hard split, ``pose`` and ``detail``.
+    summaries : dict of str to dict
+        Lesson label (:data:`SKINNING_MIX_LABELS`) to its mean metrics.
+    changes : dict of str to dict
+        Metric to the module's change against the k nearest: ``mean_change``, ``low``,
+        ``high`` (95 % paired bootstrap interval) and the same relative to the k-nearest
+        mean (``relative_change``, ``relative_low``, ``relative_high``).
+    """
+
+    source: str
+    characters: dict
+    summaries: dict
+    changes: dict
+
+    def markdown(self) -> str:
+        """One row per metric: both means, the change and the relative change, with
+        intervals."""
+        knn, geo = self.summaries["k-nearest"], self.summaries["geodesic-aware"]
+        lines = [
+            "| metric | k-nearest | geodesic-aware | change [95 % interval] | relative |",
+            "|---|---:|---:|---:|---:|",
+        ]
+        for key in SKINNING_KEYS:
+            c = self.changes[key]
+            lines.append(
+                f"| {key} | {knn[key]:.4f} | {geo[key]:.4f} | {c['mean_change']:+.4f} "
+                f"[{c['low']:+.4f}, {c['high']:+.4f}] | {100 * c['relative_change']:+.1f} % "
+                f"[{100 * c['relative_low']:+.1f}, {100 * c['relative_high']:+.1f}] |"
+            )
+        return "\n".join(lines)
+
+
+def skinning_split_comparison(split: str) -> SkinningSplitComparison:
+    """The shipped comparison of the mix-trained skinning networks on ``split``: ``"hard"``
+    (test characters posed into contact with dense joints, issue 18) or ``"rest"`` (the
+    zoo's own characters)."""
+    if split not in SKINNING_MIX_SPLITS:
+        raise ValueError(f"unknown split {split!r}; choose one of {sorted(SKINNING_MIX_SPLITS)}")
+    source = SKINNING_MIX_SPLITS[split]
+    path = CHECKPOINTS / source
+    stored = stored_ablation(path.parent, path.name)
+    if stored is None:
+        raise FileNotFoundError(f"{path} is missing (made by autoconnect-lite compare-skin)")
+    if stored["baseline"] != "mix_knn" or set(stored["summaries"]) != set(SKINNING_MIX_LABELS):
+        raise ValueError(f"{path} does not compare {' and '.join(SKINNING_MIX_LABELS)}")
+    changes = stored["changes"]["mix_geodesic"]
+    missing = [k for k in SKINNING_KEYS if k not in changes]
+    if missing:
+        raise ValueError(f"{path} has no interval for {', '.join(missing)}")
+    summaries = {label: stored["summaries"][name] for name, label in SKINNING_MIX_LABELS.items()}
+    return SkinningSplitComparison(source, stored["characters"], summaries, changes)
+
+
 __all__ = [
     "ABLATIONS",
     "ABLATION_KEYS",
@@ -533,9 +609,12 @@ __all__ = [
     "REAL_RIG_SKINNING_LABELS",
     "SKINNING_KEYS",
     "SKINNING_LABELS",
+    "SKINNING_MIX_LABELS",
+    "SKINNING_MIX_SPLITS",
     "RealRigSkinning",
     "ShippedComparison",
     "SkinningEffect",
+    "SkinningSplitComparison",
     "ValidationCurve",
     "ablation_effect",
     "checkpoint_config",
@@ -544,6 +623,7 @@ __all__ = [
     "real_rig_skinning",
     "shipped_comparison",
     "skinning_effect",
+    "skinning_split_comparison",
     "step_times",
     "training_log",
     "training_summary",
