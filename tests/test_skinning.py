@@ -21,9 +21,10 @@ from autoconnect_lite.skinning import (
     save_checkpoint,
     skinning_metrics,
     top_k_joints,
+    weight_features,
 )
 from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, summarize
-from autoconnect_lite.skinning.features import N_PAIR_FEATURES
+from autoconnect_lite.skinning.features import N_PAIR_FEATURES, N_WEIGHT_FEATURES
 from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
 
 
@@ -151,6 +152,33 @@ def test_features_and_cache_round_trip(tube, tmp_path):
         SkinFeatures.load(tmp_path / "old.npz")
 
 
+def test_weight_features_place_the_vertex_along_its_handle():
+    # a chain of 3 joints up the z axis; joint j's handle ends at j + 1, the last is a leaf
+    rng = np.random.default_rng(0)
+    joints = np.array([[0, 0, 0], [0, 0, 0.4], [0, 0, 0.8]], dtype=np.float32)
+    positions = rng.uniform(-0.2, 1.0, (40, 3)).astype(np.float32)
+    f = SkinFeatures(
+        positions,
+        np.tile(np.float32([1, 0, 0]), (40, 1)),
+        joints,
+        np.array([-1, 0, 1]),
+        np.tile(np.int16([1, 2, 2]), (40, 1)),
+        rng.uniform(0, 1, (40, 3, 4)).astype(np.float32),
+    )
+    sel = np.tile(np.arange(3), (40, 1))
+    w = weight_features(f, sel)
+    assert w.shape == (40, 3, N_WEIGHT_FEATURES)
+    np.testing.assert_array_equal(w[..., :N_PAIR_FEATURES], pair_features(f, sel))
+    t, rel, off = w[..., 20].numpy(), w[..., 21:24].numpy(), w[..., 24:27].numpy()
+    # joint 0's segment runs from z = 0 to 0.4: t is the clamped height along it
+    np.testing.assert_allclose(t[:, 0], np.clip(positions[:, 2] / 0.4, 0, 1), atol=1e-6)
+    np.testing.assert_allclose(t[:, 1], np.clip((positions[:, 2] - 0.4) / 0.4, 0, 1), atol=1e-6)
+    assert (t[:, 2] == 0).all()  # a leaf's handle is its point
+    np.testing.assert_allclose(rel, positions[:, None] - joints[None], atol=1e-6)
+    closest = joints[None] + t[..., None] * (joints[[1, 2, 2]] - joints)[None]
+    np.testing.assert_allclose(off, positions[:, None] - closest, atol=1e-6)
+
+
 def test_top_k_contains_the_argmax():
     rng = np.random.default_rng(0)
     probs = rng.random((50, 9))
@@ -216,6 +244,13 @@ def test_checkpoint_round_trip(tube, trained, tmp_path):
     (tmp_path / "other" / "model.safetensors").write_bytes(b"")
     with pytest.raises(ValueError, match="not a skinning checkpoint"):
         load_checkpoint(tmp_path / "other")
+    # a checkpoint of the previous weight predictor (20 features per pair) is named as such
+    save_checkpoint(model, tmp_path / "old")
+    raw = json.loads((tmp_path / "old" / "config.json").read_text())
+    del raw["config"]["n_weight_features"]
+    (tmp_path / "old" / "config.json").write_text(json.dumps(raw))
+    with pytest.raises(ValueError, match="older autoconnect-lite.*train-skin"):
+        load_checkpoint(tmp_path / "old")
 
 
 # ---------------------------------------------------------------------- commands
@@ -338,7 +373,7 @@ def _reference_predict(model, f):
     with torch.no_grad():
         sel = top_k_joints(model.probability(pair_features(f)), model.config.k)
         wp = model.weights
-        h = wp.encode(pair_features(f, sel))
+        h = wp.encode(weight_features(f, sel))
         ctx = h.max(dim=1).values
         logits = wp.score(torch.cat([h, ctx[:, None].expand_as(h)], dim=2)).squeeze(-1)
         w = torch.softmax(logits, dim=1).double().numpy()

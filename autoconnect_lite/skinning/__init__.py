@@ -13,7 +13,7 @@ Explained in lesson 05.
 """
 
 from .checkpoint import load_checkpoint, save_checkpoint
-from .features import SkinFeatures, compute_features, pair_features
+from .features import SkinFeatures, compute_features, pair_features, weight_features
 from .metrics import INFLUENCE_THRESHOLD, SkinningMetrics, mean_metrics, skinning_metrics
 from .model import (
     BoneProbabilityModule,
@@ -41,5 +41,6 @@ __all__ = [
     "save_checkpoint",
     "skinning_metrics",
     "top_k_joints",
+    "weight_features",
     "weld",
 ]

@@ -7,6 +7,7 @@ from pathlib import Path
 from safetensors.torch import load_file, save_file
 
 from ..runs import atomic_path, read_json, write_json
+from .features import N_WEIGHT_FEATURES
 from .model import SkinningConfig, SkinningModel
 
 #: The ``kind`` written in every skinning checkpoint's config.json.
@@ -70,6 +71,12 @@ def load_checkpoint(directory: Path, device="cpu") -> SkinningModel:
     if not isinstance(raw, dict) or raw.get("kind") != CHECKPOINT_KIND:
         raise ValueError(
             f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})"
+        )
+    if isinstance(raw.get("config"), dict) and "n_weight_features" not in raw["config"]:
+        raise ValueError(
+            f"{cfg_path} was written by an older autoconnect-lite, whose weight predictor read "
+            f"{raw['config'].get('n_pair_features', '?')} features per pair (this one reads "
+            f"{N_WEIGHT_FEATURES}): train it again with autoconnect-lite train-skin"
         )
     model = SkinningModel(SkinningConfig.from_dict(raw["config"]))
     state = load_file(str(w_path))

@@ -11,8 +11,16 @@ the networks see (appendix A.1 of the paper)
 - the same four distances minus the vertex's smallest distance of that kind over all
   joints (0 for the nearest joint), so a per-pair network can tell "nearest" from "far".
 
-That is ``N_PAIR_FEATURES = 20`` numbers per pair. Distances of unreachable voxels (a part
-of the solid the handle cannot reach) are capped at ``DISTANCE_CAP``.
+That is ``N_PAIR_FEATURES = 20`` numbers per pair, the bone probability module's input
+(:func:`pair_features`). Distances of unreachable voxels (a part of the solid the handle
+cannot reach) are capped at ``DISTANCE_CAP``.
+
+The weight predictor also sees where the vertex lies along the handle segment, which decides
+how the weight falls off between a joint and its neighbour and which a network would
+otherwise have to work out from absolute positions (:func:`weight_features`, ``N_WEIGHT_FEATURES
+= 27``): the segment parameter ``t`` of the vertex's closest point ``c = p_s + t (p_e - p_s)``,
+``t`` in [0, 1] (0 for a leaf, whose handle is its point), the vertex relative to the handle's
+start ``p_v - p_s``, and its offset from the segment ``p_v - c``.
 
 Explained in lesson 05.
 """
@@ -38,6 +46,9 @@ DISTANCE_KINDS = ("euclidean", "smoothed_5", "smoothed_10", "volumetric")
 DISTANCE_CAP = 2.0
 #: Numbers per (vertex, joint) pair fed to the networks.
 N_PAIR_FEATURES = 3 + 3 + 3 + 3 + 2 * len(DISTANCE_KINDS)
+#: Numbers per (vertex, joint) pair fed to the weight predictor: the above, then t,
+#: p_v - p_s and p_v - c (:func:`weight_features`).
+N_WEIGHT_FEATURES = N_PAIR_FEATURES + 1 + 3 + 3
 #: Bumped whenever the cached arrays change meaning.
 FEATURE_VERSION = 1
 #: What becomes of a zoo character's end joints (:meth:`Character.without_end_joints`):
@@ -236,6 +247,31 @@ def pair_features(f: SkinFeatures, joints: np.ndarray | torch.Tensor | None = No
     start = jpos[sel]
     end = jpos[torch.gather(ends, 1, sel)]
     return torch.cat([pos, nrm, start, end, gather(dist), gather(rel)], dim=2)
+
+
+def weight_features(f: SkinFeatures, joints: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """The weight predictor's input: :func:`pair_features` and the vertex's place on the
+    handle segment (the module docstring).
+
+    Parameters
+    ----------
+    f : SkinFeatures
+        V vertices, J joints.
+    joints : (V, K) int array
+        The selected joints of every vertex.
+
+    Returns
+    -------
+    (V, K, N_WEIGHT_FEATURES) float32 tensor
+    """
+    pairs = pair_features(f, joints)
+    pos, start, end = pairs[..., 0:3], pairs[..., 6:9], pairs[..., 9:12]
+    seg = end - start
+    length2 = (seg * seg).sum(dim=2, keepdim=True)
+    bone = length2 > 1e-12  # False for a leaf: its handle is the point p_s = p_e
+    t = ((pos - start) * seg).sum(dim=2, keepdim=True) / length2.clamp_min(1e-12)
+    t = torch.where(bone, t.clamp(0.0, 1.0), torch.zeros_like(t))
+    return torch.cat([pairs, t, pos - start, pos - (start + t * seg)], dim=2)
 
 
 def character_digest(character: Character) -> str:

@@ -7,7 +7,9 @@
 - :func:`top_k_joints`: the k (= 6) most probable joints of every vertex.
 - :class:`WeightPredictor`: a per-vertex network over the k selected pairs (a shared pair
   encoder, a max-pooled summary of the k, a scorer per pair) whose softmax over the k are
-  the vertex's weights; trained with the KL divergence to the ground truth.
+  the vertex's weights; trained with the KL divergence to the ground truth. Its pairs are
+  :func:`~.features.weight_features`: the module's inputs and the vertex's place along the
+  handle segment.
 - :class:`SkinningModel`: both together. ``selection="geodesic"`` picks the k joints with
   the probability module; ``selection="knn"`` is the static baseline that picks the k
   Euclidean-nearest handles (RigNet vs RigNet* in the paper) and has no probability module.
@@ -26,7 +28,13 @@ import torch
 from torch import nn
 
 from ..runs import dataclass_from_dict
-from .features import N_PAIR_FEATURES, SkinFeatures, pair_features
+from .features import (
+    N_PAIR_FEATURES,
+    N_WEIGHT_FEATURES,
+    SkinFeatures,
+    pair_features,
+    weight_features,
+)
 
 SELECTIONS = ("geodesic", "knn")
 #: Bound on |bfloat16 screen - float32 logit| of the probability module that
@@ -58,7 +66,9 @@ class SkinningConfig:
     resolution : int
         Voxel resolution of the volumetric distance feature.
     n_pair_features : int
-        Inputs per (vertex, joint) pair.
+        Inputs per (vertex, joint) pair of the probability module.
+    n_weight_features : int
+        Inputs per selected pair of the weight predictor.
     """
 
     selection: str = "geodesic"
@@ -67,6 +77,7 @@ class SkinningConfig:
     weight_hidden: int = 128
     resolution: int = 64
     n_pair_features: int = N_PAIR_FEATURES
+    n_weight_features: int = N_WEIGHT_FEATURES
 
     def __post_init__(self):
         if self.selection not in SELECTIONS:
@@ -77,6 +88,11 @@ class SkinningConfig:
             raise ValueError(
                 f"this library builds {N_PAIR_FEATURES} features per pair; the config asks for "
                 f"{self.n_pair_features}"
+            )
+        if self.n_weight_features != N_WEIGHT_FEATURES:
+            raise ValueError(
+                f"this library's weight predictor reads {N_WEIGHT_FEATURES} features per pair; "
+                f"the config asks for {self.n_weight_features}"
             )
 
     def to_dict(self) -> dict:
@@ -122,7 +138,7 @@ class WeightPredictor(nn.Module):
     log-softmax over the valid pairs (masked ones get weight 0).
     """
 
-    def __init__(self, n_in: int = N_PAIR_FEATURES, hidden: int = 128):
+    def __init__(self, n_in: int = N_WEIGHT_FEATURES, hidden: int = 128):
         super().__init__()
         self.encode = nn.Sequential(
             nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU()
@@ -175,7 +191,7 @@ class SkinningModel(nn.Module):
             if config.selection == "geodesic"
             else None
         )
-        self.weights = WeightPredictor(config.n_pair_features, config.weight_hidden)
+        self.weights = WeightPredictor(config.n_weight_features, config.weight_hidden)
 
     @property
     def device(self) -> torch.device:
@@ -239,7 +255,7 @@ class SkinningModel(nn.Module):
 
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
         """(V, k) log-weights over the selected joints."""
-        pairs = pair_features(f, selected).to(self.device)
+        pairs = weight_features(f, selected).to(self.device)
         mask = torch.ones(selected.shape, dtype=torch.bool, device=self.device)
         return self.weights(pairs, mask)
 
