@@ -82,7 +82,10 @@ def run(args: argparse.Namespace) -> int:
     if args.steps < 2 or args.warmup < 0 or characters < args.batch_size:
         raise ValueError("need --steps >= 2, --warmup >= 0 and --characters >= --batch-size")
     torch.set_num_threads(args.threads)
-    rows, batch = [], None
+    batch = flops_batch(
+        RigFormerConfig.preset(args.preset, train_count=characters), args.batch_size
+    )
+    rows = []
     for width in widths:
         config = RigFormerConfig.preset(
             args.preset,
@@ -103,7 +106,6 @@ def run(args: argparse.Namespace) -> int:
         # seconds[k]: the clock after step k (step 0: the start)
         seconds = np.array([0.0] + [r["seconds"] for r in log if r["kind"] == "train"])
         per_step = float(seconds[-1] - seconds[args.warmup]) / args.steps
-        batch = batch if batch is not None else flops_batch(config, args.batch_size)
         torch.manual_seed(0)
         model = RigFormer(config)
         row = {

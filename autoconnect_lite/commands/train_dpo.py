@@ -137,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
         val_every=args.val_every,
         progress=not args.no_progress,
         device=device,
+        first=(prefs, path),
     )
     keep = ("loss", "steps", "pairs", "train_seconds", "val_before", "val_after")
     for row in summary["rounds"]:

@@ -181,14 +181,19 @@ def reference_log_probs(
     return np.concatenate(good), np.concatenate(bad)
 
 
+def _teacher_forced_loss(model, points, batch: dict) -> torch.Tensor:
+    """Mean next-token loss of ``model`` on a token ``batch`` (``tokens``, ``level_ids``,
+    ``attention_mask``) conditioned on (B, N, 6) ``points``, on the model's device."""
+    device = next(model.parameters()).device
+    batch = {k: torch.as_tensor(v).to(device) for k, v in batch.items()}
+    logits = model(torch.as_tensor(points).to(device), batch["tokens"], batch["level_ids"])
+    return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+
+
 def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarray) -> torch.Tensor:
     """Mean next-token loss on the ground truths of characters ``chars`` (their own clouds)."""
-    device = next(model.parameters()).device
     batch = sequence_batch([prefs.ground_truth(c) for c in chars], tokenizer)
-    batch = {k: v.to(device) for k, v in batch.items()}
-    points = torch.from_numpy(prefs.points[chars]).to(device)
-    logits = model(points, batch["tokens"], batch["level_ids"])
-    return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+    return _teacher_forced_loss(model, prefs.points[chars], batch)
 
 
 def pretraining_sft_term(
@@ -198,12 +203,9 @@ def pretraining_sft_term(
     ``train_set``: random characters, each with a new point cloud and the checkpoint's
     pre-training augmentations."""
     cfg = model.config
-    device = next(model.parameters()).device
     idx = rng.choice(len(train_set), size=count, replace=False)
     batch = make_batch(train_set, idx, cfg.n_points, tokenizer, cfg.augment, rng, cfg.max_len)
-    batch = {k: v.to(device) for k, v in batch.items()}
-    logits = model(batch["points"], batch["tokens"], batch["level_ids"])
-    return next_token_loss(logits, batch["tokens"], batch["attention_mask"])
+    return _teacher_forced_loss(model, batch.pop("points"), batch)
 
 
 def _validate(model, seed_start: int, count: int) -> dict:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..runs import write_json
 from .post_train import SUMMARY, DPOConfig, post_train
-from .preferences import PreferenceConfig, cached_preference_set
+from .preferences import PreferenceConfig, PreferenceSet, cached_preference_set
 
 
 def post_train_rounds(
@@ -32,6 +32,7 @@ def post_train_rounds(
     val_count: int = 16,
     progress: bool = True,
     device="cpu",
+    first: tuple[PreferenceSet, Path] | None = None,
 ) -> dict:
     """``rounds`` rounds of sampling, pairing and DPO from the checkpoint ``init``.
 
@@ -52,6 +53,10 @@ def post_train_rounds(
         Steps between validations inside each round, and the validation characters.
     progress : bool
     device : str or torch.device
+    first : (PreferenceSet, Path), optional
+        Round 1's preference data and its cache file, when the caller already has them
+        (:func:`~autoconnect_lite.dpo.preferences.cached_preference_set` of ``init`` and
+        ``prefs_config``); read from the cache otherwise.
 
     Returns
     -------
@@ -63,7 +68,12 @@ def post_train_rounds(
     out = Path(out)
     start, history = Path(init), []
     for r in range(1, rounds + 1):
-        prefs, cache = cached_preference_set(start, prefs_config, progress=progress, device=device)
+        if r == 1 and first is not None:
+            prefs, cache = first
+        else:
+            prefs, cache = cached_preference_set(
+                start, prefs_config, progress=progress, device=device
+            )
         folder = out if rounds == 1 else out / f"round_{r}"
         summary = post_train(
             start,
