@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite.paper import tables as pt
+from autoconnect_lite.paper.shipped import SHORT_PRETRAINING, TOKENIZATION_ABLATION
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.scoring.reports import PERCENT_KEYS
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, MagicHierTokenizer
@@ -18,10 +19,8 @@ TEST_START = TEST_SEED_START
 
 @pytest.fixture(scope="module")
 def rig_results():
-    dirs = {
-        "Auto-Connect": checkpoint_dir("rigformer"),
-        "Magic-hier": checkpoint_dir("rigformer_magic_hier"),
-    }
+    # the tokenization ablation: two checkpoints trained with the same steps, data and batch
+    dirs = {label: checkpoint_dir(name) for name, label in TOKENIZATION_ABLATION.items()}
     return pt.evaluate_rig_checkpoints(dirs, count=3)
 
 
@@ -142,7 +141,7 @@ def test_rig_table_rows_come_from_the_evaluation(rig_results):
     for key in pt.RIG_TABLE_KEYS:
         assert live[key] == pytest.approx(summary[key], nan_ok=True)
     assert live["valid_rate"] == 1.0 and live["not_a_tree_rate"] == 0.0  # constrained decoding
-    stored = json.loads((checkpoint_dir("rigformer") / "eval_test.json").read_text())
+    stored = json.loads((checkpoint_dir(SHORT_PRETRAINING) / "eval_test.json").read_text())
     assert (
         table.value("Auto-Connect", "shipped eval_test.json, 64 test chars", "cd_j2j")
         == stored["cd_j2j"]
@@ -198,11 +197,11 @@ def test_skinning_table_rows_come_from_evaluate_skin():
 def test_stored_ablation_rows_and_intervals(tmp_path):
     from autoconnect_lite.paper.ablation import compare_checkpoints
 
-    dirs = [checkpoint_dir("rigformer"), checkpoint_dir("rigformer_magic_hier")]
+    dirs = [checkpoint_dir(name) for name in TOKENIZATION_ABLATION]
     result = compare_checkpoints(dirs, TEST_START, count=2, resamples=200, progress=False)
     (tmp_path / "ablation.json").write_text(json.dumps(result))
     ablation = pt.stored_ablation(tmp_path)
-    labels = {"rigformer": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
+    labels = TOKENIZATION_ABLATION
     table = pt.ComparisonTable("t", pt.RIG_TABLE_KEYS)
     pt.add_ablation_rows(table, ablation, labels)
     row = table.row("Magic-hier", "shipped ablation.json, 2 test chars").values

@@ -36,17 +36,24 @@ def test_a_missing_file_is_named():
 
 
 def test_the_budget_sentence_states_both_runs_and_refuses_unequal_ones():
-    a, b = stored("rigformer", "summary.json"), stored("rigformer_magic_hier", "summary.json")
-    text = shipped.pretraining_budget(["rigformer", "rigformer_magic_hier"])
+    names = list(shipped.TOKENIZATION_ABLATION)  # the Auto-Connect side, then Magic-hier
+    assert names[1] == "rigformer_magic_hier"
+    a, b = (stored(n, "summary.json") for n in names)
+    text = shipped.pretraining_budget(names)
     assert f"{a['steps']:,} steps of batch {a['batch_size']}" in text
-    assert f"`rigformer` {a['train_seconds'] / 60:.1f} min" in text
+    assert f"`{names[0]}` {a['train_seconds'] / 60:.1f} min" in text
     assert f"`rigformer_magic_hier` {b['train_seconds'] / 60:.1f} min" in text
     with pytest.raises(ValueError, match="did not have one budget"):
         shipped.pretraining_budget(["rigformer", "rigformer_dpo"])  # DPO: 486 steps
+    with pytest.raises(ValueError, match="did not have one budget"):
+        shipped.pretraining_budget(["rigformer", "rigformer_5400"])  # 8,000 vs 5,400 steps
 
 
 def test_the_dpo_effect_is_the_stored_ablation():
     ablation = stored("rigformer_dpo", "ablation.json")
+    # the baseline is the checkpoint both DPO runs started from, and it is shipped
+    assert ablation["baseline"] == shipped.SHORT_PRETRAINING
+    assert (checkpoint_dir(shipped.SHORT_PRETRAINING) / "model.safetensors").is_file()
     effect = shipped.dpo_effect()
     assert effect.count == ablation["characters"]["count"]
     assert len(effect.changes) == 2 * len(shipped.DPO_KEYS)

@@ -707,9 +707,14 @@ def test_train_and_evaluate_rig_on_the_varied_zoo(tmp_path, monkeypatch, capsys)
     assert json.loads(js.read_text())["count"] == 1
 
 
-def test_shipped_rigformer_config_loads_as_the_base_zoo():
+def test_shipped_rigformer_configs_name_their_zoo_shape():
     from autoconnect_lite.model.checkpoint import read_config
     from autoconnect_lite.paths import checkpoint_dir
 
-    config, _ = read_config(checkpoint_dir("rigformer"))
+    # saved before zoo_shape existed: it trained on the base zoo and loads as such
+    raw = json.loads((checkpoint_dir("rigformer_5400") / "config.json").read_text())
+    assert "zoo_shape" not in raw["config"]
+    config, _ = read_config(checkpoint_dir("rigformer_5400"))
     assert config.zoo_shape == "base"
+    config, _ = read_config(checkpoint_dir("rigformer"))
+    assert config.zoo_shape == "mixed"

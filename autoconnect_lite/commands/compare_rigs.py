@@ -2,7 +2,7 @@
 
 The DPO ablation (the paper's Table 4, ``tab:ab dpo``) is::
 
-    autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer \\
+    autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer_5400 \\
         data_samples/checkpoints/rigformer_dpo data_samples/checkpoints/rigformer_dpo_plain \\
         --count 256 --json data_samples/checkpoints/rigformer_dpo/ablation.json
 

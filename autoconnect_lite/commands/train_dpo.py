@@ -1,8 +1,9 @@
 """``autoconnect-lite train-dpo``: reward-guided DPO post-training of a RigFormer.
 
-The shipped ``rigformer_dpo`` checkpoint is made by::
+``--init`` defaults to the shipped ``rigformer``. The shipped ``rigformer_dpo`` checkpoint
+started from its shorter predecessor, ``rigformer_5400``::
 
-    autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer --out data_samples/checkpoints/rigformer_dpo
+    autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer_5400 --out data_samples/checkpoints/rigformer_dpo
 
 Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
 ``--sampled-only`` samples all four candidates instead of starting with the greedy one;

@@ -1,8 +1,15 @@
 """``autoconnect-lite train-rig``: pre-train a RigFormer on zoo characters.
 
-The shipped checkpoint is made by::
+The shipped checkpoint was made by (two processes; the run stopped at its time limit and was
+finished by the same command with ``--resume``)::
 
-    autoconnect-lite train-rig --preset course --out data_samples/checkpoints/rigformer
+    OMP_NUM_THREADS=1 torchrun --standalone --nproc_per_node 2 -m autoconnect_lite train-rig \\
+        --preset course --out data_samples/checkpoints/rigformer --threads 1 --steps 8000 \\
+        --train-count 12000 --shape mixed --time-limit 115
+
+and its predecessor ``rigformer_5400`` by the same two processes with the preset's own schedule
+and data (no ``--steps``, ``--train-count`` or ``--shape``: 5,400 steps over 2,000 base-shape
+characters) and ``--out data_samples/checkpoints/rigformer_5400``.
 
 On the varied zoo (stylized proportions, surfaces of separate pieces; issue 17), add
 ``--shape varied`` (the config's ``zoo_shape``; its character caches are files of their

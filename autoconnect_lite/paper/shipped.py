@@ -50,9 +50,15 @@ from .tables import (
     stored_evaluation,
 )
 
+#: The pre-trained checkpoint the shipped DPO checkpoints started from, and the tokenization
+#: ablation's Auto-Connect side: the default ``rigformer``'s shorter predecessor (5,400 steps
+#: over 2,000 characters), the budget at which ``rigformer_magic_hier`` was trained.
+SHORT_PRETRAINING = "rigformer_5400"
+#: The tokenization ablation's two checkpoints (same steps, data and batch) and their labels.
+TOKENIZATION_ABLATION = {SHORT_PRETRAINING: "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
 #: The DPO ablation's checkpoints and what the lessons call them.
 DPO_LABELS = {
-    "rigformer": "pre-trained",
+    SHORT_PRETRAINING: "pre-trained",
     "rigformer_dpo": "reward-weighted DPO",
     "rigformer_dpo_plain": "plain DPO",
 }
@@ -607,10 +613,12 @@ __all__ = [
     "DPO_KEYS",
     "DPO_LABELS",
     "REAL_RIG_SKINNING_LABELS",
+    "SHORT_PRETRAINING",
     "SKINNING_KEYS",
     "SKINNING_LABELS",
     "SKINNING_MIX_LABELS",
     "SKINNING_MIX_SPLITS",
+    "TOKENIZATION_ABLATION",
     "RealRigSkinning",
     "ShippedComparison",
     "SkinningEffect",
