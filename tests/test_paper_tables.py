@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from autoconnect_lite.paper import tables as pt
-from autoconnect_lite.paper.shipped import SHORT_PRETRAINING, TOKENIZATION_ABLATION
+from autoconnect_lite.paper.shipped import TOKENIZATION_ABLATION
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.scoring.reports import PERCENT_KEYS
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, MagicHierTokenizer
@@ -141,11 +141,10 @@ def test_rig_table_rows_come_from_the_evaluation(rig_results):
     for key in pt.RIG_TABLE_KEYS:
         assert live[key] == pytest.approx(summary[key], nan_ok=True)
     assert live["valid_rate"] == 1.0 and live["not_a_tree_rate"] == 0.0  # constrained decoding
-    stored = json.loads((checkpoint_dir(SHORT_PRETRAINING) / "eval_test.json").read_text())
-    assert (
-        table.value("Auto-Connect", "shipped eval_test.json, 64 test chars", "cd_j2j")
-        == stored["cd_j2j"]
-    )
+    ac_name = next(n for n, label in TOKENIZATION_ABLATION.items() if label == "Auto-Connect")
+    stored = json.loads((checkpoint_dir(ac_name) / "eval_test.json").read_text())
+    row = f"shipped eval_test.json, {stored['count']} test chars"
+    assert table.value("Auto-Connect", row, "cd_j2j") == stored["cd_j2j"]
     paper_iou = table.value("Magic-hier", "paper Table 1, Art-XL2.0 (Magic-hier)", "iou")
     assert paper_iou == pytest.approx(0.76364)
     with pytest.raises(KeyError, match="no row 'Theirs'"):
