@@ -20,6 +20,7 @@ TESTED_ELSEWHERE = {
 #: Tiny arguments of the others.
 TINY = {
     "candidates": ["--count", "2", "--candidates", "1,2", "--batch", "2"],
+    "selection": ["--count", "1", "--pose", "rest", "--detail", "base"],
     "sampling": ["--candidates", "1", "--max-length", "24"],
     "geodesic": ["--joints", "6", "--resolution", "16", "--repeats", "1", "--no-surface"],
     "rig": ["--vertices", "1500", "--candidates", "1", "--repeats", "1"],
@@ -86,3 +87,26 @@ def test_candidate_rules_keep_what_they_promise():
 def test_candidates_benchmark_refuses_bad_counts():
     with pytest.raises(SystemExit, match="--candidates must be"):
         main(["bench", "candidates", "--candidates", "0,4"])
+
+
+def test_the_oracle_selection_takes_the_largest_true_weights_then_the_nearest():
+    from autoconnect_lite.benchmarks.selection import oracle_selection
+
+    gt = np.array([[0.0, 0.7, 0.0, 0.3], [0.0, 0.0, 1.0, 0.0]])
+    dist = np.array([[0.1, 0.5, 0.2, 0.3], [0.4, 0.3, 0.9, 0.1]])
+    np.testing.assert_array_equal(oracle_selection(gt, dist, 3), [[1, 3, 0], [2, 3, 1]])
+    assert oracle_selection(gt, dist, 9).shape == (2, 4)  # at most every joint
+    with pytest.raises(ValueError, match="one \\(V, J\\) shape"):
+        oracle_selection(gt, dist[:, :3], 2)
+
+
+def test_selection_benchmark_writes_its_figures(tmp_path, capsys):
+    out = tmp_path / "selection.json"
+    assert main(["bench", "selection", *TINY["selection"], "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert figures["binding_error"]["oracle"] == 0.0  # the oracle leaves nothing out
+    assert set(figures["predictors"]) == {"skinning", "skinning_knn"}
+    for row in figures["predictors"].values():
+        assert set(row["avg_l1"]) == {"geodesic", "knn", "oracle"}
+        assert all(0 <= v <= 2 for v in row["avg_l1"].values())
+    assert "behind each selection" in capsys.readouterr().out

@@ -206,6 +206,23 @@ def test_predicted_weights_are_a_partition_of_unity(tube, selection):
         np.testing.assert_array_equal(sel, top_k_joints(f.euclidean(), 3, largest=False))
 
 
+def test_predict_weights_a_given_selection_and_refuses_a_wrong_one(tube):
+    ch, f = tube
+    model = SkinningModel(SkinningConfig(selection="geodesic", k=3))
+    given = np.tile(np.array([4, 0, 2]), (ch.n_vertices, 1))
+    w, sel = model.predict(f, chunk=64, selected=given)
+    np.testing.assert_array_equal(sel, given)  # the model's own selection is not used
+    assert (w[:, [1, 3]] == 0).all() and np.allclose(w.sum(axis=1), 1.0)
+    # the weights over a selection are the predictor's, whoever selected
+    own_w, own_sel = model.predict(f)
+    again, _ = model.predict(f, selected=own_sel)
+    np.testing.assert_allclose(again, own_w, atol=1e-6)
+    with pytest.raises(ValueError, match=r"selected must be \(\d+, k\)"):
+        model.predict(f, selected=given[:-1])
+    with pytest.raises(ValueError, match="outside 0..4"):
+        model.predict(f, selected=given + 1)
+
+
 def test_knn_model_has_no_probability_module(tube):
     _, f = tube
     with pytest.raises(ValueError, match="no bone probability module"):

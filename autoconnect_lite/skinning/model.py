@@ -260,7 +260,9 @@ class SkinningModel(nn.Module):
         return self.weights(pairs, mask)
 
     @torch.no_grad()
-    def predict(self, f: SkinFeatures, chunk: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def predict(
+        self, f: SkinFeatures, chunk: int | None = None, selected: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Skinning weights of a whole character.
 
         Parameters
@@ -271,6 +273,9 @@ class SkinningModel(nn.Module):
             Vertices per forward pass (bounds memory). By default 128 on one torch thread
             (the fastest on bench rig's mesh) and 2048 on more, where small matrices cost
             more in thread hand-offs than in arithmetic.
+        selected : (V, k) int array, optional
+            Joints to weight for each vertex instead of the model's own selection (``bench
+            selection`` scores a predictor behind another selection rule this way).
 
         Returns
         -------
@@ -283,6 +288,14 @@ class SkinningModel(nn.Module):
             chunk = 128 if torch.get_num_threads() == 1 else 2048
         if int(chunk) != chunk or chunk < 1:
             raise ValueError(f"chunk must be a whole number >= 1, got {chunk}")
+        if selected is not None:
+            selected = np.asarray(selected)
+            if selected.ndim != 2 or len(selected) != f.n_vertices:
+                raise ValueError(
+                    f"selected must be ({f.n_vertices}, k) joint indices, got shape {selected.shape}"
+                )
+            if selected.size and (selected.min() < 0 or selected.max() >= f.n_joints):
+                raise ValueError(f"selected holds joint indices outside 0..{f.n_joints - 1}")
         was_training = self.training
         self.eval()
         out = np.zeros((f.n_vertices, f.n_joints))
@@ -290,7 +303,12 @@ class SkinningModel(nn.Module):
         for start in range(0, f.n_vertices, chunk):
             idx = np.arange(start, min(start + chunk, f.n_vertices))
             part = f.subset(idx)
-            sel = self._screened_select(part) if self.probability is not None else self.select(part)
+            if selected is not None:
+                sel = np.asarray(selected[idx], dtype=np.int64)
+            elif self.probability is not None:
+                sel = self._screened_select(part)
+            else:
+                sel = self.select(part)
             w = self.log_weights(part, sel).exp().double().cpu().numpy()
             w /= w.sum(axis=1, keepdims=True)
             rows = out[idx]

@@ -1,0 +1,164 @@
+"""``autoconnect-lite bench selection``: how much a better joint selection could gain.
+
+A skinning model first selects ``k`` joints per vertex, then its weight predictor spreads the
+vertex's weight over them (lesson 05). Its error therefore has two sources: influencing
+joints the selection left out, and weights misplaced among the selected ones. This benchmark
+separates them. Every checkpoint's weight predictor is scored (avg L1, DESIGN §7) behind
+three selection rules on the same zoo characters:
+
+- ``geodesic``: the geodesic-aware checkpoint's bone probability module (its top ``k``);
+- ``knn``: the ``k`` Euclidean-nearest handles;
+- ``oracle``: the ground truth's ``k`` largest weights (ties among zero weights broken by
+  the nearest handle), which leaves out no influence at all.
+
+The oracle row bounds what any selection can buy a given predictor: where it is close to the
+predictor's own selection, the error is in the weights and a better selection is not the
+lever. The default characters are validation ones (seeds from 900,000), in the hard setting
+(``--pose contact --detail dense``) where the nearest handles mislead most.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+HELP = "avg L1 of each skinning predictor behind the geodesic, k-nearest and an oracle selection"
+
+SELECTIONS = ("geodesic", "knn", "oracle")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..zoo.knobs import add_knob_arguments
+    from ..zoo.splits import VAL_SEED_START
+
+    parser.add_argument(
+        "--checkpoints",
+        nargs="+",
+        help="skinning checkpoint folders; the first geodesic-aware one gives the geodesic "
+        "selection (default: the shipped skinning and skinning_knn)",
+    )
+    parser.add_argument(
+        "--zoo-seed-start",
+        type=int,
+        default=VAL_SEED_START,
+        help=f"first zoo seed (default {VAL_SEED_START:,}: the validation split)",
+    )
+    parser.add_argument("--count", type=int, default=16, help="characters (default 16)")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    parser.add_argument("--json", dest="json_out", help="write the figures here")
+    add_knob_arguments(parser)
+    parser.set_defaults(pose="contact", detail="dense")
+
+
+def oracle_selection(gt: np.ndarray, distances: np.ndarray, k: int) -> np.ndarray:
+    """The ``k`` joints of each vertex with the largest ground-truth weights.
+
+    Parameters
+    ----------
+    gt : (V, J) array
+        Ground-truth weights.
+    distances : (V, J) array
+        Vertex-to-handle distances; among equal weights (the zeros) the nearest come first.
+    k : int
+        Joints per vertex (at most J).
+
+    Returns
+    -------
+    (V, min(k, J)) int64 array, the largest weight first
+    """
+    gt, distances = np.asarray(gt), np.asarray(distances)
+    if gt.shape != distances.shape or gt.ndim != 2:
+        raise ValueError(
+            f"gt and distances must be one (V, J) shape, got {gt.shape}, {distances.shape}"
+        )
+    order = np.lexsort((distances, -gt), axis=1)  # the last key sorts first
+    return order[:, : min(k, gt.shape[1])].astype(np.int64)
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+    from tqdm.auto import tqdm
+
+    from ..paths import checkpoint_dir
+    from ..skinning.checkpoint import load_checkpoint
+    from ..skinning.evaluation import binding_error
+    from ..skinning.features import compute_features
+    from ..skinning.metrics import skinning_metrics
+    from ..skinning.model import top_k_joints
+    from ..zoo import character_specs, make_character
+
+    if args.count < 1:
+        raise SystemExit(f"error: --count must be >= 1, got {args.count}")
+    torch.set_num_threads(max(1, args.threads))
+    paths = [
+        Path(p)
+        for p in args.checkpoints or (checkpoint_dir("skinning"), checkpoint_dir("skinning_knn"))
+    ]
+    models = {p.name: load_checkpoint(p) for p in paths}
+    geodesic = next((m for m in models.values() if m.config.selection == "geodesic"), None)
+    if geodesic is None:
+        raise SystemExit(
+            "error: --checkpoints needs a geodesic-aware one (its selection makes a row)"
+        )
+    if len({(m.config.resolution, m.config.k) for m in models.values()}) > 1:
+        raise SystemExit("error: the checkpoints differ in voxel resolution or k")
+    k, resolution = geodesic.config.k, geodesic.config.resolution
+    l1 = {(name, rule): [] for name in models for rule in SELECTIONS}
+    lost = {rule: [] for rule in SELECTIONS}
+    t0 = time.perf_counter()
+    for family, seed in tqdm(
+        character_specs(args.count, args.zoo_seed_start), desc="bench selection"
+    ):
+        ch = make_character(family, seed, args.pose, args.detail, args.shape)
+        f = compute_features(ch, resolution)
+        _, by_geodesic = geodesic.predict(f)
+        chosen = {
+            "geodesic": by_geodesic,
+            "knn": top_k_joints(f.euclidean(), k, largest=False),
+            "oracle": oracle_selection(ch.weights, f.euclidean(), k),
+        }
+        for rule, sel in chosen.items():
+            lost[rule].append(binding_error(sel, ch.weights))
+            for name, model in models.items():
+                w, _ = model.predict(f, selected=sel)
+                m = skinning_metrics(w, ch.weights, ch.vertices, ch.skeleton, n_poses=1)
+                l1[name, rule].append(m.avg_l1)
+    seconds = time.perf_counter() - t0
+    print(
+        f"{args.count} zoo characters (seeds from {args.zoo_seed_start:,}; pose {args.pose}, "
+        f"detail {args.detail}, shape {args.shape}); k = {k}; {seconds:.0f} s"
+    )
+    print(
+        "share of ground-truth influences each selection leaves out: "
+        + ", ".join(f"{rule} {np.mean(lost[rule]):.2%}" for rule in SELECTIONS)
+    )
+    print("mean avg L1 of each weight predictor (rows) behind each selection (columns):")
+    print("| predictor | " + " | ".join(SELECTIONS) + " |")
+    print("|---|" + "---:|" * len(SELECTIONS))
+    figures = {}
+    for name, model in models.items():
+        row = {rule: float(np.mean(l1[name, rule])) for rule in SELECTIONS}
+        figures[name] = {"selection": model.config.selection, "avg_l1": row}
+        print(
+            f"| {name} ({model.config.selection}) | "
+            + " | ".join(f"{row[r]:.4f}" for r in SELECTIONS)
+            + " |"
+        )
+    if args.json_out:
+        out = {
+            "zoo_seed_start": args.zoo_seed_start,
+            "count": args.count,
+            "pose": args.pose,
+            "detail": args.detail,
+            "shape": args.shape,
+            "k": k,
+            "seconds": round(seconds, 1),
+            "binding_error": {rule: float(np.mean(lost[rule])) for rule in SELECTIONS},
+            "predictors": figures,
+        }
+        Path(args.json_out).write_text(json.dumps(out, indent=2) + "\n")
+    return 0
