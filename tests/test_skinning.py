@@ -15,6 +15,7 @@ from autoconnect_lite.skinning import (
     SkinFeatures,
     SkinningConfig,
     SkinningModel,
+    avg_l1,
     compute_features,
     load_checkpoint,
     pair_features,
@@ -76,6 +77,18 @@ def test_skinning_metrics_by_hand():
         pose = lambda w, mats=mats, xh=xh: np.einsum("vj,jab,vb->va", w, mats[:, :3, :], xh)
         per_pose.append(np.linalg.norm(pose(pred) - pose(gt), axis=1).mean())
     assert m.avg_dist == pytest.approx(np.mean(per_pose))
+    assert avg_l1(pred, gt) == m.avg_l1  # the same figure without posing the mesh
+
+
+def test_avg_l1_names_bad_weights():
+    gt, bad = np.eye(3), np.eye(3)
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="pred_weights must have shape"):
+        avg_l1(np.eye(2), gt)
+    with pytest.raises(ValueError, match="pred_weights contain NaN or inf \\(vertex 1\\)"):
+        avg_l1(bad, gt)
+    with pytest.raises(ValueError, match="gt_weights must have shape \\(V, J\\)"):
+        avg_l1(gt, np.ones(3))
 
 
 def test_skinning_metrics_of_the_ground_truth_itself(tube):

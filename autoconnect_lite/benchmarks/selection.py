@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from ..skinning.checkpoint import load_checkpoint
     from ..skinning.evaluation import binding_error
     from ..skinning.features import compute_features
-    from ..skinning.metrics import skinning_metrics
+    from ..skinning.metrics import avg_l1
     from ..skinning.model import top_k_joints
     from ..zoo import character_specs, make_character
 
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     ):
         ch = make_character(family, seed, args.pose, args.detail, args.shape)
         f = compute_features(ch, resolution)
-        _, by_geodesic = geodesic.predict(f)
+        own_weights, by_geodesic = geodesic.predict(f)
         chosen = {
             "geodesic": by_geodesic,
             "knn": top_k_joints(f.euclidean(), k, largest=False),
@@ -124,9 +124,11 @@ def run(args: argparse.Namespace) -> int:
         for rule, sel in chosen.items():
             lost[rule].append(binding_error(sel, ch.weights))
             for name, model in models.items():
-                w, _ = model.predict(f, selected=sel)
-                m = skinning_metrics(w, ch.weights, ch.vertices, ch.skeleton, n_poses=1)
-                l1[name, rule].append(m.avg_l1)
+                if model is geodesic and rule == "geodesic":
+                    w = own_weights  # its own selection: the prediction above
+                else:
+                    w, _ = model.predict(f, selected=sel)
+                l1[name, rule].append(avg_l1(w, ch.weights))
     seconds = time.perf_counter() - t0
     print(
         f"{args.count} zoo characters (seeds from {args.zoo_seed_start:,}; pose {args.pose}, "

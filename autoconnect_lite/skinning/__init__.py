@@ -14,7 +14,7 @@ Explained in lesson 05.
 
 from .checkpoint import load_checkpoint, save_checkpoint
 from .features import SkinFeatures, compute_features, pair_features, weight_features
-from .metrics import INFLUENCE_THRESHOLD, SkinningMetrics, mean_metrics, skinning_metrics
+from .metrics import INFLUENCE_THRESHOLD, SkinningMetrics, avg_l1, mean_metrics, skinning_metrics
 from .model import (
     BoneProbabilityModule,
     SkinningConfig,
@@ -32,6 +32,7 @@ __all__ = [
     "SkinningMetrics",
     "SkinningModel",
     "WeightPredictor",
+    "avg_l1",
     "compute_features",
     "inverse_distance_weights",
     "load_checkpoint",

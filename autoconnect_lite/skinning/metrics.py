@@ -53,6 +53,28 @@ def _check_weights(name: str, w, shape) -> np.ndarray:
     return a
 
 
+def avg_l1(pred_weights, gt_weights) -> float:
+    """``mean_v sum_j |W^_vj - W_vj|``, the avg L1 of DESIGN §7 on its own.
+
+    For where the posed distance of :func:`skinning_metrics` is not needed (it poses the mesh).
+
+    Parameters
+    ----------
+    pred_weights, gt_weights : (V, J) arrays of float
+        Predicted and ground-truth weights, finite.
+
+    Returns
+    -------
+    float, between 0 and 2 for rows that sum to 1
+    """
+    gt = np.asarray(gt_weights, dtype=np.float64)
+    if gt.ndim != 2:
+        raise ValueError(f"gt_weights must have shape (V, J), got {gt.shape}")
+    pred = _check_weights("pred_weights", pred_weights, gt.shape)
+    gt = _check_weights("gt_weights", gt, gt.shape)
+    return float(np.abs(pred - gt).sum(axis=1).mean())
+
+
 def skinning_metrics(
     pred_weights,
     gt_weights,
@@ -110,7 +132,6 @@ def skinning_metrics(
     n_pred, n_gt = int(p_inf.sum()), int(g_inf.sum())
     precision = hits / n_pred if n_pred else 1.0
     recall = hits / n_gt if n_gt else 1.0
-    avg_l1 = float(np.abs(pred - gt).sum(axis=1).mean())
 
     rng = np.random.default_rng(seed)
     dists = []
@@ -119,7 +140,7 @@ def skinning_metrics(
         a = linear_blend_skinning(x, skeleton, pred, rot)
         b = linear_blend_skinning(x, skeleton, gt, rot)
         dists.append(np.linalg.norm(a - b, axis=1).mean())
-    return SkinningMetrics(float(precision), float(recall), avg_l1, float(np.mean(dists)))
+    return SkinningMetrics(float(precision), float(recall), avg_l1(pred, gt), float(np.mean(dists)))
 
 
 def mean_metrics(rows: list[SkinningMetrics]) -> SkinningMetrics:
