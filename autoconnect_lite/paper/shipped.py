@@ -50,12 +50,11 @@ from .tables import (
     stored_evaluation,
 )
 
-#: The pre-trained checkpoint the shipped DPO checkpoints started from, and the tokenization
-#: ablation's Auto-Connect side: the default ``rigformer``'s shorter predecessor (5,400 steps
-#: over 2,000 characters), the budget at which ``rigformer_magic_hier`` was trained.
+#: The pre-trained checkpoint the shipped DPO checkpoints started from: the default
+#: ``rigformer``'s shorter predecessor (5,400 steps over 2,000 characters).
 SHORT_PRETRAINING = "rigformer_5400"
 #: The tokenization ablation's two checkpoints (same steps, data and batch) and their labels.
-TOKENIZATION_ABLATION = {SHORT_PRETRAINING: "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
+TOKENIZATION_ABLATION = {"rigformer": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
 #: The DPO ablation's checkpoints and what the lessons call them.
 DPO_LABELS = {
     SHORT_PRETRAINING: "pre-trained",
