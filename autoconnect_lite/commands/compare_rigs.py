@@ -66,9 +66,10 @@ def run(args: argparse.Namespace) -> int:
         families=args.families,
     )
     names = list(result["summaries"])
-    print(f"{'metric':<22}" + "".join(f"{n:>24}" for n in names))
+    width = max(24, *(len(n) + 2 for n in names))  # a long folder name keeps a gap before it
+    print(f"{'metric':<22}" + "".join(f"{n:>{width}}" for n in names))
     for key in ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate"):
-        print(f"{key:<22}" + "".join(f"{result['summaries'][n][key]:>24.4f}" for n in names))
+        print(f"{key:<22}" + "".join(f"{result['summaries'][n][key]:>{width}.4f}" for n in names))
     for name, change in result["changes"].items():
         for key in ("total", "cd_j2j"):
             c = change[key]
