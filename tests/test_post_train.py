@@ -212,12 +212,11 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
     from autoconnect_lite.paper.ablation import compare_checkpoints
 
     torch.manual_seed(1)
-    other = save_checkpoint(
-        RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "other_with_a_long_folder_name"
-    )
+    long_name = "other_with_a_long_folder_name"  # longer than a 24-character column
+    other = save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / long_name)
     result = compare_checkpoints([tiny_checkpoint, other], count=2, resamples=200, progress=False)
-    a, b = result["summaries"]["tiny"], result["summaries"]["other_with_a_long_folder_name"]
-    change = result["changes"]["other_with_a_long_folder_name"]["total"]
+    a, b = result["summaries"]["tiny"], result["summaries"][long_name]
+    change = result["changes"][long_name]["total"]
     assert np.isclose(change["mean_change"], b["total"] - a["total"])
     assert change["low"] <= change["mean_change"] <= change["high"]
     assert "tiny" not in result["changes"]
@@ -256,9 +255,9 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
         "families": ["snake"],
     }
     printed = capsys.readouterr().out
-    assert "other_with_a_long_folder_name - tiny: total" in printed
+    assert f"{long_name} - tiny: total" in printed
     header = next(line for line in printed.splitlines() if line.startswith("metric"))
-    assert header.split() == ["metric", "tiny", "other_with_a_long_folder_name"]  # names apart
+    assert header.split() == ["metric", "tiny", long_name]  # the names stay apart
 
 
 def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_checkpoint, tmp_path):

@@ -72,6 +72,11 @@ def avg_l1(pred_weights, gt_weights) -> float:
         raise ValueError(f"gt_weights must have shape (V, J), got {gt.shape}")
     pred = _check_weights("pred_weights", pred_weights, gt.shape)
     gt = _check_weights("gt_weights", gt, gt.shape)
+    return _avg_l1(pred, gt)
+
+
+def _avg_l1(pred: np.ndarray, gt: np.ndarray) -> float:
+    """:func:`avg_l1` of weights already checked."""
     return float(np.abs(pred - gt).sum(axis=1).mean())
 
 
@@ -140,7 +145,9 @@ def skinning_metrics(
         a = linear_blend_skinning(x, skeleton, pred, rot)
         b = linear_blend_skinning(x, skeleton, gt, rot)
         dists.append(np.linalg.norm(a - b, axis=1).mean())
-    return SkinningMetrics(float(precision), float(recall), avg_l1(pred, gt), float(np.mean(dists)))
+    return SkinningMetrics(
+        float(precision), float(recall), _avg_l1(pred, gt), float(np.mean(dists))
+    )
 
 
 def mean_metrics(rows: list[SkinningMetrics]) -> SkinningMetrics:
