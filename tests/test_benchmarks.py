@@ -110,3 +110,22 @@ def test_selection_benchmark_writes_its_figures(tmp_path, capsys):
         assert set(row["avg_l1"]) == {"geodesic", "knn", "oracle"}
         assert all(0 <= v <= 2 for v in row["avg_l1"].values())
     assert "behind each selection" in capsys.readouterr().out
+
+
+def test_selection_benchmark_on_a_real_rig_scores_as_evaluate_skin_does(real_rigs, tmp_path):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning import load_checkpoint
+    from autoconnect_lite.skinning.real_rigs import checkpoint_method, score_real_rigs
+
+    fox = real_rigs / "Fox.glb"  # 1,728 vertices at 290 positions: welded for the features
+    out = tmp_path / "selection.json"
+    assert main(["bench", "selection", "--real-rigs", str(fox), "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    assert figures["real_rigs"] == [str(fox)] and "pose" not in figures
+    assert figures["binding_error"]["oracle"] == 0.0
+    # each checkpoint behind its own selection is what evaluate-skin --real-rigs reports
+    for name, rule in (("skinning", "geodesic"), ("skinning_knn", "knn")):
+        method = checkpoint_method(load_checkpoint(checkpoint_dir(name)), name)
+        report = score_real_rigs([fox], [method], n_poses=1, progress=False)[name]
+        expected = report.means()["avg_l1"]
+        assert figures["predictors"][name]["avg_l1"][rule] == pytest.approx(expected, abs=1e-9)

@@ -15,6 +15,11 @@ The oracle row bounds what any selection can buy a given predictor: where it is 
 predictor's own selection, the error is in the weights and a better selection is not the
 lever. The default characters are validation ones (seeds from 900,000), in the hard setting
 (``--pose contact --detail dense``) where the nearest handles mislead most.
+
+``--real-rigs [FILE ...]`` takes real rigged glTF files instead (by default the five of
+``../shared/real_rigs`` that ``evaluate-skin --real-rigs`` scores), each on its artist's
+skeleton in the normalized frame, the artist's weights as the truth: features on the welded
+mesh and figures over the file's own vertices, as ``evaluate-skin --real-rigs`` computes them.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ SELECTIONS = ("geodesic", "knn", "oracle")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..commands import add_real_rigs_argument
     from ..zoo.knobs import add_knob_arguments
     from ..zoo.splits import VAL_SEED_START
 
@@ -50,8 +56,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=16, help="characters (default 16)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--json", dest="json_out", help="write the figures here")
+    add_real_rigs_argument(
+        parser,
+        help="real rigged glTF files instead of zoo characters, the artists' weights as the "
+        "truth (no files: the real rigs evaluate-skin --real-rigs scores). The zoo options "
+        "are not used",
+    )
     add_knob_arguments(parser)
     parser.set_defaults(pose="contact", detail="dense")
+
+
+def zoo_cases(args: argparse.Namespace, resolution: int):
+    """``(label, features, truth, index)`` of each zoo character the arguments name: the
+    features of its V vertices, its (V, J) weights, and ``index = arange(V)``."""
+    from ..skinning.features import compute_features
+    from ..zoo import character_specs, make_character
+
+    for family, seed in character_specs(args.count, args.zoo_seed_start):
+        ch = make_character(family, seed, args.pose, args.detail, args.shape)
+        index = np.arange(ch.n_vertices)
+        yield f"{family} {seed}", compute_features(ch, resolution), ch.weights, index
+
+
+def real_rig_cases(paths, resolution: int):
+    """``(label, features, truth, index)`` of each rigged file: the features of its welded
+    mesh (U vertices, :func:`~autoconnect_lite.skinning.welded_features`), the artist's
+    (V, J) weights over the file's V vertices, and the (V,) welded vertex of each."""
+    from ..io import load_character
+    from ..skinning.predict import welded_features
+    from ..skinning.real_rigs import rig_id
+
+    for path in paths:
+        artist, _ = load_character(path).normalized()
+        features, index = welded_features(artist.mesh, artist.skeleton, resolution)
+        yield rig_id(path), features, artist.weights, index
 
 
 def oracle_selection(gt: np.ndarray, distances: np.ndarray, k: int) -> np.ndarray:
@@ -79,17 +117,25 @@ def oracle_selection(gt: np.ndarray, distances: np.ndarray, k: int) -> np.ndarra
     return order[:, : min(k, gt.shape[1])].astype(np.int64)
 
 
+def _first_copies(index: np.ndarray) -> np.ndarray:
+    """(U,) one original vertex of each welded vertex, for ``index`` (V,) as
+    :func:`~autoconnect_lite.skinning.weld` returns it."""
+    first = np.empty(index.max() + 1, dtype=np.int64)
+    first[index[::-1]] = np.arange(len(index))[::-1]  # the first copy is written last
+    return first
+
+
 def run(args: argparse.Namespace) -> int:
     import torch
     from tqdm.auto import tqdm
 
+    from ..commands import real_rig_files
     from ..paths import checkpoint_dir
     from ..skinning.checkpoint import load_checkpoint
     from ..skinning.evaluation import binding_error
-    from ..skinning.features import compute_features
     from ..skinning.metrics import avg_l1
     from ..skinning.model import top_k_joints
-    from ..zoo import character_specs, make_character
+    from ..skinning.real_rigs import REAL_RIGS
 
     if args.count < 1:
         raise SystemExit(f"error: --count must be >= 1, got {args.count}")
@@ -107,33 +153,38 @@ def run(args: argparse.Namespace) -> int:
     if len({(m.config.resolution, m.config.k) for m in models.values()}) > 1:
         raise SystemExit("error: the checkpoints differ in voxel resolution or k")
     k, resolution = geodesic.config.k, geodesic.config.resolution
+    if args.real_rigs is None:
+        cases, n = zoo_cases(args, resolution), args.count
+        where = (
+            f"{args.count} zoo characters (seeds from {args.zoo_seed_start:,}; pose "
+            f"{args.pose}, detail {args.detail}, shape {args.shape})"
+        )
+    else:
+        files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "benchmarks the selections on")
+        cases, n = real_rig_cases(files, resolution), len(files)
+        where = f"{len(files)} real rigs ({', '.join(shown)}), the artists' weights"
     l1 = {(name, rule): [] for name in models for rule in SELECTIONS}
     lost = {rule: [] for rule in SELECTIONS}
     t0 = time.perf_counter()
-    for family, seed in tqdm(
-        character_specs(args.count, args.zoo_seed_start), desc="bench selection"
-    ):
-        ch = make_character(family, seed, args.pose, args.detail, args.shape)
-        f = compute_features(ch, resolution)
+    for _, f, truth, index in tqdm(cases, total=n, desc="bench selection"):
+        # selections and weights are the welded vertices'; scored over the file's own
+        welded_truth = truth[_first_copies(index)]
         own_weights, by_geodesic = geodesic.predict(f)
         chosen = {
             "geodesic": by_geodesic,
             "knn": top_k_joints(f.euclidean(), k, largest=False),
-            "oracle": oracle_selection(ch.weights, f.euclidean(), k),
+            "oracle": oracle_selection(welded_truth, f.euclidean(), k),
         }
         for rule, sel in chosen.items():
-            lost[rule].append(binding_error(sel, ch.weights))
+            lost[rule].append(binding_error(sel[index], truth))
             for name, model in models.items():
                 if model is geodesic and rule == "geodesic":
                     w = own_weights  # its own selection: the prediction above
                 else:
                     w, _ = model.predict(f, selected=sel)
-                l1[name, rule].append(avg_l1(w, ch.weights))
+                l1[name, rule].append(avg_l1(w[index], truth))
     seconds = time.perf_counter() - t0
-    print(
-        f"{args.count} zoo characters (seeds from {args.zoo_seed_start:,}; pose {args.pose}, "
-        f"detail {args.detail}, shape {args.shape}); k = {k}; {seconds:.0f} s"
-    )
+    print(f"{where}; k = {k}; {seconds:.0f} s")
     print(
         "share of ground-truth influences each selection leaves out: "
         + ", ".join(f"{rule} {np.mean(lost[rule]):.2%}" for rule in SELECTIONS)
@@ -151,12 +202,18 @@ def run(args: argparse.Namespace) -> int:
             + " |"
         )
     if args.json_out:
+        if args.real_rigs is None:
+            source = {
+                "zoo_seed_start": args.zoo_seed_start,
+                "count": args.count,
+                "pose": args.pose,
+                "detail": args.detail,
+                "shape": args.shape,
+            }
+        else:
+            source = {"real_rigs": shown}
         out = {
-            "zoo_seed_start": args.zoo_seed_start,
-            "count": args.count,
-            "pose": args.pose,
-            "detail": args.detail,
-            "shape": args.shape,
+            **source,
             "k": k,
             "seconds": round(seconds, 1),
             "binding_error": {rule: float(np.mean(lost[rule])) for rule in SELECTIONS},

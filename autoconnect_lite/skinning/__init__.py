@@ -22,7 +22,7 @@ from .model import (
     WeightPredictor,
     top_k_joints,
 )
-from .predict import inverse_distance_weights, predict_weights, weld
+from .predict import inverse_distance_weights, predict_weights, weld, welded_features
 
 __all__ = [
     "INFLUENCE_THRESHOLD",
@@ -44,4 +44,5 @@ __all__ = [
     "top_k_joints",
     "weight_features",
     "weld",
+    "welded_features",
 ]

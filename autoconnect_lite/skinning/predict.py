@@ -6,7 +6,7 @@
   ``../shared/real_rigs`` stores each of its 576 triangles with three vertices of its own,
   1,728 vertices at 290 positions), and the features need one connected surface (vertex
   normals, Laplacian smoothing). Welded vertices get one row of weights, so a seam does
-  not open when the mesh bends.
+  not open when the mesh bends. :func:`welded_features` is that first step on its own.
 - :func:`inverse_distance_weights`: the classic heuristic the learned weights are measured
   against on the real rigs: the ``k`` Euclidean-nearest handles (DESIGN §7) of every vertex,
   weighted by distance to the power ``-power``.
@@ -21,7 +21,7 @@ import trimesh
 
 from ..character import Character
 from ..skeleton import Skeleton
-from .features import compute_features
+from .features import SkinFeatures, compute_features
 from .geodesic import euclidean_distances
 from .model import top_k_joints
 
@@ -63,6 +63,35 @@ def weld(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, np.ndarray]:
     return welded, index
 
 
+def welded_features(
+    mesh: trimesh.Trimesh, skeleton: Skeleton, resolution: int
+) -> tuple[SkinFeatures, np.ndarray]:
+    """The skinning features of a normalized mesh and skeleton, on the mesh welded.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        V vertices, normalized frame.
+    skeleton : Skeleton
+        J joints, normalized frame.
+    resolution : int
+        Voxel grid of the geodesic distances (:func:`~.features.compute_features`).
+
+    Returns
+    -------
+    features : SkinFeatures
+        U <= V vertices, one per position (:func:`weld`).
+    index : (V,) int64 array
+        Vertex ``v`` of ``mesh`` is vertex ``index[v]`` of the features.
+    """
+    welded, index = weld(mesh)
+    # compute_features reads only the mesh and the skeleton of a Character: the uniform
+    # weights are there to make a valid Character, never to be used.
+    n_j = skeleton.n_joints
+    unskinned = Character(welded, skeleton, np.full((len(welded.vertices), n_j), 1.0 / n_j))
+    return compute_features(unskinned, resolution), index
+
+
 def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -> np.ndarray:
     """Skin weights of a normalized mesh for a normalized skeleton.
 
@@ -82,12 +111,7 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
 
     Explained in lesson 06.
     """
-    welded, index = weld(mesh)
-    # compute_features reads only the mesh and the skeleton of a Character: the uniform
-    # weights are there to make a valid Character, never to be used.
-    n_j = skeleton.n_joints
-    unskinned = Character(welded, skeleton, np.full((len(welded.vertices), n_j), 1.0 / n_j))
-    features = compute_features(unskinned, skinning_model.config.resolution)
+    features, index = welded_features(mesh, skeleton, skinning_model.config.resolution)
     weights, _ = skinning_model.predict(features)
     return np.asarray(weights, dtype=np.float64)[index]
 
