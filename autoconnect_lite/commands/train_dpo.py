@@ -27,7 +27,7 @@ HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pair
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..dpo.post_train import LOSSES
+    from ..dpo.post_train import LOSSES, SFT_DATA
 
     parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
     parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
@@ -36,11 +36,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sft-weight", type=float, default=1.0, help="lambda (default 1)")
     parser.add_argument(
         "--sft-data",
-        choices=("pairs", "pretraining"),
+        choices=SFT_DATA,
         default="pairs",
-        help="the SFT term's ground truths: the pair characters on their sampled clouds "
-        "(default, the paper) or fresh augmented examples of the checkpoint's pre-training "
-        "characters",
+        help="the SFT term's sequences: the ground truths of the pair characters on their "
+        "sampled clouds (default, the paper), fresh augmented examples of the checkpoint's "
+        "pre-training characters, or the pairs' preferred candidates (chosen)",
     )
     parser.add_argument("--lr", type=float, default=2e-5)
     parser.add_argument("--epochs", type=float, default=5.0, help="passes over the pairs")

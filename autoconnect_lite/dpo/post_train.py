@@ -12,9 +12,11 @@ with ``L_DPO`` the reward-weighted loss (``loss="reward_weighted"``, the paper),
 (``"plain"``, its ablation) or nothing (``"sft"``: the SFT term alone, a control that tells
 how much of a change is just more supervised training). ``L_SFT`` is the next-token loss on
 the ground truths of the batch's characters, on the clouds their candidates were sampled from
-(``sft_data="pairs"``, the paper), or on fresh augmented examples of the checkpoint's own
+(``sft_data="pairs"``, the paper), on fresh augmented examples of the checkpoint's own
 pre-training characters (``"pretraining"``): with few characters in the pairs, the first
-revisits the same inputs many times and overfits them. The log records the loss, both terms,
+revisits the same inputs many times and overfits them; or on the pairs' preferred candidates
+(``"chosen"``, as RPO, Pang et al. 2024, adds to DPO), which holds the preferred side's own
+likelihood up while the margin grows. The log records the loss, both terms,
 the implicit reward margins ``beta * [(log pi - log pi_ref)(y_g) - (...)(y_b)]``, the pair
 accuracy (share of pairs with a positive margin) and validation rewards of greedy decoding.
 
@@ -45,7 +47,7 @@ from .preferences import PreferenceSet
 
 LOSSES = ("reward_weighted", "plain", "sft")
 #: Where the SFT term's ground truths come from (:class:`DPOConfig`).
-SFT_DATA = ("pairs", "pretraining")
+SFT_DATA = ("pairs", "pretraining", "chosen")
 LOG = "train_log.jsonl"
 SUMMARY = "summary.json"
 
@@ -65,7 +67,8 @@ class DPOConfig:
     sft_data : str
         ``"pairs"``: the ground truths of the batch's pair characters, on their fixed clouds
         (the paper); ``"pretraining"``: as many fresh examples of the checkpoint's pre-training
-        characters, augmented as in pre-training.
+        characters, augmented as in pre-training; ``"chosen"``: the batch pairs' preferred
+        candidates, on their clouds.
     lr : float
         Peak learning rate (the paper divides its pre-training rate by 50 for this stage).
     weight_decay : float
@@ -196,6 +199,16 @@ def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarra
     return _teacher_forced_loss(model, prefs.points[chars], batch)
 
 
+def chosen_sft_term(
+    model, prefs: PreferenceSet, tokenizer: Tokenizer, pairs: np.ndarray
+) -> torch.Tensor:
+    """Mean next-token loss on the preferred candidates of pairs ``pairs`` (indices into
+    ``prefs.pairs``), on their characters' clouds."""
+    rows = prefs.pairs[pairs]
+    batch = sequence_batch([prefs.candidate(c, good) for c, good, _ in rows], tokenizer)
+    return _teacher_forced_loss(model, prefs.points[rows[:, 0]], batch)
+
+
 def pretraining_sft_term(
     model, train_set: CharacterSet, tokenizer: Tokenizer, count: int, rng: np.random.Generator
 ) -> torch.Tensor:
@@ -300,6 +313,8 @@ def post_train(
             sft = torch.zeros((), device=pol_good.device)
         elif config.sft_data == "pretraining":
             sft = pretraining_sft_term(policy, train_set, tokenizer, len(pb["chars"]), sft_rng)
+        elif config.sft_data == "chosen":
+            sft = chosen_sft_term(policy, prefs, tokenizer, idx)
         else:
             sft = sft_term(policy, prefs, tokenizer, pb["chars"])
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
