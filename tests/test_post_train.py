@@ -355,3 +355,14 @@ def test_the_chosen_sft_term_is_the_loss_of_each_pairs_preferred_candidate(cache
         )
         one = float(chosen_sft_term(model, flipped, tokenizer, np.array([1])))
         assert own != pytest.approx(one)  # only the pairs asked for
+
+
+def test_prefs_only_samples_the_characters_from_seed_start(cache, tiny_checkpoint, capsys):
+    args = ["train-dpo", "--init", str(tiny_checkpoint), "--prefs-only", "--no-progress"]
+    args += ["--characters", "2", "--candidates", "2", "--seed-start", "900000"]
+    assert main(args) == 0
+    (path,) = cache.glob("candidates_*.npz")
+    prefs = PreferenceSet.load(path)
+    assert prefs.seeds.tolist() == [900000, 900001]  # validation characters, not training ones
+    assert prefs.config["seed_start"] == 900000
+    assert '"greedy_reward_mean"' in capsys.readouterr().out

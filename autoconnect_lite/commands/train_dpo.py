@@ -50,7 +50,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--characters",
         type=int,
         default=1000,
-        help="training characters to sample candidates for (seeds from 0)",
+        help="characters to sample candidates for (default 1,000, seeds from --seed-start)",
+    )
+    parser.add_argument(
+        "--seed-start",
+        type=int,
+        default=0,
+        help="first zoo seed of those characters (default 0: the training split; with "
+        "--prefs-only, 900000 measures the candidates of validation characters)",
     )
     parser.add_argument("--candidates", type=int, default=4, help="candidates per character")
     parser.add_argument("--temperature", type=float, default=1.0, help="candidate sampling")
@@ -115,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
     )
     prefs_config = PreferenceConfig(
         count=args.characters,
+        seed_start=args.seed_start,
         candidates=args.candidates,
         temperature=args.temperature,
         greedy_first=not args.sampled_only,
