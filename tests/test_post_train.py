@@ -357,12 +357,18 @@ def test_the_chosen_sft_term_is_the_loss_of_each_pairs_preferred_candidate(cache
         assert own != pytest.approx(one)  # only the pairs asked for
 
 
-def test_prefs_only_samples_the_characters_from_seed_start(cache, tiny_checkpoint, capsys):
+def test_prefs_only_samples_the_characters_from_seed_start(
+    cache, tiny_checkpoint, tmp_path, capsys
+):
     args = ["train-dpo", "--init", str(tiny_checkpoint), "--prefs-only", "--no-progress"]
     args += ["--characters", "2", "--candidates", "2", "--seed-start", "900000"]
-    assert main(args) == 0
+    assert main([*args, "--stats-json", str(tmp_path / "stats.json")]) == 0
     (path,) = cache.glob("candidates_*.npz")
     prefs = PreferenceSet.load(path)
     assert prefs.seeds.tolist() == [900000, 900001]  # validation characters, not training ones
     assert prefs.config["seed_start"] == 900000
     assert '"greedy_reward_mean"' in capsys.readouterr().out
+    stats = json.loads((tmp_path / "stats.json").read_text())
+    assert stats["checkpoint"] == str(tiny_checkpoint) and stats["characters"] == 2
+    assert stats["preferences"]["seed_start"] == 900000
+    assert stats["greedy_reward_mean"] == pytest.approx(float(prefs.rewards[:, 0].mean()))

@@ -16,6 +16,7 @@ The preference data (candidates, rewards, pairs) is built on first use and cache
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -87,6 +88,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="build (or load) the preference data, print its statistics, stop",
     )
+    parser.add_argument(
+        "--stats-json",
+        type=Path,
+        help="also write the preference data's statistics, with the checkpoint and the "
+        "sampling recipe, to this file",
+    )
     parser.add_argument("--no-progress", action="store_true")
     add_device_argument(parser)
 
@@ -98,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     from ..dpo.preferences import PreferenceConfig, cached_preference_set
     from ..dpo.rounds import post_train_rounds
     from ..paths import checkpoint_dir
+    from ..runs import write_json
 
     device = resolve_device(args.device)
     if args.threads:
@@ -135,6 +143,9 @@ def run(args: argparse.Namespace) -> int:
     stats = prefs.stats()
     print(f"preference data: {path}")
     print(json.dumps(stats, indent=2))
+    if args.stats_json:
+        record = {"checkpoint": str(init), "preferences": dataclasses.asdict(prefs_config)}
+        write_json(args.stats_json, {**record, **stats})
     if args.prefs_only:
         return 0
     summary = post_train_rounds(
