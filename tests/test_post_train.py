@@ -372,3 +372,4 @@ def test_prefs_only_samples_the_characters_from_seed_start(
     assert stats["checkpoint"] == str(tiny_checkpoint) and stats["characters"] == 2
     assert stats["preferences"]["seed_start"] == 900000
     assert stats["greedy_reward_mean"] == pytest.approx(float(prefs.rewards[:, 0].mean()))
+    assert stats["best_sampled_reward_mean"] == pytest.approx(float(prefs.rewards[:, 1].mean()))

@@ -207,8 +207,10 @@ class PreferenceSet:
             pairs i < j), ``discarded_both_low_share`` and ``discarded_close_share``,
             ``reward_gap_mean``/``median``/``max``, ``candidate_reward_mean``,
             ``best_candidate_reward_mean``, ``preferred_reward_mean`` and
-            ``dispreferred_reward_mean``; with ``greedy_first`` also ``greedy_reward_mean``
-            and the pairs the greedy candidate wins and loses (``greedy_preferred_pairs``,
+            ``dispreferred_reward_mean``; with ``greedy_first`` also ``greedy_reward_mean``,
+            the sampled candidates' mean and best (``sampled_reward_mean``,
+            ``best_sampled_reward_mean``, with two candidates or more), and the pairs the
+            greedy candidate wins and loses (``greedy_preferred_pairs``,
             ``greedy_dispreferred_pairs``); with ``pairing="beats_greedy"`` also
             ``discarded_not_past_greedy_share``.
         """
@@ -246,6 +248,9 @@ class PreferenceSet:
             out["discarded_not_past_greedy_share"] = float((rule - len(self.pairs)) / total_pairs)
         if cfg.get("greedy_first"):
             out["greedy_reward_mean"] = float(r[:, 0].mean())
+            if k > 1:
+                out["sampled_reward_mean"] = float(r[:, 1:].mean())
+                out["best_sampled_reward_mean"] = float(r[:, 1:].max(axis=1).mean())
             out["greedy_preferred_pairs"] = int((g == 0).sum())
             out["greedy_dispreferred_pairs"] = int((b == 0).sum())
         return out
