@@ -373,3 +373,8 @@ def test_prefs_only_samples_the_characters_from_seed_start(
     assert stats["preferences"]["seed_start"] == 900000
     assert stats["greedy_reward_mean"] == pytest.approx(float(prefs.rewards[:, 0].mean()))
     assert stats["best_sampled_reward_mean"] == pytest.approx(float(prefs.rewards[:, 1].mean()))
+    # training on them is refused, in one line, before anything is sampled
+    train = [a for a in args if a != "--prefs-only"] + ["--out", str(tmp_path / "o")]
+    assert main(train) == 2
+    assert "validation and test splits" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -67,29 +67,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def zoo_cases(args: argparse.Namespace, resolution: int):
-    """``(label, features, truth, index)`` of each zoo character the arguments name: the
-    features of its V vertices, its (V, J) weights, and ``index = arange(V)``."""
+    """``(features, truth, index)`` of each zoo character the arguments name: the features
+    of its V vertices, its (V, J) weights, and ``index = arange(V)``."""
     from ..skinning.features import compute_features
     from ..zoo import character_specs, make_character
 
     for family, seed in character_specs(args.count, args.zoo_seed_start):
         ch = make_character(family, seed, args.pose, args.detail, args.shape)
         index = np.arange(ch.n_vertices)
-        yield f"{family} {seed}", compute_features(ch, resolution), ch.weights, index
+        yield compute_features(ch, resolution), ch.weights, index
 
 
 def real_rig_cases(paths, resolution: int):
-    """``(label, features, truth, index)`` of each rigged file: the features of its welded
+    """``(features, truth, index)`` of each rigged file: the features of its welded
     mesh (U vertices, :func:`~autoconnect_lite.skinning.welded_features`), the artist's
     (V, J) weights over the file's V vertices, and the (V,) welded vertex of each."""
     from ..io import load_character
     from ..skinning.predict import welded_features
-    from ..skinning.real_rigs import rig_id
 
     for path in paths:
         artist, _ = load_character(path).normalized()
         features, index = welded_features(artist.mesh, artist.skeleton, resolution)
-        yield rig_id(path), features, artist.weights, index
+        yield features, artist.weights, index
 
 
 def oracle_selection(gt: np.ndarray, distances: np.ndarray, k: int) -> np.ndarray:
@@ -115,14 +114,6 @@ def oracle_selection(gt: np.ndarray, distances: np.ndarray, k: int) -> np.ndarra
         )
     order = np.lexsort((distances, -gt), axis=1)  # the last key sorts first
     return order[:, : min(k, gt.shape[1])].astype(np.int64)
-
-
-def _first_copies(index: np.ndarray) -> np.ndarray:
-    """(U,) one original vertex of each welded vertex, for ``index`` (V,) as
-    :func:`~autoconnect_lite.skinning.weld` returns it."""
-    first = np.empty(index.max() + 1, dtype=np.int64)
-    first[index[::-1]] = np.arange(len(index))[::-1]  # the first copy is written last
-    return first
 
 
 def run(args: argparse.Namespace) -> int:
@@ -166,9 +157,10 @@ def run(args: argparse.Namespace) -> int:
     l1 = {(name, rule): [] for name in models for rule in SELECTIONS}
     lost = {rule: [] for rule in SELECTIONS}
     t0 = time.perf_counter()
-    for _, f, truth, index in tqdm(cases, total=n, desc="bench selection"):
-        # selections and weights are the welded vertices'; scored over the file's own
-        welded_truth = truth[_first_copies(index)]
+    for f, truth, index in tqdm(cases, total=n, desc="bench selection"):
+        # selections and weights are the welded vertices' (the first copy of each gives its
+        # truth: seam copies share their weights); scored over the file's own vertices
+        welded_truth = truth[np.unique(index, return_index=True)[1]]
         own_weights, by_geodesic = geodesic.predict(f)
         chosen = {
             "geodesic": by_geodesic,

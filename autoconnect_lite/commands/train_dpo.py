@@ -106,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     from ..dpo.rounds import post_train_rounds
     from ..paths import checkpoint_dir
     from ..runs import write_json
+    from ..zoo.splits import VAL_SEED_START
 
     device = resolve_device(args.device)
     if args.threads:
@@ -117,6 +118,12 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--out is required (or --prefs-only to build the preference data)")
     if args.rounds < 1:
         raise UserError(f"--rounds must be at least 1, got {args.rounds}")
+    if not args.prefs_only and args.seed_start + args.characters > VAL_SEED_START:
+        raise UserError(
+            f"--seed-start {args.seed_start} with --characters {args.characters} reaches the "
+            f"validation and test splits (seeds from {VAL_SEED_START:,}): DPO would train on the "
+            "characters that judge it; measure them with --prefs-only"
+        )
     config = DPOConfig(
         loss=args.loss,
         beta=args.beta,
