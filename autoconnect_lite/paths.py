@@ -76,3 +76,39 @@ def checkpoint_dir(name: str) -> Path:
             f"no shipped checkpoint {name!r} in {CHECKPOINTS} (expected {path}/config.json)"
         )
     return path
+
+
+def real_rig_files(files, names, what: str) -> tuple[list, list[str]]:
+    """The files a ``--real-rigs [FILE ...]`` option names, and how to show them.
+
+    Parameters
+    ----------
+    files : list of Path
+        The files given; none: ``names`` in the real rigs' folder
+        (:func:`real_rigs_dir`).
+    names : sequence of str
+        The default files, relative to that folder.
+    what : str
+        What the command does with them, for the error when the folder is absent
+        (``"scores the artists' weights of"``).
+
+    Returns
+    -------
+    paths : list of Path
+    shown : list of str
+        As JSON and tables name them (``real_rigs/NAME`` for the defaults).
+
+    Raises
+    ------
+    FileNotFoundError
+        Without files, when the real rigs' folder is absent.
+    """
+    if files:
+        return list(files), [str(f) for f in files]
+    root = real_rigs_dir()
+    if root is None:
+        raise FileNotFoundError(
+            f"--real-rigs without files {what} ../shared/real_rigs, which is absent "
+            "(run autoconnect-lite fetch-real-rigs, or name the files)"
+        )
+    return [root / name for name in names], [f"real_rigs/{name}" for name in names]

@@ -37,7 +37,6 @@ SELECTIONS = ("geodesic", "knn", "oracle")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..commands import add_real_rigs_argument
     from ..zoo.knobs import add_knob_arguments
     from ..zoo.splits import VAL_SEED_START
 
@@ -56,8 +55,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=16, help="characters (default 16)")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--json", dest="json_out", help="write the figures here")
-    add_real_rigs_argument(
-        parser,
+    parser.add_argument(
+        "--real-rigs",
+        type=Path,
+        nargs="*",
+        default=None,
+        metavar="FILE",
         help="real rigged glTF files instead of zoo characters, the artists' weights as the "
         "truth (no files: the real rigs evaluate-skin --real-rigs scores). The zoo options "
         "are not used",
@@ -120,8 +123,7 @@ def run(args: argparse.Namespace) -> int:
     import torch
     from tqdm.auto import tqdm
 
-    from ..commands import real_rig_files
-    from ..paths import checkpoint_dir
+    from ..paths import checkpoint_dir, real_rig_files
     from ..skinning.checkpoint import load_checkpoint
     from ..skinning.evaluation import binding_error
     from ..skinning.metrics import avg_l1

@@ -37,7 +37,7 @@ def add_character_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_real_rigs_argument(parser: argparse.ArgumentParser, help: str) -> None:
     """``--real-rigs [FILE ...]``: real rigged glTF files instead of zoo characters (none
-    given: the shared real rigs, resolved by :func:`real_rig_files`)."""
+    given: the shared real rigs, resolved by :func:`~autoconnect_lite.paths.real_rig_files`)."""
     parser.add_argument(
         "--real-rigs", type=Path, nargs="*", default=None, metavar="FILE", help=help
     )
@@ -52,40 +52,6 @@ def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> 
         help=when + "keep the predicted skeleton's end joints (tips that move nothing, the zoo's "
         "convention) or drop them before skinning, as artists' rigs for game engines end",
     )
-
-
-def real_rig_files(files, names, what: str) -> tuple[list, list[str]]:
-    """The files a ``--real-rigs [FILE ...]`` option names, and how to show them.
-
-    Parameters
-    ----------
-    files : list of Path
-        The files given; none: ``names`` in the real rigs' folder
-        (:func:`autoconnect_lite.paths.real_rigs_dir`).
-    names : sequence of str
-        The default files, relative to that folder.
-    what : str
-        What the command does with them, for the error when the folder is absent
-        (``"scores the artists' weights of"``).
-
-    Returns
-    -------
-    paths : list of Path
-    shown : list of str
-        As JSON and tables name them (``real_rigs/NAME`` for the defaults).
-    """
-    from ..cli import UserError
-    from ..paths import real_rigs_dir
-
-    if files:
-        return list(files), [str(f) for f in files]
-    root = real_rigs_dir()
-    if root is None:
-        raise UserError(
-            f"--real-rigs without files {what} ../shared/real_rigs, which is absent "
-            "(run autoconnect-lite fetch-real-rigs, or name the files)"
-        )
-    return [root / name for name in names], [f"real_rigs/{name}" for name in names]
 
 
 def add_rigging_run_arguments(parser: argparse.ArgumentParser) -> None:

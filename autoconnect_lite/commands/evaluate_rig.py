@@ -13,13 +13,13 @@ import argparse
 import json
 
 from ..cli import UserError
+from ..paths import real_rig_files
 from ..zoo.splits import TEST_SEED_START
 from . import (
     add_character_arguments,
     add_device_argument,
     add_end_joints_argument,
     add_real_rigs_argument,
-    real_rig_files,
 )
 
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"

@@ -10,8 +10,9 @@ import math
 from pathlib import Path
 
 from ..cli import UserError
+from ..paths import real_rig_files
 from ..zoo.splits import TEST_SEED_START
-from . import add_device_argument, add_real_rigs_argument, real_rig_files
+from . import add_device_argument, add_real_rigs_argument
 
 HELP = (
     "score a skinning checkpoint on zoo test characters, or checkpoints against the artists' "
