@@ -337,23 +337,33 @@ def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache,
 def test_the_chosen_sft_term_is_the_loss_of_each_pairs_preferred_candidate(cache, tiny_checkpoint):
     import dataclasses
 
-    from autoconnect_lite.dpo.post_train import chosen_sft_term, sft_term
+    from autoconnect_lite.dpo.post_train import (
+        chosen_sft_term,
+        pair_batch,
+        pair_log_probs,
+        sft_term,
+    )
 
     model = load_checkpoint(tiny_checkpoint)
     prefs = _handmade_pairs(cache, model)  # candidate 0 of each character is its ground truth
     tokenizer = make_tokenizer("autoconnect")
     both = np.array([0, 1])
+
+    def chosen(p, idx):
+        batch = pair_batch(p, tokenizer, idx)
+        return float(chosen_sft_term(pair_log_probs(model, batch)[0], batch))
+
     with torch.no_grad():
-        assert float(chosen_sft_term(model, prefs, tokenizer, both)) == pytest.approx(
+        assert chosen(prefs, both) == pytest.approx(
             float(sft_term(model, prefs, tokenizer, both)), rel=1e-6
         )
         # the same candidates, the other one preferred: now it is the model's own output
         flipped = dataclasses.replace(prefs, pairs=np.array([[0, 1, 0], [1, 1, 0]]))
-        own = float(chosen_sft_term(model, flipped, tokenizer, both))
+        own = chosen(flipped, both)
         assert own < float(sft_term(model, flipped, tokenizer, both)), (
             "its greedy output is likelier"
         )
-        one = float(chosen_sft_term(model, flipped, tokenizer, np.array([1])))
+        one = chosen(flipped, np.array([1]))
         assert own != pytest.approx(one)  # only the pairs asked for
 
 

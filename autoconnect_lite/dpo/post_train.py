@@ -199,14 +199,12 @@ def sft_term(model, prefs: PreferenceSet, tokenizer: Tokenizer, chars: np.ndarra
     return _teacher_forced_loss(model, prefs.points[chars], batch)
 
 
-def chosen_sft_term(
-    model, prefs: PreferenceSet, tokenizer: Tokenizer, pairs: np.ndarray
-) -> torch.Tensor:
-    """Mean next-token loss on the preferred candidates of pairs ``pairs`` (indices into
-    ``prefs.pairs``), on their characters' clouds."""
-    rows = prefs.pairs[pairs]
-    batch = sequence_batch([prefs.candidate(c, good) for c, good, _ in rows], tokenizer)
-    return _teacher_forced_loss(model, prefs.points[rows[:, 0]], batch)
+def chosen_sft_term(pol_good: torch.Tensor, batch: dict) -> torch.Tensor:
+    """Mean next-token loss on the preferred sides of a :func:`pair_batch`, from their (P,)
+    log-probabilities ``pol_good`` (:func:`pair_log_probs`): the pass that gives the DPO term
+    gives this one too."""
+    targets = batch["sequences"]["attention_mask"][: len(pol_good), 1:]
+    return -pol_good.sum() / targets.sum()
 
 
 def pretraining_sft_term(
@@ -314,7 +312,7 @@ def post_train(
         elif config.sft_data == "pretraining":
             sft = pretraining_sft_term(policy, train_set, tokenizer, len(pb["chars"]), sft_rng)
         elif config.sft_data == "chosen":
-            sft = chosen_sft_term(policy, prefs, tokenizer, idx)
+            sft = chosen_sft_term(pol_good, pb)
         else:
             sft = sft_term(policy, prefs, tokenizer, pb["chars"])
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
