@@ -17,6 +17,8 @@ from autoconnect_lite.model import (
     next_token_loss,
     save_checkpoint,
 )
+from autoconnect_lite.model.checkpoint import warm_start
+from autoconnect_lite.model.encoder import farthest_point_indices
 
 
 @pytest.fixture
@@ -160,3 +162,90 @@ def test_checkpoint_errors_name_the_problem(tiny, tmp_path):
     (tmp_path / "ck2" / "config.json").write_text("{not json")
     with pytest.raises(ValueError, match="not a RigFormer config"):
         load_checkpoint(tmp_path / "ck2")
+
+
+def _local_tiny():
+    torch.manual_seed(1)
+    return RigFormer(RigFormerConfig.preset("tiny", local_tokens=16, local_k=8)).eval()
+
+
+def test_farthest_point_sampling_spreads_centres_over_the_cloud():
+    g = torch.Generator().manual_seed(0)
+    xyz = torch.rand(3, 200, 3, generator=g)
+    idx = farthest_point_indices(xyz, 12)
+    assert idx.shape == (3, 12) and bool((idx[:, 0] == 0).all())
+    for b in range(3):
+        assert len(set(idx[b].tolist())) == 12  # never the same point twice
+        centres = xyz[b, idx[b]]
+        spread = torch.pdist(centres).min()
+        random_pick = torch.pdist(xyz[b, :12]).min()
+        assert spread > random_pick  # farther apart than 12 arbitrary points
+    with pytest.raises(ValueError, match="cannot take 201 farthest points of a cloud of 200"):
+        farthest_point_indices(xyz, 201)
+
+
+def test_local_shape_tokens_see_only_their_patch():
+    model = _local_tiny()
+    cfg = model.config
+    points, _, _ = _inputs(cfg, b=1)
+    tokens = model.patches(points)
+    assert tokens.shape == (1, cfg.local_tokens, cfg.d_model)
+    assert model.encode(points).shape == (1, cfg.n_latents + cfg.local_tokens, cfg.d_model)
+    # before the patches' self-attention block, a patch token depends only on its own points
+    # and its centre: moving a point that is no patch's neighbour changes no patch feature
+    from autoconnect_lite.model.encoder import farthest_point_indices as fps
+
+    xyz = points[..., :3]
+    centres = xyz[0, fps(xyz, cfg.local_tokens)[0]]
+    near = torch.cdist(centres[None], xyz).topk(cfg.local_k, largest=False).indices[0]
+    unused = sorted(set(range(cfg.n_points)) - set(near.flatten().tolist()) - {0})
+    assert unused
+    moved = points.clone()
+    moved[0, unused[0], 3:] *= -1  # flip one unused point's normal
+
+    def features(p):
+        patches = model.patches
+        captured = {}
+        hook = patches.ln_patches.register_forward_hook(lambda m, i, o: captured.update(x=o))
+        patches(p)
+        hook.remove()
+        return captured["x"]
+
+    torch.testing.assert_close(features(points), features(moved))
+    moved[0, near[0, 1], 3:] *= -1  # a point of patch 0
+    assert not torch.allclose(features(points)[0, 0], features(moved)[0, 0])
+
+
+def test_a_model_with_local_tokens_starts_where_its_checkpoint_was(tiny, tmp_path):
+    save_checkpoint(tiny, tmp_path / "plain")
+    local = RigFormer(tiny.config.replace(local_tokens=16, local_k=8)).eval()
+    fresh = warm_start(local, tmp_path / "plain")
+    assert fresh and all(n.startswith("patches.") or "local" in n for n in fresh)
+    points, tokens, levels = _inputs(tiny.config)
+    torch.testing.assert_close(local(points, tokens, levels), tiny(points, tokens, levels))
+    # and its KV-cached decoding equals its full forward, local attention included
+    with torch.no_grad():
+        for block in local.blocks:
+            block.local_attn.proj.weight.normal_()
+    full = local(points, tokens, levels)
+    assert not torch.allclose(full, tiny(points, tokens, levels))
+    state = local.start(local.encode(points), use_cache=True)
+    cached = torch.cat(
+        [local.decode(tokens[:, t : t + 1], levels[:, t : t + 1], state) for t in range(12)], 1
+    )
+    torch.testing.assert_close(cached, full, atol=1e-5, rtol=1e-4)
+    with pytest.raises(ValueError, match="shape condition must be"):
+        local.start(tiny.encode(points))
+    # a checkpoint with parts the model lacks is refused
+    save_checkpoint(local, tmp_path / "local")
+    with pytest.raises(ValueError, match="not in this model"):
+        warm_start(RigFormer(tiny.config), tmp_path / "local")
+    with pytest.raises(FileNotFoundError):
+        warm_start(local, tmp_path / "nowhere")
+
+
+def test_local_token_settings_are_checked():
+    with pytest.raises(ValueError, match="cannot exceed n_points"):
+        RigFormerConfig.preset("tiny", local_tokens=512)
+    with pytest.raises(ValueError, match="local_tokens must be >= 0"):
+        RigFormerConfig.preset("tiny", local_tokens=-1)

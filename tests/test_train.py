@@ -502,3 +502,25 @@ def test_a_held_out_family_is_never_trained_or_validated_on(cache, tmp_path, cap
     assert main([*evaluate, "--no-progress", "--per-character"]) == 0
     printed = capsys.readouterr().out
     assert "fish/1000000" in printed and "fish/1000001" in printed and "biped/" not in printed
+
+
+def test_train_rig_warm_starts_a_model_with_local_tokens(cache, tmp_path):
+    from autoconnect_lite.cli import main
+    from autoconnect_lite.model import load_checkpoint
+
+    common = ["--steps", "2", "--train-count", "2", "--val-count", "1", "--val-decode", "0"]
+    common += ["--no-progress", "--threads", "1"]
+    plain = tmp_path / "plain"
+    assert main(["train-rig", "--preset", "tiny", "--out", str(plain), *common]) == 0
+    local = tmp_path / "local"
+    args = ["train-rig", "--init", str(plain), "--out", str(local), "--lr", "0", *common]
+    assert main([*args, "--set", "local_tokens=8", "--set", "local_k=4"]) == 0
+    start, after = load_checkpoint(plain), load_checkpoint(local)
+    assert after.config.local_tokens == 8 and after.config.n_latents == start.config.n_latents
+    # at learning rate 0 the plain parts keep the weights they started from
+    plain_state = start.state_dict()
+    for name, value in after.state_dict().items():
+        if name in plain_state:
+            assert torch.equal(value, plain_state[name]), name
+    summary = json.loads((local / "summary.json").read_text())
+    assert summary["init"] == str(plain) and summary["steps"] == 2

@@ -74,6 +74,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue the run saved in --out")
+    parser.add_argument(
+        "--init",
+        metavar="CHECKPOINT",
+        help="start from this checkpoint's weights (a warm start; its architecture, plus the "
+        "--set fields that add parts, such as local_tokens=128)",
+    )
     parser.add_argument("--log-every", type=int, default=10)
     parser.add_argument("--val-every", type=int, default=250)
     parser.add_argument("--save-every", type=int, default=250)
@@ -154,6 +160,9 @@ def run(args: argparse.Namespace) -> int:
         config, _ = read_config(args.out)
         if overrides:
             config = config.replace(**overrides)
+    elif args.init:
+        config, _ = read_config(args.init)
+        config = config.replace(**overrides)
     else:
         config = RigFormerConfig.preset(args.preset, **overrides)
     options = TrainOptions(
@@ -167,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
         time_limit_min=args.time_limit,
         progress=not args.no_progress,
         device=str(device),
+        init=args.init,
     )
     summary = train(config, options)
     if summary:

@@ -4,9 +4,9 @@ and safetensors checkpoints.
 Explained in lesson 02.
 """
 
-from .checkpoint import load_checkpoint, read_config, save_checkpoint
+from .checkpoint import load_checkpoint, read_config, save_checkpoint, warm_start
 from .config import PRESETS, TOKENIZERS, Augmentation, RigFormerConfig
-from .encoder import FourierFeatures, PointEncoder
+from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder, farthest_point_indices
 from .rigformer import DecodeState, RigFormer, next_token_loss
 
 __all__ = [
@@ -15,11 +15,14 @@ __all__ = [
     "Augmentation",
     "DecodeState",
     "FourierFeatures",
+    "LocalPatchEncoder",
     "PointEncoder",
     "RigFormer",
     "RigFormerConfig",
+    "farthest_point_indices",
     "load_checkpoint",
     "next_token_loss",
     "read_config",
     "save_checkpoint",
+    "warm_start",
 ]

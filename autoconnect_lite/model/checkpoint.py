@@ -87,3 +87,48 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
     model.load_state_dict(state)
     model.eval()
     return model
+
+
+def warm_start(model: RigFormer, directory) -> list[str]:
+    """Copy a checkpoint's weights into a model that may have more parts than it.
+
+    Every tensor of the checkpoint must exist in ``model`` with the same shape (a wider model,
+    another tokenizer or vocabulary is refused); the model's tensors the checkpoint lacks keep
+    their initialization. This is how a model with local shape tokens starts from one without
+    them: its local branches start silent, so it begins exactly where the checkpoint was.
+
+    Parameters
+    ----------
+    model : RigFormer
+        Modified in place.
+    directory : path-like
+        A RigFormer checkpoint folder.
+
+    Returns
+    -------
+    list of str
+        The names of the model's tensors that were not in the checkpoint (sorted).
+
+    Raises
+    ------
+    FileNotFoundError
+        When the folder is not a checkpoint.
+    ValueError
+        When a checkpoint tensor is missing from the model or has another shape.
+    """
+    directory = Path(directory)
+    read_config(directory)  # a folder without a config is not a checkpoint: say so
+    weights = directory / WEIGHTS
+    if not weights.is_file():
+        raise FileNotFoundError(f"{directory} has a config but no weights ({weights} is missing)")
+    state = load_file(str(weights), device=str(next(model.parameters()).device))
+    own = model.state_dict()
+    unexpected = sorted(set(state) - set(own))
+    bad_shape = sorted(k for k in state if k in own and state[k].shape != own[k].shape)
+    if unexpected or bad_shape:
+        raise ValueError(
+            f"cannot start from {directory}: its tensors {unexpected[:5]} are not in this "
+            f"model, {bad_shape[:5]} have other shapes"
+        )
+    model.load_state_dict(state, strict=False)
+    return sorted(set(own) - set(state))

@@ -122,6 +122,12 @@ class RigFormerConfig:
         Self-attention blocks of the shape encoder after its cross-attention.
     n_freqs : int
         Octaves of the Fourier features of point positions.
+    local_tokens : int
+        Local shape tokens (surface patches around farthest-point centres) the decoder also
+        cross-attends to; 0: none (the Perceiver latents alone, as the checkpoints trained
+        before them).
+    local_k : int
+        Surface points summarized by each local shape token.
     batch_size : int
         Global batch (split over DDP processes).
     lr, min_lr : float
@@ -168,6 +174,8 @@ class RigFormerConfig:
     n_latents: int = 64
     encoder_layers: int = 1
     n_freqs: int = 8
+    local_tokens: int = 0
+    local_k: int = 32
     batch_size: int = 32
     lr: float = 1e-3
     min_lr: float = 5e-5
@@ -219,6 +227,16 @@ class RigFormerConfig:
                 problems.append(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.encoder_layers < 0 or self.n_freqs < 0 or self.warmup_steps < 0:
             problems.append("encoder_layers, n_freqs and warmup_steps must be >= 0")
+        if self.local_tokens < 0 or self.local_k < 1:
+            problems.append(
+                f"local_tokens must be >= 0 and local_k >= 1, got {self.local_tokens} "
+                f"and {self.local_k}"
+            )
+        elif self.local_tokens and max(self.local_tokens, self.local_k) > self.n_points:
+            problems.append(
+                f"local_tokens ({self.local_tokens}) and local_k ({self.local_k}) cannot "
+                f"exceed n_points ({self.n_points})"
+            )
         if not 0 <= self.dropout < 1:
             problems.append(f"dropout must be in [0, 1), got {self.dropout}")
         if self.val_seed_start + self.val_count > TEST_SEED_START or (

@@ -9,6 +9,14 @@ encoder, trained end to end with the decoder:
    compresses any number of points into a fixed-size summary;
 3. a few self-attention blocks let the latents exchange information.
 
+Each latent averages over hundreds of points, so the latents summarize the shape but cannot
+say exactly where its surface is. :class:`LocalPatchEncoder` adds *local* shape tokens that
+can: ``local_tokens`` centres spread over the surface by farthest-point sampling, each the
+summary of its ``local_k`` nearest points (PointNet: a shared MLP of each point's offset from
+the centre and its normal, max-pooled, then a linear layer) plus a Fourier embedding of the centre's position.
+The decoder cross-attends to them in a second cross-attention of its own
+(:class:`~autoconnect_lite.model.layers.DecoderBlock`).
+
 Explained in lesson 02.
 """
 
@@ -18,6 +26,7 @@ import math
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from .config import RigFormerConfig
 from .layers import MLP, CrossAttention, EncoderBlock
@@ -44,6 +53,93 @@ class FourierFeatures(nn.Module):
         """(B, N, 3) -> (B, N, 3 (1 + 2 n_freqs))."""
         angles = (xyz.unsqueeze(-1) * self.freqs).flatten(-2)  # (B, N, 3 F)
         return torch.cat([xyz, angles.sin(), angles.cos()], dim=-1)
+
+
+def farthest_point_indices(xyz: torch.Tensor, m: int) -> torch.Tensor:
+    """Farthest-point sampling: ``m`` indices per cloud, each the point farthest from those
+    already taken (the first is point 0).
+
+    Parameters
+    ----------
+    xyz : (B, N, 3) tensor
+    m : int
+        Number of centres, ``1 <= m <= N``.
+
+    Returns
+    -------
+    (B, m) long tensor of indices into ``N``.
+
+    Examples
+    --------
+    >>> pts = torch.tensor([[[0.0, 0, 0], [0.1, 0, 0], [1.0, 0, 0], [0.5, 0, 0]]])
+    >>> farthest_point_indices(pts, 3).tolist()
+    [[0, 2, 3]]
+    """
+    b, n, _ = xyz.shape
+    if not 1 <= m <= n:
+        raise ValueError(f"cannot take {m} farthest points of a cloud of {n}")
+    idx = torch.zeros(b, m, dtype=torch.long, device=xyz.device)
+    nearest = torch.full((b, n), float("inf"), dtype=xyz.dtype, device=xyz.device)
+    farthest = torch.zeros(b, dtype=torch.long, device=xyz.device)
+    rows = torch.arange(b, device=xyz.device)
+    for i in range(m):
+        idx[:, i] = farthest
+        centre = xyz[rows, farthest]  # (B, 3)
+        nearest = torch.minimum(nearest, ((xyz - centre[:, None]) ** 2).sum(-1))
+        farthest = nearest.argmax(dim=-1)
+    return idx
+
+
+class LocalPatchEncoder(nn.Module):
+    """Local shape tokens: surface patches around farthest-point centres.
+
+    Parameters
+    ----------
+    config : RigFormerConfig
+        Uses ``d_model``, ``n_heads``, ``local_tokens`` (patches), ``local_k`` (points per
+        patch), ``n_freqs``, ``mlp_ratio`` and ``dropout``.
+    """
+
+    #: Offsets from a patch centre are multiplied by this before the MLP: a patch of 32 of
+    #: 2,048 points spans a few hundredths of the normalized frame, so this brings them near 1.
+    OFFSET_SCALE = 20.0
+
+    def __init__(self, config: RigFormerConfig):
+        super().__init__()
+        d = config.d_model
+        self.n_patches = config.local_tokens
+        self.k = config.local_k
+        self.fourier = FourierFeatures(config.n_freqs)
+        self.point_in = nn.Linear(6, d // 2)
+        self.point_out = nn.Linear(d // 2, d)
+        self.centre_embed = nn.Linear(self.fourier.out_dim, d)
+        self.ln_patches = nn.LayerNorm(d)
+        self.block = EncoderBlock(d, config.n_heads, config.mlp_ratio, config.dropout)
+        self.ln_out = nn.LayerNorm(d)
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        """(B, N, 6) points with normals -> (B, local_tokens, d_model) patch tokens.
+
+        Clouds with fewer points than ``local_tokens`` or ``local_k`` are an error.
+        """
+        b, n, _ = points.shape
+        if n < max(self.n_patches, self.k):
+            raise ValueError(
+                f"local shape tokens need at least {max(self.n_patches, self.k)} points, got {n}"
+            )
+        xyz = points[..., :3]
+        rows = torch.arange(b, device=points.device)[:, None]
+        centres = xyz[rows, farthest_point_indices(xyz, self.n_patches)]  # (B, M, 3)
+        near = torch.cdist(centres, xyz).topk(self.k, dim=-1, largest=False).indices
+        # point_in([offset * s, normal]) for every (patch, point) pair without building the
+        # pairs' inputs: the layer is linear, so it is point_in([p s, n]) - W_offset c s
+        scaled = torch.cat([xyz * self.OFFSET_SCALE, points[..., 3:]], dim=-1)
+        per_point = self.point_in(scaled)  # (B, N, d / 2)
+        centre_term = (centres * self.OFFSET_SCALE) @ self.point_in.weight[:, :3].T  # (B, M, d / 2)
+        hidden = per_point[rows[:, :, None], near] - centre_term[:, :, None]  # (B, M, k, d / 2)
+        feats = self.point_out(F.gelu(hidden).amax(dim=2))  # (B, M, d)
+        tokens = self.ln_patches(feats + self.centre_embed(self.fourier(centres)))
+        return self.ln_out(self.block(tokens))
 
 
 class PointEncoder(nn.Module):

@@ -155,19 +155,39 @@ class EncoderBlock(nn.Module):
 
 
 class DecoderBlock(nn.Module):
-    """Pre-norm decoder block: causal self-attention, cross-attention to the shape, MLP."""
+    """Pre-norm decoder block: causal self-attention, cross-attention to the shape, MLP.
 
-    def __init__(self, d_model: int, n_heads: int, mlp_ratio: int = 4, dropout: float = 0.0):
+    With ``local=True`` a second cross-attention, to the local shape tokens, follows the first
+    (its own layer norm; its output projection starts at zero, so a block that gains it
+    computes exactly what it computed before until training moves it).
+    """
+
+    def __init__(
+        self,
+        d_model: int,
+        n_heads: int,
+        mlp_ratio: int = 4,
+        dropout: float = 0.0,
+        local: bool = False,
+    ):
         super().__init__()
         self.ln1 = nn.LayerNorm(d_model)
         self.self_attn = SelfAttention(d_model, n_heads, causal=True, dropout=dropout)
         self.ln2 = nn.LayerNorm(d_model)
         self.cross_attn = CrossAttention(d_model, n_heads, dropout)
+        self.ln_local = nn.LayerNorm(d_model) if local else None
+        self.local_attn = CrossAttention(d_model, n_heads, dropout) if local else None
         self.ln3 = nn.LayerNorm(d_model)
         self.mlp = MLP(d_model, mlp_ratio, dropout)
 
-    def forward(self, x, context_kv, cache: LayerCache | None = None) -> torch.Tensor:
-        """``x`` (B, T, C); ``context_kv`` from ``self.cross_attn.context_kv(latents)``."""
+    def forward(
+        self, x, context_kv, cache: LayerCache | None = None, local_kv=None
+    ) -> torch.Tensor:
+        """``x`` (B, T, C); ``context_kv`` from ``self.cross_attn.context_kv(latents)``,
+        ``local_kv`` from ``self.local_attn.context_kv(patch_tokens)`` (blocks with local
+        attention only)."""
         x = x + self.self_attn(self.ln1(x), cache)
         x = x + self.cross_attn(self.ln2(x), context_kv)
+        if self.local_attn is not None:
+            x = x + self.local_attn(self.ln_local(x), local_kv)
         return x + self.mlp(self.ln3(x))

@@ -13,6 +13,10 @@ minimizes the next-token loss
 
     L = - sum_t log p(tau_{t+1} | tau_{<=t}, l_{<=t}, c_g).
 
+With ``local_tokens > 0`` in the config, the shape condition also holds local shape tokens
+(:class:`~autoconnect_lite.model.encoder.LocalPatchEncoder`): :meth:`RigFormer.encode` returns
+the latents followed by the patch tokens, and every block cross-attends to the two in turn.
+
 For generation, :meth:`RigFormer.start` returns a :class:`DecodeState` that holds the
 shape's cross-attention keys/values and a key/value cache of the self-attention, so each new
 token costs one position instead of re-running the whole prefix.
@@ -29,7 +33,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from .config import RigFormerConfig
-from .encoder import PointEncoder
+from .encoder import LocalPatchEncoder, PointEncoder
 from .layers import DecoderBlock, LayerCache
 
 
@@ -41,6 +45,9 @@ class DecodeState:
     ----------
     context_kv : list of (k, v)
         Per decoder block, the cross-attention keys/values of the shape latents.
+    local_kv : list of (k, v) or None
+        Per decoder block, the keys/values of the local shape tokens (``None`` for a model
+        without them).
     caches : list of LayerCache or None
         Per block, the self-attention cache (``None`` when decoding without a cache).
     position : int
@@ -50,6 +57,7 @@ class DecodeState:
     context_kv: list
     caches: list | None
     position: int = 0
+    local_kv: list | None = None
 
 
 class RigFormer(nn.Module):
@@ -65,12 +73,15 @@ class RigFormer(nn.Module):
         self.config = config
         d = config.d_model
         self.encoder = PointEncoder(config)
+        self.patches = LocalPatchEncoder(config) if config.local_tokens else None
         self.token_emb = nn.Embedding(config.vocab_size, d)
         self.pos_emb = nn.Embedding(config.max_len, d)
         self.level_emb = nn.Embedding(config.max_levels, d) if config.level_embedding else None
         self.drop = nn.Dropout(config.dropout)
         self.blocks = nn.ModuleList(
-            DecoderBlock(d, config.n_heads, config.mlp_ratio, config.dropout)
+            DecoderBlock(
+                d, config.n_heads, config.mlp_ratio, config.dropout, local=bool(config.local_tokens)
+            )
             for _ in range(config.n_layers)
         )
         self.ln_f = nn.LayerNorm(d)
@@ -79,6 +90,9 @@ class RigFormer(nn.Module):
         for name, p in self.named_parameters():  # GPT-2's scaled init of residual projections
             if name.endswith("proj.weight"):
                 nn.init.normal_(p, mean=0.0, std=0.02 / (2 * config.n_layers) ** 0.5)
+        for block in self.blocks:  # the local branch starts silent (see DecoderBlock)
+            if block.local_attn is not None:
+                nn.init.zeros_(block.local_attn.proj.weight)
 
     @staticmethod
     def _init_weights(module: nn.Module) -> None:
@@ -95,8 +109,15 @@ class RigFormer(nn.Module):
 
     # ------------------------------------------------------------------ pieces
     def encode(self, points: torch.Tensor) -> torch.Tensor:
-        """(B, N, 6) points with normals -> (B, n_latents, d_model) shape latents."""
-        return self.encoder(points)
+        """(B, N, 6) points with normals -> (B, S, d_model) shape condition.
+
+        ``S = n_latents``, or ``n_latents + local_tokens`` with local shape tokens (the
+        latents first, then the patch tokens).
+        """
+        latents = self.encoder(points)
+        if self.patches is None:
+            return latents
+        return torch.cat([latents, self.patches(points)], dim=1)
 
     def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
         """Token + position + level embeddings of (B, T) tokens at positions start.. ."""
@@ -120,8 +141,19 @@ class RigFormer(nn.Module):
         return self.drop(x)
 
     def start(self, latents: torch.Tensor, use_cache: bool = True) -> DecodeState:
-        """Prepare generation for (B, S, C) shape latents."""
-        kv = [block.cross_attn.context_kv(latents) for block in self.blocks]
+        """Prepare generation for the (B, S, C) shape condition of :meth:`encode`."""
+        expected = self.config.n_latents + self.config.local_tokens
+        if latents.ndim != 3 or latents.shape[1] != expected:
+            raise ValueError(
+                f"the shape condition must be (B, {expected}, C) (see RigFormer.encode), "
+                f"got {tuple(latents.shape)}"
+            )
+        global_part = latents[:, : self.config.n_latents]
+        kv = [block.cross_attn.context_kv(global_part) for block in self.blocks]
+        local_kv = None
+        if self.patches is not None:
+            local_part = latents[:, self.config.n_latents :]
+            local_kv = [block.local_attn.context_kv(local_part) for block in self.blocks]
         caches = None
         if use_cache:
             b = latents.shape[0]
@@ -136,7 +168,7 @@ class RigFormer(nn.Module):
                 )
                 for _ in self.blocks
             ]
-        return DecodeState(context_kv=kv, caches=caches)
+        return DecodeState(context_kv=kv, caches=caches, local_kv=local_kv)
 
     def decode(self, tokens, level_ids, state: DecodeState) -> torch.Tensor:
         """Logits for the next token after each position of ``tokens``.
@@ -152,7 +184,8 @@ class RigFormer(nn.Module):
         x = self.embed(tokens, level_ids, start)
         for i, block in enumerate(self.blocks):
             cache = state.caches[i] if state.caches is not None else None
-            x = block(x, state.context_kv[i], cache)
+            local = state.local_kv[i] if state.local_kv is not None else None
+            x = block(x, state.context_kv[i], cache, local)
         state.position = start + tokens.shape[1]
         return self.head(self.ln_f(x))
 

@@ -24,6 +24,7 @@ from tqdm.auto import tqdm
 from ..model.config import Augmentation
 from ..paths import REPO_ROOT
 from ..runs import atomic_path
+from ..scoring.surface import sample_surface
 from ..skeleton import Skeleton
 from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
 from ..zoo import FAMILIES, character_specs, check_training_seeds, make_character
@@ -41,45 +42,6 @@ def cache_dir() -> Path:
     """Where cached training sets live: ``$AUTOCONNECT_CACHE`` or ``<repo>/.cache``."""
     env = os.environ.get("AUTOCONNECT_CACHE")
     return Path(env) if env else REPO_ROOT / ".cache"
-
-
-# ---------------------------------------------------------------------- surface sampling
-def sample_surface(mesh, n: int, rng: np.random.Generator, weights: np.ndarray | None = None):
-    """Area-uniform random points on a triangle mesh, with face normals.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-    n : int
-        Number of points.
-    rng : numpy Generator
-    weights : (V, J) array, optional
-        Per-vertex skinning weights to interpolate (barycentric) at the points.
-
-    Returns
-    -------
-    points : (n, 3) float64
-    normals : (n, 3) float64, unit
-    point_weights : (n, J) float64 or None
-    """
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces)
-    tri = vertices[faces]  # (F, 3, 3)
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    area = np.linalg.norm(cross, axis=1)
-    if not area.sum() > 0:
-        raise ValueError("cannot sample points on a mesh with zero surface area")
-    face = rng.choice(len(faces), size=n, p=area / area.sum())
-    u, v = rng.random(n), rng.random(n)
-    flip = u + v > 1
-    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
-    bary = np.stack([1 - u - v, u, v], axis=1)  # (n, 3)
-    points = np.einsum("nk,nkd->nd", bary, tri[face])
-    normals = cross[face] / np.maximum(area[face], 1e-12)[:, None]
-    point_weights = None
-    if weights is not None:
-        point_weights = np.einsum("nk,nkj->nj", bary, np.asarray(weights)[faces[face]])
-    return points, normals, point_weights
 
 
 def top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -45,7 +45,7 @@ from ..model import (
     next_token_loss,
     save_checkpoint,
 )
-from ..model.checkpoint import WEIGHTS
+from ..model.checkpoint import WEIGHTS, warm_start
 from ..runs import (
     JsonlLog,
     drop_resume_point,
@@ -105,6 +105,10 @@ class TrainOptions:
         (a resumed run gets the minutes again: each launch of a long run is one session).
     progress : bool
         tqdm bar on process 0.
+    init : path-like or None
+        A checkpoint to start from (warm start, :func:`~autoconnect_lite.model.checkpoint.warm_start`):
+        its weights, the config's own schedule from step 0; the model's parts the checkpoint
+        lacks (local shape tokens) keep their initialization. Ignored when resuming.
     keep_optimizer : bool
         Keep the resume point (``resume/`` and ``train_state.json``) after a completed run
         (it is always kept when a run stops early, so it can be resumed).
@@ -122,6 +126,7 @@ class TrainOptions:
     val_decode: int = 16
     time_limit_min: float | None = None
     progress: bool = True
+    init: str | Path | None = None
     keep_optimizer: bool = False
     device: str = "cpu"
 
@@ -263,6 +268,8 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     optimizer = make_optimizer(model, config)
     step, elapsed = 0, 0.0
     point = load_resume_point(out, STATE) if options.resume else None
+    if point is None and options.init is not None:
+        warm_start(model, options.init)
     if point is not None:
         state, files = point
         model.load_state_dict(load_checkpoint(files, device=device).state_dict())
@@ -369,6 +376,7 @@ def _save(run: _Run) -> None:
         "train_seconds": run.seconds,
         "world_size": run.world,
         "seed": run.options.seed,
+        "init": None if run.options.init is None else str(run.options.init),
     }
 
     def write(folder: Path) -> None:
@@ -415,6 +423,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "parameters": run.model.n_parameters(),
             "train_characters": len(run.train_set),
             "zoo_shape": config.zoo_shape,
+            "init": None if run.options.init is None else str(run.options.init),
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
             "weights": WEIGHTS,

@@ -1,0 +1,80 @@
+"""The surface field (inside/outside from surface samples) and the snap refinement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from autoconnect_lite import Skeleton
+from autoconnect_lite.pretrain.refine import SnapOptions, refine_skeleton, snap_joints
+from autoconnect_lite.scoring.metrics import cd_j2j
+from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
+from autoconnect_lite.zoo import FAMILIES, make_character
+
+
+@pytest.fixture(scope="module")
+def sphere_field():
+    return SurfaceField.from_mesh(trimesh.creation.icosphere(subdivisions=4, radius=0.3))
+
+
+def test_the_signed_distance_of_a_sphere(sphere_field):
+    x = np.array([[0.0, 0, 0], [0.1, 0, 0], [0, 0.5, 0], [0, 0, -0.4]])
+    d = sphere_field.signed_distance(x)
+    np.testing.assert_allclose(d, [-0.3, -0.2, 0.2, 0.1], atol=0.01)
+    assert sphere_field.outside(x).tolist() == [False, False, True, True]
+    assert outside_rate(x, sphere_field) == 0.5
+
+
+def test_an_open_mesh_still_has_an_inside():
+    # a cylinder without its caps: the inside is still the side its normals point away from
+    tube = trimesh.creation.cylinder(radius=0.1, height=0.8, sections=32)
+    keep = np.abs(tube.face_normals[:, 2]) < 0.5
+    open_tube = trimesh.Trimesh(tube.vertices, tube.faces[keep], process=False)
+    assert not open_tube.is_watertight
+    field = SurfaceField.from_mesh(open_tube)
+    assert field.outside(np.array([[0.0, 0, 0.2], [0.2, 0, 0.0]])).tolist() == [False, True]
+
+
+def test_bad_queries_and_samples_are_named(sphere_field):
+    with pytest.raises(ValueError, match="finite"):
+        sphere_field.signed_distance(np.array([[np.nan, 0, 0]]))
+    with pytest.raises(ValueError, match=r"\(Q, 3\)"):
+        sphere_field.signed_distance(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="normals"):
+        SurfaceField(np.zeros((4, 3)), np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_no_ground_truth_joint_of_the_zoo_lies_outside(family):
+    for seed in (900_000, 900_001):
+        character = make_character(family, seed)
+        field = SurfaceField.from_mesh(character.mesh)
+        assert outside_rate(character.skeleton.joints, field) == 0.0
+
+
+def test_the_snap_pulls_outside_joints_in_and_leaves_deep_ones(sphere_field):
+    skeleton = Skeleton(np.array([[0.0, 0, 0], [0.0, 0.32, 0], [0.0, 0.0, 0.295]]), [-1, 0, 0])
+    snapped, moved = snap_joints(skeleton, sphere_field)
+    assert moved.tolist() == [False, True, True]
+    assert np.array_equal(snapped.parents, skeleton.parents)
+    np.testing.assert_array_equal(snapped.joints[0], skeleton.joints[0])
+    d = sphere_field.signed_distance(snapped.joints)
+    assert (d[1:] < -0.01).all()  # now inside, deeper than the near band
+    assert (np.linalg.norm(snapped.joints - skeleton.joints, axis=1) <= 0.045 + 1e-9).all()
+    # too far out for the ball to reach inside: the joint stays where the model put it
+    far = Skeleton(np.array([[0.0, 0, 0], [0.0, 0.6, 0]]), [-1, 0])
+    snapped, moved = snap_joints(far, sphere_field)
+    assert moved.tolist() == [False, False]
+
+
+def test_the_snap_leaves_the_zoos_ground_truth_almost_alone():
+    for family in FAMILIES[:4]:
+        character = make_character(family, 900_010)
+        refined = refine_skeleton(character.skeleton, character.mesh, "snap")
+        assert cd_j2j(refined, character.skeleton) < 0.001
+        assert refine_skeleton(character.skeleton, character.mesh, "none") is character.skeleton
+    with pytest.raises(ValueError, match="refine must be one of"):
+        refine_skeleton(character.skeleton, character.mesh, "learned")
+    with pytest.raises(ValueError, match="radius"):
+        SnapOptions(radius=0)
