@@ -62,10 +62,11 @@ def test_the_snap_pulls_outside_joints_in_and_leaves_deep_ones(sphere_field):
     d = sphere_field.signed_distance(snapped.joints)
     assert (d[1:] < -0.01).all()  # now inside, deeper than the near band
     assert (np.linalg.norm(snapped.joints - skeleton.joints, axis=1) <= 0.045 + 1e-9).all()
-    # too far out for the ball to reach inside: the joint stays where the model put it
+    # too far out for the ball to reach inside: the joint moves the whole radius towards it
     far = Skeleton(np.array([[0.0, 0, 0], [0.0, 0.6, 0]]), [-1, 0])
     snapped, moved = snap_joints(far, sphere_field)
-    assert moved.tolist() == [False, False]
+    assert moved.tolist() == [False, True]
+    np.testing.assert_allclose(snapped.joints[1], [0.0, 0.6 - 0.045, 0.0], atol=1e-9)
 
 
 def test_the_snap_leaves_the_zoos_ground_truth_almost_alone():

@@ -9,10 +9,10 @@ the mesh within ``radius`` of where the model put it:
     j' = argmin_{x in B(j, radius)} d(x),
 
 ``d`` the signed distance of :class:`~autoconnect_lite.scoring.surface.SurfaceField`
-(negative inside), minimized over a grid of candidate positions in the ball. A joint that is
-already deep inside stays where it is, and so does one whose ball holds no deeper point, so
-the tree and the joints the model placed well are kept; the ground truth of a zoo character
-is left (almost) alone. It needs no training and about a tenth of a second per character.
+(negative inside), minimized over a grid of candidate positions in the ball (a joint too far
+out for the ball to reach inside moves the whole radius towards the surface). A joint that
+is already deep inside stays where it is, and the tree is kept; the ground truth of a zoo
+character is left (almost) alone. It needs no training and about a tenth of a second per character.
 
 Explained in lesson 02; a stage of ``rig`` and ``evaluate-rig`` (``--refine``).
 """
