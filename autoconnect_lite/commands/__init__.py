@@ -54,6 +54,17 @@ def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> 
     )
 
 
+def add_refine_argument(parser: argparse.ArgumentParser) -> None:
+    """``--refine none|snap``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
+    parser.add_argument(
+        "--refine",
+        choices=("none", "snap"),
+        default="snap",
+        help="joint placement after decoding: snap joints outside or near the surface to the "
+        "deepest point inside within 4.5%% of the character's size (default), or none",
+    )
+
+
 def add_rigging_run_arguments(parser: argparse.ArgumentParser) -> None:
     """``--threads``, ``--quiet`` and ``--device``: how ``rig`` and ``skin`` run."""
     parser.add_argument(

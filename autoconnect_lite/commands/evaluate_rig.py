@@ -5,6 +5,10 @@ Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized uni
 ``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
 ``--shape varied`` scores the varied zoo's characters of the same seeds (issue 17),
 ``--pose contact`` the same characters posed into contact (lesson 07's pose-shift test).
+``--refine snap`` (the default, as in ``rig``) snaps joints outside or near the surface into
+the mesh before scoring; ``--refine none`` scores the model's own joints. Beside the metrics
+it reports ``outside_rate`` (the share of predicted joints outside the mesh) and
+``joint_ratio`` (predicted over true joints), and prints their means per family.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from . import (
     add_device_argument,
     add_end_joints_argument,
     add_real_rigs_argument,
+    add_refine_argument,
 )
 
 HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as JSON)"
@@ -69,6 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "every row. The zoo options are not used",
     )
     add_end_joints_argument(parser, "with --real-rigs: ")
+    add_refine_argument(parser)
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
     add_device_argument(parser)
@@ -79,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+    from ..scoring.reports import FAMILY_KEYS, family_report
 
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
@@ -113,16 +120,20 @@ def run(args: argparse.Namespace) -> int:
         families=args.families or None,
         shape=args.shape,
         pose=args.pose,
+        refine=args.refine,
     )
     extra["candidates"] = args.candidates
+    extra["refine"] = args.refine
     print(report.table(per_character=args.per_character))
+    print(family_report(report).table(per_character=True, keys=FAMILY_KEYS))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
     print(json.dumps(summary, indent=2))
     if args.error_split:
         from ..pretrain.error_analysis import error_split
 
         # greedy constrained decoding is what the split compares with: reuse its rows then
-        reuse = report if options == SamplingOptions() and args.candidates == 1 else None
+        plain = options == SamplingOptions() and args.candidates == 1 and args.refine == "none"
+        reuse = report if plain else None
         split = error_split(
             model,
             args.zoo_seed_start,
@@ -148,9 +159,10 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         top_p=rig.top_p if args.top_p is None else args.top_p,
         device=str(next(model.parameters()).device),
         end_joints=args.end_joints,
+        refine=args.refine,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
-    keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total"]
+    keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total", "outside_rate"]
     print(report.table(per_character=True, keys=keys + ["artist_joints", "joints"]))
     if args.json_out:
         report.rows_to_json(
@@ -159,6 +171,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
                 "rigs": shown,
                 "candidates": options.candidates,
                 "end_joints": options.end_joints,
+                "refine": options.refine,
                 "mean": report.means(),
             },
         )

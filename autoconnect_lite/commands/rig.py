@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ..cli import UserError
-from . import add_end_joints_argument, add_rigging_run_arguments
+from . import add_end_joints_argument, add_refine_argument, add_rigging_run_arguments
 
 HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb"
 
@@ -46,6 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
     add_end_joints_argument(parser)
+    add_refine_argument(parser)
     parser.add_argument(
         "--temperature",
         type=float,
@@ -157,6 +158,7 @@ def run(args: argparse.Namespace) -> int:
         threads=args.threads,
         device=str(resolve_device(args.device)),
         end_joints=args.end_joints,
+        refine=args.refine,
     )
     check_output(args.output, GLTF_SUFFIXES, "output")
     outputs = [args.output]

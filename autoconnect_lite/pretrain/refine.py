@@ -98,7 +98,7 @@ def snap_joints(
         better = d[np.arange(len(movable)), best] < depth[movable]
         joints[movable[better]] = candidates[better, best[better]]
         moved[movable[better]] = True
-    return Skeleton(joints, skeleton.parents.copy()), moved
+    return skeleton.with_joints(joints), moved
 
 
 def refine_skeleton(

@@ -14,6 +14,7 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from tqdm.auto import tqdm
 
 from ..model.likelihood import sequence_log_likelihoods
 from ..scoring.reports import Report, skeleton_report_row
+from ..scoring.surface import SurfaceField, outside_rate
 from ..skeleton import Skeleton
 from ..tokenizer import (
     BatchedGrammar,
@@ -33,6 +35,7 @@ from ..tokenizer import (
 )
 from ..zoo import character_specs, make_character
 from .data import sample_surface
+from .refine import REFINEMENTS, snap_joints
 
 
 @dataclass(frozen=True)
@@ -403,6 +406,7 @@ def evaluate_on_zoo(
     shape: str = "base",
     families=None,
     pose: str = "rest",
+    refine: str = "none",
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
     ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
@@ -413,17 +417,24 @@ def evaluate_on_zoo(
     drawn with ``options`` (which must then sample), and the model's most likely one per
     token is scored (:func:`predict_chosen`, the ``rig`` command's rule). ``families``
     (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
+    ``refine`` is the joint refinement applied to each decoded skeleton before it is scored
+    (:func:`~autoconnect_lite.pretrain.refine.refine_skeleton`: ``"none"`` or ``"snap"``).
 
     Returns
     -------
     report : autoconnect_lite.scoring.reports.Report
-        One row per character (id ``family/seed``).
+        One row per character (id ``family/seed``): the rig metrics, ``outside_rate`` (the
+        share of predicted joints outside the mesh, :mod:`autoconnect_lite.scoring.surface`)
+        and ``joint_ratio`` (predicted joints over true joints).
     extra : dict
         ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
         batches of ``batch`` characters; building the zoo characters and scoring excluded)
         and ``not_a_tree_rate`` (outputs that failed to decode or needed repairs).
     predictions : list of Prediction
+        The decoded predictions, their skeletons refined as asked.
     """
+    if refine not in REFINEMENTS:
+        raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     options = options or SamplingOptions()
@@ -452,9 +463,16 @@ def evaluate_on_zoo(
                 preds = predict_chosen(model, pts, candidates, options, seed=seed_start + start)
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
-                report.add(f"{family}/{s}", skeleton_report_row(pred.skeleton, c.skeleton))
+                field = SurfaceField.from_mesh(c.mesh)
+                if pred.valid and refine == "snap":
+                    pred = dataclasses.replace(pred, skeleton=snap_joints(pred.skeleton, field)[0])
+                row = skeleton_report_row(pred.skeleton, c.skeleton)
+                if pred.valid:
+                    row["outside_rate"] = outside_rate(pred.skeleton.joints, field)
+                    row["joint_ratio"] = pred.skeleton.n_joints / c.skeleton.n_joints
+                report.add(f"{family}/{s}", row)
                 tokens.append(len(pred.tokens))
-            predictions += preds
+                predictions.append(pred)
             bar.update(len(chunk))
     extra = {
         "mean_tokens": float(np.mean(tokens)),

@@ -29,6 +29,11 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     (:func:`autoconnect_lite.model.likelihood.sequence_log_likelihoods` with ``per_token=True``)
     and the highest wins. The mean, not the sum, because a sum of log-probabilities falls
     with every token written and would always prefer the skeleton with the fewest joints.
+``refine``
+    Joint placement that respects the surface (:func:`autoconnect_lite.pretrain.refine.refine_skeleton`):
+    with ``refine="snap"`` (the default) each joint of the chosen skeleton that lies outside
+    the mesh or near its surface moves to the deepest point inside within 4.5 % of the
+    character's size; the tree is kept. ``"none"`` keeps the model's joints.
 ``skinning``
     Geodesic-aware skin weights from a skinning checkpoint
     (:func:`autoconnect_lite.skinning.predict_weights`), in the normalized frame.
@@ -53,6 +58,7 @@ from ..character import Character, CharacterError, Similarity, normalize
 from ..devices import resolve_device
 from ..model import load_checkpoint as load_rigformer
 from ..paths import checkpoint_dir
+from ..pretrain.refine import REFINEMENTS, refine_skeleton
 from ..pretrain.sample import (
     SamplingOptions,
     choose_candidate,
@@ -77,6 +83,7 @@ STAGES = (
     "points",
     "candidates",
     "choose",
+    "refine",
     "skinning",
     "output",
 )
@@ -113,6 +120,9 @@ class RigOptions:
         (:meth:`~autoconnect_lite.skeleton.Skeleton.without_end_joints`), as artists' rigs
         for game engines usually end: at the head, hand and foot, each moving the part
         beyond it.
+    refine : str
+        The joint refinement after the choice (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`):
+        ``snap`` (the default) or ``none``.
     """
 
     candidates: int = 4
@@ -123,6 +133,7 @@ class RigOptions:
     threads: int | None = 1
     device: str = "cpu"
     end_joints: str = "keep"
+    refine: str = "snap"
 
     def __post_init__(self):
         if int(self.candidates) != self.candidates or self.candidates < 1:
@@ -138,6 +149,8 @@ class RigOptions:
         if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
             raise ValueError(f"threads must be a whole number >= 1 or None, got {self.threads}")
         check_end_joints(self.end_joints)
+        if self.refine not in REFINEMENTS:
+            raise ValueError(f"refine must be one of {REFINEMENTS}, got {self.refine!r}")
 
 
 @dataclass
@@ -305,6 +318,8 @@ def rig_mesh(
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("choose")
+        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine)
+        clock.done("refine")
         weights = predict_weights(skin_model, norm_mesh, norm_skeleton)
         clock.done("skinning")
         normalized = Character(norm_mesh, norm_skeleton, weights)

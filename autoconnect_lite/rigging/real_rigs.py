@@ -19,6 +19,7 @@ from pathlib import Path
 from ..character import Character
 from ..io import load_character
 from ..scoring.reports import Report, skeleton_report_row
+from ..scoring.surface import SurfaceField, outside_rate
 from ..skeleton import Skeleton
 from .pipeline import RigOptions, RigResult, rig_mesh
 
@@ -80,7 +81,8 @@ def rig_real_characters(
     -------
     report : Report
         One row per character, id the file's stem: the rig metrics, ``valid``,
-        ``artist_joints``, ``joints`` (predicted) and ``joint_ratio`` (their quotient).
+        ``artist_joints``, ``joints`` (predicted), ``joint_ratio`` (their quotient) and
+        ``outside_rate`` (the share of predicted joints outside the mesh).
     results : dict of str to RealRigResult
         By row id.
     """
@@ -103,6 +105,9 @@ def rig_real_characters(
             artist_joints=artist.n_joints,
             joints=predicted.n_joints,
             joint_ratio=result.joint_ratio,
+            outside_rate=outside_rate(
+                predicted.joints, SurfaceField.from_mesh(rigged.normalized.mesh)
+            ),
         )
         report.add(path.stem, row)
         results[path.stem] = result

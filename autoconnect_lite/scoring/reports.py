@@ -52,7 +52,9 @@ RIG_KEYS = (
 #: Skinning metrics in table order (DESIGN §7).
 SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist")
 #: Shown in percent in tables (as the paper reports them); stored as fractions.
-PERCENT_KEYS = frozenset({"cd_j2j", "cd_j2b", "cd_b2b", "iou", "precision", "recall"})
+PERCENT_KEYS = frozenset(
+    {"cd_j2j", "cd_j2b", "cd_b2b", "iou", "precision", "recall", "outside_rate"}
+)
 #: Reward parts, shown as points.
 POINT_KEYS = frozenset({"r_cd", "r_ted", "r_hjs", "total"})
 #: Column headings of the table.
@@ -72,6 +74,8 @@ LABELS = {
     "avg_l1": "avgL1",
     "avg_dist": "avgDist",
     "valid": "valid",
+    "outside_rate": "outside%",
+    "joint_ratio": "joints/true",
 }
 
 
@@ -187,16 +191,16 @@ class Report:
             out[key] = float(col.mean()) if len(col) else math.nan
         return out
 
-    def summary(self, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+    def summary(self, extra: Mapping[str, float | str] | None = None) -> dict[str, float | str]:
         """The flat summary that :meth:`to_json` writes: the means (``valid`` becomes
         ``valid_rate``), ``count``, and the ``extra`` entries (e.g. ``mean_tokens``,
-        ``seconds_per_character``)."""
-        out: dict[str, float] = {}
+        ``seconds_per_character``; numbers, or text for a setting such as ``refine``)."""
+        out: dict[str, float | str] = {}
         for key, value in self.means().items():
             out["valid_rate" if key == "valid" else key] = value
         out["count"] = len(self)
-        for key, value in (extra or {}).items():
-            out[str(key)] = _as_float(key, value)
+        for key, value in (extra or {}).items():  # a setting may be text (refine: snap)
+            out[str(key)] = value if isinstance(value, str) else _as_float(key, value)
         return out
 
     def to_json(self, path, extra: Mapping[str, float] | None = None) -> dict[str, float]:
@@ -273,6 +277,32 @@ class Report:
 
     def __repr__(self) -> str:
         return f"Report({self.title!r}, {len(self)} rows, keys={self.keys})"
+
+
+#: The columns of :func:`family_report`'s table in ``evaluate-rig``.
+FAMILY_KEYS = ("cd_j2j", "cd_j2b", "cd_b2b", "r_ted", "total", "outside_rate", "joint_ratio")
+
+
+def family_report(report: Report) -> Report:
+    """One row per family: the means of a report's rows whose ids are ``family/seed``.
+
+    Examples
+    --------
+    >>> rep = Report("demo")
+    >>> rep.add("fish/1", {"cd_j2j": 0.02})
+    >>> rep.add("fish/2", {"cd_j2j": 0.04})
+    >>> rep.add("bird/3", {"cd_j2j": 0.01})
+    >>> [(r.id, round(r.values["cd_j2j"], 3)) for r in family_report(rep).rows]
+    [('fish', 0.03), ('bird', 0.01)]
+    """
+    groups: dict[str, Report] = {}
+    for row in report.rows:
+        family = row.id.split("/", 1)[0]
+        groups.setdefault(family, Report(family)).add(row.id, row.values)
+    out = Report(f"{report.title}, by family")
+    for family, group in groups.items():
+        out.add(family, group.means())
+    return out
 
 
 # ---------------------------------------------------------------------- rig rows
