@@ -199,3 +199,27 @@ def test_the_chosen_candidate_is_the_models_most_likely_per_token(model, points)
 def test_candidates_must_be_sampled_after_the_first(model):
     with pytest.raises(ValueError, match="sampled"):
         evaluate_on_zoo(model, TEST_SEED_START, 1, SamplingOptions(), candidates=2, progress=False)
+
+
+def test_evaluate_on_zoo_reports_joints_outside_and_refines_when_asked(model):
+    from autoconnect_lite.pretrain.refine import snap_joints
+    from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
+
+    opts = SamplingOptions(max_length=60)
+    plain, _, raw = evaluate_on_zoo(model, TEST_SEED_START, 2, opts, progress=False)
+    snapped, _, refined = evaluate_on_zoo(
+        model, TEST_SEED_START, 2, opts, progress=False, refine="snap"
+    )
+    for i, (family, seed) in enumerate(
+        [(FAMILIES[0], TEST_SEED_START), (FAMILIES[1], TEST_SEED_START + 1)]
+    ):
+        character = make_character(family, seed)
+        field = SurfaceField.from_mesh(character.mesh)
+        row = plain.rows[i].values
+        assert row["outside_rate"] == outside_rate(raw[i].skeleton.joints, field)
+        assert row["joint_ratio"] == raw[i].skeleton.n_joints / character.skeleton.n_joints
+        expected = snap_joints(raw[i].skeleton, field)[0]  # the same tree, its joints snapped
+        assert refined[i].skeleton == expected and refined[i].tokens == raw[i].tokens
+        assert snapped.rows[i].values["outside_rate"] <= row["outside_rate"]
+    with pytest.raises(ValueError, match="refine must be one of"):
+        evaluate_on_zoo(model, TEST_SEED_START, 1, opts, progress=False, refine="learned")
