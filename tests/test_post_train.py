@@ -253,6 +253,7 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
         "shape": "base",
         "pose": "contact",
         "families": ["snake"],
+        "refine": ["none"],
     }
     printed = capsys.readouterr().out
     assert f"{long_name} - tiny: total" in printed
@@ -388,3 +389,20 @@ def test_prefs_only_samples_the_characters_from_seed_start(
     assert main(train) == 2
     assert "validation and test splits" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_compare_checkpoints_scores_each_refinement_as_its_own_column(tiny_checkpoint):
+    from autoconnect_lite.paper.ablation import compare_checkpoints
+
+    result = compare_checkpoints(
+        [tiny_checkpoint], count=2, resamples=200, progress=False, refine=("none", "snap")
+    )
+    assert list(result["summaries"]) == ["tiny", "tiny+snap"] and result["baseline"] == "tiny"
+    assert result["characters"]["refine"] == ["none", "snap"]
+    plain, snapped = result["summaries"]["tiny"], result["summaries"]["tiny+snap"]
+    assert snapped["outside_rate"] <= plain["outside_rate"]
+    assert snapped["joint_ratio"] == plain["joint_ratio"]  # the snap keeps every joint
+    change = result["changes"]["tiny+snap"]["outside_rate"]
+    assert np.isclose(change["mean_change"], snapped["outside_rate"] - plain["outside_rate"])
+    with pytest.raises(ValueError, match="each refinement once"):
+        compare_checkpoints([tiny_checkpoint], count=1, progress=False, refine=("snap", "snap"))

@@ -9,7 +9,9 @@ The DPO ablation (the paper's Table 4, ``tab:ab dpo``) is::
 Each checkpoint decodes the same characters (greedy, grammar-constrained where it can); the
 change of every mean against the first checkpoint comes with a paired bootstrap confidence
 interval over the characters. ``--families``, ``--shape`` and ``--pose`` pick the characters
-as ``evaluate-rig`` does (lesson 07's held-out-family and pose-shift tests).
+as ``evaluate-rig`` does (lesson 07's held-out-family and pose-shift tests). ``--refine none
+snap`` scores every checkpoint with and without the snap of joints into the mesh (``NAME`` and
+``NAME+snap``), so the shape pathway and the refinement are measured separately.
 """
 
 from __future__ import annotations
@@ -40,6 +42,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=256, help="characters (default 256)")
     parser.add_argument("--resamples", type=int, default=10_000, help="bootstrap resamples")
     parser.add_argument("--json", dest="json_out", help="write every summary and interval here")
+    parser.add_argument(
+        "--refine",
+        nargs="+",
+        choices=("none", "snap"),
+        default=["none"],
+        help="joint refinements to score each checkpoint under (default none: the models' own "
+        "joints); 'none snap' shows what the snap buys, as NAME and NAME+snap",
+    )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
     add_device_argument(parser)
@@ -64,14 +74,16 @@ def run(args: argparse.Namespace) -> int:
         shape=args.shape,
         pose=args.pose,
         families=args.families,
+        refine=tuple(args.refine),
     )
     names = list(result["summaries"])
     width = max(24, *(len(n) + 2 for n in names))  # a long folder name keeps a gap before it
     print(f"{'metric':<22}" + "".join(f"{n:>{width}}" for n in names))
-    for key in ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate"):
+    shown = ("total", "cd_j2j", "cd_j2b", "cd_b2b", "iou", "r_ted", "r_hjs", "valid_rate")
+    for key in (*shown, "outside_rate", "joint_ratio"):
         print(f"{key:<22}" + "".join(f"{result['summaries'][n][key]:>{width}.4f}" for n in names))
     for name, change in result["changes"].items():
-        for key in ("total", "cd_j2j"):
+        for key in ("total", "cd_j2j", "outside_rate"):
             c = change[key]
             print(
                 f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "

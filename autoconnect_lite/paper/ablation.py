@@ -22,6 +22,7 @@ def evaluate_checkpoints(
     progress: bool = True,
     device="cpu",
     characters: dict | None = None,
+    refine=("none",),
 ) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
 
@@ -41,30 +42,53 @@ def evaluate_checkpoints(
         Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
         :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
         shape, rest pose, every family).
+    refine : sequence of str
+        Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
+        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
+        ``label+snap`` for the snap, so one comparison shows what each stage buys.
 
     Returns
     -------
-    dict of label to (report, extra, predictions, constrained), in the order of
-    ``checkpoints`` (see :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
+    dict of label to (report, extra, predictions, constrained), checkpoint by checkpoint
+    and refinement by refinement in the order given (see
+    :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
     """
+    if not refine or len(set(refine)) < len(refine):
+        raise ValueError(f"refine must name each refinement once, got {list(refine)}")
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory, device=device)
         constrained = model.config.has_grammar
-        report, extra, preds = evaluate_on_zoo(
-            model,
-            seed_start,
-            count,
-            SamplingOptions(constrained=constrained),
-            progress=progress,
-            **(characters or {}),
-        )
-        out[label] = (report, extra, preds, constrained)
+        for stage in refine:
+            report, extra, preds = evaluate_on_zoo(
+                model,
+                seed_start,
+                count,
+                SamplingOptions(constrained=constrained),
+                progress=progress,
+                refine=stage,
+                **(characters or {}),
+            )
+            out[label if stage == "none" else f"{label}+{stage}"] = (
+                report,
+                extra,
+                preds,
+                constrained,
+            )
     return out
 
 
 #: Means whose change is reported with a bootstrap interval.
-KEYS = ("total", "cd_j2j", "r_cd", "r_ted", "r_hjs", "tree_edit_distance", "iou")
+KEYS = (
+    "total",
+    "cd_j2j",
+    "r_cd",
+    "r_ted",
+    "r_hjs",
+    "tree_edit_distance",
+    "iou",
+    "outside_rate",
+)
 
 
 def compare_checkpoints(
@@ -77,6 +101,7 @@ def compare_checkpoints(
     shape: str = "base",
     pose: str = "rest",
     families=None,
+    refine=("none",),
 ) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
@@ -98,10 +123,13 @@ def compare_checkpoints(
         Zoo knobs of the characters (``pose="contact"``: the pose-shift test of lesson 07).
     families : sequence of str, optional
         Zoo families that take turns (default all; one alone tests a held-out family).
+    refine : sequence of str
+        Joint refinements each checkpoint is scored under (:func:`evaluate_checkpoints`);
+        the baseline is the first checkpoint under the first refinement.
 
     Returns
     -------
-    dict with ``characters`` (count, seed_start, shape, pose, families), ``summaries`` (name -> mean metrics) and
+    dict with ``characters`` (count, seed_start, shape, pose, families, refine), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
     named = {Path(path).name: path for path in checkpoints}
@@ -115,10 +143,10 @@ def compare_checkpoints(
         "pose": pose,
         "families": None if families is None else tuple(families),
     }
-    results = evaluate_checkpoints(named, seed_start, count, progress, device, knobs)
+    results = evaluate_checkpoints(named, seed_start, count, progress, device, knobs, refine)
     reports = {name: r[0] for name, r in results.items()}
     summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
-    base = Path(checkpoints[0]).name
+    base = next(iter(results))
     changes = {}
     for name, report in reports.items():
         if name == base:
@@ -133,6 +161,7 @@ def compare_checkpoints(
             "count": count,
             **knobs,
             "families": None if families is None else list(families),
+            "refine": list(refine),
         },
         "baseline": base,
         "summaries": summaries,
