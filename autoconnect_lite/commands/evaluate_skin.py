@@ -1,6 +1,14 @@
 """``autoconnect-lite evaluate-skin``: a skinning checkpoint's mean metrics on zoo characters,
-or (``--real-rigs``) skinning checkpoints and the inverse-distance baseline against the
-artists' weights of real rigs (:mod:`autoconnect_lite.skinning.real_rigs`)."""
+or (``--real-rigs``) skinning checkpoints and the baselines against the artists' weights of
+real rigs (:mod:`autoconnect_lite.skinning.real_rigs`).
+
+The baselines (``--baseline``, repeatable) are inverse distance, bone heat
+(:mod:`autoconnect_lite.skinning.bone_heat`) and, on real rigs, Blender's own Automatic
+Weights run through ``.venv-blender`` (:mod:`autoconnect_lite.skinning.blender_baseline`).
+On the zoo a ``--baseline`` is scored instead of the checkpoint. The real-rig table
+(``--real-rigs --json FILE``) holds every method's rows and means, each mean with a
+bootstrap interval over the rigs, and each method's paired change against Blender's.
+"""
 
 from __future__ import annotations
 
@@ -20,6 +28,11 @@ HELP = (
 )
 #: The checkpoints ``--real-rigs`` compares when no ``--checkpoint`` is given.
 REAL_RIG_CHECKPOINTS = ("skinning", "skinning_knn")
+#: ``--baseline`` choices; without one, ``--real-rigs`` scores them all (Blender's when
+#: ``.venv-blender`` is there).
+BASELINES = ("inverse_distance", "bone_heat", "blender")
+#: Bootstrap resamples of the real-rig intervals.
+RESAMPLES = 10_000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,8 +47,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_real_rigs_argument(
         parser,
         "instead of zoo characters, score against the artists' weights of these skinned "
-        "glTF files, beside inverse distance to the 6 nearest bones (power 4); no FILE: the "
-        "real rigs of ../shared/real_rigs. The zoo options are not used",
+        "glTF files, beside the baselines; no FILE: the real rigs of ../shared/real_rigs. "
+        "The zoo options are not used",
+    )
+    parser.add_argument(
+        "--baseline",
+        choices=BASELINES,
+        action="append",
+        default=None,
+        help="a baseline (repeatable): inverse distance to the 6 nearest bones (power 4), "
+        "bone heat (Baran & Popovic 2007), or Blender's Automatic Weights through "
+        ".venv-blender (--real-rigs only). With --real-rigs, default: all three (Blender's "
+        "when .venv-blender exists); on the zoo it is scored instead of the checkpoint",
     )
     parser.add_argument(
         "--zoo-seed-start",
@@ -87,8 +110,10 @@ def run(args: argparse.Namespace) -> int:
 def _run_zoo(args: argparse.Namespace, device) -> int:
     from ..paths import CHECKPOINTS
     from ..skinning import load_checkpoint
-    from ..skinning.evaluation import evaluate_zoo, reports
+    from ..skinning.evaluation import evaluate_zoo, evaluate_zoo_weights, reports
 
+    if args.baseline:
+        return _run_zoo_baseline(args, evaluate_zoo_weights, reports)
     if args.checkpoint and len(args.checkpoint) > 1:
         raise UserError(
             f"the zoo evaluation scores one --checkpoint at a time, got {len(args.checkpoint)} "
@@ -122,15 +147,70 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
     return 0
 
 
+def _run_zoo_baseline(args: argparse.Namespace, evaluate_zoo_weights, reports) -> int:
+    if len(args.baseline) > 1 or args.checkpoint:
+        raise UserError("the zoo evaluation scores one --baseline, without --checkpoint")
+    (baseline,) = args.baseline
+    if baseline == "blender":
+        raise UserError("--baseline blender runs on files: use it with --real-rigs")
+    method = _baseline_methods([baseline])[0]
+    summary, rows = evaluate_zoo_weights(
+        lambda mesh, skeleton: method.predict(mesh, skeleton, None),
+        args.zoo_seed_start,
+        args.count,
+        args.families,
+        pose=args.pose,
+        detail=args.detail,
+        shape=args.shape,
+        end_joints=args.end_joints,
+    )
+    everything, near = reports(rows)
+    print(everything.table())
+    if len(near):
+        print(near.table())
+    if args.rows:
+        args.rows.parent.mkdir(parents=True, exist_ok=True)
+        everything.rows_to_json(args.rows)
+    print(
+        f"baseline {method.name} (zoo pose {args.pose}, detail {args.detail}, "
+        f"shape {args.shape}, end joints {args.end_joints})"
+    )
+    _write_or_print(args.json, summary)
+    return 0
+
+
+def _baseline_methods(baselines) -> list:
+    """The WeightMethods of ``--baseline`` names, in order."""
+    from ..skinning.real_rigs import blender_method, bone_heat_method, inverse_distance_method
+
+    make = {
+        "inverse_distance": inverse_distance_method,
+        "bone_heat": bone_heat_method,
+        "blender": blender_method,
+    }
+    return [make[name]() for name in dict.fromkeys(baselines)]
+
+
+def _real_rig_baselines(chosen) -> list[str]:
+    """``--baseline`` on real rigs: the chosen ones (Blender's must be there), or all three,
+    Blender's left out with one line saying why when ``.venv-blender`` is missing."""
+    from ..io.blender import blender_available
+
+    missing = blender_available()
+    if chosen:
+        if "blender" in chosen and missing:
+            raise UserError(f"--baseline blender: {missing}")
+        return list(chosen)
+    if missing:
+        print(f"Blender's automatic weights left out: {missing}")
+        return [b for b in BASELINES if b != "blender"]
+    return list(BASELINES)
+
+
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
     from ..paths import REPO_ROOT, checkpoint_dir
     from ..skinning import load_checkpoint
-    from ..skinning.real_rigs import (
-        REAL_RIGS,
-        checkpoint_method,
-        inverse_distance_method,
-        score_real_rigs,
-    )
+    from ..skinning.real_rigs import REAL_RIGS, checkpoint_method, real_rig_table, score_real_rigs
 
     files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "scores the artists' weights of")
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
@@ -144,24 +224,21 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
         resolved = Path(directory).resolve()
         inside = resolved.is_relative_to(REPO_ROOT)
         sources[name] = str(resolved.relative_to(REPO_ROOT) if inside else directory)
-    methods.append(inverse_distance_method())
-    sources[methods[-1].name] = None
+    for method in _baseline_methods(_real_rig_baselines(args.baseline)):
+        methods.append(method)
+        sources[method.name] = None
     reports = score_real_rigs(files, methods)
     for report in reports.values():
         print(report.table(per_character=True))
-    means = {name: report.means() for name, report in reports.items()}
-    print("mean avg_l1: " + ", ".join(f"{n} {m['avg_l1']:.3f}" for n, m in means.items()))
-    result = {
-        "rigs": shown,
-        "methods": {
-            name: {
-                "checkpoint": sources[name],
-                "mean": means[name],
-                "rigs": {row.id: row.values for row in report.rows},
-            }
-            for name, report in reports.items()
-        },
-    }
+    result = real_rig_table(reports, shown, sources, RESAMPLES)
+    print(
+        "mean avg_l1: "
+        + ", ".join(
+            f"{n} {m['mean']['avg_l1']:.3f} [{m['interval']['avg_l1'][0]:.3f}, "
+            f"{m['interval']['avg_l1'][1]:.3f}]"
+            for n, m in result["methods"].items()
+        )
+    )
     _write_or_print(args.json, result)
     return 0
 

@@ -9,6 +9,10 @@ interpreter in a subprocess; the script imports each file with
 armatures, bones, meshes, vertex groups and actions Blender created (the script's
 docstring lists every field). Blender converts glTF's y up back to z up, so bone heads
 come out in the course's own frame.
+
+:func:`automatic_weights_in_blender` runs ``tools/blender_autoweights.py`` the same way:
+it skins a file's meshes again with Ctrl+P > With Automatic Weights (Blender's bone heat)
+and returns the weights, the baseline of ``evaluate-skin --real-rigs --baseline blender``.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from ..paths import REPO_ROOT
 
 #: The script Blender's Python runs to import and describe files.
 INSPECT_SCRIPT = REPO_ROOT / "tools" / "blender_inspect.py"
+#: The script Blender's Python runs to skin files with Automatic Weights.
+AUTOWEIGHTS_SCRIPT = REPO_ROOT / "tools" / "blender_autoweights.py"
 #: The Blender environment ``make blender-env`` creates.
 BLENDER_ENV = REPO_ROOT / ".venv-blender"
 #: Environment variable naming another interpreter that can ``import bpy``.
@@ -120,30 +126,10 @@ def inspect_many_in_blender(
     for f in files:
         if not f.is_file():
             raise FileNotFoundError(f"{f}: no such file to open in Blender")
-    command = [str(blender_python()), str(INSPECT_SCRIPT)]
-    if geometry:
-        command.append("--geometry")
+    options = ["--geometry"] if geometry else []
     for frame in pose_frames:
-        command += ["--pose-frame", str(int(frame))]
-    command += [str(f) for f in files]
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=False)
-    except subprocess.TimeoutExpired:
-        raise BlenderImportError(
-            f"Blender did not finish inspecting {len(files)} file(s) within {timeout:g} s"
-        ) from None
-    if done.returncode != 0:
-        raise BlenderImportError(
-            f"Blender exited with status {done.returncode} while inspecting "
-            f"{', '.join(f.name for f in files)}: {_tail(done.stderr)}"
-        )
-    try:
-        report = json.loads(done.stdout)
-        described = report["files"]
-    except (json.JSONDecodeError, KeyError, TypeError):
-        raise BlenderImportError(
-            f"{INSPECT_SCRIPT.name} printed no JSON report: {_tail(done.stdout + done.stderr)}"
-        ) from None
+        options += ["--pose-frame", str(int(frame))]
+    described = _run_script(INSPECT_SCRIPT, options, files, timeout, "inspecting")
     failed = [f"{d['path']}: {d['error']}" for d in described if "error" in d]
     if failed:
         raise BlenderImportError("Blender could not import " + "; ".join(failed))
@@ -165,6 +151,75 @@ def inspect_in_blender(
     return inspect_many_in_blender(
         [path], geometry=geometry, pose_frames=pose_frames, timeout=timeout
     )[0]
+
+
+def automatic_weights_in_blender(
+    path: str | os.PathLike, *, deform: Sequence[str] = (), timeout: float = 300.0
+) -> dict:
+    """Skin a glTF file's meshes again with Blender's Automatic Weights (bone heat).
+
+    Runs ``tools/blender_autoweights.py``: import (default options), drop the artist's
+    weights, Merge by Distance, parent to the file's own armature With Automatic Weights.
+
+    Parameters
+    ----------
+    path : str or Path
+        A skinned ``.glb``/``.gltf`` file.
+    deform : sequence of str
+        When given, only these bones deform (the others get no weights); every name must
+        be a bone of the file's armature.
+    timeout : float
+        Seconds before giving up on Blender.
+
+    Returns
+    -------
+    dict
+        ``path``, ``armature``, ``bones``, ``meshes`` (per skinned mesh: ``name``,
+        world ``vertices`` after the merge, ``groups`` with ``name``, ``indices`` and
+        ``weights``) and ``warnings`` (see the script's docstring).
+
+    Raises
+    ------
+    BlenderUnavailable
+        When the Blender environment is missing.
+    FileNotFoundError
+        When the file does not exist.
+    BlenderImportError
+        When Blender cannot import or skin the file (its reason is named), crashes,
+        times out or prints something that is not the expected JSON.
+    """
+    file = Path(path).resolve()
+    if not file.is_file():
+        raise FileNotFoundError(f"{file}: no such file to skin in Blender")
+    options = [item for name in deform for item in ("--deform", str(name))]
+    (described,) = _run_script(AUTOWEIGHTS_SCRIPT, options, [file], timeout, "skinning")
+    if "error" in described:
+        raise BlenderImportError(f"Blender could not skin {file}: {described['error']}")
+    return described
+
+
+def _run_script(
+    script: Path, options: list[str], files: list[Path], timeout: float, doing: str
+) -> list[dict]:
+    """Run a tools/ script with Blender's Python on files; its per-file JSON entries."""
+    command = [str(blender_python()), str(script), *options, *(str(f) for f in files)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        raise BlenderImportError(
+            f"Blender did not finish {doing} {len(files)} file(s) within {timeout:g} s"
+        ) from None
+    if done.returncode != 0:
+        raise BlenderImportError(
+            f"Blender exited with status {done.returncode} while {doing} "
+            f"{', '.join(f.name for f in files)}: {_tail(done.stderr)}"
+        )
+    try:
+        return json.loads(done.stdout)["files"]
+    except (json.JSONDecodeError, KeyError, TypeError):
+        raise BlenderImportError(
+            f"{script.name} printed no JSON report: {_tail(done.stdout + done.stderr)}"
+        ) from None
 
 
 def _tail(text: str, lines: int = 5) -> str:

@@ -100,6 +100,51 @@ def score_character(
     return SkinRow(char_id, m, float(zoo.near_contact_share(character))), pred
 
 
+def evaluate_zoo_weights(
+    predict,
+    seed_start: int = TEST_SEED_START,
+    count: int = 32,
+    families=None,
+    progress: bool = True,
+    pose: str = "rest",
+    detail: str = "base",
+    shape: str = "base",
+    end_joints: str = "keep",
+) -> tuple[dict[str, float], list[SkinRow]]:
+    """:func:`evaluate_zoo` of a weight function that is no model (a baseline).
+
+    Parameters
+    ----------
+    predict : callable
+        ``predict(mesh, skeleton) -> (V, J)`` weights of a normalized zoo character.
+    seed_start, count, families, progress, pose, detail, shape, end_joints
+        As in :func:`evaluate_zoo` (the same characters, the same row ids).
+
+    Returns
+    -------
+    summary, rows
+        As :func:`evaluate_zoo`; ``binding_error`` is NaN (no selection to bind).
+    """
+    check_end_joints(end_joints)
+    knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)
+    specs = zoo_test_characters(seed_start, count, families)
+    rows, seconds = [], 0.0
+    for fam, seed in tqdm(specs, desc="baseline" + knobs.replace("_", " "), disable=not progress):
+        character = with_end_joints(make_character(fam, seed, pose, detail, shape), end_joints)
+        t0 = time.perf_counter()
+        weights = predict(character.mesh, character.skeleton)
+        m = skinning_metrics(
+            weights, character.weights, character.vertices, character.skeleton
+        ).as_dict()
+        seconds += time.perf_counter() - t0
+        m["binding_error"] = float("nan")
+        char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
+        rows.append(SkinRow(char_id, m, float(zoo.near_contact_share(character))))
+    summary = summarize(rows)
+    summary["seconds_per_character"] = seconds / len(specs)
+    return summary, rows
+
+
 def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tuple[str, int]]:
     """(family, seed) pairs: character ``i`` is ``FAMILIES[i % n]`` with seed ``seed_start + i``."""
     if count < 1:

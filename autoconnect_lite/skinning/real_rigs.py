@@ -6,15 +6,17 @@ every :class:`WeightMethod` predict weights for the artist's own skeleton, and s
 against the artist's weights with the DESIGN §7 metrics (:func:`~.metrics.skinning_metrics`:
 precision, recall, avg L1, avg dist over 10 random poses). The methods are skinning
 checkpoints (:func:`checkpoint_method`, through :func:`~.predict.predict_weights`, as
-``rig`` and ``skin`` use them) and the inverse-distance heuristic
-(:func:`inverse_distance_method`).
+``rig`` and ``skin`` use them), the inverse-distance heuristic
+(:func:`inverse_distance_method`), bone heat (:func:`bone_heat_method`,
+:mod:`.bone_heat`) and Blender's own Automatic Weights (:func:`blender_method`, which has
+Blender skin the file again: :mod:`.blender_baseline`).
 
 Explained in lesson 05.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,8 +25,16 @@ import trimesh
 from tqdm.auto import tqdm
 
 from ..io import load_character
-from ..scoring.reports import Report
+from ..scoring.reports import (
+    SKIN_KEYS,
+    Report,
+    paired_bootstrap,
+    paired_relative_change,
+    paired_values,
+)
 from ..skeleton import Skeleton
+from .blender_baseline import blender_automatic_weights
+from .bone_heat import BoneHeatConfig, bone_heat_weights
 from .metrics import skinning_metrics
 from .model import SkinningModel
 from .predict import (
@@ -44,6 +54,9 @@ REAL_RIGS = (
     "RiggedSimple.glb",
 )
 
+#: How tables and JSON name the bone heat method and Blender's Automatic Weights.
+BONE_HEAT, BLENDER = "bone heat", "blender automatic weights"
+
 
 @dataclass(frozen=True)
 class WeightMethod:
@@ -54,17 +67,18 @@ class WeightMethod:
     name : str
         How tables and JSON name it.
     predict : callable
-        ``predict(mesh, skeleton) -> (V, J) weights`` for a normalized mesh (V vertices)
-        and skeleton (J joints); rows non-negative, summing to 1.
+        ``predict(mesh, skeleton, path) -> (V, J) weights`` for a normalized mesh (V
+        vertices) and skeleton (J joints) loaded from the file ``path`` (read again only
+        by methods that need the file itself, Blender's); rows non-negative, summing to 1.
     """
 
     name: str
-    predict: Callable[[trimesh.Trimesh, Skeleton], np.ndarray]
+    predict: Callable[[trimesh.Trimesh, Skeleton, Path], np.ndarray]
 
 
 def checkpoint_method(model: SkinningModel, name: str) -> WeightMethod:
     """A skinning model's weights (:func:`~.predict.predict_weights`)."""
-    return WeightMethod(name, lambda mesh, skeleton: predict_weights(model, mesh, skeleton))
+    return WeightMethod(name, lambda mesh, skeleton, _: predict_weights(model, mesh, skeleton))
 
 
 def inverse_distance_method(
@@ -73,8 +87,34 @@ def inverse_distance_method(
     """Inverse distance to the ``k`` nearest handles (:func:`~.predict.inverse_distance_weights`)."""
     return WeightMethod(
         f"inverse distance (k={k}, power {power:g})",
-        lambda mesh, skeleton: inverse_distance_weights(mesh.vertices, skeleton, k, power),
+        lambda mesh, skeleton, _: inverse_distance_weights(mesh.vertices, skeleton, k, power),
     )
+
+
+def bone_heat_method(config: BoneHeatConfig | None = None) -> WeightMethod:
+    """Bone heat on the normalized mesh (:func:`~.bone_heat.bone_heat_weights`)."""
+    return WeightMethod(
+        BONE_HEAT, lambda mesh, skeleton, _: bone_heat_weights(mesh, skeleton, config)
+    )
+
+
+def blender_method() -> WeightMethod:
+    """Blender's Automatic Weights (:func:`~.blender_baseline.blender_automatic_weights`).
+
+    Blender skins the file again in a subprocess; the normalized mesh passed is the
+    loaded file's, in its vertex order. Raises ``BlenderUnavailable`` without
+    ``.venv-blender``.
+    """
+
+    def predict(mesh: trimesh.Trimesh, skeleton: Skeleton, path: Path) -> np.ndarray:
+        character = load_character(path)
+        if character.n_vertices != len(mesh.vertices):
+            raise ValueError(
+                f"{path} has {character.n_vertices} vertices, the mesh {len(mesh.vertices)}"
+            )
+        return blender_automatic_weights(path, character).weights
+
+    return WeightMethod(BLENDER, predict)
 
 
 def rig_id(path: Path) -> str:
@@ -125,7 +165,7 @@ def score_real_rigs(
     for path in tqdm(list(paths), desc="real rigs", disable=not progress):
         artist, _ = load_character(path).normalized()
         for method in methods:
-            weights = method.predict(artist.mesh, artist.skeleton)
+            weights = method.predict(artist.mesh, artist.skeleton, Path(path))
             metrics = skinning_metrics(
                 weights,
                 artist.weights,
@@ -138,11 +178,83 @@ def score_real_rigs(
     return reports
 
 
+def real_rig_table(
+    reports: Mapping[str, Report],
+    rigs,
+    sources: Mapping[str, str | None],
+    resamples: int = 10_000,
+    confidence: float = 0.95,
+) -> dict:
+    """The real-rig table (``evaluate-skin --real-rigs --json``) of :func:`score_real_rigs`.
+
+    Parameters
+    ----------
+    reports : mapping of str to Report
+        Method name -> its rows over the same rigs.
+    rigs : list
+        The files, as the table names them.
+    sources : mapping of str to str or None
+        Method name -> its checkpoint folder (``None`` for a baseline).
+    resamples : int
+        Bootstrap resamples of the rigs (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`).
+    confidence : float
+
+    Returns
+    -------
+    dict
+        ``rigs``, ``resamples``, ``confidence`` and ``methods``: per method its
+        ``checkpoint``, ``mean`` (the four DESIGN §7 figures), ``interval`` (per figure the
+        bootstrap interval of its mean over the rigs), ``rigs`` (per rig its figures) and,
+        when Blender's weights are among the reports, ``change_vs_blender``: per figure
+        the paired change of the mean (``mean_change``, ``low``, ``high``), the same as a
+        fraction of Blender's mean (``relative_*``) and ``rigs_better``, the rigs where
+        the method does better than Blender's weights.
+    """
+    blender = reports.get(BLENDER)
+    lower_is_better = {"avg_l1", "avg_dist"}
+    methods = {}
+    for name, report in reports.items():
+        entry = {"checkpoint": sources[name], "mean": report.means(), "interval": {}}
+        for key in SKIN_KEYS:
+            values = report.column(key)
+            # the bootstrap interval of a mean is that of its change from 0
+            _, low, high = paired_bootstrap(
+                np.zeros_like(values), values, n=resamples, confidence=confidence
+            )
+            entry["interval"][key] = [low, high]
+        if blender is not None and name != BLENDER:
+            entry["change_vs_blender"] = {}
+            for key in SKIN_KEYS:
+                a, b = paired_values(blender, report, key)
+                change, low, high = paired_bootstrap(a, b, n=resamples, confidence=confidence)
+                rel, rel_low, rel_high = paired_relative_change(
+                    a, b, n=resamples, confidence=confidence
+                )
+                better = b < a if key in lower_is_better else b > a
+                entry["change_vs_blender"][key] = {
+                    "mean_change": change,
+                    "low": low,
+                    "high": high,
+                    "relative_change": rel,
+                    "relative_low": rel_low,
+                    "relative_high": rel_high,
+                    "rigs_better": int(better.sum()),
+                }
+        entry["rigs"] = {row.id: row.values for row in report.rows}
+        methods[name] = entry
+    return {"rigs": rigs, "resamples": resamples, "confidence": confidence, "methods": methods}
+
+
 __all__ = [
+    "BLENDER",
+    "BONE_HEAT",
     "REAL_RIGS",
     "WeightMethod",
+    "blender_method",
+    "bone_heat_method",
     "checkpoint_method",
     "inverse_distance_method",
+    "real_rig_table",
     "rig_id",
     "score_real_rigs",
 ]
