@@ -208,6 +208,7 @@ def _real_rig_baselines(chosen) -> list[str]:
 
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
+    from ..io.blender import BlenderImportError
     from ..paths import REPO_ROOT, checkpoint_dir
     from ..skinning import load_checkpoint
     from ..skinning.real_rigs import REAL_RIGS, checkpoint_method, real_rig_table, score_real_rigs
@@ -227,7 +228,10 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
     for method in _baseline_methods(_real_rig_baselines(args.baseline)):
         methods.append(method)
         sources[method.name] = None
-    reports = score_real_rigs(files, methods)
+    try:
+        reports = score_real_rigs(files, methods)
+    except BlenderImportError as exc:
+        raise UserError(str(exc)) from None
     for report in reports.values():
         print(report.table(per_character=True))
     result = real_rig_table(reports, shown, sources, RESAMPLES)

@@ -14,12 +14,20 @@ the steady state of heat spreading over the surface while each vertex is cooled 
   areas (``potpourri3d.vertex_areas``). Multiplying by ``M`` gives the symmetric system
   ``(L + M H) w_i = M H p_i``, factorized once; every joint is one solve.
 * ``H_jj = c · n_j / d_j²``, with ``d_j`` the distance from vertex ``j`` to its nearest
-  handle (DESIGN §7: the bones to a joint's children, a leaf's own point) and ``n_j`` the
-  number of handles at that distance (ties within ``1 + TIE_TOLERANCE``) that the vertex
-  *sees*: the straight segment from the vertex to the handle's closest point crosses no
-  triangle of the mesh (a ray test, ``trimesh``'s embree ray caster). A vertex whose
-  nearest handle is hidden (an arm's inner side, facing the torso's bone) gets ``H = 0``
-  and its weights come from its neighbours alone.
+  handle and ``n_j`` the number of handles at that distance (ties within
+  ``1 + TIE_TOLERANCE``) that the vertex *sees*: the straight segment from the vertex to
+  the handle's closest point crosses no triangle of the mesh (a ray test, ``trimesh``'s
+  embree ray caster). A vertex whose nearest handle is hidden (an arm's inner side, facing
+  the torso's bone) gets ``H = 0`` and its weights come from its neighbours alone.
+  The handles are DESIGN §7's (the bones to a joint's children), with two changes that
+  make them Blender's bones: a leaf reaches on past its joint, continuing its parent's
+  bone by that bone's length (Blender's glTF importer gives a leaf bone its parent's
+  length), and a bone's far end belongs to the child whose bone starts there.
+* ``c = 4`` (``BoneHeatConfig.heat``) reproduces Blender's solver, whose Laplacian is
+  weaker against ``H`` than ``M⁻¹ L`` (it is normalized by its own vertex areas): on
+  subdivided cylinders with chains of 2, 3 and 4 bones these weights lie within avg L1
+  0.028, 0.054 and 0.028 of Blender's with ``c = 4``, against 0.065, 0.170 and 0.249 with
+  the paper's ``c = 1`` (``tests/test_skinning_bone_heat.py`` holds the comparison).
 * ``p_ij = 1 / n_j`` when handle ``i`` is one of those visible nearest handles, else 0.
 
 As in Blender, the raw solution is then cut off below ``WEIGHT_LIMIT_END`` and faded
@@ -69,7 +77,8 @@ class BoneHeatConfig:
     Attributes
     ----------
     heat : float
-        ``c`` of ``H_jj = c / d_j²`` (Baran and Popović's and Blender's 1).
+        ``c`` of ``H_jj = c / d_j²``: 4 is Blender's solver in these units (module
+        docstring); Baran and Popović's 1 diffuses twice as far.
     min_distance : float
         Distances below this (normalized units) count as this, so a vertex on a bone gets
         a finite ``H`` (Blender's ``1e-4``).
@@ -81,7 +90,7 @@ class BoneHeatConfig:
         of that bone's length (:func:`heat_segments`); 0: from the leaf's point.
     """
 
-    heat: float = 1.0
+    heat: float = 4.0
     min_distance: float = 1e-4
     visibility: bool = True
     leaf_length: float = 1.0
@@ -127,7 +136,11 @@ def heat_segments(
 
 
 def visible_nearest_handles(
-    mesh: trimesh.Trimesh, skeleton: Skeleton, visibility: bool = True, leaf_length: float = 1.0
+    mesh: trimesh.Trimesh,
+    skeleton: Skeleton,
+    visibility: bool = True,
+    leaf_length: float = 1.0,
+    min_distance: float = 1e-4,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each vertex's nearest handles that it sees, and the distance to the nearest.
 
@@ -141,6 +154,8 @@ def visible_nearest_handles(
         ``False``: every nearest handle counts as seen.
     leaf_length : float
         How far leaves reach (:func:`heat_segments`).
+    min_distance : float
+        A handle closer than this to a vertex is seen without a ray test.
 
     Returns
     -------
@@ -158,25 +173,28 @@ def visible_nearest_handles(
     tied = seg_d <= distance[:, None] * (1 + TIE_TOLERANCE)
     # a bone's far end is its child's joint, where the child's handle starts: a vertex
     # nearest to that point belongs to the child (past a chain's last joint, to the leaf)
-    at_end = tied & (t >= 1.0) & (np.linalg.norm(ends - starts, axis=1) > 0)
+    at_end = tied & (t >= 1 - TIE_TOLERANCE) & (np.linalg.norm(ends - starts, axis=1) > 0)
     keep = tied & ~at_end
     keep[~keep.any(axis=1)] = tied[~keep.any(axis=1)]
     v_idx, s_idx = np.nonzero(keep)
     seen = np.ones(len(v_idx), dtype=bool)
     if visibility and len(mesh.faces):
         target = starts[s_idx] + t[v_idx, s_idx, None] * (ends[s_idx] - starts[s_idx])
-        seen = ~_blocked(mesh, vertices[v_idx], target)
+        seen = ~_blocked(mesh, vertices[v_idx], target, min_distance)
     nearest = np.zeros((len(vertices), skeleton.n_joints), dtype=bool)
     nearest[v_idx[seen], owner[s_idx[seen]]] = True
     return nearest, distance
 
 
-def _blocked(mesh: trimesh.Trimesh, origins: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """(N,) bool: the open segment from each origin to its target crosses a triangle."""
+def _blocked(
+    mesh: trimesh.Trimesh, origins: np.ndarray, targets: np.ndarray, min_distance: float
+) -> np.ndarray:
+    """(N,) bool: the open segment from each origin to its target crosses a triangle
+    (never when they are closer than ``min_distance``)."""
     span = targets - origins
     length = np.linalg.norm(span, axis=1)
     blocked = np.zeros(len(origins), dtype=bool)
-    cast = np.flatnonzero(length > 0)
+    cast = np.flatnonzero(length > min_distance)
     if not len(cast):
         return blocked
     direction = span[cast] / length[cast, None]
@@ -252,7 +270,7 @@ def bone_heat_weights(
     points = np.asarray(welded.vertices)
     n = len(points)
     nearest, distance = visible_nearest_handles(
-        welded, skeleton, config.visibility, config.leaf_length
+        welded, skeleton, config.visibility, config.leaf_length, config.min_distance
     )
     # parts of the surface where no vertex sees its nearest handle: no visibility test there
     adjacency = sparse.coo_matrix(
