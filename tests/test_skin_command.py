@@ -543,6 +543,7 @@ def test_evaluate_skin_real_rigs_scores_every_method_on_every_rig(real_rigs, tmp
     printed = capsys.readouterr().out
     result = json.loads(out.read_text())
     names = ["skinning (geodesic)", "skinning_knn (knn)", "inverse distance (k=6, power 4)"]
+    names += ["bone heat"] + (["blender automatic weights"] if blender_available() is None else [])
     assert list(result["methods"]) == names
     assert result["rigs"] == [str(f) for f in files]
     for name in names:
@@ -589,7 +590,8 @@ def test_evaluate_skin_real_rigs_scores_the_checkpoints_it_is_given(real_rigs, t
     out = tmp_path / "real.json"
     knn = str(checkpoint_dir("skinning_knn"))
     rig = str(real_rigs / "RiggedSimple.glb")
-    assert main(["evaluate-skin", "--real-rigs", rig, "--checkpoint", knn, "--json", str(out)]) == 0
+    argv = ["evaluate-skin", "--real-rigs", rig, "--checkpoint", knn, "--json", str(out)]
+    assert main([*argv, "--baseline", "inverse_distance"]) == 0
     assert list(json.loads(out.read_text())["methods"]) == [
         "skinning_knn (knn)",
         "inverse distance (k=6, power 4)",

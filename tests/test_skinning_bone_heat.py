@@ -158,8 +158,29 @@ def test_evaluate_skin_scores_baselines_on_the_zoo(tmp_path, capsys):
     summary = json.loads(out.read_text())
     assert summary["count"] == 2 and 0 < summary["avg_l1"] < 2
     assert "baseline bone heat" in capsys.readouterr().out
-    assert main(["evaluate-skin", "--baseline", "blender", "--count", "1"]) == 2
-    assert "--real-rigs" in capsys.readouterr().err
+
+
+def test_compare_skin_pairs_baselines_with_the_first_checkpoint(tmp_path, capsys):
+    from autoconnect_lite.paths import checkpoint_dir
+
+    out = tmp_path / "compare.json"
+    args = ["compare-skin", "--checkpoints", str(checkpoint_dir("skinning"))]
+    rc = main(
+        args
+        + ["--baseline", "bone_heat", "--count", "2", "--resamples", "200", "--no-progress"]
+        + ["--zoo-seed-start", "900000", "--json", str(out)]
+    )
+    assert rc == 0
+    result = json.loads(out.read_text())["baselines"]
+    assert result["baseline"] == "skinning"
+    means = result["summaries"]
+    change = result["changes"]["bone heat"]["avg_l1"]
+    assert change["mean_change"] == pytest.approx(
+        means["bone heat"]["avg_l1"] - means["skinning"]["avg_l1"]
+    )
+    assert change["low"] <= change["mean_change"] <= change["high"]
+    assert main(args) == 2  # one checkpoint and no baseline: nothing to compare
+    assert "--baseline" in capsys.readouterr().err
 
 
 def test_evaluate_skin_real_rigs_table_has_every_baseline_with_intervals(
@@ -189,9 +210,13 @@ def test_evaluate_skin_says_in_one_line_that_blender_is_missing(
     monkeypatch.delenv(blender_module.BLENDER_PYTHON_VAR, raising=False)
     monkeypatch.setattr(blender_module, "BLENDER_ENV", tmp_path / "no-blender")
     rig = str(real_rigs / "RiggedSimple.glb")
-    assert main(["evaluate-skin", "--real-rigs", rig, "--baseline", "blender"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "make blender-env" in err
+    for command in (
+        ["evaluate-skin", "--real-rigs", rig, "--baseline", "blender"],
+        ["evaluate-skin", "--baseline", "blender", "--count", "1"],
+    ):
+        assert main(command) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "make blender-env" in err
     # without --baseline, the other methods are scored and Blender's absence is one line
     assert main(["evaluate-skin", "--real-rigs", rig, "--json", str(tmp_path / "t.json")]) == 0
     said = [line for line in capsys.readouterr().out.splitlines() if "make blender-env" in line]

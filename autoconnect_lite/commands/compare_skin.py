@@ -9,6 +9,9 @@ The hard-split comparison of the geodesic-aware module with the k-nearest baseli
 
 Every checkpoint skins the same characters; each change of a mean against the first
 checkpoint comes with a paired bootstrap interval, and as a fraction of the first's mean.
+``--baseline`` (repeatable: ``bone_heat``, ``inverse_distance``, ``blender``) adds
+baselines on the same characters, each compared with the first checkpoint the same way
+(under ``baselines`` in the JSON); with baselines one checkpoint is enough.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..cli import UserError
 from ..runs import write_json
 from ..zoo.splits import TEST_SEED_START
 from . import add_device_argument
@@ -29,6 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         nargs="+",
         required=True,
         help="skinning checkpoint folders; the first is the baseline",
+    )
+    parser.add_argument(
+        "--baseline",
+        choices=("inverse_distance", "bone_heat", "blender"),
+        action="append",
+        default=None,
+        help="also score this baseline (repeatable): inverse distance, bone heat, or "
+        "Blender's Automatic Weights through .venv-blender; compared with the first checkpoint",
     )
     parser.add_argument(
         "--zoo-seed-start",
@@ -52,28 +64,71 @@ def run(args: argparse.Namespace) -> int:
 
     from ..devices import resolve_device
     from ..paper.ablation import SKIN_CHANGE_KEYS, compare_skinning
+    from ..skinning import load_checkpoint
+    from ..skinning.evaluation import BASELINE_CHANGE_KEYS, compare_to_baselines
 
     device = resolve_device(args.device)
     torch.set_num_threads(max(1, args.threads))
     for path in args.checkpoints:
         if not (Path(path) / "config.json").is_file():
             raise ValueError(f"{path} is not a skinning checkpoint (no config.json)")
-    result = compare_skinning(
-        args.checkpoints,
-        args.zoo_seed_start,
-        args.count,
-        args.pose,
-        args.detail,
-        args.resamples,
-        progress=not args.no_progress,
-        device=device,
-    )
+    if len(args.checkpoints) < 2 and not args.baseline:
+        raise UserError("compare at least two skinning checkpoints, or one with a --baseline")
+    baselines = _baselines(args.baseline or [])
+    result = {}
+    if len(args.checkpoints) > 1:
+        result = compare_skinning(
+            args.checkpoints,
+            args.zoo_seed_start,
+            args.count,
+            args.pose,
+            args.detail,
+            args.resamples,
+            progress=not args.no_progress,
+            device=device,
+        )
+        _print_comparison(result, SKIN_CHANGE_KEYS)
+    if baselines:
+        first = Path(args.checkpoints[0])
+        result["baselines"] = compare_to_baselines(
+            first.name,
+            load_checkpoint(first, device=device),
+            {m.name: (lambda mesh, sk, m=m: m.predict(mesh, sk, None)) for m in baselines},
+            args.zoo_seed_start,
+            args.count,
+            args.pose,
+            args.detail,
+            args.resamples,
+            progress=not args.no_progress,
+        )
+        _print_comparison(result["baselines"], BASELINE_CHANGE_KEYS)
+    if args.json_out:
+        write_json(args.json_out, result)
+    return 0
+
+
+def _baselines(names: list[str]) -> list:
+    """The WeightMethods of ``--baseline``; Blender's must be there."""
+    from ..io.blender import blender_available
+    from ..skinning.real_rigs import blender_method, bone_heat_method, inverse_distance_method
+
+    if "blender" in names and (missing := blender_available()):
+        raise UserError(f"--baseline blender: {missing}")
+    make = {
+        "inverse_distance": inverse_distance_method,
+        "bone_heat": bone_heat_method,
+        "blender": blender_method,
+    }
+    return [make[name]() for name in dict.fromkeys(names)]
+
+
+def _print_comparison(result: dict, keys) -> None:
     names = list(result["summaries"])
     print(f"{'metric':<16}" + "".join(f"{n:>24}" for n in names))
-    for key in SKIN_CHANGE_KEYS:
+    for key in keys:
         print(f"{key:<16}" + "".join(f"{result['summaries'][n][key]:>24.4f}" for n in names))
     for name, change in result["changes"].items():
-        for key in SKIN_CHANGE_KEYS:
+        for key in keys:
             c = change[key]
             print(
                 f"{name} - {result['baseline']}: {key} {c['mean_change']:+.4f} "
@@ -81,6 +136,3 @@ def run(args: argparse.Namespace) -> int:
                 f"{100 * c['relative_change']:+.1f} % "
                 f"({100 * c['relative_low']:+.1f} .. {100 * c['relative_high']:+.1f} %)"
             )
-    if args.json_out:
-        write_json(args.json_out, result)
-    return 0

@@ -57,8 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="a baseline (repeatable): inverse distance to the 6 nearest bones (power 4), "
         "bone heat (Baran & Popovic 2007), or Blender's Automatic Weights through "
-        ".venv-blender (--real-rigs only). With --real-rigs, default: all three (Blender's "
-        "when .venv-blender exists); on the zoo it is scored instead of the checkpoint",
+        ".venv-blender (a zoo character is saved as .glb for it). With --real-rigs, default: "
+        "all three (Blender's when .venv-blender exists); on the zoo one is scored instead "
+        "of the checkpoint",
     )
     parser.add_argument(
         "--zoo-seed-start",
@@ -148,11 +149,13 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
 
 
 def _run_zoo_baseline(args: argparse.Namespace, evaluate_zoo_weights, reports) -> int:
+    from ..io.blender import blender_available
+
     if len(args.baseline) > 1 or args.checkpoint:
         raise UserError("the zoo evaluation scores one --baseline, without --checkpoint")
     (baseline,) = args.baseline
-    if baseline == "blender":
-        raise UserError("--baseline blender runs on files: use it with --real-rigs")
+    if baseline == "blender" and (missing := blender_available()):
+        raise UserError(f"--baseline blender: {missing}")
     method = _baseline_methods([baseline])[0]
     summary, rows = evaluate_zoo_weights(
         lambda mesh, skeleton: method.predict(mesh, skeleton, None),

@@ -20,14 +20,18 @@ Explained in lesson 05.
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import trimesh
 from scipy.spatial import cKDTree
 
 from ..character import Character
+from ..io import save_character
 from ..io.blender import BlenderImportError, automatic_weights_in_blender
+from ..skeleton import Skeleton
 from .geodesic import euclidean_distances
 
 #: Largest distance, as a fraction of the mesh's longest side, from a vertex of the file to
@@ -107,4 +111,38 @@ def blender_automatic_weights(
     return BlenderWeights(weights / total[:, None], int(empty.sum()))
 
 
-__all__ = ["MATCH_TOLERANCE", "BlenderWeights", "blender_automatic_weights"]
+def blender_weights_of_mesh(
+    mesh: trimesh.Trimesh, skeleton: Skeleton, timeout: float = 300.0
+) -> np.ndarray:
+    """Blender's Automatic Weights for a mesh and skeleton that are no file (a zoo character).
+
+    They are saved as a ``.glb`` in a temporary folder (``save_character``, every joint a
+    bone) and skinned by :func:`blender_automatic_weights`.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        V vertices.
+    skeleton : Skeleton
+        J joints, in the mesh's frame.
+    timeout : float
+
+    Returns
+    -------
+    (V, J) float64 array: non-negative rows summing to 1, in ``mesh``'s vertex order.
+    """
+    n_j = skeleton.n_joints
+    # save_character needs weights; Blender removes them before it skins the mesh
+    unskinned = Character(mesh, skeleton, np.full((len(mesh.vertices), n_j), 1.0 / n_j))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "character.glb"
+        save_character(unskinned, path, normals=False)
+        return blender_automatic_weights(path, unskinned, timeout).weights
+
+
+__all__ = [
+    "MATCH_TOLERANCE",
+    "BlenderWeights",
+    "blender_automatic_weights",
+    "blender_weights_of_mesh",
+]

@@ -145,6 +145,67 @@ def evaluate_zoo_weights(
     return summary, rows
 
 
+#: The figures a baseline is compared on (it has no selection, so no binding error).
+BASELINE_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall")
+
+
+def compare_to_baselines(
+    name: str,
+    model: SkinningModel,
+    baselines,
+    seed_start: int = TEST_SEED_START,
+    count: int = 64,
+    pose: str = "rest",
+    detail: str = "base",
+    resamples: int = 10_000,
+    progress: bool = True,
+) -> dict:
+    """Baselines against a checkpoint on the same zoo characters, paired.
+
+    Parameters
+    ----------
+    name : str
+        The checkpoint's label.
+    model : SkinningModel
+    baselines : mapping of str to callable
+        Label -> ``predict(mesh, skeleton) -> (V, J)`` weights (:func:`evaluate_zoo_weights`).
+    seed_start, count, pose, detail
+        The characters, as in :func:`evaluate_zoo`.
+    resamples : int
+        Bootstrap resamples of the characters.
+    progress : bool
+
+    Returns
+    -------
+    dict with ``baseline`` (``name``), ``summaries`` (label -> :func:`evaluate_zoo` means)
+    and ``changes`` (baseline label -> key of ``BASELINE_CHANGE_KEYS`` -> ``mean_change``,
+    ``low``, ``high``, ``relative_change``, ``relative_low``, ``relative_high``: the change
+    of the baseline's mean from the checkpoint's, 95 % paired intervals).
+    """
+    from ..scoring.reports import paired_bootstrap, paired_relative_change
+
+    knobs = {"pose": pose, "detail": detail, "progress": progress}
+    summary, rows = evaluate_zoo(model, seed_start, count, **knobs)
+    summaries, changes = {name: summary}, {}
+    for label, predict in baselines.items():
+        summaries[label], other = evaluate_zoo_weights(predict, seed_start, count, **knobs)
+        changes[label] = {}
+        for key in BASELINE_CHANGE_KEYS:
+            a = [r.metrics[key] for r in rows]
+            b = [r.metrics[key] for r in other]
+            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
+            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
+            changes[label][key] = {
+                "mean_change": diff,
+                "low": lo,
+                "high": hi,
+                "relative_change": rel,
+                "relative_low": rlo,
+                "relative_high": rhi,
+            }
+    return {"baseline": name, "summaries": summaries, "changes": changes}
+
+
 def zoo_test_characters(seed_start: int, count: int, families=None) -> list[tuple[str, int]]:
     """(family, seed) pairs: character ``i`` is ``FAMILIES[i % n]`` with seed ``seed_start + i``."""
     if count < 1:

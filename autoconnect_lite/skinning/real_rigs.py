@@ -33,7 +33,7 @@ from ..scoring.reports import (
     paired_values,
 )
 from ..skeleton import Skeleton
-from .blender_baseline import blender_automatic_weights
+from .blender_baseline import blender_automatic_weights, blender_weights_of_mesh
 from .bone_heat import BoneHeatConfig, bone_heat_weights
 from .metrics import skinning_metrics
 from .model import SkinningModel
@@ -68,12 +68,13 @@ class WeightMethod:
         How tables and JSON name it.
     predict : callable
         ``predict(mesh, skeleton, path) -> (V, J) weights`` for a normalized mesh (V
-        vertices) and skeleton (J joints) loaded from the file ``path`` (read again only
-        by methods that need the file itself, Blender's); rows non-negative, summing to 1.
+        vertices) and skeleton (J joints) loaded from the file ``path`` (``None`` for a
+        zoo character; read again only by Blender's method); rows non-negative, summing
+        to 1.
     """
 
     name: str
-    predict: Callable[[trimesh.Trimesh, Skeleton, Path], np.ndarray]
+    predict: Callable[[trimesh.Trimesh, Skeleton, Path | None], np.ndarray]
 
 
 def checkpoint_method(model: SkinningModel, name: str) -> WeightMethod:
@@ -99,14 +100,17 @@ def bone_heat_method(config: BoneHeatConfig | None = None) -> WeightMethod:
 
 
 def blender_method() -> WeightMethod:
-    """Blender's Automatic Weights (:func:`~.blender_baseline.blender_automatic_weights`).
+    """Blender's Automatic Weights (:mod:`.blender_baseline`), in a Blender subprocess.
 
-    Blender skins the file again in a subprocess; the normalized mesh passed is the
-    loaded file's, in its vertex order. Raises ``BlenderUnavailable`` without
-    ``.venv-blender``.
+    For a file, Blender skins the file again (the normalized mesh passed must be the loaded
+    file's, in its vertex order); without one (``path`` ``None``, a zoo character), the
+    mesh and skeleton are saved to a temporary ``.glb`` first. Raises
+    ``BlenderUnavailable`` without ``.venv-blender``.
     """
 
-    def predict(mesh: trimesh.Trimesh, skeleton: Skeleton, path: Path) -> np.ndarray:
+    def predict(mesh: trimesh.Trimesh, skeleton: Skeleton, path: Path | None) -> np.ndarray:
+        if path is None:
+            return blender_weights_of_mesh(mesh, skeleton)
         character = load_character(path)
         if character.n_vertices != len(mesh.vertices):
             raise ValueError(
