@@ -6,6 +6,9 @@
 - :mod:`.predict`: weights for any mesh and skeleton, by a model or by inverse distance;
 - :mod:`.train`: training on the zoo; :mod:`.checkpoint`: safetensors I/O;
 - :mod:`.evaluation`: scoring a checkpoint on zoo test characters (``evaluate-skin``);
+- :mod:`.bone_heat`: bone heat (Baran and Popović 2007, Blender's Automatic Weights), a
+  baseline that needs no training;
+- :mod:`.blender_baseline`: Blender's own Automatic Weights, run in ``.venv-blender``;
 - :mod:`.real_rigs`: scoring weights against the artists' weights of real rigs
   (``evaluate-skin --real-rigs``).
 
