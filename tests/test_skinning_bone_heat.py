@@ -238,3 +238,23 @@ def test_evaluate_skin_scores_blenders_automatic_weights_on_a_real_rig(real_rigs
     assert change["mean_change"] == pytest.approx(
         methods["bone heat"]["mean"]["avg_l1"] - blender["mean"]["avg_l1"]
     )
+
+
+def test_blenders_weights_are_refused_for_a_mesh_that_is_not_the_files(tmp_path):
+    _require_blender()
+    from autoconnect_lite.io.blender import BlenderImportError
+    from autoconnect_lite.skinning.blender_baseline import blender_automatic_weights
+
+    path = tmp_path / "cylinder.glb"
+    save_character(cylinder(2), path)
+    other = cylinder(3)  # a joint the file's armature does not have
+    with pytest.raises(BlenderImportError, match="has no bones"):
+        blender_automatic_weights(path, other)
+    loaded = load_character(path)
+    moved = Character(
+        trimesh.Trimesh(loaded.vertices + [0.0, 0.0, 0.3], loaded.mesh.faces, process=False),
+        loaded.skeleton,
+        loaded.weights,
+    )
+    with pytest.raises(BlenderImportError, match="away from every vertex Blender skinned"):
+        blender_automatic_weights(path, moved)
