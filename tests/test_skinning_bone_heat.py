@@ -114,6 +114,17 @@ def test_heat_limit_cuts_and_fades_small_weights_as_blender_does():
     assert np.allclose(w, [0.0, 0.0, 0.0, 0.025, 0.05, 0.3])
 
 
+def test_triangles_without_area_change_nothing():
+    c = cylinder(3)
+    n = c.n_vertices
+    # a repeated corner, and three collinear vertices of their own
+    vertices = np.vstack([c.vertices, [[0.5, 0, 0], [0.6, 0, 0], [0.7, 0, 0]]])
+    faces = np.vstack([c.mesh.faces, [[0, 0, 1], [n, n + 1, n + 2]]])
+    w = bone_heat_weights(trimesh.Trimesh(vertices, faces, process=False), c.skeleton)
+    assert np.isfinite(w).all() and np.allclose(w.sum(axis=1), 1.0)
+    assert np.abs(w[:n] - bone_heat_weights(c.mesh, c.skeleton)).max() < 1e-9
+
+
 def test_bone_heat_refuses_bad_input():
     sk = Skeleton([[0, 0, 0], [0, 0, 1]], [-1, 0])
     with pytest.raises(ValueError, match="vertices and triangles"):

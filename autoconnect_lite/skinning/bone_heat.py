@@ -35,12 +35,13 @@ between that and ``WEIGHT_LIMIT_START`` (``heat_limit_weight`` in Blender's
 ``meshlaplacian.cc``), and every row is normalized to sum to 1 (Blender's armature
 modifier divides by the row's sum when it deforms).
 
-Two things Blender leaves undone are decided here. A connected part of the mesh where no
+Three things Blender leaves undone are decided here. A connected part of the mesh where no
 vertex sees its nearest handle (a closed helmet around the head bone, say) has no source
 of heat and a singular system: Blender reports "failed to find a solution" and leaves the
 part unweighted; here its vertices use their nearest handle without the visibility test.
-And vertices at one position are welded first (:func:`~.predict.weld`), as Blender's
-Merge by Distance does, so the heat crosses glTF's UV and normal seams.
+Vertices at one position are welded first (:func:`~.predict.weld`), as Blender's
+Merge by Distance does, so the heat crosses glTF's UV and normal seams. And triangles
+without area (``DEGENERATE_AREA``) are left out, as they have no cotangent weights.
 
 Explained in lesson 05.
 """
@@ -65,6 +66,8 @@ TIE_TOLERANCE = 1e-4
 #: Heat below this is no weight at all; between this and ``WEIGHT_LIMIT_START`` it fades
 #: linearly to that value (Blender's limits).
 WEIGHT_LIMIT_END, WEIGHT_LIMIT_START = 0.025, 0.05
+#: Triangles with less area than this times the square of the mesh's size are left out.
+DEGENERATE_AREA = 1e-12
 #: A vertex's ray to its handle starts and stops this fraction of the way in, so the
 #: triangles around the vertex, and a handle lying on the surface, are not hits.
 RAY_MARGIN = 1e-4
@@ -263,11 +266,12 @@ def bone_heat_weights(
     if not np.isfinite(vertices).all():
         raise ValueError("the mesh has NaN or infinite vertex coordinates")
     welded, index = weld(mesh)
-    faces = np.asarray(welded.faces, dtype=np.int64)
-    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])]
-    faces = faces[faces[:, 0] != faces[:, 2]]
-    welded = trimesh.Trimesh(welded.vertices, faces, process=False)
     points = np.asarray(welded.vertices)
+    faces = np.asarray(welded.faces, dtype=np.int64)
+    # triangles without area (repeated or collinear corners) have no cotangent weights
+    size = float(np.ptp(points, axis=0).max())
+    faces = faces[welded.area_faces > DEGENERATE_AREA * size**2]
+    welded = trimesh.Trimesh(points, faces, process=False)
     n = len(points)
     nearest, distance = visible_nearest_handles(
         welded, skeleton, config.visibility, config.leaf_length, config.min_distance
@@ -306,6 +310,7 @@ def bone_heat_weights(
 
 
 __all__ = [
+    "DEGENERATE_AREA",
     "RAY_MARGIN",
     "TIE_TOLERANCE",
     "WEIGHT_LIMIT_END",
