@@ -1,4 +1,5 @@
-"""Import glTF files with Blender's own importer and print what Blender made of them, as JSON.
+"""Import glTF (or FBX) files with Blender's own importer and print what Blender made of them,
+as JSON.
 
 Run by the Python of the Blender environment (PyPI ``bpy``; ``make blender-env`` creates
 ``.venv-blender``), never by the course's own ``.venv``::
@@ -6,8 +7,9 @@ Run by the Python of the Blender environment (PyPI ``bpy``; ``make blender-env``
     .venv-blender/bin/python tools/blender_inspect.py character.glb [more.glb ...]
     .venv-blender/bin/python tools/blender_inspect.py --geometry --pose-frame 0 --pose-frame 6 a.glb
 
-Each file is imported into an empty scene with ``bpy.ops.import_scene.gltf`` and its
-default options, as a user's File > Import > glTF 2.0 does. The JSON printed on stdout is
+Each file is imported into an empty scene with ``bpy.ops.import_scene.gltf`` (a ``.fbx``
+with ``bpy.ops.import_scene.fbx``) and its default options, as a user's File > Import
+does. The JSON printed on stdout is
 ``{"blender_version": str, "files": [one description per file, in order]}``; a description
 holds ``path``, and either ``error`` (Blender's message when the import failed) or:
 
@@ -144,12 +146,15 @@ def describe(path: Path, geometry: bool, pose_frames: list[int]) -> dict:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     if not path.is_file():
         return {"path": str(path), "error": "no such file"}
+    fbx = path.suffix.lower() == ".fbx"
+    importer = bpy.ops.import_scene.fbx if fbx else bpy.ops.import_scene.gltf
     try:
-        result = bpy.ops.import_scene.gltf(filepath=str(path))
+        result = importer(filepath=str(path))
     except RuntimeError as exc:  # the operator reports import errors this way
         return {"path": str(path), "error": str(exc).strip()}
     if "FINISHED" not in result:
-        return {"path": str(path), "error": f"the glTF importer returned {sorted(result)}"}
+        kind = "FBX" if fbx else "glTF"
+        return {"path": str(path), "error": f"the {kind} importer returned {sorted(result)}"}
     objects = [o for o in bpy.context.scene.objects if not _is_helper(o)]
     armatures = [o for o in objects if o.type == "ARMATURE"]
     meshes = [o for o in objects if o.type == "MESH"]
@@ -167,7 +172,7 @@ def describe(path: Path, geometry: bool, pose_frames: list[int]) -> dict:
 
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("files", nargs="+", type=Path, help=".glb or .gltf files")
+    parser.add_argument("files", nargs="+", type=Path, help=".glb, .gltf or .fbx files")
     parser.add_argument("--geometry", action="store_true", help="add vertices and weights")
     parser.add_argument(
         "--pose-frame",

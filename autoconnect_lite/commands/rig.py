@@ -47,6 +47,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
     add_end_joints_argument(parser)
     parser.add_argument(
+        "--names",
+        choices=("humanoid", "generic"),
+        default="humanoid",
+        help="joint names: a humanoid (or quadruped) map found from the skeleton's shape "
+        "where one fits, else joint_<i> (default humanoid)",
+    )
+    parser.add_argument(
         "--temperature",
         type=float,
         default=1.0,
@@ -145,9 +152,11 @@ def write_atomically(writes: dict[Path, object]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..character import Character
     from ..devices import resolve_device
     from ..io import save_character
     from ..rigging import RigOptions, rig_mesh
+    from ..rigging.naming import name_skeleton
 
     options = RigOptions(
         candidates=args.candidates,
@@ -180,7 +189,9 @@ def run(args: argparse.Namespace) -> int:
         )
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
-    character = result.character
+    naming = name_skeleton(result.character.skeleton, args.names)
+    rigged = result.character
+    character = Character(rigged.mesh, naming.skeleton, rigged.weights, rigged.family)
     writes = {args.output: lambda t: save_character(character, t[args.output])}
     if args.rignet is not None:
 
@@ -190,5 +201,9 @@ def run(args: argparse.Namespace) -> int:
         writes[args.rignet] = writes[rignet_obj] = write_rignet
     write_atomically(writes)
     print(result.summary())
+    if naming.note:
+        print(f"note: {naming.note}")
+    elif naming.bone_map is not None:
+        print(f"names: the {naming.bone_map.kind} map, {len(naming.bone_map.bones)} bones")
     print(f"wrote {args.output}" + (f", {args.rignet} and {rignet_obj}" if args.rignet else ""))
     return 0

@@ -7,6 +7,7 @@ suffix         format
 ``.gltf``      skinned glTF 2.0, JSON (buffers embedded on save)
 ``.txt``       RigNet rig_info + its ``.obj`` (:mod:`.rignet`)
 ``.npz``       MagicArticulate / Articulation-XL2.0 arrays (:mod:`.npz`)
+``.fbx``       saving only: FBX through Blender's exporter (:mod:`.fbx`)
 =============  ==========================================================
 
 Explained in lesson 00.
@@ -20,6 +21,7 @@ import numpy as np
 
 from ..character import Character
 from .errors import CharacterFileError
+from .fbx import save_fbx
 from .gltf_load import load_gltf
 from .gltf_save import save_gltf
 from .npz import load_npz, save_npz
@@ -27,15 +29,16 @@ from .rignet import load_rignet, save_rignet
 
 #: Suffixes :func:`load_character` and :func:`save_character` understand.
 SUPPORTED_SUFFIXES = (".glb", ".gltf", ".txt", ".npz")
+#: Suffixes :func:`save_character` writes: those, and FBX (through Blender).
+SAVE_SUFFIXES = SUPPORTED_SUFFIXES + (".fbx",)
 
 
-def _suffix(path: Path) -> str:
+def _suffix(path: Path, suffixes: tuple[str, ...] = SUPPORTED_SUFFIXES) -> str:
     suffix = path.suffix.lower()
-    if suffix not in SUPPORTED_SUFFIXES:
+    if suffix not in suffixes:
         raise CharacterFileError(
             path,
-            f"unsupported file type {suffix or '(no suffix)'!r}: use one of "
-            f"{', '.join(SUPPORTED_SUFFIXES)}",
+            f"unsupported file type {suffix or '(no suffix)'!r}: use one of {', '.join(suffixes)}",
         )
     return suffix
 
@@ -95,6 +98,7 @@ def save_character(
     fps: float = 24.0,
     normals: bool = True,
     obj_path=None,
+    root_positions: np.ndarray | None = None,
 ) -> Path:
     """Save a rigged character, choosing the format by suffix (parent folders are created).
 
@@ -103,9 +107,10 @@ def save_character(
     character : Character
     path : str or Path
         ``.glb``/``.gltf`` (skinned glTF 2.0, y up, byte-deterministic), ``.txt`` (RigNet
-        rig_info, with the OBJ beside it) or ``.npz`` (MagicArticulate keys, no pickle).
+        rig_info, with the OBJ beside it), ``.npz`` (MagicArticulate keys, no pickle) or
+        ``.fbx`` (through Blender, :func:`~.fbx.save_fbx`; needs ``.venv-blender``).
     animation : (T, J, 3, 3) array of float, optional
-        glTF only: local joint rotations per frame, as in :mod:`autoconnect_lite.lbs`,
+        glTF and FBX only: local joint rotations per frame, as in :mod:`autoconnect_lite.lbs`,
         stored as one LINEAR quaternion sampler per joint.
     fps : float
         glTF only: frames per second of ``animation``.
@@ -113,6 +118,8 @@ def save_character(
         glTF only: store vertex normals.
     obj_path : str or Path, optional
         ``.txt`` only: where the OBJ goes (default ``<stem>.obj`` beside it).
+    root_positions : (T, 3) array of float, optional
+        glTF only, with ``animation``: the root joint's position per frame (root motion).
 
     Returns
     -------
@@ -122,14 +129,23 @@ def save_character(
     if not isinstance(character, Character):
         raise TypeError(f"save_character needs a Character, got {type(character).__name__}")
     path = Path(path)
-    suffix = _suffix(path)
-    if animation is not None and suffix not in (".glb", ".gltf"):
-        raise ValueError(f"animations can only be saved to .glb/.gltf, not {suffix}")
+    suffix = _suffix(path, SAVE_SUFFIXES)
+    if animation is not None and suffix not in (".glb", ".gltf", ".fbx"):
+        raise ValueError(f"animations can only be saved to .glb/.gltf/.fbx, not {suffix}")
     if obj_path is not None and suffix != ".txt":
         raise ValueError("obj_path is only used for RigNet .txt files")
     path.parent.mkdir(parents=True, exist_ok=True)
-    if suffix in (".glb", ".gltf"):
-        save_gltf(character, path, animation=animation, fps=fps, normals=normals)
+    if suffix == ".fbx":
+        save_fbx(character, path, animation=animation, fps=fps, root_positions=root_positions)
+    elif suffix in (".glb", ".gltf"):
+        save_gltf(
+            character,
+            path,
+            animation=animation,
+            fps=fps,
+            normals=normals,
+            root_positions=root_positions,
+        )
     elif suffix == ".txt":
         save_rignet(character, path, obj_path)
     else:

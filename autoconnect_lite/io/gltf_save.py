@@ -17,7 +17,8 @@ The file holds (DESIGN §1, §8):
   slots joint 0 weight 0);
 * optionally one animation: a LINEAR rotation sampler per joint (quaternions), whose
   rotations are the local joint rotations of DESIGN §7 (lbs), since a joint node's local
-  transform ``T(p_j - p_parent) R_j`` is exactly the LBS composition;
+  transform ``T(p_j - p_parent) R_j`` is exactly the LBS composition; with root positions
+  (root motion) also a LINEAR translation sampler on the root joint's node;
 * ``asset.generator = "autoconnect-lite"``, and ``asset.extras.family`` when set.
 
 Positions are converted from z up to glTF's y up with (x, y, z) -> (x, z, -y). The
@@ -99,6 +100,7 @@ def gltf_document(
     animation: np.ndarray | None = None,
     fps: float = 24.0,
     normals: bool = True,
+    root_positions: np.ndarray | None = None,
 ) -> pygltflib.GLTF2:
     """The glTF asset of a skinned character, as pygltflib objects.
 
@@ -112,6 +114,9 @@ def gltf_document(
         Frames per second of ``animation``; frame ``t`` is at time ``t / fps``.
     normals : bool
         Whether to store vertex normals.
+    root_positions : (T, 3) array of float, optional
+        With ``animation``: the root joint's position per frame (z up), as a translation
+        channel of its node.
 
     Returns
     -------
@@ -187,8 +192,11 @@ def gltf_document(
             )
         ],
     )
+    if root_positions is not None and animation is None:
+        raise ValueError("root_positions need an animation")
     if animation is not None:
-        gltf.animations = [_animation(animation, n_joints, fps, binary)]
+        root = None if root_positions is None else (1 + sk.root, root_positions)
+        gltf.animations = [_animation(animation, n_joints, fps, binary, root)]
     gltf.accessors = binary.accessors
     gltf.bufferViews = binary.views
     blob = binary.blob()
@@ -204,11 +212,14 @@ def save_gltf(
     animation: np.ndarray | None = None,
     fps: float = 24.0,
     normals: bool = True,
+    root_positions: np.ndarray | None = None,
 ) -> None:
     """Write ``character`` to ``path`` with pygltflib (``.glb``: binary container;
     ``.gltf``: JSON with the buffer embedded as a base64 data URI). See
     :func:`gltf_document` for the parameters."""
-    gltf = gltf_document(character, animation=animation, fps=fps, normals=normals)
+    gltf = gltf_document(
+        character, animation=animation, fps=fps, normals=normals, root_positions=root_positions
+    )
     if path.suffix.lower() == ".glb":
         gltf.save_binary(path)
     else:
@@ -239,7 +250,9 @@ def _unit_normals(character: Character) -> np.ndarray:
     return n.astype(np.float32)
 
 
-def _animation(animation, n_joints: int, fps: float, binary: _Binary) -> pygltflib.Animation:
+def _animation(
+    animation, n_joints: int, fps: float, binary: _Binary, root=None
+) -> pygltflib.Animation:
     rot = np.asarray(animation, dtype=np.float64)
     if rot.ndim != 4 or rot.shape[1:] != (n_joints, 3, 3) or len(rot) == 0:
         raise ValueError(
@@ -268,6 +281,22 @@ def _animation(animation, n_joints: int, fps: float, binary: _Binary) -> pygltfl
         channels.append(
             pygltflib.AnimationChannel(
                 sampler=j, target=pygltflib.AnimationChannelTarget(node=1 + j, path="rotation")
+            )
+        )
+    if root is not None:
+        node, positions = root
+        positions = np.asarray(positions, dtype=np.float64)
+        if positions.shape != (len(rot), 3) or not np.isfinite(positions).all():
+            raise ValueError(
+                f"root_positions must be finite with shape (T, 3) = ({len(rot)}, 3), "
+                f"got {positions.shape}"
+            )
+        out = binary.add(z_up_to_gltf(positions).astype(np.float32), _FLOAT, "VEC3")
+        samplers.append(pygltflib.AnimationSampler(input=times, interpolation="LINEAR", output=out))
+        channels.append(
+            pygltflib.AnimationChannel(
+                sampler=len(samplers) - 1,
+                target=pygltflib.AnimationChannelTarget(node=node, path="translation"),
             )
         )
     return pygltflib.Animation(name="animation", channels=channels, samplers=samplers)

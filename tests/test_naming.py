@@ -1,0 +1,241 @@
+"""Humanoid and quadruped bone names found from a skeleton's shape (DESIGN §9).
+
+The zoo names every joint it builds (``arm_l_1`` is the left upper arm), and the real
+humanoids carry their artists' names (CesiumMan's ``leg_joint_L_2`` is the left knee, the
+Knight's ``wrist.l`` its left hand); the map found from the tree and the joints' positions
+must agree with them, whatever the order the joints come in.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from autoconnect_lite import Skeleton
+from autoconnect_lite.io import load_character
+from autoconnect_lite.paths import real_rigs_dir
+from autoconnect_lite.rigging.naming import (
+    HUMANOID_REQUIRED,
+    QUADRUPED_REQUIRED,
+    NamingError,
+    find_bone_map,
+    name_skeleton,
+)
+from autoconnect_lite.zoo import make_character
+
+SIDES = {"l": "left", "r": "right"}
+
+
+def zoo_biped_truth(names: tuple[str, ...]) -> dict[str, str]:
+    """bone -> zoo joint name, from the names the zoo's biped builder gives."""
+    spine = sorted((n for n in names if re.fullmatch(r"spine_\d+", n)), key=lambda n: int(n[6:]))
+    truth = {"hips": "hips", "spine": spine[0], "head": "head", "neck": "neck_1"}
+    if len(spine) >= 2:
+        truth["upperChest" if len(spine) >= 3 else "chest"] = spine[-1]
+    if len(spine) >= 3:
+        truth["chest"] = spine[-2]
+    for s, side in SIDES.items():
+        truth.update(
+            {
+                f"{side}Shoulder": f"shoulder_{s}",
+                f"{side}UpperArm": f"arm_{s}_1",
+                f"{side}LowerArm": f"arm_{s}_2",
+                f"{side}Hand": f"hand_{s}",
+                f"{side}UpperLeg": f"leg_{s}_1",
+                f"{side}LowerLeg": f"leg_{s}_2",
+                f"{side}Foot": f"foot_{s}",
+            }
+        )
+    return truth
+
+
+def zoo_quadruped_truth(names: tuple[str, ...]) -> dict[str, str]:
+    spine = sorted((n for n in names if re.fullmatch(r"spine_\d+", n)), key=lambda n: int(n[6:]))
+    truth = {"hips": "hips", "chest": spine[-1], "spine": spine[0], "neck": "neck_1"}
+    truth["head"] = "head"
+    for s, side in SIDES.items():
+        for where, end in (("f", "Front"), ("b", "Hind")):
+            truth.update(
+                {
+                    f"{side}{end}UpperLeg": f"leg_{where}{s}_1",
+                    f"{side}{end}LowerLeg": f"leg_{where}{s}_2",
+                    f"{side}{end}Foot": f"leg_{where}{s}_3",
+                    f"{side}{end}Toes": f"paw_{where}{s}",
+                }
+            )
+    truth["tail"] = "tail_1"
+    return truth
+
+
+def shuffled(skeleton: Skeleton, seed: int) -> Skeleton:
+    """The same skeleton with its joints in a random order (names travel with them)."""
+    return skeleton.reordered(np.random.default_rng(seed).permutation(skeleton.n_joints))
+
+
+def found_names(skeleton: Skeleton) -> dict[str, str]:
+    """bone -> the skeleton's own name of the joint the map found for it."""
+    bone_map = find_bone_map(skeleton, from_names=False)
+    return {bone: skeleton.names[j] for bone, j in bone_map.bones.items()}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_zoo_bipeds_get_the_humanoid_map_whatever_the_joint_order(seed):
+    skeleton = shuffled(make_character("biped", seed).skeleton, seed)
+    found = found_names(skeleton)
+    truth = zoo_biped_truth(skeleton.names)
+    assert set(HUMANOID_REQUIRED) <= set(found)
+    for bone, name in truth.items():
+        assert found.get(bone) == name, f"{bone}: found {found.get(bone)}, the zoo says {name}"
+    # toes are the joint after the foot; nothing else gets a name
+    assert {b for b in found if b not in truth} <= {"leftToes", "rightToes"}
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_dense_zoo_bipeds_name_the_fingers(seed):
+    skeleton = shuffled(make_character("biped", seed, detail="dense").skeleton, seed)
+    found = found_names(skeleton)
+    for bone, name in zoo_biped_truth(skeleton.names).items():
+        assert found.get(bone) == name
+    for side, s in SIDES.items():
+        assert found[f"{s}ThumbMetacarpal"] == f"thumb_{side}1_1"
+        assert found[f"{s}ThumbProximal"] == f"thumb_{side}1_2"
+        fingers = [found[f"{s}{f}Proximal"] for f in ("Index", "Middle", "Ring", "Little")]
+        assert sorted(fingers) == [f"finger_{side}{k}_1" for k in (1, 2, 3, 4)]
+        # index to little walk away from the thumb: neighbours are one finger apart
+        numbers = [int(name[len(f"finger_{side}")]) for name in fingers]
+        assert numbers in ([1, 2, 3, 4], [4, 3, 2, 1])
+        assert found[f"{s}IndexIntermediate"] == fingers[0][:-1] + "2"
+
+
+@pytest.mark.parametrize("family", ["quadruped", "dragon"])
+@pytest.mark.parametrize("seed", range(6))
+def test_zoo_quadrupeds_get_the_quadruped_map(family, seed):
+    skeleton = shuffled(make_character(family, seed).skeleton, seed)
+    bone_map = find_bone_map(skeleton, from_names=False)
+    assert bone_map.kind == "quadruped"
+    found = {bone: skeleton.names[j] for bone, j in bone_map.bones.items()}
+    assert set(QUADRUPED_REQUIRED) <= set(found)
+    for bone, name in zoo_quadruped_truth(skeleton.names).items():
+        assert found.get(bone) == name, f"{bone}: found {found.get(bone)}, the zoo says {name}"
+
+
+@pytest.mark.parametrize("family", ["fish", "snake", "spider", "octopus", "bird"])
+def test_other_families_get_generic_names_and_a_note(family):
+    skeleton = make_character(family, 0).skeleton
+    naming = name_skeleton(skeleton)
+    assert naming.bone_map is None
+    assert naming.skeleton.names == tuple(f"joint_{i}" for i in range(skeleton.n_joints))
+    assert "\n" not in naming.note and "generic joint names" in naming.note
+    with pytest.raises(NamingError):
+        find_bone_map(skeleton)
+
+
+def test_generic_scheme_and_unknown_scheme():
+    skeleton = make_character("biped", 0).skeleton
+    naming = name_skeleton(skeleton, "generic")
+    assert naming.bone_map is None and naming.note is None
+    assert naming.skeleton.names[3] == "joint_3"
+    assert naming.skeleton.allclose(skeleton)
+    with pytest.raises(ValueError, match="humanoid, generic"):
+        name_skeleton(skeleton, "mixamo")
+
+
+def test_named_skeleton_keeps_the_tree_and_names_unmapped_joints_generically():
+    skeleton = make_character("biped", 4).skeleton
+    naming = name_skeleton(skeleton)
+    assert naming.skeleton.allclose(skeleton)
+    names = naming.skeleton.names
+    assert names[skeleton.index("arm_l_1")] == "leftUpperArm"
+    assert names[skeleton.index("head_end")] == f"joint_{skeleton.index('head_end')}"
+    # a file that already carries the map's names is read by them
+    again = find_bone_map(naming.skeleton)
+    assert again.facing_from == "names"
+    assert again.bones == naming.bone_map.bones
+
+
+def test_a_lying_biped_is_not_named():
+    skeleton = make_character("biped", 0).skeleton
+    lying = skeleton.with_joints(skeleton.joints[:, [0, 2, 1]] * [1, -1, 1])  # z up -> y
+    assert name_skeleton(lying).bone_map is None
+
+
+#: The artists' names of the real humanoids' joints, per bone (left is the character's own).
+REAL_HUMANOIDS = {
+    "CesiumMan.glb": {
+        "hips": "Skeleton_torso_joint_1",
+        "spine": "Skeleton_torso_joint_2",
+        "chest": "torso_joint_3",
+        "neck": "Skeleton_neck_joint_1",
+        "head": "Skeleton_neck_joint_2",
+        "leftUpperLeg": "leg_joint_L_1",
+        "leftLowerLeg": "leg_joint_L_2",
+        "leftFoot": "leg_joint_L_3",
+        "leftToes": "leg_joint_L_5",
+        "rightUpperLeg": "leg_joint_R_1",
+        "rightFoot": "leg_joint_R_3",
+        "leftUpperArm": "Skeleton_arm_joint_L__4_",
+        "leftLowerArm": "Skeleton_arm_joint_L__3_",
+        "leftHand": "Skeleton_arm_joint_L__2_",
+        "rightUpperArm": "Skeleton_arm_joint_R",
+        "rightHand": "Skeleton_arm_joint_R__3_",
+    },
+    "RiggedFigure/RiggedFigure.gltf": {
+        "hips": "torso_joint_1",
+        "spine": "torso_joint_2",
+        "chest": "torso_joint_3",
+        "neck": "neck_joint_1",
+        "head": "neck_joint_2",
+        "leftUpperLeg": "leg_joint_L_1",
+        "leftLowerLeg": "leg_joint_L_2",
+        "rightFoot": "leg_joint_R_3",
+        "leftUpperArm": "arm_joint_L_1",
+        "leftLowerArm": "arm_joint_L_2",
+        "leftHand": "arm_joint_L_3",
+        "rightHand": "arm_joint_R_3",
+    },
+    "KayKit_Knight.glb": {
+        "hips": "hips",
+        "spine": "spine",
+        "chest": "chest",
+        "head": "head",
+        "leftUpperLeg": "upperleg.l",
+        "leftLowerLeg": "lowerleg.l",
+        "leftFoot": "foot.l",
+        "leftToes": "toes.l",
+        "rightUpperLeg": "upperleg.r",
+        "rightToes": "toes.r",
+        "leftUpperArm": "upperarm.l",
+        "leftLowerArm": "lowerarm.l",
+        "leftHand": "wrist.l",
+        "rightUpperArm": "upperarm.r",
+        "rightHand": "wrist.r",
+    },
+}
+
+
+def _real(name: str) -> Skeleton:
+    folder = real_rigs_dir()
+    if folder is None or not (folder / name).is_file():
+        pytest.skip(f"{name} not found: run `autoconnect-lite fetch-real-rigs`")
+    return load_character(folder / name).skeleton
+
+
+@pytest.mark.parametrize("name", sorted(REAL_HUMANOIDS))
+def test_real_humanoids_get_their_artists_bones(name):
+    skeleton = shuffled(_real(name), 0)
+    bone_map = find_bone_map(skeleton, from_names=False)
+    assert bone_map.kind == "humanoid"
+    found = {bone: skeleton.names[j] for bone, j in bone_map.bones.items()}
+    for bone, artist in REAL_HUMANOIDS[name].items():
+        assert found.get(bone) == artist, f"{bone}: found {found.get(bone)}, artist {artist}"
+
+
+def test_the_fox_gets_the_quadruped_map():
+    skeleton = _real("Fox.glb")
+    found = {b: skeleton.names[j] for b, j in find_bone_map(skeleton).bones.items()}
+    assert found["hips"] == "b_Hip_01" and found["chest"] == "b_Spine02_03"
+    assert found["leftFrontUpperLeg"] == "b_LeftUpperArm_09"
+    assert found["rightHindFoot"] == "b_RightFoot01_021"
+    assert found["head"] == "b_Head_05" and found["tail"] == "b_Tail01_012"
