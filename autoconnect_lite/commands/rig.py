@@ -15,10 +15,12 @@ from pathlib import Path
 from ..cli import UserError
 from . import add_end_joints_argument, add_rigging_run_arguments
 
-HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb"
+HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb or .fbx"
 
 #: Suffixes of the main output.
 GLTF_SUFFIXES = (".glb", ".gltf")
+#: Suffixes of a character output: glTF, or FBX through Blender.
+CHARACTER_SUFFIXES = GLTF_SUFFIXES + (".fbx",)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         required=True,
         metavar="OUT.glb",
-        help="the skinned character (.glb or .gltf), in the input's frame and units",
+        help="the skinned character (.glb, .gltf, or .fbx through Blender), in the input's "
+        "frame and units",
     )
     parser.add_argument(
         "--candidates",
@@ -112,6 +115,21 @@ def check_output(path: Path, suffixes: tuple[str, ...], what: str) -> None:
     os.unlink(probe)
 
 
+def check_character_output(path: Path) -> None:
+    """:func:`check_output` for a character (glTF or FBX); FBX also needs Blender.
+
+    Raises
+    ------
+    UserError
+        As :func:`check_output`, or ``.fbx`` without ``.venv-blender`` (saying how to make it).
+    """
+    from ..io.blender import blender_available
+
+    check_output(path, CHARACTER_SUFFIXES, "output")
+    if path.suffix.lower() == ".fbx" and (reason := blender_available()) is not None:
+        raise UserError(f"writing {path.name} needs Blender: {reason}")
+
+
 def _temporary_beside(path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
@@ -167,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
         device=str(resolve_device(args.device)),
         end_joints=args.end_joints,
     )
-    check_output(args.output, GLTF_SUFFIXES, "output")
+    check_character_output(args.output)
     outputs = [args.output]
     rignet_obj = None
     if args.rignet is not None:

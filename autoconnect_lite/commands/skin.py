@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..cli import UserError
 from . import add_rigging_run_arguments
-from .rig import GLTF_SUFFIXES, check_output, write_atomically
+from .rig import check_character_output, write_atomically
 
 HELP = (
     "skin a skeleton you already have: a glb/gltf with a skin or joint nodes, or a mesh "
@@ -36,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         required=True,
         metavar="OUT.glb",
-        help="the skinned character (.glb or .gltf): the input's mesh and skeleton, new weights",
+        help="the skinned character (.glb, .gltf, or .fbx through Blender): the input's mesh "
+        "and skeleton, new weights",
     )
     parser.add_argument(
         "--rig",
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     if args.threads < 1:
         raise UserError(f"--threads must be a whole number >= 1, got {args.threads}")
     device = str(resolve_device(args.device))
-    check_output(args.output, GLTF_SUFFIXES, "output")
+    check_character_output(args.output)
     for given in (args.input, args.rig):
         if given is not None and args.output.resolve() == given.resolve():
             raise UserError(f"writing {args.output} would overwrite the input {given}")

@@ -28,8 +28,9 @@ from .gltf_save import save_gltf
 FBX_SCRIPT = REPO_ROOT / "tools" / "blender_fbx.py"
 
 
-class FbxExportError(RuntimeError):
-    """Blender failed to convert the character to FBX (its reason is in the message)."""
+class FbxExportError(OSError):
+    """Blender failed to write the FBX file (its reason is in the message); an ``OSError``,
+    as a failed write is."""
 
 
 def save_fbx(
