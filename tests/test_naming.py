@@ -239,3 +239,29 @@ def test_the_fox_gets_the_quadruped_map():
     assert found["leftFrontUpperLeg"] == "b_LeftUpperArm_09"
     assert found["rightHindFoot"] == "b_RightFoot01_021"
     assert found["head"] == "b_Head_05" and found["tail"] == "b_Tail01_012"
+
+
+@pytest.mark.parametrize("seed", [1_000_000, 1_000_003])
+def test_a_rigged_zoo_biped_gets_bones_where_the_zoo_has_them(seed):
+    """``rig``'s skeleton of a test-split biped mesh, named from its shape: the zoo joint
+    nearest each bone's joint is the zoo's own joint of that bone (the spine's joints are
+    spaced by their number, so ``spine`` is not compared).
+
+    Measured: with the shipped checkpoint both seeds name all 14 other required bones."""
+    from autoconnect_lite.rigging import rig_mesh
+
+    character = make_character("biped", seed)
+    rigged = rig_mesh(character.mesh, candidates=2, seed=0, progress=False).character
+    naming = name_skeleton(rigged.skeleton)
+    assert naming.bone_map is not None and naming.bone_map.kind == "humanoid", naming.note
+    truth = zoo_biped_truth(character.skeleton.names)
+    zoo = character.skeleton
+    for bone in sorted(set(HUMANOID_REQUIRED) - {"spine"}):
+        predicted = rigged.skeleton.joints[naming.bone_map.bones[bone]]
+        nearest = zoo.names[int(np.argmin(np.linalg.norm(zoo.joints - predicted, axis=1)))]
+        # the zoo's head joint sits only 0.3 head radii above the neck's top joint, and a
+        # predicted neck may crowd its joints: the head's joint is then near a neck joint
+        allowed = {truth[bone]}
+        if bone == "head":
+            allowed |= {n for n in zoo.names if n.startswith("neck_")}
+        assert nearest in allowed, f"{bone}: nearest zoo joint {nearest}, not {truth[bone]}"
