@@ -11,6 +11,8 @@ What there is
 - :func:`pose_player`: a frame slider (and play button) over a (T, J, 3, 3) pose sequence,
   posed with :func:`autoconnect_lite.lbs.linear_blend_skinning`.
 - :func:`gallery`: a grid of characters.
+- :func:`frame_strip`: an animation's frames side by side (matplotlib), for pages that
+  cannot play the pose player.
 - :func:`draw_tree`: the tree in 2D with matplotlib, levels as rows, canonical child order.
 - :func:`pipeline_figure`: the course's map, mesh to ``.glb``, a lesson's stages highlighted.
 
@@ -69,6 +71,7 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
 
 from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
 from .pipeline import PipelineDrawing, pipeline_figure
+from .strip import frame_strip
 from .tree2d import TreeDrawing, draw_tree, tree_layout
 from .viewers import (
     WeightMapScene,
@@ -92,6 +95,7 @@ __all__ = [
     "WeightPicker",
     "compare_skeletons",
     "draw_tree",
+    "frame_strip",
     "gallery",
     "joint_index",
     "new_plotter",
