@@ -1,4 +1,4 @@
-"""A real motion clip on a zoo character: ``autoconnect-lite animate`` (DESIGN §9).
+"""A real motion clip on a zoo character: ``autoconnect-lite animate`` (DESIGN §10).
 
 CesiumMan's walk and the Knight's ``Walking_A`` play on a zoo biped, the Fox's walk on a
 zoo quadruped. The written glTF must pass the Khronos validator, and its animation, read

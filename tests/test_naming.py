@@ -1,4 +1,4 @@
-"""Humanoid and quadruped bone names found from a skeleton's shape (DESIGN §9).
+"""Humanoid and quadruped bone names found from a skeleton's shape (DESIGN §10).
 
 The zoo names every joint it builds (``arm_l_1`` is the left upper arm), and the real
 humanoids carry their artists' names (CesiumMan's ``leg_joint_L_2`` is the left knee, the

@@ -17,7 +17,7 @@ joints' positions only (never from joint order or existing names), in the canoni
   (or the mean of the ankle's children), else the knees (which bend forward), else glTF's
   own convention (+z of the file, -y here); for a quadruped, from the hips towards the
   chest. The character's own left is ``up x forward``.
-* **Biped (humanoid map, DESIGN §9).** The hips carry the legs, the joint above them
+* **Biped (humanoid map, DESIGN §10).** The hips carry the legs, the joint above them
   the arms; of that joint's other children, the one reaching highest and least to the
   side is the neck. A limb's upper and lower bones are the consecutive pair of its path
   with the largest summed length, so a clavicle or a pelvis joint before them becomes

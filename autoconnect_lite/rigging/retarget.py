@@ -2,7 +2,7 @@
 
 The source clip (:class:`~autoconnect_lite.io.gltf_animation.Clip`) says how each source
 joint turns relative to its bind pose, in world axes; the bone maps
-(:mod:`.naming`) say which source joint is which target joint. The transfer (DESIGN §9):
+(:mod:`.naming`) say which source joint is which target joint. The transfer (DESIGN §10):
 
 * **Facing.** The source's forward is turned onto the target's (a rotation ``Y`` about the
   vertical), so a clip made facing -y plays on a character facing +x.
