@@ -407,3 +407,24 @@ def test_pipeline_one_stage_by_name_and_none_at_all():
 def test_pipeline_refuses_a_stage_it_does_not_have():
     with pytest.raises(ValueError, match=r"no pipeline stage \['skin'\]; the stages: mesh, "):
         viz.pipeline_figure(highlight=["skin"])
+
+
+def test_frame_strip_draws_one_panel_per_frame_on_one_scale():
+    import matplotlib.pyplot as plt
+
+    from autoconnect_lite.viz import frame_strip
+    from autoconnect_lite.zoo import make_character
+
+    character = make_character("biped", 0)
+    frames = lbs.swing_animation(character.skeleton, n_frames=6, seed=0)
+    root = character.skeleton.joints[character.skeleton.root] + np.outer(np.arange(6), [0, -0.1, 0])
+    fig = frame_strip(character, frames, [0, 2, 5], root_positions=root, title="swing")
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["frame 0", "frame 2", "frame 5"]
+    assert len({ax.get_xlim() for ax in axes}) == 1 and len({ax.get_ylim() for ax in axes}) == 1
+    # the root motion moves frame 5 half a unit forward (-y is forward, drawn left to right)
+    first, last = (ax.collections[0].get_offsets()[:, 0].mean() for ax in (axes[0], axes[2]))
+    assert last - first == pytest.approx(0.5, abs=0.1)
+    with pytest.raises(ValueError, match="frames must lie in 0..5"):
+        frame_strip(character, frames, [6])
+    plt.close(fig)
