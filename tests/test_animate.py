@@ -173,3 +173,25 @@ def test_fbx_keeps_bones_names_weights_and_the_action(zoo_files, tmp_path, capsy
     assert armature["action"] is not None
     start, end = armature["action"]["frame_range"]
     assert end - start >= 59 * report["scene_fps"] / 30 - 1
+
+
+def test_a_real_humanoid_mesh_rigged_by_rig_walks_with_the_knights_clip(tmp_path, capsys):
+    """CesiumMan's bare mesh through ``rig`` (its own rig ignored): the humanoid map fits
+    the predicted skeleton, and the Knight's ``Walking_A`` moves its feet."""
+    rigged = tmp_path / "cesium_rigged.glb"
+    assert main(["rig", str(_real("CesiumMan.glb")), "-o", str(rigged), "--quiet"]) == 0
+    assert "names: the humanoid map" in capsys.readouterr().out
+    out = tmp_path / "cesium_walk.glb"
+    clip = f"{_real('KayKit_Knight.glb')}:Walking_A"
+    code, _, err = _animate(capsys, rigged, "--clip", clip, "-o", out)
+    assert code == 0, err
+    character = load_character(out)
+    bone_map = find_bone_map(character.skeleton)
+    assert bone_map.facing_from == "names"  # rig wrote the map's names into the file
+    _, read = load_clip(out)
+    height = np.ptp(character.vertices[:, 2])
+    for foot in ("leftFoot", "rightFoot"):
+        swing = np.ptp(read.positions[:, bone_map.bones[foot]] @ bone_map.forward)
+        assert swing > 0.1 * height, f"{foot} swings {swing:.3f} of a {height:.2f} m character"
+    if validator_available() is None:
+        assert validate_gltf(out)["issues"]["numErrors"] == 0

@@ -542,8 +542,8 @@ def test_missing_file_and_unknown_suffix(tmp_path):
     (tmp_path / "model.fbx").write_bytes(b"x")
     with pytest.raises(CharacterFileError, match=r"unsupported file type '\.fbx'"):
         load_character(tmp_path / "model.fbx")
-    with pytest.raises(CharacterFileError, match="unsupported file type"):
-        save_character(make_many_influence_character(), tmp_path / "model.fbx")
+    with pytest.raises(CharacterFileError, match=r"unsupported file type '\.usd'.*\.fbx"):
+        save_character(make_many_influence_character(), tmp_path / "model.usd")
 
 
 def test_truncated_and_corrupt_glb(tube_character, tmp_path):

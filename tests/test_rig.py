@@ -359,7 +359,7 @@ def test_unwritable_output_is_refused_before_rigging(case, tmp_path, capsys, no_
         (tmp_path / "out.glb").mkdir()
         out, match = tmp_path / "out.glb", "is a folder"
     elif case == "wrong_suffix":
-        out, match = tmp_path / "out.fbx", "must end in .glb or .gltf"
+        out, match = tmp_path / "out.usd", "must end in .glb or .gltf or .fbx"
     elif case == "rignet_suffix":
         out, match = tmp_path / "out.glb", "must end in .txt"
         extra = ["--rignet", str(tmp_path / "rig.json")]
@@ -521,3 +521,14 @@ def test_real_rigs_without_the_folder_is_one_line_naming_the_fetch_command(
     assert main([command, "--real-rigs"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "absent" in err[0] and "fetch-real-rigs" in err[0]
+
+
+def test_names_generic_keeps_joint_numbers(tmp_path, zoo_mesh, capsys):
+    source = tmp_path / "creature.obj"
+    zoo_mesh.export(source)
+    out = tmp_path / "generic.glb"
+    argv = ["rig", str(source), "-o", str(out), "--candidates", "1", "--names", "generic"]
+    assert main([*argv, "--quiet"]) == 0
+    assert "names:" not in capsys.readouterr().out
+    names = load_character(out).skeleton.names
+    assert names == tuple(f"joint_{i}" for i in range(len(names)))

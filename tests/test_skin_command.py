@@ -473,7 +473,7 @@ def test_output_problems_are_refused_before_skinning(tmp_path, capsys, monkeypat
 
     monkeypatch.setattr(rigging, "skin_mesh", refuse)
     mesh = _tube_obj(tmp_path)
-    _run_fails(["skin", str(mesh), "-o", str(tmp_path / "out.fbx")], capsys, "must end in .glb")
+    _run_fails(["skin", str(mesh), "-o", str(tmp_path / "out.usd")], capsys, "must end in .glb")
     _run_fails(
         ["skin", str(mesh), "-o", str(tmp_path / "no" / "out.glb")], capsys, "does not exist"
     )
