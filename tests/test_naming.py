@@ -269,3 +269,12 @@ def test_a_rigged_zoo_biped_gets_bones_on_the_right_limbs(seed):
         predicted = rigged.skeleton.joints[naming.bone_map.bones[bone]]
         nearest = zoo.names[int(np.argmin(np.linalg.norm(zoo.joints - predicted, axis=1)))]
         assert _zoo_part(nearest) == _zoo_part(truth[bone]), f"{bone}: nearest zoo {nearest}"
+
+
+def test_every_name_the_shape_gives_is_a_name_of_its_map():
+    from autoconnect_lite.rigging.naming import MAP_BONES
+
+    for family, seed, detail in (("biped", 1, "dense"), ("quadruped", 2, "base")):
+        bone_map = find_bone_map(make_character(family, seed, detail=detail).skeleton)
+        extra = {b for b in bone_map.bones if b not in MAP_BONES[bone_map.kind]}
+        assert {b for b in extra if not re.fullmatch(r"tail\d+", b)} == set()

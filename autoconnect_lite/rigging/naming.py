@@ -45,6 +45,7 @@ Explained in lesson 06.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +84,28 @@ QUADRUPED_REQUIRED = ("hips", "chest") + tuple(
 )
 _REQUIRED = {"humanoid": HUMANOID_REQUIRED, "quadruped": QUADRUPED_REQUIRED}
 _FINGERS = ("Index", "Middle", "Ring", "Little")
+#: Every bone name of each map (a quadruped's tail runs on as ``tail<k>``).
+MAP_BONES = {
+    "humanoid": frozenset(
+        ["hips", "spine", "chest", "upperChest", "neck", "head"]
+        + [
+            f"{side}{part}"
+            for side in ("left", "right")
+            for part in (
+                ["Shoulder", "UpperArm", "LowerArm", "Hand", "UpperLeg", "LowerLeg", "Foot", "Toes"]
+                + [f"Thumb{p}" for p in ("Metacarpal", "Proximal", "Distal")]
+                + [f"{f}{p}" for f in _FINGERS for p in ("Proximal", "Intermediate", "Distal")]
+            )
+        ]
+    ),
+    "quadruped": frozenset(["hips", "spine", "chest", "neck", "head", "tail"])
+    | {
+        f"{side}{end}{part}"
+        for side in ("left", "right")
+        for end in ("Front", "Hind")
+        for part in ("UpperLeg", "LowerLeg", "Foot", "Toes")
+    },
+}
 _UP = np.array([0.0, 0.0, 1.0])
 #: glTF's front is +z of the file, which is -y in the canonical frame.
 _CONVENTION_FORWARD = np.array([0.0, -1.0, 0.0])
@@ -210,8 +233,11 @@ def find_bone_map(skeleton: Skeleton, kind: str | None = None, from_names: bool 
 
 
 def _map_from_names(skeleton: Skeleton, kind: str) -> BoneMap:
+    known = MAP_BONES[kind]
     bones = {
-        n: i for i, n in enumerate(skeleton.names) if not n.startswith("joint_") and n[:1].islower()
+        n: i
+        for i, n in enumerate(skeleton.names)
+        if n in known or (kind == "quadruped" and re.fullmatch(r"tail\d+", n))
     }
     p = skeleton.joints
     if kind == "humanoid":
