@@ -195,3 +195,27 @@ def test_a_real_humanoid_mesh_rigged_by_rig_walks_with_the_knights_clip(tmp_path
         assert swing > 0.1 * height, f"{foot} swings {swing:.3f} of a {height:.2f} m character"
     if validator_available() is None:
         assert validate_gltf(out)["issues"]["numErrors"] == 0
+
+
+def test_blender_plays_the_animated_glb_as_the_retargeting_poses_it(zoo_files, tmp_path, capsys):
+    """Blender's glTF importer maps our frame 15 (0.5 s at 30 fps) to its scene frame 12
+    (24 fps); there its bones' heads are the retargeted joints (z up, as ours)."""
+    reason = blender_available()
+    if reason is not None:
+        pytest.skip(f"Blender tests need .venv-blender: {reason}")
+    _, files = zoo_files
+    man = _real("CesiumMan.glb")
+    out = tmp_path / "walk.glb"
+    code, _, err = _animate(capsys, files["biped"], "--clip", man, "-o", out)
+    assert code == 0, err
+    character = load_character(out)
+    source, clip = load_clip(man)
+    bone_map = find_bone_map(character.skeleton)
+    moved = retarget(character, bone_map, source, find_bone_map(source.skeleton), clip)
+    report = inspect_in_blender(out, pose_frames=[12])
+    (armature,) = report["armatures"]
+    assert armature["action"] is not None
+    heads = report["poses"][0]["bone_heads"][armature["name"]]
+    expected = moved.posed_joints(character, 15)
+    blender = np.array([heads[n] for n in character.skeleton.names])
+    np.testing.assert_allclose(blender, expected, atol=1e-4)
