@@ -137,21 +137,12 @@ class BoneMap:
     forward: np.ndarray
     facing_from: str
 
-    @property
-    def left(self) -> np.ndarray:
-        """(3,) the character's own left: ``up x forward``."""
-        return np.cross(_UP, self.forward)
-
     def names_for(self, n_joints: int) -> list[str]:
         """(J,) joint names: the map's bone where there is one, ``joint_<i>`` elsewhere."""
         names = [f"joint_{i}" for i in range(n_joints)]
         for bone, j in self.bones.items():
             names[j] = bone
         return names
-
-    def joint(self, bone: str) -> int | None:
-        """The joint of ``bone``, or ``None`` when the map has no such bone here."""
-        return self.bones.get(bone)
 
 
 @dataclass(frozen=True)
@@ -356,10 +347,10 @@ class _Shape:
                 return axis * np.sign(votes[source]), source
         return _horizontal_unit(_CONVENTION_FORWARD, _CONVENTION_FORWARD), "convention"
 
-    def _limb(self, chain: list[int], what: str) -> tuple[int | None, int, int, int | None]:
-        """(before, upper, lower, end) of a limb path, end being the hand or foot, before
-        the joint above the upper bone; the consecutive bone pair of largest summed
-        length is the upper and lower bones. ``end + 1`` is :meth:`_after`."""
+    def _limb(self, chain: list[int], what: str) -> tuple[int | None, int, int, int]:
+        """(before, upper, lower, end) of a limb path: the consecutive bone pair of largest
+        summed length is the upper and lower bones, ``end`` (the hand or foot) the joint
+        after them, ``before`` the joint before them, if any."""
         if len(chain) < 3:
             raise NamingError(f"a {what} has {len(chain)} joint(s), fewer than 3")
         lengths = np.linalg.norm(np.diff(self.p[chain], axis=0), axis=1)
@@ -367,6 +358,7 @@ class _Shape:
         return (chain[k - 1] if k else None), chain[k], chain[k + 1], chain[k + 2]
 
     def _after(self, chain: list[int], joint: int) -> int | None:
+        """The joint after ``joint`` on ``chain``, if any."""
         i = chain.index(joint)
         return chain[i + 1] if i + 1 < len(chain) else None
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..character import Character
 from ..io.gltf_animation import Clip
-from ..lbs import linear_blend_skinning, posed_joints
+from ..lbs import posed_joints
 from .naming import BoneMap
 
 
@@ -59,15 +59,6 @@ class Retargeted:
     @property
     def n_frames(self) -> int:
         return len(self.rotations)
-
-    def posed_vertices(self, character: Character, frame: int) -> np.ndarray:
-        """(V, 3) the character's vertices at ``frame`` (skinning, then root motion)."""
-        sk = character.skeleton
-        shift = self.root_positions[frame] - sk.joints[sk.root]
-        verts = linear_blend_skinning(
-            character.vertices, sk, character.weights, self.rotations[frame]
-        )
-        return verts + shift
 
     def posed_joints(self, character: Character, frame: int) -> np.ndarray:
         """(J, 3) the character's joints at ``frame``."""
