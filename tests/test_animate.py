@@ -11,13 +11,17 @@ map fits fail in one line, leaving no file.
 from __future__ import annotations
 
 import numpy as np
+import pygltflib
 import pytest
+from conftest import make_tube_character
+from scipy.spatial.transform import Rotation
 
 from autoconnect_lite.cli import main
 from autoconnect_lite.commands.animate import parse_clip
 from autoconnect_lite.io import load_character, save_character, validate_gltf, validator_available
 from autoconnect_lite.io.blender import blender_available, inspect_in_blender
 from autoconnect_lite.io.gltf_animation import animation_names, load_clip
+from autoconnect_lite.io.gltf_save import gltf_document
 from autoconnect_lite.paths import real_rigs_dir
 from autoconnect_lite.rigging.naming import find_bone_map
 from autoconnect_lite.rigging.retarget import RetargetError, retarget
@@ -219,3 +223,52 @@ def test_blender_plays_the_animated_glb_as_the_retargeting_poses_it(zoo_files, t
     expected = moved.posed_joints(character, 15)
     blender = np.array([heads[n] for n in character.skeleton.names])
     np.testing.assert_allclose(blender, expected, atol=1e-4)
+
+
+def _two_key_file(tmp_path, interpolation: str):
+    """The path of a tube whose second joint turns 90° about x between two keys 1 s apart,
+    saved with ``interpolation`` (CUBICSPLINE: zero tangents)."""
+    tube = make_tube_character()
+    turn = np.tile(np.eye(3), (2, tube.skeleton.n_joints, 1, 1))
+    turn[1, 1] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
+    gltf = gltf_document(tube, animation=turn, fps=1.0)
+    blob = bytearray(gltf.binary_blob())
+    animation = gltf.animations[0]
+    sampler = animation.samplers[animation.channels[1].sampler]
+    sampler.interpolation = interpolation
+    if interpolation == "CUBICSPLINE":  # [in-tangent, value, out-tangent] per key
+        values = np.frombuffer(
+            bytes(blob),
+            np.float32,
+            8,
+            gltf.bufferViews[gltf.accessors[sampler.output].bufferView].byteOffset,
+        ).reshape(2, 4)
+        triplets = np.stack([np.zeros_like(values), values, np.zeros_like(values)], axis=1)
+        raw = triplets.astype(np.float32).tobytes()
+        gltf.bufferViews.append(
+            pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=len(raw))
+        )
+        blob += raw
+        gltf.accessors.append(
+            pygltflib.Accessor(
+                bufferView=len(gltf.bufferViews) - 1, componentType=5126, count=6, type="VEC4"
+            )
+        )
+        sampler.output = len(gltf.accessors) - 1
+    gltf.buffers[0].byteLength = len(blob)
+    gltf.set_binary_blob(bytes(blob))
+    path = tmp_path / f"{interpolation.lower()}.glb"
+    gltf.save_binary(str(path))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("interpolation", "angle_at_half"), [("LINEAR", 45.0), ("STEP", 0.0), ("CUBICSPLINE", 45.0)]
+)
+def test_clip_sampling_follows_the_samplers_interpolation(tmp_path, interpolation, angle_at_half):
+    """Half-way between the keys: slerp turns 45°, STEP keeps the first key, a cubic
+    spline with zero tangents is symmetric, so it also turns 45°."""
+    _, clip = load_clip(_two_key_file(tmp_path, interpolation), fps=2.0)
+    assert clip.n_frames == 3
+    angles = Rotation.from_matrix(clip.rotations[:, 1]).magnitude() * 180 / np.pi
+    np.testing.assert_allclose(angles, [0.0, angle_at_half, 90.0], atol=1e-3)
