@@ -15,10 +15,12 @@ from pathlib import Path
 from ..cli import UserError
 from . import add_end_joints_argument, add_refine_argument, add_rigging_run_arguments
 
-HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb"
+HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb or .fbx"
 
 #: Suffixes of the main output.
 GLTF_SUFFIXES = (".glb", ".gltf")
+#: Suffixes of a character output: glTF, or FBX through Blender.
+CHARACTER_SUFFIXES = GLTF_SUFFIXES + (".fbx",)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         required=True,
         metavar="OUT.glb",
-        help="the skinned character (.glb or .gltf), in the input's frame and units",
+        help="the skinned character (.glb, .gltf, or .fbx through Blender), in the input's "
+        "frame and units",
     )
     parser.add_argument(
         "--candidates",
@@ -47,6 +50,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
     add_end_joints_argument(parser)
     add_refine_argument(parser)
+    parser.add_argument(
+        "--names",
+        choices=("humanoid", "generic"),
+        default="humanoid",
+        help="joint names: a humanoid (or quadruped) map found from the skeleton's shape "
+        "where one fits, else joint_<i> (default humanoid)",
+    )
     parser.add_argument(
         "--temperature",
         type=float,
@@ -106,6 +116,21 @@ def check_output(path: Path, suffixes: tuple[str, ...], what: str) -> None:
     os.unlink(probe)
 
 
+def check_character_output(path: Path) -> None:
+    """:func:`check_output` for a character (glTF or FBX); FBX also needs Blender.
+
+    Raises
+    ------
+    UserError
+        As :func:`check_output`, or ``.fbx`` without ``.venv-blender`` (saying how to make it).
+    """
+    from ..io.blender import blender_available
+
+    check_output(path, CHARACTER_SUFFIXES, "output")
+    if path.suffix.lower() == ".fbx" and (reason := blender_available()) is not None:
+        raise UserError(f"writing {path.name} needs Blender: {reason}")
+
+
 def _temporary_beside(path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
@@ -146,9 +171,11 @@ def write_atomically(writes: dict[Path, object]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..character import Character
     from ..devices import resolve_device
     from ..io import save_character
     from ..rigging import RigOptions, rig_mesh
+    from ..rigging.naming import name_skeleton
 
     options = RigOptions(
         candidates=args.candidates,
@@ -160,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
         end_joints=args.end_joints,
         refine=args.refine,
     )
-    check_output(args.output, GLTF_SUFFIXES, "output")
+    check_character_output(args.output)
     outputs = [args.output]
     rignet_obj = None
     if args.rignet is not None:
@@ -182,7 +209,9 @@ def run(args: argparse.Namespace) -> int:
         )
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
-    character = result.character
+    naming = name_skeleton(result.character.skeleton, args.names)
+    rigged = result.character
+    character = Character(rigged.mesh, naming.skeleton, rigged.weights, rigged.family)
     writes = {args.output: lambda t: save_character(character, t[args.output])}
     if args.rignet is not None:
 
@@ -192,5 +221,9 @@ def run(args: argparse.Namespace) -> int:
         writes[args.rignet] = writes[rignet_obj] = write_rignet
     write_atomically(writes)
     print(result.summary())
+    if naming.note:
+        print(f"note: {naming.note}")
+    elif naming.bone_map is not None:
+        print(f"names: the {naming.bone_map.kind} map, {len(naming.bone_map.bones)} bones")
     print(f"wrote {args.output}" + (f", {args.rignet} and {rignet_obj}" if args.rignet else ""))
     return 0
