@@ -9,7 +9,9 @@ import torch
 
 from autoconnect_lite.dpo import (
     dpo_loss,
+    dpo_positive_loss,
     implicit_rewards,
+    ipo_loss,
     preference_pairs,
     reward_weighted_dpo_loss,
     sequence_log_probs,
@@ -102,3 +104,41 @@ def test_preference_pairs_follow_the_rule():
     assert all({a, b} != {0, 3} for a, b in pairs)
     assert all({a, b} != {1, 3} for a, b in pairs)
     assert preference_pairs([2.0, 2.9, 1.0]) == []
+
+
+def test_ipo_regresses_the_margin_onto_one_over_two_beta():
+    pg, pb = torch.tensor([-10.0, -5.0]), torch.tensor([-12.0, -4.0])
+    rg, rb = torch.tensor([-11.0, -6.0]), torch.tensor([-11.0, -5.0])
+    beta = 0.25
+    margins = [(-10 + 11) - (-12 + 11), (-5 + 6) - (-4 + 5)]  # 2 and 0
+    expected = sum((m - 1 / (2 * beta)) ** 2 for m in margins) / 2  # ((2-2)^2 + (0-2)^2) / 2
+    assert math.isclose(float(ipo_loss(pg, pb, rg, rb, beta)), expected) and expected == 2.0
+    # past the target the gradient pushes the margin back down: no unbounded push
+    big = torch.tensor([0.0], requires_grad=True)
+    ipo_loss(big + 10, torch.zeros(1), torch.zeros(1), torch.zeros(1), beta).backward()
+    assert big.grad.item() > 0
+    with pytest.raises(ValueError, match="beta > 0"):
+        ipo_loss(pg, pb, rg, rb, 0.0)
+
+
+def test_dpo_positive_penalizes_only_a_preferred_side_below_the_reference():
+    pb, rg, rb = torch.tensor([-6.0]), torch.tensor([-5.0]), torch.tensor([-5.0])
+    above = torch.tensor([-4.0])  # the policy likes y_g more than the reference: no penalty
+    assert torch.isclose(dpo_positive_loss(above, pb, rg, rb), dpo_loss(above, pb, rg, rb))
+    below = torch.tensor([-5.5])  # 0.5 below the reference: the margin loses lam * 0.5
+    beta, lam = 0.3, 50.0
+    m = (-5.5 + 5.0) - (-6.0 + 5.0)
+    expected = -math.log(1 / (1 + math.exp(-beta * (m - lam * 0.5))))
+    got = float(dpo_positive_loss(below, pb, rg, rb, beta, lam))
+    assert math.isclose(got, expected, rel_tol=1e-6)
+    assert float(dpo_positive_loss(below, pb, rg, rb, lam=0.0)) == float(
+        dpo_loss(below, pb, rg, rb)
+    )
+    # the penalty's gradient lifts the preferred side harder than plain DPO does
+    a = torch.tensor([-5.5], requires_grad=True)
+    b = torch.tensor([-5.5], requires_grad=True)
+    dpo_positive_loss(a, pb, rg, rb).backward()
+    dpo_loss(b, pb, rg, rb).backward()
+    assert a.grad.item() < b.grad.item() < 0
+    with pytest.raises(ValueError, match="lam >= 0"):
+        dpo_positive_loss(below, pb, rg, rb, lam=-1.0)

@@ -165,7 +165,7 @@ def _handmade_pairs(cache, model) -> PreferenceSet:
     )
 
 
-@pytest.mark.parametrize("loss", ["reward_weighted", "plain"])
+@pytest.mark.parametrize("loss", ["reward_weighted", "plain", "ipo", "dpo_positive"])
 def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(
     cache, tiny_checkpoint, tmp_path, loss
 ):
@@ -191,8 +191,12 @@ def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(
     assert np.all(margin(policy) > margin(ref) + 1.0)
     rows = [json.loads(r) for r in (tmp_path / "dpo" / "train_log.jsonl").read_text().splitlines()]
     train_rows = [r for r in rows if r["kind"] == "train"]
-    assert train_rows[-1]["accuracy"] == 1.0 and train_rows[-1]["margin"] > train_rows[0]["margin"]
-    assert train_rows[-1]["dpo"] < train_rows[0]["dpo"]
+    assert train_rows[-1]["accuracy"] == 1.0 and train_rows[-1]["dpo"] < train_rows[0]["dpo"]
+    first, last = train_rows[0]["margin"], train_rows[-1]["margin"]
+    if loss == "ipo":  # IPO regresses beta * h onto beta / (2 beta) = 0.5 instead of pushing it
+        assert abs(last - 0.5) < abs(first - 0.5)
+    else:
+        assert last > first
     assert summary["steps"] == 12 and summary["val_after"]["kind"] == "val"
     assert json.loads((tmp_path / "dpo" / "dpo_config.json").read_text())["loss"] == loss
 
@@ -406,3 +410,23 @@ def test_compare_checkpoints_scores_each_refinement_as_its_own_column(tiny_check
     assert np.isclose(change["mean_change"], snapped["outside_rate"] - plain["outside_rate"])
     with pytest.raises(ValueError, match="each refinement once"):
         compare_checkpoints([tiny_checkpoint], count=1, progress=False, refine=("snap", "snap"))
+
+
+def test_over_greedy_pairs_each_characters_best_sample_with_its_greedy_answer(
+    cache, tiny_checkpoint
+):
+    model = load_checkpoint(tiny_checkpoint)
+    common = {"count": 3, "candidates": 4, "threshold": 0.5, "margin": 0.1}
+    prefs = build_preference_set(
+        model, PreferenceConfig(**common, pairing="over_greedy"), progress=False
+    )
+    r = prefs.rewards
+    expected = []
+    for c in range(len(r)):
+        best = 1 + int(np.argmax(r[c, 1:]))
+        if r[c, best] - r[c, 0] > 0.1 and max(r[c, best], r[c, 0]) >= 0.5:
+            expected.append((c, best, 0))
+    assert [tuple(p) for p in prefs.pairs] == expected
+    assert len(set(prefs.pairs[:, 0].tolist())) == len(prefs.pairs)  # one pair per character
+    with pytest.raises(ValueError, match="greedy_first"):
+        PreferenceConfig(pairing="over_greedy", greedy_first=False)

@@ -7,7 +7,9 @@ started from its shorter predecessor, ``rigformer_5400``::
 
 Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
 ``--sampled-only`` samples all four candidates instead of starting with the greedy one;
-``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one;
+``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one,
+``--pairing over_greedy`` one pair per character that pulls the greedy answer towards its
+best sample; ``--loss ipo`` and ``--loss dpo_positive`` keep the preferred side's likelihood up;
 ``--rounds N`` samples new pairs from each round's result and trains again.
 The preference data (candidates, rewards, pairs) is built on first use and cached under
 ``.cache/``; ``--prefs-only`` builds it, prints its statistics and stops.
@@ -29,6 +31,7 @@ HELP = "post-train a RigFormer with reward-guided DPO on sampled preference pair
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..dpo.post_train import LOSSES, SFT_DATA
+    from ..dpo.preferences import PAIRINGS
 
     parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
     parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
@@ -69,10 +72,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--pairing",
-        choices=("all", "beats_greedy"),
+        choices=PAIRINGS,
         default="all",
-        help="keep every pair of the rule (default, the paper) or only pairs whose preferred "
-        "side beats the greedy candidate's reward",
+        help="keep every pair of the rule (default, the paper), only pairs whose preferred "
+        "side beats the greedy candidate's reward (beats_greedy), or one pair per character, "
+        "its best sample over the greedy candidate when it wins by the margin (over_greedy)",
     )
     parser.add_argument(
         "--rounds",

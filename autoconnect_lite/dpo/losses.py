@@ -10,6 +10,17 @@ and the reward-guided variant multiplies each pair's term by the reward gap
 ``r(y_g) - r(y_b)``, so pairs that differ a lot pull harder. Stage 2 adds
 ``lambda * L_SFT``, the next-token loss on the ground-truth sequence.
 
+Two skeletons of one mesh share long prefixes, and on such pairs DPO can lower the preferred
+side's likelihood too, as long as the dispreferred side's falls faster (likelihood
+displacement). Two objectives keep it up, measured by the course as variants of the paper's:
+
+- **IPO** (Azar et al. 2023) regresses the margin ``h`` onto a fixed target instead of
+  pushing it without bound: ``L_IPO = (h - 1 / (2 beta))^2``, with ``h`` the log-ratio
+  margin ``(log pi - log pi_ref)(y_g) - (log pi - log pi_ref)(y_b)``;
+- **DPO-Positive** (Pal et al. 2024) subtracts a penalty whenever the preferred side falls
+  below the reference: ``L_DPOP = -log sigma(beta * [h - lam * max(0, log pi_ref(y_g) -
+  log pi(y_g))])``.
+
 Explained in lesson 04.
 """
 
@@ -23,7 +34,9 @@ from .pairs import preference_pairs
 
 __all__ = [
     "dpo_loss",
+    "dpo_positive_loss",
     "implicit_rewards",
+    "ipo_loss",
     "preference_pairs",
     "reward_weighted_dpo_loss",
     "sequence_log_probs",
@@ -105,6 +118,71 @@ def reward_weighted_dpo_loss(
     margin = (pol_good - ref_good) - (pol_bad - ref_bad)
     gap = (r_good - r_bad).to(margin.dtype)
     return (-F.logsigmoid(beta * margin) * gap).mean()
+
+
+def ipo_loss(
+    pol_good: torch.Tensor,
+    pol_bad: torch.Tensor,
+    ref_good: torch.Tensor,
+    ref_bad: torch.Tensor,
+    beta: float = 0.3,
+) -> torch.Tensor:
+    """IPO: the mean over P pairs of ``(h - 1 / (2 beta))^2``, ``h`` the log-ratio margin.
+
+    Parameters
+    ----------
+    pol_good, pol_bad, ref_good, ref_bad : (P,) float tensors
+        Per-sequence log-probabilities under the policy and the reference.
+    beta : float
+        > 0; the margin's target is ``1 / (2 beta)``.
+
+    Returns
+    -------
+    scalar tensor
+
+    Examples
+    --------
+    >>> z = torch.zeros(2)
+    >>> float(ipo_loss(z + 1, z, z, z, beta=0.5))  # h = 1 is exactly the target 1 / (2 * 0.5)
+    0.0
+    """
+    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
+    if not beta > 0:
+        raise ValueError(f"IPO needs beta > 0, got {beta}")
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    return ((margin - 1.0 / (2.0 * beta)) ** 2).mean()
+
+
+def dpo_positive_loss(
+    pol_good: torch.Tensor,
+    pol_bad: torch.Tensor,
+    ref_good: torch.Tensor,
+    ref_bad: torch.Tensor,
+    beta: float = 0.3,
+    lam: float = 50.0,
+) -> torch.Tensor:
+    """DPO-Positive: ``mean_p -log sigma(beta * [h - lam * max(0, ref_good - pol_good)])``.
+
+    The penalty is zero while the policy gives the preferred side at least the reference's
+    log-probability, so it only acts when DPO would pull the preferred side down.
+
+    Parameters
+    ----------
+    pol_good, pol_bad, ref_good, ref_bad : (P,) float tensors
+    beta : float
+    lam : float
+        Weight of the penalty (50 in Pal et al.), >= 0; 0 gives plain DPO.
+
+    Returns
+    -------
+    scalar tensor
+    """
+    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
+    if not lam >= 0:
+        raise ValueError(f"DPO-Positive needs lam >= 0, got {lam}")
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    penalty = torch.clamp(ref_good - pol_good, min=0)
+    return -F.logsigmoid(beta * (margin - lam * penalty)).mean()
 
 
 def stage2_loss(dpo_term: torch.Tensor, sft_term: torch.Tensor, lam: float = 1.0) -> torch.Tensor:

@@ -9,8 +9,10 @@ of pairs and minimizes
     L = L_DPO(pairs) + lambda * L_SFT(ground truths of the pairs' characters)
 
 with ``L_DPO`` the reward-weighted loss (``loss="reward_weighted"``, the paper), plain DPO
-(``"plain"``, its ablation) or nothing (``"sft"``: the SFT term alone, a control that tells
-how much of a change is just more supervised training). ``L_SFT`` is the next-token loss on
+(``"plain"``, its ablation), IPO (``"ipo"``) or DPO-Positive (``"dpo_positive"``), the two
+objectives that keep the preferred side's likelihood up (:mod:`autoconnect_lite.dpo.losses`),
+or nothing (``"sft"``: the SFT term alone, a control that tells how much of a change is just
+more supervised training); :data:`DPO_TERMS` maps each name to its term. ``L_SFT`` is the next-token loss on
 the ground truths of the batch's characters, on the clouds their candidates were sampled from
 (``sft_data="pairs"``, the paper), on fresh augmented examples of the checkpoint's own
 pre-training characters (``"pretraining"``): with few characters in the pairs, the first
@@ -42,10 +44,29 @@ from ..pretrain.sample import evaluate_on_zoo
 from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
 from ..tokenizer import Tokenizer, make_tokenizer
 from ..zoo import VAL_SEED_START
-from .losses import dpo_loss, implicit_rewards, reward_weighted_dpo_loss, stage2_loss
+from .losses import (
+    dpo_loss,
+    dpo_positive_loss,
+    implicit_rewards,
+    ipo_loss,
+    reward_weighted_dpo_loss,
+    stage2_loss,
+)
 from .preferences import PreferenceSet
 
-LOSSES = ("reward_weighted", "plain", "sft")
+#: The DPO term of each loss: ``(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta)``
+#: -> a scalar tensor; ``"sft"`` has none (the SFT term alone).
+DPO_TERMS = {
+    "reward_weighted": lambda pg, pb, rg, rb, r_good, r_bad, beta: reward_weighted_dpo_loss(
+        pg, pb, rg, rb, r_good, r_bad, beta
+    ),
+    "plain": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_loss(pg, pb, rg, rb, beta),
+    "ipo": lambda pg, pb, rg, rb, r_good, r_bad, beta: ipo_loss(pg, pb, rg, rb, beta),
+    "dpo_positive": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_positive_loss(
+        pg, pb, rg, rb, beta
+    ),
+}
+LOSSES = (*DPO_TERMS, "sft")
 #: Where the SFT term's ground truths come from (:class:`DPOConfig`).
 SFT_DATA = ("pairs", "pretraining", "chosen")
 LOG = "train_log.jsonl"
@@ -59,7 +80,8 @@ class DPOConfig:
     Attributes
     ----------
     loss : str
-        ``"reward_weighted"`` (the paper), ``"plain"`` (standard DPO) or ``"sft"`` (no DPO term).
+        ``"reward_weighted"`` (the paper), ``"plain"`` (standard DPO), ``"ipo"``,
+        ``"dpo_positive"`` or ``"sft"`` (no DPO term).
     beta : float
         Tie to the reference (0.3 in the paper).
     sft_weight : float
@@ -299,12 +321,10 @@ def post_train(
         pol_good, pol_bad = pair_log_probs(policy, pb)
         rg = torch.from_numpy(ref_good[idx]).to(pol_good)
         rb = torch.from_numpy(ref_bad[idx]).to(pol_good)
-        if config.loss == "reward_weighted":
-            dpo_term = reward_weighted_dpo_loss(
+        if config.loss in DPO_TERMS:
+            dpo_term = DPO_TERMS[config.loss](
                 pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta
             )
-        elif config.loss == "plain":
-            dpo_term = dpo_loss(pol_good, pol_bad, rg, rb, config.beta)
         else:
             dpo_term = torch.zeros((), device=pol_good.device)
         if not config.sft_weight:

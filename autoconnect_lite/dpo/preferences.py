@@ -34,7 +34,9 @@ from ..tokenizer import make_tokenizer, strip_padding
 from .pairs import preference_pairs
 
 #: The pairings of :class:`PreferenceConfig`.
-PAIRINGS = ("all", "beats_greedy")
+PAIRINGS = ("all", "beats_greedy", "over_greedy")
+#: The pairings that need candidate 0 to be the greedy skeleton.
+GREEDY_PAIRINGS = ("beats_greedy", "over_greedy")
 
 
 @dataclass(frozen=True)
@@ -60,11 +62,15 @@ class PreferenceConfig:
     threshold, margin : float
         The pair rule of DESIGN §6 (3.0 and 0.5).
     pairing : str
-        Which of the rule's pairs are kept: ``"all"`` (the paper) or ``"beats_greedy"``
+        Which of the rule's pairs are kept: ``"all"`` (the paper), ``"beats_greedy"``
         (needs ``greedy_first``): only pairs whose preferred side has a higher reward than
         the greedy candidate's, so every pair points past what greedy decoding already
         writes (issue 18: with ``"all"``, the greedy candidate is the preferred side of
-        most pairs).
+        most pairs); or ``"over_greedy"`` (the course's measured variant, needs
+        ``greedy_first``): at most one pair per character, its best sample as the preferred
+        side and the greedy candidate as the dispreferred one, when the sample beats greedy
+        by more than ``margin`` and not both are below ``threshold``, so every pair pulls
+        the mode (what greedy decoding writes) towards a better answer.
     seed : int
         Seed of the point clouds and of the sampling.
     """
@@ -91,8 +97,8 @@ class PreferenceConfig:
             )
         if self.pairing not in PAIRINGS:
             raise ValueError(f"pairing must be one of {PAIRINGS}, got {self.pairing!r}")
-        if self.pairing == "beats_greedy" and not self.greedy_first:
-            raise ValueError("pairing 'beats_greedy' needs the greedy candidate (greedy_first)")
+        if self.pairing in GREEDY_PAIRINGS and not self.greedy_first:
+            raise ValueError(f"pairing {self.pairing!r} needs the greedy candidate (greedy_first)")
 
     def sampling(self) -> dict:
         """The fields that decide the candidates (all but the pair rule and the pairing):
@@ -110,21 +116,34 @@ def pair_candidates(
     ----------
     rewards : (C, K) float array
         Total rewards of K candidates for each of C characters (candidate 0 the greedy one
-        when ``pairing="beats_greedy"``).
+        for the pairings of :data:`GREEDY_PAIRINGS`).
     threshold, margin : float
         The pair rule (:func:`~autoconnect_lite.dpo.pairs.preference_pairs`).
     pairing : str
         ``"all"`` keeps every pair of the rule, ``"beats_greedy"`` only those whose preferred
-        side has a higher reward than candidate 0.
+        side has a higher reward than candidate 0, ``"over_greedy"`` the pair of the rule
+        (if any) between the best of candidates 1 ... K-1 and candidate 0, that best as
+        the preferred side.
 
     Returns
     -------
     (P, 3) int64 array of ``(character, better candidate, worse candidate)`` rows.
+
+    Examples
+    --------
+    >>> pair_candidates(np.array([[3.5, 4.2, 3.9], [3.5, 3.8, 2.0]]), pairing="over_greedy")
+    array([[0, 1, 0]])
     """
     if pairing not in PAIRINGS:
         raise ValueError(f"pairing must be one of {PAIRINGS}, got {pairing!r}")
     rows = []
     for c, r in enumerate(np.asarray(rewards, dtype=np.float64)):
+        if pairing == "over_greedy":
+            best = 1 + int(np.argmax(r[1:]))
+            # the rule on the two alone: [(0, 1)] when the best sample wins by the margin
+            if preference_pairs([r[best], r[0]], threshold, margin) == [(0, 1)]:
+                rows.append((c, best, 0))
+            continue
         kept = preference_pairs(r, threshold, margin)
         if pairing == "beats_greedy":
             kept = [(g, b) for g, b in kept if r[g] > r[0]]
