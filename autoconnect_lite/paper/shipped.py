@@ -332,6 +332,22 @@ def dpo_effect() -> ShippedComparison:
     )
 
 
+#: What the lessons call the two columns of ``rigformer/refine_test_256.json``.
+REFINE_LABELS = {"rigformer": "model's joints", "rigformer+snap": "snapped joints"}
+
+
+def refine_effect() -> ShippedComparison:
+    """The snap of joints into the mesh on the shipped ``rigformer``, over 256 test
+    characters (``rigformer/refine_test_256.json``, made by ``autoconnect-lite compare-rigs
+    --checkpoints data_samples/checkpoints/rigformer --refine none snap --count 256``)."""
+    return shipped_comparison(
+        "rigformer/refine_test_256.json",
+        REFINE_LABELS,
+        ("cd_j2j", "iou", "r_ted", "total", "outside_rate"),
+        "test characters",
+    )
+
+
 #: The equal-budget ablation checkpoints (``data_samples/checkpoints/ablations``) and what
 #: the lessons call them.
 ABLATION_LABELS = {
@@ -612,6 +628,7 @@ __all__ = [
     "DPO_KEYS",
     "DPO_LABELS",
     "REAL_RIG_SKINNING_LABELS",
+    "REFINE_LABELS",
     "SHORT_PRETRAINING",
     "SKINNING_KEYS",
     "SKINNING_LABELS",
@@ -628,6 +645,7 @@ __all__ = [
     "dpo_effect",
     "pretraining_budget",
     "real_rig_skinning",
+    "refine_effect",
     "shipped_comparison",
     "skinning_effect",
     "skinning_split_comparison",
