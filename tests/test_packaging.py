@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 
 import pytest
 import tomllib
@@ -140,3 +142,44 @@ def test_pins_refuses_a_range(line, ok):
     else:
         with pytest.raises(AssertionError, match="not an exact pin"):
             _pins([line])
+
+
+#: A script that makes torch, pyvista, VTK and ipywidgets unimportable, then uses the core.
+WITHOUT_HEAVY_IMPORTS = """
+import sys
+
+class Block:
+    def find_spec(self, name, path, target=None):
+        if name.split(".")[0] in ("torch", "pyvista", "vtk", "ipywidgets"):
+            raise ImportError(f"{name} is blocked")
+
+sys.meta_path.insert(0, Block())
+import numpy as np
+from autoconnect_lite import Skeleton, viz
+from autoconnect_lite.metrics import cd_j2j
+from autoconnect_lite.reward import topology_reward
+from autoconnect_lite.tokenizer import AutoConnectTokenizer, make_tokenizer
+from autoconnect_lite.tokenizer.drawing import draw_tokens
+from autoconnect_lite.zoo import make_character
+
+sk = Skeleton(np.array([[0, 0, 0], [0, 0, 0.2], [0.1, 0, 0.3]]), [-1, 0, 1])
+tok = make_tokenizer("autoconnect")
+back = tok.decode(tok.encode(sk))
+assert back.n_joints == 3 and cd_j2j(back, sk) < 0.01
+assert topology_reward(back, sk).total > 4
+viz.draw_tree(sk)
+character = make_character("fish", 1)
+assert not any(m.split(".")[0] in ("torch", "pyvista", "vtk") for m in sys.modules)
+try:
+    viz.show_character
+except ImportError:
+    print("ok")
+"""
+
+
+def test_the_core_works_without_torch_pyvista_or_widgets():
+    out = subprocess.run(
+        [sys.executable, "-c", WITHOUT_HEAVY_IMPORTS], capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "ok"  # the 3-D viewers do need pyvista

@@ -2,6 +2,10 @@
 grammar for constrained decoding (one sequence at a time, or a batch as tensors), the baselines it is compared with (DESIGN §3), and the
 one registry of trainable tokenizers with the level rule they share.
 
+The tokenizers and the one-sequence grammar are numpy algorithms and import no torch; the
+batched grammar (:class:`~autoconnect_lite.tokenizer.batched.BatchedGrammar`, tensors for
+constrained decoding) is imported when first used.
+
 Explained in lesson 01.
 """
 
@@ -13,7 +17,6 @@ from .baselines import (
     RepairReport,
     RepairWarning,
 )
-from .batched import BatchedGrammar
 from .common import (
     LevelCounter,
     TokenizationError,
@@ -43,3 +46,12 @@ __all__ = [
     "stream_level_ids",
     "strip_padding",
 ]
+
+
+def __getattr__(name: str):
+    """``BatchedGrammar`` on first use: it works on torch tensors, the rest does not."""
+    if name == "BatchedGrammar":
+        from .batched import BatchedGrammar
+
+        return BatchedGrammar
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

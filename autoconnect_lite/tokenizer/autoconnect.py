@@ -24,9 +24,9 @@ Explained in lesson 01.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 from ..skeleton import Skeleton, dequantize
 from .common import (
@@ -39,6 +39,9 @@ from .common import (
     stream_level_ids,
 )
 from .grammar import AutoConnectGrammar
+
+if TYPE_CHECKING:  # torch is imported where tensors are made: the tokenizer needs none
+    import torch
 
 _AXES = "xyz"
 
@@ -160,6 +163,8 @@ class AutoConnectTokenizer:
 
     def encode_tensor(self, skeleton: Skeleton) -> torch.Tensor:
         """:meth:`encode` as a (T,) long tensor."""
+        import torch
+
         return torch.tensor(self.encode(skeleton), dtype=torch.long)
 
     def batch_encode(self, skeletons, max_len: int | None = None) -> dict[str, torch.Tensor]:

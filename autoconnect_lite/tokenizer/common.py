@@ -8,12 +8,14 @@ Explained in lesson 01.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
-import torch
 
 from ..skeleton import Skeleton, quantize
+
+if TYPE_CHECKING:  # torch is imported where tensors are made: the tokenizer needs none
+    import torch
 
 #: How far outside the normalized cube ``[-0.5, 0.5]^3`` a joint may lie before encoding
 #: refuses it. Within the margin coordinates are clipped into the outer bins as DESIGN §3
@@ -264,6 +266,8 @@ def pad_sequences(
         ``tokens`` (B, T) long padded with ``pad``; ``attention_mask`` (B, T) bool, ``True``
         on real tokens; ``level_ids`` (B, T) long, 0 on padding.
     """
+    import torch
+
     t = max(len(s) for s in sequences) if length is None else int(length)
     b = len(sequences)
     tokens = torch.full((b, t), pad, dtype=torch.long)

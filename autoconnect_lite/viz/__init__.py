@@ -1,5 +1,8 @@
 """3D viewers (pyvista) and widgets (ipywidgets) of the course, plus the 2D tree drawing.
 
+Each name below is imported from its module on first use, so drawing in 2-D needs neither
+pyvista nor ipywidgets.
+
 What there is
 -------------
 - :func:`show_character`: mesh + skeleton (joint spheres, bone tubes, coloured by level,
@@ -69,20 +72,49 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
   never rebuilds geometry under the trame server.
 """
 
-from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
-from .pipeline import PipelineDrawing, pipeline_figure
-from .strip import frame_strip
-from .tree2d import TreeDrawing, draw_tree, tree_layout
-from .viewers import (
-    WeightMapScene,
-    compare_skeletons,
-    gallery,
-    joint_index,
-    show_character,
-    show_skeleton,
-    show_weights,
-)
-from .widgets import PosePlayer, WeightPicker, pose_player, weight_picker
+import importlib
+
+#: Where each public name lives. The package imports none of them until first used, so the
+#: 2-D drawings and colours (and the tokenizer's drawing, which uses them) never load pyvista,
+#: VTK or ipywidgets; the 3-D viewers and widgets load them when they are called for.
+_HOMES = {
+    "VIEWER_ENV": "backend",
+    "WINDOW_SIZE": "backend",
+    "View": "backend",
+    "new_plotter": "backend",
+    "viewer_mode": "backend",
+    "PipelineDrawing": "pipeline",
+    "pipeline_figure": "pipeline",
+    "frame_strip": "strip",
+    "TreeDrawing": "tree2d",
+    "draw_tree": "tree2d",
+    "tree_layout": "tree2d",
+    "WeightMapScene": "viewers",
+    "compare_skeletons": "viewers",
+    "gallery": "viewers",
+    "joint_index": "viewers",
+    "show_character": "viewers",
+    "show_skeleton": "viewers",
+    "show_weights": "viewers",
+    "PosePlayer": "widgets",
+    "WeightPicker": "widgets",
+    "pose_player": "widgets",
+    "weight_picker": "widgets",
+}
+
+
+def __getattr__(name: str):
+    """A public name of the package, imported from its module on first use."""
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOMES))
+
 
 __all__ = [
     "VIEWER_ENV",
