@@ -132,13 +132,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
         shape=args.shape,
         end_joints=args.end_joints,
     )
-    everything, near = reports(rows)
-    print(everything.table())
-    if len(near):
-        print(near.table())
-    if args.rows:
-        args.rows.parent.mkdir(parents=True, exist_ok=True)
-        everything.rows_to_json(args.rows)
+    _show_zoo_rows(args, rows, reports)
     print(
         f"checkpoint {directory} ({model.config.selection} selection, "
         f"zoo pose {args.pose}, detail {args.detail}, shape {args.shape}, "
@@ -146,6 +140,18 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
     )
     _write_or_print(args.json, summary)
     return 0
+
+
+def _show_zoo_rows(args: argparse.Namespace, rows, reports) -> None:
+    """Print the zoo evaluation's tables (all characters, then the near-contact ones) and
+    write its rows when ``--rows`` asks."""
+    everything, near = reports(rows)
+    print(everything.table())
+    if len(near):
+        print(near.table())
+    if args.rows:
+        args.rows.parent.mkdir(parents=True, exist_ok=True)
+        everything.rows_to_json(args.rows)
 
 
 def _run_zoo_baseline(args: argparse.Namespace, evaluate_zoo_weights, reports) -> int:
@@ -167,13 +173,7 @@ def _run_zoo_baseline(args: argparse.Namespace, evaluate_zoo_weights, reports) -
         shape=args.shape,
         end_joints=args.end_joints,
     )
-    everything, near = reports(rows)
-    print(everything.table())
-    if len(near):
-        print(near.table())
-    if args.rows:
-        args.rows.parent.mkdir(parents=True, exist_ok=True)
-        everything.rows_to_json(args.rows)
+    _show_zoo_rows(args, rows, reports)
     print(
         f"baseline {method.name} (zoo pose {args.pose}, detail {args.detail}, "
         f"shape {args.shape}, end joints {args.end_joints})"
