@@ -6,16 +6,19 @@ with its own part highlighted, and closes with a recap and self-check questions.
 from __future__ import annotations
 
 import ast
+import dataclasses
 import json
 import re
 from pathlib import Path
 
 import pytest
 
+from autoconnect_lite.model.config import PRESETS
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import REPO_ROOT
 from autoconnect_lite.scoring.reports import PERCENT_KEYS
 from autoconnect_lite.viz.pipeline import STAGE_NAMES
+from autoconnect_lite.zoo.splits import TEST_SEED_START, VAL_SEED_START
 
 NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 #: The heading of the self-check questions that end every lesson.
@@ -42,6 +45,46 @@ PAPER_VALUES = tuple(
 FIGURE = re.compile(
     r"(?<![\w.§])(?P<number>\d[\d,]*\.\d+|\d[\d,]*)(?P<percent>\s*(?:\\?%|percent\b))"
     r"|(?<![\w.§])(?P<decimal>\d+\.\d+)(?!\.?\d)"
+)
+
+#: Run figures written in words or as counts: a share of a percent or a point ("a third of a
+#: percent"), a number word from eleven up counting runs or recipes ("eleven recipes"; the
+#: small counts name the runs a lesson shows, "the two runs"), and a count of steps,
+#: characters, pairs, minutes ... ("8,000 steps over 12,000 characters") that is not one of
+#: :data:`DEFINED_COUNTS`.
+_SMALL = "one two three four five six seven eight nine ten".split()
+_TEENS = "eleven twelve thirteen fourteen fifteen sixteen seventeen eighteen nineteen".split()
+_TENS = "twenty thirty forty fifty sixty seventy eighty ninety".split()
+_ANY_WORD = "|".join(_TENS + _TEENS + _SMALL + ["hundred", "thousand", "dozen"])
+_BIG_WORD = "|".join(_TENS + _TEENS + ["hundred", "thousand", "dozen"])
+_WORDS = rf"(?:{_ANY_WORD})(?:[- ](?:{_ANY_WORD}))*"
+_FRACTION = (
+    r"(?:(?:a|one|two|three)\s+)?"
+    r"(?:half|halves|thirds?|quarters?|fifths?|tenths?|hundredths?|thousandths?)"
+)
+_RUN_NOUN = (
+    r"(?:steps|recipes|runs|epochs|minutes|hours|pairs"
+    r"|(?:zoo\s+|training\s+|test\s+|validation\s+)?characters)"
+)
+WORD_FIGURE = re.compile(
+    rf"\b(?:{_FRACTION}\s+(?:of\s+)?an?\s+(?:percent|per\s+cent|percentage\s+point|point)"
+    rf"|(?:{_WORDS}|{_FRACTION})\s+(?:percent|per\s+cent|percentage\s+points?))\b"
+    rf"|\b(?:{_BIG_WORD})(?:[- ](?:{_ANY_WORD}))*\s+(?:\w+\s+)?(?:recipes|runs|epochs|sweeps)\b"
+    rf"|(?<![\w.,§])(?P<count>\d{{1,3}}(?:,\d{{3}})+|\d{{3,}})\s+{_RUN_NOUN}\b",
+    re.IGNORECASE,
+)
+
+#: Counts that prose may state because they are settings, not results: every integer of
+#: the RigFormer presets (steps, training characters, batch, ...), the zoo's split seeds
+#: and the paired bootstrap's 10,000 resamples.
+DEFINED_COUNTS = frozenset(
+    {
+        v
+        for preset in PRESETS.values()
+        for v in dataclasses.asdict(preset).values()
+        if isinstance(v, int) and not isinstance(v, bool)
+    }
+    | {TEST_SEED_START, VAL_SEED_START, 10_000}
 )
 
 
@@ -71,10 +114,15 @@ def typed_figures(markdown: str) -> list[tuple[str, str]]:
 
     A percentage or a decimal is one, unless it is a definitional constant of
     :data:`DEFINITIONS`, or a figure of the paper's tables in a sentence that names its
-    table or equation (:data:`PAPER_LABEL`). Fenced code and inline code are not prose.
+    table or equation (:data:`PAPER_LABEL`). So is a figure written in words or as a count
+    (:data:`WORD_FIGURE`), unless the count is one of :data:`DEFINED_COUNTS`. Fenced code
+    and inline code are not prose.
     """
     hits = []
     for sentence in _sentences(_prose(markdown)):
+        for m in WORD_FIGURE.finditer(sentence):
+            if m["count"] is None or int(m["count"].replace(",", "")) not in DEFINED_COUNTS:
+                hits.append((" ".join(m.group(0).split()), " ".join(sentence.split())))
         labelled = PAPER_LABEL.search(sentence) is not None
         for m in FIGURE.finditer(sentence):
             number = m["decimal"] or m["number"]
@@ -117,6 +165,34 @@ def test_typed_run_figures_are_found(text, found):
 
 
 @pytest.mark.parametrize(
+    "text, found",
+    [
+        ("So at this scale, after eleven recipes, the gain is not reproduced.", ["eleven recipes"]),
+        ("none of twenty-one DPO runs raises it", ["twenty-one DPO runs"]),
+        ("the 6 nearest handles leave out a third of a percent of the influences",
+         ["a third of a percent"]),
+        ("it moves the reward by half a point", ["half a point"]),
+        ("two percent of the joints", ["two percent"]),
+        ("the same model trained for 8,000 steps over 12,000 characters",
+         ["8,000 steps", "12,000 characters"]),
+        ("Even 500 characters give the same validation loss.", ["500 characters"]),
+    ],
+)
+def test_run_figures_written_in_words_are_found(text, found):
+    assert [value for value, _ in typed_figures(text)] == found
+
+
+def test_a_lesson_with_a_figure_in_words_fails_the_guard(tmp_path, monkeypatch):
+    """The lessons' test itself fails on such a sentence, and names it."""
+    lesson = tmp_path / "99_words.ipynb"
+    prose = "After eleven recipes the reward has not moved."
+    cell = {"cell_type": "markdown", "id": "w1", "metadata": {}, "source": [prose]}
+    lesson.write_text(json.dumps({"cells": [cell]}), encoding="utf-8")
+    with pytest.raises(AssertionError, match="eleven recipes"):
+        test_no_run_figure_is_typed_into_a_lessons_prose(lesson)
+
+
+@pytest.mark.parametrize(
     "text",
     [
         "The paper's Table 4 gives CD-J2J 2.695 % → 2.572 %.",
@@ -128,6 +204,9 @@ def test_typed_run_figures_are_found(text, found):
         "run `autoconnect-lite evaluate-skin --count 48 --json 0.25.json` first",
         "```\nloss 1.445 at 5.25 %\n```",
         "zoo seeds from 1,000,000, 5,400 steps of batch 32",
+        "the preset's 2,000 training characters and 10,000 resamples",
+        "the two runs, the four runs of one budget, three more recipes",
+        "a quarter of the characters, one third of the joints",
     ],
 )
 def test_definitions_labelled_paper_figures_and_code_are_not_figures(text):

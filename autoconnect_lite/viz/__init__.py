@@ -14,6 +14,8 @@ What there is
 - :func:`frame_strip`: an animation's frames side by side (matplotlib), for pages that
   cannot play the pose player.
 - :func:`draw_tree`: the tree in 2D with matplotlib, levels as rows, canonical child order.
+- :func:`draw_skeleton_flat`: bones and joints projected on a plane (matplotlib), a
+  prediction over its ground truth; :func:`side_plane` picks the plane.
 - :func:`pipeline_figure`: the course's map, mesh to ``.glb``, a lesson's stages highlighted.
 
 The 3D viewers return a :class:`View` (display it as a cell's last expression; ``.image()``
@@ -70,6 +72,7 @@ Checked in JupyterLab 4 with headless Debian chromium (playwright-core), both ba
 """
 
 from .backend import VIEWER_ENV, WINDOW_SIZE, View, new_plotter, viewer_mode
+from .flat import draw_skeleton_flat, side_plane
 from .pipeline import PipelineDrawing, pipeline_figure
 from .strip import frame_strip
 from .tree2d import TreeDrawing, draw_tree, tree_layout
@@ -94,6 +97,7 @@ __all__ = [
     "WeightMapScene",
     "WeightPicker",
     "compare_skeletons",
+    "draw_skeleton_flat",
     "draw_tree",
     "frame_strip",
     "gallery",
@@ -104,6 +108,7 @@ __all__ = [
     "show_character",
     "show_skeleton",
     "show_weights",
+    "side_plane",
     "tree_layout",
     "viewer_mode",
     "weight_picker",
