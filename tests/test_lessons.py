@@ -52,11 +52,12 @@ FIGURE = re.compile(
 #: small counts name the runs a lesson shows, "the two runs"), and a count of steps,
 #: characters, pairs, minutes ... ("8,000 steps over 12,000 characters") that is not one of
 #: :data:`DEFINED_COUNTS`.
-_SMALL = "one two three four five six seven eight nine ten".split()
-_TEENS = "eleven twelve thirteen fourteen fifteen sixteen seventeen eighteen nineteen".split()
-_TENS = "twenty thirty forty fifty sixty seventy eighty ninety".split()
-_ANY_WORD = "|".join(_TENS + _TEENS + _SMALL + ["hundred", "thousand", "dozen"])
-_BIG_WORD = "|".join(_TENS + _TEENS + ["hundred", "thousand", "dozen"])
+_SMALL = ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
+_TEENS = ("eleven", "twelve", "thirteen", "fourteen", "fifteen")
+_TEENS += ("sixteen", "seventeen", "eighteen", "nineteen")
+_TENS = ("twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety")
+_ANY_WORD = "|".join(_TENS + _TEENS + _SMALL + ("hundred", "thousand", "dozen"))
+_BIG_WORD = "|".join(_TENS + _TEENS + ("hundred", "thousand", "dozen"))
 _WORDS = rf"(?:{_ANY_WORD})(?:[- ](?:{_ANY_WORD}))*"
 _FRACTION = (
     r"(?:(?:a|one|two|three)\s+)?"
@@ -169,12 +170,16 @@ def test_typed_run_figures_are_found(text, found):
     [
         ("So at this scale, after eleven recipes, the gain is not reproduced.", ["eleven recipes"]),
         ("none of twenty-one DPO runs raises it", ["twenty-one DPO runs"]),
-        ("the 6 nearest handles leave out a third of a percent of the influences",
-         ["a third of a percent"]),
+        (
+            "the 6 nearest handles leave out a third of a percent of the influences",
+            ["a third of a percent"],
+        ),
         ("it moves the reward by half a point", ["half a point"]),
         ("two percent of the joints", ["two percent"]),
-        ("the same model trained for 8,000 steps over 12,000 characters",
-         ["8,000 steps", "12,000 characters"]),
+        (
+            "the same model trained for 8,000 steps over 12,000 characters",
+            ["8,000 steps", "12,000 characters"],
+        ),
         ("Even 500 characters give the same validation loss.", ["500 characters"]),
     ],
 )

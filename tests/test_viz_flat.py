@@ -3,14 +3,11 @@ on the chosen plane, and the plane it picks is the one the joints spread wider i
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from autoconnect_lite import Skeleton, viz  # noqa: E402
+from autoconnect_lite import Skeleton, viz
 
 #: A 'Y' wider along y than along x: a trunk forking into two arms.
 Y_SKELETON = Skeleton(
