@@ -6,7 +6,13 @@ joint can be followed through several perturbations by name. :class:`Perturbatio
 chains them for the perturbation lab of lesson 03, where they show which reward parts
 punish which mistake.
 
-Explained in lesson 03.
+The token slips act on an Auto-Connect token sequence instead (the sampler's mistakes, one
+token wrong): :func:`end_token_positions` lists its ``<E1>`` / ``<E2>`` tokens,
+:func:`close_early` writes one ``<E1>`` a child too early (the child passes to the next
+parent, and the sequence usually stays valid), :func:`swap_end_token` writes ``<E2>`` for
+``<E1>`` or the reverse. Lesson 01 sets them beside one wrong coordinate token.
+
+Explained in lessons 03 (skeletons) and 01 (tokens).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..skeleton import Skeleton
+from ..tokenizer import AutoConnectTokenizer
 
 
 def _joint(skeleton: Skeleton, joint: int | str, what: str = "joint") -> int:
@@ -204,3 +211,91 @@ class Perturbation:
         if self.spurious:
             out = add_spurious(out, self.spurious, rng, on_bones=self.spurious_on_bones)
         return out
+
+
+# ---------------------------------------------------------------------- token slips
+def end_token_positions(tokens, tokenizer: AutoConnectTokenizer) -> np.ndarray:
+    """The positions of the ``<E1>`` and ``<E2>`` tokens of a sequence.
+
+    Parameters
+    ----------
+    tokens : sequence of int (T,)
+    tokenizer : AutoConnectTokenizer
+
+    Returns
+    -------
+    (K,) int64 array
+        Ascending.
+    """
+    toks = np.asarray(list(tokens), dtype=np.int64)
+    return np.flatnonzero((toks == tokenizer.E1) | (toks == tokenizer.E2))
+
+
+def _end_token(tokens, tokenizer: AutoConnectTokenizer, position: int, kinds, what) -> list[int]:
+    """The tokens as a list, after checking that ``position`` holds one of ``kinds``."""
+    if not isinstance(tokenizer, AutoConnectTokenizer):
+        raise TypeError(f"expected an AutoConnectTokenizer, got {type(tokenizer).__name__}")
+    out = [int(t) for t in tokens]
+    if not 0 <= position < len(out) or out[position] not in [getattr(tokenizer, k) for k in kinds]:
+        raise ValueError(f"position {position} of the {len(out)} tokens does not hold {what}")
+    return out
+
+
+def close_early(tokens, tokenizer: AutoConnectTokenizer, position: int) -> list[int]:
+    """The sequence with the ``<E1>`` at ``position`` written one child too early.
+
+    ``[... x y z <E1> ...]`` becomes ``[... <E1> x y z ...]``: the last child of one parent
+    becomes the first child of the next parent of its level. Every coordinate stays, and
+    the joints keep their order of appearance, so in the decoded skeleton the same joints
+    sit at the same places and exactly one has another parent. The result is valid unless
+    no parent of that level is left to take the child (the level's last ``<E1>``).
+
+    Parameters
+    ----------
+    tokens : sequence of int (T,)
+        An Auto-Connect sequence.
+    tokenizer : AutoConnectTokenizer
+    position : int
+        Of an ``<E1>`` that follows a child's coordinates.
+
+    Returns
+    -------
+    list of int (T,)
+
+    Raises
+    ------
+    ValueError
+        When ``position`` does not hold an ``<E1>`` right after three coordinate tokens.
+    """
+    out = _end_token(tokens, tokenizer, position, ("E1",), "<E1>")
+    child = out[position - 3 : position]
+    if position < 3 or any(t >= tokenizer.n_bins for t in child):
+        raise ValueError(f"the <E1> at position {position} does not follow a child's coordinates")
+    out[position - 3 : position + 1] = [tokenizer.E1, *child]
+    return out
+
+
+def swap_end_token(tokens, tokenizer: AutoConnectTokenizer, position: int) -> list[int]:
+    """The sequence with the ``<E1>`` at ``position`` written as ``<E2>``, or the reverse.
+
+    Parameters
+    ----------
+    tokens : sequence of int (T,)
+        An Auto-Connect sequence.
+    tokenizer : AutoConnectTokenizer
+    position : int
+        Of an ``<E1>`` or ``<E2>`` (:func:`end_token_positions`).
+
+    Returns
+    -------
+    list of int (T,)
+
+    Raises
+    ------
+    ValueError
+        When ``position`` holds neither.
+    """
+    out = _end_token(tokens, tokenizer, position, ("E1", "E2"), "<E1> or <E2>")
+    e1, e2 = tokenizer.E1, tokenizer.E2
+    out[position] = e2 if out[position] == e1 else e1
+    return out
