@@ -17,6 +17,8 @@ What there is
 - :func:`frame_strip`: an animation's frames side by side (matplotlib), for pages that
   cannot play the pose player.
 - :func:`draw_tree`: the tree in 2D with matplotlib, levels as rows, canonical child order.
+- :func:`draw_skeleton_flat`: bones and joints projected on a plane (matplotlib), a
+  prediction over its ground truth; :func:`side_plane` picks the plane.
 - :func:`pipeline_figure`: the course's map, mesh to ``.glb``, a lesson's stages highlighted.
 
 The 3D viewers return a :class:`View` (display it as a cell's last expression; ``.image()``
@@ -85,6 +87,8 @@ _HOMES = {
     "viewer_mode": "backend",
     "PipelineDrawing": "pipeline",
     "pipeline_figure": "pipeline",
+    "draw_skeleton_flat": "flat",
+    "side_plane": "flat",
     "frame_strip": "strip",
     "TreeDrawing": "tree2d",
     "draw_tree": "tree2d",
@@ -126,6 +130,7 @@ __all__ = [
     "WeightMapScene",
     "WeightPicker",
     "compare_skeletons",
+    "draw_skeleton_flat",
     "draw_tree",
     "frame_strip",
     "gallery",
@@ -136,6 +141,7 @@ __all__ = [
     "show_character",
     "show_skeleton",
     "show_weights",
+    "side_plane",
     "tree_layout",
     "viewer_mode",
     "weight_picker",
