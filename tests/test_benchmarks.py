@@ -61,7 +61,8 @@ def test_training_benchmark_writes_its_figures(tmp_path, capsys):
     assert large["n_heads"] == 2 * small["n_heads"]  # the preset's head size is kept
     assert large["parameters"] > small["parameters"]
     assert large["gflops_per_step"] > 2 * small["gflops_per_step"] > 0
-    assert min(small["seconds_per_step"], large["seconds_per_step"]) >= 0
+    # the timing is what the benchmark reports: real steps take time, the wider model more FLOPs
+    assert small["seconds_per_step"] > 0 and large["seconds_per_step"] > 0
     assert "GFLOP/step" in capsys.readouterr().out
 
 

@@ -149,3 +149,19 @@ def test_bootstrap_on_reports_aligns_by_id_and_skips_nan():
         paired_bootstrap(ra, rb)
     with pytest.raises(ValueError, match="one length"):
         paired_bootstrap([1, 2], [1, 2, 3])
+
+
+def test_the_paired_bootstrap_agrees_with_scipys():
+    from scipy.stats import bootstrap
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(3.2, 0.4, 128)
+    b = a + rng.normal(0.05, 0.3, 128)
+    diff, lo, hi = paired_bootstrap(a, b, n=20_000, seed=1)
+    ref = bootstrap(
+        (b - a,), np.mean, n_resamples=20_000, method="percentile", random_state=2
+    ).confidence_interval
+    assert diff == pytest.approx(float(np.mean(b - a)))
+    # two Monte Carlo estimates of the same percentile interval: equal within their noise
+    width = hi - lo
+    assert abs(lo - ref.low) < 0.03 * width and abs(hi - ref.high) < 0.03 * width

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 import torch
@@ -88,6 +89,23 @@ def test_forward_shapes_and_loss(tiny):
         )
     with pytest.raises(ValueError, match="token ids"):
         tiny(points, tokens + cfg.vocab_size, levels)
+
+
+def test_next_token_loss_is_the_mean_over_real_targets_only():
+    # uniform logits: every real target costs log V, whatever the padding holds
+    v = 7
+    tokens = torch.tensor([[1, 2, 3, 4], [1, 5, 0, 0]])
+    mask = torch.tensor([[True, True, True, True], [True, True, False, False]])
+    uniform = torch.zeros(2, 4, v)
+    assert torch.isclose(next_token_loss(uniform, tokens, mask), torch.tensor(math.log(v)))
+    # a known case: position t predicts token t + 1; targets 2, 3, 4 and 5 (4 real targets)
+    logits = torch.full((2, 4, v), -30.0)
+    logits[0, 0, 2] = logits[0, 1, 3] = logits[0, 2, 4] = 0.0  # certain and right: cost 0
+    logits[1, 0, :] = 0.0  # uniform over the 7 tokens for target 5: cost log 7
+    logits[1, 1:, :] = 100.0  # padding positions: must not count
+    expected = (0.0 + 0.0 + 0.0 + math.log(v)) / 4  # mean over the 4 real targets, BOS never one
+    logits[0, 3, :] = 55.0  # the last real token predicts nothing: must not count either
+    assert math.isclose(float(next_token_loss(logits, tokens, mask)), expected, abs_tol=1e-6)
 
 
 def test_causality_future_tokens_do_not_change_past_logits(tiny):
