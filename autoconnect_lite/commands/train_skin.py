@@ -24,6 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", type=Path, required=True, help="checkpoint folder to write")
     parser.add_argument(
+        "--heat-prior",
+        action="store_true",
+        help="the weight predictor corrects bone heat (Blender's Automatic Weights): each "
+        "selected joint's bone-heat weight is an input and its log is added to the logits",
+    )
+    parser.add_argument(
         "--characters",
         type=int,
         default=200,
@@ -92,7 +98,12 @@ def run(args: argparse.Namespace) -> int:
 
     args.families = list(args.families or zoo.FAMILIES)  # recorded explicitly in the log
     cfg = TrainConfig(
-        model=SkinningConfig(selection=args.selection, k=args.k, resolution=args.resolution),
+        model=SkinningConfig(
+            selection=args.selection,
+            k=args.k,
+            resolution=args.resolution,
+            heat_prior=args.heat_prior,
+        ),
         n_characters=args.characters,
         seed_start=args.seed_start,
         n_validation=args.validation,
@@ -158,6 +169,7 @@ def _command_from_args(args: argparse.Namespace) -> str:
         args.selection,
         "--out",
         str(args.out),
+        *(["--heat-prior"] if getattr(args, "heat_prior", False) else []),
         "--characters",
         str(args.characters),
         "--seed-start",
@@ -197,7 +209,8 @@ def _command_from_args(args: argparse.Namespace) -> str:
 def _readme(log: dict) -> str:
     cfg = log["train_config"]
     lines = [
-        f"# Skinning checkpoint ({cfg['model']['selection']} selection)",
+        f"# Skinning checkpoint ({cfg['model']['selection']} selection"
+        + (", bone-heat prior)" if cfg["model"].get("heat_prior") else ")"),
         "",
         "Made by (from the repository root):",
         "",

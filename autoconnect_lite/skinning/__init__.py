@@ -25,7 +25,8 @@ from .model import (
     WeightPredictor,
     top_k_joints,
 )
-from .predict import inverse_distance_weights, predict_weights, weld, welded_features
+from .predict import inverse_distance_weights, predict_weights, welded_features
+from .weld import weld
 
 __all__ = [
     "INFLUENCE_THRESHOLD",

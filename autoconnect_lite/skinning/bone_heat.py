@@ -39,7 +39,7 @@ Three things Blender leaves undone are decided here. A connected part of the mes
 vertex sees its nearest handle (a closed helmet around the head bone, say) has no source
 of heat and a singular system: Blender reports "failed to find a solution" and leaves the
 part unweighted; here its vertices use their nearest handle without the visibility test.
-Vertices at one position are welded first (:func:`~.predict.weld`), as Blender's
+Vertices at one position are welded first (:func:`~.weld.weld`), as Blender's
 Merge by Distance does, so the heat crosses glTF's UV and normal seams. And triangles
 without area (``DEGENERATE_AREA``) are left out, as they have no cotangent weights.
 
@@ -59,7 +59,7 @@ from scipy.sparse.linalg import splu
 
 from ..skeleton import Skeleton
 from .geodesic import _segment_distances, handle_segments
-from .predict import weld
+from .weld import weld
 
 #: Handles this much (relative) further than the nearest still count as nearest.
 TIE_TOLERANCE = 1e-4

@@ -91,7 +91,9 @@ def score_character(
     row : SkinRow
     weights : (V, J) float64 predicted weights
     """
-    f = features if features is not None else compute_features(character, model.config.resolution)
+    if features is None:
+        features = compute_features(character, model.config.resolution, model.config.heat_prior)
+    f = features
     pred, sel = model.predict(f)
     m = skinning_metrics(
         pred, character.weights, character.vertices, character.skeleton, n_poses=n_poses, seed=seed
@@ -319,7 +321,8 @@ def evaluate_zoo_models(
             t0 = time.perf_counter()
             res = model.config.resolution
             if res not in features:
-                features[res] = compute_features(character, res)
+                heat = any(m.config.heat_prior for m in models.values())
+                features[res] = compute_features(character, res, heat)
             row, _ = score_character(model, character, char_id=char_id, features=features[res])
             rows[label].append(row)
             seconds[label] += time.perf_counter() - t0

@@ -22,6 +22,11 @@ otherwise have to work out from absolute positions (:func:`weight_features`, ``N
 ``t`` in [0, 1] (0 for a leaf, whose handle is its point), the vertex relative to the handle's
 start ``p_v - p_s``, and its offset from the segment ``p_v - c``.
 
+A model with a bone-heat prior (``SkinningConfig.heat_prior``) also reads every vertex's
+bone-heat weights (:func:`~.bone_heat.bone_heat_weights`, Blender's Automatic Weights),
+computed on the whole mesh with the other features (``compute_features(..., heat=True)``)
+and kept in :attr:`SkinFeatures.heat`.
+
 Explained in lesson 05.
 """
 
@@ -39,6 +44,7 @@ from ..skeleton import Skeleton
 from ..zoo import make_character
 from ..zoo.knobs import knob_suffix
 from . import geodesic
+from .bone_heat import bone_heat_weights
 
 #: Distance kinds, in the order of the last axis of :attr:`SkinFeatures.distances`.
 DISTANCE_KINDS = ("euclidean", "smoothed_5", "smoothed_10", "volumetric")
@@ -94,6 +100,9 @@ class SkinFeatures:
         For each pair, the joint at the far end of the handle segment nearest to the vertex.
     distances : (V, J, 4) float32
         The distances of :data:`DISTANCE_KINDS`, clipped to :data:`DISTANCE_CAP`.
+    heat : (V, J) float32 or None
+        Bone-heat weights of the vertices (rows summing to 1), computed on the whole mesh;
+        None when not computed (only a model with a heat prior reads them).
     """
 
     positions: np.ndarray
@@ -102,6 +111,7 @@ class SkinFeatures:
     parents: np.ndarray
     end_joint: np.ndarray
     distances: np.ndarray
+    heat: np.ndarray | None = None
 
     @property
     def n_vertices(self) -> int:
@@ -120,6 +130,7 @@ class SkinFeatures:
             self.parents,
             self.end_joint[vertices],
             self.distances[vertices],
+            None if self.heat is None else self.heat[vertices],
         )
 
     def skeleton(self) -> Skeleton:
@@ -131,7 +142,10 @@ class SkinFeatures:
         return self.distances[..., 0]
 
     def save(self, path: Path, **extra: np.ndarray) -> None:
-        """Write an ``.npz`` of plain arrays (read back without pickle), plus ``extra`` ones."""
+        """Write an ``.npz`` of plain arrays (read back without pickle), plus ``extra`` ones
+        (and :attr:`heat` when computed)."""
+        if self.heat is not None:
+            extra = {"heat": self.heat, **extra}
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp.npz")
@@ -163,11 +177,12 @@ class SkinFeatures:
                 z["parents"],
                 z["end_joint"],
                 z["distances"],
+                z.get("heat"),
             )
 
 
 def compute_features(
-    character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION
+    character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION, heat: bool = False
 ) -> SkinFeatures:
     """All distances and geometric inputs of one character.
 
@@ -177,6 +192,8 @@ def compute_features(
         A character in the normalized frame, V vertices, J joints, watertight mesh.
     resolution : int
         Voxel resolution of the volumetric distance.
+    heat : bool
+        Also compute the bone-heat weights (:attr:`SkinFeatures.heat`).
 
     Returns
     -------
@@ -211,6 +228,7 @@ def compute_features(
         np.asarray(sk.parents, dtype=np.int64),
         end_joint.astype(np.int16),
         d.astype(np.float32),
+        bone_heat_weights(mesh, sk).astype(np.float32) if heat else None,
     )
 
 
@@ -301,6 +319,7 @@ def cached_zoo_features(
     detail: str = "base",
     shape: str = "base",
     end_joints: str = "keep",
+    heat: bool = False,
 ) -> tuple[SkinFeatures, np.ndarray]:
     """Features and ground-truth weights of a zoo character, from the cache when present.
 
@@ -325,6 +344,9 @@ def cached_zoo_features(
     end_joints : str
         One of :data:`END_JOINTS`: ``drop`` skins the character without its end joints
         (:meth:`~autoconnect_lite.character.Character.without_end_joints`).
+    heat : bool
+        Also the bone-heat weights (:attr:`SkinFeatures.heat`, of the whole mesh, then
+        subset like the rest); added to a cache file that lacks them.
 
     Returns
     -------
@@ -344,16 +366,29 @@ def cached_zoo_features(
         if path.is_file():
             f = SkinFeatures.load(path)
             with np.load(path, allow_pickle=False) as z:
-                return f, z["weights"]
-    f = compute_features(ch, resolution)
+                w = z["weights"]
+            if not heat or f.heat is not None:
+                return f, w
+            f.heat = bone_heat_weights(ch.mesh, ch.skeleton).astype(np.float32)
+            f.heat = f.heat[_kept(family, seed, knobs, len(f.heat), max_vertices)]
+            f.save(path, weights=w)
+            return f, w
+    f = compute_features(ch, resolution, heat)
     w = ch.weights.astype(np.float32)
-    if max_vertices is not None and f.n_vertices > max_vertices:
-        key = f"{family}/{seed}" + knobs.replace("_", "/")
-        digest = int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
-        keep = np.sort(
-            np.random.default_rng(digest).choice(f.n_vertices, max_vertices, replace=False)
-        )
-        f, w = f.subset(keep), w[keep]
+    keep = _kept(family, seed, knobs, f.n_vertices, max_vertices)
+    f, w = f.subset(keep), w[keep]
     if path is not None:
         f.save(path, weights=w)
     return f, w
+
+
+def _kept(
+    family: str, seed: int, knobs: str, n_vertices: int, max_vertices: int | None
+) -> np.ndarray:
+    """The vertices :func:`cached_zoo_features` keeps of a character: all of them, or a
+    fixed random subset of ``max_vertices`` seeded by the character's name."""
+    if max_vertices is None or n_vertices <= max_vertices:
+        return np.arange(n_vertices)
+    key = f"{family}/{seed}" + knobs.replace("_", "/")
+    digest = int(hashlib.sha256(key.encode()).hexdigest()[:8], 16)
+    return np.sort(np.random.default_rng(digest).choice(n_vertices, max_vertices, replace=False))

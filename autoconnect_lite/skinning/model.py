@@ -13,6 +13,11 @@
 - :class:`SkinningModel`: both together. ``selection="geodesic"`` picks the k joints with
   the probability module; ``selection="knn"`` is the static baseline that picks the k
   Euclidean-nearest handles (RigNet vs RigNet* in the paper) and has no probability module.
+  ``heat_prior=True`` makes bone heat (Blender's Automatic Weights, :mod:`.bone_heat`) a
+  prior the weight predictor corrects: the bone-heat weight ``h`` of every selected pair is
+  one more input, and ``log(h + HEAT_EPS)`` is added to the pair's logit, so an untrained
+  predictor's weights are bone heat's renormalized over the k selected joints and training
+  learns a residual on them. The probability module still picks the k joints.
   :meth:`SkinningModel.predict` scores the pairs with a bfloat16 screen first and in float32
   only where the top k could depend on it: the same selection as float32 everywhere.
 
@@ -41,6 +46,9 @@ SELECTIONS = ("geodesic", "knn")
 #: :meth:`SkinningModel.predict` relies on (measured: at most 0.083 on bench rig's mesh and
 #: 16 zoo test characters).
 SCREEN_MARGIN = 0.25
+#: Added to a bone-heat weight before its log is a prior logit: bone heat's zeros (its
+#: cut-off below 0.025) become log(0.01) = -4.6, a prior the network can still overrule.
+HEAT_EPS = 0.01
 
 
 def _fast_bfloat16() -> bool:
@@ -68,7 +76,13 @@ class SkinningConfig:
     n_pair_features : int
         Inputs per (vertex, joint) pair of the probability module.
     n_weight_features : int
-        Inputs per selected pair of the weight predictor.
+        Geometric inputs per selected pair of the weight predictor
+        (:func:`~.features.weight_features`).
+    heat_prior : bool
+        The weight predictor corrects bone heat (the module docstring): one more input per
+        pair, its bone-heat weight, and ``log(heat + HEAT_EPS)`` added to its logits. Such
+        a model needs :attr:`~.features.SkinFeatures.heat`. Checkpoints written before
+        the option read as ``False``.
     """
 
     selection: str = "geodesic"
@@ -78,6 +92,7 @@ class SkinningConfig:
     resolution: int = 64
     n_pair_features: int = N_PAIR_FEATURES
     n_weight_features: int = N_WEIGHT_FEATURES
+    heat_prior: bool = False
 
     def __post_init__(self):
         if self.selection not in SELECTIONS:
@@ -94,6 +109,8 @@ class SkinningConfig:
                 f"this library's weight predictor reads {N_WEIGHT_FEATURES} features per pair; "
                 f"the config asks for {self.n_weight_features}"
             )
+        if not isinstance(self.heat_prior, bool):
+            raise ValueError(f"heat_prior must be true or false, got {self.heat_prior!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -133,9 +150,10 @@ class BoneProbabilityModule(nn.Module):
 class WeightPredictor(nn.Module):
     """Per-vertex weights over k selected joints.
 
-    ``forward(pairs (V, k, F), mask (V, k) bool) -> (V, k)`` log-weights: a pair encoder,
-    a max-pool over the vertex's valid pairs as context, a scorer of [pair, context], and a
-    log-softmax over the valid pairs (masked ones get weight 0).
+    ``forward(pairs (V, k, F), mask (V, k) bool, prior (V, k) optional) -> (V, k)``
+    log-weights: a pair encoder, a max-pool over the vertex's valid pairs as context, a
+    scorer of [pair, context], the prior logits added when given, and a log-softmax over
+    the valid pairs (masked ones get weight 0).
     """
 
     def __init__(self, n_in: int = N_WEIGHT_FEATURES, hidden: int = 128):
@@ -145,7 +163,9 @@ class WeightPredictor(nn.Module):
         )
         self.score = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
 
-    def forward(self, pairs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, pairs: torch.Tensor, mask: torch.Tensor, prior: torch.Tensor | None = None
+    ) -> torch.Tensor:
         h = self.encode(pairs)  # (V, k, H)
         ctx = h.masked_fill(~mask[..., None], -1e4).max(dim=1).values  # (V, H)
         # score[0] of [h, ctx] = h W_h^T + (ctx W_c^T + b): the context half once per vertex
@@ -153,6 +173,8 @@ class WeightPredictor(nn.Module):
         own = nn.functional.linear(h, first.weight[:, :n_h])
         shared = nn.functional.linear(ctx, first.weight[:, n_h:], first.bias)
         logits = self.score[1:](own + shared[:, None]).squeeze(-1)
+        if prior is not None:
+            logits = logits + prior
         return torch.log_softmax(logits.masked_fill(~mask, -1e9), dim=1)
 
 
@@ -191,7 +213,9 @@ class SkinningModel(nn.Module):
             if config.selection == "geodesic"
             else None
         )
-        self.weights = WeightPredictor(config.n_weight_features, config.weight_hidden)
+        self.weights = WeightPredictor(
+            config.n_weight_features + int(config.heat_prior), config.weight_hidden
+        )
 
     @property
     def device(self) -> torch.device:
@@ -254,10 +278,26 @@ class SkinningModel(nn.Module):
         return torch.gather(order, 1, torch.topk(key, k, dim=1).indices).numpy()
 
     def log_weights(self, f: SkinFeatures, selected: np.ndarray) -> torch.Tensor:
-        """(V, k) log-weights over the selected joints."""
-        pairs = weight_features(f, selected).to(self.device)
+        """(V, k) log-weights over the selected joints (with a heat prior: ``f.heat``'s
+        at those joints as input and prior logits; ``ValueError`` when ``f`` lacks them)."""
+        pairs = weight_features(f, selected)
+        prior = None
+        if self.config.heat_prior:
+            if f.heat is None:
+                raise ValueError(
+                    "this skinning model corrects bone heat: compute its features with "
+                    "heat=True (compute_features, welded_features)"
+                )
+            heat = torch.gather(
+                torch.from_numpy(np.asarray(f.heat, dtype=np.float32)),
+                1,
+                torch.as_tensor(np.asarray(selected), dtype=torch.int64),
+            )  # (V, k)
+            pairs = torch.cat([pairs, heat[..., None]], dim=2)
+            prior = torch.log(heat + HEAT_EPS).to(self.device)
+        pairs = pairs.to(self.device)
         mask = torch.ones(selected.shape, dtype=torch.bool, device=self.device)
-        return self.weights(pairs, mask)
+        return self.weights(pairs, mask, prior)
 
     @torch.no_grad()
     def predict(

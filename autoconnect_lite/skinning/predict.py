@@ -24,10 +24,8 @@ from ..skeleton import Skeleton
 from .features import SkinFeatures, compute_features
 from .geodesic import euclidean_distances
 from .model import top_k_joints
+from .weld import weld
 
-#: Coordinates rounded to this many decimals decide which vertices share a position
-#: (trimesh's own merge precision, ``trimesh.tol.merge = 1e-8``).
-WELD_DECIMALS = 8
 #: Handles of the inverse-distance baseline, and the power of the distance.
 INVERSE_DISTANCE_K, INVERSE_DISTANCE_POWER = 6, 4.0
 #: Distances below this (normalized units) count as this, so a vertex on a bone gets a
@@ -35,36 +33,8 @@ INVERSE_DISTANCE_K, INVERSE_DISTANCE_POWER = 6, 4.0
 MIN_DISTANCE = 1e-9
 
 
-def weld(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, np.ndarray]:
-    """One vertex per position.
-
-    Parameters
-    ----------
-    mesh : trimesh.Trimesh
-        V vertices, F triangles.
-
-    Returns
-    -------
-    welded : trimesh.Trimesh
-        U <= V vertices (the first of each position, in order of first appearance), the F
-        triangles re-indexed.
-    index : (V,) int64 array
-        Vertex ``v`` of ``mesh`` is vertex ``index[v]`` of ``welded``.
-    """
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    _, first, inverse = np.unique(
-        np.round(vertices, WELD_DECIMALS), axis=0, return_index=True, return_inverse=True
-    )
-    order = np.argsort(first)  # unique rows in order of first appearance
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    index = rank[inverse.reshape(-1)]
-    welded = trimesh.Trimesh(vertices[first[order]], index[np.asarray(mesh.faces)], process=False)
-    return welded, index
-
-
 def welded_features(
-    mesh: trimesh.Trimesh, skeleton: Skeleton, resolution: int
+    mesh: trimesh.Trimesh, skeleton: Skeleton, resolution: int, heat: bool = False
 ) -> tuple[SkinFeatures, np.ndarray]:
     """The skinning features of a normalized mesh and skeleton, on the mesh welded.
 
@@ -76,6 +46,8 @@ def welded_features(
         J joints, normalized frame.
     resolution : int
         Voxel grid of the geodesic distances (:func:`~.features.compute_features`).
+    heat : bool
+        Also the bone-heat weights (:attr:`~.features.SkinFeatures.heat`).
 
     Returns
     -------
@@ -89,7 +61,7 @@ def welded_features(
     # weights are there to make a valid Character, never to be used.
     n_j = skeleton.n_joints
     unskinned = Character(welded, skeleton, np.full((len(welded.vertices), n_j), 1.0 / n_j))
-    return compute_features(unskinned, resolution), index
+    return compute_features(unskinned, resolution, heat), index
 
 
 def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -> np.ndarray:
@@ -107,11 +79,12 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
     Returns
     -------
     (V, J) float64 array: non-negative rows summing to 1 (DESIGN §7), in ``mesh``'s
-    vertex order.
+    vertex order. A model with a heat prior gets the mesh's bone heat computed too.
 
     Explained in lesson 06.
     """
-    features, index = welded_features(mesh, skeleton, skinning_model.config.resolution)
+    cfg = skinning_model.config
+    features, index = welded_features(mesh, skeleton, cfg.resolution, cfg.heat_prior)
     weights, _ = skinning_model.predict(features)
     return np.asarray(weights, dtype=np.float64)[index]
 

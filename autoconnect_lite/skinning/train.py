@@ -211,12 +211,13 @@ def load_training_set(
     max_vertices: int | None,
     desc: str = "features",
     shape: str = "base",
+    heat: bool = False,
 ):
     """[(features, gt weights)] of zoo characters given as (family, seed, pose, detail,
-    end joints), computed once and cached on disk."""
+    end joints), computed once and cached on disk (with bone heat when ``heat``)."""
     return [
         cached_zoo_features(
-            fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape, ends
+            fam, seed, resolution, cache_dir, max_vertices, pose, detail, shape, ends, heat
         )
         for fam, seed, pose, detail, ends in tqdm(characters, desc=desc, leave=False)
     ]
@@ -264,6 +265,7 @@ def train(
             cfg.max_vertices,
             "training features",
             cfg.shape,
+            cfg.model.heat_prior,
         )
     else:
         items = list(data)
@@ -314,6 +316,7 @@ def train(
             None,
             "validation features",
             cfg.shape,
+            cfg.model.heat_prior,
         )
         log["validation"] = evaluate_features(model, val)
         log["validation_characters"] = [
