@@ -36,6 +36,7 @@ from autoconnect_lite.io.gltf_save import gltf_document
 from autoconnect_lite.io.obj import read_obj, write_obj
 from autoconnect_lite.paths import checkpoint_dir, real_rigs_dir
 from autoconnect_lite.rigging import SKIN_STAGES, skin_mesh
+from autoconnect_lite.rigging.pipeline import DEFAULT_SKINNING
 from autoconnect_lite.skinning import (
     inverse_distance_weights,
     load_checkpoint,
@@ -86,7 +87,7 @@ def command_run(tmp_path_factory, zoo_character):
 
 @pytest.fixture(scope="module")
 def skinning():
-    return load_checkpoint(checkpoint_dir("skinning"))
+    return load_checkpoint(checkpoint_dir(DEFAULT_SKINNING))  # what skin uses by default
 
 
 def assert_same_rig(got: Character, mesh_vertices, faces, skeleton: Skeleton):

@@ -27,7 +27,7 @@ HELP = (
     "weights of real rigs (precision, recall, avg_l1, avg_dist)"
 )
 #: The checkpoints ``--real-rigs`` compares when no ``--checkpoint`` is given.
-REAL_RIG_CHECKPOINTS = ("skinning", "skinning_knn")
+REAL_RIG_CHECKPOINTS = ("skinning_heat", "skinning", "skinning_knn")
 #: ``--baseline`` choices; without one, ``--real-rigs`` scores them all (Blender's when
 #: ``.venv-blender`` is there).
 BASELINES = ("inverse_distance", "bone_heat", "blender")
@@ -42,7 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=None,
         help="checkpoint folder (default: data_samples/checkpoints/skinning); with --real-rigs "
-        "repeat it to compare several (default: the shipped skinning and skinning_knn)",
+        "repeat it to compare several (default: the shipped skinning_heat, skinning and "
+        "skinning_knn)",
     )
     add_real_rigs_argument(
         parser,

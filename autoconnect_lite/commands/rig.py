@@ -70,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--skinning",
         type=Path,
         default=None,
-        help="skinning checkpoint folder (default: the shipped skinning)",
+        help="skinning checkpoint folder (default: the shipped skinning_heat)",
     )
     parser.add_argument(
         "--max-vertices",

@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--checkpoint",
         type=Path,
         default=None,
-        help="skinning checkpoint folder (default: the shipped skinning)",
+        help="skinning checkpoint folder (default: the shipped skinning_heat)",
     )
     add_rigging_run_arguments(parser)
 

@@ -232,11 +232,17 @@ def _rigformer(model, device: torch.device):
     return model
 
 
+#: The shipped skinning checkpoint that ``rig`` and ``skin`` use unless given another: the
+#: geodesic selection with the bone-heat prior (closer to the artists' weights of the real
+#: rigs than Blender's Automatic Weights, and to the zoo's than ``skinning``).
+DEFAULT_SKINNING = "skinning_heat"
+
+
 def skinning_model(model, device: torch.device):
     """A skinning model: ``model`` itself, or loaded from a checkpoint folder (a path), or
-    the shipped ``skinning`` checkpoint (``None``), on ``device``."""
+    the shipped :data:`DEFAULT_SKINNING` checkpoint (``None``), on ``device``."""
     if model is None:
-        return load_skinning(checkpoint_dir("skinning"), device=device)
+        return load_skinning(checkpoint_dir(DEFAULT_SKINNING), device=device)
     if isinstance(model, (str, Path)):
         return load_skinning(Path(model), device=device)
     return model
@@ -266,7 +272,8 @@ def rig_mesh(
     rigformer : RigFormer or path, optional
         The skeleton model, or its checkpoint folder (default: the shipped ``rigformer``).
     skinning : SkinningModel or path, optional
-        The skinning model, or its checkpoint folder (default: the shipped ``skinning``).
+        The skinning model, or its checkpoint folder (default: the shipped
+        :data:`DEFAULT_SKINNING`).
     progress : bool
         Show a tqdm bar over the stages.
 
@@ -347,5 +354,6 @@ __all__ = [
     "choose_candidate",
     "predict_weights",
     "rig_mesh",
+    "DEFAULT_SKINNING",
     "skinning_model",
 ]

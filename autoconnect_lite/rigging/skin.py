@@ -5,7 +5,7 @@
 skinning checkpoint. Its stages (:data:`SKIN_STAGES`, each timed):
 
 ``models``
-    Load the skinning checkpoint (default: the shipped ``skinning``, as ``rig`` does).
+    Load the skinning checkpoint (default: the shipped ``skinning_heat``, as ``rig`` does).
 ``load``
     :func:`load_skeleton_input`: a glTF file with a skeleton
     (:func:`autoconnect_lite.io.gltf_skeleton.load_gltf_skeleton`: a skin, or a node
@@ -221,7 +221,8 @@ def skin_mesh(
     rig : str or Path, optional
         A file's RigNet rig_info (see :func:`load_skeleton_input`).
     skinning : SkinningModel or path, optional
-        The skinning model, or its checkpoint folder (default: the shipped ``skinning``).
+        The skinning model, or its checkpoint folder (default: the shipped
+        ``skinning_heat``, :data:`~.pipeline.DEFAULT_SKINNING`).
     threads : int or None
         torch CPU threads while skinning (restored afterwards); ``None`` keeps torch's.
     device : str
