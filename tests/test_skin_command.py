@@ -543,7 +543,8 @@ def test_evaluate_skin_real_rigs_scores_every_method_on_every_rig(real_rigs, tmp
     assert main(argv) == 0
     printed = capsys.readouterr().out
     result = json.loads(out.read_text())
-    names = ["skinning (geodesic)", "skinning_knn (knn)", "inverse distance (k=6, power 4)"]
+    names = ["skinning_heat (geodesic)", "skinning (geodesic)", "skinning_knn (knn)"]
+    names += ["inverse distance (k=6, power 4)"]
     names += ["bone heat"] + (["blender automatic weights"] if blender_available() is None else [])
     assert list(result["methods"]) == names
     assert result["rigs"] == [str(f) for f in files]
@@ -565,8 +566,9 @@ def test_evaluate_skin_real_rigs_scores_every_method_on_every_rig(real_rigs, tmp
         artist.vertices,
         artist.skeleton,
     ).as_dict()
-    assert result["methods"][names[2]]["rigs"]["RiggedSimple"] == pytest.approx(want)
-    assert result["methods"][names[0]]["checkpoint"] == "data_samples/checkpoints/skinning"
+    assert result["methods"][names[3]]["rigs"]["RiggedSimple"] == pytest.approx(want)
+    assert result["methods"][names[0]]["checkpoint"] == "data_samples/checkpoints/skinning_heat"
+    assert result["methods"][names[1]]["checkpoint"] == "data_samples/checkpoints/skinning"
 
 
 def test_evaluate_skin_real_rigs_without_the_shared_folder_says_so(tmp_path, capsys, monkeypatch):

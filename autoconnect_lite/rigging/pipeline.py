@@ -348,12 +348,12 @@ def rig_mesh(
 
 
 __all__ = [
+    "DEFAULT_SKINNING",
     "STAGES",
     "RigOptions",
     "RigResult",
     "choose_candidate",
     "predict_weights",
     "rig_mesh",
-    "DEFAULT_SKINNING",
     "skinning_model",
 ]
