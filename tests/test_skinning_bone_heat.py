@@ -203,6 +203,7 @@ def test_evaluate_skin_real_rigs_table_has_every_baseline_with_intervals(
     assert main(args + ["--baseline", "bone_heat", "--baseline", "inverse_distance"]) == 0
     table = json.loads(out.read_text())
     assert set(table["methods"]) == {
+        "skinning_heat (geodesic)",
         "skinning (geodesic)",
         "skinning_knn (knn)",
         "bone heat",
