@@ -169,3 +169,20 @@ def test_train_skin_heat_prior_writes_a_checkpoint_that_records_it(tmp_path, cap
     log = json.loads((out / "training_log.json").read_text())
     assert "--heat-prior" in log["command"] and "bone-heat prior" in (out / "README.md").read_text()
     capsys.readouterr()
+
+
+@pytest.mark.real_rigs
+def test_bench_selection_gives_a_heat_prior_checkpoint_its_bone_heat(real_rigs, tmp_path):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning.real_rigs import checkpoint_method, score_real_rigs
+
+    fox = real_rigs / "Fox.glb"
+    out = tmp_path / "selection.json"
+    ckpt = checkpoint_dir("skinning_heat")
+    argv = ["bench", "selection", "--real-rigs", str(fox), "--checkpoints", str(ckpt)]
+    assert main([*argv, "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    method = checkpoint_method(load_checkpoint(ckpt), "skinning_heat")
+    report = score_real_rigs([fox], [method], n_poses=1, progress=False)["skinning_heat"]
+    got = figures["predictors"]["skinning_heat"]["avg_l1"]["geodesic"]
+    assert got == pytest.approx(report.means()["avg_l1"], abs=1e-9)

@@ -69,28 +69,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(pose="contact", detail="dense")
 
 
-def zoo_cases(args: argparse.Namespace, resolution: int):
+def zoo_cases(args: argparse.Namespace, resolution: int, heat: bool = False):
     """``(features, truth, index)`` of each zoo character the arguments name: the features
-    of its V vertices, its (V, J) weights, and ``index = arange(V)``."""
+    of its V vertices (with bone heat when ``heat``), its (V, J) weights, and
+    ``index = arange(V)``."""
     from ..skinning.features import compute_features
     from ..zoo import character_specs, make_character
 
     for family, seed in character_specs(args.count, args.zoo_seed_start):
         ch = make_character(family, seed, args.pose, args.detail, args.shape)
         index = np.arange(ch.n_vertices)
-        yield compute_features(ch, resolution), ch.weights, index
+        yield compute_features(ch, resolution, heat), ch.weights, index
 
 
-def real_rig_cases(paths, resolution: int):
+def real_rig_cases(paths, resolution: int, heat: bool = False):
     """``(features, truth, index)`` of each rigged file: the features of its welded
-    mesh (U vertices, :func:`~autoconnect_lite.skinning.welded_features`), the artist's
+    mesh (U vertices, :func:`~autoconnect_lite.skinning.welded_features`, with bone heat
+    when ``heat``), the artist's
     (V, J) weights over the file's V vertices, and the (V,) welded vertex of each."""
     from ..io import load_character
     from ..skinning.predict import welded_features
 
     for path in paths:
         artist, _ = load_character(path).normalized()
-        features, index = welded_features(artist.mesh, artist.skeleton, resolution)
+        features, index = welded_features(artist.mesh, artist.skeleton, resolution, heat)
         yield features, artist.weights, index
 
 
@@ -146,15 +148,16 @@ def run(args: argparse.Namespace) -> int:
     if len({(m.config.resolution, m.config.k) for m in models.values()}) > 1:
         raise SystemExit("error: the checkpoints differ in voxel resolution or k")
     k, resolution = geodesic.config.k, geodesic.config.resolution
+    heat = any(m.config.heat_prior for m in models.values())
     if args.real_rigs is None:
-        cases, n = zoo_cases(args, resolution), args.count
+        cases, n = zoo_cases(args, resolution, heat), args.count
         where = (
             f"{args.count} zoo characters (seeds from {args.zoo_seed_start:,}; pose "
             f"{args.pose}, detail {args.detail}, shape {args.shape})"
         )
     else:
         files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "benchmarks the selections on")
-        cases, n = real_rig_cases(files, resolution), len(files)
+        cases, n = real_rig_cases(files, resolution, heat), len(files)
         where = f"{len(files)} real rigs ({', '.join(shown)}), the artists' weights"
     l1 = {(name, rule): [] for name in models for rule in SELECTIONS}
     lost = {rule: [] for rule in SELECTIONS}
