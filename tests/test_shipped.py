@@ -103,9 +103,12 @@ def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
 def test_the_real_rig_skinning_table_is_the_stored_one(file, tmp_path, monkeypatch):
     table = shipped.real_rig_skinning(file)
     raw = stored("skinning", file)["methods"]
-    assert list(table.methods) == list(shipped.REAL_RIG_SKINNING_LABELS.values())
-    for name, label in shipped.REAL_RIG_SKINNING_LABELS.items():
+    extra = {k: v for k, v in shipped.REAL_RIG_SKINNING_EXTRA_LABELS.items() if k in raw}
+    assert list(table.methods) == [*shipped.REAL_RIG_SKINNING_LABELS.values(), *extra.values()]
+    for name, label in {**shipped.REAL_RIG_SKINNING_LABELS, **extra}.items():
         assert table.mean(label, "avg_l1") == raw[name]["mean"]["avg_l1"]
+    if file == "real_rigs.json":  # the newer table holds the default and both baselines
+        assert len(extra) == len(shipped.REAL_RIG_SKINNING_EXTRA_LABELS)
     l1 = {label: table.mean(label, "avg_l1") for label in table.methods}
     assert table.best() == min(l1, key=l1.get)
     geo = raw["skinning (geodesic)"]

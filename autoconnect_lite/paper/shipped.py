@@ -484,6 +484,13 @@ REAL_RIG_SKINNING_LABELS = {
     "skinning_knn (knn)": "k-nearest",
     inverse_distance_method().name: "inverse distance",
 }
+#: Methods the newer tables hold beside those (the default ``skinning_heat``, bone heat and
+#: Blender's Automatic Weights), read when a table has them.
+REAL_RIG_SKINNING_EXTRA_LABELS = {
+    "skinning_heat (geodesic)": "geodesic-aware, bone-heat prior (the default)",
+    "bone heat": "bone heat",
+    "blender automatic weights": "Blender's Automatic Weights",
+}
 
 
 @dataclass(frozen=True)
@@ -544,7 +551,8 @@ def real_rig_skinning(file: str = "real_rigs.json") -> RealRigSkinning:
     missing = sorted(set(REAL_RIG_SKINNING_LABELS) - set(found))
     if missing:
         raise ValueError(f"{file} has no figures for {missing}")
-    return RealRigSkinning({label: found[name] for name, label in REAL_RIG_SKINNING_LABELS.items()})
+    labels = {**REAL_RIG_SKINNING_LABELS, **REAL_RIG_SKINNING_EXTRA_LABELS}
+    return RealRigSkinning({label: found[name] for name, label in labels.items() if name in found})
 
 
 #: The skinning networks retrained on the mix of zoo settings (``train-skin --mix``, not
@@ -627,6 +635,7 @@ __all__ = [
     "CONFIDENCE",
     "DPO_KEYS",
     "DPO_LABELS",
+    "REAL_RIG_SKINNING_EXTRA_LABELS",
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
     "SHORT_PRETRAINING",
