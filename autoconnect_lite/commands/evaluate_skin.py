@@ -125,13 +125,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
     model = load_checkpoint(directory, device=device)
     summary, rows = evaluate_zoo(
         model,
-        args.zoo_seed_start,
-        args.count,
-        args.families,
-        pose=args.pose,
-        detail=args.detail,
-        shape=args.shape,
-        end_joints=args.end_joints,
+        **_zoo_characters(args),
     )
     _show_zoo_rows(args, rows, reports)
     print(
@@ -141,6 +135,19 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
     )
     _write_or_print(args.json, summary)
     return 0
+
+
+def _zoo_characters(args: argparse.Namespace) -> dict:
+    """The zoo characters the arguments name, as the zoo evaluations take them."""
+    return {
+        "seed_start": args.zoo_seed_start,
+        "count": args.count,
+        "families": args.families,
+        "pose": args.pose,
+        "detail": args.detail,
+        "shape": args.shape,
+        "end_joints": args.end_joints,
+    }
 
 
 def _show_zoo_rows(args: argparse.Namespace, rows, reports) -> None:
@@ -166,13 +173,7 @@ def _run_zoo_baseline(args: argparse.Namespace, evaluate_zoo_weights, reports) -
     method = _baseline_methods([baseline])[0]
     summary, rows = evaluate_zoo_weights(
         lambda mesh, skeleton: method.predict(mesh, skeleton, None),
-        args.zoo_seed_start,
-        args.count,
-        args.families,
-        pose=args.pose,
-        detail=args.detail,
-        shape=args.shape,
-        end_joints=args.end_joints,
+        **_zoo_characters(args),
     )
     _show_zoo_rows(args, rows, reports)
     print(

@@ -64,6 +64,12 @@ def _check_pairs(*tensors: torch.Tensor) -> None:
             raise ValueError(f"all arguments must have shape {tuple(shape)}, got {tuple(t.shape)}")
 
 
+def _margin(pol_good, pol_bad, ref_good, ref_bad) -> torch.Tensor:
+    """The checked (P,) log-ratio margin ``(pol_good - ref_good) - (pol_bad - ref_bad)``."""
+    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
+    return (pol_good - ref_good) - (pol_bad - ref_bad)
+
+
 def dpo_loss(
     pol_good: torch.Tensor,
     pol_bad: torch.Tensor,
@@ -84,8 +90,7 @@ def dpo_loss(
     -------
     scalar tensor
     """
-    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    margin = _margin(pol_good, pol_bad, ref_good, ref_bad)
     return -F.logsigmoid(beta * margin).mean()
 
 
@@ -115,7 +120,7 @@ def reward_weighted_dpo_loss(
     scalar tensor
     """
     _check_pairs(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad)
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    margin = _margin(pol_good, pol_bad, ref_good, ref_bad)
     gap = (r_good - r_bad).to(margin.dtype)
     return (-F.logsigmoid(beta * margin) * gap).mean()
 
@@ -146,10 +151,9 @@ def ipo_loss(
     >>> float(ipo_loss(z + 1, z, z, z, beta=0.5))  # h = 1 is exactly the target 1 / (2 * 0.5)
     0.0
     """
-    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
     if not beta > 0:
         raise ValueError(f"IPO needs beta > 0, got {beta}")
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    margin = _margin(pol_good, pol_bad, ref_good, ref_bad)
     return ((margin - 1.0 / (2.0 * beta)) ** 2).mean()
 
 
@@ -177,10 +181,9 @@ def dpo_positive_loss(
     -------
     scalar tensor
     """
-    _check_pairs(pol_good, pol_bad, ref_good, ref_bad)
     if not lam >= 0:
         raise ValueError(f"DPO-Positive needs lam >= 0, got {lam}")
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
+    margin = _margin(pol_good, pol_bad, ref_good, ref_bad)
     penalty = torch.clamp(ref_good - pol_good, min=0)
     return -F.logsigmoid(beta * (margin - lam * penalty)).mean()
 
