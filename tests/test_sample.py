@@ -196,6 +196,31 @@ def test_the_chosen_candidate_is_the_models_most_likely_per_token(model, points)
     ]
 
 
+def test_the_implicit_reward_chooser_ranks_by_the_log_ratio_to_the_reference(model, points):
+    from autoconnect_lite.model.likelihood import sequence_log_likelihoods
+
+    torch.manual_seed(1)
+    reference = RigFormer(model.config).eval()
+    sampled = SamplingOptions(temperature=1.0, top_p=0.95)
+    chosen = predict_chosen(model, points, 4, sampled, seed=7, reference=reference)
+    greedy = predict_skeletons(model, points, 1, SamplingOptions())
+    others = predict_skeletons(model, points, 3, sampled, seed=7)
+    for s, pick in enumerate(chosen):
+        cands = [greedy[s], *others[3 * s : 3 * s + 3]]
+        tokens = [c.tokens for c in cands]
+        ratio = np.subtract(
+            sequence_log_likelihoods(model, points[s], tokens),
+            sequence_log_likelihoods(reference, points[s], tokens),
+        )
+        ratio[[not c.valid for c in cands]] = -np.inf
+        assert pick.tokens == tokens[int(np.argmax(ratio))]
+    # against itself every log-ratio is 0: the first (greedy) candidate is kept
+    same = predict_chosen(model, points, 4, sampled, seed=7, reference=model)
+    assert [p.tokens for p in same] == [g.tokens for g in greedy]
+    with pytest.raises(ValueError, match="candidates > 1"):
+        evaluate_on_zoo(model, TEST_SEED_START, 1, reference=reference, progress=False)
+
+
 def test_candidates_must_be_sampled_after_the_first(model):
     with pytest.raises(ValueError, match="sampled"):
         evaluate_on_zoo(model, TEST_SEED_START, 1, SamplingOptions(), candidates=2, progress=False)

@@ -12,11 +12,14 @@ interval over the characters. ``--families``, ``--shape`` and ``--pose`` pick th
 as ``evaluate-rig`` does (lesson 07's held-out-family and pose-shift tests). ``--refine none
 snap`` scores every checkpoint with and without the snap of joints into the mesh (``NAME`` and
 ``NAME+snap``), so the shape pathway and the refinement are measured separately.
+``--candidates N`` decodes N skeletons per character as ``rig`` does and keeps one by
+``--chooser``: the most likely per token, or a DPO checkpoint's implicit reward.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from ..runs import write_json
@@ -50,6 +53,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="joint refinements to score each checkpoint under (default none: the models' own "
         "joints); 'none snap' shows what the snap buys, as NAME and NAME+snap",
     )
+    parser.add_argument(
+        "--candidates",
+        type=int,
+        default=1,
+        help="skeletons per character, the greedy one and N-1 sampled (default 1: greedy); "
+        "the --chooser keeps one, as rig does",
+    )
+    parser.add_argument(
+        "--temperature", type=float, default=0.5, help="of the sampled candidates (default 0.5)"
+    )
+    parser.add_argument(
+        "--chooser",
+        choices=("likelihood", "implicit_reward"),
+        default="likelihood",
+        help="how one of several candidates is kept: the highest mean log-probability per "
+        "token (default), or the DPO implicit reward against the checkpoint's DPO reference",
+    )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
     add_device_argument(parser)
@@ -62,7 +82,13 @@ def run(args: argparse.Namespace) -> int:
     for path in args.checkpoints:
         if not (Path(path) / "config.json").is_file():
             raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
-    from ..paper.ablation import compare_checkpoints
+    from ..paper.ablation import CANDIDATE_SAMPLING, compare_checkpoints
+
+    if args.candidates < 1:
+        raise ValueError(f"--candidates must be at least 1, got {args.candidates}")
+    if args.temperature <= 0:
+        raise ValueError(f"--temperature must be > 0, got {args.temperature}")
+    sampling = dataclasses.replace(CANDIDATE_SAMPLING, temperature=args.temperature)
 
     result = compare_checkpoints(
         args.checkpoints,
@@ -75,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
         pose=args.pose,
         families=args.families,
         refine=tuple(args.refine),
+        candidates=args.candidates,
+        sampling=sampling,
+        chooser=args.chooser,
     )
     names = list(result["summaries"])
     width = max(24, *(len(n) + 2 for n in names))  # a long folder name keeps a gap before it

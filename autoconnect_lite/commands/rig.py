@@ -64,6 +64,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="sampling temperature of candidates after the first",
     )
     parser.add_argument(
+        "--chooser",
+        choices=("likelihood", "implicit_reward"),
+        default="likelihood",
+        help="how one candidate is kept: the model's highest mean log-probability per token, "
+        "or (a DPO checkpoint) the implicit reward against the checkpoint it started from",
+    )
+    parser.add_argument(
         "--rignet",
         type=Path,
         default=None,
@@ -186,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
         device=str(resolve_device(args.device)),
         end_joints=args.end_joints,
         refine=args.refine,
+        chooser=args.chooser,
     )
     check_character_output(args.output)
     outputs = [args.output]

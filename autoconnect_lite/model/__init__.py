@@ -4,7 +4,7 @@ and safetensors checkpoints.
 Explained in lesson 02.
 """
 
-from .checkpoint import load_checkpoint, read_config, save_checkpoint, warm_start
+from .checkpoint import dpo_reference, load_checkpoint, read_config, save_checkpoint, warm_start
 from .config import PRESETS, TOKENIZERS, Augmentation, RigFormerConfig
 from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder, farthest_point_indices
 from .rigformer import DecodeState, RigFormer, next_token_loss
@@ -19,6 +19,7 @@ __all__ = [
     "PointEncoder",
     "RigFormer",
     "RigFormerConfig",
+    "dpo_reference",
     "farthest_point_indices",
     "load_checkpoint",
     "next_token_loss",

@@ -10,6 +10,7 @@ from pathlib import Path
 import torch
 from safetensors.torch import load_file, save_file
 
+from ..paths import REPO_ROOT
 from ..runs import atomic_path, read_json, write_json
 from .config import RigFormerConfig
 from .rigformer import RigFormer
@@ -87,6 +88,31 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
     model.load_state_dict(state)
     model.eval()
     return model
+
+
+def dpo_reference(directory) -> Path:
+    """The checkpoint a DPO-trained checkpoint was post-trained from: its DPO reference.
+
+    ``train-dpo`` records it in ``config.json`` (``meta["init"]``); a relative path there is
+    taken from the working directory, else from the repository root (where the shipped
+    checkpoints name each other).
+
+    Raises
+    ------
+    ValueError
+        When ``directory`` is not a DPO checkpoint, or its reference folder is gone.
+    """
+    _, meta = read_config(directory)
+    if meta.get("stage") != "dpo" or not meta.get("init"):
+        raise ValueError(
+            f"{directory} is not a DPO-trained checkpoint (no reference in its config.json "
+            "meta): the implicit reward needs the checkpoint DPO started from"
+        )
+    init = Path(meta["init"])
+    for candidate in (init, REPO_ROOT / init):
+        if (candidate / CONFIG).is_file():
+            return candidate
+    raise ValueError(f"{directory}: its DPO reference {init} is not a checkpoint folder here")
 
 
 def warm_start(model: RigFormer, directory) -> list[str]:

@@ -7,12 +7,16 @@ Explained in lessons 04 and 07.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
-from ..model import load_checkpoint
-from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+from ..model import dpo_reference, load_checkpoint
+from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_on_zoo
 from ..scoring.reports import paired_bootstrap
 from ..zoo import TEST_SEED_START
+
+#: How candidates after the greedy one are drawn when a comparison decodes several.
+CANDIDATE_SAMPLING = SamplingOptions(temperature=0.5, top_p=0.95)
 
 
 def evaluate_checkpoints(
@@ -23,11 +27,16 @@ def evaluate_checkpoints(
     device="cpu",
     characters: dict | None = None,
     refine=("none",),
+    candidates: int = 1,
+    sampling: SamplingOptions | None = None,
+    chooser: str = "likelihood",
 ) -> dict:
     """Decode the same zoo characters with each RigFormer checkpoint and score them.
 
-    Greedy; grammar-constrained for Auto-Connect checkpoints, unconstrained for the baselines
-    (no grammar exists for them), as ``evaluate-rig`` does.
+    Greedy by default; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
+    baselines (no grammar exists for them), as ``evaluate-rig`` does. With ``candidates > 1``
+    each character gets the greedy skeleton and ``candidates - 1`` sampled as ``sampling``
+    says, and the ``chooser`` keeps one, as ``rig`` does.
 
     Parameters
     ----------
@@ -46,6 +55,13 @@ def evaluate_checkpoints(
         Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
         checkpoint is scored under each, labelled ``label`` for ``"none"`` and
         ``label+snap`` for the snap, so one comparison shows what each stage buys.
+    candidates : int
+        Skeletons per character (1: greedy only).
+    sampling : SamplingOptions, optional
+        How candidates 1 ... N-1 are drawn (default :data:`CANDIDATE_SAMPLING`).
+    chooser : str
+        One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS`; ``implicit_reward`` needs
+        DPO checkpoints (their reference is read from their config).
 
     Returns
     -------
@@ -55,18 +71,31 @@ def evaluate_checkpoints(
     """
     if not refine or len(set(refine)) < len(refine):
         raise ValueError(f"refine must name each refinement once, got {list(refine)}")
+    if chooser not in CHOOSERS:
+        raise ValueError(f"chooser must be one of {CHOOSERS}, got {chooser!r}")
+    if chooser == "implicit_reward" and candidates < 2:
+        raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
+    sampling = sampling or CANDIDATE_SAMPLING
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory, device=device)
+        reference = None
+        if chooser == "implicit_reward":
+            reference = load_checkpoint(dpo_reference(directory), device=device)
         constrained = model.config.has_grammar
+        options = SamplingOptions(constrained=constrained)
+        if candidates > 1:
+            options = dataclasses.replace(sampling, constrained=constrained)
         for stage in refine:
             report, extra, preds = evaluate_on_zoo(
                 model,
                 seed_start,
                 count,
-                SamplingOptions(constrained=constrained),
+                options,
                 progress=progress,
+                candidates=candidates,
                 refine=stage,
+                reference=reference,
                 **(characters or {}),
             )
             out[label if stage == "none" else f"{label}+{stage}"] = (
@@ -102,6 +131,9 @@ def compare_checkpoints(
     pose: str = "rest",
     families=None,
     refine=("none",),
+    candidates: int = 1,
+    sampling: SamplingOptions | None = None,
+    chooser: str = "likelihood",
 ) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
@@ -126,6 +158,8 @@ def compare_checkpoints(
     refine : sequence of str
         Joint refinements each checkpoint is scored under (:func:`evaluate_checkpoints`);
         the baseline is the first checkpoint under the first refinement.
+    candidates, sampling, chooser
+        How each checkpoint decodes (:func:`evaluate_checkpoints`; default greedy).
 
     Returns
     -------
@@ -143,7 +177,9 @@ def compare_checkpoints(
         "pose": pose,
         "families": None if families is None else tuple(families),
     }
-    results = evaluate_checkpoints(named, seed_start, count, progress, device, knobs, refine)
+    results = evaluate_checkpoints(
+        named, seed_start, count, progress, device, knobs, refine, candidates, sampling, chooser
+    )
     reports = {name: r[0] for name, r in results.items()}
     summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
     base = next(iter(results))
@@ -162,6 +198,13 @@ def compare_checkpoints(
             **knobs,
             "families": None if families is None else list(families),
             "refine": list(refine),
+            "candidates": candidates,
+            "chooser": chooser if candidates > 1 else "greedy",
+            **(
+                {"temperature": (sampling or CANDIDATE_SAMPLING).temperature}
+                if candidates > 1
+                else {}
+            ),
         },
         "baseline": base,
         "summaries": summaries,

@@ -297,8 +297,17 @@ def predict_character(
     return predict_skeletons(model, pts, n_candidates, options, seed)
 
 
-def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple[int, np.ndarray]:
-    """The candidate the model itself finds most likely.
+#: How a candidate is kept among N (``rig --chooser``): ``likelihood``, the highest mean
+#: log-probability per token under the model; ``implicit_reward``, the highest DPO implicit
+#: reward ``beta * (log pi(y) - log pi_ref(y))`` of a DPO-trained model against the checkpoint
+#: it started from (DESIGN §6; ``beta`` scales every candidate alike, so the log-ratio ranks).
+CHOOSERS = ("likelihood", "implicit_reward")
+
+
+def choose_candidate(
+    model, points: np.ndarray, token_lists, skeletons, reference=None
+) -> tuple[int, np.ndarray]:
+    """The candidate the model itself prefers: the most likely, or the highest implicit reward.
 
     Parameters
     ----------
@@ -308,24 +317,35 @@ def choose_candidate(model, points: np.ndarray, token_lists, skeletons) -> tuple
     token_lists : list of K token sequences (BOS ... EOS)
     skeletons : list of K Skeleton or None
         Their decodings; ``None`` candidates are never chosen.
+    reference : RigFormer, optional
+        The DPO reference (the checkpoint ``model`` was post-trained from). Without it each
+        candidate scores its mean log-probability per token (``likelihood``); with it, the
+        summed log-ratio ``log pi(y) - log pi_ref(y)`` (``implicit_reward``: DPO's implicit
+        reward over beta).
 
     Returns
     -------
     chosen : int
-        Index of the highest mean log-probability per token among decodable candidates.
+        Index of the highest score among decodable candidates.
     scores : (K,) float64 array
-        Mean log-probability per token (``-inf`` where the skeleton is ``None``).
+        The scores (``-inf`` where the skeleton is ``None``).
 
     Raises
     ------
     RuntimeError
         When no candidate decodes to a skeleton.
 
-    Explained in lesson 06.
+    Explained in lessons 04 and 06.
     """
-    scores = np.asarray(
-        sequence_log_likelihoods(model, points, token_lists, per_token=True), dtype=np.float64
-    )
+    if reference is None:
+        scores = np.asarray(
+            sequence_log_likelihoods(model, points, token_lists, per_token=True),
+            dtype=np.float64,
+        )
+    else:
+        policy = np.asarray(sequence_log_likelihoods(model, points, token_lists), np.float64)
+        ref = np.asarray(sequence_log_likelihoods(reference, points, token_lists), np.float64)
+        scores = policy - ref
     scores[[s is None for s in skeletons]] = -np.inf
     if not np.isfinite(scores).any():
         raise RuntimeError(
@@ -355,11 +375,11 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
 
 
 def predict_chosen(
-    model, points, candidates: int, sampled: SamplingOptions, seed: int = 0
+    model, points, candidates: int, sampled: SamplingOptions, seed: int = 0, reference=None
 ) -> list[Prediction]:
     """One prediction per shape, chosen as ``rig`` chooses: a greedy candidate and
-    ``candidates - 1`` sampled ones, the most likely per token by the model itself
-    (:func:`choose_candidate`).
+    ``candidates - 1`` sampled ones, the one the model prefers (:func:`choose_candidate`:
+    the most likely per token, or with a DPO ``reference`` the highest implicit reward).
 
     Parameters
     ----------
@@ -370,6 +390,8 @@ def predict_chosen(
     sampled : SamplingOptions
         How candidates 1 ... N-1 are sampled.
     seed : int
+    reference : RigFormer, optional
+        The DPO reference of ``model`` (choose by implicit reward).
 
     Returns
     -------
@@ -390,6 +412,7 @@ def predict_chosen(
             points[s],
             [p.tokens for p in preds],
             [p.skeleton if p.valid else None for p in preds],
+            reference,
         )
         chosen.append(preds[i])
     return chosen
@@ -407,6 +430,7 @@ def evaluate_on_zoo(
     families=None,
     pose: str = "rest",
     refine: str = "none",
+    reference=None,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
     ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
@@ -415,7 +439,9 @@ def evaluate_on_zoo(
     Each character's points are sampled with its own seed, so results are reproducible.
     With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
     drawn with ``options`` (which must then sample), and the model's most likely one per
-    token is scored (:func:`predict_chosen`, the ``rig`` command's rule). ``families``
+    token is scored (:func:`predict_chosen`, the ``rig`` command's rule), or with a DPO
+    ``reference`` model the one of highest implicit reward (``--chooser implicit_reward``).
+    ``families``
     (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
     ``refine`` is the joint refinement applied to each decoded skeleton before it is scored
     (:func:`~autoconnect_lite.pretrain.refine.refine_skeleton`: ``"none"`` or ``"snap"``).
@@ -443,6 +469,8 @@ def evaluate_on_zoo(
             f"candidates must be >= 1, and candidates after the first must be sampled "
             f"(temperature > 0); got {candidates} at temperature {options.temperature}"
         )
+    if reference is not None and candidates == 1:
+        raise ValueError("a DPO reference chooses among candidates: give candidates > 1")
     specs = character_specs(count, seed_start, families)
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
     knobs = [f"{shape} shape"] * (shape != "base") + [f"{pose} pose"] * (pose != "rest")
@@ -460,7 +488,9 @@ def evaluate_on_zoo(
             if candidates == 1:
                 preds = predict_skeletons(model, pts, 1, options)
             else:
-                preds = predict_chosen(model, pts, candidates, options, seed=seed_start + start)
+                preds = predict_chosen(
+                    model, pts, candidates, options, seed_start + start, reference
+                )
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
                 field = SurfaceField.from_mesh(c.mesh)
@@ -483,6 +513,7 @@ def evaluate_on_zoo(
 
 
 __all__ = [
+    "CHOOSERS",
     "Prediction",
     "SamplingOptions",
     "choose_candidate",

@@ -24,11 +24,14 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     candidate 0 is the greedy one, the others are sampled at ``temperature`` with nucleus
     ``top_p``. Constrained decoding makes every finished sequence a connected tree.
 ``choose``
-    No ground truth exists at inference, so the model judges its own candidates: each gets
-    its mean log-probability per token
+    No ground truth exists at inference, so the model judges its own candidates
+    (:func:`autoconnect_lite.pretrain.sample.choose_candidate`). With ``chooser="likelihood"``
+    each gets its mean log-probability per token
     (:func:`autoconnect_lite.model.likelihood.sequence_log_likelihoods` with ``per_token=True``)
     and the highest wins. The mean, not the sum, because a sum of log-probabilities falls
     with every token written and would always prefer the skeleton with the fewest joints.
+    With ``chooser="implicit_reward"`` a DPO-trained model ranks them by DPO's implicit
+    reward, ``log pi(y) - log pi_ref(y)`` against the checkpoint it was post-trained from.
 ``refine``
     Joint placement that respects the surface (:func:`autoconnect_lite.pretrain.refine.refine_skeleton`):
     with ``refine="snap"`` (the default) each joint of the chosen skeleton that lies outside
@@ -56,10 +59,12 @@ import trimesh
 
 from ..character import Character, CharacterError, Similarity, normalize
 from ..devices import resolve_device
+from ..model import dpo_reference
 from ..model import load_checkpoint as load_rigformer
 from ..paths import checkpoint_dir
 from ..pretrain.refine import REFINEMENTS, refine_skeleton
 from ..pretrain.sample import (
+    CHOOSERS,
     SamplingOptions,
     choose_candidate,
     decode_prediction,
@@ -123,6 +128,9 @@ class RigOptions:
     refine : str
         The joint refinement after the choice (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`):
         ``snap`` (the default) or ``none``.
+    chooser : str
+        How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
+        ``likelihood`` or ``implicit_reward`` (a DPO checkpoint against its reference).
     """
 
     candidates: int = 4
@@ -134,10 +142,13 @@ class RigOptions:
     device: str = "cpu"
     end_joints: str = "keep"
     refine: str = "snap"
+    chooser: str = "likelihood"
 
     def __post_init__(self):
         if int(self.candidates) != self.candidates or self.candidates < 1:
             raise ValueError(f"candidates must be a whole number >= 1, got {self.candidates}")
+        if self.chooser not in CHOOSERS:
+            raise ValueError(f"chooser must be one of {CHOOSERS}, got {self.chooser!r}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise ValueError(f"seed must be a whole number >= 0, got {self.seed}")
         if not (np.isfinite(self.temperature) and self.temperature > 0):
@@ -224,6 +235,20 @@ class RigResult:
 
 
 # ---------------------------------------------------------------------------- models
+def _reference(options: RigOptions, rigformer, reference, device: torch.device):
+    """The DPO reference model the implicit-reward chooser needs (None for ``likelihood``)."""
+    if options.chooser != "implicit_reward":
+        return None
+    if reference is None:
+        if rigformer is not None and not isinstance(rigformer, (str, Path)):
+            raise ValueError(
+                "chooser implicit_reward with a RigFormer passed as a model needs reference= "
+                "(the model it was DPO-trained from)"
+            )
+        reference = dpo_reference(rigformer or checkpoint_dir("rigformer"))
+    return _rigformer(reference, device)
+
+
 def _rigformer(model, device: torch.device):
     if model is None:
         return load_rigformer(checkpoint_dir("rigformer"), device=device)
@@ -257,6 +282,7 @@ def rig_mesh(
     *,
     rigformer=None,
     skinning=None,
+    reference=None,
     progress: bool = True,
     **overrides,
 ) -> RigResult:
@@ -274,6 +300,9 @@ def rig_mesh(
     skinning : SkinningModel or path, optional
         The skinning model, or its checkpoint folder (default: the shipped
         :data:`DEFAULT_SKINNING`).
+    reference : RigFormer or path, optional
+        The DPO reference for ``chooser="implicit_reward"`` (default: the one the RigFormer
+        checkpoint's config names, :func:`autoconnect_lite.model.dpo_reference`).
     progress : bool
         Show a tqdm bar over the stages.
 
@@ -294,6 +323,7 @@ def rig_mesh(
     with timed_stages(STAGES, "rig", options.threads, progress) as clock:
         device = resolve_device(options.device)
         model, skin_model = _rigformer(rigformer, device), skinning_model(skinning, device)
+        ref_model = _reference(options, rigformer, reference, device)
         clock.done("models")
         if isinstance(mesh_or_path, trimesh.Trimesh):
             raw = mesh_or_path
@@ -320,7 +350,7 @@ def rig_mesh(
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
         clock.done("candidates")
-        chosen, scores = choose_candidate(model, points, seqs, skeletons)
+        chosen, scores = choose_candidate(model, points, seqs, skeletons, ref_model)
         norm_skeleton = skeletons[chosen]
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
