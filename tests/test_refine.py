@@ -7,7 +7,14 @@ import pytest
 import trimesh
 
 from autoconnect_lite import Skeleton
-from autoconnect_lite.pretrain.refine import SnapOptions, refine_skeleton, snap_joints
+from autoconnect_lite.pretrain.refine import (
+    CenterOptions,
+    SnapOptions,
+    bone_directions,
+    center_joints,
+    refine_skeleton,
+    snap_joints,
+)
 from autoconnect_lite.scoring.metrics import cd_j2j
 from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
 from autoconnect_lite.zoo import FAMILIES, make_character
@@ -79,3 +86,39 @@ def test_the_snap_leaves_the_zoos_ground_truth_almost_alone():
         refine_skeleton(character.skeleton, character.mesh, "learned")
     with pytest.raises(ValueError, match="radius"):
         SnapOptions(radius=0)
+
+
+def test_centring_moves_a_joint_to_its_limbs_centre_line_and_never_along_it():
+    # a tube along z of radius 0.1; a chain along it whose middle joint is off the axis
+    tube = trimesh.creation.cylinder(radius=0.1, height=0.8, sections=48)
+    field = SurfaceField.from_mesh(tube, samples=60_000)
+    joints = np.array([[0.0, 0, -0.3], [0.05, 0.02, 0.0], [0.0, 0.0, 0.3]])
+    skeleton = Skeleton(joints, [-1, 0, 1])
+    centred = center_joints(skeleton, field)
+    assert np.array_equal(centred.parents, skeleton.parents)
+    # every move is perpendicular to the joint's bone
+    moves = centred.joints - skeleton.joints
+    dirs = bone_directions(skeleton)
+    np.testing.assert_allclose(np.einsum("jd,jd->j", moves, dirs), 0.0, atol=1e-12)
+    # the off-axis joint comes to the axis (within the disc's grid step), moving within the radius
+    step = CenterOptions().radius / CenterOptions().rings
+    assert np.linalg.norm(centred.joints[1, :2]) < step
+    assert (np.linalg.norm(moves, axis=1) <= CenterOptions().radius + 1e-9).all()
+    assert field.signed_distance(centred.joints[1:2])[0] < field.signed_distance(joints[1:2])[0]
+
+
+def test_bone_directions_of_the_root_point_to_its_children():
+    skeleton = Skeleton(np.array([[0.0, 0, 0], [0, 0, 1.0], [0, 0, 1.0]]), [-1, 0, 1])
+    np.testing.assert_allclose(bone_directions(skeleton), [[0, 0, 1], [0, 0, 1], [0, 0, 0]])
+    lone = Skeleton(np.zeros((1, 3)), [-1])
+    assert center_joints(lone, SurfaceField(np.eye(3), np.eye(3))) is lone
+
+
+def test_the_centre_refinement_moves_the_zoos_ground_truth_little():
+    for family in FAMILIES[:4]:
+        character = make_character(family, 900_011)
+        refined = refine_skeleton(character.skeleton, character.mesh, "center")
+        assert np.array_equal(refined.parents, character.skeleton.parents)
+        assert cd_j2j(refined, character.skeleton) < 0.012
+    with pytest.raises(ValueError, match="radius"):
+        CenterOptions(radius=-1)

@@ -55,13 +55,14 @@ def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> 
 
 
 def add_refine_argument(parser: argparse.ArgumentParser) -> None:
-    """``--refine none|snap``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
+    """``--refine none|snap|center``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
     parser.add_argument(
         "--refine",
-        choices=("none", "snap"),
+        choices=("none", "snap", "center"),
         default="snap",
         help="joint placement after decoding: snap joints outside or near the surface to the "
-        "deepest point inside within 4.5%% of the character's size (default), or none",
+        "deepest point inside within 4.5%% of the character's size (default); center each "
+        "joint in its limb's cross-section first, then snap; or none",
     )
 
 

@@ -48,10 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--refine",
         nargs="+",
-        choices=("none", "snap"),
+        choices=("none", "snap", "center"),
         default=["none"],
         help="joint refinements to score each checkpoint under (default none: the models' own "
-        "joints); 'none snap' shows what the snap buys, as NAME and NAME+snap",
+        "joints); 'none snap center' shows what each buys, as NAME, NAME+snap, NAME+center",
     )
     parser.add_argument(
         "--candidates",

@@ -14,6 +14,17 @@ out for the ball to reach inside moves the whole radius towards the surface). A 
 is already deep inside stays where it is, and the tree is kept; the ground truth of a zoo
 character is left (almost) alone. It needs no training and about a tenth of a second per character.
 
+The centring goes further, since the model's error across a bone is larger than along it:
+each joint moves, within the plane through it perpendicular to its bone (from its parent;
+the root's towards its children), to the deepest point of that cross-section within
+``radius``,
+
+    j' = argmin_{x in D(j, n_j, radius)} d(x),     D = the disc at j with normal n_j,
+
+which puts a limb's joint on the limb's centre line and keeps where along the limb the model
+put it; the snap then follows. An artist's (and the zoo's) joints sit near the middle of the
+limb, so the truth moves little under it.
+
 Explained in lesson 02; a stage of ``rig`` and ``evaluate-rig`` (``--refine``).
 """
 
@@ -26,8 +37,9 @@ import numpy as np
 from ..scoring.surface import SurfaceField
 from ..skeleton import Skeleton
 
-#: The refinement stages ``rig`` and ``evaluate-rig`` offer (``--refine``).
-REFINEMENTS = ("none", "snap")
+#: The refinement stages ``rig`` and ``evaluate-rig`` offer (``--refine``): the model's
+#: joints, the snap, or the centring across each bone followed by the snap.
+REFINEMENTS = ("none", "snap", "center")
 
 
 @dataclass(frozen=True)
@@ -101,13 +113,112 @@ def snap_joints(
     return skeleton.with_joints(joints), moved
 
 
-def refine_skeleton(
-    skeleton: Skeleton, mesh, refine: str = "snap", options: SnapOptions | None = None
+@dataclass(frozen=True)
+class CenterOptions:
+    """Settings of :func:`center_joints` (normalized frame: the longest side of the mesh is 1).
+
+    Attributes
+    ----------
+    radius : float
+        How far a joint may move within its cross-section.
+    rings : int
+        Rings of candidate positions in the disc (plus its centre, the joint itself).
+    """
+
+    radius: float = 0.06
+    rings: int = 4
+
+    def __post_init__(self):
+        if not (np.isfinite(self.radius) and self.radius > 0):
+            raise ValueError(f"centre radius must be a positive number, got {self.radius}")
+        if self.rings < 1:
+            raise ValueError(f"centre rings must be >= 1, got {self.rings}")
+
+    def disc(self) -> np.ndarray:
+        """(G, 2) candidate offsets in the disc's plane: its centre and ``rings`` rings."""
+        points = [np.zeros((1, 2))]
+        for k in range(1, self.rings + 1):
+            angles = np.linspace(0.0, 2.0 * np.pi, 6 * k + 4, endpoint=False)
+            r = self.radius * k / self.rings
+            points.append(np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1))
+        return np.concatenate(points)
+
+
+def bone_directions(skeleton: Skeleton) -> np.ndarray:
+    """(J, 3) unit direction of each joint's bone: from its parent, the root's towards the
+    mean of its children (zero where the joint sits on its parent or has neither)."""
+    joints = np.asarray(skeleton.joints, dtype=np.float64)
+    out = np.zeros_like(joints)
+    for j, parent in enumerate(skeleton.parents):
+        if parent >= 0:
+            d = joints[j] - joints[parent]
+        elif skeleton.children[j]:
+            d = joints[list(skeleton.children[j])].mean(axis=0) - joints[j]
+        else:
+            continue
+        norm = np.linalg.norm(d)
+        if norm > 1e-9:
+            out[j] = d / norm
+    return out
+
+
+def center_joints(
+    skeleton: Skeleton, field: SurfaceField, options: CenterOptions | None = None
 ) -> Skeleton:
-    """The refinement stage of ``rig``: ``"none"`` returns the skeleton, ``"snap"``
-    :func:`snap_joints` against the mesh's :class:`SurfaceField` (seeded, so repeatable)."""
+    """Move every joint to the deepest point of its cross-section across its bone.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+        J joints in the field's frame.
+    field : SurfaceField
+        The character's surface.
+    options : CenterOptions, optional
+
+    Returns
+    -------
+    Skeleton
+        The same tree; each joint with a bone direction moved within the plane through it
+        perpendicular to that direction (never along it) to the candidate of least signed
+        distance, itself included.
+    """
+    options = options or CenterOptions()
+    joints = np.array(skeleton.joints, dtype=np.float64)
+    normal = bone_directions(skeleton)
+    has = np.flatnonzero(np.linalg.norm(normal, axis=1) > 0)
+    if len(has) == 0:
+        return skeleton
+    n = normal[has]
+    helper = np.where(np.abs(n[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    u = np.cross(n, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(n, u)
+    disc = options.disc()  # (G, 2), the first the joint itself
+    candidates = (
+        joints[has, None, :] + disc[None, :, :1] * u[:, None, :] + disc[None, :, 1:] * v[:, None, :]
+    )  # (M, G, 3)
+    d = field.signed_distance(candidates.reshape(-1, 3)).reshape(len(has), -1)
+    joints[has] = candidates[np.arange(len(has)), d.argmin(axis=1)]
+    return skeleton.with_joints(joints)
+
+
+def refine_with_field(skeleton: Skeleton, field: SurfaceField, refine: str) -> Skeleton:
+    """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``."""
     if refine not in REFINEMENTS:
         raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
     if refine == "none":
         return skeleton
-    return snap_joints(skeleton, SurfaceField.from_mesh(mesh), options)[0]
+    if refine == "center":
+        skeleton = center_joints(skeleton, field)
+    return snap_joints(skeleton, field)[0]
+
+
+def refine_skeleton(skeleton: Skeleton, mesh, refine: str = "snap") -> Skeleton:
+    """The refinement stage of ``rig``: ``"none"`` returns the skeleton, ``"snap"``
+    :func:`snap_joints` and ``"center"`` :func:`center_joints` then the snap, against the
+    mesh's :class:`SurfaceField` (seeded, so repeatable)."""
+    if refine not in REFINEMENTS:
+        raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
+    if refine == "none":
+        return skeleton
+    return refine_with_field(skeleton, SurfaceField.from_mesh(mesh), refine)

@@ -35,7 +35,7 @@ from ..tokenizer import (
 )
 from ..zoo import character_specs, make_character
 from .data import sample_surface
-from .refine import REFINEMENTS, snap_joints
+from .refine import REFINEMENTS, refine_with_field
 
 
 @dataclass(frozen=True)
@@ -444,7 +444,8 @@ def evaluate_on_zoo(
     ``families``
     (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
     ``refine`` is the joint refinement applied to each decoded skeleton before it is scored
-    (:func:`~autoconnect_lite.pretrain.refine.refine_skeleton`: ``"none"`` or ``"snap"``).
+    (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"`` or
+    ``"center"``).
 
     Returns
     -------
@@ -494,8 +495,9 @@ def evaluate_on_zoo(
             seconds += time.perf_counter() - t0
             for (family, s), c, pred in zip(chunk, chars, preds):
                 field = SurfaceField.from_mesh(c.mesh)
-                if pred.valid and refine == "snap":
-                    pred = dataclasses.replace(pred, skeleton=snap_joints(pred.skeleton, field)[0])
+                if pred.valid and refine != "none":
+                    refined = refine_with_field(pred.skeleton, field, refine)
+                    pred = dataclasses.replace(pred, skeleton=refined)
                 row = skeleton_report_row(pred.skeleton, c.skeleton)
                 if pred.valid:
                     row["outside_rate"] = outside_rate(pred.skeleton.joints, field)
