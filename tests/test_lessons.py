@@ -21,6 +21,10 @@ from autoconnect_lite.viz.pipeline import STAGE_NAMES
 from autoconnect_lite.zoo.splits import TEST_SEED_START, VAL_SEED_START
 
 NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+#: The optional appendices: a lesson's research material (sweeps, ablation tables, bounds).
+APPENDICES = sorted((REPO_ROOT / "notebooks").glob("appendix_*.ipynb"))
+#: The most cells a lesson may have: one story, readable in one sitting.
+MAX_LESSON_CELLS = 35
 #: The heading of the self-check questions that end every lesson.
 SELF_CHECK = "### Check yourself"
 
@@ -219,7 +223,7 @@ def test_definitions_labelled_paper_figures_and_code_are_not_figures(text):
 
 
 # ---------------------------------------------------------------------- the lessons
-@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("notebook", NOTEBOOKS + APPENDICES, ids=lambda p: p.stem)
 def test_no_run_figure_is_typed_into_a_lessons_prose(notebook):
     """Every markdown cell but the exercise statements and the self-check questions, whose
     numbers are made-up inputs; a figure from a run belongs in a cell's output."""
@@ -280,3 +284,30 @@ def test_every_lesson_ends_with_a_recap_and_self_check(notebook):
     answers = check.count("<details>")
     assert 2 <= len(questions) <= 4, f"2-4 self-check questions, found {len(questions)}"
     assert answers == len(questions), "every question has a collapsible answer"
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_every_lesson_tells_one_story_in_at_most_35_cells(notebook):
+    n = len(cells(notebook))
+    assert n <= MAX_LESSON_CELLS, (
+        f"{n} cells: merge short cells, or move research material to an appendix notebook"
+    )
+
+
+def test_there_are_appendices():
+    assert APPENDICES, "the research material of the lessons lives in notebooks/appendix_*.ipynb"
+
+
+@pytest.mark.parametrize("notebook", APPENDICES, ids=lambda p: p.stem)
+def test_every_appendix_opens_with_what_it_holds_and_the_lesson_it_extends(notebook):
+    """A title, then one paragraph saying which lesson it extends and what it holds."""
+    first = cells(notebook)[0]
+    intro = source(first)
+    assert first["cell_type"] == "markdown" and intro.startswith("# Appendix"), (
+        "the first cell is a '# Appendix ...' title"
+    )
+    extends = re.search(r"\*\*Extends lessons? \d\d(?:(?:, | and )\d\d)*\*\*", intro)
+    assert extends, "its opening paragraph starts '**Extends lesson NN**'"
+    lessons = {p.name[:2] for p in NOTEBOOKS}
+    assert set(re.findall(r"\d\d", extends.group(0))) <= lessons, "it names existing lessons"
+    assert len(intro.split()) >= 40, "the opening paragraph says what the appendix holds"
