@@ -107,7 +107,7 @@ class RigFormerConfig:
         Size of the level-position-embedding table; deeper level ids share the last row.
     level_embedding : bool
         Add the level position embedding to every token (the paper's design); ``False`` is
-        the ablation of lesson 02, where the network must count ``E2`` tokens itself.
+        the ablation of lesson 02's appendix, where the network must count ``E2`` tokens itself.
     d_model, n_layers, n_heads : int
         Width, number of decoder blocks and attention heads of the decoder.
     mlp_ratio : int

@@ -9,24 +9,24 @@ lessons that state the same figure read it from the same file and cannot disagre
 - :func:`pretraining_budget`: the equal-budget statement of two pre-training runs (lessons
   02 and 07);
 - :func:`validation_curve`: a pre-training run's validation loss and CD-J2J against the
-  training examples it had seen (the scaling curves of lesson 02);
+  training examples it had seen (the scaling curves of lesson 02's appendix);
 - :func:`step_times`: seconds and FLOPs per pre-training step of each width, from
-  ``scaling/step_times.json`` (``bench training``), the compute axis of lesson 02's width
-  comparison;
+  ``scaling/step_times.json`` (``bench training``), the compute axis of the width
+  comparison in lesson 02's appendix;
 - :func:`dpo_effect`: what DPO changed, from ``rigformer_dpo/ablation.json`` with its paired
   bootstrap intervals (lessons 04 and 07), a :class:`ShippedComparison` as are
 - :func:`ablation_effect`: the equal-budget ablations of ``ablations/`` (augmentation, level
-  embedding, sibling order, a held-out family; lessons 02 and 07);
+  embedding, sibling order, a held-out family; lesson 02's appendix and lesson 07);
 - :func:`skinning_effect`: the geodesic-aware module against the k-nearest baseline, from
   the two skinning checkpoints' ``evaluation.json`` and ``training_log.json`` beside the
   paper's Table 2 (lessons 05 and 07);
 - :func:`skinning_split_comparison`: the module against the k nearest handles, both
   retrained on the mix of zoo settings, on the hard split (contact poses, dense joints) and
-  the rest split, with paired intervals (lessons 05 and 07);
+  the rest split, with paired intervals (lesson 05's appendix and lesson 07);
 - :func:`real_rig_skinning`: both checkpoints and the inverse-distance heuristic against the
   artists' weights of the real rigs, from ``skinning/real_rigs.json`` (lessons 05 and 07).
 
-Explained in lessons 02, 04, 05 and 07.
+Explained in lessons 02, 04, 05 and 07 and in the appendices ``notebooks/appendix_*.ipynb``.
 """
 
 from __future__ import annotations
@@ -368,7 +368,7 @@ ABLATIONS = {
 
 
 def ablation_effect(name: str) -> ShippedComparison:
-    """One of the equal-budget ablations of :data:`ABLATIONS` (lessons 02 and 07):
+    """One of the equal-budget ablations of :data:`ABLATIONS` (lesson 02's appendix, lesson 07):
     ``"recipe"`` (augmentation, level embedding, sibling order), ``"pose_shift"``
     (augmentation on characters posed unlike training) or ``"held_out"`` (a family never
     seen)."""

@@ -378,7 +378,7 @@ class AutoConnectTokenizer:
 
 class UnsortedAutoConnectTokenizer(AutoConnectTokenizer):
     """Auto-Connect with siblings in the skeleton's own joint order instead of the height
-    order (``sibling_order="index"``): the sorting ablation of lesson 02, whose training
+    order (``sibling_order="index"``): the sorting ablation of lesson 02's appendix, whose training
     shuffles the joint order of every example."""
 
     def __init__(self, bits: int = 7):

@@ -15,7 +15,7 @@ from .common import Tokenizer
 
 #: Tokenizers a RigFormer can be trained on, by config name (DESIGN §3):
 #: ``autoconnect_unsorted`` is Auto-Connect with siblings in no particular order (the
-#: height-sorting ablation of lesson 02).
+#: height-sorting ablation of lesson 02's appendix).
 TOKENIZERS: dict[str, type] = {
     "autoconnect": AutoConnectTokenizer,
     "magic_hier": MagicHierTokenizer,
