@@ -5,19 +5,37 @@ static mode a change re-renders a PNG into an ``ipywidgets.Image``; in interacti
 updates the trame viewer. Changing the control's value from Python (``picker.dropdown.value
 = "spine"``, ``player.slider.value = 5``) does the same as a click.
 
+In static mode each also carries a still picture beside its widget in the output (an
+``image/png`` that JupyterLab, which draws the widget, never shows): the weight map shown,
+or a frame strip of the motion (:func:`~.strip.frame_strip`). A page rendered without a
+kernel (the course's site, ``make book``) shows that picture in place of the control.
+
 Explained in lesson 00.
 """
 
 from __future__ import annotations
 
+import base64
+import io
+
 import ipywidgets
+import matplotlib.pyplot as plt
 import numpy as np
 
 from ..character import Character
 from ..lbs import linear_blend_skinning, posed_joints
 from . import scene
 from .backend import WINDOW_SIZE, View, new_plotter
+from .strip import frame_strip
 from .viewers import WeightMapScene, _check_character, draw_character
+
+
+def _with_still(control, bundle: dict) -> dict:
+    """A control's output with its still picture added (static mode only: an interactive
+    view's picture is rendered in the kernel only when asked)."""
+    if control.view.mode == "static":
+        bundle = {**bundle, "image/png": base64.b64encode(control.still()).decode("ascii")}
+    return bundle
 
 
 class WeightPicker(ipywidgets.VBox):
@@ -58,6 +76,13 @@ class WeightPicker(ipywidgets.VBox):
     def joint(self) -> int:
         """Index of the joint shown."""
         return self.scene.joint
+
+    def still(self) -> bytes:
+        """The weight map shown now, as PNG bytes."""
+        return self.view.png()
+
+    def _repr_mimebundle_(self, **kwargs):
+        return _with_still(self, super()._repr_mimebundle_(**kwargs))
 
 
 def weight_picker(character: Character, joint=None, window_size=WINDOW_SIZE) -> WeightPicker:
@@ -139,6 +164,18 @@ class PosePlayer(ipywidgets.VBox):
                 posed_joints(ch.skeleton, self.poses[t]),
             )
         return self._cache[t]
+
+    def still(self, n_frames: int = 6) -> bytes:
+        """A frame strip of the motion (``n_frames`` frames spread over it), as PNG bytes."""
+        frames = np.unique(np.linspace(0, len(self.poses) - 1, n_frames).round().astype(int))
+        fig = frame_strip(self.character, self.poses, frames)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+        plt.close(fig)
+        return buf.getvalue()
+
+    def _repr_mimebundle_(self, **kwargs):
+        return _with_still(self, super()._repr_mimebundle_(**kwargs))
 
     def _show(self, t: int) -> None:
         vertices, joints = self.frame(t)
