@@ -1,7 +1,10 @@
 # The two commands of the README:
 #   make lab    open the course (JupyterLab on notebooks/)
-#   make test   run every test: lint, the library tests, every notebook under nbval, and the
-#               lessons in a real JupyterLab in headless chromium (test-browser)
+#   make test   run every test: lint, the library tests, every notebook under nbval, the
+#               rendered course (book), and the lessons in a real JupyterLab and the course's
+#               site in headless chromium (test-browser)
+#   make book   the rendered course: every lesson and appendix executed, then a static site
+#               in _build/html/ (open _build/html/index.html)
 # Both create the virtual environment .venv when it is missing, from the lock
 # requirements.txt: every package at the exact version the course was tested with.
 #
@@ -30,7 +33,7 @@ PYTEST_WORKERS ?= 2
 PIP_COMPILE := $(BIN)/pip-compile --quiet --strip-extras --allow-unsafe --no-emit-index-url \
 	--no-emit-find-links
 
-.PHONY: lab test lint test-lib test-notebooks test-browser env blender-env clean-env lock test-latest
+.PHONY: lab test lint test-lib test-notebooks test-browser book env blender-env clean-env lock test-latest
 
 env: $(STAMP)
 
@@ -56,7 +59,7 @@ LAB_FLAGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 lab: $(STAMP)
 	$(BIN)/jupyter lab $(LAB_FLAGS) notebooks/
 
-test: lint test-lib test-notebooks test-browser
+test: lint test-lib test-notebooks book test-browser
 
 lint: $(STAMP)
 	$(BIN)/ruff check autoconnect_lite tests
@@ -72,6 +75,11 @@ test-lib: $(STAMP) blender-env
 
 test-notebooks: $(STAMP)
 	$(HEADLESS) $(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist loadfile --nbval -p no:cacheprovider notebooks
+
+# Each notebook executed once (nbclient, in notebooks/, headless: static 3D pictures) into
+# _build/executed/, then Sphinx + myst-nb render those into _build/html/ without executing.
+book: $(STAMP)
+	$(HEADLESS) $(BIN)/python tools/build_book.py --jobs $(PYTEST_WORKERS)
 
 # Installs Debian's chromium when it is missing (root or sudo), then drives JupyterLab.
 test-browser: $(STAMP)

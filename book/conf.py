@@ -16,6 +16,8 @@ exclude_patterns = ["**.ipynb_checkpoints", "_sources"]
 # the notebooks were executed by tools/build_book.py; render what they hold
 nb_execution_mode = "off"
 nb_merge_streams = True
+# a cell's markdown output (the course's tables) is parsed as MyST: tables and math
+nb_render_markdown_format = "myst"
 # an ipywidgets control needs a kernel: show the picture it carries (image/png, e.g. a pose
 # player's frame strip) or its text note, never the widget view, whose script would have to
 # come from a CDN

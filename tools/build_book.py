@@ -179,7 +179,7 @@ def build(only: list[str] | None, jobs: int, timeout_s: int) -> int:
     cmd = [sys.executable, "-m", "sphinx", "-q", "-b", "html", "-c", str(BOOK)]
     cmd += [str(EXECUTED), str(HTML)]
     start = time.perf_counter()
-    done = subprocess.run(cmd, cwd=REPO)
+    done = subprocess.run(cmd, check=False, cwd=REPO)
     if done.returncode != 0:
         print(f"build_book: sphinx-build exited with {done.returncode}", file=sys.stderr)
         return 1
