@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import nbformat
@@ -15,6 +16,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("build_book", REPO / "tools" / "build_book.py")
 build_book = importlib.util.module_from_spec(spec)
+sys.modules["build_book"] = build_book  # its worker processes find execute() by name
 spec.loader.exec_module(build_book)
 
 
@@ -94,7 +96,7 @@ def test_a_build_executes_and_renders_or_names_the_failed_cell(folders, capsys):
         notebooks,
         "00_small.ipynb",
         "print('hello from the kernel')",
-        "import matplotlib.pyplot as plt\nplt.plot([0, 1], [1, 0])\nplt.show()",
+        "%matplotlib inline\nimport matplotlib.pyplot as plt\nplt.plot([0, 1], [1, 0])\nplt.show()",
         "import os\nprint(os.environ['PYVISTA_JUPYTER_BACKEND'], os.getcwd())",
     )
     assert build_book.main(["--jobs", "1", "--timeout", "120"]) == 0
@@ -103,7 +105,8 @@ def test_a_build_executes_and_renders_or_names_the_failed_cell(folders, capsys):
     assert "hello from the kernel\n" in texts
     assert f"static {notebooks}\n" in texts  # headless, run where the notebook lives
     page = (build / "html" / "00_small.html").read_text()
-    assert "hello from the kernel" in page and "<img" in page
+    assert "hello from the kernel" in page
+    assert "<img" in page
     index = (build / "html" / "index.html").read_text()
     assert 'href="00_small.html"' in index
 

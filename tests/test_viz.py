@@ -182,6 +182,31 @@ def test_pose_player_frames_are_lbs_and_differ(branching_character):
         player.view.close()
 
 
+def test_controls_carry_a_still_picture_for_pages_without_a_kernel(branching_character):
+    """In static mode a control's output also holds a PNG (what the course's site shows):
+    the weight map shown now, or a frame strip of the motion; an interactive one holds none."""
+    import base64
+    import io
+
+    from PIL import Image
+
+    ch = branching_character
+    poses = lbs.swing_animation(ch.skeleton, amplitude_deg=40, n_frames=8, seed=3)
+    player, picker = viz.pose_player(ch, poses), viz.weight_picker(ch, "l_arm")
+    try:
+        assert player.view.mode == picker.view.mode == "static"  # the tests' headless setting
+        bundle = player._repr_mimebundle_()
+        assert "application/vnd.jupyter.widget-view+json" in bundle  # JupyterLab draws this
+        with Image.open(io.BytesIO(base64.b64decode(bundle["image/png"]))) as strip:
+            assert strip.width > 3 * strip.height  # six panels side by side
+        assert base64.b64decode(picker._repr_mimebundle_()["image/png"]) == picker.view.png()
+        picker.view.mode = "interactive"
+        assert "image/png" not in picker._repr_mimebundle_()
+    finally:
+        player.view.close()
+        picker.view.close()
+
+
 def test_pose_player_rejects_bad_poses(tube_character):
     with pytest.raises(ValueError, match=r"\(T, 4, 3, 3\)"):
         viz.pose_player(tube_character, np.tile(np.eye(3), (5, 3, 1, 1)))
