@@ -3,8 +3,11 @@
 ``tools/build_book.py`` executes every lesson and appendix into ``_build/executed/`` and
 builds this site from there (``sphinx-build -c book _build/executed _build/html``): myst-nb
 renders the stored outputs and executes nothing. Everything the pages need ships with the
-installed packages (the theme, its fonts and scripts), so the site builds and reads offline.
+installed packages (the theme, its fonts and scripts) and the Node tools (MathJax), so the
+site builds and reads offline.
 """
+
+from pathlib import Path
 
 project = "autoconnect-lite"
 author = "the autoconnect-lite course"
@@ -27,8 +30,13 @@ nb_mime_priority_overrides = [
 ]
 nb_ipywidgets_js = {}
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "html_image"]
-# $...$ and $$...$$ are typeset by MathJax where the reader's browser can fetch it; offline
-# the TeX stays readable as written
+# $...$ and $$...$$ are typeset by MathJax from the site itself: its one-file SVG build, from
+# the Node tools (tools/package.json, installed by make env). Without it, the page asks a
+# CDN for MathJax, and offline the TeX stays as written.
+MATHJAX = Path(__file__).resolve().parents[1] / "tools/node_modules/mathjax/es5/tex-svg.js"
+if MATHJAX.is_file():
+    html_static_path = [str(MATHJAX)]
+    mathjax_path = MATHJAX.name
 
 html_theme = "sphinx_book_theme"
 html_title = "autoconnect-lite: Auto-Connect on a CPU"

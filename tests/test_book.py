@@ -110,7 +110,12 @@ def test_a_build_executes_and_renders_or_names_the_failed_cell(folders, capsys):
     index = (build / "html" / "index.html").read_text()
     assert 'href="00_small.html"' in index
 
+    assert build_book.main(["--no-execute"]) == 0  # renders the executed copy again
+
     write(notebooks, "01_broken.ipynb", "x = 1", "1 / 0", "print('never')")
+    capsys.readouterr()
+    assert build_book.main(["--no-execute"]) == 1
+    assert "not executed yet: 01_broken.ipynb" in capsys.readouterr().err
     assert build_book.main(["--jobs", "2", "--timeout", "120"]) == 1
     err = capsys.readouterr().err
     assert "01_broken.ipynb, cell 2: ZeroDivisionError: division by zero" in err

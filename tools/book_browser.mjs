@@ -7,7 +7,8 @@
 // the lessons its table of contents links to, in order, then opens the page and records,
 // for every code cell, its source and its output pictures: each <img> with the size it was
 // decoded at (0 when it did not load) and a PNG screenshot of it. Also records the page's
-// console errors and failed requests to files of the site (a missing image or stylesheet).
+// console errors and failed requests to files of the site (a missing image or stylesheet),
+// and how many formulas MathJax typeset.
 // It writes DIR/report.json (read by tests/browser/test_book.py, which judges the pixels) and
 // the screenshots next to it. Exit status: 0 when the report was written, 1 otherwise.
 import { chromium } from 'playwright-core';
@@ -57,6 +58,16 @@ async function main() {
 
     await page.goto(pathToFileURL(path.join(site, args.page)).href, { waitUntil: 'load' });
     report.title = await page.title();
+    // formulas: MathJax (served by the site itself) typesets every $...$ of the page
+    await page.waitForFunction(() => window.MathJax && window.MathJax.startup
+      && window.MathJax.startup.promise, null, { timeout: 20_000 }).catch(() => null);
+    await page.evaluate(() => (window.MathJax && window.MathJax.startup
+      ? window.MathJax.startup.promise : null)).catch(() => null);
+    report.math = await page.evaluate(() => ({
+      formulas: document.querySelectorAll('.bd-article .math').length,
+      typeset: document.querySelectorAll('.bd-article .math mjx-container').length,
+      mathjax: window.MathJax && window.MathJax.version ? window.MathJax.version : null,
+    }));
     const cells = await page.$$('div.cell');
     for (let i = 0; i < cells.length; i += 1) {
       const cell = cells[i];

@@ -1,6 +1,7 @@
 """Build the rendered course: every lesson and appendix executed once, then a static site.
 
     python tools/build_book.py [--only 00_tour 03_reward_design] [--jobs 2] [--timeout 600]
+                               [--no-execute]
 
 1. Each notebook of ``notebooks/`` (the lessons ``NN_*.ipynb`` in order, then the appendices
    ``appendix_*.ipynb``) is executed top to bottom with nbclient, in ``notebooks/`` as a
@@ -14,7 +15,9 @@
    ``_build/executed/`` into ``_build/html/`` without executing anything.
 
 Open ``_build/html/index.html`` in a browser. ``--only`` builds a site of some notebooks
-(while writing one); ``--jobs`` runs that many notebooks at once (one kernel each).
+(while writing one); ``--jobs`` runs that many notebooks at once (one kernel each);
+``--no-execute`` renders the executed copies already there (after editing prose or
+``book/conf.py``).
 Exit status 1 with one line naming the notebook and cell when a notebook fails.
 """
 
@@ -159,20 +162,26 @@ def write_index(notebooks: list[Path]) -> None:
     (EXECUTED / "index.md").write_text("\n".join(parts), encoding="utf-8")
 
 
-def build(only: list[str] | None, jobs: int, timeout_s: int) -> int:
+def build(only: list[str] | None, jobs: int, timeout_s: int, run: bool = True) -> int:
     notebooks = book_notebooks(only)
-    if EXECUTED.exists():
-        shutil.rmtree(EXECUTED)
-    EXECUTED.mkdir(parents=True)
-    print(f"build_book: executing {len(notebooks)} notebooks, {jobs} at a time", flush=True)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        runs = list(pool.map(execute, notebooks, [timeout_s] * len(notebooks)))
-    failures = [error for error, _ in runs if error]
-    for path, (error, seconds) in zip(notebooks, runs, strict=True):
-        print(f"  {path.name}: {seconds:.0f} s{' FAILED' if error else ''}", flush=True)
-    if failures:
-        print("build_book: " + "; ".join(failures), file=sys.stderr)
-        return 1
+    if run:
+        if EXECUTED.exists():
+            shutil.rmtree(EXECUTED)
+        EXECUTED.mkdir(parents=True)
+        print(f"build_book: executing {len(notebooks)} notebooks, {jobs} at a time", flush=True)
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            runs = list(pool.map(execute, notebooks, [timeout_s] * len(notebooks)))
+        failures = [error for error, _ in runs if error]
+        for path, (error, seconds) in zip(notebooks, runs, strict=True):
+            print(f"  {path.name}: {seconds:.0f} s{' FAILED' if error else ''}", flush=True)
+        if failures:
+            print("build_book: " + "; ".join(failures), file=sys.stderr)
+            return 1
+    else:
+        missing = [p.name for p in notebooks if not (EXECUTED / p.name).is_file()]
+        if missing:
+            print(f"build_book: not executed yet: {', '.join(missing)}", file=sys.stderr)
+            return 1
     write_index(notebooks)
     if HTML.exists():
         shutil.rmtree(HTML)
@@ -192,10 +201,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", metavar="NOTEBOOK", help="only these notebooks")
     parser.add_argument("--jobs", type=int, default=2, help="notebooks executed at once")
     parser.add_argument("--timeout", type=int, default=600, help="seconds a cell may take")
+    parser.add_argument(
+        "--no-execute",
+        action="store_true",
+        help="render the notebooks already in _build/executed (after editing prose or conf)",
+    )
     args = parser.parse_args(argv)
     if args.jobs < 1 or args.timeout < 1:
         parser.error("--jobs and --timeout must be at least 1")
-    return build(args.only, args.jobs, args.timeout)
+    return build(args.only, args.jobs, args.timeout, run=not args.no_execute)
 
 
 if __name__ == "__main__":

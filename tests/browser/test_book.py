@@ -11,6 +11,7 @@ its outputs. The test checks that
   failed to load;
 - a 3D view (``viz.show_character``) is there as a static snapshot, and so is the pose
   player, as the frame strip of its motion;
+- its formulas are typeset by the MathJax the site serves itself (offline);
 - the page keeps the text outputs: the exercise checks' verdicts.
 
 It reads the site ``make book`` built (it fails, saying so, when there is none) and runs
@@ -115,6 +116,12 @@ def test_a_3d_view_and_a_pose_player_are_there_as_pictures(report):
     (image,) = strip["images"]
     assert image["width"] > 2 * image["height"], "the pose player's picture is not a frame strip"
     assert "interactive control" not in strip["text"]  # the picture stands for the control
+
+
+def test_the_formulas_are_typeset_by_the_site_itself(report):
+    math = report["math"]
+    assert math["mathjax"], "MathJax did not load from the site (npm ci --prefix tools)"
+    assert math["formulas"] >= 5 and math["typeset"] == math["formulas"], math
 
 
 def test_the_text_outputs_are_kept(report):
