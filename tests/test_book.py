@@ -62,11 +62,17 @@ def test_the_real_lessons_are_all_in_the_book():
 
 def test_a_control_keeps_its_picture_and_a_progress_bar_goes():
     view = build_book.WIDGET_VIEW
+    drawn = {"output_type": "display_data", "data": {"image/png": "AAAA"}, "metadata": {}}
     state = {
         "bar": {"model_name": "HBoxModel", "state": {"children": ["IPY_MODEL_p"]}},
         "p": {"model_name": "FloatProgressModel", "state": {}},
         "player": {"model_name": "VBoxModel", "state": {"children": ["IPY_MODEL_s"]}},
         "s": {"model_name": "IntSliderModel", "state": {}},
+        "interact": {
+            "model_name": "VBoxModel",
+            "state": {"children": ["IPY_MODEL_s", "IPY_MODEL_o"]},
+        },
+        "o": {"model_name": "OutputModel", "state": {"outputs": [drawn]}},
     }
     outputs = [
         {"output_type": "display_data", "data": {view: {"model_id": "bar"}, "text/plain": "0%"}},
@@ -75,6 +81,7 @@ def test_a_control_keeps_its_picture_and_a_progress_bar_goes():
             "data": {view: {"model_id": "player"}, "image/png": "iVBO", "text/plain": "VBox()"},
         },
         {"output_type": "stream", "name": "stdout", "text": "done\n"},
+        {"output_type": "display_data", "data": {view: {"model_id": "interact"}}},
     ]
     nb = nbformat.from_dict(
         {
@@ -82,10 +89,12 @@ def test_a_control_keeps_its_picture_and_a_progress_bar_goes():
             "metadata": {"widgets": {build_book.WIDGET_STATE: {"state": state}}},
         }
     )
-    assert build_book.still_pictures(nb) == 2
-    player, stream = nb.cells[0]["outputs"]  # the progress bar is gone
+    assert build_book.still_pictures(nb) == 3
+    player, stream, interact, figure = nb.cells[0]["outputs"]  # the progress bar is gone
     assert player["data"] == {"image/png": "iVBO", "text/plain": build_book.WIDGET_NOTE}
     assert stream["text"] == "done\n"
+    assert interact["data"] == {"text/plain": build_book.WIDGET_NOTE}
+    assert figure == drawn  # what interact drew, after its note
     assert "widgets" not in nb.metadata
 
 
@@ -98,6 +107,7 @@ def test_a_build_executes_and_renders_or_names_the_failed_cell(folders, capsys):
         "print('hello from the kernel')",
         "%matplotlib inline\nimport matplotlib.pyplot as plt\nplt.plot([0, 1], [1, 0])\nplt.show()",
         "import os\nprint(os.environ['PYVISTA_JUPYTER_BACKEND'], os.getcwd())",
+        "import ipywidgets\nipywidgets.interact(lambda n: print(f'interact drew {n}'), n=(1, 9));",
     )
     assert build_book.main(["--jobs", "1", "--timeout", "120"]) == 0
     executed = json.loads((build / "executed" / "00_small.ipynb").read_text())
@@ -106,6 +116,7 @@ def test_a_build_executes_and_renders_or_names_the_failed_cell(folders, capsys):
     assert f"static {notebooks}\n" in texts  # headless, run where the notebook lives
     page = (build / "html" / "00_small.html").read_text()
     assert "hello from the kernel" in page
+    assert "interact drew 5" in page and build_book.WIDGET_NOTE in page
     assert "<img" in page
     index = (build / "html" / "index.html").read_text()
     assert 'href="00_small.html"' in index

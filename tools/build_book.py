@@ -9,7 +9,9 @@
    matplotlib's Agg), and saved with its outputs to ``_build/executed/``. A cell that raises
    stops the build with the notebook, the cell and the error.
 2. An ipywidgets control cannot run without a kernel: its output keeps the picture it
-   carries (a pose player's frame strip, a weight map) and its text becomes a one-line note.
+   carries (a pose player's frame strip, a weight map) and what its ``Output`` widgets
+   showed (``ipywidgets.interact``'s figure at its first value), and its text becomes a
+   one-line note; progress bars go.
 3. ``book/index.md`` plus one table of contents (lessons, then appendices) becomes the
    site's front page, and Sphinx with myst-nb (``book/conf.py``) renders
    ``_build/executed/`` into ``_build/html/`` without executing anything.
@@ -31,6 +33,8 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import nbformat
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
@@ -75,22 +79,25 @@ def book_notebooks(only: list[str] | None = None) -> list[Path]:
     return [p for p in found if p.stem in stems]
 
 
-def _models(state: dict, model_id: str) -> set[str]:
-    """The model names of a widget and of every widget inside it (ipywidgets' stored state)."""
+def _widgets(state: dict, model_id: str) -> list[dict]:
+    """A widget's stored model and every model inside it, outermost first (ipywidgets'
+    stored state: ``model_name`` and ``state``, whose ``children`` name other models)."""
     model = state.get(model_id, {})
-    names = {model.get("model_name", "")}
+    found = [model]
     for child in model.get("state", {}).get("children", []):
         if isinstance(child, str) and child.startswith("IPY_MODEL_"):
-            names |= _models(state, child.removeprefix("IPY_MODEL_"))
-    return names
+            found += _widgets(state, child.removeprefix("IPY_MODEL_"))
+    return found
 
 
 def still_pictures(nb) -> int:
     """Replace what a control needs a kernel for; return how many outputs changed.
 
-    An output with a widget view keeps its other representations (``image/png`` when the
-    control carries its picture) and gets :data:`WIDGET_NOTE` as its text; a progress bar
-    (tqdm's) is dropped. The stored widget state goes: no page loads a widget manager.
+    A progress bar (tqdm's) is dropped. Any other widget view gives way to what it showed
+    when the notebook ran: its picture (``image/png``, when the control carries one, e.g.
+    a pose player's frame strip) and :data:`WIDGET_NOTE` as its text, followed by the
+    outputs its ``Output`` widgets held (what ``ipywidgets.interact`` drew). The stored
+    widget state goes: no page loads a widget manager.
     """
     state = nb.metadata.pop("widgets", {}).get(WIDGET_STATE, {}).get("state", {})
     changed = 0
@@ -98,12 +105,18 @@ def still_pictures(nb) -> int:
         kept = []
         for out in cell.get("outputs", []):
             data = out.get("data", {})
-            if WIDGET_VIEW in data:
-                changed += 1
-                if PROGRESS & _models(state, data.pop(WIDGET_VIEW).get("model_id", "")):
-                    continue
-                data["text/plain"] = WIDGET_NOTE
+            if WIDGET_VIEW not in data:
+                kept.append(out)
+                continue
+            changed += 1
+            models = _widgets(state, data.pop(WIDGET_VIEW).get("model_id", ""))
+            if PROGRESS & {m.get("model_name") for m in models}:
+                continue
+            data["text/plain"] = WIDGET_NOTE
             kept.append(out)
+            for model in models:
+                if model.get("model_name") == "OutputModel":
+                    kept += [nbformat.from_dict(o) for o in model["state"].get("outputs", [])]
         if "outputs" in cell:
             cell["outputs"] = kept
     return changed
@@ -121,7 +134,6 @@ def execute(path: Path, timeout_s: int) -> tuple[str, float]:
     (str, float)
         An error line (``""`` when it ran) and the seconds it took.
     """
-    import nbformat
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError
 
