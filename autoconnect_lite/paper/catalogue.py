@@ -119,12 +119,13 @@ def checkpoint_catalogue(notebooks: Path = NOTEBOOKS) -> list[CheckpointEntry]:
 
 
 def catalogue_markdown(entries: list[CheckpointEntry]) -> str:
-    """The catalogue as a markdown table: name, kind, what it is, recipe, lessons."""
-    lines = ["| checkpoint | kind | what it is | recipe (`config.json`) | lessons |"]
-    lines.append("|---|---|---|---|---|")
+    """The catalogue as a markdown table: name, lessons, what it is (kind and README
+    heading), recipe."""
+    lines = ["| checkpoint | lessons | what it is | recipe (`config.json`) |"]
+    lines.append("|---|---|---|---|")
     for e in entries:
         lessons = ", ".join(e.lessons) or "none"
-        lines.append(f"| `{e.name}` | {e.kind} | {e.title} | {e.recipe} | {lessons} |")
+        lines.append(f"| `{e.name}` | {lessons} | {e.kind}: {e.title} | {e.recipe} |")
     return "\n".join(lines)
 
 
