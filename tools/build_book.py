@@ -126,8 +126,8 @@ def _since(start: float) -> float:
     return time.perf_counter() - start
 
 
-def execute(path: Path, timeout_s: int) -> tuple[str, float]:
-    """Execute one notebook in ``notebooks/`` and save it to ``_build/executed/``.
+def execute(path: Path, out: Path, timeout_s: int) -> tuple[str, float]:
+    """Execute one notebook in its own folder and save it, outputs kept, into ``out``.
 
     Returns
     -------
@@ -145,7 +145,7 @@ def execute(path: Path, timeout_s: int) -> tuple[str, float]:
         nb,
         timeout=timeout_s,
         kernel_name="python3",
-        resources={"metadata": {"path": str(NOTEBOOKS)}},
+        resources={"metadata": {"path": str(path.parent)}},
         on_cell_start=lambda cell, cell_index: running.update(cell=cell_index),
     )
     start = time.perf_counter()
@@ -157,7 +157,7 @@ def execute(path: Path, timeout_s: int) -> tuple[str, float]:
     except CellTimeoutError:
         return f"{path.name}, cell {running['cell']}: ran past {timeout_s} s", _since(start)
     still_pictures(nb)
-    nbformat.write(nb, EXECUTED / path.name)
+    nbformat.write(nb, out / path.name)
     return "", _since(start)
 
 
@@ -182,7 +182,8 @@ def build(only: list[str] | None, jobs: int, timeout_s: int, run: bool = True) -
         EXECUTED.mkdir(parents=True)
         print(f"build_book: executing {len(notebooks)} notebooks, {jobs} at a time", flush=True)
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            runs = list(pool.map(execute, notebooks, [timeout_s] * len(notebooks)))
+            n = len(notebooks)
+            runs = list(pool.map(execute, notebooks, [EXECUTED] * n, [timeout_s] * n))
         failures = [error for error, _ in runs if error]
         for path, (error, seconds) in zip(notebooks, runs, strict=True):
             print(f"  {path.name}: {seconds:.0f} s{' FAILED' if error else ''}", flush=True)
