@@ -11,9 +11,11 @@ dependencies:
   - python=3.11
   - pip
   - pip:
+      - accessible-pygments==0.0.5
       - aiohappyeyeballs==2.7.1
       - aiohttp==3.14.5
       - aiosignal==1.4.0
+      - alabaster==1.0.0
       - anyio==4.16.0
       - anywidget==0.11.0
       - argon2-cffi==25.1.0
@@ -39,6 +41,7 @@ dependencies:
       - defusedxml==0.7.1
       - deprecated==1.3.1
       - docstring-parser==0.18.0
+      - docutils==0.22.4
       - embreex==4.4.0.post1 ; platform_machine == "x86_64"
       - execnet==2.1.2
       - executing==2.3.0
@@ -55,6 +58,8 @@ dependencies:
       - hypothesis==6.173.3
       - idna==3.22
       - imageio==2.38.2
+      - imagesize==2.0.1
+      - importlib-metadata==10.2.0
       - iniconfig==2.3.1
       - ipykernel==7.4.0
       - ipython==9.19.1
@@ -68,6 +73,7 @@ dependencies:
       - jsonschema==4.26.0
       - jsonschema-specifications==2025.9.1
       - jupyter-builder==1.4.0
+      - jupyter-cache==1.0.1
       - jupyter-client==8.10.0
       - jupyter-core==5.9.1
       - jupyter-events==0.12.1
@@ -81,6 +87,7 @@ dependencies:
       - jupyterlab-widgets==3.0.17
       - kiwisolver==1.5.1
       - lark==1.3.1
+      - lazy-importer==0.1.0
       - lazy-loader==0.6
       - loguru==0.8.0
       - markdown-it-py==4.3.0
@@ -88,6 +95,7 @@ dependencies:
       - marshmallow==3.26.2
       - matplotlib==3.11.2
       - matplotlib-inline==0.2.2
+      - mdit-py-plugins==0.8.0
       - mdurl==0.1.2
       - mistune==3.4.0
       - more-itertools==11.2.1
@@ -95,6 +103,8 @@ dependencies:
       - msgpack==1.2.4
       - multidict==7.2.1
       - mypy-extensions==1.2.0
+      - myst-nb==1.4.0
+      - myst-parser==5.2.0
       - nbclient==0.11.0
       - nbconvert==7.18.0
       - nbformat==5.11.1
@@ -122,6 +132,7 @@ dependencies:
       - ptyprocess==0.7.0
       - pure-eval==0.2.4
       - pycparser==3.12
+      - pydata-sphinx-theme==0.20.0
       - pygltflib==1.16.5
       - pygments==2.21.0
       - pyparsing==3.3.3
@@ -141,6 +152,7 @@ dependencies:
       - rfc3987-syntax==1.1.0
       - rich==15.0.0
       - rich-rst==2.2.0
+      - roman-numerals==4.1.0
       - rpds-py==2026.9.1
       - rtree==1.4.1
       - ruff==0.17.7
@@ -151,10 +163,21 @@ dependencies:
       - send2trash==2.2.0
       - simpervisor==1.0.0
       - six==1.17.0
+      - snowballstemmer==3.2.1
       - sortedcontainers==2.4.0
       - soupsieve==4.1.5
+      - sphinx==9.0.4
+      - sphinx-book-theme==1.4.0
+      - sphinxcontrib-applehelp==2.0.0
+      - sphinxcontrib-devhelp==2.0.0
+      - sphinxcontrib-htmlhelp==2.1.0
+      - sphinxcontrib-jsmath==2.0.0
+      - sphinxcontrib-qthelp==2.0.0
+      - sphinxcontrib-serializinghtml==2.0.0
+      - sqlalchemy==2.1.10
       - stack-data==0.6.3
       - sympy==1.14.0
+      - tabulate==0.10.0
       - terminado==0.19.0
       - tifffile==2026.3.3
       - torch==2.13.0+cpu
@@ -188,6 +211,7 @@ dependencies:
       - wrapt==2.5.2
       - wslink==2.6.0
       - yarl==1.25.1
+      - zipp==4.1.2
       - zss==1.2.0
       - pip==26.3.1
       - setuptools==84.2.1
