@@ -94,17 +94,17 @@ def test_centring_moves_a_joint_to_its_limbs_centre_line_and_never_along_it():
     field = SurfaceField.from_mesh(tube, samples=60_000)
     joints = np.array([[0.0, 0, -0.3], [0.05, 0.02, 0.0], [0.0, 0.0, 0.3]])
     skeleton = Skeleton(joints, [-1, 0, 1])
-    centred = center_joints(skeleton, field)
+    centred = center_joints(skeleton, field, CenterOptions(iterations=1))
     assert np.array_equal(centred.parents, skeleton.parents)
     # every move is perpendicular to the joint's bone
     moves = centred.joints - skeleton.joints
     dirs = bone_directions(skeleton)
     np.testing.assert_allclose(np.einsum("jd,jd->j", moves, dirs), 0.0, atol=1e-12)
-    # the off-axis joint comes to the axis (within the disc's grid step), moving within the radius
-    step = CenterOptions().radius / CenterOptions().rings
-    assert np.linalg.norm(centred.joints[1, :2]) < step
+    # one pass moves within the radius, deeper; the passes bring the joint to the axis
     assert (np.linalg.norm(moves, axis=1) <= CenterOptions().radius + 1e-9).all()
     assert field.signed_distance(centred.joints[1:2])[0] < field.signed_distance(joints[1:2])[0]
+    step = CenterOptions().radius / CenterOptions().rings
+    assert np.linalg.norm(center_joints(skeleton, field).joints[1, :2]) < step
 
 
 def test_bone_directions_of_the_root_point_to_its_children():
@@ -122,3 +122,19 @@ def test_the_centre_refinement_moves_the_zoos_ground_truth_little():
         assert cd_j2j(refined, character.skeleton) < 0.012
     with pytest.raises(ValueError, match="radius"):
         CenterOptions(radius=-1)
+    with pytest.raises(ValueError, match="iterations"):
+        CenterOptions(iterations=0)
+
+
+def test_repeated_passes_stop_where_no_joint_moves():
+    tube = trimesh.creation.cylinder(radius=0.1, height=0.8, sections=48)
+    field = SurfaceField.from_mesh(tube, samples=60_000)
+    bent = Skeleton(np.array([[0.0, 0, -0.3], [0.06, 0.0, -0.1], [0.05, 0.02, 0.1]]), [-1, 0, 1])
+    once = center_joints(bent, field, CenterOptions(iterations=1))
+    settled = center_joints(bent, field)
+    assert (
+        np.linalg.norm(settled.joints[1:, :2], axis=1).max()
+        <= np.linalg.norm(once.joints[1:, :2], axis=1).max()
+    )
+    again = center_joints(settled, field, CenterOptions(iterations=1))
+    np.testing.assert_array_equal(again.joints, settled.joints)

@@ -22,7 +22,8 @@ the root's towards its children), to the deepest point of that cross-section wit
     j' = argmin_{x in D(j, n_j, radius)} d(x),     D = the disc at j with normal n_j,
 
 which puts a limb's joint on the limb's centre line and keeps where along the limb the model
-put it; the snap then follows. An artist's (and the zoo's) joints sit near the middle of the
+put it. Each move turns the bones next to it, so the centring repeats (``iterations``, until
+no joint moves) before the snap follows. An artist's (and the zoo's) joints sit near the middle of the
 limb, so the truth moves little under it.
 
 Explained in lesson 02; a stage of ``rig`` and ``evaluate-rig`` (``--refine``).
@@ -120,19 +121,24 @@ class CenterOptions:
     Attributes
     ----------
     radius : float
-        How far a joint may move within its cross-section.
+        How far a joint may move within its cross-section, per pass.
     rings : int
         Rings of candidate positions in the disc (plus its centre, the joint itself).
+    iterations : int
+        Passes at most; they stop early when no joint moves.
     """
 
-    radius: float = 0.06
+    radius: float = 0.03
     rings: int = 4
+    iterations: int = 10
 
     def __post_init__(self):
         if not (np.isfinite(self.radius) and self.radius > 0):
             raise ValueError(f"centre radius must be a positive number, got {self.radius}")
         if self.rings < 1:
             raise ValueError(f"centre rings must be >= 1, got {self.rings}")
+        if self.iterations < 1:
+            raise ValueError(f"centre iterations must be >= 1, got {self.iterations}")
 
     def disc(self) -> np.ndarray:
         """(G, 2) candidate offsets in the disc's plane: its centre and ``rings`` rings."""
@@ -178,11 +184,21 @@ def center_joints(
     Returns
     -------
     Skeleton
-        The same tree; each joint with a bone direction moved within the plane through it
-        perpendicular to that direction (never along it) to the candidate of least signed
-        distance, itself included.
+        The same tree; in each pass every joint with a bone direction moves within the plane
+        through it perpendicular to that direction (never along it) to the candidate of
+        least signed distance, itself included.
     """
     options = options or CenterOptions()
+    for _ in range(options.iterations):
+        moved = _center_pass(skeleton, field, options)
+        if np.array_equal(moved.joints, skeleton.joints):
+            break
+        skeleton = moved
+    return skeleton
+
+
+def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions) -> Skeleton:
+    """One pass of :func:`center_joints`: each joint to the deepest point of its disc."""
     joints = np.array(skeleton.joints, dtype=np.float64)
     normal = bone_directions(skeleton)
     has = np.flatnonzero(np.linalg.norm(normal, axis=1) > 0)
