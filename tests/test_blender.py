@@ -89,7 +89,7 @@ def exported(tmp_path_factory) -> dict[str, Exported]:
     )
     return {
         key: Exported(character, path, animation, report)
-        for (key, (character, path, animation)), report in zip(cases.items(), reports)
+        for (key, (character, path, animation)), report in zip(cases.items(), reports, strict=True)
     }
 
 
@@ -225,7 +225,7 @@ def test_animation_poses_bones_and_mesh_as_our_skinning(exported):
     mesh = _only(case.report["meshes"], "mesh")["name"]
     poses = case.report["poses"]
     assert [p["frame"] for p in poses] == SCENE_FRAMES
-    for frame, pose in zip(POSED_FRAMES, poses):
+    for frame, pose in zip(POSED_FRAMES, poses, strict=True):
         rotations = case.animation[frame]
         heads = np.array([pose["bone_heads"][armature][n] for n in c.skeleton.names])
         np.testing.assert_allclose(heads, posed_joints(c.skeleton, rotations), atol=ATOL)

@@ -40,7 +40,7 @@ def test_a_perfect_model_places_every_joint_at_its_bin(characters):
     gts = [c.skeleton for c in characters]
     placed, errors = teacher_forced_skeletons(Oracle(), np.zeros((2, 8, 6)), gts)
     assert (errors == 0).all() and len(errors) == 3 * sum(g.n_joints for g in gts)
-    for p, g in zip(placed, gts):
+    for p, g in zip(placed, gts, strict=True):
         quantized = tok.decode(tok.encode(g))
         np.testing.assert_array_equal(p.parents, quantized.parents)
         np.testing.assert_allclose(p.joints, quantized.joints)
@@ -51,7 +51,7 @@ def test_a_model_one_bin_off_keeps_the_tree_and_moves_the_joints(characters):
     gts = [c.skeleton for c in characters]
     placed, errors = teacher_forced_skeletons(Oracle(shift=1), np.zeros((2, 8, 6)), gts)
     assert set(np.unique(errors)) <= {0, 1} and (errors == 1).mean() > 0.9  # 0 only at the top bin
-    for p, g in zip(placed, gts):
+    for p, g in zip(placed, gts, strict=True):
         quantized = tok.decode(tok.encode(g))
         np.testing.assert_array_equal(p.parents, quantized.parents)
         step = np.abs(p.joints - quantized.joints)

@@ -263,14 +263,14 @@ def test_the_batched_grammar_follows_the_grammar_state_for_state(seed, max_lengt
         if all(g.done for g in singles):
             break
         step = []
-        for g, mask in zip(singles, masks):
+        for g, mask in zip(singles, masks, strict=True):
             allowed = np.flatnonzero(mask)
             coords, specials = allowed[allowed < TOK.n_bins], allowed[allowed >= TOK.n_bins]
             kinds = [k for k in (coords, *[[t] for t in specials]) if len(k)]
             pick = kinds[rng.integers(len(kinds))]
             step.append(int(pick[rng.integers(len(pick))]))
-        want = [g.level_of(t) if not g.done else 0 for g, t in zip(singles, step)]
-        for g, t in zip(singles, step):
+        want = [g.level_of(t) if not g.done else 0 for g, t in zip(singles, step, strict=True)]
+        for g, t in zip(singles, step, strict=True):
             if not g.done:
                 g.feed(t)
         assert batched.feed(torch.tensor(step)).tolist() == want

@@ -82,7 +82,7 @@ def test_nucleus_mask_keeps_the_smallest_most_probable_set_reaching_top_p():
     probs = torch.softmax(torch.tensor(rng.normal(size=(50, 30)) * 2), dim=-1)
     for top_p in (0.05, 0.5, 0.9):
         keep = nucleus_mask(probs, top_p)
-        for p, k in zip(probs, keep):
+        for p, k in zip(probs, keep, strict=True):
             kept = p[k]
             assert kept.sum() >= top_p  # the kept mass reaches top_p ...
             assert kept.sum() - kept.min() < top_p  # ... and no smaller set does

@@ -125,9 +125,9 @@ def test_level_ids(sk):
     assert ids[0] == 0 and ids[-1] == sk.n_levels - 1
     assert ids == sorted(ids)
     order = sk.bfs_order
-    coord_levels = [i for t, i in zip(tokens, ids) if t < TOK.n_bins]
+    coord_levels = [i for t, i in zip(tokens, ids, strict=True) if t < TOK.n_bins]
     assert coord_levels == np.repeat(sk.levels[order], 3).tolist()
-    e2_levels = [i for t, i in zip(tokens, ids) if t == TOK.E2]
+    e2_levels = [i for t, i in zip(tokens, ids, strict=True) if t == TOK.E2]
     assert e2_levels == list(range(sk.n_levels))
 
 

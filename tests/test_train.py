@@ -223,7 +223,7 @@ def _train_killed_after(steps: int, cfg, options, monkeypatch) -> None:
 
 def _assert_same_weights(a_dir, b_dir):
     a, b = load_checkpoint(a_dir), load_checkpoint(b_dir)
-    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values()):
+    for (name, x), y in zip(a.state_dict().items(), b.state_dict().values(), strict=True):
         torch.testing.assert_close(x, y, atol=0, rtol=0, msg=name)
 
 

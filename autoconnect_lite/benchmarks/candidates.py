@@ -123,7 +123,10 @@ def run(args: argparse.Namespace) -> int:
         chunk = specs[start : start + args.batch]
         chars = [make_character(f, s, shape=args.shape) for f, s in chunk]
         pts = np.stack(
-            [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+            [
+                shape_points(c.mesh, model.config.n_points, s)
+                for c, (_, s) in zip(chars, chunk, strict=True)
+            ]
         )
         greedy = predict_skeletons(model, pts, 1, SamplingOptions())
         others = (

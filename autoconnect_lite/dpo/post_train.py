@@ -161,8 +161,8 @@ def pair_batch(prefs: PreferenceSet, tokenizer: Tokenizer, idx: np.ndarray, devi
     c, g, b = prefs.pairs[idx].T
     points = torch.from_numpy(prefs.points[c]).to(device)
     sequences = sequence_batch(
-        [prefs.candidate(ci, k) for ci, k in zip(c, g)]
-        + [prefs.candidate(ci, k) for ci, k in zip(c, b)],
+        [prefs.candidate(ci, k) for ci, k in zip(c, g, strict=True)]
+        + [prefs.candidate(ci, k) for ci, k in zip(c, b, strict=True)],
         tokenizer,
     )
     return {

@@ -225,7 +225,7 @@ def compare_named(got: Any, expected: Sequence[float], names: Sequence[str], tol
         return f"expected {len(expected)} numbers ({', '.join(names)}), got {len(values)}"
     wrong = [
         f"{k}: expected {e:.6g}, got {g:.6g}"
-        for k, e, g in zip(names, expected, values)
+        for k, e, g in zip(names, expected, values, strict=True)
         if not np.isclose(g, e, rtol=tol, atol=tol)
     ]
     return "; ".join(wrong) if wrong else None

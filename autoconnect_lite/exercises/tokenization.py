@@ -38,7 +38,7 @@ def _token_difference(tok: AutoConnectTokenizer, got, expected: list[int]) -> st
     got = [int(t) for t in as_array(got).ravel()]
     if got == expected:
         return None
-    i = next((k for k, (a, b) in enumerate(zip(got, expected)) if a != b), None)
+    i = next((k for k, (a, b) in enumerate(zip(got, expected, strict=False)) if a != b), None)
     if i is None:  # one is a prefix of the other
         i = min(len(got), len(expected))
     names = {tok.E1: "E1", tok.E2: "E2", tok.BOS: "BOS", tok.EOS: "EOS", tok.PAD: "PAD"}

@@ -309,7 +309,8 @@ class ComparisonTable:
 
         def line(cells):
             return "  ".join(
-                c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths))
+                c.ljust(w) if i < 2 else c.rjust(w)
+                for i, (c, w) in enumerate(zip(cells, widths, strict=True))
             )
 
         return "\n".join([self.title, line(head)] + [line(b) for b in body])

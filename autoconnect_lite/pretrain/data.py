@@ -131,7 +131,9 @@ class CharacterSet:
         if len(pools) != 1:
             raise ValueError(f"cannot join character sets of different pools {sorted(pools)}")
         starts = np.cumsum([0] + [len(s.joints) for s in sets[:-1]])
-        offsets = [sets[0].offsets[:1]] + [s.offsets[1:] + a for s, a in zip(sets, starts)]
+        offsets = [sets[0].offsets[:1]] + [
+            s.offsets[1:] + a for s, a in zip(sets, starts, strict=True)
+        ]
         joined = {
             k: np.concatenate([getattr(s, k) for s in sets])
             for k in cls.__dataclass_fields__

@@ -152,14 +152,17 @@ def error_split(
         chunk = specs[start : start + batch]
         chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
         pts = np.stack(
-            [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+            [
+                shape_points(c.mesh, model.config.n_points, s)
+                for c, (_, s) in zip(chars, chunk, strict=True)
+            ]
         )
         gts = [c.skeleton for c in chars]
         placed, e = teacher_forced_skeletons(model, pts, gts)
-        placement += [cd_j2j(tf, gt) for tf, gt in zip(placed, gts)]
+        placement += [cd_j2j(tf, gt) for tf, gt in zip(placed, gts, strict=True)]
         errors.append(e)
         if free is None:
             preds = predict_skeletons(model, pts, 1, SamplingOptions(constrained=True))
-            decoded += [cd_j2j(pred.skeleton, gt) for pred, gt in zip(preds, gts)]
+            decoded += [cd_j2j(pred.skeleton, gt) for pred, gt in zip(preds, gts, strict=True)]
     free_cd = free.column("cd_j2j") if free is not None else np.asarray(decoded)
     return ErrorSplit(ids, np.asarray(placement), free_cd, np.concatenate(errors))

@@ -455,14 +455,17 @@ def evaluate_on_zoo(
             chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
             t0 = time.perf_counter()
             pts = np.stack(
-                [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+                [
+                    shape_points(c.mesh, model.config.n_points, s)
+                    for c, (_, s) in zip(chars, chunk, strict=True)
+                ]
             )
             if candidates == 1:
                 preds = predict_skeletons(model, pts, 1, options)
             else:
                 preds = predict_chosen(model, pts, candidates, options, seed=seed_start + start)
             seconds += time.perf_counter() - t0
-            for (family, s), c, pred in zip(chunk, chars, preds):
+            for (family, s), c, pred in zip(chunk, chars, preds, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
                 if pred.valid and refine == "snap":
                     pred = dataclasses.replace(pred, skeleton=snap_joints(pred.skeleton, field)[0])

@@ -50,7 +50,7 @@ def _keep(
     new_index = np.cumsum(keep) - 1
     kept_parents = parents[keep]
     new_parents = np.where(kept_parents >= 0, new_index[np.maximum(kept_parents, 0)], -1)
-    names = [n for n, k in zip(skeleton.names, keep) if k]
+    names = [n for n, k in zip(skeleton.names, keep, strict=True) if k]
     return Skeleton(joints[keep], new_parents, names)
 
 

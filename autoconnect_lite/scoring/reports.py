@@ -256,13 +256,14 @@ class Report:
         means = self.means()
         id_width = max([len("mean")] + ([len(i) for i in self.ids] if per_character else []))
         widths = [max(len(LABELS.get(k, k)), 8) for k in keys]
-        heads = [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths)]
+        heads = [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths, strict=True)]
         header = "  ".join([" " * id_width] + heads)
         lines = [f"{self.title} ({len(self)} characters; % = percent, R_* = points)", header]
 
         def line(name, values):
             cells = [
-                format_value(k, values.get(k, math.nan)).rjust(w) for k, w in zip(keys, widths)
+                format_value(k, values.get(k, math.nan)).rjust(w)
+                for k, w in zip(keys, widths, strict=True)
             ]
             return "  ".join([name.ljust(id_width)] + cells)
 
@@ -352,7 +353,7 @@ def paired_values(a: Report, b: Report, key: str) -> tuple[np.ndarray, np.ndarra
             f"reports {a.title!r} and {b.title!r} cover different characters "
             f"(only in the first: {only_a}, only in the second: {only_b})"
         )
-    col_b = dict(zip(b.ids, b.column(key)))
+    col_b = dict(zip(b.ids, b.column(key), strict=True))
     return a.column(key), np.asarray([col_b[i] for i in a.ids], dtype=np.float64)
 
 

@@ -284,7 +284,7 @@ def _interior_graph(grid: Voxelization) -> tuple[sparse.csr_matrix, np.ndarray, 
     padded = np.pad(number, 1, constant_values=-1)
     rows, cols, vals = [], [], []
     for off in _OFFSETS:
-        sl = tuple(slice(1 + o, 1 + o + n) for o, n in zip(off, solid.shape))
+        sl = tuple(slice(1 + o, 1 + o + n) for o, n in zip(off, solid.shape, strict=True))
         nb = padded[sl][solid]  # neighbour number of every solid voxel at this offset
         ok = nb >= 0
         src = np.flatnonzero(ok)

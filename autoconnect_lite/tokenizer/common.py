@@ -273,7 +273,7 @@ def pad_sequences(
     tokens = torch.full((b, t), pad, dtype=torch.long)
     levels = torch.zeros((b, t), dtype=torch.long)
     mask = torch.zeros((b, t), dtype=torch.bool)
-    for i, (s, lv) in enumerate(zip(sequences, level_lists)):
+    for i, (s, lv) in enumerate(zip(sequences, level_lists, strict=True)):
         tokens[i, : len(s)] = torch.as_tensor(s, dtype=torch.long)
         levels[i, : len(s)] = torch.as_tensor(lv, dtype=torch.long)
         mask[i, : len(s)] = True

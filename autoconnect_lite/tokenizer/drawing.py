@@ -43,7 +43,7 @@ def draw_tokens(
     rows = (len(names) + per_row - 1) // per_row
     if ax is None:
         _, ax = plt.subplots(figsize=(0.55 * per_row, 0.45 * rows + 0.6))
-    for i, (name, color) in enumerate(zip(names, colors)):
+    for i, (name, color) in enumerate(zip(names, colors, strict=True)):
         r, c = divmod(i, per_row)
         special = name[0] not in "xyz"
         ax.add_patch(

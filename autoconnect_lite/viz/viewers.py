@@ -197,7 +197,7 @@ def compare_skeletons(
         scene.frame_camera(plotter, allpts)
     else:
         plotter = new_plotter(shape=(1, 2), window_size=window_size or (900, 400))
-        for col, (sk, label) in enumerate(zip((pred, gt), labels)):
+        for col, (sk, label) in enumerate(zip((pred, gt), labels, strict=True)):
             plotter.subplot(0, col)
             if surface is not None:
                 scene.add_surface(plotter, surface.copy(), opacity=0.15)

@@ -73,7 +73,7 @@ def bent_chain(start, direction, lengths, bends, axis) -> np.ndarray:
     pts = [np.asarray(start, dtype=np.float64)]
     d = unit(direction)
     axes = np.broadcast_to(np.asarray(axis, dtype=np.float64), (len(lengths), 3))
-    for length, bend, ax in zip(lengths, bends, axes):
+    for length, bend, ax in zip(lengths, bends, axes, strict=True):
         d = rotation(ax, bend) @ d
         pts.append(pts[-1] + length * d)
     return np.stack(pts)
@@ -176,7 +176,7 @@ class RigBuilder:
         out = []
         prev = parent
         group = self.new_group()
-        for i, (name, p) in enumerate(zip(names, points)):
+        for i, (name, p) in enumerate(zip(names, points, strict=True)):
             j = self.joint(name, p, prev)
             if i > 0:
                 self.bone(prev, j, radii[i - 1 + connect], radii[i + connect], group)

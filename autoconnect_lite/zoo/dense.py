@@ -68,7 +68,7 @@ def chains(
     directions = np.atleast_2d(np.asarray(directions, dtype=np.float64))
     lengths = np.broadcast_to(np.asarray(lengths, dtype=np.float64), (len(bases),))
     out = []
-    for i, (p, d) in enumerate(zip(bases, directions)):
+    for i, (p, d) in enumerate(zip(bases, directions, strict=True)):
         if curl_axes is None:
             axis = np.cross(unit(d), Z)
             axis = X if np.linalg.norm(axis) < 1e-6 else unit(axis)

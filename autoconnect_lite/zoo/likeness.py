@@ -252,7 +252,9 @@ def format_build_table(table: dict) -> str:
     lines = [head, "|" + "---|" * 8]
     for r in table["rows"]:
         cells = []
-        for m, fmt in zip(MEASURES, ("{:.2f}", "{:.2f}", "{:.2f}", "{:.0f}", "{:.1f}", "{:.0%}")):
+        for m, fmt in zip(
+            MEASURES, ("{:.2f}", "{:.2f}", "{:.2f}", "{:.0f}", "{:.1f}", "{:.0%}"), strict=True
+        ):
             s = r[m]
             if s is None:
                 cells.append("-")

@@ -492,7 +492,9 @@ def _bird(p: Poser, thick: np.ndarray) -> None:
     """Wings folded back along the flanks (feathers hanging down), legs tucked."""
     for side, s in (("l", 1.0), ("r", -1.0)):
         for k, d in zip(
-            (1, 2, 3), ([s * 0.3, 1.0, -0.3], [s * 0.05, 1.0, -0.1], [-s * 0.05, 1.0, 0.0])
+            (1, 2, 3),
+            ([s * 0.3, 1.0, -0.3], [s * 0.05, 1.0, -0.1], [-s * 0.05, 1.0, 0.0]),
+            strict=True,
         ):
             name = f"wing_{side}_{k}"
             if not p.has(name):
@@ -568,7 +570,7 @@ def _spider(p: Poser, thick: np.ndarray) -> None:
             az = np.arctan2(out[1], s * out[0])
             out = rotation(Z, s * 0.2 * az) @ np.array([s, 0.0, 0.0])  # drawn together
             angles = np.linspace(0.6, -2.2, len(names) - 1)
-            for name, ang in zip(names[:-1], angles):
+            for name, ang in zip(names[:-1], angles, strict=True):
                 p.aim(name, np.cos(ang) * out + np.sin(ang) * Z)
             i += 1
 

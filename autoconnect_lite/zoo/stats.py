@@ -314,7 +314,12 @@ def nearest_miss_table(
             mass_outside_nearest_share(make_character(f, s, p, d), k) for s in seeds
         ) / len(seeds)
     for f in fams:
-        rows.append({"family": f, **{n: values[(f, p, d)] for n, (p, d) in zip(names, settings)}})
+        rows.append(
+            {
+                "family": f,
+                **{n: values[(f, p, d)] for n, (p, d) in zip(names, settings, strict=True)},
+            }
+        )
     rows.append({"family": "mean", **{n: sum(r[n] for r in rows) / len(rows) for n in names}})
     return {"k": k, "seeds": [seeds[0], seeds[-1]], "settings": names, "rows": rows}
 

@@ -70,7 +70,7 @@ def limb(
         The n + 1 new joints.
     """
     pts = [np.asarray(start, dtype=np.float64)]
-    for d, length in zip(directions, lengths):
+    for d, length in zip(directions, lengths, strict=True):
         pts.append(pts[-1] + length * unit(d))
     radii = np.asarray(radii, dtype=np.float64)
     if connect:
