@@ -241,7 +241,7 @@ def test_import_failure_names_the_file(tmp_path, tube_character):
     save_character(tube_character, good)
     broken = tmp_path / "broken.glb"
     broken.write_bytes(good.read_bytes()[:200])  # a cut-off container
-    with pytest.raises(BlenderImportError, match="broken.glb"):
+    with pytest.raises(BlenderImportError, match=r"broken\.glb"):
         inspect_many_in_blender([good, broken])
 
 
@@ -257,7 +257,7 @@ def test_inspect_in_blender_describes_one_file(tmp_path, tube_character):
 
 
 def test_missing_file_is_reported_before_blender_starts(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nothing.glb"):
+    with pytest.raises(FileNotFoundError, match=r"nothing\.glb"):
         inspect_in_blender(tmp_path / "nothing.glb")
 
 

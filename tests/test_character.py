@@ -57,7 +57,7 @@ def test_weights_that_do_not_sum_to_one_are_named(parts):
     mesh, sk, w = parts
     bad = w.copy()
     bad[7] *= 0.5
-    with pytest.raises(CharacterError, match="vertex 7 sum to 0.5"):
+    with pytest.raises(CharacterError, match=r"vertex 7 sum to 0\.5"):
         Character(mesh, sk, bad)
 
 
@@ -80,7 +80,7 @@ def test_bad_weights(parts, edit, match):
 
 def test_wrong_types(parts):
     mesh, sk, w = parts
-    with pytest.raises(CharacterError, match="trimesh.Trimesh"):
+    with pytest.raises(CharacterError, match=r"trimesh\.Trimesh"):
         Character(mesh.vertices, sk, w)
     with pytest.raises(CharacterError, match="Skeleton"):
         Character(mesh, sk.joints, w)

@@ -55,7 +55,7 @@ def test_mps_without_metal_is_refused():
 
 @pytest.mark.parametrize("spec", ["gpu", "cuda:x", "tpu:0", ""])
 def test_a_name_that_is_no_device_lists_the_accepted_forms(spec):
-    with pytest.raises(DeviceError, match="unknown device .*auto, cpu, cuda, cuda:N, mps"):
+    with pytest.raises(DeviceError, match=r"unknown device .*auto, cpu, cuda, cuda:N, mps"):
         resolve_device(spec)
 
 

@@ -96,7 +96,7 @@ def test_an_extra_file_must_be_named_in_its_source_path():
         "A/A.gltf": "models/A.gltf",
         "A/A0.bin": "models/A0.bin",
     }
-    with pytest.raises(ValueError, match="A/B0.bin is not named"):
+    with pytest.raises(ValueError, match=r"A/B0\.bin is not named"):
         load_tool().source_paths({**item, "extra_files": ["A/B0.bin"]})
 
 
@@ -262,7 +262,7 @@ def test_a_corrupted_download_is_refused_and_leaves_no_file(small, served, found
 
 def test_a_plain_copy_refused_does_not_mention_a_rebuild(small):
     small.served["One.glb"].write_bytes(b"x" * len(CONTENT["One.glb"]))
-    with pytest.raises(ChecksumError, match="refused One.glb") as err:
+    with pytest.raises(ChecksumError, match=r"refused One\.glb") as err:
         fetch(small)
     assert "never compared" not in str(err.value)
     assert files_in(small.dest) == []

@@ -589,7 +589,7 @@ def test_weights_not_summing_to_one_name_the_vertex(tube_character, tmp_path):
     doc, blob = tube_document(tube_character)
     offset, _ = _attribute_bytes(doc, "WEIGHTS_0")
     blob[offset + 16 * 3 : offset + 16 * 4] = struct.pack("<4f", 0.5, 0.2, 0, 0)
-    with pytest.raises(CharacterFileError, match="weights of vertex 3 sum to 0.7"):
+    with pytest.raises(CharacterFileError, match=r"weights of vertex 3 sum to 0\.7"):
         load_character(write_glb(tmp_path, doc, blob))
 
 
@@ -620,7 +620,7 @@ def test_rignet_cyclic_hierarchy_is_wrapped(tube_character, tmp_path):
     path = save_character(tube_character, tmp_path / "r.txt")
     text = path.read_text().replace("hier bone_1 bone_2", "hier bone_3 bone_2")
     path.write_text(text.replace("hier bone_0 bone_1", "hier bone_0 bone_1\nhier_x"))
-    with pytest.raises(CharacterFileError, match="line .*cannot read"):
+    with pytest.raises(CharacterFileError, match=r"line .*cannot read"):
         load_character(path)
     path.write_text(text)
     with pytest.raises(CharacterFileError, match=r"r\.txt: .*cycle"):
@@ -633,7 +633,7 @@ def test_rignet_bad_weights(tube_character, tmp_path):
     skin = next(i for i, line in enumerate(lines) if line.startswith("skin 4 "))
     lines[skin] = "skin 4 bone_0 0.25"
     path.write_text("\n".join(lines))
-    with pytest.raises(CharacterFileError, match="weights of vertex 4 sum to 0.25"):
+    with pytest.raises(CharacterFileError, match=r"weights of vertex 4 sum to 0\.25"):
         load_character(path)
     del lines[skin]
     path.write_text("\n".join(lines))
@@ -645,10 +645,10 @@ def test_npz_bad_content(tube_character, tmp_path):
     record = {k: np.asarray(v) for k, v in articulation_xl_record(tube_character).items()}
     record["vertices"][2, 1] = np.nan
     np.savez(tmp_path / "nan.npz", **record)
-    with pytest.raises(CharacterFileError, match="nan.npz: mesh vertex 2 has a non-finite"):
+    with pytest.raises(CharacterFileError, match=r"nan\.npz: mesh vertex 2 has a non-finite"):
         load_character(tmp_path / "nan.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip at all")
-    with pytest.raises(CharacterFileError, match="not a readable .npz"):
+    with pytest.raises(CharacterFileError, match=r"not a readable \.npz"):
         load_character(tmp_path / "junk.npz")
 
 
@@ -657,7 +657,7 @@ def test_gltf_with_missing_external_buffer(tube_character, tmp_path):
     doc = json.loads(path.read_text())
     doc["buffers"][0]["uri"] = "t0.bin"
     path.write_text(json.dumps(doc))
-    with pytest.raises(CharacterFileError, match="refers to 't0.bin', which does not exist"):
+    with pytest.raises(CharacterFileError, match=r"refers to 't0\.bin', which does not exist"):
         load_character(path)
 
 

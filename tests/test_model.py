@@ -164,7 +164,7 @@ def test_checkpoint_round_trip_is_safetensors_and_json(tiny, tmp_path):
 
 
 def test_checkpoint_errors_name_the_problem(tiny, tmp_path):
-    with pytest.raises(FileNotFoundError, match="config.json"):
+    with pytest.raises(FileNotFoundError, match=r"config\.json"):
         load_checkpoint(tmp_path)
     save_checkpoint(tiny, tmp_path / "ck")
     (tmp_path / "ck" / "model.safetensors").unlink()

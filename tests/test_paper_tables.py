@@ -91,7 +91,7 @@ def test_stored_evaluation(tmp_path):
     got = pt.stored_evaluation(tmp_path)
     assert got["cd_j2j"] == 0.05 and math.isnan(got["hjs"]) and "name" not in got
     (tmp_path / "eval_test.json").write_text("{not json")
-    with pytest.raises(ValueError, match="eval_test.json is not valid JSON"):
+    with pytest.raises(ValueError, match=r"eval_test\.json is not valid JSON"):
         pt.stored_evaluation(tmp_path)
     (tmp_path / "eval_test.json").write_text("[1, 2]")
     with pytest.raises(ValueError, match="one flat JSON object"):

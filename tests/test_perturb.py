@@ -153,7 +153,7 @@ def test_a_swapped_end_token_is_refused(ypose):
 def test_token_slips_name_a_wrong_position(ypose):
     tok = AutoConnectTokenizer()
     tokens = tok.encode(ypose)
-    with pytest.raises(ValueError, match="position 1 .* does not hold <E1>$"):
+    with pytest.raises(ValueError, match=r"position 1 .* does not hold <E1>$"):
         close_early(tokens, tok, 1)
     with pytest.raises(ValueError, match="does not hold <E1> or <E2>"):
         swap_end_token(tokens, tok, len(tokens) + 3)

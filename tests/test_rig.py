@@ -442,7 +442,7 @@ def test_evaluate_rig_drops_end_joints_only_against_artists(capsys):
 
 
 def test_rig_mesh_rejects_what_is_not_a_mesh():
-    with pytest.raises(RigInputError, match="trimesh.Trimesh"):
+    with pytest.raises(RigInputError, match=r"trimesh\.Trimesh"):
         rig_mesh(np.zeros((10, 3)), progress=False)
     with pytest.raises(ValueError, match="temperature"):
         RigOptions(temperature=0)

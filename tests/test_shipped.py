@@ -29,7 +29,7 @@ def test_readers_return_the_files():
 
 
 def test_a_missing_file_is_named():
-    with pytest.raises(FileNotFoundError, match="summary.json is missing"):
+    with pytest.raises(FileNotFoundError, match=r"summary\.json is missing"):
         shipped.training_summary("skinning")  # a skinning checkpoint has no summary.json
     with pytest.raises(FileNotFoundError, match="no shipped checkpoint 'nope'"):
         shipped.training_log("nope")

@@ -232,7 +232,7 @@ def test_predict_weights_a_given_selection_and_refuses_a_wrong_one(tube):
     np.testing.assert_allclose(again, own_w, atol=1e-6)
     with pytest.raises(ValueError, match=r"selected must be \(\d+, k\)"):
         model.predict(f, selected=given[:-1])
-    with pytest.raises(ValueError, match="outside 0..4"):
+    with pytest.raises(ValueError, match=r"outside 0\.\.4"):
         model.predict(f, selected=given + 1)
 
 
@@ -266,7 +266,7 @@ def test_checkpoint_round_trip(tube, trained, tmp_path):
     again = load_checkpoint(tmp_path / "ck")
     assert again.config == model.config
     np.testing.assert_array_equal(again.predict(f)[0], model.predict(f)[0])
-    with pytest.raises(FileNotFoundError, match="model.safetensors is missing"):
+    with pytest.raises(FileNotFoundError, match=r"model\.safetensors is missing"):
         (tmp_path / "ck" / "model.safetensors").unlink()
         load_checkpoint(tmp_path / "ck")
     (tmp_path / "other").mkdir()
@@ -279,7 +279,7 @@ def test_checkpoint_round_trip(tube, trained, tmp_path):
     raw = json.loads((tmp_path / "old" / "config.json").read_text())
     del raw["config"]["n_weight_features"]
     (tmp_path / "old" / "config.json").write_text(json.dumps(raw))
-    with pytest.raises(ValueError, match="older autoconnect-lite.*train-skin"):
+    with pytest.raises(ValueError, match=r"older autoconnect-lite.*train-skin"):
         load_checkpoint(tmp_path / "old")
 
 

@@ -90,7 +90,7 @@ def test_the_heat_reaches_the_network(tube):
     before = model.log_weights(f, sel)
     flipped = SkinFeatures(**{**f.__dict__, "heat": f.heat[:, ::-1].copy()})
     assert (model.log_weights(flipped, sel) - before).abs().max() > 0.5
-    with pytest.raises(ValueError, match="corrects bone heat.*heat=True"):
+    with pytest.raises(ValueError, match=r"corrects bone heat.*heat=True"):
         model.log_weights(SkinFeatures(**{**f.__dict__, "heat": None}), sel)
 
 

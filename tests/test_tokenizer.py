@@ -217,7 +217,7 @@ def test_encode_clips_near_the_cube_and_refuses_far_outside():
     sk = Skeleton([[0.0, 0.0, 0.0], [0.0, 0.0, 0.55]], [-1, 0])
     assert TOK.encode(sk)[7] == TOK.n_bins - 1  # clipped into the top bin
     far = Skeleton([[0.0, 0.0, 0.0], [0.0, 0.0, 3.0]], [-1, 0])
-    with pytest.raises(TokenizationError, match="joint 1 .* normalize"):
+    with pytest.raises(TokenizationError, match=r"joint 1 .* normalize"):
         TOK.encode(far)
 
 
@@ -466,7 +466,7 @@ def test_lenient_decoding_stops_at_an_entry_that_is_no_id():
 
 def test_grammar_refuses_non_integer_tokens():
     g = TOK.grammar()
-    with pytest.raises(TokenizationError, match="position 0: token 3.5 is not an integer id"):
+    with pytest.raises(TokenizationError, match=r"position 0: token 3\.5 is not an integer id"):
         g.feed(3.5)
     g.feed(np.int64(TOK.BOS))
     g.feed(torch.tensor(7))

@@ -425,6 +425,6 @@ def test_frame_strip_draws_one_panel_per_frame_on_one_scale():
     # the root motion moves frame 5 half a unit forward (-y is forward, drawn left to right)
     first, last = (ax.collections[0].get_offsets()[:, 0].mean() for ax in (axes[0], axes[2]))
     assert last - first == pytest.approx(0.5, abs=0.1)
-    with pytest.raises(ValueError, match="frames must lie in 0..5"):
+    with pytest.raises(ValueError, match=r"frames must lie in 0\.\.5"):
         frame_strip(character, frames, [6])
     plt.close(fig)

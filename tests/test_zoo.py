@@ -229,7 +229,7 @@ def test_characters_pose_with_lbs(zoo):
 
 
 def test_bad_family_or_seed_is_refused_clearly():
-    with pytest.raises(ValueError, match="unknown zoo family 'unicorn'.*biped"):
+    with pytest.raises(ValueError, match=r"unknown zoo family 'unicorn'.*biped"):
         make_character("unicorn", 0)
     with pytest.raises(ValueError, match="non-negative integer"):
         make_character("biped", -1)
