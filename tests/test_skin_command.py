@@ -398,7 +398,7 @@ BAD_INPUTS = {
         "joint 1 has a non-finite coordinate",
     ),
     "nan_gltf_vertex": (
-        lambda d: _nan_glb(d),
+        lambda d: _nan_glb(d),  # noqa: PLW0108 (_nan_glb is defined below the table)
         "non-finite position",
     ),
     "unknown_joint": (
@@ -409,7 +409,7 @@ BAD_INPUTS = {
         lambda d: _tube_obj(d, _rig(CHAIN, "a", [("c", "b"), ("b", "c")])),
         "lies on a cycle of parents",
     ),
-    "missing_rig": (lambda d: _tube_obj(d), "no such file"),
+    "missing_rig": (_tube_obj, "no such file"),
 }
 
 

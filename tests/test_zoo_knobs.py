@@ -55,14 +55,14 @@ MAIN_DIGESTS = {
 
 def digest(c) -> str:
     h = hashlib.sha256()
-    for a in (
+    for raw in (
         c.vertices,
         np.asarray(c.mesh.faces),
         c.skeleton.joints,
         c.skeleton.parents,
         c.weights,
     ):
-        a = np.ascontiguousarray(a)
+        a = np.ascontiguousarray(raw)
         if a.dtype.kind == "f":
             a = a.astype(np.float32)
         h.update(str(a.dtype).encode())

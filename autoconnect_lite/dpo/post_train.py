@@ -57,9 +57,7 @@ from .preferences import PreferenceSet
 #: The DPO term of each loss: ``(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta)``
 #: -> a scalar tensor; ``"sft"`` has none (the SFT term alone).
 DPO_TERMS = {
-    "reward_weighted": lambda pg, pb, rg, rb, r_good, r_bad, beta: reward_weighted_dpo_loss(
-        pg, pb, rg, rb, r_good, r_bad, beta
-    ),
+    "reward_weighted": reward_weighted_dpo_loss,
     "plain": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_loss(pg, pb, rg, rb, beta),
     "ipo": lambda pg, pb, rg, rb, r_good, r_bad, beta: ipo_loss(pg, pb, rg, rb, beta),
     "dpo_positive": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_positive_loss(

@@ -361,8 +361,8 @@ def build_preference_set(
                 cands.append(mine)
                 rewards.append(r)
             bar.update(len(idx))
-    longest = max(max(len(s) for s in gts), max(len(s) for c in cands for s in c))
     flat = [s for mine in cands for s in mine]
+    longest = max(len(s) for s in (*gts, *flat))
     cand_arr = _padded(flat, tokenizer.PAD, longest).reshape(len(cands), k, longest)
     rewards = np.stack(rewards).astype(np.float64)
     return PreferenceSet(

@@ -71,8 +71,8 @@ def check_dpo_loss(my_dpo_loss) -> CheckResult:
         r_bad = r_good - rng.uniform(0.5, 3, p)
         inputs.append((f"a random batch #{k + 1} of {p} pairs", (*logps, r_good, r_bad), 0.3))
     cases = []
-    for what, arrays, beta in inputs:
-        arrays = tuple(np.asarray(a, dtype=np.float64) for a in arrays)
+    for what, given, beta in inputs:
+        arrays = tuple(np.asarray(a, dtype=np.float64) for a in given)
         cases.append(Case(what, (*arrays, beta), _loss(*arrays, beta)))
     return run_cases(
         "Exercise 04.1 (the reward-weighted DPO loss)",
@@ -105,8 +105,8 @@ def check_margin_gradient(my_margin_gradient) -> CheckResult:
         ("random margins and gaps", rng.normal(0, 10, 10), rng.uniform(0.5, 5, 10), 0.3),
     ]
     cases = []
-    for what, margin, gap, beta in inputs:
-        margin, gap = np.asarray(margin, np.float64), np.asarray(gap, np.float64)
+    for what, given_margin, given_gap, beta in inputs:
+        margin, gap = np.asarray(given_margin, np.float64), np.asarray(given_gap, np.float64)
         cases.append(Case(what, (margin, gap, beta), _gradient(margin, gap, beta)))
     return run_cases(
         "Exercise 04.2 (the gradient of a pair's loss)",

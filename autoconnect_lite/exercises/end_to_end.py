@@ -77,10 +77,10 @@ def check_lbs_vertex(my_lbs_vertex) -> CheckResult:
         v = blended if k == 0 else int(rng.integers(len(V)))
         inputs.append((f"vertex {v}, random pose #{k + 1}", v, random_rotations(sk.n_joints, rng)))
     cases = []
-    for what, v, rotations in inputs:
+    for case, v, rotations in inputs:
         expected = linear_blend_skinning(V[v : v + 1], sk, W[v : v + 1], rotations)[0]
         joints = int((W[v] > 0).sum())
-        what = f"{what}, weights on {joints} joint{'s' if joints > 1 else ''}"
+        what = f"{case}, weights on {joints} joint{'s' if joints > 1 else ''}"
         args = (V[v].copy(), W[v].copy(), skinning_matrices(sk, rotations))
         cases.append(Case(what, args, expected))
     return run_cases(

@@ -387,7 +387,8 @@ def _kept_nodes(deforming, parents, depth, gltf, path: Path) -> list[int]:
             path, "the deforming joints do not share an ancestor: they lie in separate trees"
         )
     kept = {root}
-    for n in deforming:
+    for d in deforming:
+        n = d
         while n != root:
             kept.add(n)
             n = int(parents[n])

@@ -465,8 +465,9 @@ def evaluate_on_zoo(
             else:
                 preds = predict_chosen(model, pts, candidates, options, seed=seed_start + start)
             seconds += time.perf_counter() - t0
-            for (family, s), c, pred in zip(chunk, chars, preds, strict=True):
+            for (family, s), c, decoded in zip(chunk, chars, preds, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
+                pred = decoded
                 if pred.valid and refine == "snap":
                     pred = dataclasses.replace(pred, skeleton=snap_joints(pred.skeleton, field)[0])
                 row = skeleton_report_row(pred.skeleton, c.skeleton)

@@ -296,14 +296,14 @@ def character_digest(character: Character) -> str:
     """A short hash of a character's mesh, skeleton and weights (the cache's validity key:
     when the zoo changes a character, its cached features are not reused)."""
     h = hashlib.sha256()
-    for a in (
+    for raw in (
         character.vertices,
         np.asarray(character.mesh.faces),
         character.skeleton.joints,
         character.skeleton.parents,
         character.weights,
     ):
-        a = np.ascontiguousarray(a)
+        a = np.ascontiguousarray(raw)
         h.update(str(a.shape).encode())
         h.update(a.tobytes())
     return h.hexdigest()[:16]
