@@ -340,7 +340,7 @@ class AutoConnectTokenizer:
                 if pos < T and toks[pos] == EOS:
                     pos += 1
                     break
-                if pos >= T or toks[pos] != E1 and toks[pos] >= n:
+                if pos >= T or (toks[pos] != E1 and toks[pos] >= n):
                     first = "a coordinate bin or E1" if count > 1 else "a coordinate bin"
                     stop(f"EOS or the first token of level {level + 1} ({first})")
                 level += 1

@@ -150,7 +150,7 @@ def split_token_ids(tokens, vocab_size: int) -> tuple[list[int], str | None]:
         raise TokenizationError(f"tokens must be a 1-D sequence of integer ids: {exc}") from None
     if arr.ndim != 1:
         raise TokenizationError(f"tokens must be a 1-D sequence of ids, got shape {arr.shape}")
-    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf" and len(arr):
+    if arr.dtype.kind == "b" or (arr.dtype.kind not in "iuf" and len(arr)):
         raise TokenizationError(f"tokens must be integer ids, got dtype {arr.dtype}")
     not_integer = np.zeros(len(arr), dtype=bool)
     if arr.dtype.kind == "f":
