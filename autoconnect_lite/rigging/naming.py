@@ -381,9 +381,9 @@ class _Shape:
         rise = self.p[top] - self.p[hips]
         if rise[2] < 0.1 * self.height:
             raise NamingError("the arms are not above the hips")
-        for bone, j in zip(_spine_names(len(spine)), spine, strict=True):
-            if bone:
-                bones[bone] = j
+        bones.update(
+            {bone: j for bone, j in zip(_spine_names(len(spine)), spine, strict=True) if bone}
+        )
         self._neck_and_head(top, arms, left, bones)
         for arm in arms:
             reach = (self.p[self.subtrees[arm]] - self.p[top]) @ left
