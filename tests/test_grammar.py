@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -237,10 +239,8 @@ def test_fuzzed_streams_only_raise_tokenization_error_and_agree_with_grammar(sk,
 @given(st.lists(st.integers(-3, TOK.vocab_size + 3), max_size=40))
 def test_garbage_only_raises_tokenization_error(tokens):
     for call in (TOK.decode, TOK.decode_prefix, TOK.level_ids):
-        try:
+        with contextlib.suppress(TokenizationError):
             call(tokens)
-        except TokenizationError:
-            pass
 
 
 # ---------------------------------------------------------------------- the batched grammar
@@ -263,7 +263,7 @@ def test_the_batched_grammar_follows_the_grammar_state_for_state(seed, max_lengt
         if all(g.done for g in singles):
             break
         step = []
-        for g, mask in zip(singles, masks, strict=True):
+        for mask in masks:
             allowed = np.flatnonzero(mask)
             coords, specials = allowed[allowed < TOK.n_bins], allowed[allowed >= TOK.n_bins]
             kinds = [k for k in (coords, *[[t] for t in specials]) if len(k)]

@@ -381,5 +381,6 @@ def _assert_same_file(io, made, shipped):
     assert np.allclose(a.weights, b.weights, atol=1e-4)
     warnings.warn(
         f"{shipped.name} regenerates equal up to float rounding, not byte for byte "
-        "(this CPU's vectorized math differs from the one that made the samples)"
+        "(this CPU's vectorized math differs from the one that made the samples)",
+        stacklevel=2,
     )

@@ -28,6 +28,7 @@ installs what is missing) and takes minutes, so it runs only when ``AUTOCONNECT_
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import secrets
@@ -129,18 +130,13 @@ def _free_port() -> int:
 def _stop_group(proc: subprocess.Popen, grace_s: float) -> None:
     """SIGTERM the process group this test started, then SIGKILL what is left."""
     if proc.poll() is None:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
-        try:
+        with contextlib.suppress(subprocess.TimeoutExpired):
             proc.wait(timeout=grace_s)
-        except subprocess.TimeoutExpired:
-            pass
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)  # the kernels and trame servers it left, if any
-    except ProcessLookupError:
-        pass
+    # the kernels and trame servers it left, if any
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
     if proc.poll() is None:
         proc.wait(timeout=10)
 
@@ -226,10 +222,8 @@ class LabServer:
     def shutdown_kernels(self) -> None:
         """Shut down every kernel this server runs (one per opened notebook)."""
         for session in self.api("GET", "/api/sessions") or []:
-            try:
+            with contextlib.suppress(urllib.error.URLError, OSError):
                 self.api("DELETE", f"/api/sessions/{session['id']}", timeout_s=30)
-            except (urllib.error.URLError, OSError):
-                pass
 
     def log_tail(self, n: int = 4000) -> str:
         self.log.flush()
