@@ -30,7 +30,7 @@ PYTEST_WORKERS ?= 2
 PIP_COMPILE := $(BIN)/pip-compile --quiet --strip-extras --allow-unsafe --no-emit-index-url \
 	--no-emit-find-links
 
-.PHONY: lab test lint test-lib test-notebooks test-browser env blender-env clean-env lock test-latest
+.PHONY: lab test lint typecheck test-lib test-notebooks test-browser env blender-env clean-env lock test-latest
 
 env: $(STAMP)
 
@@ -58,9 +58,13 @@ lab: $(STAMP)
 
 test: lint test-lib test-notebooks test-browser
 
-lint: $(STAMP)
+lint: $(STAMP) typecheck
 	$(BIN)/ruff check autoconnect_lite tests
 	$(BIN)/ruff format --check autoconnect_lite tests
+
+# mypy on the lesson packages ([tool.mypy] in pyproject.toml names them).
+typecheck: $(STAMP)
+	$(BIN)/python -m mypy
 
 # Blender (PyPI bpy, Python 3.11 only, ~1 GB) lives in its own environment, .venv-blender.
 # Where it cannot be made (no python3.11), the Blender tests skip and say why.

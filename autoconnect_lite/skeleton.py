@@ -289,7 +289,7 @@ class Skeleton:
         ([-1, 0, 1], [0, 1, 3])
         """
         drop = np.asarray(leaves, dtype=np.int64).reshape(-1)
-        for j in drop:
+        for j in drop.tolist():
             self._check_index(j)
             if self.children[j] or j == self.root:
                 raise SkeletonError(f"joint {j} is not a leaf other than the root")
@@ -328,7 +328,7 @@ class Skeleton:
             and self.names == other.names
         )
 
-    __hash__ = None  # mutable-looking arrays: not hashable
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking arrays: not hashable
 
     def allclose(self, other: Skeleton, atol: float = 1e-6) -> bool:
         """Same hierarchy (parents) and joints within ``atol``; names are ignored."""
@@ -378,10 +378,11 @@ def _as_parents(parents, n: int) -> np.ndarray:
     if len(roots) != 1:
         what = "no joint has" if len(roots) == 0 else f"joints {roots.tolist()} have"
         raise SkeletonError(f"exactly one joint must have parent -1 (the root); {what} it")
-    bad = np.flatnonzero((arr < -1) | (arr >= n))
-    if len(bad):
+    outside = np.flatnonzero((arr < -1) | (arr >= n))
+    if len(outside):
         raise SkeletonError(
-            f"joint {bad[0]} has parent {arr[bad[0]]}, which is not a joint index (0..{n - 1})"
+            f"joint {outside[0]} has parent {arr[outside[0]]}, which is not a joint index "
+            f"(0..{n - 1})"
         )
     selfp = np.flatnonzero(arr == np.arange(n))
     if len(selfp):

@@ -364,15 +364,15 @@ def build_preference_set(
     flat = [s for mine in cands for s in mine]
     longest = max(len(s) for s in (*gts, *flat))
     cand_arr = _padded(flat, tokenizer.PAD, longest).reshape(len(cands), k, longest)
-    rewards = np.stack(rewards).astype(np.float64)
+    reward_arr = np.stack(rewards).astype(np.float64)
     return PreferenceSet(
         families=np.asarray(data.families, dtype=str),
         seeds=np.asarray(data.seeds, dtype=np.int64),
         points=np.stack(points),
         gt_tokens=_padded(gts, tokenizer.PAD, longest),
         candidate_tokens=cand_arr,
-        rewards=rewards,
-        pairs=pair_candidates(rewards, config.threshold, config.margin, config.pairing),
+        rewards=reward_arr,
+        pairs=pair_candidates(reward_arr, config.threshold, config.margin, config.pairing),
         pad=int(tokenizer.PAD),
         config=dataclasses.asdict(config),
     )

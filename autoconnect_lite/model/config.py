@@ -193,7 +193,9 @@ class RigFormerConfig:
     augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
-        self.betas = tuple(self.betas)
+        if len(self.betas) != 2:
+            raise ValueError(f"betas must be two numbers (Adam's beta1, beta2), got {self.betas!r}")
+        self.betas = (self.betas[0], self.betas[1])  # a tuple, also when read from JSON
         if isinstance(self.augment, dict):
             self.augment = Augmentation.from_dict(self.augment)
         elif not isinstance(self.augment, Augmentation):

@@ -41,6 +41,8 @@ class FourierFeatures(nn.Module):
         Number of octaves ``k = 0 .. n_freqs - 1`` (frequency ``2^k * pi``).
     """
 
+    freqs: torch.Tensor  # (n_freqs,) buffer
+
     def __init__(self, n_freqs: int):
         super().__init__()
         self.register_buffer("freqs", math.pi * 2.0 ** torch.arange(n_freqs), persistent=False)

@@ -188,6 +188,6 @@ class DecoderBlock(nn.Module):
         attention only)."""
         x = x + self.self_attn(self.ln1(x), cache)
         x = x + self.cross_attn(self.ln2(x), context_kv)
-        if self.local_attn is not None:
+        if self.local_attn is not None and self.ln_local is not None:
             x = x + self.local_attn(self.ln_local(x), local_kv)
         return x + self.mlp(self.ln3(x))

@@ -27,6 +27,7 @@ Explained in lesson 02.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 from torch import nn
@@ -90,9 +91,14 @@ class RigFormer(nn.Module):
         for name, p in self.named_parameters():  # GPT-2's scaled init of residual projections
             if name.endswith("proj.weight"):
                 nn.init.normal_(p, mean=0.0, std=0.02 / (2 * config.n_layers) ** 0.5)
-        for block in self.blocks:  # the local branch starts silent (see DecoderBlock)
+        for block in self._decoder_blocks:  # the local branch starts silent (see DecoderBlock)
             if block.local_attn is not None:
                 nn.init.zeros_(block.local_attn.proj.weight)
+
+    @property
+    def _decoder_blocks(self) -> list[DecoderBlock]:
+        """The decoder blocks, bottom first (``blocks`` as the type they are)."""
+        return cast("list[DecoderBlock]", list(self.blocks))
 
     @staticmethod
     def _init_weights(module: nn.Module) -> None:
@@ -149,11 +155,14 @@ class RigFormer(nn.Module):
                 f"got {tuple(latents.shape)}"
             )
         global_part = latents[:, : self.config.n_latents]
-        kv = [block.cross_attn.context_kv(global_part) for block in self.blocks]
+        kv = [block.cross_attn.context_kv(global_part) for block in self._decoder_blocks]
         local_kv = None
         if self.patches is not None:
             local_part = latents[:, self.config.n_latents :]
-            local_kv = [block.local_attn.context_kv(local_part) for block in self.blocks]
+            local_kv = []
+            for block in self._decoder_blocks:
+                assert block.local_attn is not None  # built with local_tokens, as self.patches
+                local_kv.append(block.local_attn.context_kv(local_part))
         caches = None
         if use_cache:
             b = latents.shape[0]

@@ -351,7 +351,8 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     report = Report("predictions")
     for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
         report.add(str(i), skeleton_report_row(pred.skeleton, gt))
-    return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
+    summary = report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
+    return {k: v for k, v in summary.items() if not isinstance(v, str)}  # all numbers here
 
 
 def predict_chosen(
@@ -468,12 +469,13 @@ def evaluate_on_zoo(
             for (family, s), c, decoded in zip(chunk, chars, preds, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
                 pred = decoded
-                if pred.valid and refine == "snap":
+                if pred.skeleton is not None and refine == "snap":
                     pred = dataclasses.replace(pred, skeleton=snap_joints(pred.skeleton, field)[0])
-                row = skeleton_report_row(pred.skeleton, c.skeleton)
-                if pred.valid:
-                    row["outside_rate"] = outside_rate(pred.skeleton.joints, field)
-                    row["joint_ratio"] = pred.skeleton.n_joints / c.skeleton.n_joints
+                skeleton = pred.skeleton
+                row = skeleton_report_row(skeleton, c.skeleton)
+                if skeleton is not None:
+                    row["outside_rate"] = outside_rate(skeleton.joints, field)
+                    row["joint_ratio"] = skeleton.n_joints / c.skeleton.n_joints
                 report.add(f"{family}/{s}", row)
                 tokens.append(len(pred.tokens))
                 predictions.append(pred)

@@ -55,8 +55,9 @@ from ..runs import (
     warmup_cosine,
     write_json,
 )
-from ..tokenizer import make_tokenizer
+from ..tokenizer import Tokenizer, make_tokenizer
 from .data import (
+    CharacterSet,
     cached_character_set,
     joint_counts,
     length_grouped_indices,
@@ -203,14 +204,14 @@ class _Run:
     rank: int
     world: int
     out: Path
-    tokenizer: object
-    train_set: object
-    val_set: object
+    tokenizer: Tokenizer
+    train_set: CharacterSet
+    val_set: CharacterSet
     model: RigFormer
     device: torch.device
     net: torch.nn.Module
     optimizer: torch.optim.AdamW
-    log: JsonlLog | None
+    log: JsonlLog | None  # process 0 only
     step: int
     t_start: float  # the clock of the whole run: now minus the training time before a resume
     lengths: np.ndarray  # (C,) joints of every training character, for length grouping
@@ -280,7 +281,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     model.train()
     if world > 1:
         ids = [device.index] if device.type == "cuda" else None
-        net = DistributedDataParallel(model, device_ids=ids)
+        net: torch.nn.Module = DistributedDataParallel(model, device_ids=ids)
     else:
         net = model
     log = None
@@ -402,9 +403,11 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
     """Final validation and save, ``summary.json``; process 0 returns the summary."""
     summary = {}
     if run.rank == 0:
+        log = run.log
+        assert log is not None  # process 0 keeps the log
         if last_val is None or last_val["step"] != run.step:
             last_val = _validate(run)
-            run.log.write(last_val)
+            log.write(last_val)
         _save(run)
         completed = run.step >= run.config.max_steps
         if completed and not run.options.keep_optimizer:  # nothing left to resume
@@ -429,7 +432,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "weights": WEIGHTS,
         }
         write_json(run.out / SUMMARY, summary)
-        run.log.close()
+        log.close()
     _barrier(run.world)
     if run.world > 1:
         dist.destroy_process_group()
@@ -469,11 +472,13 @@ def train(config: RigFormerConfig, options: TrainOptions) -> dict:
         bar.update(1)
         bar.set_postfix(loss=f"{run.last_loss:.3f}", lr=f"{row['lr']:.2e}")
         if run.rank == 0:
+            log = run.log
+            assert log is not None  # process 0 keeps the log
             if run.step % options.log_every == 0 or run.step == 1:
-                run.log.write(row)
+                log.write(row)
             if options.val_every and run.step % options.val_every == 0:
                 last_val = _validate(run)
-                run.log.write(last_val)
+                log.write(last_val)
             if options.save_every and run.step % options.save_every == 0:
                 _save(run)
         if _out_of_time(run) and run.step < config.max_steps:

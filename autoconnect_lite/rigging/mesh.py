@@ -70,7 +70,8 @@ def load_mesh(path) -> trimesh.Trimesh:
         ) from None
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces)]
-        mesh = trimesh.util.concatenate(meshes) if meshes else None
+        joined = trimesh.util.concatenate(meshes) if meshes else None
+        mesh = joined if isinstance(joined, trimesh.Trimesh) else None
     else:
         mesh = loaded if isinstance(loaded, trimesh.Trimesh) else None
     if mesh is None or len(mesh.faces) == 0:

@@ -481,9 +481,10 @@ class _Shape:
 
 def _spine_names(n: int) -> list[str | None]:
     """Names of the n joints from the hips' child up to the arms' joint."""
+    names: list[str | None] = ["spine", "chest", "upperChest"]
     if n <= 3:
-        return ["spine", "chest", "upperChest"][:n]
-    return ["spine"] + [None] * (n - 3) + ["chest", "upperChest"]
+        return names[:n]
+    return names[:1] + [None] * (n - 3) + names[1:]
 
 
 def _head_of(chain: list[int], p: np.ndarray, base: int, sk: Skeleton) -> int:

@@ -322,6 +322,7 @@ def rig_mesh(
         clock.done("candidates")
         chosen, scores = choose_candidate(model, points, seqs, skeletons)
         norm_skeleton = skeletons[chosen]
+        assert norm_skeleton is not None  # choose_candidate never picks an invalid one
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("choose")

@@ -257,6 +257,7 @@ def skin_mesh(
         model = skinning_model(skinning, resolve_device(device))
         clock.done("models")
         if in_memory:
+            assert isinstance(skeleton, Skeleton)  # checked above
             given = SkeletonInput(mesh_or_path, skeleton, "given")
         else:
             given = load_skeleton_input(mesh_or_path, rig)

@@ -188,20 +188,21 @@ class Perturbation:
         ValueError
             When a joint does not exist, or an earlier step removed it.
         """
-        name = {}
+        name: dict[str, str] = {}
         for key, joint in (("merge", self.merge), ("drop", self.drop)):
             if joint is not None:
                 name[key] = skeleton.names[_joint(skeleton, joint, key)]
+        moved = None  # (joint, new parent) of the reattach step, by name
         if self.reattach is not None:
             j, p = self.reattach
-            name["reattach"] = (
+            moved = (
                 skeleton.names[_joint(skeleton, j)],
                 skeleton.names[_joint(skeleton, p, "new parent")],
             )
         rng = np.random.default_rng(self.seed)
         out = jitter(skeleton, self.jitter, rng) if self.jitter else skeleton
-        if "reattach" in name:
-            out = reattach(out, *name["reattach"])
+        if moved is not None:
+            out = reattach(out, *moved)
         if "merge" in name:
             out = merge_with_parent(out, name["merge"])
         if "drop" in name:

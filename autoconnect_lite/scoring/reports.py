@@ -199,11 +199,13 @@ class Report:
         for key, value in self.means().items():
             out["valid_rate" if key == "valid" else key] = value
         out["count"] = len(self)
-        for key, value in (extra or {}).items():  # a setting may be text (refine: snap)
-            out[str(key)] = value if isinstance(value, str) else _as_float(key, value)
+        for key, setting in (extra or {}).items():  # a setting may be text (refine: snap)
+            out[str(key)] = setting if isinstance(setting, str) else _as_float(key, setting)
         return out
 
-    def to_json(self, path, extra: Mapping[str, float] | None = None) -> dict[str, float]:
+    def to_json(
+        self, path, extra: Mapping[str, float | str] | None = None
+    ) -> dict[str, float | str]:
         """Write :meth:`summary` to ``path`` as one flat JSON object and return it.
 
         Values are in normalized units (not percent); an undefined mean is written as

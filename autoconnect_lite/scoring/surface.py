@@ -122,7 +122,7 @@ class SurfaceField:
         if len(x) == 0:
             return np.zeros(0)
         dist, idx = self._tree.query(x, k=self.k)
-        dist, idx = dist.reshape(len(x), -1), idx.reshape(len(x), -1)
+        dist, idx = np.asarray(dist).reshape(len(x), -1), np.asarray(idx).reshape(len(x), -1)
         side = np.einsum("qkd,qkd->qk", x[:, None] - self.points[idx], self.normals[idx])
         sign = np.where(side.mean(axis=1) > 0, 1.0, -1.0)
         return sign * dist[:, 0]

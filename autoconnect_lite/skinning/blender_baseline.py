@@ -95,6 +95,7 @@ def blender_automatic_weights(
     if not blocks or not sum(len(b) for b in blocks):
         raise BlenderImportError(f"Blender skinned no mesh of {path}")
     gap, match = cKDTree(np.concatenate(blocks)).query(character.vertices)
+    gap = np.asarray(gap, dtype=np.float64)  # (V,) distances
     size = float(np.ptp(character.vertices, axis=0).max())
     if gap.max() > MATCH_TOLERANCE * size:
         raise BlenderImportError(

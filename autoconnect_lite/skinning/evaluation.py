@@ -186,11 +186,15 @@ def compare_to_baselines(
     """
     from ..scoring.reports import paired_bootstrap, paired_relative_change
 
-    knobs = {"pose": pose, "detail": detail, "progress": progress}
-    summary, rows = evaluate_zoo(model, seed_start, count, **knobs)
-    summaries, changes = {name: summary}, {}
+    summary, rows = evaluate_zoo(
+        model, seed_start, count, pose=pose, detail=detail, progress=progress
+    )
+    summaries = {name: summary}
+    changes: dict[str, dict[str, dict[str, float]]] = {}
     for label, predict in baselines.items():
-        summaries[label], other = evaluate_zoo_weights(predict, seed_start, count, **knobs)
+        summaries[label], other = evaluate_zoo_weights(
+            predict, seed_start, count, pose=pose, detail=detail, progress=progress
+        )
         changes[label] = {}
         for key in BASELINE_CHANGE_KEYS:
             a = [r.metrics[key] for r in rows]
@@ -232,7 +236,8 @@ def summarize(rows: list[SkinRow]) -> dict[str, float]:
     """Flat means: SKIN_KEYS over all rows, ``near_contact_<key>`` over the near-contact
     rows (NaN when there are none), ``count`` and ``near_contact_count``."""
     everything, near = reports(rows)
-    out = {k: v for k, v in everything.summary().items() if k in SKIN_KEYS + ("count",)}
+    out = {k: v for k, v in everything.means().items() if k in SKIN_KEYS}
+    out["count"] = len(everything)
     near_means = near.means() if len(near) else {}
     for k in SKIN_KEYS:
         out[f"near_contact_{k}"] = near_means.get(k, float("nan"))
@@ -306,7 +311,7 @@ def evaluate_zoo_models(
     dict of label to (summary, rows), in the order of ``models``; ``seconds_per_character``
     counts each model's prediction and scoring plus the shared feature time.
     """
-    rows = {label: [] for label in models}
+    rows: dict[str, list[SkinRow]] = {label: [] for label in models}
     seconds = dict.fromkeys(models, 0.0)
     check_end_joints(end_joints)
     knobs = knob_suffix(pose, detail, shape) + end_joints_suffix(end_joints)

@@ -158,6 +158,7 @@ class SkinFeatures:
             parents=self.parents,
             end_joint=self.end_joint,
             distances=self.distances,
+            allow_pickle=False,
             **extra,
         )
         tmp.replace(path)

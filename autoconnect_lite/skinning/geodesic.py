@@ -76,12 +76,13 @@ def handle_segments(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndar
         The joint whose handle each segment belongs to. Every joint owns at least one
         segment: one per child, or its own point when it is a leaf.
     """
-    owner, end_joint = [], []
+    owners: list[int] = []
+    end_joint: list[int] = []
     for j in range(skeleton.n_joints):
         kids = skeleton.children[j] or (j,)
-        owner.extend([j] * len(kids))
+        owners.extend([j] * len(kids))
         end_joint.extend(kids)
-    owner = np.asarray(owner, dtype=np.int64)
+    owner = np.asarray(owners, dtype=np.int64)
     return skeleton.joints[owner], skeleton.joints[np.asarray(end_joint)], owner
 
 
@@ -352,17 +353,17 @@ def volumetric_distances(
     src_rows, src_cols, src_w = [], [], []
     for j in range(n_joints):
         segs = np.flatnonzero(owner == j)
-        samples = []
+        pieces = []
         for s in segs:
             n = max(2, int(np.ceil(np.linalg.norm(ends[s] - starts[s]) / (grid.pitch / 4))) + 1)
-            samples.append(starts[s] + np.linspace(0, 1, n)[:, None] * (ends[s] - starts[s]))
-        samples = np.concatenate(samples)
+            pieces.append(starts[s] + np.linspace(0, 1, n)[:, None] * (ends[s] - starts[s]))
+        samples = np.concatenate(pieces)
         idx = grid.index_of(samples)
         near = np.unique(number[tuple(idx.T)])
         near = near[near >= 0]
         if len(near) == 0:  # the handle lies outside the solid: join its nearest voxels
-            _, near = tree.query(samples, k=1)
-            near = np.unique(near)
+            _, nearest = tree.query(samples, k=1)
+            near = np.unique(nearest)
         d = _segment_distances(centers[near], starts[segs], ends[segs])[0].min(axis=1)
         src_rows.append(np.full(len(near), n_cells + j))
         src_cols.append(near)

@@ -27,6 +27,7 @@ Explained in lesson 05.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import cast
 
 import numpy as np
 import torch
@@ -141,7 +142,8 @@ class BoneProbabilityModule(nn.Module):
         """:meth:`forward` with the hidden 256 x 256 layer in bfloat16: (…, F) -> (…) logits
         within a few hundredths of the float32 ones, at a fraction of the time on a CPU with
         bfloat16 matrix units."""
-        first, hidden, last = self.net[0], self.net[2], self.net[4]
+        first, last = self.net[0], self.net[4]
+        hidden = cast(nn.Linear, self.net[2])
         h = first(pairs).relu_().bfloat16()
         h = nn.functional.linear(h, hidden.weight.bfloat16(), hidden.bias.bfloat16()).relu_()
         return last(h.float()).squeeze(-1)
@@ -169,7 +171,7 @@ class WeightPredictor(nn.Module):
         h = self.encode(pairs)  # (V, k, H)
         ctx = h.masked_fill(~mask[..., None], -1e4).max(dim=1).values  # (V, H)
         # score[0] of [h, ctx] = h W_h^T + (ctx W_c^T + b): the context half once per vertex
-        first, n_h = self.score[0], h.shape[2]
+        first, n_h = cast(nn.Linear, self.score[0]), h.shape[2]
         own = nn.functional.linear(h, first.weight[:, :n_h])
         shared = nn.functional.linear(ctx, first.weight[:, n_h:], first.bias)
         logits = self.score[1:](own + shared[:, None]).squeeze(-1)
@@ -261,8 +263,11 @@ class SkinningModel(nn.Module):
         k = min(self.config.k, f.n_joints)
         if k == f.n_joints or self.device.type != "cpu" or not _fast_bfloat16():
             return self.select(f)
+        probability = self.probability
+        if probability is None:
+            raise ValueError("a knn-selection model has no bone probability module")
         pairs = pair_features(f)  # (V, J, F)
-        screen, order = torch.sort(self.probability.screen(pairs), dim=1, descending=True)
+        screen, order = torch.sort(probability.screen(pairs), dim=1, descending=True)
         near = screen >= screen[:, k - 1 : k] - 2 * SCREEN_MARGIN  # holds the float32 top k
         close = screen[:, :-1] - screen[:, 1:] <= 2 * SCREEN_MARGIN  # (V, J - 1) neighbours
         unsure = torch.zeros_like(near)
@@ -271,7 +276,7 @@ class SkinningModel(nn.Module):
         rows, cols = torch.nonzero(unsure & near, as_tuple=True)
         key = screen.masked_fill(~near, -torch.inf)  # (V, J), in screen order
         if len(rows):
-            exact = self.probability(pairs[rows, order[rows, cols]])
+            exact = probability(pairs[rows, order[rows, cols]])
             if (exact - key[rows, cols]).abs().max() > SCREEN_MARGIN / 2:
                 return self.select(f)
             key[rows, cols] = exact

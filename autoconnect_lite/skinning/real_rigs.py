@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -218,7 +219,11 @@ def real_rig_table(
     lower_is_better = {"avg_l1", "avg_dist"}
     methods = {}
     for name, report in reports.items():
-        entry = {"checkpoint": sources[name], "mean": report.means(), "interval": {}}
+        entry: dict[str, Any] = {
+            "checkpoint": sources[name],
+            "mean": report.means(),
+            "interval": {},
+        }
         for key in SKIN_KEYS:
             values = report.column(key)
             # the bootstrap interval of a mean is that of its change from 0

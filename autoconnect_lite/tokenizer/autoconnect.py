@@ -341,8 +341,8 @@ class AutoConnectTokenizer:
                     pos += 1
                     break
                 if pos >= T or (toks[pos] != E1 and toks[pos] >= n):
-                    first = "a coordinate bin or E1" if count > 1 else "a coordinate bin"
-                    stop(f"EOS or the first token of level {level + 1} ({first})")
+                    opening = "a coordinate bin or E1" if count > 1 else "a coordinate bin"
+                    stop(f"EOS or the first token of level {level + 1} ({opening})")
                 level += 1
                 start = len(bins)
                 for k in range(count):

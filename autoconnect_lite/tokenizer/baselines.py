@@ -23,13 +23,20 @@ Explained in lesson 01.
 from __future__ import annotations
 
 import warnings
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..skeleton import Skeleton, dequantize
 from .autoconnect import AutoConnectTokenizer
-from .common import TokenizationError, as_token_list, check_bits, quantize_skeleton
+from .common import (
+    TokenizationError,
+    Tokenizer,
+    as_token_list,
+    check_bits,
+    quantize_skeleton,
+)
 
 
 class RepairWarning(UserWarning):
@@ -115,10 +122,22 @@ class RepairReport:
 
 
 # ---------------------------------------------------------------------- shared pieces
-class _BaselineTokenizer:
+class _BaselineTokenizer(ABC):
     """Coordinate bins ``0 … n - 1`` followed by the scheme's special tokens."""
 
     _specials: tuple[str, ...] = ()
+    #: Special ids every scheme has, numbered after the bins in ``_specials`` order.
+    BOS: int
+    EOS: int
+    PAD: int
+
+    @abstractmethod
+    def encode(self, skeleton: Skeleton) -> list[int]:
+        """Token ids of ``skeleton`` (normalized frame), ``BOS`` … ``EOS``."""
+
+    @abstractmethod
+    def decode_with_report(self, tokens) -> tuple[Skeleton, RepairReport]:
+        """The skeleton the tokens spell, repaired into a tree, and what was repaired."""
 
     def __init__(self, bits: int = 7):
         self.bits = check_bits(bits)
@@ -241,6 +260,12 @@ class _BonePairTokenizer(_BaselineTokenizer):
     """
 
     _specials = ("BOS", "EOS", "PAD")
+    #: Bones in BFS order (the root is the first bone's parent) or in spatial order.
+    hierarchical: bool
+
+    @abstractmethod
+    def bones(self, skeleton: Skeleton) -> np.ndarray:
+        """(J − 1, 2) int64 ``(parent, child)`` joint pairs, in the scheme's order."""
 
     def encode(self, skeleton: Skeleton) -> list[int]:
         """``BOS``, six coordinate tokens per bone in :meth:`bones` order, ``EOS``.
@@ -306,7 +331,7 @@ class _BonePairTokenizer(_BaselineTokenizer):
             first_bins.append(b)
             return index[key], True
 
-        edges = []
+        edges: list[tuple[int, int]] = []
         seen = set()
         for b, (pb, cb) in enumerate(pairs):
             p, p_new = joint_of(pb)
@@ -408,6 +433,7 @@ class ChainTokenizer(_BaselineTokenizer):
     """
 
     _specials = ("BRANCH", "BOS", "EOS", "PAD")
+    BRANCH: int
 
     def encode(self, skeleton: Skeleton) -> list[int]:
         """Write the DFS chains of ``skeleton``."""
@@ -539,7 +565,7 @@ def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
 
     Explained in lesson 01.
     """
-    schemes = {
+    schemes: dict[str, Tokenizer] = {
         "Auto-Connect": AutoConnectTokenizer(bits),
         "Magic-hier": MagicHierTokenizer(bits),
         "Magic-spatial": MagicSpatialTokenizer(bits),

@@ -27,10 +27,14 @@ Explained in lesson 01.
 from __future__ import annotations
 
 import operator
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .common import LevelCounter, TokenizationError, Tokenizer
+from .common import LevelCounter, TokenizationError
+
+if TYPE_CHECKING:
+    from .autoconnect import AutoConnectTokenizer
 
 # phases of the machine
 _START, _ROOT, _ROOT_E2, _AFTER_E2, _SEGMENT, _LEVEL_E2, _DONE = range(7)
@@ -98,7 +102,10 @@ class AutoConnectGrammar:
     )  # fmt: skip
 
     def __init__(
-        self, tokenizer: Tokenizer, max_joints: int | None = None, max_length: int | None = None
+        self,
+        tokenizer: AutoConnectTokenizer,
+        max_joints: int | None = None,
+        max_length: int | None = None,
     ):
         self._n = int(tokenizer.n_bins)
         self._E1, self._E2 = int(tokenizer.E1), int(tokenizer.E2)
