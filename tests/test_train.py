@@ -58,18 +58,51 @@ def test_cached_set_is_built_once_and_loads_without_pickle(cache, small_set):
         CharacterSet.load(cache / "bad.npz")
 
 
-def test_the_cache_fingerprint_hashes_the_zoo_source_and_changes_with_it(tmp_path):
-    # A cache built by older zoo code must never be reused, so the name must follow the code.
-    assert (ZOO_SOURCE / "generate.py").is_file()
+def _zoo_copy(tmp_path) -> Path:
     copy = tmp_path / "zoo"
     for path in ZOO_SOURCE.rglob("*.py"):
         (copy / path.relative_to(ZOO_SOURCE)).parent.mkdir(parents=True, exist_ok=True)
         (copy / path.relative_to(ZOO_SOURCE)).write_bytes(path.read_bytes())
+    return copy
+
+
+def test_the_cache_fingerprint_hashes_the_zoo_code_and_changes_with_it(tmp_path):
+    # A cache built by older zoo code must never be reused, so the name must follow the code.
+    assert (ZOO_SOURCE / "generate.py").is_file()
+    copy = _zoo_copy(tmp_path)
     assert zoo_fingerprint(copy) == zoo_fingerprint()
-    (copy / "generate.py").write_text((copy / "generate.py").read_text() + "\n# changed\n")
+    splits = copy / "splits.py"
+    text = splits.read_text()
+    assert "VAL_SEED_START = 900_000" in text
+    splits.write_text(text.replace("VAL_SEED_START = 900_000", "VAL_SEED_START = 900_001"))
+    assert zoo_fingerprint(copy) != zoo_fingerprint()
+    splits.write_text(text + "\nEXTRA = 1\n")  # a new statement is new code too
     assert zoo_fingerprint(copy) != zoo_fingerprint()
     with pytest.raises(FileNotFoundError, match="no zoo source"):
         zoo_fingerprint(tmp_path / "empty")
+
+
+def test_the_cache_fingerprint_ignores_comments_docstrings_and_layout(tmp_path):
+    # Editing the zoo's documentation must not rename (and so rebuild) the training caches.
+    copy = _zoo_copy(tmp_path)
+    generate = copy / "generate.py"
+    text = generate.read_text()
+    module_doc = text[text.index('"""') : text.index('"""', 3) + 3]
+    assert len(module_doc) > 20
+    edited = text.replace(module_doc, '"""Another module docstring, on one line."""', 1)
+    edited = edited.replace("\ndef ", "\n# a new comment above a function\n\n\ndef ", 1)
+    edited += "\n\n# a comment at the end\n"
+    assert edited != text
+    generate.write_text(edited)
+    assert zoo_fingerprint(copy) == zoo_fingerprint()
+    # a function's docstring rewritten
+    builder = copy / "builder.py"
+    btext = builder.read_text()
+    start = btext.index("\n", btext.index("\ndef ") + 1) + 1  # the line after the first def
+    assert btext[start:].startswith('    """')
+    end = btext.index('"""', start + 7) + 3
+    builder.write_text(btext[:start] + '    """Shorter."""' + btext[end:])
+    assert zoo_fingerprint(copy) == zoo_fingerprint()
 
 
 def test_surface_samples_lie_on_the_mesh_with_unit_normals(tube_character):

@@ -12,6 +12,7 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
 from dataclasses import dataclass
@@ -58,8 +59,32 @@ def top_influences(weights: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]
 ZOO_SOURCE = Path(__file__).resolve().parents[1] / "zoo"
 
 
+def _code_only(source: str, path: Path) -> str:
+    """``source`` as code alone: parsed and written back (:func:`ast.unparse`), so comments
+    and layout are gone, with the docstrings and other bare strings of modules, classes
+    and functions removed (they do nothing when the code runs)."""
+    tree = ast.parse(source, filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            kept = [
+                s
+                for s in node.body
+                if not (
+                    isinstance(s, ast.Expr)
+                    and isinstance(s.value, ast.Constant)
+                    and isinstance(s.value.value, str)
+                )
+            ]
+            node.body = kept or [ast.Pass()]
+    return ast.unparse(tree)
+
+
 def zoo_fingerprint(root: Path = ZOO_SOURCE) -> str:
-    """Hash of the zoo's source, so a cache built by older zoo code is never reused.
+    """Hash of the zoo's code, so a cache built by older zoo code is never reused.
+
+    Only what runs is hashed: comments, docstrings and layout are stripped first
+    (:func:`ast.unparse` of the parsed files), so editing the zoo's documentation keeps the
+    caches' names, and any change to its code gives new ones.
 
     Parameters
     ----------
@@ -73,7 +98,7 @@ def zoo_fingerprint(root: Path = ZOO_SOURCE) -> str:
     h = hashlib.sha256()
     for path in files:
         h.update(path.relative_to(root).as_posix().encode())
-        h.update(path.read_bytes())
+        h.update(_code_only(path.read_text(encoding="utf-8"), path).encode())
     return h.hexdigest()[:12]
 
 
@@ -217,7 +242,8 @@ def cached_character_set(
     ``zoo{knobs}_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_{fingerprint}.npz``, ``knobs``
     being :func:`~autoconnect_lite.zoo.knobs.knob_suffix` of the shape (empty for the base
     shape, whose names are unchanged; ``_varied``), so the two shapes never share a file;
-    the fingerprint hashes the zoo's whole source, so any change to it builds new files.
+    the fingerprint hashes the zoo's code (:func:`zoo_fingerprint`: its documentation left
+    out), so any change to that code builds new files.
 
     Parameters
     ----------
