@@ -1,4 +1,4 @@
-"""Blender imports the course's exports right (issue 9: real tools accept the output).
+"""Blender imports the course's exports right (real tools accept the output).
 
 Zoo characters are saved with ``save_character`` and opened by Blender's own glTF importer
 (PyPI ``bpy`` in ``.venv-blender``, one Blender process for all files). What Blender

@@ -491,7 +491,7 @@ def test_real_rig_reexport_validates_and_round_trips(real_rigs, tmp_path, needs_
 
 
 #: Fingerprints of the characters loaded from the real rigs and the shipped samples, taken
-#: with the loader before pygltflib carried the container (issue 16): loading must not move.
+#: with the loader before pygltflib carried the container: loading must not move.
 FINGERPRINTS = json.loads(
     (Path(__file__).parent / "data" / "gltf_load_fingerprints.json").read_text()
 )

@@ -1,4 +1,4 @@
-"""Rigging any mesh (issue 9): ``rig_mesh`` and ``autoconnect-lite rig``.
+"""Rigging any mesh: ``rig_mesh`` and ``autoconnect-lite rig``.
 
 One run of the real console script rigs a zoo mesh that was scaled by 100 and moved, and
 writes a .glb and RigNet text; the output must come back in that frame and units, pass the

@@ -1,4 +1,4 @@
-"""Skinning a skeleton the user already has (issue 18): ``skin_mesh`` and ``autoconnect-lite
+"""Skinning a skeleton the user already has: ``skin_mesh`` and ``autoconnect-lite
 skin``; and scoring weights against the artists' weights of the real rigs
 (``evaluate-skin --real-rigs``).
 

@@ -1,4 +1,4 @@
-"""Tests of the zoo: procedural rigged characters (issue 3, DESIGN §0-§2, §7)."""
+"""Tests of the zoo: procedural rigged characters (DESIGN §0-§2, §7)."""
 
 from __future__ import annotations
 

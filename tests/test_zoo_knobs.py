@@ -1,5 +1,5 @@
-"""Tests of the zoo's knobs: ``detail="dense"`` and ``pose="contact"`` (issue 18),
-``shape="varied"`` (issue 17)."""
+"""Tests of the zoo's knobs: ``detail="dense"`` and ``pose="contact"`` (the hard
+cases of skinning), ``shape="varied"`` (characters more like real ones)."""
 
 from __future__ import annotations
 

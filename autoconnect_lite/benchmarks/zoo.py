@@ -5,7 +5,7 @@ with ``time.perf_counter``, and prints characters per second per family and over
 the mean vertex and joint counts and the share of the time spent meshing. With
 ``--workers N`` the same characters are also made by N worker processes, which is how a
 dataset builder on a multi-core machine would use the zoo. ``--shape varied`` times the
-varied zoo (issue 17).
+varied zoo (stylized proportions, surfaces of separate pieces).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized units) plus
 ``valid_rate``, ``mean_tokens``, ``seconds_per_character`` and ``count``. With
 ``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
-``--shape varied`` scores the varied zoo's characters of the same seeds (issue 17),
+``--shape varied`` scores the varied zoo's characters of the same seeds (stylized proportions),
 ``--pose contact`` the same characters posed into contact (lesson 07's pose-shift test).
 ``--refine snap`` (the default, as in ``rig``) snaps joints outside or near the surface into
 the mesh before scoring; ``--refine none`` scores the model's own joints. Beside the metrics

@@ -11,7 +11,7 @@ and its predecessor ``rigformer_5400`` by the same two processes with the preset
 and data (no ``--steps``, ``--train-count`` or ``--shape``: 5,400 steps over 2,000 base-shape
 characters) and ``--out data_samples/checkpoints/rigformer_5400``.
 
-On the varied zoo (stylized proportions, surfaces of separate pieces; issue 17), add
+On the varied zoo (stylized proportions, surfaces of separate pieces), add
 ``--shape varied`` (the config's ``zoo_shape``; its character caches are files of their
 own).
 

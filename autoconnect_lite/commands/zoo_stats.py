@@ -6,11 +6,12 @@ layout is documented in :mod:`autoconnect_lite.zoo.stats`. ``--pose``, ``--detai
 ``--shape`` describe the characters of another zoo setting. With ``--nearest-miss`` it
 prints instead the share of ground-truth influence mass outside each vertex's 6 nearest
 handles per family and zoo setting (``autoconnect-lite zoo-stats --nearest-miss --count 64``:
-8 seeds per family; issue 18). With ``--build`` it prints how the characters are built
+8 seeds per family: how often the Euclidean-nearest handles miss the bones that move a
+vertex). With ``--build`` it prints how the characters are built
 (head, arm and leg proportions, arm angle, surface pieces, open surface;
 :mod:`autoconnect_lite.zoo.likeness`) per family for the base and the varied shape, beside
 the real characters of ``shared/real_rigs`` measured the same way
-(``autoconnect-lite zoo-stats --build --count 128``: 16 seeds per family; issue 17).
+(``autoconnect-lite zoo-stats --build --count 128``: 16 seeds per family: how far the zoo's shapes are from real characters).
 """
 
 from __future__ import annotations

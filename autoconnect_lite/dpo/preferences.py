@@ -65,7 +65,7 @@ class PreferenceConfig:
         Which of the rule's pairs are kept: ``"all"`` (the paper), ``"beats_greedy"``
         (needs ``greedy_first``): only pairs whose preferred side has a higher reward than
         the greedy candidate's, so every pair points past what greedy decoding already
-        writes (issue 18: with ``"all"``, the greedy candidate is the preferred side of
+        writes (measured: with ``"all"``, the greedy candidate is the preferred side of
         most pairs); or ``"over_greedy"`` (the course's measured variant, needs
         ``greedy_first``): at most one pair per character, its best sample as the preferred
         side and the greedy candidate as the dispreferred one, when the sample beats greedy

@@ -1,4 +1,5 @@
-"""Rounds of DPO: sample from the current policy, re-pair, train again (issue 18).
+"""Rounds of DPO: sample from the current policy, re-pair, train again (iterated DPO, a
+variant beyond the paper's single round).
 
 One round of :func:`~autoconnect_lite.dpo.post_train.post_train` learns from candidates the
 pre-trained model wrote. Once it has learned them, its own samples differ: the pairs that

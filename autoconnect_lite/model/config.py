@@ -148,7 +148,7 @@ class RigFormerConfig:
     zoo_shape : str
         The zoo shape of the training and validation characters: ``"base"`` (the original
         zoo; configs written before the knob existed load as this), ``"varied"``
-        (stylized proportions and surfaces of separate pieces, issue 17) or ``"mixed"``
+        (stylized proportions and surfaces of separate pieces) or ``"mixed"``
         (half of each, :data:`TRAINING_SHAPES`).
     held_out_family : str or None
         A zoo family left out of training and validation (the other families take turns),

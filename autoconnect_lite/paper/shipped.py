@@ -609,7 +609,7 @@ class SkinningSplitComparison:
 
 def skinning_split_comparison(split: str) -> SkinningSplitComparison:
     """The shipped comparison of the mix-trained skinning networks on ``split``: ``"hard"``
-    (test characters posed into contact with dense joints, issue 18) or ``"rest"`` (the
+    (test characters posed into contact with dense joints) or ``"rest"`` (the
     zoo's own characters)."""
     if split not in SKINNING_MIX_SPLITS:
         raise ValueError(f"unknown split {split!r}; choose one of {sorted(SKINNING_MIX_SPLITS)}")

@@ -4,7 +4,8 @@ Real character rigs are dense where it matters: a hand has fingers, a foot toes,
 jaw and ears, hair and cloth hang in chains, feathers, fin rays and whiskers have bones of
 their own. Those joints put many bones near skin that they do not move (the palm beside
 five finger bones, the back under a curtain of hair chains, the thigh under a skirt), which
-is where the Euclidean-nearest handles stop being the right ones (issue 18).
+is where the Euclidean-nearest handles stop being the right ones (the
+hard cases of the paper's skinning experiments).
 
 The family builders call these helpers only when they are given a ``dense`` random
 generator, a stream separate from the base character's (see :mod:`.generate`), so the base

@@ -8,7 +8,7 @@ varied shape only from ``numpy.random.default_rng([family_index, seed, SHAPE_STR
 returned in the normalized frame (DESIGN §1: z up, the mesh's bounding box centred and its
 longest side 1), facing **-y** with its left side towards ``+x``.
 
-Two knobs make the hard cases of the paper's skinning experiments (issue 18), where the
+Two knobs make the hard cases of the paper's skinning experiments, where the
 Euclidean-nearest bones are not the bones that move a vertex:
 
 - ``detail="dense"`` adds dense joints: fingers and toes, jaws and ears, hair, cloth,
@@ -18,7 +18,7 @@ Euclidean-nearest bones are not the bones that move a vertex:
   coiled; :mod:`.posing`) with the rest pose's weights, carried by linear blend skinning
   (DESIGN §7: contact changes distances, not ownership).
 
-A third knob makes characters look like real ones (issue 17): ``shape="varied"`` widens
+A third knob makes characters look like real ones: ``shape="varied"`` widens
 the families' proportions (:mod:`.proportions`: bipeds with heads up to 3x larger, short
 or long limbs and torsos, T and A poses; animals with big heads, stubby or long legs, long
 necks and tails) and builds the surface from several separate, intersecting and often open

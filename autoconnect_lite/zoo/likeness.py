@@ -1,4 +1,4 @@
-"""How a character is built, measured the same way on zoo and real characters (issue 17).
+"""How a character is built, measured the same way on zoo and real characters.
 
 :func:`describe_build` measures one character (zoo or loaded from a file) in its own
 frame, z up:

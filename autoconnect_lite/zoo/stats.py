@@ -280,7 +280,7 @@ def nearest_miss_table(
 ) -> dict:
     """Share of the ground-truth influence mass outside each vertex's ``k`` nearest handles
     (:func:`~autoconnect_lite.zoo.contact.mass_outside_nearest_share`), per family and
-    setting, averaged over characters (issue 18; training-split seeds only).
+    setting, averaged over characters (training-split seeds only).
 
     Parameters
     ----------
