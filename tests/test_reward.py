@@ -1,4 +1,4 @@
-"""The topology-aware reward (DESIGN §5), its batched form, the pair rule (§6), the bench."""
+"""The topology-aware reward (DESIGN §5), its batched form, the pair rule (DESIGN §6), the bench."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ keep the preset's head size), a short :func:`~autoconnect_lite.pretrain.train.tr
 the timed steps (the log's clock, rounded to 0.1 s, read after the warm-up steps and at the
 end). The floating-point operations of one step (forward and backward, counted by
 ``torch.utils.flop_counter``) are counted on one batch of the first training characters, the
-same for every width. Lesson 02 (§12) compares widths at equal compute with these figures:
+same for every width. Lesson 02 §12 compares widths at equal compute with these figures:
 the shipped ``scaling/step_times.json`` is this benchmark's ``--json`` output.
 """
 

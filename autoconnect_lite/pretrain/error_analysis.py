@@ -8,7 +8,7 @@ the true prefix: the result is the ground-truth tree with the model's own coordi
 CD-J2J to the ground truth is the **placement** error alone; what free-running decoding adds on
 top of it comes from writing a different tree (and from early mistakes the model then builds on).
 
-Explained in lesson 02 (§9); the figures of the shipped checkpoint are in its README.
+Explained in lesson 02 §9; the figures of the shipped checkpoint are in its README.
 """
 
 from __future__ import annotations
