@@ -4,15 +4,17 @@
 three coordinate bins, the numbering), so when a property fails hypothesis shrinks it to a
 minimal tree: few joints, parents at the root, bins at 0, the identity numbering.
 :func:`random_tree` draws the same kind of tree from a numpy generator, for tests that want
-many fixed examples without hypothesis.
+many fixed examples without hypothesis. :func:`skinned_characters` dresses a drawn tree in a
+small mesh and weights, for the file formats' round trips.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 from hypothesis import strategies as st
 
-from autoconnect_lite import Skeleton
+from autoconnect_lite import Character, Skeleton
 from autoconnect_lite.skeleton import dequantize
 
 
@@ -88,3 +90,39 @@ def random_tree(rng: np.random.Generator, n_joints: int, spread: int = 128) -> S
 
 #: Reward lists for preference-pair properties: 0 … 5 points, as the reward scores.
 rewards = st.lists(st.floats(0.0, 5.0, allow_nan=False), max_size=12)
+
+
+@st.composite
+def skinned_characters(draw, max_joints: int = 10, max_vertices: int = 30) -> Character:
+    """A small skinned character: a :func:`trees` skeleton with its own joint names, a
+    triangle soup of random vertices and faces, and weights on 1 … 6 joints per vertex.
+
+    Coordinates are drawn in [-1, 1] (float64, not only bin centres) and each vertex's
+    weights from [0.05, 1] before normalizing, so the file formats' float precision and
+    their multi-influence layouts (more than four joints a vertex) are both exercised.
+    Shrinks to one joint, three vertices and one face.
+    """
+    skeleton = draw(trees(min_joints=1, max_joints=max_joints))
+    n = skeleton.n_joints
+    coord = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
+    joints = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=n, max_size=n)))
+    prefix = draw(st.sampled_from(["joint", "Bone_", "mixamorig:Hips", "j"]))
+    skeleton = Skeleton(joints.reshape(n, 3), skeleton.parents, [f"{prefix}{i}" for i in range(n)])
+    v = draw(st.integers(3, max_vertices))
+    vertices = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=v, max_size=v)))
+    faces = draw(
+        st.lists(
+            st.lists(st.integers(0, v - 1), min_size=3, max_size=3, unique=True),
+            min_size=1,
+            max_size=2 * v,
+        )
+    )
+    weights = np.zeros((v, n))
+    for row in weights:
+        k = draw(st.integers(1, min(n, 6)))
+        cols = draw(st.lists(st.integers(0, n - 1), min_size=k, max_size=k, unique=True))
+        row[cols] = draw(st.lists(st.floats(0.05, 1.0), min_size=k, max_size=k))
+    weights /= weights.sum(axis=1, keepdims=True)
+    mesh = trimesh.Trimesh(vertices.reshape(v, 3), np.array(faces), process=False)
+    family = draw(st.sampled_from([None, "biped", "drawn"]))
+    return Character(mesh, skeleton, weights, family=family)
