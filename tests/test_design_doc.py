@@ -1,7 +1,8 @@
 """The contract is in the repository: every ``DESIGN §n`` that code, tests, notebooks and
-READMEs cite is a section of ``docs/design.md``, every ``lesson NN §n`` a numbered section of
-that lesson, every other ``§`` in code and READMEs a section of the paper (or of the glTF
-specification); and the README names that file."""
+READMEs cite is a section of ``docs/design.md``, every ``lesson NN §n`` (or
+``appendix_NAME.ipynb §n``) a numbered section of that notebook, every other ``§`` in code
+and READMEs a section of the paper (or of the glTF specification); and the README names
+that file."""
 
 from __future__ import annotations
 
@@ -16,8 +17,10 @@ SECTION = re.compile(r"^## (\d+)\. ", re.MULTILINE)
 LESSON_SECTION = re.compile(r"^## (\d+)(?:\.| ·) ", re.MULTILINE)
 #: ``DESIGN §4``, with what follows it in the same citation: ``DESIGN §0-§2, §7``.
 DESIGN_CITATION = re.compile(r"DESIGN §\d+(?:\s*(?:[-–,]|and)\s*§\d+)*")
-#: ``lesson 02 §12``, also ``lessons 02 §10 and 07 §2``.
+#: ``lesson 03 §9``, also ``lessons 02 §10 and 07 §2``.
 LESSON_CITATION = re.compile(r"[Ll]essons? (\d\d) §(\d+)((?:,? (?:and )?\d\d §\d+)*)")
+#: ``appendix_pretraining.ipynb`` §3 (backquoted or not, in parentheses or not).
+APPENDIX_CITATION = re.compile(r"(appendix_[a-z_]+)\.ipynb`*\)? §(\d+)")
 #: Sections of the Auto-Connect paper that a bare ``§`` may name (DESIGN preamble).
 PAPER_SECTIONS = {"1", "2", "3", "3.1", "3.2", "3.3", "4", "4.1", "4.2", "4.3", "4.4", "5"}
 #: What else may stand before a ``§``: a specification's own sections.
@@ -53,10 +56,12 @@ def cited_sections() -> dict[int, list[str]]:
 
 
 def lesson_sections() -> dict[str, set[int]]:
-    """Lesson number (``"02"``) -> its numbered sections (``## 12. ...`` headings)."""
+    """Lesson number (``"02"``) or appendix name (``"appendix_pretraining"``) -> its numbered
+    sections (``## 12. ...`` headings)."""
     out = {}
-    for path in sorted((REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb")):
-        out[path.name[:2]] = {int(n) for n in LESSON_SECTION.findall(_text(path))}
+    for path in sorted((REPO_ROOT / "notebooks").glob("*.ipynb")):
+        key = path.name[:2] if path.name[:2].isdigit() else path.stem
+        out[key] = {int(n) for n in LESSON_SECTION.findall(_text(path))}
     return out
 
 
@@ -73,12 +78,14 @@ def test_every_cited_lesson_section_exists():
     assert len(lessons) >= 8 and all(lessons.values())
     found, missing = 0, []
     for path in _files((".py", ".ipynb", ".md")):
-        for match in LESSON_CITATION.finditer(_text(path)):
-            pairs = [(match[1], match[2]), *re.findall(r"(\d\d) §(\d+)", match[3])]
-            for lesson, n in pairs:
-                found += 1
-                if int(n) not in lessons.get(lesson, set()):
-                    missing.append(f"{path.relative_to(REPO_ROOT)}: lesson {lesson} §{n}")
+        text = _text(path)
+        pairs = APPENDIX_CITATION.findall(text)
+        for match in LESSON_CITATION.finditer(text):
+            pairs += [(match[1], match[2]), *re.findall(r"(\d\d) §(\d+)", match[3])]
+        for lesson, n in pairs:
+            found += 1
+            if int(n) not in lessons.get(lesson, set()):
+                missing.append(f"{path.relative_to(REPO_ROOT)}: {lesson} §{n}")
     assert found >= 10, "the course cites lesson sections; the scan found almost none"
     assert not missing, f"lesson sections cited but not in the notebooks: {missing}"
 
@@ -93,7 +100,8 @@ def test_every_other_section_sign_names_the_paper():
         if path.name == "test_design_doc.py":  # this file's examples
             continue
         text = _text(path)
-        covered = [m.span() for rx in (DESIGN_CITATION, LESSON_CITATION) for m in rx.finditer(text)]
+        citations = (DESIGN_CITATION, LESSON_CITATION, APPENDIX_CITATION)
+        covered = [m.span() for rx in citations for m in rx.finditer(text)]
         allowed = own | PAPER_SECTIONS if path == DESIGN else PAPER_SECTIONS
         for m in re.finditer(r"§ ?(\d+(?:\.\d+)?)", text):
             if any(a <= m.start() < b for a, b in covered):

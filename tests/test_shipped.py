@@ -198,7 +198,7 @@ def test_a_validation_curve_is_the_logged_rows_against_the_examples_seen():
     assert curve.summary == stored("rigformer", "summary.json")
 
 
-#: The scaling sweep of lesson 02 §12: training characters at the ablations' budget, and
+#: The scaling sweep of ``appendix_pretraining.ipynb`` §3: training characters at the ablations' budget, and
 #: widths at equal compute, each beside ``ablations/baseline``.
 CHARACTER_RUNS = ("scaling/characters_500", "ablations/baseline", "scaling/characters_8000")
 WIDTH_RUNS = ("scaling/width_64", "ablations/baseline", "scaling/width_256")

@@ -230,7 +230,7 @@ def home_lesson(path: str) -> str | None:
 
 def reached(notebook: Path) -> list[str]:
     """The files a notebook reaches (see the module docstring), in reading order."""
-    number = notebook.name[:2]
+    number = _key(notebook)
     order: list[str] = []
     stack = [m for m in reversed(used_modules(notebook)) if scaffolding_reason(m) is None]
     while stack:
@@ -249,16 +249,26 @@ def reached(notebook: Path) -> list[str]:
     return order
 
 
+def _key(notebook: Path) -> str:
+    """``"02"`` for a lesson, ``"appendix_pretraining"`` for an appendix notebook."""
+    return notebook.name[:2] if notebook.name[:2].isdigit() else notebook.stem
+
+
+def _heading(key: str) -> str:
+    return f"Lesson {key}" if key.isdigit() else f"Appendix `{key}`"
+
+
 def _title(notebook: Path) -> str:
     cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
     heading = "".join(cells[0]["source"]).splitlines()[0].lstrip("# ").strip()
-    return re.sub(r"^(Lesson )?\d\d\s*[·—-]\s*", "", heading)
+    return re.sub(r"^(Lesson \d\d|\d\d|Appendix)\s*[·—-]\s*", "", heading)
 
 
 def reading_path() -> list[Lesson]:
     """The lessons, each with its files to read (see the module docstring)."""
-    notebooks = sorted((REPO / "notebooks").glob("[0-9][0-9]_*.ipynb"))
-    reach = {nb.name[:2]: reached(nb) for nb in notebooks}
+    folder = REPO / "notebooks"
+    notebooks = sorted(folder.glob("[0-9][0-9]_*.ipynb")) + sorted(folder.glob("appendix_*.ipynb"))
+    reach = {_key(nb): reached(nb) for nb in notebooks}
     owner: dict[str, str] = {}
     for number, files in reach.items():
         for path in files:
@@ -269,7 +279,7 @@ def reading_path() -> list[Lesson]:
                 owner.setdefault(path, number)
     lessons = []
     for nb in notebooks:
-        number = nb.name[:2]
+        number = _key(nb)
         lesson = Lesson(number, _title(nb), f"notebooks/{nb.name}")
         for path in reach[number]:
             (lesson.files if owner[path] == number else lesson.earlier).append(path)
@@ -308,7 +318,7 @@ def render(lessons: list[Lesson]) -> str:
     for lesson in lessons:
         lines = sum(lines_of(f) for f in lesson.files)
         out += [
-            f"## Lesson {lesson.number}: {lesson.title}",
+            f"## {_heading(lesson.number)}: {lesson.title}",
             "",
             f"`{lesson.notebook}`: {len(lesson.files)} files, {lines:,} lines.",
             "",
@@ -321,8 +331,8 @@ def render(lessons: list[Lesson]) -> str:
             ]
             out.append("")
         if lesson.earlier:
-            names = ", ".join(f"`{f}` ({on_path[f]})" for f in lesson.earlier)
-            out += [f"Also used, read in the lesson named: {names}.", ""]
+            names = ", ".join(f"`{f}` ({_heading(on_path[f]).lower()})" for f in lesson.earlier)
+            out += [f"Also used, read where named: {names}.", ""]
     out += [
         "## Scaffolding",
         "",
