@@ -1,4 +1,4 @@
-"""Blender imports the course's exports right (issue 9: real tools accept the output).
+"""Blender imports the course's exports right (real tools accept the output).
 
 Zoo characters are saved with ``save_character`` and opened by Blender's own glTF importer
 (PyPI ``bpy`` in ``.venv-blender``, one Blender process for all files). What Blender
@@ -89,7 +89,7 @@ def exported(tmp_path_factory) -> dict[str, Exported]:
     )
     return {
         key: Exported(character, path, animation, report)
-        for (key, (character, path, animation)), report in zip(cases.items(), reports)
+        for (key, (character, path, animation)), report in zip(cases.items(), reports, strict=True)
     }
 
 
@@ -225,7 +225,7 @@ def test_animation_poses_bones_and_mesh_as_our_skinning(exported):
     mesh = _only(case.report["meshes"], "mesh")["name"]
     poses = case.report["poses"]
     assert [p["frame"] for p in poses] == SCENE_FRAMES
-    for frame, pose in zip(POSED_FRAMES, poses):
+    for frame, pose in zip(POSED_FRAMES, poses, strict=True):
         rotations = case.animation[frame]
         heads = np.array([pose["bone_heads"][armature][n] for n in c.skeleton.names])
         np.testing.assert_allclose(heads, posed_joints(c.skeleton, rotations), atol=ATOL)
@@ -241,7 +241,7 @@ def test_import_failure_names_the_file(tmp_path, tube_character):
     save_character(tube_character, good)
     broken = tmp_path / "broken.glb"
     broken.write_bytes(good.read_bytes()[:200])  # a cut-off container
-    with pytest.raises(BlenderImportError, match="broken.glb"):
+    with pytest.raises(BlenderImportError, match=r"broken\.glb"):
         inspect_many_in_blender([good, broken])
 
 
@@ -257,7 +257,7 @@ def test_inspect_in_blender_describes_one_file(tmp_path, tube_character):
 
 
 def test_missing_file_is_reported_before_blender_starts(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nothing.glb"):
+    with pytest.raises(FileNotFoundError, match=r"nothing\.glb"):
         inspect_in_blender(tmp_path / "nothing.glb")
 
 

@@ -1,4 +1,4 @@
-"""Rigging any mesh (issue 9): ``rig_mesh`` and ``autoconnect-lite rig``.
+"""Rigging any mesh: ``rig_mesh`` and ``autoconnect-lite rig``.
 
 One run of the real console script rigs a zoo mesh that was scaled by 100 and moved, and
 writes a .glb and RigNet text; the output must come back in that frame and units, pass the
@@ -442,7 +442,7 @@ def test_evaluate_rig_drops_end_joints_only_against_artists(capsys):
 
 
 def test_rig_mesh_rejects_what_is_not_a_mesh():
-    with pytest.raises(RigInputError, match="trimesh.Trimesh"):
+    with pytest.raises(RigInputError, match=r"trimesh\.Trimesh"):
         rig_mesh(np.zeros((10, 3)), progress=False)
     with pytest.raises(ValueError, match="temperature"):
         RigOptions(temperature=0)

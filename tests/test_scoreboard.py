@@ -125,7 +125,7 @@ def test_a_file_without_the_figure_is_refused(tmp_path, monkeypatch):
     (tmp_path / source).parent.mkdir(parents=True)
     (tmp_path / source).write_text(json.dumps(raw))
     monkeypatch.setattr(scoreboard, "CHECKPOINTS", tmp_path)
-    with pytest.raises(ValueError, match="has no mean_tokens for rigformer$"):
+    with pytest.raises(ValueError, match=r"has no mean_tokens for rigformer$"):
         scoreboard.claim("tokens")[0].shipped()
 
 

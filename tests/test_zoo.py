@@ -1,4 +1,4 @@
-"""Tests of the zoo: procedural rigged characters (issue 3, DESIGN §0-§2, §7)."""
+"""Tests of the zoo: procedural rigged characters (DESIGN §0-§2, §7)."""
 
 from __future__ import annotations
 
@@ -229,7 +229,7 @@ def test_characters_pose_with_lbs(zoo):
 
 
 def test_bad_family_or_seed_is_refused_clearly():
-    with pytest.raises(ValueError, match="unknown zoo family 'unicorn'.*biped"):
+    with pytest.raises(ValueError, match=r"unknown zoo family 'unicorn'.*biped"):
         make_character("unicorn", 0)
     with pytest.raises(ValueError, match="non-negative integer"):
         make_character("biped", -1)
@@ -381,5 +381,6 @@ def _assert_same_file(io, made, shipped):
     assert np.allclose(a.weights, b.weights, atol=1e-4)
     warnings.warn(
         f"{shipped.name} regenerates equal up to float rounding, not byte for byte "
-        "(this CPU's vectorized math differs from the one that made the samples)"
+        "(this CPU's vectorized math differs from the one that made the samples)",
+        stacklevel=2,
     )

@@ -57,9 +57,7 @@ from .preferences import PreferenceSet
 #: The DPO term of each loss: ``(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta)``
 #: -> a scalar tensor; ``"sft"`` has none (the SFT term alone).
 DPO_TERMS = {
-    "reward_weighted": lambda pg, pb, rg, rb, r_good, r_bad, beta: reward_weighted_dpo_loss(
-        pg, pb, rg, rb, r_good, r_bad, beta
-    ),
+    "reward_weighted": reward_weighted_dpo_loss,
     "plain": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_loss(pg, pb, rg, rb, beta),
     "ipo": lambda pg, pb, rg, rb, r_good, r_bad, beta: ipo_loss(pg, pb, rg, rb, beta),
     "dpo_positive": lambda pg, pb, rg, rb, r_good, r_bad, beta: dpo_positive_loss(
@@ -161,8 +159,8 @@ def pair_batch(prefs: PreferenceSet, tokenizer: Tokenizer, idx: np.ndarray, devi
     c, g, b = prefs.pairs[idx].T
     points = torch.from_numpy(prefs.points[c]).to(device)
     sequences = sequence_batch(
-        [prefs.candidate(ci, k) for ci, k in zip(c, g)]
-        + [prefs.candidate(ci, k) for ci, k in zip(c, b)],
+        [prefs.candidate(ci, k) for ci, k in zip(c, g, strict=True)]
+        + [prefs.candidate(ci, k) for ci, k in zip(c, b, strict=True)],
         tokenizer,
     )
     return {

@@ -65,7 +65,7 @@ class PreferenceConfig:
         Which of the rule's pairs are kept: ``"all"`` (the paper), ``"beats_greedy"``
         (needs ``greedy_first``): only pairs whose preferred side has a higher reward than
         the greedy candidate's, so every pair points past what greedy decoding already
-        writes (issue 18: with ``"all"``, the greedy candidate is the preferred side of
+        writes (measured: with ``"all"``, the greedy candidate is the preferred side of
         most pairs); or ``"over_greedy"`` (the course's measured variant, needs
         ``greedy_first``): at most one pair per character, its best sample as the preferred
         side and the greedy candidate as the dispreferred one, when the sample beats greedy
@@ -361,18 +361,18 @@ def build_preference_set(
                 cands.append(mine)
                 rewards.append(r)
             bar.update(len(idx))
-    longest = max(max(len(s) for s in gts), max(len(s) for c in cands for s in c))
     flat = [s for mine in cands for s in mine]
+    longest = max(len(s) for s in (*gts, *flat))
     cand_arr = _padded(flat, tokenizer.PAD, longest).reshape(len(cands), k, longest)
-    rewards = np.stack(rewards).astype(np.float64)
+    reward_arr = np.stack(rewards).astype(np.float64)
     return PreferenceSet(
         families=np.asarray(data.families, dtype=str),
         seeds=np.asarray(data.seeds, dtype=np.int64),
         points=np.stack(points),
         gt_tokens=_padded(gts, tokenizer.PAD, longest),
         candidate_tokens=cand_arr,
-        rewards=rewards,
-        pairs=pair_candidates(rewards, config.threshold, config.margin, config.pairing),
+        rewards=reward_arr,
+        pairs=pair_candidates(reward_arr, config.threshold, config.margin, config.pairing),
         pad=int(tokenizer.PAD),
         config=dataclasses.asdict(config),
     )

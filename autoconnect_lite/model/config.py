@@ -148,7 +148,7 @@ class RigFormerConfig:
     zoo_shape : str
         The zoo shape of the training and validation characters: ``"base"`` (the original
         zoo; configs written before the knob existed load as this), ``"varied"``
-        (stylized proportions and surfaces of separate pieces, issue 17) or ``"mixed"``
+        (stylized proportions and surfaces of separate pieces) or ``"mixed"``
         (half of each, :data:`TRAINING_SHAPES`).
     held_out_family : str or None
         A zoo family left out of training and validation (the other families take turns),
@@ -193,7 +193,9 @@ class RigFormerConfig:
     augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
-        self.betas = tuple(self.betas)
+        if len(self.betas) != 2:
+            raise ValueError(f"betas must be two numbers (Adam's beta1, beta2), got {self.betas!r}")
+        self.betas = (self.betas[0], self.betas[1])  # a tuple, also when read from JSON
         if isinstance(self.augment, dict):
             self.augment = Augmentation.from_dict(self.augment)
         elif not isinstance(self.augment, Augmentation):

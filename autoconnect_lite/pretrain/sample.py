@@ -371,7 +371,8 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
     report = Report("predictions")
     for i, (pred, gt) in enumerate(zip(predictions, ground_truths, strict=True)):
         report.add(str(i), skeleton_report_row(pred.skeleton, gt))
-    return report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
+    summary = report.summary({"mean_tokens": float(np.mean([len(p.tokens) for p in predictions]))})
+    return {k: v for k, v in summary.items() if not isinstance(v, str)}  # all numbers here
 
 
 def predict_chosen(
@@ -484,7 +485,10 @@ def evaluate_on_zoo(
             chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
             t0 = time.perf_counter()
             pts = np.stack(
-                [shape_points(c.mesh, model.config.n_points, s) for c, (_, s) in zip(chars, chunk)]
+                [
+                    shape_points(c.mesh, model.config.n_points, s)
+                    for c, (_, s) in zip(chars, chunk, strict=True)
+                ]
             )
             if candidates == 1:
                 preds = predict_skeletons(model, pts, 1, options)
@@ -493,15 +497,17 @@ def evaluate_on_zoo(
                     model, pts, candidates, options, seed_start + start, reference
                 )
             seconds += time.perf_counter() - t0
-            for (family, s), c, pred in zip(chunk, chars, preds):
+            for (family, s), c, decoded in zip(chunk, chars, preds, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
-                if pred.valid and refine != "none":
+                pred = decoded
+                if pred.skeleton is not None and refine != "none":
                     refined = refine_with_field(pred.skeleton, field, refine)
                     pred = dataclasses.replace(pred, skeleton=refined)
-                row = skeleton_report_row(pred.skeleton, c.skeleton)
-                if pred.valid:
-                    row["outside_rate"] = outside_rate(pred.skeleton.joints, field)
-                    row["joint_ratio"] = pred.skeleton.n_joints / c.skeleton.n_joints
+                skeleton = pred.skeleton
+                row = skeleton_report_row(skeleton, c.skeleton)
+                if skeleton is not None:
+                    row["outside_rate"] = outside_rate(skeleton.joints, field)
+                    row["joint_ratio"] = skeleton.n_joints / c.skeleton.n_joints
                 report.add(f"{family}/{s}", row)
                 tokens.append(len(pred.tokens))
                 predictions.append(pred)

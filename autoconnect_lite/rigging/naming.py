@@ -381,9 +381,9 @@ class _Shape:
         rise = self.p[top] - self.p[hips]
         if rise[2] < 0.1 * self.height:
             raise NamingError("the arms are not above the hips")
-        for bone, j in zip(_spine_names(len(spine)), spine, strict=True):
-            if bone:
-                bones[bone] = j
+        bones.update(
+            {bone: j for bone, j in zip(_spine_names(len(spine)), spine, strict=True) if bone}
+        )
         self._neck_and_head(top, arms, left, bones)
         for arm in arms:
             reach = (self.p[self.subtrees[arm]] - self.p[top]) @ left
@@ -481,9 +481,10 @@ class _Shape:
 
 def _spine_names(n: int) -> list[str | None]:
     """Names of the n joints from the hips' child up to the arms' joint."""
+    names: list[str | None] = ["spine", "chest", "upperChest"]
     if n <= 3:
-        return ["spine", "chest", "upperChest"][:n]
-    return ["spine"] + [None] * (n - 3) + ["chest", "upperChest"]
+        return names[:n]
+    return names[:1] + [None] * (n - 3) + names[1:]
 
 
 def _head_of(chain: list[int], p: np.ndarray, base: int, sk: Skeleton) -> int:

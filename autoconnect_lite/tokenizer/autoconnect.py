@@ -340,9 +340,9 @@ class AutoConnectTokenizer:
                 if pos < T and toks[pos] == EOS:
                     pos += 1
                     break
-                if pos >= T or toks[pos] != E1 and toks[pos] >= n:
-                    first = "a coordinate bin or E1" if count > 1 else "a coordinate bin"
-                    stop(f"EOS or the first token of level {level + 1} ({first})")
+                if pos >= T or (toks[pos] != E1 and toks[pos] >= n):
+                    opening = "a coordinate bin or E1" if count > 1 else "a coordinate bin"
+                    stop(f"EOS or the first token of level {level + 1} ({opening})")
                 level += 1
                 start = len(bins)
                 for k in range(count):

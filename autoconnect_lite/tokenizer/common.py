@@ -150,7 +150,7 @@ def split_token_ids(tokens, vocab_size: int) -> tuple[list[int], str | None]:
         raise TokenizationError(f"tokens must be a 1-D sequence of integer ids: {exc}") from None
     if arr.ndim != 1:
         raise TokenizationError(f"tokens must be a 1-D sequence of ids, got shape {arr.shape}")
-    if arr.dtype.kind == "b" or arr.dtype.kind not in "iuf" and len(arr):
+    if arr.dtype.kind == "b" or (arr.dtype.kind not in "iuf" and len(arr)):
         raise TokenizationError(f"tokens must be integer ids, got dtype {arr.dtype}")
     not_integer = np.zeros(len(arr), dtype=bool)
     if arr.dtype.kind == "f":
@@ -273,7 +273,7 @@ def pad_sequences(
     tokens = torch.full((b, t), pad, dtype=torch.long)
     levels = torch.zeros((b, t), dtype=torch.long)
     mask = torch.zeros((b, t), dtype=torch.bool)
-    for i, (s, lv) in enumerate(zip(sequences, level_lists)):
+    for i, (s, lv) in enumerate(zip(sequences, level_lists, strict=True)):
         tokens[i, : len(s)] = torch.as_tensor(s, dtype=torch.long)
         levels[i, : len(s)] = torch.as_tensor(lv, dtype=torch.long)
         mask[i, : len(s)] = True

@@ -1,4 +1,4 @@
-"""How a character is built, measured the same way on zoo and real characters (issue 17).
+"""How a character is built, measured the same way on zoo and real characters.
 
 :func:`describe_build` measures one character (zoo or loaded from a file) in its own
 frame, z up:
@@ -252,7 +252,9 @@ def format_build_table(table: dict) -> str:
     lines = [head, "|" + "---|" * 8]
     for r in table["rows"]:
         cells = []
-        for m, fmt in zip(MEASURES, ("{:.2f}", "{:.2f}", "{:.2f}", "{:.0f}", "{:.1f}", "{:.0%}")):
+        for m, fmt in zip(
+            MEASURES, ("{:.2f}", "{:.2f}", "{:.2f}", "{:.0f}", "{:.1f}", "{:.0%}"), strict=True
+        ):
             s = r[m]
             if s is None:
                 cells.append("-")
