@@ -14,6 +14,9 @@ from .skeleton import Skeleton, SkeletonError
 
 #: Rows of a weight matrix must sum to 1 within this tolerance.
 WEIGHT_SUM_TOL = 1e-3
+#: A joint influences a vertex when its weight is at least this (DESIGN §7): the one value
+#: the skinning metrics, near contact and :meth:`Character.influences` all use.
+INFLUENCE_THRESHOLD = 0.05
 
 
 class CharacterError(ValueError):
@@ -132,7 +135,7 @@ class Character:
         mesh, skeleton, transform = normalize(self.mesh, self.skeleton)
         return Character(mesh, skeleton, self.weights, self.family), transform
 
-    def influences(self, threshold: float = 0.05) -> np.ndarray:
+    def influences(self, threshold: float = INFLUENCE_THRESHOLD) -> np.ndarray:
         """(V, J) bool: joint j influences vertex v when its weight is ``>= threshold``."""
         return self.weights >= threshold
 
@@ -203,4 +206,11 @@ def _check_weights(weights, n_vertices: int, n_joints: int) -> np.ndarray:
     return w / w.sum(axis=1, keepdims=True)
 
 
-__all__ = ["Character", "CharacterError", "Similarity", "SkeletonError", "normalize"]
+__all__ = [
+    "INFLUENCE_THRESHOLD",
+    "Character",
+    "CharacterError",
+    "Similarity",
+    "SkeletonError",
+    "normalize",
+]

@@ -344,6 +344,132 @@ class Skeleton:
         )
 
 
+# ---------------------------------------------------------------------- handles (DESIGN §7)
+def as_points(points) -> np.ndarray:
+    """``points`` as a checked (N, 3) float64 array; a clear ``ValueError`` otherwise."""
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"points must have shape (V, 3), got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError(f"point {int(np.flatnonzero(~np.isfinite(p).all(1))[0])} is not finite")
+    return p
+
+
+def handle_segments(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The segments that make up every joint's handle (DESIGN §7).
+
+    Joint ``j`` deforms the region of its bones, the segments from ``j`` to each of its
+    children; a leaf's handle is its own point (a segment of length 0).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+        J joints.
+
+    Returns
+    -------
+    starts : (S, 3) array of float64
+        Start point of each segment (always the handle's own joint).
+    ends : (S, 3) array of float64
+        End point (a child joint; equal to the start for a leaf's point handle).
+    owner : (S,) array of int64
+        The joint whose handle each segment belongs to, sorted, so a joint's segments are
+        adjacent. Every joint owns at least one segment: one per child, or its own point
+        when it is a leaf.
+    """
+    owner, end_joint = [], []
+    for j in range(skeleton.n_joints):
+        kids = skeleton.children[j] or (j,)
+        owner.extend([j] * len(kids))
+        end_joint.extend(kids)
+    owner_arr = np.asarray(owner, dtype=np.int64)
+    return skeleton.joints[owner_arr], skeleton.joints[np.asarray(end_joint)], owner_arr
+
+
+def segment_distances(
+    points: np.ndarray, starts: np.ndarray, ends: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from every point to every segment, and the closest point's parameter.
+
+    Parameters
+    ----------
+    points : (V, 3) array of float64
+    starts, ends : (S, 3) arrays of float64
+        Segment end points; a segment with ``start == end`` is a point.
+
+    Returns
+    -------
+    distances : (V, S) array of float64
+    t : (V, S) array of float64
+        In ``[0, 1]``: the closest point is ``start + t (end - start)`` (0 for a point).
+    """
+    d = ends - starts  # (S, 3)
+    len2 = np.einsum("sa,sa->s", d, d)
+    rel = points[:, None, :] - starts[None, :, :]  # (V, S, 3)
+    t = np.einsum("vsa,sa->vs", rel, d) / np.where(len2 > 0, len2, 1.0)
+    t = np.clip(np.where(len2 > 0, t, 0.0), 0.0, 1.0)
+    sq = np.zeros(t.shape)
+    for a in range(3):  # |point - (start + t d)|^2 a coordinate at a time: no (V, S, 3) copies
+        gap = points[:, a, None] - (starts[:, a] + t * d[:, a])
+        sq += gap * gap
+    return np.sqrt(sq), t
+
+
+def nearest_handle_segment(points, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to every joint's handle, and which of its segments is the closest.
+
+    Parameters
+    ----------
+    points : (V, 3) array of float
+    skeleton : Skeleton
+        J joints.
+
+    Returns
+    -------
+    distances : (V, J) array of float64
+        Euclidean distance from each point to each joint's handle (DESIGN §7).
+    end_points : (V, J, 3) array of float64
+        For each (point, joint), the far end of the handle segment closest to the point
+        (the child joint of that bone; the joint itself for a leaf).
+    """
+    p = as_points(points)
+    starts, ends, owner = handle_segments(skeleton)
+    seg_d, _ = segment_distances(p, starts, ends)
+    # (J, K) segments of every joint (K = most children), padded with a column of inf: the
+    # first nearest segment of each joint is an argmin over K instead of a loop over S
+    n_seg = np.bincount(owner, minlength=skeleton.n_joints)
+    first = np.r_[0, np.cumsum(n_seg)[:-1]]  # owner is sorted: a joint's segments are adjacent
+    k = np.arange(n_seg.max())
+    table = np.where(k < n_seg[:, None], first[:, None] + k, len(owner))
+    padded = np.concatenate([seg_d, np.full((len(p), 1), np.inf)], axis=1)[:, table]  # (V, J, K)
+    pick = np.argmin(padded, axis=2)
+    best = table[np.arange(skeleton.n_joints), pick]
+    return np.take_along_axis(padded, pick[..., None], axis=2)[..., 0], ends[best]
+
+
+def handle_distances(points, skeleton: Skeleton) -> np.ndarray:
+    """Straight-line distance from every point to every joint's handle (DESIGN §7).
+
+    Parameters
+    ----------
+    points : (V, 3) array of float
+    skeleton : Skeleton
+        J joints.
+
+    Returns
+    -------
+    (V, J) array of float64
+        Distance to the nearest of joint ``j``'s bones, or to the joint itself for a leaf.
+
+    Examples
+    --------
+    >>> sk = Skeleton([[0, 0, 0], [0, 0, 1]], [-1, 0])
+    >>> handle_distances([[1.0, 0.0, 0.5]], sk).tolist()  # the bone; then the leaf's point
+    [[1.0, 1.118033988749895]]
+    """
+    return nearest_handle_segment(points, skeleton)[0]
+
+
 # ---------------------------------------------------------------------- input checks
 def _as_joints(joints) -> np.ndarray:
     try:

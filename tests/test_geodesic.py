@@ -7,6 +7,7 @@ import pytest
 import trimesh
 
 from autoconnect_lite import Skeleton
+from autoconnect_lite.skeleton import handle_segments
 from autoconnect_lite.skinning import geodesic
 
 
@@ -25,7 +26,7 @@ def u_shape(pitch: float = 0.02):
 def test_handles_follow_design_section_7():
     # joint 0 has two children; 1 is a leaf; 2 has one child 3 (a leaf)
     sk = Skeleton([[0, 0, 0], [1, 0, 0], [0, 0, 1], [0, 0, 2]], [-1, 0, 0, 2])
-    starts, ends, owner = geodesic.handle_segments(sk)
+    starts, ends, owner = handle_segments(sk)
     assert sorted(owner.tolist()) == [0, 0, 1, 2, 3]
     leaf = np.flatnonzero(owner == 1)[0]
     np.testing.assert_array_equal(starts[leaf], ends[leaf])  # a leaf's handle is its point

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from strategies import trees
 
 from autoconnect_lite import Skeleton, SkeletonError
-from autoconnect_lite.skeleton import dequantize, quantize
+from autoconnect_lite.skeleton import dequantize, handle_distances, nearest_handle_segment, quantize
 
 
 @settings(max_examples=60, deadline=None)
@@ -171,3 +172,54 @@ def test_only_leaves_other_than_the_root_can_be_removed():
     single = Skeleton([[0, 0, 0]], [-1])
     with pytest.raises(SkeletonError, match="joint 0 is not a leaf other than the root"):
         single.without_leaves([0])
+
+
+# ---------------------------------------------------------------------- handles (DESIGN §7)
+def _brute_handle_distances(points, sk: Skeleton, samples: int = 2001):
+    """Distance from each point to the nearest of many points sampled on each handle: a
+    joint's bones (to each child) or, for a leaf, its own point. Returns the distances
+    and the largest gap between neighbouring samples (the reference's resolution)."""
+    t = np.linspace(0.0, 1.0, samples)[:, None]
+    out = np.empty((len(points), sk.n_joints))
+    gap = 0.0
+    for j in range(sk.n_joints):
+        handle = [sk.joints[j][None]]
+        for c in sk.children[j]:
+            handle.append(sk.joints[j] + t * (sk.joints[c] - sk.joints[j]))
+            gap = max(gap, float(np.linalg.norm(sk.joints[c] - sk.joints[j])) / (samples - 1))
+        handle = np.concatenate(handle)
+        out[:, j] = np.linalg.norm(points[:, None] - handle[None], axis=2).min(axis=1)
+    return out, gap
+
+
+@settings(max_examples=40, deadline=None)
+@given(trees(max_joints=12), st.integers(0, 2**31 - 1))
+def test_handle_distances_match_a_brute_force_reference(sk: Skeleton, seed):
+    pts = np.random.default_rng(seed).uniform(-0.7, 0.7, size=(25, 3))
+    got = handle_distances(pts, sk)
+    want, gap = _brute_handle_distances(pts, sk)
+    assert got.shape == (25, sk.n_joints)
+    # the true distance is at most the sampled one, and less by at most half a sample gap
+    assert (got <= want + 1e-12).all()
+    np.testing.assert_allclose(got, want, atol=gap / 2 + 1e-12, rtol=0)
+    # the far end of the nearest segment is a child of the joint, or the leaf itself
+    _, ends = nearest_handle_segment(pts, sk)
+    for j in range(sk.n_joints):
+        allowed = sk.joints[list(sk.children[j]) or [j]]
+        assert (np.abs(ends[:, j, None] - allowed[None]).max(axis=2).min(axis=1) == 0).all()
+
+
+def test_handle_distances_by_hand():
+    sk = Skeleton([[0, 0, 0], [0, 0, 1], [1, 0, 1]], [-1, 0, 1])
+    d = handle_distances(np.array([[0.5, 0, 0.5], [2, 0, 1]]), sk)
+    np.testing.assert_allclose(d[0], [0.5, 0.5, np.hypot(0.5, 0.5)])
+    np.testing.assert_allclose(d[1], [np.hypot(2, 0), 1.0, 1.0])
+
+
+@pytest.mark.parametrize(
+    ("points", "match"),
+    [(np.zeros((4, 2)), r"shape \(V, 3\)"), ([[0.0, np.nan, 0.0]], "point 0 is not finite")],
+)
+def test_handle_distances_reject_bad_points(points, match):
+    with pytest.raises(ValueError, match=match):
+        handle_distances(points, Skeleton([[0, 0, 0]], [-1]))

@@ -382,10 +382,10 @@ def test_field_views_draw_one_panel_per_field(tube):
 # ---------------------------------------------------------------------- fast path = reference
 def _reference_end_joint(points, sk):
     """The straightforward nearest-segment loop and (V, J, J) end-point match."""
-    from autoconnect_lite.skinning.geodesic import _segment_distances, handle_segments
+    from autoconnect_lite.skeleton import handle_segments, segment_distances
 
     starts, ends, owner = handle_segments(sk)
-    seg_d, _ = _segment_distances(np.asarray(points, dtype=np.float64), starts, ends)
+    seg_d, _ = segment_distances(np.asarray(points, dtype=np.float64), starts, ends)
     dist = np.full((len(points), sk.n_joints), np.inf)
     best = np.zeros((len(points), sk.n_joints), dtype=np.int64)
     for s, j in enumerate(owner):
@@ -421,7 +421,7 @@ def dragon():
 
 
 def test_features_match_the_reference_loops(dragon):
-    from autoconnect_lite.skinning.geodesic import nearest_handle_segment
+    from autoconnect_lite.skeleton import nearest_handle_segment
 
     ch, f = dragon
     some = np.arange(0, ch.n_vertices, 4)  # the reference holds (V, J, J, 3) floats

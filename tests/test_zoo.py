@@ -14,11 +14,11 @@ from scipy.sparse.csgraph import connected_components
 from autoconnect_lite import Character, Skeleton, lbs
 from autoconnect_lite.cli import main
 from autoconnect_lite.paths import DATA_SAMPLES
+from autoconnect_lite.skeleton import handle_distances
 from autoconnect_lite.zoo import (
     FAMILIES,
     TEST_SEED_START,
     check_training_seeds,
-    handle_distances,
     iter_characters,
     make_character,
     near_contact_mask,
@@ -208,13 +208,6 @@ def test_near_contact_mask_on_a_chain_with_all_weight_on_the_first_joint(tube_ch
     assert not mask[z < z1 - 0.02].any()
     assert mask[z > z1 + 0.02].all()
     assert not near_contact_mask(c).any()
-
-
-def test_handle_distances_use_bones_and_leaf_points():
-    sk = Skeleton([[0, 0, 0], [0, 0, 1], [1, 0, 1]], [-1, 0, 1])
-    d = handle_distances(np.array([[0.5, 0, 0.5], [2, 0, 1]]), sk)
-    assert np.allclose(d[0], [0.5, 0.5, np.hypot(0.5, 0.5)])
-    assert np.allclose(d[1], [np.hypot(2, 0), 1.0, 1.0])
 
 
 def test_characters_pose_with_lbs(zoo):

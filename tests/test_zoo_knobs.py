@@ -11,6 +11,7 @@ import pytest
 
 from autoconnect_lite import Character, Skeleton, lbs
 from autoconnect_lite.cli import main
+from autoconnect_lite.skeleton import handle_distances
 from autoconnect_lite.zoo import (
     FAMILIES,
     TEST_SEED_START,
@@ -23,7 +24,6 @@ from autoconnect_lite.zoo import (
 )
 from autoconnect_lite.zoo.builder import rotation
 from autoconnect_lite.zoo.contact import (
-    handle_distances,
     mass_outside_nearest,
     mass_outside_nearest_share,
 )

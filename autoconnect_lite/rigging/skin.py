@@ -35,14 +35,14 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..character import Character, CharacterError, Similarity, normalize
+from ..character import INFLUENCE_THRESHOLD, Character, CharacterError, Similarity, normalize
 from ..devices import resolve_device
 from ..io.frame import gltf_to_z_up
 from ..io.gltf_skeleton import load_gltf_mesh, load_gltf_skeleton
 from ..io.obj import read_obj
 from ..io.rignet import load_rignet_skeleton, rig_candidates
 from ..skeleton import Skeleton
-from ..skinning import INFLUENCE_THRESHOLD, predict_weights
+from ..skinning import predict_weights
 from .mesh import RigInputError, check_mesh, check_mesh_path, load_mesh
 from .pipeline import skinning_model
 from .stages import seconds_line, timed_stages

@@ -15,9 +15,10 @@
 Explained in lesson 05.
 """
 
+from ..character import INFLUENCE_THRESHOLD
 from .checkpoint import load_checkpoint, save_checkpoint
 from .features import SkinFeatures, compute_features, pair_features, weight_features
-from .metrics import INFLUENCE_THRESHOLD, SkinningMetrics, avg_l1, mean_metrics, skinning_metrics
+from .metrics import SkinningMetrics, avg_l1, mean_metrics, skinning_metrics
 from .model import (
     BoneProbabilityModule,
     SkinningConfig,

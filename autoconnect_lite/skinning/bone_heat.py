@@ -57,8 +57,7 @@ from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from ..skeleton import Skeleton
-from .geodesic import _segment_distances, handle_segments
+from ..skeleton import Skeleton, handle_segments, segment_distances
 from .weld import weld
 
 #: Handles this much (relative) further than the nearest still count as nearest.
@@ -119,13 +118,13 @@ def heat_segments(
     leaf_length : float
         A leaf's handle is a segment continuing its parent's bone by this fraction of that
         bone's length (Blender's glTF importer gives a leaf bone its parent's length); 0
-        keeps the leaf's point (:func:`~.geodesic.handle_segments`).
+        keeps the leaf's point (:func:`~autoconnect_lite.skeleton.handle_segments`).
 
     Returns
     -------
     starts, ends : (S, 3) arrays of float64
     owner : (S,) array of int64
-        As :func:`~.geodesic.handle_segments` returns them.
+        As :func:`~autoconnect_lite.skeleton.handle_segments` returns them.
     """
     starts, ends, owner = handle_segments(skeleton)
     if leaf_length > 0:
@@ -171,7 +170,7 @@ def visible_nearest_handles(
     """
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     starts, ends, owner = heat_segments(skeleton, leaf_length)
-    seg_d, t = _segment_distances(vertices, starts, ends)  # (V, S)
+    seg_d, t = segment_distances(vertices, starts, ends)  # (V, S)
     distance = seg_d.min(axis=1)
     tied = seg_d <= distance[:, None] * (1 + TIE_TOLERANCE)
     # a bone's far end is its child's joint, where the child's handle starts: a vertex

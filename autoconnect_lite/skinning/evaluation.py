@@ -19,12 +19,12 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .. import zoo
-from ..character import Character
+from ..character import INFLUENCE_THRESHOLD, Character
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
 from ..zoo.knobs import knob_suffix
 from .features import check_end_joints, compute_features, end_joints_suffix, with_end_joints
-from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
+from .metrics import skinning_metrics
 from .model import SkinningModel
 
 #: Skinning figures of one character, in report order.

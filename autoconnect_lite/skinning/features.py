@@ -40,7 +40,7 @@ import numpy as np
 import torch
 
 from ..character import Character
-from ..skeleton import Skeleton
+from ..skeleton import Skeleton, handle_segments, nearest_handle_segment
 from ..zoo import make_character
 from ..zoo.knobs import knob_suffix
 from . import geodesic
@@ -201,11 +201,11 @@ def compute_features(
     """
     mesh, sk = character.mesh, character.skeleton
     vertices = character.vertices
-    euclid, end_pts = geodesic.nearest_handle_segment(vertices, sk)
+    euclid, end_pts = nearest_handle_segment(vertices, sk)
     # map end points back to joint indices: they are exact copies of segment ends, so each
     # segment's end is matched once (the first joint at that position, as an argmin over
     # all joints would give) and written where a pair's end point is that segment's end
-    _, ends, owner = geodesic.handle_segments(sk)
+    _, ends, owner = handle_segments(sk)
     seg_end = np.argmin(np.linalg.norm(ends[:, None] - sk.joints[None], axis=2), axis=1)  # (S,)
     end_joint = np.zeros(euclid.shape, dtype=np.int64)
     for s, j in enumerate(owner):

@@ -5,9 +5,10 @@ the region of its bones, the segments from ``j`` to each of its children, so its
 the union of those segments; a leaf's handle is its own point. All functions return a
 ``(V, J)`` array ``D`` with ``D[v, j]`` the distance from vertex ``v`` to joint ``j``'s handle.
 
-- :func:`euclidean_distances`: the straight line. It is what static k-nearest skinning
-  uses, and it is wrong where two parts touch (a hand resting on the hip is closer to the
-  hip bone than to the hand's own bones).
+- :func:`euclidean_distances`: the straight line, ``autoconnect_lite.skeleton.handle_distances``
+  (the one definition of the handle distance, under the name this lesson compares). It is
+  what static k-nearest skinning uses, and it is wrong where two parts touch (a hand resting
+  on the hip is closer to the hip bone than to the hand's own bones).
 - :func:`smoothed_distances`: the Euclidean distance measured from the vertices of a
   Laplacian-smoothed copy of the mesh (the paper's appendix A.1 uses 5 and 10 iterations).
   Smoothing pulls thin parts towards their own bones and apart from their neighbours.
@@ -32,7 +33,8 @@ from scipy import ndimage, sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
-from ..skeleton import Skeleton
+from ..skeleton import Skeleton, as_points, handle_segments, segment_distances
+from ..skeleton import handle_distances as euclidean_distances
 
 #: Default voxel resolution of the volumetric distance (voxels along the longest side).
 DEFAULT_RESOLUTION = 64
@@ -40,112 +42,13 @@ DEFAULT_RESOLUTION = 64
 SMOOTHING_ITERATIONS = (5, 10)
 
 
-def _as_points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"points must have shape (V, 3), got {p.shape}")
-    if not np.isfinite(p).all():
-        raise ValueError(f"point {int(np.flatnonzero(~np.isfinite(p).all(1))[0])} is not finite")
-    return p
-
-
 def _check_mesh(mesh) -> trimesh.Trimesh:
     if not isinstance(mesh, trimesh.Trimesh):
         raise ValueError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
     if len(mesh.vertices) == 0 or len(mesh.faces) == 0:
         raise ValueError("mesh has no vertices or no faces")
-    _as_points(mesh.vertices)
+    as_points(mesh.vertices)
     return mesh
-
-
-def handle_segments(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The segments that make up every joint's handle (DESIGN §7).
-
-    Parameters
-    ----------
-    skeleton : Skeleton
-        J joints.
-
-    Returns
-    -------
-    starts : (S, 3) array of float64
-        Start point of each segment (always the handle's own joint).
-    ends : (S, 3) array of float64
-        End point (a child joint; equal to the start for a leaf's point handle).
-    owner : (S,) array of int64
-        The joint whose handle each segment belongs to. Every joint owns at least one
-        segment: one per child, or its own point when it is a leaf.
-    """
-    owner, end_joint = [], []
-    for j in range(skeleton.n_joints):
-        kids = skeleton.children[j] or (j,)
-        owner.extend([j] * len(kids))
-        end_joint.extend(kids)
-    owner = np.asarray(owner, dtype=np.int64)
-    return skeleton.joints[owner], skeleton.joints[np.asarray(end_joint)], owner
-
-
-def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray):
-    """(V, S) distances from points to segments and (V, S) closest-point parameters t."""
-    d = ends - starts  # (S, 3)
-    len2 = np.einsum("sa,sa->s", d, d)
-    rel = points[:, None, :] - starts[None, :, :]  # (V, S, 3)
-    t = np.einsum("vsa,sa->vs", rel, d) / np.where(len2 > 0, len2, 1.0)
-    t = np.clip(np.where(len2 > 0, t, 0.0), 0.0, 1.0)
-    sq = np.zeros(t.shape)
-    for a in range(3):  # |point - (start + t d)|^2 a coordinate at a time: no (V, S, 3) copies
-        gap = points[:, a, None] - (starts[:, a] + t * d[:, a])
-        sq += gap * gap
-    return np.sqrt(sq), t
-
-
-def nearest_handle_segment(points, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
-    """Distance to every joint's handle, and which of its segments is the closest.
-
-    Parameters
-    ----------
-    points : (V, 3) array of float
-    skeleton : Skeleton
-
-    Returns
-    -------
-    distances : (V, J) array of float64
-        Euclidean distance from each point to each joint's handle.
-    end_points : (V, J, 3) array of float64
-        For each (point, joint), the far end of the handle segment closest to the point
-        (the child joint of that bone; the joint itself for a leaf).
-    """
-    p = _as_points(points)
-    starts, ends, owner = handle_segments(skeleton)
-    seg_d, _ = _segment_distances(p, starts, ends)
-    # (J, K) segments of every joint (K = most children), padded with a column of inf: the
-    # first nearest segment of each joint is an argmin over K instead of a loop over S
-    n_seg = np.bincount(owner, minlength=skeleton.n_joints)
-    first = np.r_[0, np.cumsum(n_seg)[:-1]]  # owner is sorted: a joint's segments are adjacent
-    k = np.arange(n_seg.max())
-    table = np.where(k < n_seg[:, None], first[:, None] + k, len(owner))
-    padded = np.concatenate([seg_d, np.full((len(p), 1), np.inf)], axis=1)[:, table]  # (V, J, K)
-    pick = np.argmin(padded, axis=2)
-    best = table[np.arange(skeleton.n_joints), pick]
-    return np.take_along_axis(padded, pick[..., None], axis=2)[..., 0], ends[best]
-
-
-def euclidean_distances(points, skeleton: Skeleton) -> np.ndarray:
-    """Straight-line distance from each point to each joint's handle.
-
-    Parameters
-    ----------
-    points : (V, 3) array of float
-    skeleton : Skeleton
-        J joints.
-
-    Returns
-    -------
-    (V, J) array of float64
-
-    Explained in lesson 05.
-    """
-    return nearest_handle_segment(points, skeleton)[0]
 
 
 def smoothed_vertices(mesh: trimesh.Trimesh, iterations: int) -> np.ndarray:
@@ -339,7 +242,7 @@ def volumetric_distances(
     Explained in lesson 05.
     """
     _check_mesh(mesh)
-    p = _as_points(mesh.vertices if points is None else points)
+    p = as_points(mesh.vertices if points is None else points)
     grid = voxelize(mesh, resolution)
     graph, cells, number = _interior_graph(grid)
     n_cells = len(cells)
@@ -363,7 +266,7 @@ def volumetric_distances(
         if len(near) == 0:  # the handle lies outside the solid: join its nearest voxels
             _, near = tree.query(samples, k=1)
             near = np.unique(near)
-        d = _segment_distances(centers[near], starts[segs], ends[segs])[0].min(axis=1)
+        d = segment_distances(centers[near], starts[segs], ends[segs])[0].min(axis=1)
         src_rows.append(np.full(len(near), n_cells + j))
         src_cols.append(near)
         src_w.append(np.maximum(d, 1e-12))  # csgraph drops explicit zeros
@@ -429,8 +332,6 @@ __all__ = [
     "SMOOTHING_ITERATIONS",
     "Voxelization",
     "euclidean_distances",
-    "handle_segments",
-    "nearest_handle_segment",
     "smoothed_distances",
     "smoothed_vertices",
     "surface_distances",

@@ -9,11 +9,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..character import INFLUENCE_THRESHOLD
 from ..lbs import linear_blend_skinning, random_rotations
 from ..skeleton import Skeleton
-
-#: A joint influences a vertex when its weight is at least this (DESIGN §7).
-INFLUENCE_THRESHOLD = 0.05
 
 
 @dataclass(frozen=True)

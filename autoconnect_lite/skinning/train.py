@@ -28,12 +28,13 @@ import torch
 from tqdm.auto import tqdm
 
 from .. import zoo
+from ..character import INFLUENCE_THRESHOLD
 from ..paths import REPO_ROOT
 from ..runs import warmup_cosine
 from ..zoo.knobs import knob_suffix
 from .evaluation import binding_error
 from .features import END_JOINTS, SkinFeatures, cached_zoo_features, end_joints_suffix
-from .metrics import INFLUENCE_THRESHOLD, mean_metrics, skinning_metrics
+from .metrics import mean_metrics, skinning_metrics
 from .model import SkinningConfig, SkinningModel
 
 #: Default cache of per-character features (ignored by git).

@@ -26,7 +26,6 @@ Explained in lesson 00.
 """
 
 from .contact import (
-    handle_distances,
     mass_outside_nearest,
     mass_outside_nearest_share,
     near_contact_mask,
@@ -72,7 +71,6 @@ __all__ = [
     "family_index",
     "family_summary",
     "format_table",
-    "handle_distances",
     "iter_characters",
     "load_statistics",
     "make_character",

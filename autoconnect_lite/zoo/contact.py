@@ -14,42 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import Character
-from ..skeleton import Skeleton
-
-#: A joint influences a vertex when its weight reaches this (DESIGN §7).
-INFLUENCE_THRESHOLD = 0.05
-
-
-def handle_distances(points, skeleton: Skeleton) -> np.ndarray:
-    """Distance from every point to every joint's handle (DESIGN §7).
-
-    Parameters
-    ----------
-    points : (N, 3) array of float
-    skeleton : Skeleton with J joints
-
-    Returns
-    -------
-    (N, J) array of float64
-        Distance to the nearest of joint ``j``'s bones, or to the joint itself for a leaf.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    joints = skeleton.joints
-    out = np.linalg.norm(p[:, None, :] - joints[None, :, :], axis=2)  # leaves: the point
-    bones = skeleton.bones
-    if len(bones):
-        a = joints[bones[:, 0]]
-        ab = joints[bones[:, 1]] - a  # (B, 3)
-        ll = np.maximum((ab * ab).sum(axis=1), 1e-24)
-        ap = p[:, None, :] - a[None]  # (N, B, 3)
-        t = np.clip((ap * ab[None]).sum(axis=2) / ll, 0.0, 1.0)
-        dist = np.linalg.norm(ap - t[..., None] * ab[None], axis=2)  # (N, B)
-        has_bones = np.zeros(skeleton.n_joints, dtype=bool)
-        has_bones[bones[:, 0]] = True
-        out[:, has_bones] = np.inf
-        np.minimum.at(out.T, bones[:, 0], dist.T)
-    return out
+from ..character import INFLUENCE_THRESHOLD, Character
+from ..skeleton import handle_distances
 
 
 def near_contact_mask(character: Character, tolerance: float = 1e-6) -> np.ndarray:

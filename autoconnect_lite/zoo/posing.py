@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from .. import lbs
 from ..character import Character, normalize
-from ..skeleton import Skeleton
+from ..skeleton import Skeleton, handle_distances
 from .builder import X, Y, Z, rotation, unit
 
 #: Angle factors tried in turn until the posed mesh is valid (0 is the rest pose).
@@ -164,8 +164,6 @@ def _roll(axis, current, wanted) -> np.ndarray:
 def joint_thickness(character: Character) -> np.ndarray:
     """(J,) the body's radius around each joint's handle: the median distance from the
     vertices it mostly moves (weight >= 0.5) to its handle (0 for joints owning none)."""
-    from .contact import handle_distances
-
     d = handle_distances(character.vertices, character.skeleton)
     w = character.weights
     out = np.zeros(character.skeleton.n_joints)
