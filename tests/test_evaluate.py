@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from autoconnect_lite import Skeleton
+from autoconnect_lite.scoring.registry import RIG_KEYS
 from autoconnect_lite.scoring.reports import (
-    RIG_KEYS,
     Report,
     paired_bootstrap,
     rig_report,
@@ -165,3 +165,38 @@ def test_the_paired_bootstrap_agrees_with_scipys():
     # two Monte Carlo estimates of the same percentile interval: equal within their noise
     width = hi - lo
     assert abs(lo - ref.low) < 0.03 * width and abs(hi - ref.high) < 0.03 * width
+
+
+# ---------------------------------------------------------------------- the metric registry
+def test_every_reported_key_is_registered_once_with_a_direction():
+    from autoconnect_lite.scoring import registry as reg
+
+    tuples = [
+        reg.RIG_KEYS,
+        reg.SKIN_KEYS,
+        reg.SKIN_TABLE_KEYS,
+        reg.RIG_TABLE_KEYS,
+        reg.TOKEN_TABLE_KEYS,
+        reg.FAMILY_KEYS,
+        reg.RIG_CHANGE_KEYS,
+        reg.SKIN_CHANGE_KEYS,
+    ]
+    for keys in tuples:
+        assert set(keys) <= set(reg.METRICS), set(keys) - set(reg.METRICS)
+    for key in reg.RIG_CHANGE_KEYS + reg.SKIN_CHANGE_KEYS:  # a change has a verdict
+        assert reg.METRICS[key].lower_is_better is not None, key
+    assert reg.is_better("cd_j2j", -0.01) and reg.is_better("total", 0.1)
+    assert reg.is_better("outside_rate", -0.1)  # fewer joints outside the mesh
+    assert not reg.is_better("precision", -0.01)
+    with pytest.raises(ValueError, match="no better direction"):
+        reg.is_better("joint_ratio", 0.1)
+    with pytest.raises(KeyError, match="unknown metric 'cd'"):
+        reg.metric("cd")
+
+
+def test_the_table_prints_what_the_registry_says():
+    rep = Report("demo")
+    rep.add("a", {"cd_j2j": 0.0123, "total": 4.25, "tree_edit_distance": 3.0, "avg_l1": 0.123456})
+    lines = rep.table().splitlines()
+    assert lines[1].split() == ["CD-J2J%", "TED", "Reward", "avgL1"]
+    assert lines[2].split() == ["mean", "1.230", "3.00", "4.250", "0.1235"]

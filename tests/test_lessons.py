@@ -16,7 +16,7 @@ import pytest
 from autoconnect_lite.model.config import PRESETS
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import REPO_ROOT
-from autoconnect_lite.scoring.reports import PERCENT_KEYS
+from autoconnect_lite.scoring.registry import PERCENT_KEYS
 from autoconnect_lite.viz.pipeline import STAGE_NAMES
 from autoconnect_lite.zoo.splits import TEST_SEED_START, VAL_SEED_START
 

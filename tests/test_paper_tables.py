@@ -10,7 +10,7 @@ import pytest
 from autoconnect_lite.paper import tables as pt
 from autoconnect_lite.paper.shipped import TOKENIZATION_ABLATION
 from autoconnect_lite.paths import checkpoint_dir
-from autoconnect_lite.scoring.reports import PERCENT_KEYS
+from autoconnect_lite.scoring.registry import PERCENT_KEYS
 from autoconnect_lite.tokenizer import AutoConnectTokenizer, MagicHierTokenizer
 from autoconnect_lite.zoo import TEST_SEED_START
 

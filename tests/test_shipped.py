@@ -11,6 +11,7 @@ import pytest
 from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import CHECKPOINTS, checkpoint_dir
+from autoconnect_lite.scoring.registry import METRICS
 from autoconnect_lite.zoo import TEST_SEED_START
 
 
@@ -91,11 +92,14 @@ def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():
     )
     assert directions["precision"] == ("better" if geo["precision"] > knn["precision"] else "worse")
     text = effect.markdown()
-    assert f"| avg_l1 | {knn['avg_l1']:.4f} | {geo['avg_l1']:.4f} |" in text
+    l1 = METRICS["avg_l1"]
+    assert f"| avg_l1 | {l1.format(knn['avg_l1'])} | {l1.format(geo['avg_l1'])} |" in text
     paper = PAPER_TABLES["skinning"].rows
     assert (
-        f"{paper['RigNet']['avg_l1']:.2f} → {paper['RigNet*']['avg_l1']:.2f}" in text
-    )  # as printed
+        f"{l1.format(paper['RigNet']['avg_l1'])} → {l1.format(paper['RigNet*']['avg_l1'])}" in text
+    )
+    recall = METRICS["recall"]
+    assert f"| recall | {recall.format(knn['recall'])} % |" in text
     assert f"{1 - knn['binding_error']:.1%} of the true influences" in text
 
 

@@ -63,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from ..devices import resolve_device
-    from ..paper.ablation import SKIN_CHANGE_KEYS, compare_skinning
+    from ..paper.ablation import compare_skinning
+    from ..scoring.registry import SKIN_CHANGE_KEYS
     from ..skinning import load_checkpoint
     from ..skinning.evaluation import BASELINE_CHANGE_KEYS, compare_to_baselines
 

@@ -85,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
-    from ..scoring.reports import FAMILY_KEYS, family_report
+    from ..scoring.registry import FAMILY_KEYS
+    from ..scoring.reports import family_report
 
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..model import load_checkpoint
 from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+from ..scoring.registry import RIG_CHANGE_KEYS, SKIN_CHANGE_KEYS
 from ..scoring.reports import paired_bootstrap
 from ..zoo import TEST_SEED_START
 
@@ -78,19 +79,6 @@ def evaluate_checkpoints(
     return out
 
 
-#: Means whose change is reported with a bootstrap interval.
-KEYS = (
-    "total",
-    "cd_j2j",
-    "r_cd",
-    "r_ted",
-    "r_hjs",
-    "tree_edit_distance",
-    "iou",
-    "outside_rate",
-)
-
-
 def compare_checkpoints(
     checkpoints,
     seed_start: int = TEST_SEED_START,
@@ -152,7 +140,7 @@ def compare_checkpoints(
         if name == base:
             continue
         changes[name] = {}
-        for key in KEYS:
+        for key in RIG_CHANGE_KEYS:
             diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
             changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
     return {
@@ -167,10 +155,6 @@ def compare_checkpoints(
         "summaries": summaries,
         "changes": changes,
     }
-
-
-#: Skinning means whose change is reported (paired bootstrap, and relative for ``avg_l1``).
-SKIN_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall", "binding_error")
 
 
 def compare_skinning(

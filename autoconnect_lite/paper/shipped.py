@@ -39,10 +39,9 @@ import numpy as np
 
 from ..paths import CHECKPOINTS, checkpoint_dir
 from ..runs import read_json
-from ..scoring.reports import PERCENT_KEYS
+from ..scoring.registry import PERCENT_KEYS, SKIN_TABLE_KEYS, format_value, is_better
 from ..skinning.real_rigs import inverse_distance_method
 from .tables import (
-    LOWER_IS_BETTER,
     PAPER_TABLES,
     PairedChange,
     ablation_changes,
@@ -65,8 +64,6 @@ DPO_LABELS = {
 DPO_KEYS = ("total", "cd_j2j", "iou", "r_cd", "r_ted", "r_hjs", "tree_edit_distance")
 #: The two skinning checkpoints and what the lessons call them.
 SKINNING_LABELS = {"skinning": "geodesic-aware (RigNet*)", "skinning_knn": "k-nearest (RigNet)"}
-#: The skinning metrics of the paper's Table 2, then the course's binding error.
-SKINNING_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
 #: The coverage of every interval stored in the shipped ablations.
 CONFIDENCE = 0.95
 
@@ -381,8 +378,7 @@ def ablation_effect(name: str) -> ShippedComparison:
 def _direction(key: str, new: float, old: float) -> str:
     if new == old:
         return "equal"
-    lower = new < old
-    return "better" if lower == (key in LOWER_IS_BETTER) else "worse"
+    return "better" if is_better(key, new - old) else "worse"
 
 
 @dataclass(frozen=True)
@@ -411,7 +407,7 @@ class SkinningEffect:
     def directions(self) -> dict[str, str]:
         """Metric to ``"better"``, ``"worse"`` or ``"equal"``: the module against the
         baseline, in each metric's direction."""
-        return {k: _direction(k, self.module[k], self.baseline[k]) for k in SKINNING_KEYS}
+        return {k: _direction(k, self.module[k], self.baseline[k]) for k in SKIN_TABLE_KEYS}
 
     def markdown(self) -> str:
         """The account lessons 05 and 07 both print, beside the paper's Table 2."""
@@ -422,10 +418,8 @@ class SkinningEffect:
         geo, knn = paper.rows["RigNet*"], paper.rows["RigNet"]
         directions = self.directions()
 
-        def fmt(key, value, digits=(4, 5)):
-            if key in ("precision", "recall", "binding_error"):
-                return f"{value:.2%}"
-            return f"{value:.{digits[0] if key == 'avg_l1' else digits[1]}f}"
+        def fmt(key, value):  # the registry's format, with its unit
+            return format_value(key, value) + (" %" if key in PERCENT_KEYS else "")
 
         lines = [
             (
@@ -441,11 +435,9 @@ class SkinningEffect:
             ),
             "|---|---|---|---|---|",
         ]
-        for key in SKINNING_KEYS:
+        for key in SKIN_TABLE_KEYS:
             paper_cell = (
-                f"{fmt(key, knn[key], (2, 4))} → {fmt(key, geo[key], (2, 4))}"  # as printed
-                if key in geo
-                else "not reported"
+                f"{fmt(key, knn[key])} → {fmt(key, geo[key])}" if key in geo else "not reported"
             )
             lines.append(
                 f"| {key} | {fmt(key, self.baseline[key])} | {fmt(key, self.module[key])} | "
@@ -597,7 +589,7 @@ class SkinningSplitComparison:
             "| metric | k-nearest | geodesic-aware | change [95 % interval] | relative |",
             "|---|---:|---:|---:|---:|",
         ]
-        for key in SKINNING_KEYS:
+        for key in SKIN_TABLE_KEYS:
             c = self.changes[key]
             lines.append(
                 f"| {key} | {knn[key]:.4f} | {geo[key]:.4f} | {c['mean_change']:+.4f} "
@@ -621,7 +613,7 @@ def skinning_split_comparison(split: str) -> SkinningSplitComparison:
     if stored["baseline"] != "mix_knn" or set(stored["summaries"]) != set(SKINNING_MIX_LABELS):
         raise ValueError(f"{path} does not compare {' and '.join(SKINNING_MIX_LABELS)}")
     changes = stored["changes"]["mix_geodesic"]
-    missing = [k for k in SKINNING_KEYS if k not in changes]
+    missing = [k for k in SKIN_TABLE_KEYS if k not in changes]
     if missing:
         raise ValueError(f"{path} has no interval for {', '.join(missing)}")
     summaries = {label: stored["summaries"][name] for name, label in SKINNING_MIX_LABELS.items()}
@@ -639,7 +631,6 @@ __all__ = [
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
     "SHORT_PRETRAINING",
-    "SKINNING_KEYS",
     "SKINNING_LABELS",
     "SKINNING_MIX_LABELS",
     "SKINNING_MIX_SPLITS",

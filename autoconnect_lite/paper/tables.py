@@ -40,11 +40,18 @@ from tqdm.auto import tqdm
 
 from ..paths import checkpoint_dir
 from ..runs import read_json
-from ..scoring.reports import (
-    LABELS,
+from ..scoring.registry import (
+    LOWER_IS_BETTER,
     PERCENT_KEYS,
-    Report,
+    RIG_TABLE_KEYS,
+    SKIN_TABLE_KEYS,
+    TOKEN_TABLE_KEYS,
     format_value,
+    is_better,
+    metric_label,
+)
+from ..scoring.reports import (
+    Report,
     paired_bootstrap,
     paired_values,
 )
@@ -179,52 +186,6 @@ PAPER_TABLES: dict[str, PaperTable] = {
 
 # ---------------------------------------------------------------------- comparison tables
 
-#: Columns of the rigging tables (Tables 1 and 4 plus what the course adds).
-RIG_TABLE_KEYS = (
-    "cd_j2j",
-    "cd_j2b",
-    "cd_b2b",
-    "iou",
-    "precision",
-    "recall",
-    "tree_edit_distance",
-    "hierarchical_jaccard",
-    "total",
-    "valid_rate",
-    "not_a_tree_rate",
-    "mean_tokens",
-)
-#: Columns of the skinning table (Table 2 plus the binding error).
-SKIN_TABLE_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
-#: Columns of the tokenization table (Table 3).
-TOKEN_TABLE_KEYS = ("mean_tokens", "ratio_to_magic", "min_tokens", "max_tokens")
-
-_EXTRA_LABELS = {
-    "valid_rate": "valid",
-    "not_a_tree_rate": "not tree",
-    "mean_tokens": "tokens",
-    "binding_error": "bindErr",
-    "ratio_to_magic": "÷Magic",
-    "min_tokens": "min",
-    "max_tokens": "max",
-}
-
-
-def _label(key: str) -> str:
-    return _EXTRA_LABELS.get(key, LABELS.get(key, key))
-
-
-def _format(key: str, value: float) -> str:
-    if value is None or math.isnan(value):
-        return "–"
-    if key in ("valid_rate", "not_a_tree_rate", "ratio_to_magic"):
-        return f"{value:.3f}"
-    if key in ("mean_tokens", "min_tokens", "max_tokens"):
-        return f"{value:.1f}"
-    if key == "binding_error":
-        return f"{value:.4f}"
-    return format_value(key, value)
-
 
 @dataclass(frozen=True)
 class ComparisonRow:
@@ -287,7 +248,7 @@ class ComparisonTable:
 
     def markdown(self) -> str:
         """The table in Markdown (percent where the paper prints percent; – = not given)."""
-        head = ["method", "source"] + [_label(k) for k in self.keys]
+        head = ["method", "source"] + [metric_label(k) for k in self.keys]
         lines = [
             f"**{self.title}**",
             "",
@@ -295,15 +256,18 @@ class ComparisonTable:
             "|" + "---|" * 2 + "---:|" * len(self.keys),
         ]
         for r in self.rows:
-            cells = [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys]
+            cells = [r.method, r.source] + [
+                format_value(k, r.values[k], missing="–") for k in self.keys
+            ]
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
 
     def text(self) -> str:
         """The table as aligned plain text."""
-        head = ["method", "source"] + [_label(k) for k in self.keys]
+        head = ["method", "source"] + [metric_label(k) for k in self.keys]
         body = [
-            [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys] for r in self.rows
+            [r.method, r.source] + [format_value(k, r.values[k], missing="–") for k in self.keys]
+            for r in self.rows
         ]
         widths = [max(len(row[i]) for row in [head] + body) for i in range(len(head))]
 
@@ -586,12 +550,6 @@ def _paper_rows(paper, label) -> list[tuple[str, str]]:
     return entries
 
 
-#: Metrics where a smaller value is better (the rest: larger is better).
-LOWER_IS_BETTER = frozenset(
-    {"cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "avg_l1", "avg_dist", "binding_error"}
-)
-
-
 @dataclass(frozen=True)
 class PairedChange:
     """The change of one metric's mean from a baseline to another method, paired by character.
@@ -621,11 +579,10 @@ class PairedChange:
 
     def verdict(self) -> str:
         """``"better"`` or ``"worse"`` when the interval excludes 0 (by the metric's
-        direction, :data:`LOWER_IS_BETTER`), else ``"no clear change"``."""
+        direction in the metric registry), else ``"no clear change"``."""
         if not self.excludes_zero:
             return "no clear change"
-        improved = self.mean_diff < 0 if self.key in LOWER_IS_BETTER else self.mean_diff > 0
-        return "better" if improved else "worse"
+        return "better" if is_better(self.key, self.mean_diff) else "worse"
 
     def __str__(self) -> str:
         scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")

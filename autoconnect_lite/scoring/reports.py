@@ -6,7 +6,7 @@ ONE FLAT JSON object keyed as in DESIGN §4–§7 (``cd_j2j`` … ``total`` for 
 ``precision``, ``recall``, ``avg_l1``, ``avg_dist`` for skinning) in normalized units, with
 ``count`` (and ``valid_rate`` when rows carry ``valid``) beside them. The printed table
 shows percent where the paper does (Chamfer distances, IoU, precision, recall) and reward
-parts as points.
+parts as points, as the metric registry (:mod:`.registry`) says.
 
 Failed predictions: :func:`skeleton_report_row` of ``None`` has reward parts 0 and raw
 metrics NaN. A mean skips NaN values, so raw metrics are means over the predictions that
@@ -32,51 +32,8 @@ from tqdm.auto import tqdm
 from ..runs import read_json, write_json
 from ..skeleton import Skeleton
 from .metrics import DEFAULT_TAU
+from .registry import RIG_KEYS, SKIN_KEYS, format_value, metric_label
 from .reward import topology_reward
-
-#: Rig metrics in table order (DESIGN §4–§5).
-RIG_KEYS = (
-    "cd_j2j",
-    "cd_j2b",
-    "cd_b2b",
-    "iou",
-    "precision",
-    "recall",
-    "tree_edit_distance",
-    "hierarchical_jaccard",
-    "r_cd",
-    "r_ted",
-    "r_hjs",
-    "total",
-)
-#: Skinning metrics in table order (DESIGN §7).
-SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist")
-#: Shown in percent in tables (as the paper reports them); stored as fractions.
-PERCENT_KEYS = frozenset(
-    {"cd_j2j", "cd_j2b", "cd_b2b", "iou", "precision", "recall", "outside_rate"}
-)
-#: Reward parts, shown as points.
-POINT_KEYS = frozenset({"r_cd", "r_ted", "r_hjs", "total"})
-#: Column headings of the table.
-LABELS = {
-    "cd_j2j": "CD-J2J%",
-    "cd_j2b": "CD-J2B%",
-    "cd_b2b": "CD-B2B%",
-    "iou": "IoU%",
-    "precision": "Prec%",
-    "recall": "Rec%",
-    "tree_edit_distance": "TED",
-    "hierarchical_jaccard": "HJS",
-    "r_cd": "R_CD",
-    "r_ted": "R_TED",
-    "r_hjs": "R_HJS",
-    "total": "Reward",
-    "avg_l1": "avgL1",
-    "avg_dist": "avgDist",
-    "valid": "valid",
-    "outside_rate": "outside%",
-    "joint_ratio": "joints/true",
-}
 
 
 @dataclass(frozen=True)
@@ -103,21 +60,6 @@ def _as_float(key: str, value) -> float:
     if math.isinf(out):
         raise ValueError(f"metric {key!r} is infinite")
     return out
-
-
-def format_value(key: str, value: float) -> str:
-    """A metric value as the table prints it: percent, points, or plain; ``n/a`` for NaN."""
-    if value is None or math.isnan(value):
-        return "n/a"
-    if key in PERCENT_KEYS:
-        return f"{100 * value:.3f}"
-    if key in POINT_KEYS:
-        return f"{value:.3f}"
-    if key == "tree_edit_distance":
-        return f"{value:.2f}"
-    if key == "hierarchical_jaccard":
-        return f"{value:.3f}"
-    return f"{value:.4g}"
 
 
 class Report:
@@ -255,8 +197,8 @@ class Report:
         keys = list(keys) if keys is not None else self.keys
         means = self.means()
         id_width = max([len("mean")] + ([len(i) for i in self.ids] if per_character else []))
-        widths = [max(len(LABELS.get(k, k)), 8) for k in keys]
-        heads = [LABELS.get(k, k).rjust(w) for k, w in zip(keys, widths)]
+        widths = [max(len(metric_label(k)), 8) for k in keys]
+        heads = [metric_label(k).rjust(w) for k, w in zip(keys, widths)]
         header = "  ".join([" " * id_width] + heads)
         lines = [f"{self.title} ({len(self)} characters; % = percent, R_* = points)", header]
 
@@ -277,10 +219,6 @@ class Report:
 
     def __repr__(self) -> str:
         return f"Report({self.title!r}, {len(self)} rows, keys={self.keys})"
-
-
-#: The columns of :func:`family_report`'s table in ``evaluate-rig``.
-FAMILY_KEYS = ("cd_j2j", "cd_j2b", "cd_b2b", "r_ted", "total", "outside_rate", "joint_ratio")
 
 
 def family_report(report: Report) -> Report:

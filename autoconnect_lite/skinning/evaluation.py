@@ -20,6 +20,7 @@ from tqdm.auto import tqdm
 
 from .. import zoo
 from ..character import INFLUENCE_THRESHOLD, Character
+from ..scoring.registry import SKIN_CHANGE_KEYS, SKIN_TABLE_KEYS
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
 from ..zoo.knobs import knob_suffix
@@ -27,8 +28,6 @@ from .features import check_end_joints, compute_features, end_joints_suffix, wit
 from .metrics import skinning_metrics
 from .model import SkinningModel
 
-#: Skinning figures of one character, in report order.
-SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
 #: Share of near-contact vertices from which a character counts as a near-contact one.
 NEAR_CONTACT_SHARE = 0.02
 
@@ -61,7 +60,7 @@ def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class SkinRow:
-    """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_KEYS), and
+    """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_TABLE_KEYS), and
     ``near_contact_share``."""
 
     id: str
@@ -148,7 +147,7 @@ def evaluate_zoo_weights(
 
 
 #: The figures a baseline is compared on (it has no selection, so no binding error).
-BASELINE_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall")
+BASELINE_CHANGE_KEYS = tuple(k for k in SKIN_CHANGE_KEYS if k != "binding_error")
 
 
 def compare_to_baselines(
@@ -229,12 +228,12 @@ def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
 
 
 def summarize(rows: list[SkinRow]) -> dict[str, float]:
-    """Flat means: SKIN_KEYS over all rows, ``near_contact_<key>`` over the near-contact
+    """Flat means: SKIN_TABLE_KEYS over all rows, ``near_contact_<key>`` over the near-contact
     rows (NaN when there are none), ``count`` and ``near_contact_count``."""
     everything, near = reports(rows)
-    out = {k: v for k, v in everything.summary().items() if k in SKIN_KEYS + ("count",)}
+    out = {k: v for k, v in everything.summary().items() if k in SKIN_TABLE_KEYS + ("count",)}
     near_means = near.means() if len(near) else {}
-    for k in SKIN_KEYS:
+    for k in SKIN_TABLE_KEYS:
         out[f"near_contact_{k}"] = near_means.get(k, float("nan"))
     out["near_contact_count"] = len(near)
     return out

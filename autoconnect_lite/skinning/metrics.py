@@ -11,6 +11,7 @@ import numpy as np
 
 from ..character import INFLUENCE_THRESHOLD
 from ..lbs import linear_blend_skinning, random_rotations
+from ..scoring.registry import SKIN_KEYS
 from ..skeleton import Skeleton
 
 
@@ -152,9 +153,4 @@ def mean_metrics(rows: list[SkinningMetrics]) -> SkinningMetrics:
     """Mean of per-mesh metrics (DESIGN §7: per mesh, then averaged over meshes)."""
     if not rows:
         raise ValueError("cannot average an empty list of skinning metrics")
-    return SkinningMetrics(
-        *(
-            float(np.mean([getattr(r, k) for r in rows]))
-            for k in ("precision", "recall", "avg_l1", "avg_dist")
-        )
-    )
+    return SkinningMetrics(*(float(np.mean([getattr(r, k) for r in rows])) for k in SKIN_KEYS))

@@ -25,8 +25,8 @@ import trimesh
 from tqdm.auto import tqdm
 
 from ..io import load_character
+from ..scoring.registry import SKIN_KEYS, is_better
 from ..scoring.reports import (
-    SKIN_KEYS,
     Report,
     paired_bootstrap,
     paired_relative_change,
@@ -215,7 +215,6 @@ def real_rig_table(
         the method does better than Blender's weights.
     """
     blender = reports.get(BLENDER)
-    lower_is_better = {"avg_l1", "avg_dist"}
     methods = {}
     for name, report in reports.items():
         entry = {"checkpoint": sources[name], "mean": report.means(), "interval": {}}
@@ -234,7 +233,7 @@ def real_rig_table(
                 rel, rel_low, rel_high = paired_relative_change(
                     a, b, n=resamples, confidence=confidence
                 )
-                better = b < a if key in lower_is_better else b > a
+                better = is_better(key, b - a)
                 entry["change_vs_blender"][key] = {
                     "mean_change": change,
                     "low": low,
