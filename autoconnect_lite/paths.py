@@ -58,14 +58,18 @@ def real_rigs_dir() -> Path | None:
     return cache if all((cache / name).is_file() for name in files) else None
 
 
-#: The rigged characters among the real rigs (``SimpleSkin`` is a strip and ``RiggedSimple``
-#: a two-bone cylinder), as paths inside :func:`real_rigs_dir`.
-REAL_CHARACTERS = (
+#: The rigged characters among the real rigs, as paths inside :func:`real_rigs_dir`: what
+#: the rigger is scored on and the zoo is compared with (``RiggedSimple``, a bent two-bone
+#: cylinder, and ``SimpleSkin``, a strip, are not characters).
+RIGGED_CHARACTERS = (
     "CesiumMan.glb",
     "RiggedFigure/RiggedFigure.gltf",
     "Fox.glb",
     "KayKit_Knight.glb",
 )
+#: The real rigs whose artists' weights the skinning is scored on: the characters and
+#: ``RiggedSimple`` (``SimpleSkin.gltf``, 10 vertices and 2 joints, is left out).
+REAL_RIGS = (*RIGGED_CHARACTERS, "RiggedSimple.glb")
 
 
 def checkpoint_dir(name: str) -> Path:

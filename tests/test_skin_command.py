@@ -34,7 +34,7 @@ from autoconnect_lite.io import (
 from autoconnect_lite.io.blender import blender_available, inspect_many_in_blender
 from autoconnect_lite.io.gltf_save import gltf_document
 from autoconnect_lite.io.obj import read_obj, write_obj
-from autoconnect_lite.paths import checkpoint_dir, real_rigs_dir
+from autoconnect_lite.paths import REAL_RIGS, checkpoint_dir, real_rigs_dir
 from autoconnect_lite.rigging import SKIN_STAGES, skin_mesh
 from autoconnect_lite.rigging.pipeline import DEFAULT_SKINNING
 from autoconnect_lite.skinning import (
@@ -45,7 +45,7 @@ from autoconnect_lite.skinning import (
     weld,
 )
 from autoconnect_lite.skinning.geodesic import euclidean_distances
-from autoconnect_lite.skinning.real_rigs import REAL_RIGS, rig_id
+from autoconnect_lite.skinning.real_rigs import rig_id
 from autoconnect_lite.zoo import make_character
 
 #: The zoo character skinned end to end (the smallest family), and the similarity applied.

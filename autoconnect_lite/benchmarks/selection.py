@@ -125,12 +125,11 @@ def run(args: argparse.Namespace) -> int:
     import torch
     from tqdm.auto import tqdm
 
-    from ..paths import checkpoint_dir, real_rig_files
+    from ..paths import REAL_RIGS, checkpoint_dir, real_rig_files
     from ..skinning.checkpoint import load_checkpoint
     from ..skinning.evaluation import binding_error
     from ..skinning.metrics import avg_l1
     from ..skinning.model import top_k_joints
-    from ..skinning.real_rigs import REAL_RIGS
 
     if args.count < 1:
         raise SystemExit(f"error: --count must be >= 1, got {args.count}")

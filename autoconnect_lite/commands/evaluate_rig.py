@@ -150,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_real_rigs(args: argparse.Namespace, model) -> int:
-    from ..rigging import RIGGED_CHARACTERS, RigOptions, rig_real_characters
+    from ..paths import RIGGED_CHARACTERS
+    from ..rigging import RigOptions, rig_real_characters
 
     paths, shown = real_rig_files(args.real_rigs, RIGGED_CHARACTERS, "rigs the characters of")
     rig = RigOptions()

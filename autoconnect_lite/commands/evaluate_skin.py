@@ -214,9 +214,9 @@ def _real_rig_baselines(chosen) -> list[str]:
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
     from ..io.blender import BlenderImportError
-    from ..paths import REPO_ROOT, checkpoint_dir
+    from ..paths import REAL_RIGS, REPO_ROOT, checkpoint_dir
     from ..skinning import load_checkpoint
-    from ..skinning.real_rigs import REAL_RIGS, checkpoint_method, real_rig_table, score_real_rigs
+    from ..skinning.real_rigs import checkpoint_method, real_rig_table, score_real_rigs
 
     files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "scores the artists' weights of")
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]

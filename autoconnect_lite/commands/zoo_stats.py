@@ -52,14 +52,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def real_characters() -> dict:
     """The real characters of ``shared/real_rigs`` by file stem (empty when it is absent)."""
     from ..io import load_character
-    from ..paths import REAL_CHARACTERS, real_rigs_dir
+    from ..paths import RIGGED_CHARACTERS, real_rigs_dir
 
     root = real_rigs_dir()
     if root is None:
         return {}
     return {
         name.rsplit("/", 1)[-1].rsplit(".", 1)[0]: load_character(root / name)
-        for name in REAL_CHARACTERS
+        for name in RIGGED_CHARACTERS
         if (root / name).is_file()
     }
 

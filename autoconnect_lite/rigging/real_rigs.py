@@ -18,19 +18,11 @@ from pathlib import Path
 
 from ..character import Character
 from ..io import load_character
+from ..paths import RIGGED_CHARACTERS
 from ..scoring.reports import Report, skeleton_report_row
 from ..scoring.surface import SurfaceField, outside_rate
 from ..skeleton import Skeleton
 from .pipeline import RigOptions, RigResult, rig_mesh
-
-#: The real rigs the rigger is scored on, relative to ``shared/real_rigs``: the characters
-#: (RiggedSimple, a bent cylinder, and SimpleSkin, a strip, are not characters).
-RIGGED_CHARACTERS = (
-    "CesiumMan.glb",
-    "RiggedFigure/RiggedFigure.gltf",
-    "Fox.glb",
-    "KayKit_Knight.glb",
-)
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ import trimesh
 from tqdm.auto import tqdm
 
 from ..io import load_character
+from ..paths import REAL_RIGS
 from ..scoring.registry import SKIN_KEYS, is_better
 from ..scoring.reports import (
     Report,
@@ -42,16 +43,6 @@ from .predict import (
     INVERSE_DISTANCE_POWER,
     inverse_distance_weights,
     predict_weights,
-)
-
-#: The real rigs of ``shared/real_rigs`` that are scored, relative to that folder.
-#: ``SimpleSkin.gltf`` (10 vertices, 2 joints, the glTF tutorial's strip) is left out.
-REAL_RIGS = (
-    "CesiumMan.glb",
-    "RiggedFigure/RiggedFigure.gltf",
-    "Fox.glb",
-    "KayKit_Knight.glb",
-    "RiggedSimple.glb",
 )
 
 #: How tables and JSON name the bone heat method and Blender's Automatic Weights.
