@@ -201,6 +201,101 @@ def read_json(path, kind: str):
         raise ValueError(f"{path} is not valid JSON, so not a {kind}: {exc}") from None
 
 
+# ---------------------------------------------------------------------- checkpoints (DESIGN §8)
+#: The weights of every checkpoint folder (safetensors, so nothing is unpickled).
+CHECKPOINT_WEIGHTS = "model.safetensors"
+#: Beside them: ``{"kind": ..., "config": {...}, "meta": {...}}``.
+CHECKPOINT_CONFIG = "config.json"
+
+
+def save_checkpoint_files(directory, state: dict, kind: str, config: dict, meta=None) -> Path:
+    """Write a checkpoint folder: the weights and ``config.json``, each atomically.
+
+    Every model of the library is saved by this, so every checkpoint has the same two files
+    and one schema: ``kind`` (which model, e.g. ``"autoconnect-lite/skinning"``), its
+    ``config`` and ``meta`` (JSON facts such as the step and training time).
+
+    Parameters
+    ----------
+    directory : path-like
+        Created when missing.
+    state : dict of str to torch.Tensor
+        A state dict; tensors are copied to the CPU, contiguous.
+    kind : str
+    config : dict
+        The model's config as JSON.
+    meta : dict, optional
+
+    Returns
+    -------
+    Path
+        The directory.
+    """
+    from safetensors.torch import save_file
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    tensors = {k: v.detach().cpu().contiguous() for k, v in state.items()}
+    with atomic_path(directory / CHECKPOINT_WEIGHTS) as tmp:
+        save_file(tensors, str(tmp))
+    doc = {"kind": kind, "config": config, "meta": dict(meta or {})}
+    write_json(directory / CHECKPOINT_CONFIG, doc)
+    return directory
+
+
+def read_checkpoint_config(
+    directory, kind: str, what: str, untagged: bool = False
+) -> tuple[dict, dict]:
+    """The ``config`` and ``meta`` of a checkpoint folder of ``kind``.
+
+    Parameters
+    ----------
+    directory : path-like
+    kind : str
+        The kind the caller can load.
+    what : str
+        What the messages call it (``"skinning"``, ``"RigFormer"``).
+    untagged : bool
+        Also accept a ``config.json`` without a ``kind`` (checkpoints written before the
+        kind was recorded: the shipped RigFormer ones).
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``config.json`` is missing.
+    ValueError
+        When it is not a checkpoint of ``kind``: the message names the file and its kind.
+    """
+    directory = Path(directory)
+    path = directory / CHECKPOINT_CONFIG
+    if not path.is_file():
+        raise FileNotFoundError(f"{directory} is not a {what} checkpoint: {path} is missing")
+    doc = read_json(path, f"{what} config")
+    found = doc.get("kind") if isinstance(doc, dict) else None
+    if found != kind and not (found is None and untagged):
+        raise ValueError(f"{path} is not a {what} checkpoint (kind {found!r}, expected {kind!r})")
+    if not isinstance(doc, dict) or not isinstance(doc.get("config"), dict):
+        raise ValueError(f"{path} is not a {what} checkpoint config (no 'config' object)")
+    meta = doc.get("meta", {})
+    return doc["config"], meta if isinstance(meta, dict) else {}
+
+
+def read_checkpoint_weights(directory, device="cpu") -> dict:
+    """The tensors of a checkpoint folder's ``model.safetensors`` on ``device``.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the weights are missing.
+    """
+    from safetensors.torch import load_file
+
+    path = Path(directory) / CHECKPOINT_WEIGHTS
+    if not path.is_file():
+        raise FileNotFoundError(f"{directory} has a config but no weights ({path} is missing)")
+    return load_file(str(path), device=str(device))
+
+
 def dataclass_from_dict(cls, data: dict, what: str):
     """``cls(**data)`` for a config dataclass, refusing unknown keys in one line naming them.
 

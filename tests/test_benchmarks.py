@@ -118,7 +118,7 @@ def test_selection_benchmark_writes_its_figures(tmp_path, capsys):
 
 def test_selection_benchmark_on_a_real_rig_scores_as_evaluate_skin_does(real_rigs, tmp_path):
     from autoconnect_lite.paths import checkpoint_dir
-    from autoconnect_lite.skinning import load_checkpoint
+    from autoconnect_lite.skinning import load_skinning_model
     from autoconnect_lite.skinning.real_rigs import checkpoint_method, score_real_rigs
 
     fox = real_rigs / "Fox.glb"  # 1,728 vertices at 290 positions: welded for the features
@@ -129,7 +129,7 @@ def test_selection_benchmark_on_a_real_rig_scores_as_evaluate_skin_does(real_rig
     assert figures["binding_error"]["oracle"] == 0.0
     # each checkpoint behind its own selection is what evaluate-skin --real-rigs reports
     for name, rule in (("skinning", "geodesic"), ("skinning_knn", "knn")):
-        method = checkpoint_method(load_checkpoint(checkpoint_dir(name)), name)
+        method = checkpoint_method(load_skinning_model(checkpoint_dir(name)), name)
         report = score_real_rigs([fox], [method], n_poses=1, progress=False)[name]
         expected = report.means()["avg_l1"]
         assert figures["predictors"][name]["avg_l1"][rule] == pytest.approx(expected, abs=1e-9)

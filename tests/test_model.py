@@ -18,7 +18,7 @@ from autoconnect_lite.model import (
     next_token_loss,
     save_checkpoint,
 )
-from autoconnect_lite.model.checkpoint import warm_start
+from autoconnect_lite.model.checkpoint import read_config, warm_start
 from autoconnect_lite.model.encoder import farthest_point_indices
 
 
@@ -180,6 +180,29 @@ def test_checkpoint_errors_name_the_problem(tiny, tmp_path):
     (tmp_path / "ck2" / "config.json").write_text("{not json")
     with pytest.raises(ValueError, match="not a RigFormer config"):
         load_checkpoint(tmp_path / "ck2")
+
+
+def test_every_checkpoint_has_one_schema_and_says_its_kind(tiny, tmp_path):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning import load_skinning_model
+
+    save_checkpoint(tiny, tmp_path / "ck", extra={"step": 3})
+    doc = json.loads((tmp_path / "ck" / "config.json").read_text())
+    assert set(doc) == {"kind", "config", "meta"} and doc["meta"] == {"step": 3}
+    assert doc["kind"] == "autoconnect-lite/rigformer"
+    with pytest.raises(ValueError, match="not a skinning checkpoint"):
+        load_skinning_model(tmp_path / "ck")
+    skinning = json.loads((checkpoint_dir("skinning") / "config.json").read_text())
+    assert skinning["kind"] == "autoconnect-lite/skinning"
+    with pytest.raises(ValueError, match="not a RigFormer checkpoint"):
+        load_checkpoint(checkpoint_dir("skinning"))
+    # the shipped RigFormer checkpoints predate the kind and load unchanged
+    shipped = json.loads((checkpoint_dir("rigformer") / "config.json").read_text())
+    assert "kind" not in shipped
+    assert (
+        load_checkpoint(checkpoint_dir("rigformer")).config
+        == read_config(checkpoint_dir("rigformer"))[0]
+    )
 
 
 def _local_tiny():

@@ -172,13 +172,13 @@ def test_paired_changes_are_paired_bootstraps(rig_results):
 
 
 def test_skinning_table_rows_come_from_evaluate_skin():
-    from autoconnect_lite.skinning import load_checkpoint
+    from autoconnect_lite.skinning import load_skinning_model
     from autoconnect_lite.skinning.evaluation import score_character
     from autoconnect_lite.zoo import make_character
 
     dirs = {"k-nearest": checkpoint_dir("skinning_knn")}
     results = pt.evaluate_skinning_checkpoints(dirs, count=1)
-    model = load_checkpoint(dirs["k-nearest"])
+    model = load_skinning_model(dirs["k-nearest"])
     row, _ = score_character(model, make_character("biped", TEST_START))
     table = pt.skinning_table("t2", results, {"k-nearest": [("skinning", "RigNet")]})
     live = table.row("k-nearest", "live, 1 test chars").values

@@ -468,7 +468,7 @@ def test_rig_mesh_restores_the_torch_thread_count():
             seen.append(torch.get_num_threads())
             return self.model.predict(features)
 
-    from autoconnect_lite.skinning import load_checkpoint as load_skinning
+    from autoconnect_lite.skinning import load_skinning_model as load_skinning
 
     try:
         rig_mesh(

@@ -39,7 +39,7 @@ from autoconnect_lite.rigging import SKIN_STAGES, skin_mesh
 from autoconnect_lite.rigging.pipeline import DEFAULT_SKINNING
 from autoconnect_lite.skinning import (
     inverse_distance_weights,
-    load_checkpoint,
+    load_skinning_model,
     predict_weights,
     skinning_metrics,
     weld,
@@ -87,7 +87,7 @@ def command_run(tmp_path_factory, zoo_character):
 
 @pytest.fixture(scope="module")
 def skinning():
-    return load_checkpoint(checkpoint_dir(DEFAULT_SKINNING))  # what skin uses by default
+    return load_skinning_model(checkpoint_dir(DEFAULT_SKINNING))  # what skin uses by default
 
 
 def assert_same_rig(got: Character, mesh_vertices, faces, skeleton: Skeleton):

@@ -17,9 +17,9 @@ from autoconnect_lite.skinning import (
     SkinningModel,
     avg_l1,
     compute_features,
-    load_checkpoint,
+    load_skinning_model,
     pair_features,
-    save_checkpoint,
+    save_skinning_model,
     skinning_metrics,
     top_k_joints,
     weight_features,
@@ -262,25 +262,25 @@ def test_training_learns_the_tube(tube, trained):
 def test_checkpoint_round_trip(tube, trained, tmp_path):
     _, f = tube
     model, _ = trained
-    save_checkpoint(model, tmp_path / "ck")
-    again = load_checkpoint(tmp_path / "ck")
+    save_skinning_model(model, tmp_path / "ck")
+    again = load_skinning_model(tmp_path / "ck")
     assert again.config == model.config
     np.testing.assert_array_equal(again.predict(f)[0], model.predict(f)[0])
     with pytest.raises(FileNotFoundError, match="model.safetensors is missing"):
         (tmp_path / "ck" / "model.safetensors").unlink()
-        load_checkpoint(tmp_path / "ck")
+        load_skinning_model(tmp_path / "ck")
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "config.json").write_text(json.dumps({"kind": "rigformer"}))
     (tmp_path / "other" / "model.safetensors").write_bytes(b"")
     with pytest.raises(ValueError, match="not a skinning checkpoint"):
-        load_checkpoint(tmp_path / "other")
+        load_skinning_model(tmp_path / "other")
     # a checkpoint of the previous weight predictor (20 features per pair) is named as such
-    save_checkpoint(model, tmp_path / "old")
+    save_skinning_model(model, tmp_path / "old")
     raw = json.loads((tmp_path / "old" / "config.json").read_text())
     del raw["config"]["n_weight_features"]
     (tmp_path / "old" / "config.json").write_text(json.dumps(raw))
     with pytest.raises(ValueError, match="older autoconnect-lite.*train-skin"):
-        load_checkpoint(tmp_path / "old")
+        load_skinning_model(tmp_path / "old")
 
 
 # ---------------------------------------------------------------------- commands
@@ -441,7 +441,7 @@ def test_predict_matches_the_reference(dragon, monkeypatch, bfloat16):
     # the screen's result does not depend on the CPU, only its speed: run it everywhere
     monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: bfloat16)
     f = dragon[1].subset(np.arange(0, dragon[0].n_vertices, 4))
-    model = load_checkpoint(checkpoint_dir("skinning"))
+    model = load_skinning_model(checkpoint_dir("skinning"))
     ref_w, ref_sel = _reference_predict(model, f)
     w, sel = model.predict(f)
     np.testing.assert_array_equal(sel, ref_sel)  # same joints, best first
@@ -456,7 +456,7 @@ def test_a_screen_that_misses_falls_back_to_float32(dragon, monkeypatch):
     monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: True)
     _, f = dragon
     part = f.subset(np.arange(300))
-    model = load_checkpoint(checkpoint_dir("skinning"))
+    model = load_skinning_model(checkpoint_dir("skinning"))
     exact = model.select(part)
     bad = model.probability.screen
     monkeypatch.setattr(model.probability, "screen", lambda x: 0.5 * bad(x))  # far too flat

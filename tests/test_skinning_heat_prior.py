@@ -14,9 +14,9 @@ from autoconnect_lite.skinning import (
     SkinningConfig,
     SkinningModel,
     compute_features,
-    load_checkpoint,
+    load_skinning_model,
     predict_weights,
-    save_checkpoint,
+    save_skinning_model,
     skinning_metrics,
 )
 from autoconnect_lite.skinning.bone_heat import bone_heat_weights
@@ -109,9 +109,9 @@ def test_training_with_the_prior_learns_the_tube(tube, trained):
 def test_a_heat_prior_checkpoint_round_trips_and_predict_weights_uses_it(tube, trained, tmp_path):
     ch, f = tube
     model, _ = trained
-    save_checkpoint(model, tmp_path / "ck")
+    save_skinning_model(model, tmp_path / "ck")
     assert json.loads((tmp_path / "ck" / "config.json").read_text())["config"]["heat_prior"]
-    again = load_checkpoint(tmp_path / "ck")
+    again = load_skinning_model(tmp_path / "ck")
     assert again.config == model.config and again.config.heat_prior
     np.testing.assert_array_equal(again.predict(f)[0], model.predict(f)[0])
     # predict_weights computes the mesh's bone heat for such a model
@@ -122,9 +122,9 @@ def test_a_heat_prior_checkpoint_round_trips_and_predict_weights_uses_it(tube, t
     raw = json.loads((tmp_path / "ck" / "config.json").read_text())
     del raw["config"]["heat_prior"]
     plain = SkinningModel(SkinningConfig(**{**raw["config"], "heat_prior": False}))
-    save_checkpoint(plain, tmp_path / "old")
+    save_skinning_model(plain, tmp_path / "old")
     (tmp_path / "old" / "config.json").write_text(json.dumps(raw))
-    assert load_checkpoint(tmp_path / "old").config.heat_prior is False
+    assert load_skinning_model(tmp_path / "old").config.heat_prior is False
     with pytest.raises(ValueError, match="heat_prior must be true or false"):
         SkinningConfig(heat_prior="yes")
 
@@ -165,7 +165,7 @@ def test_train_skin_heat_prior_writes_a_checkpoint_that_records_it(tmp_path, cap
         ]
     )
     assert rc == 0
-    assert load_checkpoint(out).config.heat_prior
+    assert load_skinning_model(out).config.heat_prior
     log = json.loads((out / "training_log.json").read_text())
     assert "--heat-prior" in log["command"] and "bone-heat prior" in (out / "README.md").read_text()
     capsys.readouterr()
@@ -182,7 +182,7 @@ def test_bench_selection_gives_a_heat_prior_checkpoint_its_bone_heat(real_rigs, 
     argv = ["bench", "selection", "--real-rigs", str(fox), "--checkpoints", str(ckpt)]
     assert main([*argv, "--json", str(out)]) == 0
     figures = json.loads(out.read_text())
-    method = checkpoint_method(load_checkpoint(ckpt), "skinning_heat")
+    method = checkpoint_method(load_skinning_model(ckpt), "skinning_heat")
     report = score_real_rigs([fox], [method], n_poses=1, progress=False)["skinning_heat"]
     got = figures["predictors"]["skinning_heat"]["avg_l1"]["geodesic"]
     assert got == pytest.approx(report.means()["avg_l1"], abs=1e-9)

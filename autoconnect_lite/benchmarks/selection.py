@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm.auto import tqdm
 
     from ..paths import REAL_RIGS, checkpoint_dir, real_rig_files
-    from ..skinning.checkpoint import load_checkpoint
+    from ..skinning.checkpoint import load_skinning_model
     from ..skinning.evaluation import binding_error
     from ..skinning.metrics import avg_l1
     from ..skinning.model import top_k_joints
@@ -138,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         Path(p)
         for p in args.checkpoints or (checkpoint_dir("skinning"), checkpoint_dir("skinning_knn"))
     ]
-    models = {p.name: load_checkpoint(p) for p in paths}
+    models = {p.name: load_skinning_model(p) for p in paths}
     geodesic = next((m for m in models.values() if m.config.selection == "geodesic"), None)
     if geodesic is None:
         raise SystemExit(

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     from ..devices import resolve_device
     from ..paper.ablation import compare_skinning
     from ..scoring.registry import SKIN_CHANGE_KEYS
-    from ..skinning import load_checkpoint
+    from ..skinning import load_skinning_model
     from ..skinning.evaluation import BASELINE_CHANGE_KEYS, compare_to_baselines
 
     device = resolve_device(args.device)
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         first = Path(args.checkpoints[0])
         result["baselines"] = compare_to_baselines(
             first.name,
-            load_checkpoint(first, device=device),
+            load_skinning_model(first, device=device),
             {m.name: (lambda mesh, sk, m=m: m.predict(mesh, sk, None)) for m in baselines},
             args.zoo_seed_start,
             args.count,

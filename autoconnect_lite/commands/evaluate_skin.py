@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_zoo(args: argparse.Namespace, device) -> int:
     from ..paths import CHECKPOINTS
-    from ..skinning import load_checkpoint
+    from ..skinning import load_skinning_model
     from ..skinning.evaluation import evaluate_zoo, evaluate_zoo_weights, reports
 
     if args.baseline:
@@ -122,7 +122,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
             "(--real-rigs compares several)"
         )
     directory = args.checkpoint[0] if args.checkpoint else CHECKPOINTS / "skinning"
-    model = load_checkpoint(directory, device=device)
+    model = load_skinning_model(directory, device=device)
     summary, rows = evaluate_zoo(
         model,
         **_zoo_characters(args),
@@ -215,14 +215,14 @@ def _real_rig_baselines(chosen) -> list[str]:
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
     from ..io.blender import BlenderImportError
     from ..paths import REAL_RIGS, REPO_ROOT, checkpoint_dir
-    from ..skinning import load_checkpoint
+    from ..skinning import load_skinning_model
     from ..skinning.real_rigs import checkpoint_method, real_rig_table, score_real_rigs
 
     files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "scores the artists' weights of")
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
     methods, sources = [], {}
     for directory in directories:
-        model = load_checkpoint(directory, device=device)
+        model = load_skinning_model(directory, device=device)
         name = f"{Path(directory).name} ({model.config.selection})"
         if name in sources:
             raise UserError(f"two checkpoints would both be called {name!r}: {directory}")

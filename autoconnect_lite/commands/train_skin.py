@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from ..devices import resolve_device
-    from ..skinning import SkinningConfig, save_checkpoint
+    from ..skinning import SkinningConfig, save_skinning_model
     from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train
 
     device = resolve_device(args.device)
@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
-    out = save_checkpoint(model, args.out)
+    out = save_skinning_model(model, args.out)
     write_json(out / "training_log.json", log)
     (out / "README.md").write_text(_readme(log))
     print(json.dumps({k: log[k] for k in ("steps", "seconds", "final_losses")}, indent=2))

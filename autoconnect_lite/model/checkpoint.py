@@ -1,6 +1,7 @@
 """Saving and loading RigFormer checkpoints: ``model.safetensors`` + ``config.json``.
 
-Nothing is unpickled: weights are safetensors, the config is JSON (DESIGN §8).
+The files and their schema are every checkpoint's (:func:`autoconnect_lite.runs.save_checkpoint_files`);
+nothing is unpickled: weights are safetensors, the config is JSON (DESIGN §8).
 """
 
 from __future__ import annotations
@@ -8,18 +9,19 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
-from safetensors.torch import load_file, save_file
 
-from ..runs import atomic_path, read_json, write_json
+from ..runs import read_checkpoint_config, read_checkpoint_weights, save_checkpoint_files
 from .config import RigFormerConfig
 from .rigformer import RigFormer
 
-WEIGHTS = "model.safetensors"
-CONFIG = "config.json"
+#: The ``kind`` of a RigFormer checkpoint's ``config.json`` (the shipped ones, written
+#: before kinds were recorded, have none and load as RigFormer's).
+RIGFORMER_KIND = "autoconnect-lite/rigformer"
 
 
 def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> Path:
-    """Write ``model.safetensors`` and ``config.json`` (the config plus ``extra`` metadata).
+    """Write a RigFormer checkpoint: ``model.safetensors`` and ``config.json`` (the config
+    plus ``extra`` metadata), by :func:`autoconnect_lite.runs.save_checkpoint_files`.
 
     Parameters
     ----------
@@ -33,29 +35,22 @@ def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> P
     -------
     Path of the directory.
     """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
-    with atomic_path(directory / WEIGHTS) as tmp:
-        save_file(state, str(tmp))
-    write_json(directory / CONFIG, {"config": model.config.to_dict(), "meta": extra or {}})
-    return directory
+    return save_checkpoint_files(
+        directory, model.state_dict(), RIGFORMER_KIND, model.config.to_dict(), extra
+    )
 
 
 def read_config(directory) -> tuple[RigFormerConfig, dict]:
-    """The config and metadata stored in a checkpoint folder."""
-    directory = Path(directory)
-    path = directory / CONFIG
-    if not path.is_file():
-        raise FileNotFoundError(f"{directory} is not a RigFormer checkpoint: {path} is missing")
-    doc = read_json(path, "RigFormer config")
+    """The config and metadata stored in a RigFormer checkpoint folder."""
+    raw, meta = read_checkpoint_config(directory, RIGFORMER_KIND, "RigFormer", untagged=True)
     try:
-        config = RigFormerConfig.from_dict(doc["config"])
+        config = RigFormerConfig.from_dict(raw)
     except (KeyError, TypeError) as exc:
         raise ValueError(
-            f"{path} is not a RigFormer config ({type(exc).__name__}: {exc})"
+            f"{Path(directory) / 'config.json'} is not a RigFormer config "
+            f"({type(exc).__name__}: {exc})"
         ) from None
-    return config, doc.get("meta", {})
+    return config, meta
 
 
 def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
@@ -66,14 +61,12 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
     FileNotFoundError
         When ``config.json`` or ``model.safetensors`` is missing.
     ValueError
-        When the weights do not match the config (missing, unexpected or mis-shaped tensors).
+        When the folder holds another kind of checkpoint, or the weights do not match the
+        config (missing, unexpected or mis-shaped tensors).
     """
     directory = Path(directory)
     config, _ = read_config(directory)
-    weights = directory / WEIGHTS
-    if not weights.is_file():
-        raise FileNotFoundError(f"{directory} has a config but no weights ({weights} is missing)")
-    state = load_file(str(weights), device=str(device))
+    state = read_checkpoint_weights(directory, device)
     model = RigFormer(config).to(device)
     expected = model.state_dict()
     missing = sorted(set(expected) - set(state))
@@ -81,8 +74,8 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
     bad_shape = [k for k in expected if k in state and state[k].shape != expected[k].shape]
     if missing or unexpected or bad_shape:
         raise ValueError(
-            f"{weights} does not match its config: missing {missing[:5]}, unexpected "
-            f"{unexpected[:5]}, wrong shape {bad_shape[:5]}"
+            f"{directory / 'model.safetensors'} does not match its config: missing "
+            f"{missing[:5]}, unexpected {unexpected[:5]}, wrong shape {bad_shape[:5]}"
         )
     model.load_state_dict(state)
     model.eval()
@@ -118,10 +111,7 @@ def warm_start(model: RigFormer, directory) -> list[str]:
     """
     directory = Path(directory)
     read_config(directory)  # a folder without a config is not a checkpoint: say so
-    weights = directory / WEIGHTS
-    if not weights.is_file():
-        raise FileNotFoundError(f"{directory} has a config but no weights ({weights} is missing)")
-    state = load_file(str(weights), device=str(next(model.parameters()).device))
+    state = read_checkpoint_weights(directory, next(model.parameters()).device)
     own = model.state_dict()
     unexpected = sorted(set(state) - set(own))
     bad_shape = sorted(k for k in state if k in own and state[k].shape != own[k].shape)

@@ -190,7 +190,7 @@ def compare_skinning(
     fraction of the baseline's, 95 % intervals).
     """
     from ..scoring.reports import paired_relative_change
-    from ..skinning import load_checkpoint as load_skinning
+    from ..skinning import load_skinning_model as load_skinning
     from ..skinning.evaluation import evaluate_zoo_models
 
     named = {Path(path).name: path for path in checkpoints}

@@ -55,7 +55,7 @@ from ..scoring.reports import (
     paired_bootstrap,
     paired_values,
 )
-from ..skinning import load_checkpoint
+from ..skinning import load_skinning_model
 from ..skinning.evaluation import evaluate_zoo_models
 from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
 from ..zoo import TEST_SEED_START, character_specs, make_character
@@ -723,7 +723,7 @@ def evaluate_skinning_checkpoints(
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`: the features of each
     character computed once)."""
     check_test_seeds(seed_start, count)
-    models = {label: load_checkpoint(directory) for label, directory in checkpoints.items()}
+    models = {label: load_skinning_model(directory) for label, directory in checkpoints.items()}
     results = evaluate_zoo_models(models, seed_start, count, progress=progress)
     return {
         label: SkinResult(label, Path(checkpoints[label]), summary, rows)

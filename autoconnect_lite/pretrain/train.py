@@ -45,8 +45,9 @@ from ..model import (
     next_token_loss,
     save_checkpoint,
 )
-from ..model.checkpoint import WEIGHTS, warm_start
+from ..model.checkpoint import warm_start
 from ..runs import (
+    CHECKPOINT_WEIGHTS,
     JsonlLog,
     drop_resume_point,
     load_resume_point,
@@ -426,7 +427,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "init": None if run.options.init is None else str(run.options.init),
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
-            "weights": WEIGHTS,
+            "weights": CHECKPOINT_WEIGHTS,
         }
         write_json(run.out / SUMMARY, summary)
         run.log.close()

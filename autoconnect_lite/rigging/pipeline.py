@@ -67,7 +67,7 @@ from ..pretrain.sample import (
     shape_points,
 )
 from ..skeleton import Skeleton
-from ..skinning import load_checkpoint as load_skinning
+from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
 from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer

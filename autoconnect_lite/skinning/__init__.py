@@ -16,7 +16,7 @@ Explained in lesson 05.
 """
 
 from ..character import INFLUENCE_THRESHOLD
-from .checkpoint import load_checkpoint, save_checkpoint
+from .checkpoint import load_skinning_model, save_skinning_model
 from .features import SkinFeatures, compute_features, pair_features, weight_features
 from .metrics import SkinningMetrics, avg_l1, mean_metrics, skinning_metrics
 from .model import (
@@ -40,11 +40,11 @@ __all__ = [
     "avg_l1",
     "compute_features",
     "inverse_distance_weights",
-    "load_checkpoint",
+    "load_skinning_model",
     "mean_metrics",
     "pair_features",
     "predict_weights",
-    "save_checkpoint",
+    "save_skinning_model",
     "skinning_metrics",
     "top_k_joints",
     "weight_features",

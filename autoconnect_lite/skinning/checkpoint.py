@@ -1,12 +1,11 @@
-"""Checkpoint I/O of skinning models: ``model.safetensors`` + ``config.json`` (DESIGN §8)."""
+"""Checkpoint I/O of skinning models: ``model.safetensors`` + ``config.json`` (DESIGN §8),
+in the files and schema of every checkpoint (:func:`autoconnect_lite.runs.save_checkpoint_files`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from safetensors.torch import load_file, save_file
-
-from ..runs import atomic_path, read_json, write_json
+from ..runs import read_checkpoint_config, read_checkpoint_weights, save_checkpoint_files
 from .features import N_WEIGHT_FEATURES
 from .model import SkinningConfig, SkinningModel
 
@@ -14,32 +13,28 @@ from .model import SkinningConfig, SkinningModel
 CHECKPOINT_KIND = "autoconnect-lite/skinning"
 
 
-def save_checkpoint(model: SkinningModel, directory: Path) -> Path:
+def save_skinning_model(model: SkinningModel, directory: Path, meta: dict | None = None) -> Path:
     """Write ``model.safetensors`` and ``config.json`` into ``directory`` (created).
 
     Parameters
     ----------
     model : SkinningModel
     directory : Path
+    meta : dict, optional
+        JSON facts stored beside the config.
 
     Returns
     -------
     Path
         The directory.
     """
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
-    with atomic_path(directory / "model.safetensors") as tmp:
-        save_file(state, str(tmp))
-    write_json(
-        directory / "config.json", {"kind": CHECKPOINT_KIND, "config": model.config.to_dict()}
+    return save_checkpoint_files(
+        directory, model.state_dict(), CHECKPOINT_KIND, model.config.to_dict(), meta
     )
-    return directory
 
 
-def load_checkpoint(directory: Path, device="cpu") -> SkinningModel:
-    """Read a checkpoint written by :func:`save_checkpoint` (no pickle involved).
+def load_skinning_model(directory: Path, device="cpu") -> SkinningModel:
+    """Read a checkpoint written by :func:`save_skinning_model` (no pickle involved).
 
     Parameters
     ----------
@@ -61,31 +56,24 @@ def load_checkpoint(directory: Path, device="cpu") -> SkinningModel:
         When ``config.json`` is not a skinning checkpoint's or the weights do not fit it.
     """
     directory = Path(directory)
-    cfg_path, w_path = directory / "config.json", directory / "model.safetensors"
-    for p in (cfg_path, w_path):
-        if not p.is_file():
-            raise FileNotFoundError(
-                f"{directory} is not a skinning checkpoint: {p.name} is missing"
-            )
-    raw = read_json(cfg_path, "skinning checkpoint")
-    if not isinstance(raw, dict) or raw.get("kind") != CHECKPOINT_KIND:
+    config, _ = read_checkpoint_config(directory, CHECKPOINT_KIND, "skinning")
+    if "n_weight_features" not in config:
         raise ValueError(
-            f"{cfg_path} is not a skinning checkpoint (kind must be {CHECKPOINT_KIND!r})"
+            f"{directory / 'config.json'} was written by an older autoconnect-lite, whose "
+            f"weight predictor read {config.get('n_pair_features', '?')} features per pair "
+            f"(this one reads {N_WEIGHT_FEATURES}): train it again with autoconnect-lite "
+            "train-skin"
         )
-    if isinstance(raw.get("config"), dict) and "n_weight_features" not in raw["config"]:
-        raise ValueError(
-            f"{cfg_path} was written by an older autoconnect-lite, whose weight predictor read "
-            f"{raw['config'].get('n_pair_features', '?')} features per pair (this one reads "
-            f"{N_WEIGHT_FEATURES}): train it again with autoconnect-lite train-skin"
-        )
-    model = SkinningModel(SkinningConfig.from_dict(raw["config"]))
-    state = load_file(str(w_path))
+    model = SkinningModel(SkinningConfig.from_dict(config))
+    state = read_checkpoint_weights(directory)
     try:
         model.load_state_dict(state, strict=True)
     except RuntimeError as exc:
         first = str(exc).splitlines()[0]
-        raise ValueError(f"{w_path} does not match its config.json: {first}") from None
+        raise ValueError(
+            f"{directory / 'model.safetensors'} does not match its config.json: {first}"
+        ) from None
     return model.to(device).eval()
 
 
-__all__ = ["CHECKPOINT_KIND", "load_checkpoint", "save_checkpoint"]
+__all__ = ["CHECKPOINT_KIND", "load_skinning_model", "save_skinning_model"]
