@@ -22,6 +22,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+#: A run folder's JSON-lines log (DESIGN §8), in every training loop's run folder.
+RUN_LOG = "train_log.jsonl"
+#: A run folder's summary, written when the run ends.
+RUN_SUMMARY = "summary.json"
+
 
 @contextmanager
 def atomic_path(path) -> Iterator[Path]:

@@ -24,7 +24,7 @@ from autoconnect_lite.model import load_checkpoint
 from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.rigging import (
-    STAGES,
+    RIG_STAGES,
     RigInputError,
     RigOptions,
     load_mesh,
@@ -97,7 +97,7 @@ def test_command_succeeds_and_summarizes(command_run):
     assert done.returncode == 0, done.stderr
     for word in ("joints", "levels", "seconds", "candidates"):
         assert word in done.stdout
-    for stage in STAGES:
+    for stage in RIG_STAGES:
         assert stage in done.stdout
     assert command_run["out"].is_file() and command_run["rignet"].is_file()
     assert command_run["rignet"].with_suffix(".obj").is_file()
@@ -176,7 +176,7 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     np.testing.assert_allclose(
         r.transform.apply(r.character.skeleton.joints), r.normalized.skeleton.joints, atol=1e-9
     )
-    assert set(r.seconds) == set(STAGES) and all(s >= 0 for s in r.seconds.values())
+    assert set(r.seconds) == set(RIG_STAGES) and all(s >= 0 for s in r.seconds.values())
     np.testing.assert_allclose(r.character.weights.sum(axis=1), 1.0, atol=1e-9)
 
 

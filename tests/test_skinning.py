@@ -24,9 +24,9 @@ from autoconnect_lite.skinning import (
     top_k_joints,
     weight_features,
 )
-from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, summarize
+from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, skin_summary
 from autoconnect_lite.skinning.features import N_PAIR_FEATURES, N_WEIGHT_FEATURES
-from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
+from autoconnect_lite.skinning.train import TrainConfig, step_losses, train_skinning
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def trained(tube):
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # small matrices: one thread is fastest, and the CPU is shared
     try:
-        model, log = train(
+        model, log = train_skinning(
             TrainConfig(
                 model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128
             ),
@@ -143,7 +143,7 @@ def test_summary_reports_near_contact_characters_apart():
             0.3,
         ),
     ]
-    s = summarize(rows)
+    s = skin_summary(rows)
     assert s["avg_l1"] == pytest.approx(0.4) and s["count"] == 2
     assert s["near_contact_avg_l1"] == pytest.approx(0.6) and s["near_contact_count"] == 1
 

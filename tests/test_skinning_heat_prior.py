@@ -22,7 +22,7 @@ from autoconnect_lite.skinning import (
 from autoconnect_lite.skinning.bone_heat import bone_heat_weights
 from autoconnect_lite.skinning.features import N_WEIGHT_FEATURES, cached_zoo_features
 from autoconnect_lite.skinning.model import HEAT_EPS
-from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
+from autoconnect_lite.skinning.train import TrainConfig, step_losses, train_skinning
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,7 @@ def trained(tube):
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # small matrices: one thread is fastest, and the CPU is shared
     try:
-        model, log = train(
+        model, log = train_skinning(
             TrainConfig(
                 model=SkinningConfig(selection="geodesic", k=3, heat_prior=True),
                 steps=150,

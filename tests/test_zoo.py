@@ -34,7 +34,7 @@ from autoconnect_lite.zoo.stats import (
     format_table,
     load_statistics,
     save_statistics,
-    summarize,
+    summary_rows,
 )
 
 SEEDS = (0, 1, 2, 3, 4)
@@ -275,7 +275,7 @@ def test_describe_character_counts_the_tree(tube_character):
 
 def test_summary_aggregates_per_family_then_all(zoo, tmp_path):
     rows = [describe_character(c, s) for (f, s), c in zoo.items() if f in ("bird", "snake")]
-    summary = summarize(rows)
+    summary = summary_rows(rows)
     assert [r["family"] for r in summary] == ["bird", "snake", "all"]
     assert summary[-1]["count"] == len(rows)
     birds = [r for r in rows if r["family"] == "bird"]

@@ -41,7 +41,7 @@ def benchmark_mesh(family: str, seed: int, vertices: int):
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..rigging import STAGES, RigOptions, rig_mesh
+    from ..rigging import RIG_STAGES, RigOptions, rig_mesh
 
     if args.repeats < 1:
         raise ValueError(f"--repeats must be at least 1, got {args.repeats}")
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         for _ in range(args.repeats):
             result = rig_mesh(path, options, progress=False)
             runs.append(result.seconds)
-    median = {s: float(np.median([r[s] for r in runs])) for s in STAGES}
+    median = {s: float(np.median([r[s] for r in runs])) for s in RIG_STAGES}
     totals = [sum(r.values()) for r in runs]
     ch = result.character
     print(
@@ -66,8 +66,8 @@ def run(args: argparse.Namespace) -> int:
         f"{ch.skeleton.n_joints} joints, {args.candidates} candidates, "
         f"torch threads {args.threads}, {args.repeats} run(s)"
     )
-    width = max(len(s) for s in STAGES)
-    for s in STAGES:
+    width = max(len(s) for s in RIG_STAGES)
+    for s in RIG_STAGES:
         print(f"  {s:<{width}}  {median[s]:7.3f} s")
     print(
         f"  {'total':<{width}}  {float(np.median(totals)):7.3f} s (median; "

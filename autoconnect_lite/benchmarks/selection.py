@@ -33,7 +33,9 @@ import numpy as np
 
 HELP = "avg L1 of each skinning predictor behind the geodesic, k-nearest and an oracle selection"
 
-SELECTIONS = ("geodesic", "knn", "oracle")
+#: The selection rules compared: the skinning model's two (``skinning.model.SELECTIONS``) and
+#: the oracle, which selects the joints the ground truth weights.
+RULES = ("geodesic", "knn", "oracle")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -158,8 +160,8 @@ def run(args: argparse.Namespace) -> int:
         files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "benchmarks the selections on")
         cases, n = real_rig_cases(files, resolution, heat), len(files)
         where = f"{len(files)} real rigs ({', '.join(shown)}), the artists' weights"
-    l1 = {(name, rule): [] for name in models for rule in SELECTIONS}
-    lost = {rule: [] for rule in SELECTIONS}
+    l1 = {(name, rule): [] for name in models for rule in RULES}
+    lost = {rule: [] for rule in RULES}
     t0 = time.perf_counter()
     for f, truth, index in tqdm(cases, total=n, desc="bench selection"):
         # selections and weights are the welded vertices' (the first copy of each gives its
@@ -183,18 +185,18 @@ def run(args: argparse.Namespace) -> int:
     print(f"{where}; k = {k}; {seconds:.0f} s")
     print(
         "share of ground-truth influences each selection leaves out: "
-        + ", ".join(f"{rule} {np.mean(lost[rule]):.2%}" for rule in SELECTIONS)
+        + ", ".join(f"{rule} {np.mean(lost[rule]):.2%}" for rule in RULES)
     )
     print("mean avg L1 of each weight predictor (rows) behind each selection (columns):")
-    print("| predictor | " + " | ".join(SELECTIONS) + " |")
-    print("|---|" + "---:|" * len(SELECTIONS))
+    print("| predictor | " + " | ".join(RULES) + " |")
+    print("|---|" + "---:|" * len(RULES))
     figures = {}
     for name, model in models.items():
-        row = {rule: float(np.mean(l1[name, rule])) for rule in SELECTIONS}
+        row = {rule: float(np.mean(l1[name, rule])) for rule in RULES}
         figures[name] = {"selection": model.config.selection, "avg_l1": row}
         print(
             f"| {name} ({model.config.selection}) | "
-            + " | ".join(f"{row[r]:.4f}" for r in SELECTIONS)
+            + " | ".join(f"{row[r]:.4f}" for r in RULES)
             + " |"
         )
     if args.json_out:
@@ -212,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
             **source,
             "k": k,
             "seconds": round(seconds, 1),
-            "binding_error": {rule: float(np.mean(lost[rule])) for rule in SELECTIONS},
+            "binding_error": {rule: float(np.mean(lost[rule])) for rule in RULES},
             "predictors": figures,
         }
         Path(args.json_out).write_text(json.dumps(out, indent=2) + "\n")

@@ -73,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..model import RigFormer, RigFormerConfig
     from ..pretrain.train import TrainOptions, train
+    from ..runs import RUN_LOG
 
     widths = [int(w) for w in args.widths.split(",") if w.strip()]
     if not widths or min(widths) < 1:
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
                 out=folder, log_every=1, val_every=0, save_every=0, val_decode=1, progress=False
             )
             train(config, options)
-            log = [json.loads(line) for line in (Path(folder) / "train_log.jsonl").open()]
+            log = [json.loads(line) for line in (Path(folder) / RUN_LOG).open()]
         # seconds[k]: the clock after step k (step 0: the start)
         seconds = np.array([0.0] + [r["seconds"] for r in log if r["kind"] == "train"])
         per_step = float(seconds[-1] - seconds[args.warmup]) / args.steps

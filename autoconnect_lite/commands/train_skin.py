@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..devices import resolve_device
     from ..skinning import SkinningConfig, save_skinning_model
-    from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train
+    from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train_skinning
 
     device = resolve_device(args.device)
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     if args.mix and (args.pose, args.detail) != MIX[0]:
         raise ValueError("--mix trains on every --pose and --detail; give it without them")
     cache = args.cache or DEFAULT_CACHE
-    model, log = train(cfg, cache_dir=cache, device=device)
+    model, log = train_skinning(cfg, cache_dir=cache, device=device)
     log["zoo_shape"] = args.shape
     log["end_joints"] = args.end_joints
     if args.mix:

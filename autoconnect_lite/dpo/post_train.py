@@ -41,7 +41,7 @@ from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
 from ..pretrain.data import CharacterSet, cached_character_set, make_batch
 from ..pretrain.sample import evaluate_on_zoo
-from ..runs import JsonlLog, parameter_groups, warmup_cosine, write_json
+from ..runs import RUN_LOG, RUN_SUMMARY, JsonlLog, parameter_groups, warmup_cosine, write_json
 from ..tokenizer import Tokenizer, make_tokenizer
 from ..zoo import VAL_SEED_START
 from .losses import (
@@ -69,8 +69,6 @@ DPO_TERMS = {
 LOSSES = (*DPO_TERMS, "sft")
 #: Where the SFT term's ground truths come from (:class:`DPOConfig`).
 SFT_DATA = ("pairs", "pretraining", "chosen")
-LOG = "train_log.jsonl"
-SUMMARY = "summary.json"
 
 
 @dataclass(frozen=True)
@@ -306,7 +304,7 @@ def post_train(
             families=cfg.training_families,
         )
     order = np.zeros(0, dtype=np.int64)
-    log = JsonlLog(out / LOG)
+    log = JsonlLog(out / RUN_LOG)
     t0 = time.perf_counter()
     first_val = {"kind": "val", "step": 0, **_validate(policy, val_seed_start, val_count)}
     log.write(first_val)
@@ -392,5 +390,5 @@ def post_train(
         "val_before": first_val,
         "val_after": last_val,
     }
-    write_json(out / SUMMARY, summary)
+    write_json(out / RUN_SUMMARY, summary)
     return summary

@@ -17,8 +17,8 @@ import dataclasses
 import shutil
 from pathlib import Path
 
-from ..runs import write_json
-from .post_train import SUMMARY, DPOConfig, post_train
+from ..runs import RUN_SUMMARY, write_json
+from .post_train import DPOConfig, post_train
 from .preferences import PreferenceConfig, PreferenceSet, cached_preference_set
 
 
@@ -96,5 +96,5 @@ def post_train_rounds(
         "rounds": history,
         "preference_config": dataclasses.asdict(prefs_config),
     }
-    write_json(out / SUMMARY, summary)
+    write_json(out / RUN_SUMMARY, summary)
     return summary

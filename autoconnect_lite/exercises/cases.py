@@ -49,7 +49,7 @@ def zoo_skeleton(family: str, seed: int = 3) -> Skeleton:
     return zoo_character(family, seed).skeleton
 
 
-def zoo_skeletons(
+def renumbered_zoo_skeletons(
     rng: np.random.Generator, families=FAMILIES, seed: int = 3
 ) -> list[tuple[str, Skeleton]]:
     """``(family, skeleton)`` of one zoo character per family (training seed ``seed``), its

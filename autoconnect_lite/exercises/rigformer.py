@@ -20,7 +20,7 @@ from ..model import RigFormerConfig, next_token_loss
 from ..pretrain.sample import nucleus_mask
 from ..runs import warmup_cosine
 from ..tokenizer import AutoConnectTokenizer
-from .cases import random_tree, zoo_skeletons
+from .cases import random_tree, renumbered_zoo_skeletons
 from .checking import Case, CheckResult, Exercise, compare_arrays, compare_numbers, run_cases
 
 
@@ -122,7 +122,7 @@ def check_next_token_loss(my_next_token_loss) -> CheckResult:
     rng = np.random.default_rng(1)
     gen = torch.Generator().manual_seed(1)
     tok = AutoConnectTokenizer()
-    skeletons = [sk for _, sk in zoo_skeletons(rng, ["fish", "snake", "biped"])]
+    skeletons = [sk for _, sk in renumbered_zoo_skeletons(rng, ["fish", "snake", "biped"])]
     skeletons += [random_tree(rng, n) for n in (1, 2, 7)]
     batches = [
         ("one sequence, no padding", skeletons[:1]),

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..skeleton import Skeleton, dequantize
 from ..tokenizer import AutoConnectTokenizer
-from .cases import random_tree, small_skeletons, zoo_skeletons
+from .cases import random_tree, renumbered_zoo_skeletons, small_skeletons
 from .checking import Case, CheckResult, Exercise, as_array, compare_arrays, run_cases
 
 #: The lesson's five-joint example: a root, a spine, two arms at one height and a head.
@@ -28,7 +28,9 @@ def _skeletons(seed: int) -> list[tuple[str, Skeleton]]:
     rng = np.random.default_rng(seed)
     lesson = Skeleton(dequantize(np.array(LESSON_BINS)), [-1, 0, 1, 1, 1])
     out = [("the lesson's five-joint example", lesson), *small_skeletons()]
-    out += [(f"a {family}", sk) for family, sk in zoo_skeletons(rng, ["biped", "spider"])]
+    out += [
+        (f"a {family}", sk) for family, sk in renumbered_zoo_skeletons(rng, ["biped", "spider"])
+    ]
     out += [(f"a random tree of {n} joints", random_tree(rng, n)) for n in (3, 12, 50)]
     return out
 

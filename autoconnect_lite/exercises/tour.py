@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..lbs import random_rotations, skinning_matrices
-from .cases import random_tree, small_skeletons, zoo_skeletons
+from .cases import random_tree, renumbered_zoo_skeletons, small_skeletons
 from .checking import Case, CheckResult, Exercise, as_array, compare_arrays, run_cases, short
 
 
@@ -23,7 +23,8 @@ def check_levels(my_levels) -> CheckResult:
     rng = np.random.default_rng(0)
     skeletons = small_skeletons()
     skeletons += [
-        (f"a {family} ({sk.n_joints} joints, renumbered)", sk) for family, sk in zoo_skeletons(rng)
+        (f"a {family} ({sk.n_joints} joints, renumbered)", sk)
+        for family, sk in renumbered_zoo_skeletons(rng)
     ]
     skeletons += [(f"a random tree of {n} joints", random_tree(rng, n)) for n in (2, 9, 40)]
     cases = [
@@ -49,7 +50,7 @@ def check_skinning_matrices(my_skinning_matrices) -> CheckResult:
     random poses of small trees, zoo skeletons and random trees (renumbered)."""
     rng = np.random.default_rng(1)
     cases = []
-    family, biped = zoo_skeletons(rng, ["biped"])[0]
+    family, biped = renumbered_zoo_skeletons(rng, ["biped"])[0]
     identity = np.tile(np.eye(3), (biped.n_joints, 1, 1))
     cases.append(
         Case(
@@ -62,7 +63,8 @@ def check_skinning_matrices(my_skinning_matrices) -> CheckResult:
         pose = random_rotations(sk.n_joints, rng)
         cases.append(Case(f"{what}, a random pose", (sk, pose), skinning_matrices(sk, pose)))
     for what, sk in [
-        (f"a {f} (renumbered)", s) for f, s in zoo_skeletons(rng, ["quadruped", "bird", "octopus"])
+        (f"a {f} (renumbered)", s)
+        for f, s in renumbered_zoo_skeletons(rng, ["quadruped", "bird", "octopus"])
     ] + [("a random tree of 30 joints", random_tree(rng, 30))]:
         pose = random_rotations(sk.n_joints, rng)
         cases.append(Case(f"{what}, a random pose", (sk, pose), skinning_matrices(sk, pose)))

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..paths import CHECKPOINTS, checkpoint_dir
-from ..runs import read_json
+from ..runs import RUN_LOG, RUN_SUMMARY, read_json
 from ..scoring.registry import PERCENT_KEYS, SKIN_TABLE_KEYS, format_value, is_better
 from ..skinning.real_rigs import inverse_distance_method
 from .tables import (
@@ -76,13 +76,13 @@ def checkpoint_config(name: str) -> dict:
 def training_summary(name: str) -> dict:
     """The ``summary.json`` of the shipped checkpoint ``name``: steps, ``train_seconds``,
     ``batch_size``, ``parameters`` (RigFormer) or ``pairs`` (DPO), validation figures."""
-    return read_json(checkpoint_dir(name) / "summary.json", "training summary")
+    return read_json(checkpoint_dir(name) / RUN_SUMMARY, "training summary")
 
 
 def training_log(name: str, kind: str | None = None) -> list[dict]:
     """The rows of the shipped checkpoint's ``train_log.jsonl``, optionally only one ``kind``
     (``"train"`` or ``"val"``)."""
-    path = checkpoint_dir(name) / "train_log.jsonl"
+    path = checkpoint_dir(name) / RUN_LOG
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing (expected a training log)")
     try:

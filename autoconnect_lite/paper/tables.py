@@ -443,7 +443,7 @@ def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
 
 
 @dataclass
-class RigResult:
+class RigEvaluation:
     """A RigFormer checkpoint evaluated live on test characters.
 
     Attributes
@@ -477,7 +477,7 @@ def evaluate_rig_checkpoints(
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
-) -> dict[str, RigResult]:
+) -> dict[str, RigEvaluation]:
     """Evaluate RigFormer checkpoints on the same test characters, as ``evaluate-rig`` does.
 
     Greedy decoding; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
@@ -493,7 +493,7 @@ def evaluate_rig_checkpoints(
 
     Returns
     -------
-    dict of str to RigResult
+    dict of str to RigEvaluation
         In the order of ``checkpoints``.
     """
     check_test_seeds(seed_start, count)
@@ -502,13 +502,13 @@ def evaluate_rig_checkpoints(
         checkpoints, seed_start, count, progress
     ).items():
         report.title = f"{label} on zoo seeds {seed_start}..{seed_start + count - 1}"
-        out[label] = RigResult(label, Path(checkpoints[label]), constrained, report, extra, preds)
+        out[label] = RigEvaluation(label, Path(checkpoints[label]), constrained, report, extra, preds)
     return out
 
 
 def rig_table(
     title: str,
-    results: Mapping[str, RigResult],
+    results: Mapping[str, RigEvaluation],
     paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
 ) -> ComparisonTable:
     """Tables 1 and 4 in miniature: live figures, the shipped test evaluation, the paper.
@@ -516,7 +516,7 @@ def rig_table(
     Parameters
     ----------
     title : str
-    results : mapping of str to RigResult
+    results : mapping of str to RigEvaluation
         :func:`evaluate_rig_checkpoints`.
     paper : mapping of str to list of (str, str), optional
         Our label to the paper rows that stand beside it: (key of :data:`PAPER_TABLES`, the
@@ -594,7 +594,7 @@ class PairedChange:
 
 
 def paired_changes(
-    results: Mapping[str, RigResult],
+    results: Mapping[str, RigEvaluation],
     baseline: str,
     keys: Sequence[str] = ("total", "cd_j2j"),
     n: int = 10000,
@@ -702,7 +702,7 @@ def ablation_changes(
 
 
 @dataclass
-class SkinResult:
+class SkinEvaluation:
     """A skinning checkpoint evaluated live: ``summary`` (the flat means of
     ``evaluate-skin``) and ``rows`` (one :class:`~autoconnect_lite.skinning.evaluation.SkinRow`
     per character)."""
@@ -718,7 +718,7 @@ def evaluate_skinning_checkpoints(
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
-) -> dict[str, SkinResult]:
+) -> dict[str, SkinEvaluation]:
     """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`: the features of each
     character computed once)."""
@@ -726,14 +726,14 @@ def evaluate_skinning_checkpoints(
     models = {label: load_skinning_model(directory) for label, directory in checkpoints.items()}
     results = evaluate_zoo_models(models, seed_start, count, progress=progress)
     return {
-        label: SkinResult(label, Path(checkpoints[label]), summary, rows)
+        label: SkinEvaluation(label, Path(checkpoints[label]), summary, rows)
         for label, (summary, rows) in results.items()
     }
 
 
 def skinning_table(
     title: str,
-    results: Mapping[str, SkinResult],
+    results: Mapping[str, SkinEvaluation],
     paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
 ) -> ComparisonTable:
     """Table 2 in miniature: live figures, the shipped ``evaluation.json``, the paper.
@@ -741,7 +741,7 @@ def skinning_table(
     Parameters
     ----------
     title : str
-    results : mapping of str to SkinResult
+    results : mapping of str to SkinEvaluation
     paper : mapping of str to list of (str, str), optional
         Our label to the paper rows that stand beside it (as in :func:`rig_table`).
     """
@@ -768,8 +768,8 @@ __all__ = [
     "ComparisonTable",
     "PairedChange",
     "PaperTable",
-    "RigResult",
-    "SkinResult",
+    "RigEvaluation",
+    "SkinEvaluation",
     "ablation_changes",
     "add_ablation_rows",
     "check_test_seeds",

@@ -48,6 +48,8 @@ from ..model import (
 from ..model.checkpoint import warm_start
 from ..runs import (
     CHECKPOINT_WEIGHTS,
+    RUN_LOG,
+    RUN_SUMMARY,
     JsonlLog,
     drop_resume_point,
     load_resume_point,
@@ -66,10 +68,8 @@ from .data import (
 )
 from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
 
-LOG = "train_log.jsonl"
 STATE = "train_state.json"
 OPTIMIZER = "optimizer.pt"
-SUMMARY = "summary.json"
 
 
 def learning_rate(step: int, config: RigFormerConfig) -> float:
@@ -288,7 +288,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     if rank == 0:
         out.mkdir(parents=True, exist_ok=True)
         # a resumed log drops the rows an interrupted run wrote after its last checkpoint
-        log = JsonlLog(out / LOG, resume_step=step if options.resume else None)
+        log = JsonlLog(out / RUN_LOG, resume_step=step if options.resume else None)
     return _Run(
         config,
         options,
@@ -429,7 +429,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "val": last_val,
             "weights": CHECKPOINT_WEIGHTS,
         }
-        write_json(run.out / SUMMARY, summary)
+        write_json(run.out / RUN_SUMMARY, summary)
         run.log.close()
     _barrier(run.world)
     if run.world > 1:

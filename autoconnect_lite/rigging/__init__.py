@@ -19,7 +19,7 @@ from .mesh import (
     load_mesh,
     prepare_mesh,
 )
-from .pipeline import STAGES, RigOptions, RigResult, choose_candidate, predict_weights, rig_mesh
+from .pipeline import RIG_STAGES, RigOptions, RigResult, choose_candidate, predict_weights, rig_mesh
 from .real_rigs import RIGGED_CHARACTERS, RealRigResult, rig_real_characters
 from .skin import (
     OUTSIDE_TOLERANCE,
@@ -36,8 +36,8 @@ __all__ = [
     "MESH_SUFFIXES",
     "OUTSIDE_TOLERANCE",
     "RIGGED_CHARACTERS",
+    "RIG_STAGES",
     "SKIN_STAGES",
-    "STAGES",
     "RealRigResult",
     "RigInputError",
     "RigOptions",

@@ -75,7 +75,7 @@ from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
 #: The stages of :func:`rig_mesh`, in order.
-STAGES = (
+RIG_STAGES = (
     "models",
     "load",
     "prepare",
@@ -176,7 +176,7 @@ class RigResult:
     log_likelihoods : (N,) float64 array
         Each candidate's mean log-probability per token (``-inf`` for undecodable ones).
     seconds : dict of str to float
-        Wall-clock seconds of each stage of :data:`STAGES`.
+        Wall-clock seconds of each stage of :data:`RIG_STAGES`.
     notes : list of str
         What preparation changed (merged vertices, decimation).
     source : str
@@ -291,7 +291,7 @@ def rig_mesh(
     """
     options = dataclasses.replace(options or RigOptions(), **overrides)
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)
-    with timed_stages(STAGES, "rig", options.threads, progress) as clock:
+    with timed_stages(RIG_STAGES, "rig", options.threads, progress) as clock:
         device = resolve_device(options.device)
         model, skin_model = _rigformer(rigformer, device), skinning_model(skinning, device)
         clock.done("models")
@@ -349,7 +349,7 @@ def rig_mesh(
 
 __all__ = [
     "DEFAULT_SKINNING",
-    "STAGES",
+    "RIG_STAGES",
     "RigOptions",
     "RigResult",
     "choose_candidate",

@@ -141,7 +141,7 @@ def evaluate_zoo_weights(
         m["binding_error"] = float("nan")
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
         rows.append(SkinRow(char_id, m, float(zoo.near_contact_share(character))))
-    summary = summarize(rows)
+    summary = skin_summary(rows)
     summary["seconds_per_character"] = seconds / len(specs)
     return summary, rows
 
@@ -227,7 +227,7 @@ def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
     return everything, near
 
 
-def summarize(rows: list[SkinRow]) -> dict[str, float]:
+def skin_summary(rows: list[SkinRow]) -> dict[str, float]:
     """Flat means: SKIN_TABLE_KEYS over all rows, ``near_contact_<key>`` over the near-contact
     rows (NaN when there are none), ``count`` and ``near_contact_count``."""
     everything, near = reports(rows)
@@ -272,7 +272,7 @@ def evaluate_zoo(
     Returns
     -------
     summary : dict
-        :func:`summarize` plus ``seconds_per_character``.
+        :func:`skin_summary` plus ``seconds_per_character``.
     rows : list of SkinRow
     """
     return evaluate_zoo_models(
@@ -327,7 +327,7 @@ def evaluate_zoo_models(
             seconds[label] += time.perf_counter() - t0
     out = {}
     for label in models:
-        summary = summarize(rows[label])
+        summary = skin_summary(rows[label])
         summary["seconds_per_character"] = seconds[label] / len(specs)
         out[label] = (summary, rows[label])
     return out

@@ -224,7 +224,7 @@ def load_training_set(
     ]
 
 
-def train(
+def train_skinning(
     cfg: TrainConfig,
     cache_dir: Path | None = DEFAULT_CACHE,
     progress: bool = True,

@@ -61,7 +61,7 @@ def extent_of(*point_sets: np.ndarray) -> float:
 
 
 @dataclass
-class SkeletonGeometry:
+class SkeletonMeshes:
     """The two surfaces that draw a skeleton: joint spheres and bone tubes.
 
     Both carry ``"rgb"`` (uint8 colours) and ``"Normals"`` point arrays, so one
@@ -129,7 +129,7 @@ def skeleton_geometry(
     size: float | None = None,
     colors: np.ndarray | None = None,
     root_color=ROOT_COLOR,
-) -> SkeletonGeometry:
+) -> SkeletonMeshes:
     """Spheres at the joints and tubes along the bones, coloured per joint.
 
     Parameters
@@ -148,7 +148,7 @@ def skeleton_geometry(
 
     Returns
     -------
-    SkeletonGeometry
+    SkeletonMeshes
         ``joints``: J spheres; ``bones``: J - 1 tubes (an empty surface for one joint).
     """
     p = skeleton.joints if joints is None else np.asarray(joints, dtype=np.float64)
@@ -166,10 +166,10 @@ def skeleton_geometry(
     tubes = pv.PolyData()
     if len(b):
         tubes = _tubes(p[b[:, 0]], p[b[:, 1]], BONE_RADIUS * size, rgb[b[:, 1]])
-    return SkeletonGeometry(spheres, tubes)
+    return SkeletonMeshes(spheres, tubes)
 
 
-def update_skeleton(drawn: SkeletonGeometry, new: SkeletonGeometry) -> None:
+def update_skeleton(drawn: SkeletonMeshes, new: SkeletonMeshes) -> None:
     """Copy the points, normals and colours of ``new`` into ``drawn`` in place (same tree)."""
     for old, fresh in ((drawn.joints, new.joints), (drawn.bones, new.bones)):
         if not fresh.n_points:
@@ -181,13 +181,13 @@ def update_skeleton(drawn: SkeletonGeometry, new: SkeletonGeometry) -> None:
 
 
 def add_skeleton(
-    plotter: pv.Plotter, geometry: SkeletonGeometry, opacity: float = 1.0
-) -> SkeletonGeometry:
-    """Draw a :class:`SkeletonGeometry`.
+    plotter: pv.Plotter, geometry: SkeletonMeshes, opacity: float = 1.0
+) -> SkeletonMeshes:
+    """Draw a :class:`SkeletonMeshes`.
 
     Returns
     -------
-    SkeletonGeometry
+    SkeletonMeshes
         The datasets the plotter actually draws (pyvista may copy its input): edit these,
         e.g. with :func:`update_skeleton`, to change the picture.
     """
@@ -196,7 +196,7 @@ def add_skeleton(
     bones = geometry.bones
     if bones.n_points:
         bones = plotter.add_mesh(bones, **kwargs).mapper.dataset
-    return SkeletonGeometry(joints, bones)
+    return SkeletonMeshes(joints, bones)
 
 
 def add_surface(

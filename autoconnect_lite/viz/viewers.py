@@ -65,7 +65,7 @@ def draw_character(
     Returns
     -------
     (surface, geometry)
-        The mesh's ``pyvista.PolyData`` and the :class:`~.scene.SkeletonGeometry` as drawn
+        The mesh's ``pyvista.PolyData`` and the :class:`~.scene.SkeletonMeshes` as drawn
         (``None`` when ``show_skeleton`` is false), so callers can update them in place
         (:func:`~.scene.move_surface`, :func:`~.scene.update_skeleton`).
     """
@@ -276,7 +276,7 @@ class WeightMapScene:
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints]))
         self.view = View(plotter)
 
-    def _skeleton(self) -> scene.SkeletonGeometry:
+    def _skeleton(self) -> scene.SkeletonMeshes:
         sk = self.character.skeleton
         colors = level_colors(sk.levels)
         colors[self.joint] = PICKED_COLOR

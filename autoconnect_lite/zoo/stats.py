@@ -112,7 +112,7 @@ def seeds_per_family(count: int, families: Iterable[str] = FAMILIES) -> dict[str
     return {f: base + (i < extra) for i, f in enumerate(fams)}
 
 
-def summarize(rows: list[dict]) -> list[dict]:
+def summary_rows(rows: list[dict]) -> list[dict]:
     """Per-family summary rows (then one for ``"all"``) of character rows.
 
     Parameters
@@ -200,7 +200,7 @@ def compute_statistics(
         "families": fams,
         "columns": list(COLUMNS),
         "characters": rows,
-        "summary": summarize(rows),
+        "summary": summary_rows(rows),
     }
 
 

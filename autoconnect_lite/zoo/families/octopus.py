@@ -16,7 +16,7 @@ from ..dense import chains, subdivide
 from ..proportions import BASE, Proportions
 from .parts import curled_chain, tapered
 
-POSES = ("spread", "hanging", "curled")
+ARM_POSES = ("spread", "hanging", "curled")
 
 
 def build(
@@ -33,7 +33,7 @@ def build(
     mantle_r = rng.uniform(0.14, 0.22) * proportions.head
     arm_len = rng.uniform(0.6, 1.1) * proportions.arms
     arm_r = rng.uniform(0.035, 0.055) * proportions.girth
-    pose = POSES[rng.choice(3)]
+    pose = ARM_POSES[rng.choice(3)]
     tilt = rotation(X, rng.uniform(-0.5, 0.5))
 
     root = b.joint("body", [0.0, 0.0, 0.0])

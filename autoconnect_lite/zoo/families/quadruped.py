@@ -17,7 +17,7 @@ from ..dense import chains, digits, jaw
 from ..proportions import BASE, Proportions
 from .parts import curled_chain, head, limb, tapered, trunk
 
-POSES = ("stand", "walk", "sit", "lie")
+BODY_POSES = ("stand", "walk", "sit", "lie")
 
 
 def build(
@@ -60,7 +60,7 @@ def four_legged_body(
     body_w = rng.uniform(0.12, 0.17) * girth
     body_h = body_w * rng.uniform(1.0, 1.3)
     leg_r = rng.uniform(0.045, 0.065) * girth
-    pose = POSES[rng.choice(4, p=[0.3, 0.3, 0.15, 0.25])]
+    pose = BODY_POSES[rng.choice(4, p=[0.3, 0.3, 0.15, 0.25])]
     n_spine = int(rng.integers(3, 6))
     n_neck = int(rng.integers(2, 5)) if neck_joints is None else neck_joints
     height = {"stand": 0.9, "walk": 0.88, "sit": 0.75, "lie": 0.28}[pose] * leg_len + body_h * 0.3

@@ -16,7 +16,7 @@ from ..dense import chains, jaw
 from ..proportions import BASE, Proportions
 from .parts import head, limb
 
-POSES = ("coil", "stack", "crawl")
+BODY_POSES = ("coil", "stack", "crawl")
 
 
 def build(
@@ -30,7 +30,7 @@ def build(
     n = int(rng.integers(16, 41))
     radius = rng.uniform(0.028, 0.05) * proportions.girth
     length = rng.uniform(1.8, 3.0) * proportions.torso
-    pose = POSES[rng.choice(3, p=[0.4, 0.2, 0.4])]
+    pose = BODY_POSES[rng.choice(3, p=[0.4, 0.2, 0.4])]
     path = _path(pose, length, radius, rng)  # (M, 3), from the neck to the tail tip
     # joints at equal arc length along the path
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)

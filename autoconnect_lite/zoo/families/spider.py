@@ -17,7 +17,7 @@ from ..dense import chains
 from ..proportions import BASE, Proportions
 from .parts import head, limb, tapered
 
-POSES = ("spread", "crouched", "folded")
+LEG_POSES = ("spread", "crouched", "folded")
 
 
 def build(
@@ -36,7 +36,7 @@ def build(
     leg_len = rng.uniform(0.6, 1.2) * p.legs
     leg_r = rng.uniform(0.022, 0.035) * p.girth
     n_seg = int(rng.integers(3, 5))
-    pose = POSES[rng.choice(3, p=[0.4, 0.3, 0.3])]
+    pose = LEG_POSES[rng.choice(3, p=[0.4, 0.3, 0.3])]
     height = {"spread": 0.35, "crouched": 0.18, "folded": 0.3}[pose] * leg_len
 
     root = b.joint("thorax", [0.0, 0.0, height])
