@@ -11,8 +11,11 @@ import pytest
 from autoconnect_lite import Skeleton
 from autoconnect_lite.scoring.registry import RIG_KEYS
 from autoconnect_lite.scoring.reports import (
+    PairedChange,
     Report,
     paired_bootstrap,
+    paired_change,
+    paired_relative_change,
     rig_report,
     skeleton_report_row,
 )
@@ -200,3 +203,28 @@ def test_the_table_prints_what_the_registry_says():
     lines = rep.table().splitlines()
     assert lines[1].split() == ["CD-J2J%", "TED", "Reward", "avgL1"]
     assert lines[2].split() == ["mean", "1.230", "3.00", "4.250", "0.1235"]
+
+
+def test_paired_change_is_the_bootstrap_and_the_relative_change():
+    rng = np.random.default_rng(1)
+    a = rng.random(30)
+    b = a + rng.normal(0.1, 0.05, 30)
+    entry = paired_change(a, b, n=500, relative=True)
+    d, lo, hi = paired_bootstrap(a, b, n=500)
+    rel, rlo, rhi = paired_relative_change(a, b, n=500)
+    assert entry == {
+        "mean_change": d,
+        "low": lo,
+        "high": hi,
+        "relative_change": rel,
+        "relative_low": rlo,
+        "relative_high": rhi,
+    }
+    assert lo < d < hi and d == pytest.approx(0.1, abs=0.03)
+    ra, rb = Report("a"), Report("b")
+    for i, (x, y) in enumerate(zip(a, b, strict=True)):
+        ra.add(str(i), {"total": x})
+        rb.add(str(i), {"total": y})
+    assert paired_change(ra, rb, n=500, key="total") == {"mean_change": d, "low": lo, "high": hi}
+    change = PairedChange.from_entry("a", "b", "total", entry, 30)
+    assert change.verdict() == "better" and "+0.1" in str(change)

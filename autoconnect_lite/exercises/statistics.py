@@ -4,7 +4,7 @@ the verdict it supports.
 - :func:`check_paired_bootstrap`: ``my_paired_bootstrap(a, b, n, seed, confidence)`` against
   :func:`autoconnect_lite.scoring.reports.paired_bootstrap`;
 - :func:`check_verdict`: ``my_verdict(key, mean_diff, lo, hi)`` against
-  :meth:`autoconnect_lite.paper.tables.PairedChange.verdict`.
+  :meth:`autoconnect_lite.scoring.reports.PairedChange.verdict`.
 
 Explained in lesson 07.
 """
@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..paper.tables import PairedChange
-from ..scoring.reports import paired_bootstrap
+from ..scoring.reports import PairedChange, paired_bootstrap
 from .checking import Case, CheckResult, Exercise, as_array, compare_named, run_cases
 
 

@@ -9,74 +9,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..model import load_checkpoint
-from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
 from ..scoring.registry import RIG_CHANGE_KEYS, SKIN_CHANGE_KEYS
-from ..scoring.reports import paired_bootstrap
+from ..scoring.reports import paired_change
 from ..zoo import TEST_SEED_START
-
-
-def evaluate_checkpoints(
-    checkpoints,
-    seed_start: int,
-    count: int,
-    progress: bool = True,
-    device="cpu",
-    characters: dict | None = None,
-    refine=("none",),
-) -> dict:
-    """Decode the same zoo characters with each RigFormer checkpoint and score them.
-
-    Greedy; grammar-constrained for Auto-Connect checkpoints, unconstrained for the baselines
-    (no grammar exists for them), as ``evaluate-rig`` does.
-
-    Parameters
-    ----------
-    checkpoints : mapping of str to path-like
-        Label to checkpoint folder.
-    seed_start, count : int
-        Characters ``(FAMILIES[i % F], seed_start + i)``.
-    progress : bool
-    device : str or torch.device
-        Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
-    characters : dict, optional
-        Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
-        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
-        shape, rest pose, every family).
-    refine : sequence of str
-        Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
-        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
-        ``label+snap`` for the snap, so one comparison shows what each stage buys.
-
-    Returns
-    -------
-    dict of label to (report, extra, predictions, constrained), checkpoint by checkpoint
-    and refinement by refinement in the order given (see
-    :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
-    """
-    if not refine or len(set(refine)) < len(refine):
-        raise ValueError(f"refine must name each refinement once, got {list(refine)}")
-    out = {}
-    for label, directory in checkpoints.items():
-        model = load_checkpoint(directory, device=device)
-        constrained = model.config.has_grammar
-        for stage in refine:
-            report, extra, preds = evaluate_on_zoo(
-                model,
-                seed_start,
-                count,
-                SamplingOptions(constrained=constrained),
-                progress=progress,
-                refine=stage,
-                **(characters or {}),
-            )
-            out[label if stage == "none" else f"{label}+{stage}"] = (
-                report,
-                extra,
-                preds,
-                constrained,
-            )
-    return out
+from .tables import evaluate_rig_checkpoints, evaluate_skinning_checkpoints
 
 
 def compare_checkpoints(
@@ -112,7 +48,7 @@ def compare_checkpoints(
     families : sequence of str, optional
         Zoo families that take turns (default all; one alone tests a held-out family).
     refine : sequence of str
-        Joint refinements each checkpoint is scored under (:func:`evaluate_checkpoints`);
+        Joint refinements each checkpoint is scored under (:func:`~.tables.evaluate_rig_checkpoints`);
         the baseline is the first checkpoint under the first refinement.
 
     Returns
@@ -131,9 +67,11 @@ def compare_checkpoints(
         "pose": pose,
         "families": None if families is None else tuple(families),
     }
-    results = evaluate_checkpoints(named, seed_start, count, progress, device, knobs, refine)
-    reports = {name: r[0] for name, r in results.items()}
-    summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
+    results = evaluate_rig_checkpoints(
+        named, count, seed_start, progress, device, knobs, refine, test_only=False
+    )
+    reports = {name: r.report for name, r in results.items()}
+    summaries = {name: r.summary for name, r in results.items()}
     base = next(iter(results))
     changes = {}
     for name, report in reports.items():
@@ -141,8 +79,7 @@ def compare_checkpoints(
             continue
         changes[name] = {}
         for key in RIG_CHANGE_KEYS:
-            diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
-            changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
+            changes[name][key] = paired_change(reports[base], report, n=resamples, key=key)
     return {
         "characters": {
             "seed_start": seed_start,
@@ -189,9 +126,6 @@ def compare_skinning(
     ``relative_change``, ``relative_low``, ``relative_high``: the change of the mean as a
     fraction of the baseline's, 95 % intervals).
     """
-    from ..scoring.reports import paired_relative_change
-    from ..skinning import load_skinning_model as load_skinning
-    from ..skinning.evaluation import evaluate_zoo_models
 
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints) or len(named) < 2:
@@ -199,12 +133,11 @@ def compare_skinning(
             f"compare at least two skinning checkpoints with distinct folder names, got "
             f"{[Path(p).name for p in checkpoints]}"
         )
-    models = {name: load_skinning(Path(d), device=device) for name, d in named.items()}
-    results = evaluate_zoo_models(
-        models, seed_start, count, progress=progress, pose=pose, detail=detail
+    results = evaluate_skinning_checkpoints(
+        named, count, seed_start, progress, device, pose, detail, test_only=False
     )
-    summaries = {name: summary for name, (summary, _) in results.items()}
-    values = {name: {r.id: r.metrics for r in rows} for name, (_, rows) in results.items()}
+    summaries = {name: r.summary for name, r in results.items()}
+    values = {name: {row.id: row.metrics for row in r.rows} for name, r in results.items()}
     base = Path(checkpoints[0]).name
     ids = list(values[base])
     changes = {}
@@ -215,16 +148,7 @@ def compare_skinning(
         for key in SKIN_CHANGE_KEYS:
             a = [values[base][i][key] for i in ids]
             b = [values[name][i][key] for i in ids]
-            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
-            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
-            changes[name][key] = {
-                "mean_change": diff,
-                "low": lo,
-                "high": hi,
-                "relative_change": rel,
-                "relative_low": rlo,
-                "relative_high": rhi,
-            }
+            changes[name][key] = paired_change(a, b, n=resamples, relative=True)
     return {
         "characters": {"seed_start": seed_start, "count": count, "pose": pose, "detail": detail},
         "baseline": base,

@@ -38,7 +38,9 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..model import load_checkpoint
 from ..paths import checkpoint_dir
+from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
 from ..runs import read_json
 from ..scoring.registry import (
     LOWER_IS_BETTER,
@@ -47,19 +49,18 @@ from ..scoring.registry import (
     SKIN_TABLE_KEYS,
     TOKEN_TABLE_KEYS,
     format_value,
-    is_better,
     metric_label,
 )
 from ..scoring.reports import (
+    PairedChange,
     Report,
-    paired_bootstrap,
+    paired_change,
     paired_values,
 )
 from ..skinning import load_skinning_model
 from ..skinning.evaluation import evaluate_zoo_models
 from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
 from ..zoo import TEST_SEED_START, character_specs, make_character
-from .ablation import evaluate_checkpoints
 
 # ---------------------------------------------------------------------- the paper's figures
 
@@ -477,8 +478,13 @@ def evaluate_rig_checkpoints(
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
+    device="cpu",
+    characters: dict | None = None,
+    refine: Sequence[str] = ("none",),
+    test_only: bool = True,
 ) -> dict[str, RigEvaluation]:
-    """Evaluate RigFormer checkpoints on the same test characters, as ``evaluate-rig`` does.
+    """Decode the same zoo characters with each RigFormer checkpoint and score them, as
+    ``evaluate-rig`` does: the one way the library scores rigging checkpoints.
 
     Greedy decoding; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
     baselines (no grammar exists for them).
@@ -488,21 +494,48 @@ def evaluate_rig_checkpoints(
     checkpoints : mapping of str to path
         Label to checkpoint folder.
     count, seed_start : int
-        Characters ``(FAMILIES[i % F], seed_start + i)``; the test split only.
+        Characters ``(FAMILIES[i % F], seed_start + i)``.
     progress : bool
+    device : str or torch.device
+        Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
+    characters : dict, optional
+        Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
+        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
+        shape, rest pose, every family).
+    refine : sequence of str
+        Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
+        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
+        ``label+snap`` for the snap, so one comparison shows what each stage buys.
+    test_only : bool
+        Refuse characters outside the test split (the paper's tables); ``False`` for a
+        comparison on validation characters.
 
     Returns
     -------
     dict of str to RigEvaluation
-        In the order of ``checkpoints``.
+        Checkpoint by checkpoint and refinement by refinement, in the order given.
     """
-    check_test_seeds(seed_start, count)
+    if test_only:
+        check_test_seeds(seed_start, count)
+    if not refine or len(set(refine)) < len(refine):
+        raise ValueError(f"refine must name each refinement once, got {list(refine)}")
     out = {}
-    for label, (report, extra, preds, constrained) in evaluate_checkpoints(
-        checkpoints, seed_start, count, progress
-    ).items():
-        report.title = f"{label} on zoo seeds {seed_start}..{seed_start + count - 1}"
-        out[label] = RigEvaluation(label, Path(checkpoints[label]), constrained, report, extra, preds)
+    for label, directory in checkpoints.items():
+        model = load_checkpoint(directory, device=device)
+        constrained = model.config.has_grammar
+        for stage in refine:
+            report, extra, preds = evaluate_on_zoo(
+                model,
+                seed_start,
+                count,
+                SamplingOptions(constrained=constrained),
+                progress=progress,
+                refine=stage,
+                **(characters or {}),
+            )
+            name = label if stage == "none" else f"{label}+{stage}"
+            report.title = f"{name} on zoo seeds {seed_start}..{seed_start + count - 1}"
+            out[name] = RigEvaluation(name, Path(directory), constrained, report, extra, preds)
     return out
 
 
@@ -550,49 +583,6 @@ def _paper_rows(paper, label) -> list[tuple[str, str]]:
     return entries
 
 
-@dataclass(frozen=True)
-class PairedChange:
-    """The change of one metric's mean from a baseline to another method, paired by character.
-
-    Attributes
-    ----------
-    baseline, method, key : str
-    mean_diff, lo, hi : float
-        ``mean(method - baseline)`` and its paired bootstrap confidence interval.
-    count : int
-        Characters where both values are defined (for a stored ablation, the characters
-        it evaluated).
-    """
-
-    baseline: str
-    method: str
-    key: str
-    mean_diff: float
-    lo: float
-    hi: float
-    count: int
-
-    @property
-    def excludes_zero(self) -> bool:
-        """The interval lies entirely on one side of 0."""
-        return self.lo > 0 or self.hi < 0
-
-    def verdict(self) -> str:
-        """``"better"`` or ``"worse"`` when the interval excludes 0 (by the metric's
-        direction in the metric registry), else ``"no clear change"``."""
-        if not self.excludes_zero:
-            return "no clear change"
-        return "better" if is_better(self.key, self.mean_diff) else "worse"
-
-    def __str__(self) -> str:
-        scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")
-        return (
-            f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
-            f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
-            f"{self.verdict()}"
-        )
-
-
 def paired_changes(
     results: Mapping[str, RigEvaluation],
     baseline: str,
@@ -600,8 +590,8 @@ def paired_changes(
     n: int = 10000,
     seed: int = 0,
 ) -> list[PairedChange]:
-    """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`) of every other
-    result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
+    """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_change`) of every
+    other result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
     if baseline not in results:
         raise KeyError(f"no result {baseline!r} among {list(results)}")
     base = results[baseline].report
@@ -610,10 +600,10 @@ def paired_changes(
         if label == baseline:
             continue
         for key in keys:
-            d, lo, hi = paired_bootstrap(base, res.report, n=n, seed=seed, key=key)
+            entry = paired_change(base, res.report, n=n, seed=seed, key=key)
             a, b = paired_values(base, res.report, key)
             count = int((~(np.isnan(a) | np.isnan(b))).sum())
-            out.append(PairedChange(baseline, label, key, d, lo, hi, count))
+            out.append(PairedChange.from_entry(baseline, label, key, entry, count))
     return out
 
 
@@ -675,7 +665,8 @@ def ablation_changes(
     ablation: Mapping, labels: Mapping[str, str], keys: Sequence[str] = ("total", "cd_j2j")
 ) -> list[PairedChange]:
     """The stored paired bootstrap intervals of a :func:`stored_ablation`, as
-    :class:`PairedChange` (``count`` = the characters it evaluated)."""
+    :class:`~autoconnect_lite.scoring.reports.PairedChange` (``count`` = the characters it
+    evaluated)."""
     base = labels.get(ablation["baseline"], ablation["baseline"])
     count = ablation["characters"]["count"]
     out = []
@@ -683,17 +674,8 @@ def ablation_changes(
         for key in keys:
             if key not in changes:
                 raise KeyError(f"the stored ablation has no interval for {key!r} of {name!r}")
-            c = changes[key]
             out.append(
-                PairedChange(
-                    base,
-                    labels.get(name, name),
-                    key,
-                    float(c["mean_change"]),
-                    float(c["low"]),
-                    float(c["high"]),
-                    count,
-                )
+                PairedChange.from_entry(base, labels.get(name, name), key, changes[key], count)
             )
     return out
 
@@ -718,13 +700,36 @@ def evaluate_skinning_checkpoints(
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
+    device="cpu",
+    pose: str = "rest",
+    detail: str = "base",
+    test_only: bool = True,
 ) -> dict[str, SkinEvaluation]:
-    """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
+    """Evaluate skinning checkpoints on the same zoo characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`: the features of each
-    character computed once)."""
-    check_test_seeds(seed_start, count)
-    models = {label: load_skinning_model(directory) for label, directory in checkpoints.items()}
-    results = evaluate_zoo_models(models, seed_start, count, progress=progress)
+    character computed once): the one way the library scores skinning checkpoints.
+
+    Parameters
+    ----------
+    checkpoints : mapping of str to path
+        Label to checkpoint folder.
+    count, seed_start : int
+    progress : bool
+    device : str or torch.device
+    pose, detail : str
+        The zoo setting of the characters (``contact`` + ``dense`` is the hard split).
+    test_only : bool
+        Refuse characters outside the test split (the paper's tables).
+    """
+    if test_only:
+        check_test_seeds(seed_start, count)
+    models = {
+        label: load_skinning_model(directory, device=device)
+        for label, directory in checkpoints.items()
+    }
+    results = evaluate_zoo_models(
+        models, seed_start, count, progress=progress, pose=pose, detail=detail
+    )
     return {
         label: SkinEvaluation(label, Path(checkpoints[label]), summary, rows)
         for label, (summary, rows) in results.items()

@@ -32,7 +32,7 @@ from tqdm.auto import tqdm
 from ..runs import read_json, write_json
 from ..skeleton import Skeleton
 from .metrics import DEFAULT_TAU
-from .registry import RIG_KEYS, SKIN_KEYS, format_value, metric_label
+from .registry import PERCENT_KEYS, RIG_KEYS, SKIN_KEYS, format_value, is_better, metric_label
 from .reward import topology_reward
 
 
@@ -346,6 +346,103 @@ def paired_bootstrap(
     alpha = (1 - confidence) / 2
     lo, hi = np.quantile(means, [alpha, 1 - alpha])
     return float(d.mean()), float(lo), float(hi)
+
+
+def paired_change(
+    a,
+    b,
+    n: int = 10000,
+    seed: int = 0,
+    confidence: float = 0.95,
+    key: str | None = None,
+    relative: bool = False,
+) -> dict[str, float]:
+    """One paired change as every comparison stores it: ``mean_change``, ``low``, ``high``
+    (:func:`paired_bootstrap`) and, with ``relative``, ``relative_change``,
+    ``relative_low``, ``relative_high`` (:func:`paired_relative_change`).
+
+    Parameters
+    ----------
+    a, b, n, seed, confidence, key
+        As in :func:`paired_bootstrap` (two reports and ``key``, or two arrays).
+    relative : bool
+        Also the change as a fraction of ``a``'s mean.
+
+    Returns
+    -------
+    dict of str to float
+
+    Examples
+    --------
+    >>> paired_change([1.0, 2.0], [2.0, 3.0], n=100)
+    {'mean_change': 1.0, 'low': 1.0, 'high': 1.0}
+    """
+    if isinstance(a, Report) and isinstance(b, Report) and key is not None:
+        a, b = paired_values(a, b, key)
+    diff, lo, hi = paired_bootstrap(a, b, n=n, seed=seed, confidence=confidence)
+    out = {"mean_change": diff, "low": lo, "high": hi}
+    if relative:
+        rel, rlo, rhi = paired_relative_change(a, b, n=n, seed=seed, confidence=confidence)
+        out.update(relative_change=rel, relative_low=rlo, relative_high=rhi)
+    return out
+
+
+@dataclass(frozen=True)
+class PairedChange:
+    """The change of one metric's mean from a baseline to another method, paired by character.
+
+    Attributes
+    ----------
+    baseline, method, key : str
+    mean_diff, lo, hi : float
+        ``mean(method - baseline)`` and its paired bootstrap confidence interval.
+    count : int
+        Characters where both values are defined (for a stored comparison, the characters
+        it evaluated).
+    """
+
+    baseline: str
+    method: str
+    key: str
+    mean_diff: float
+    lo: float
+    hi: float
+    count: int
+
+    @classmethod
+    def from_entry(
+        cls, baseline: str, method: str, key: str, entry: Mapping, count: int
+    ) -> PairedChange:
+        """From the stored form of :func:`paired_change` (``mean_change``, ``low``, ``high``)."""
+        return cls(
+            baseline,
+            method,
+            key,
+            float(entry["mean_change"]),
+            float(entry["low"]),
+            float(entry["high"]),
+            int(count),
+        )
+
+    @property
+    def excludes_zero(self) -> bool:
+        """The interval lies entirely on one side of 0."""
+        return self.lo > 0 or self.hi < 0
+
+    def verdict(self) -> str:
+        """``"better"`` or ``"worse"`` when the interval excludes 0 (by the metric's
+        direction in the metric registry), else ``"no clear change"``."""
+        if not self.excludes_zero:
+            return "no clear change"
+        return "better" if is_better(self.key, self.mean_diff) else "worse"
+
+    def __str__(self) -> str:
+        scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")
+        return (
+            f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
+            f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
+            f"{self.verdict()}"
+        )
 
 
 def paired_relative_change(

@@ -183,7 +183,7 @@ def compare_to_baselines(
     ``low``, ``high``, ``relative_change``, ``relative_low``, ``relative_high``: the change
     of the baseline's mean from the checkpoint's, 95 % paired intervals).
     """
-    from ..scoring.reports import paired_bootstrap, paired_relative_change
+    from ..scoring.reports import paired_change
 
     knobs = {"pose": pose, "detail": detail, "progress": progress}
     summary, rows = evaluate_zoo(model, seed_start, count, **knobs)
@@ -194,16 +194,7 @@ def compare_to_baselines(
         for key in BASELINE_CHANGE_KEYS:
             a = [r.metrics[key] for r in rows]
             b = [r.metrics[key] for r in other]
-            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
-            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
-            changes[label][key] = {
-                "mean_change": diff,
-                "low": lo,
-                "high": hi,
-                "relative_change": rel,
-                "relative_low": rlo,
-                "relative_high": rhi,
-            }
+            changes[label][key] = paired_change(a, b, n=resamples, relative=True)
     return {"baseline": name, "summaries": summaries, "changes": changes}
 
 

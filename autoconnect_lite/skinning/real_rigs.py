@@ -30,7 +30,7 @@ from ..scoring.registry import SKIN_KEYS, is_better
 from ..scoring.reports import (
     Report,
     paired_bootstrap,
-    paired_relative_change,
+    paired_change,
     paired_values,
 )
 from ..skeleton import Skeleton
@@ -220,20 +220,9 @@ def real_rig_table(
             entry["change_vs_blender"] = {}
             for key in SKIN_KEYS:
                 a, b = paired_values(blender, report, key)
-                change, low, high = paired_bootstrap(a, b, n=resamples, confidence=confidence)
-                rel, rel_low, rel_high = paired_relative_change(
-                    a, b, n=resamples, confidence=confidence
-                )
-                better = is_better(key, b - a)
-                entry["change_vs_blender"][key] = {
-                    "mean_change": change,
-                    "low": low,
-                    "high": high,
-                    "relative_change": rel,
-                    "relative_low": rel_low,
-                    "relative_high": rel_high,
-                    "rigs_better": int(better.sum()),
-                }
+                change = paired_change(a, b, n=resamples, confidence=confidence, relative=True)
+                change["rigs_better"] = int(is_better(key, b - a).sum())
+                entry["change_vs_blender"][key] = change
         entry["rigs"] = {row.id: row.values for row in report.rows}
         methods[name] = entry
     return {"rigs": rigs, "resamples": resamples, "confidence": confidence, "methods": methods}
