@@ -42,7 +42,7 @@ ifeq ($(INSTALL),lock)
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 else
 	$(BIN)/python -m pip install --quiet --upgrade $(PIP_INDEX) pip setuptools
-	$(BIN)/python -m pip install --quiet --upgrade $(PIP_INDEX) -e ".[dev]"
+	$(BIN)/python -m pip install --quiet --upgrade $(PIP_INDEX) -e ".[course,dev]"
 	$(BIN)/python -m pip list --format=freeze > $(VENV)/resolved.txt
 	@echo "$(VENV): installed from the ranges; what moved against the lock:"
 	@$(BIN)/python tools/lock_diff.py $(LOCK) $(VENV)/resolved.txt
@@ -84,7 +84,7 @@ clean-env:
 # Regenerate the locks from the ranges: pyproject.toml (+ the CPU torch of
 # requirements/torch-cpu.in), Blender's bpy, the Node tools; environment.yml follows the lock.
 lock: $(STAMP)
-	$(PIP_COMPILE) --upgrade --extra dev --output-file $(LOCK) pyproject.toml requirements/torch-cpu.in
+	$(PIP_COMPILE) --upgrade --all-extras --output-file $(LOCK) pyproject.toml requirements/torch-cpu.in
 	$(PIP_COMPILE) --upgrade --output-file $(BLENDER_LOCK) requirements/blender.in
 	$(BIN)/python tools/write_environment_yml.py $(LOCK) environment.yml
 	cd tools && npm install --package-lock-only --no-audit --no-fund --loglevel=error

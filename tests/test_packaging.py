@@ -47,8 +47,29 @@ def _pyproject():
 
 
 def _direct_requirements() -> list[str]:
+    """Every requirement of pyproject.toml: the core and each extra (an extra naming the
+    package itself, ``autoconnect-lite[viewer]``, adds nothing of its own)."""
     project = _pyproject()["project"]
-    return list(project["dependencies"]) + list(project["optional-dependencies"]["dev"])
+    extras = [r for group in project["optional-dependencies"].values() for r in group]
+    return list(project["dependencies"]) + [r for r in extras if _name(r) != "autoconnect-lite"]
+
+
+def _optional_modules() -> tuple[str, ...]:
+    """The import names of the ``viewer`` and ``course`` extras (what the core runs without)."""
+    extras = _pyproject()["project"]["optional-dependencies"]
+    names = {_name(r) for group in ("viewer", "course") for r in extras[group]}
+    return tuple(sorted(n.replace("-", "_") for n in names - {"autoconnect-lite"}))
+
+
+def test_the_viewers_and_the_course_are_extras_that_make_env_installs():
+    project = _pyproject()["project"]
+    core = {_name(r) for r in project["dependencies"]}
+    assert {"pyvista", "ipywidgets", "jupyterlab"} <= set(_optional_modules())
+    assert not core & {"pyvista", "ipywidgets", "jupyterlab"}, "a viewer dependency is required"
+    assert "autoconnect-lite[viewer]" in project["optional-dependencies"]["course"]
+    makefile = (REPO_ROOT / "Makefile").read_text()
+    assert "--all-extras --output-file $(LOCK)" in makefile, "the lock must hold every extra"
+    assert '-e ".[course,dev]"' in makefile, "make env from the ranges must install the course"
 
 
 def test_the_lock_is_made_by_pip_compile_and_pins_everything_exactly():
@@ -144,13 +165,16 @@ def test_pins_refuses_a_range(line, ok):
             _pins([line])
 
 
-#: A script that makes torch, pyvista, VTK and ipywidgets unimportable, then uses the core.
+#: A script that makes torch, VTK and the optional extras (pyvista, ipywidgets, JupyterLab)
+#: unimportable, then uses the core.
 WITHOUT_HEAVY_IMPORTS = """
 import sys
 
+BLOCKED = ("torch", "vtk") + tuple(sys.argv[1:])
+
 class Block:
     def find_spec(self, name, path, target=None):
-        if name.split(".")[0] in ("torch", "pyvista", "vtk", "ipywidgets"):
+        if name.split(".")[0] in BLOCKED:
             raise ImportError(f"{name} is blocked")
 
 sys.meta_path.insert(0, Block())
@@ -169,7 +193,7 @@ assert back.n_joints == 3 and cd_j2j(back, sk) < 0.01
 assert topology_reward(back, sk).total > 4
 viz.draw_tree(sk)
 character = make_character("fish", 1)
-assert not any(m.split(".")[0] in ("torch", "pyvista", "vtk") for m in sys.modules)
+assert not any(m.split(".")[0] in BLOCKED for m in sys.modules)
 try:
     viz.show_character
 except ImportError:
@@ -179,7 +203,10 @@ except ImportError:
 
 def test_the_core_works_without_torch_pyvista_or_widgets():
     out = subprocess.run(
-        [sys.executable, "-c", WITHOUT_HEAVY_IMPORTS], capture_output=True, text=True, check=False
+        [sys.executable, "-c", WITHOUT_HEAVY_IMPORTS, *_optional_modules()],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "ok"  # the 3-D viewers do need pyvista
