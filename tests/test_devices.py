@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from autoconnect_lite.cli import main
-from autoconnect_lite.devices import (
+from autoconnect_lite.runs.devices import (
     DeviceError,
     autocast,
     available_devices,

@@ -18,7 +18,7 @@ PACKAGE = Path(autoconnect_lite.__file__).parent
 #: Lowest first. A room (a package, or a top-level module) imports only from rooms of lower
 #: layers; rooms of one layer do not import each other.
 LAYERS = [
-    {"paths", "runs", "devices"},  # where things live; run scaffolding; where models run
+    {"paths", "runs"},  # where things live; run scaffolding (and where models run: runs.devices)
     {"skeleton"},
     {"character", "lbs"},  # core: the tree, the character, posing
     {"zoo", "io", "viz"},  # characters made, read and written, drawn
@@ -84,6 +84,11 @@ def test_every_room_has_a_layer():
         for r in (p.relative_to(PACKAGE).parts[0].removesuffix(".py") for p in MODULES)
     }
     assert rooms - {"__init__"} <= set(RANK), rooms - set(RANK) - {"__init__"}
+
+
+def test_the_top_level_holds_at_most_eight_modules():
+    top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert len(top) <= 8, f"{len(top)} modules at the top of the package: {top}"
 
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))

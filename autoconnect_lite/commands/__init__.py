@@ -6,7 +6,7 @@ Every command that runs a model takes ``--device`` (:func:`add_device_argument`)
 import argparse
 from pathlib import Path
 
-from ..devices import DEVICE_CHOICES
+from ..runs.devices import DEVICE_CHOICES
 
 
 def add_device_argument(parser: argparse.ArgumentParser) -> None:

@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
+    from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)
     for path in args.checkpoints:

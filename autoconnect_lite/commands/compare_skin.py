@@ -62,8 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
     from ..paper.ablation import compare_skinning
+    from ..runs.devices import resolve_device
     from ..scoring.registry import SKIN_CHANGE_KEYS
     from ..skinning import load_skinning_model
     from ..skinning.evaluation import BASELINE_CHANGE_KEYS, compare_to_baselines

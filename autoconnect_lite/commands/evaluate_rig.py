@@ -81,10 +81,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+    from ..runs.devices import resolve_device
     from ..scoring.registry import FAMILY_KEYS
     from ..scoring.reports import family_report
 

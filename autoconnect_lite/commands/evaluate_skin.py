@@ -100,7 +100,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
+    from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)
     torch.set_num_threads(max(1, args.threads))

@@ -172,10 +172,10 @@ def write_atomically(writes: dict[Path, object]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..character import Character
-    from ..devices import resolve_device
     from ..io import save_character
     from ..rigging import RigOptions, rig_mesh
     from ..rigging.naming import name_skeleton
+    from ..runs.devices import resolve_device
 
     options = RigOptions(
         candidates=args.candidates,

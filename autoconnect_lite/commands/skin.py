@@ -58,9 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
     from ..io import save_character
     from ..rigging import skin_mesh
+    from ..runs.devices import resolve_device
 
     if args.threads < 1:
         raise UserError(f"--threads must be a whole number >= 1, got {args.threads}")

@@ -104,12 +104,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import UserError
-    from ..devices import resolve_device
     from ..dpo.post_train import DPOConfig
     from ..dpo.preferences import PreferenceConfig, cached_preference_set
     from ..dpo.rounds import post_train_rounds
     from ..paths import checkpoint_dir
     from ..runs import write_json
+    from ..runs.devices import resolve_device
     from ..zoo.splits import VAL_SEED_START
 
     device = resolve_device(args.device)

@@ -128,10 +128,10 @@ def parse_settings(settings: list[str]) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
     from ..model import Augmentation, RigFormerConfig
     from ..model.checkpoint import read_config
     from ..pretrain.train import STATE, TrainOptions, train
+    from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)  # a device that is not there stops here
     if args.threads:

@@ -83,7 +83,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
+    from ..runs.devices import resolve_device
     from ..skinning import SkinningConfig, save_skinning_model
     from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train_skinning
 

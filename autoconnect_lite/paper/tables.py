@@ -497,7 +497,7 @@ def evaluate_rig_checkpoints(
         Characters ``(FAMILIES[i % F], seed_start + i)``.
     progress : bool
     device : str or torch.device
-        Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
+        Where the models run (:func:`autoconnect_lite.runs.devices.resolve_device`).
     characters : dict, optional
         Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
         :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base

@@ -16,7 +16,7 @@ Launched by ``torchrun --nproc_per_node K -m autoconnect_lite train-rig ...`` it
 DistributedDataParallel: gloo on CPU, NCCL on GPUs (process ``r`` on GPU ``LOCAL_RANK``);
 each process takes ``batch_size / K`` examples per step, process 0 validates, logs and saves.
 On CUDA the forward pass runs under bf16 autocast; on the CPU in fp32, which measured faster
-there (:mod:`autoconnect_lite.devices`).
+there (:mod:`autoconnect_lite.runs.devices`).
 
 Explained in lesson 02.
 """
@@ -36,7 +36,6 @@ import torch.distributed as dist
 from torch.nn.parallel import DistributedDataParallel
 from tqdm.auto import tqdm
 
-from ..devices import autocast, distributed_backend, resolve_device
 from ..model import (
     Augmentation,
     RigFormer,
@@ -58,6 +57,7 @@ from ..runs import (
     warmup_cosine,
     write_json,
 )
+from ..runs.devices import autocast, distributed_backend, resolve_device
 from ..tokenizer import make_tokenizer
 from .data import (
     cached_character_set,

@@ -55,7 +55,6 @@ import torch
 import trimesh
 
 from ..character import Character, CharacterError, Similarity, normalize
-from ..devices import resolve_device
 from ..model import load_checkpoint as load_rigformer
 from ..paths import checkpoint_dir
 from ..pretrain.refine import REFINEMENTS, refine_skeleton
@@ -66,6 +65,7 @@ from ..pretrain.sample import (
     generate,
     shape_points,
 )
+from ..runs.devices import resolve_device
 from ..skeleton import Skeleton
 from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
@@ -112,7 +112,7 @@ class RigOptions:
         vertices and 61 joints).
     device : str
         Where the networks run: ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``
-        (:func:`autoconnect_lite.devices.resolve_device`), for the checkpoints loaded from
+        (:func:`autoconnect_lite.runs.devices.resolve_device`), for the checkpoints loaded from
         folders; models passed in as objects run where they already are.
     end_joints : str
         ``keep`` the chosen skeleton's end joints (the zoo's convention: each chain ends in a

@@ -36,11 +36,11 @@ import numpy as np
 import trimesh
 
 from ..character import INFLUENCE_THRESHOLD, Character, CharacterError, Similarity, normalize
-from ..devices import resolve_device
 from ..io.frame import gltf_to_z_up
 from ..io.gltf_skeleton import load_gltf_mesh, load_gltf_skeleton
 from ..io.obj import read_obj
 from ..io.rignet import load_rignet_skeleton, rig_candidates
+from ..runs.devices import resolve_device
 from ..skeleton import Skeleton
 from ..skinning import predict_weights
 from .mesh import RigInputError, check_mesh, check_mesh_path, load_mesh
@@ -227,7 +227,7 @@ def skin_mesh(
         torch CPU threads while skinning (restored afterwards); ``None`` keeps torch's.
     device : str
         Where a checkpoint loaded from a folder runs
-        (:func:`autoconnect_lite.devices.resolve_device`).
+        (:func:`autoconnect_lite.runs.devices.resolve_device`).
     progress : bool
         Show a tqdm bar over the stages.
 

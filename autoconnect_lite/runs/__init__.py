@@ -8,6 +8,8 @@ Pre-training (:mod:`autoconnect_lite.pretrain.train`), DPO post-training
 always looks the same (DESIGN §8): files appear whole or not at all, and the log is one JSON
 object per line.
 
+Where a run's model runs (``--device``, autocast) is :mod:`autoconnect_lite.runs.devices`.
+
 Explained in lesson 02.
 """
 
