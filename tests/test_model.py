@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -19,7 +20,9 @@ from autoconnect_lite.model import (
     save_checkpoint,
 )
 from autoconnect_lite.model.checkpoint import read_config, warm_start
+from autoconnect_lite.model.config import LEGACY_DATA_KEYS
 from autoconnect_lite.model.encoder import farthest_point_indices
+from autoconnect_lite.pretrain.training_data import TrainingData
 
 
 @pytest.fixture
@@ -50,7 +53,11 @@ def test_presets_match_the_paper_and_validate():
     with pytest.raises(ValueError, match="not divisible"):
         RigFormerConfig(d_model=30, n_heads=4)
     with pytest.raises(ValueError, match="test split"):
-        RigFormerConfig(train_seed_start=999_990, train_count=100)
+        TrainingData(train_seed_start=999_990, train_count=100)
+    # the data fields of older configs are accepted and left to TrainingData
+    old = {**RigFormerConfig.preset("tiny").to_dict(), "train_count": 16, "zoo_shape": "mixed"}
+    assert RigFormerConfig.from_dict(old) == RigFormerConfig.preset("tiny")
+    assert set(LEGACY_DATA_KEYS) == {f.name for f in dataclasses.fields(TrainingData)}
     with pytest.raises(ValueError, match="unknown preset"):
         RigFormerConfig.preset("huge")
     with pytest.raises(ValueError, match="unknown RigFormerConfig keys"):

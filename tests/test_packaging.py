@@ -210,3 +210,19 @@ def test_the_core_works_without_torch_pyvista_or_widgets():
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "ok"  # the 3-D viewers do need pyvista
+
+
+def test_the_model_imports_no_zoo():
+    # RigFormerConfig is the architecture and recipe; the characters a run trains on are
+    # pretrain.training_data's, so loading a model never builds the zoo's machinery
+    script = (
+        "import sys, autoconnect_lite.model\n"
+        "heavy = [m for m in sys.modules if m.startswith('autoconnect_lite.zoo') or "
+        "m.split('.')[0] in ('skimage', 'pyvista')]\n"
+        "print(heavy)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"

@@ -22,6 +22,7 @@ from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, 
 from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.pretrain.data import cached_character_set
 from autoconnect_lite.pretrain.sample import decode_prediction
+from autoconnect_lite.pretrain.training_data import TrainingData
 from autoconnect_lite.reward import RewardModel
 from autoconnect_lite.tokenizer import make_tokenizer
 from autoconnect_lite.zoo import TEST_SEED_START
@@ -295,7 +296,6 @@ def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_ch
 
 
 def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache, tmp_path):
-    import dataclasses
 
     from autoconnect_lite.model import next_token_loss
     from autoconnect_lite.model.config import Augmentation
@@ -303,8 +303,10 @@ def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache,
 
     torch.manual_seed(0)
     # pre-trained on characters 10..12; the pairs are of characters 0 and 1
-    config = dataclasses.replace(RigFormerConfig.preset("tiny"), train_count=3, train_seed_start=10)
-    start = save_checkpoint(RigFormer(config), tmp_path / "start")
+    data = TrainingData(train_count=3, train_seed_start=10)
+    start = save_checkpoint(
+        RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "start", {"data": data.to_dict()}
+    )
     prefs = _handmade_pairs(cache, load_checkpoint(start))
     tokenizer = make_tokenizer("autoconnect")
 

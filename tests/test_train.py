@@ -29,6 +29,7 @@ from autoconnect_lite.pretrain.data import (
 )
 from autoconnect_lite.pretrain.sample import predict_skeletons
 from autoconnect_lite.pretrain.train import TrainOptions, learning_rate, train
+from autoconnect_lite.pretrain.training_data import TrainingData, checkpoint_training_data
 from autoconnect_lite.tokenizer import make_tokenizer, stream_level_ids, strip_padding
 from autoconnect_lite.zoo import FAMILIES, VAL_SEED_START, character_specs, make_character
 
@@ -164,10 +165,12 @@ def test_learning_rate_warms_up_then_decays():
     assert lrs[100] == pytest.approx(1e-4) and lrs[119] == pytest.approx(1e-4)
 
 
+#: One training and one validation character: what the tiny runs below learn.
+ONE = TrainingData(train_count=1, val_count=1)
+
+
 def _tiny(**kw):
     base = {
-        "train_count": 1,
-        "val_count": 1,
         "max_steps": 150,
         "warmup_steps": 10,
         "lr": 1e-2,
@@ -182,7 +185,9 @@ def test_a_tiny_model_overfits_one_character(cache, tmp_path):
     torch.set_num_threads(1)
     summary = train(
         _tiny(),
-        TrainOptions(out=tmp_path / "run", val_every=0, save_every=0, progress=False, val_decode=1),
+        TrainOptions(
+            out=tmp_path / "run", val_every=0, save_every=0, progress=False, val_decode=1, data=ONE
+        ),
     )
     assert summary["completed"] and summary["final_train_loss"] < 0.05
     rows = [
@@ -235,7 +240,14 @@ def _log_steps(run_dir):
 def test_ten_steps_a_kill_and_ten_resumed_steps_equal_twenty_straight(cache, tmp_path, monkeypatch):
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=20, warmup_steps=4)  # the cosine part of the schedule is crossed
-    opts = {"val_every": 0, "save_every": 10, "log_every": 1, "progress": False, "val_decode": 0}
+    opts = {
+        "val_every": 0,
+        "save_every": 10,
+        "log_every": 1,
+        "progress": False,
+        "val_decode": 0,
+        "data": ONE,
+    }
     train(cfg, TrainOptions(out=tmp_path / "straight", **opts))
 
     _train_killed_after(12, cfg, TrainOptions(out=tmp_path / "resumed", **opts), monkeypatch)
@@ -252,7 +264,7 @@ def test_the_time_limit_counts_this_launch_not_the_run(cache, tmp_path, monkeypa
     # each launch of a long run is one session: --time-limit gives it the minutes again
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=12, warmup_steps=4)
-    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0}
+    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0, "data": ONE}
     _train_killed_after(6, cfg, TrainOptions(out=tmp_path / "run", **opts), monkeypatch)
     state_file = tmp_path / "run" / "train_state.json"
     state = json.loads(state_file.read_text())
@@ -266,7 +278,7 @@ def test_the_time_limit_counts_this_launch_not_the_run(cache, tmp_path, monkeypa
 def test_a_run_killed_while_saving_keeps_its_previous_resume_point(cache, tmp_path, monkeypatch):
     torch.set_num_threads(1)
     cfg = _tiny(max_steps=12, warmup_steps=4)
-    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0}
+    opts = {"val_every": 0, "save_every": 4, "progress": False, "val_decode": 0, "data": ONE}
     train(cfg, TrainOptions(out=tmp_path / "straight", **opts))
 
     real_save, saves = torch.save, []
@@ -296,7 +308,7 @@ def test_a_state_file_naming_a_missing_resume_point_is_refused(cache, tmp_path):
     run.mkdir()
     (run / "train_state.json").write_text('{"step": 5, "files": "resume/step-00000005"}')
     with pytest.raises(ValueError, match="step-00000005"):
-        train(_tiny(max_steps=6), TrainOptions(out=run, resume=True, progress=False))
+        train(_tiny(max_steps=6), TrainOptions(out=run, resume=True, progress=False, data=ONE))
 
 
 def test_ddp_two_cpu_processes_train_a_few_steps(cache, tmp_path):
@@ -470,11 +482,11 @@ def test_the_unsorted_ablation_sees_a_fresh_sibling_order_in_every_example(small
 def test_a_held_out_family_is_never_trained_or_validated_on(cache, tmp_path, capsys):
     from autoconnect_lite.cli import main
 
-    assert RigFormerConfig.preset("tiny", held_out_family="fish").training_families == tuple(
+    assert TrainingData.preset("tiny", held_out_family="fish").training_families == tuple(
         f for f in FAMILIES if f != "fish"
     )
     with pytest.raises(ValueError, match="held_out_family must be one of"):
-        RigFormerConfig.preset("tiny", held_out_family="unicorn")
+        TrainingData.preset("tiny", held_out_family="unicorn")
     everything = cached_character_set(3, 0, pool=64, progress=False)
     assert cached_character_set(
         3, 0, pool=64, progress=False, families=FAMILIES
@@ -493,8 +505,8 @@ def test_a_held_out_family_is_never_trained_or_validated_on(cache, tmp_path, cap
     ]
     args += ["--train-count", "9", "--val-count", "2", "--val-decode", "0", "--no-progress"]
     assert main(args) == 0
-    config = json.loads((out / "config.json").read_text())["config"]
-    assert config["held_out_family"] == "fish"
+    assert checkpoint_training_data(out).held_out_family == "fish"
+    assert "held_out_family" not in json.loads((out / "config.json").read_text())["config"]
     seen = [np.load(f)["families"].tolist() for f in sorted(cache.glob("zoo_only-*.npz"))]
     assert len(seen) == 2 and all(fams and "fish" not in fams for fams in seen)
     assert set(seen[0]) | set(seen[1]) == set(FAMILIES) - {"fish"}

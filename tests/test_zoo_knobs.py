@@ -11,6 +11,7 @@ import pytest
 
 from autoconnect_lite import Character, Skeleton, lbs
 from autoconnect_lite.cli import main
+from autoconnect_lite.pretrain.training_data import TrainingData, checkpoint_training_data
 from autoconnect_lite.skeleton import handle_distances
 from autoconnect_lite.zoo import (
     FAMILIES,
@@ -615,7 +616,6 @@ def test_zoo_samples_and_stats_take_the_shape(tmp_path, capsys):
 
 
 def test_rigformer_caches_and_configs_keep_the_shapes_apart(tmp_path, monkeypatch):
-    from autoconnect_lite.model import RigFormerConfig
     from autoconnect_lite.pretrain.data import cached_character_set
 
     base = cached_character_set(2, 0, pool=64, progress=False, directory=tmp_path)
@@ -633,16 +633,13 @@ def test_rigformer_caches_and_configs_keep_the_shapes_apart(tmp_path, monkeypatc
             ]
         ),
     )
-    # configs written before the knob load as the base zoo; a wrong value is refused
-    old = RigFormerConfig.preset("tiny").to_dict()
-    del old["zoo_shape"]
-    assert RigFormerConfig.from_dict(old).zoo_shape == "base"
+    # data written before the knob reads as the base zoo; a wrong value is refused
+    assert TrainingData.from_dict({"train_count": 16}).zoo_shape == "base"
     with pytest.raises(ValueError, match="zoo_shape must be one of"):
-        RigFormerConfig.preset("tiny", zoo_shape="chibi")
+        TrainingData.preset("tiny", zoo_shape="chibi")
 
 
 def test_a_mixed_training_set_is_half_base_half_varied_of_distinct_seeds(tmp_path):
-    from autoconnect_lite.model import RigFormerConfig
     from autoconnect_lite.pretrain.data import cached_character_set
 
     kw = {"pool": 64, "progress": False, "directory": tmp_path}
@@ -653,7 +650,7 @@ def test_a_mixed_training_set_is_half_base_half_varied_of_distinct_seeds(tmp_pat
     assert np.array_equal(mixed.points, np.concatenate([base.points, varied.points]))
     for i, (s, c) in enumerate([(base, 0), (base, 1), (varied, 0), (varied, 1), (varied, 2)]):
         assert mixed.skeleton(i).allclose(s.skeleton(c), atol=0)
-    assert RigFormerConfig.preset("tiny", zoo_shape="mixed").zoo_shape == "mixed"
+    assert TrainingData.preset("tiny", zoo_shape="mixed").zoo_shape == "mixed"
 
 
 def test_train_and_evaluate_rig_on_the_varied_zoo(tmp_path, monkeypatch, capsys):
@@ -680,8 +677,7 @@ def test_train_and_evaluate_rig_on_the_varied_zoo(tmp_path, monkeypatch, capsys)
         "varied",
     ]
     assert main(args) == 0
-    config = json.loads((out / "config.json").read_text())["config"]
-    assert config["zoo_shape"] == "varied"
+    assert checkpoint_training_data(out).zoo_shape == "varied"
     caches = sorted(p.name for p in (tmp_path / "cache").glob("*.npz"))
     assert caches and all(n.startswith("zoo_varied_") for n in caches)
     js = tmp_path / "m.json"
@@ -714,7 +710,6 @@ def test_shipped_rigformer_configs_name_their_zoo_shape():
     # saved before zoo_shape existed: it trained on the base zoo and loads as such
     raw = json.loads((checkpoint_dir("rigformer_5400") / "config.json").read_text())
     assert "zoo_shape" not in raw["config"]
-    config, _ = read_config(checkpoint_dir("rigformer_5400"))
-    assert config.zoo_shape == "base"
-    config, _ = read_config(checkpoint_dir("rigformer"))
-    assert config.zoo_shape == "mixed"
+    assert checkpoint_training_data(checkpoint_dir("rigformer_5400")).zoo_shape == "base"
+    assert checkpoint_training_data(checkpoint_dir("rigformer")).zoo_shape == "mixed"
+    assert read_config(checkpoint_dir("rigformer"))[0].n_layers > 0  # and the model still loads

@@ -35,21 +35,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", help="also write the figures to this JSON file")
 
 
-def flops_batch(config, batch_size: int) -> dict:
-    """A training batch of the first ``batch_size`` training characters of ``config`` (the
+def flops_batch(config, data, batch_size: int) -> dict:
+    """A training batch of the first ``batch_size`` characters of ``data`` (a
+    :class:`~autoconnect_lite.pretrain.training_data.TrainingData`) for ``config`` (the
     same for every width: the data and the tokenizer do not depend on it)."""
     import numpy as np
 
     from ..pretrain.data import cached_character_set, make_batch
     from ..tokenizer import make_tokenizer
 
-    data = cached_character_set(
-        config.train_count, config.train_seed_start, progress=False, shape=config.zoo_shape
+    characters = cached_character_set(
+        data.train_count, data.train_seed_start, progress=False, shape=data.zoo_shape
     )
     tokenizer = make_tokenizer(config.tokenizer, config.bits)
     rng = np.random.default_rng(0)
     return make_batch(
-        data, range(batch_size), config.n_points, tokenizer, config.augment, rng, config.max_len
+        characters,
+        range(batch_size),
+        config.n_points,
+        tokenizer,
+        config.augment,
+        rng,
+        config.max_len,
     )
 
 
@@ -73,19 +80,20 @@ def run(args: argparse.Namespace) -> int:
 
     from ..model import RigFormer, RigFormerConfig
     from ..pretrain.train import TrainOptions, train
+    from ..pretrain.training_data import TrainingData
     from ..runs import RUN_LOG
 
     widths = [int(w) for w in args.widths.split(",") if w.strip()]
     if not widths or min(widths) < 1:
         raise ValueError(f"--widths must list positive integers, got {args.widths!r}")
     preset = RigFormerConfig.preset(args.preset)
-    characters = args.characters or preset.train_count
+    data = TrainingData.preset(args.preset)
+    characters = args.characters or data.train_count
     if args.steps < 2 or args.warmup < 0 or characters < args.batch_size:
         raise ValueError("need --steps >= 2, --warmup >= 0 and --characters >= --batch-size")
     torch.set_num_threads(args.threads)
-    batch = flops_batch(
-        RigFormerConfig.preset(args.preset, train_count=characters), args.batch_size
-    )
+    data = data.replace(train_count=characters, val_count=1)
+    batch = flops_batch(preset, data, args.batch_size)
     rows = []
     for width in widths:
         config = RigFormerConfig.preset(
@@ -95,12 +103,16 @@ def run(args: argparse.Namespace) -> int:
             batch_size=args.batch_size,
             max_steps=args.warmup + args.steps,
             warmup_steps=0,
-            train_count=characters,
-            val_count=1,
         )
         with tempfile.TemporaryDirectory() as folder:
             options = TrainOptions(
-                out=folder, log_every=1, val_every=0, save_every=0, val_decode=1, progress=False
+                out=folder,
+                log_every=1,
+                val_every=0,
+                save_every=0,
+                val_decode=1,
+                progress=False,
+                data=data,
             )
             train(config, options)
             log = [json.loads(line) for line in (Path(folder) / RUN_LOG).open()]

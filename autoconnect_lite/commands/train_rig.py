@@ -58,7 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=FAMILIES,
         help="train and validate without this zoo family (test it with evaluate-rig --families)",
     )
-    from ..model.config import TRAINING_SHAPES
+    from ..pretrain.training_data import TRAINING_SHAPES
     from ..zoo.knobs import add_shape_argument
 
     add_shape_argument(parser, default=None, choices=TRAINING_SHAPES)
@@ -69,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="FIELD=VALUE",
-        help="any other RigFormerConfig field, e.g. --set n_latents=128 "
+        help="any other RigFormerConfig or TrainingData field, e.g. --set n_latents=128 "
         "(repeatable; the value is read as JSON, else as text)",
     )
     parser.add_argument("--seed", type=int, default=0)
@@ -103,13 +103,15 @@ def parse_settings(settings: list[str]) -> dict:
     """``["n_latents=128", "dropout=0.1"]`` -> ``{"n_latents": 128, "dropout": 0.1}``.
 
     Values are parsed as JSON (numbers, lists, objects), anything else is kept as text. Field
-    names are checked against :class:`~autoconnect_lite.model.RigFormerConfig`.
+    names are checked against :class:`~autoconnect_lite.model.RigFormerConfig` and
+    :class:`~autoconnect_lite.pretrain.training_data.TrainingData`.
     """
     import dataclasses
 
     from ..model import RigFormerConfig
+    from ..model.config import LEGACY_DATA_KEYS
 
-    known = {f.name for f in dataclasses.fields(RigFormerConfig)}
+    known = {f.name for f in dataclasses.fields(RigFormerConfig)} | LEGACY_DATA_KEYS
     out = {}
     for item in settings:
         name, sep, text = item.partition("=")
@@ -130,7 +132,10 @@ def parse_settings(settings: list[str]) -> dict:
 def run(args: argparse.Namespace) -> int:
     from ..model import Augmentation, RigFormerConfig
     from ..model.checkpoint import read_config
+    from ..model.config import LEGACY_DATA_KEYS
     from ..pretrain.train import STATE, TrainOptions, train
+    from ..pretrain.training_data import PRESETS as DATA_PRESETS
+    from ..pretrain.training_data import TrainingData, checkpoint_training_data
     from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)  # a device that is not there stops here
@@ -143,13 +148,17 @@ def run(args: argparse.Namespace) -> int:
         "batch_size": args.batch_size,
         "lr": args.lr,
         "max_len": args.max_len,
+    }
+    data_overrides = {
         "train_count": args.train_count,
         "val_count": args.val_count,
         "zoo_shape": args.shape,
         "held_out_family": args.hold_out,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
-    overrides.update(parse_settings(args.settings))
+    data_overrides = {k: v for k, v in data_overrides.items() if v is not None}
+    for name, value in parse_settings(args.settings).items():
+        (data_overrides if name in LEGACY_DATA_KEYS else overrides)[name] = value
     if args.no_augment:
         overrides["augment"] = Augmentation()
     if args.tokenizer:
@@ -158,13 +167,17 @@ def run(args: argparse.Namespace) -> int:
         overrides["vocab_size"] = make_tokenizer(args.tokenizer).vocab_size
     if args.resume and (Path(args.out) / STATE).is_file():
         config, _ = read_config(args.out)
+        data = checkpoint_training_data(args.out)
         if overrides:
             config = config.replace(**overrides)
     elif args.init:
         config, _ = read_config(args.init)
+        data = checkpoint_training_data(args.init)
         config = config.replace(**overrides)
     else:
         config = RigFormerConfig.preset(args.preset, **overrides)
+        data = DATA_PRESETS.get(args.preset, TrainingData())
+    data = data.replace(**data_overrides)
     options = TrainOptions(
         out=args.out,
         seed=args.seed,
@@ -177,6 +190,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         device=str(device),
         init=args.init,
+        data=data,
     )
     summary = train(config, options)
     if summary:

@@ -41,6 +41,7 @@ from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
 from ..pretrain.data import CharacterSet, cached_character_set, make_batch
 from ..pretrain.sample import evaluate_on_zoo
+from ..pretrain.training_data import checkpoint_training_data
 from ..runs import RUN_LOG, RUN_SUMMARY, JsonlLog, parameter_groups, warmup_cosine, write_json
 from ..tokenizer import Tokenizer, make_tokenizer
 from ..zoo import VAL_SEED_START
@@ -295,13 +296,13 @@ def post_train(
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
     if config.sft_data == "pretraining":  # its own generator: the pair order stays the same
-        sft_rng, cfg = np.random.default_rng((config.seed, 1)), policy.config
+        sft_rng, data = np.random.default_rng((config.seed, 1)), checkpoint_training_data(init)
         train_set = cached_character_set(
-            cfg.train_count,
-            cfg.train_seed_start,
+            data.train_count,
+            data.train_seed_start,
             progress=progress,
-            shape=cfg.zoo_shape,
-            families=cfg.training_families,
+            shape=data.zoo_shape,
+            families=data.training_families,
         )
     order = np.zeros(0, dtype=np.int64)
     log = JsonlLog(out / RUN_LOG)
@@ -378,7 +379,13 @@ def post_train(
     save_checkpoint(
         policy,
         out,
-        extra={"stage": "dpo", "init": str(init), "steps": total, "train_seconds": seconds},
+        extra={
+            "stage": "dpo",
+            "init": str(init),
+            "steps": total,
+            "train_seconds": seconds,
+            "data": checkpoint_training_data(init).to_dict(),  # what the policy was pre-trained on
+        },
     )
     write_json(out / "dpo_config.json", dataclasses.asdict(config))
     summary = {

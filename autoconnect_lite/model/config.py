@@ -1,7 +1,9 @@
 """The one configuration of a RigFormer: architecture, shape encoder and training recipe.
 
 A checkpoint carries its config (``config.json`` beside the weights), so loading never
-guesses. Three presets:
+guesses. Which zoo characters a run trains on is not the model's:
+:class:`autoconnect_lite.pretrain.training_data.TrainingData` holds it, so this module
+imports no zoo. Three presets:
 
 - ``tiny``: about 85k parameters, for tests and the live cells of lesson 02;
 - ``course``: the shipped checkpoint (1.6M parameters), trainable on 2 CPU cores in about
@@ -22,12 +24,20 @@ import numpy as np
 
 from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
-from ..zoo.generate import FAMILIES, SHAPES
 
-#: What a training set's ``zoo_shape`` may be: a zoo shape, or ``mixed`` (the first half of
-#: the characters base, the second half varied; :func:`~autoconnect_lite.pretrain.data.cached_character_set`).
-TRAINING_SHAPES: tuple[str, ...] = (*SHAPES, "mixed")
-from ..zoo.splits import TEST_SEED_START, VAL_SEED_START
+#: The data-selection fields this config held before they moved to
+#: :class:`~autoconnect_lite.pretrain.training_data.TrainingData`: old ``config.json``
+#: files carry them, :meth:`RigFormerConfig.from_dict` accepts and leaves them to it.
+LEGACY_DATA_KEYS = frozenset(
+    {
+        "train_count",
+        "val_count",
+        "train_seed_start",
+        "val_seed_start",
+        "zoo_shape",
+        "held_out_family",
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -88,7 +98,8 @@ class Augmentation:
 
 @dataclass
 class RigFormerConfig:
-    """Everything that defines a RigFormer and how it is trained.
+    """Everything that defines a RigFormer and how it is trained (not on which characters:
+    :class:`~autoconnect_lite.pretrain.training_data.TrainingData`).
 
     Attributes
     ----------
@@ -140,19 +151,6 @@ class RigFormerConfig:
         Linear warm-up, then cosine decay to ``min_lr`` at ``max_steps``.
     grad_clip : float
         Gradient-norm clipping threshold (0 disables).
-    train_count, val_count : int
-        Zoo characters for training (seeds from ``train_seed_start``) and validation
-        (seeds from ``val_seed_start``); both below the test split.
-    train_seed_start, val_seed_start : int
-        First zoo seed of each split.
-    zoo_shape : str
-        The zoo shape of the training and validation characters: ``"base"`` (the original
-        zoo; configs written before the knob existed load as this), ``"varied"``
-        (stylized proportions and surfaces of separate pieces, issue 17) or ``"mixed"``
-        (half of each, :data:`TRAINING_SHAPES`).
-    held_out_family : str or None
-        A zoo family left out of training and validation (the other families take turns),
-        to test generalization to a family never seen (lesson 07); ``None``: every family.
     augment : Augmentation
         The training augmentations (a dict of its fields is converted; unknown keys are
         refused).
@@ -184,12 +182,6 @@ class RigFormerConfig:
     warmup_steps: int = 200
     max_steps: int = 4000
     grad_clip: float = 1.0
-    train_count: int = 2000
-    val_count: int = 32
-    train_seed_start: int = 0
-    val_seed_start: int = VAL_SEED_START
-    zoo_shape: str = "base"
-    held_out_family: str | None = None
     augment: Augmentation = field(default_factory=Augmentation)
 
     def __post_init__(self):
@@ -203,12 +195,6 @@ class RigFormerConfig:
         problems = []
         if self.tokenizer not in TOKENIZERS:
             problems.append(f"tokenizer must be one of {tuple(TOKENIZERS)}, got {self.tokenizer!r}")
-        if self.zoo_shape not in TRAINING_SHAPES:
-            problems.append(f"zoo_shape must be one of {TRAINING_SHAPES}, got {self.zoo_shape!r}")
-        if self.held_out_family is not None and self.held_out_family not in FAMILIES:
-            problems.append(
-                f"held_out_family must be one of {FAMILIES} or None, got {self.held_out_family!r}"
-            )
         if self.d_model % self.n_heads:
             problems.append(f"d_model={self.d_model} is not divisible by n_heads={self.n_heads}")
         for name in (
@@ -239,23 +225,12 @@ class RigFormerConfig:
             )
         if not 0 <= self.dropout < 1:
             problems.append(f"dropout must be in [0, 1), got {self.dropout}")
-        if self.val_seed_start + self.val_count > TEST_SEED_START or (
-            self.train_seed_start + self.train_count > TEST_SEED_START
-        ):
-            problems.append(
-                f"training and validation seeds must stay below {TEST_SEED_START:,} (test split)"
-            )
         if problems:
             raise ValueError("invalid RigFormerConfig: " + "; ".join(problems))
 
     @property
     def head_dim(self) -> int:
         return self.d_model // self.n_heads
-
-    @property
-    def training_families(self) -> tuple[str, ...]:
-        """The zoo families of the training and validation characters, in turn."""
-        return tuple(f for f in FAMILIES if f != self.held_out_family)
 
     @property
     def has_grammar(self) -> bool:
@@ -273,8 +248,11 @@ class RigFormerConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> RigFormerConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an error naming them."""
-        return dataclass_from_dict(cls, data, "RigFormerConfig")
+        """Inverse of :meth:`to_dict`; unknown keys are an error naming them. The data
+        fields of older configs (:data:`LEGACY_DATA_KEYS`) are accepted and left out:
+        :func:`~autoconnect_lite.pretrain.training_data.checkpoint_training_data` reads them."""
+        kept = {k: v for k, v in data.items() if k not in LEGACY_DATA_KEYS}
+        return dataclass_from_dict(cls, kept, "RigFormerConfig")
 
     @classmethod
     def preset(cls, name: str, **overrides) -> RigFormerConfig:
@@ -305,12 +283,9 @@ PRESETS: dict[str, RigFormerConfig] = {
         min_lr=3e-4,
         warmup_steps=10,
         max_steps=100,
-        train_count=16,
-        val_count=4,
     ),
     "course": RigFormerConfig(
         name="course",
-        train_count=2000,
         warmup_steps=100,
         max_steps=5400,
         augment=Augmentation(rotate_z_deg=10.0, scale=0.1, bone_sigma_deg=25.0),
@@ -332,8 +307,6 @@ PRESETS: dict[str, RigFormerConfig] = {
         betas=(0.9, 0.999),
         warmup_steps=1000,
         max_steps=200_000,
-        train_count=46_000,
-        val_count=256,
         dropout=0.0,
         augment=Augmentation(translate=0.3, rotate_z_deg=180.0, scale=0.2, bone_sigma_deg=25.0),
     ),

@@ -67,6 +67,8 @@ from .data import (
     zoo_fingerprint,
 )
 from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
+from .training_data import PRESETS as DATA_PRESETS
+from .training_data import TrainingData
 
 STATE = "train_state.json"
 OPTIMIZER = "optimizer.pt"
@@ -116,6 +118,10 @@ class TrainOptions:
     device : str
         ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``; under torchrun on GPUs each
         process takes the GPU of its ``LOCAL_RANK``.
+    data : TrainingData or None
+        The zoo characters trained and validated on; None: those of the preset the config
+        is named after (:meth:`TrainingData.preset`), the default data for any other name.
+        Saved in every checkpoint's ``meta["data"]``.
     """
 
     out: str | Path
@@ -130,6 +136,13 @@ class TrainOptions:
     init: str | Path | None = None
     keep_optimizer: bool = False
     device: str = "cpu"
+    data: TrainingData | None = None
+
+    def training_data(self, config: RigFormerConfig) -> TrainingData:
+        """:attr:`data`, or the data of ``config``'s preset when it is None."""
+        if self.data is not None:
+            return self.data
+        return TrainingData.preset(config.name) if config.name in DATA_PRESETS else TrainingData()
 
 
 #: How long the other processes wait for process 0 to build a character cache (20,000 zoo
@@ -201,6 +214,7 @@ class _Run:
 
     config: RigFormerConfig
     options: TrainOptions
+    data: TrainingData
     rank: int
     world: int
     out: Path
@@ -239,6 +253,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
             f"tokenizer's {tokenizer.vocab_size}"
         )
 
+    data = options.training_data(config)
     # rank 0 builds the caches, named by the zoo code's fingerprint; the others read them
     fingerprint = _broadcast_text(zoo_fingerprint() if rank == 0 else "", world, device)
 
@@ -250,12 +265,12 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
                 fingerprint=fingerprint,
                 build=build,
                 progress=options.progress and build,
-                shape=config.zoo_shape,
-                families=config.training_families,
+                shape=data.zoo_shape,
+                families=data.training_families,
             )
             for count, start in (
-                (config.train_count, config.train_seed_start),
-                (config.val_count, config.val_seed_start),
+                (data.train_count, data.train_seed_start),
+                (data.val_count, data.val_seed_start),
             )
         ]
 
@@ -292,6 +307,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     return _Run(
         config,
         options,
+        data,
         rank,
         world,
         out,
@@ -378,6 +394,7 @@ def _save(run: _Run) -> None:
         "world_size": run.world,
         "seed": run.options.seed,
         "init": None if run.options.init is None else str(run.options.init),
+        "data": run.data.to_dict(),
     }
 
     def write(folder: Path) -> None:
@@ -423,7 +440,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "batch_size": config.batch_size,
             "parameters": run.model.n_parameters(),
             "train_characters": len(run.train_set),
-            "zoo_shape": config.zoo_shape,
+            "zoo_shape": run.data.zoo_shape,
             "init": None if run.options.init is None else str(run.options.init),
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
