@@ -12,7 +12,7 @@ and data (no ``--steps``, ``--train-count`` or ``--shape``: 5,400 steps over 2,0
 characters) and ``--out data_samples/checkpoints/rigformer_5400``.
 
 On the varied zoo (stylized proportions, surfaces of separate pieces; issue 17), add
-``--shape varied`` (the config's ``zoo_shape``; its character caches are files of their
+``--shape varied`` (the training data's ``zoo_shape``; its character caches are files of their
 own).
 
 Multi-process (DDP, gloo on CPU / NCCL on GPUs)::

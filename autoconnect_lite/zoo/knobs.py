@@ -48,8 +48,8 @@ def add_shape_argument(
 ) -> None:
     """Add ``--shape`` (choices :data:`SHAPES`, or ``choices``: ``train-rig`` also takes
     ``mixed``); ``default=None`` leaves it unset when not given (``train-rig``: the
-    config's ``zoo_shape``)."""
-    said = default or "the config's zoo_shape"
+    training data's ``zoo_shape``)."""
+    said = default or "the training data's zoo_shape"
     mixed = ", or mixed (half of each)" if "mixed" in choices else ""
     parser.add_argument(
         "--shape",
