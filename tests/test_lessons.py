@@ -16,6 +16,7 @@ import pytest
 from autoconnect_lite.model.config import PRESETS
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import REPO_ROOT
+from autoconnect_lite.pretrain.training_data import PRESETS as DATA_PRESETS
 from autoconnect_lite.scoring.registry import PERCENT_KEYS
 from autoconnect_lite.viz.pipeline import STAGE_NAMES
 from autoconnect_lite.zoo.splits import TEST_SEED_START, VAL_SEED_START
@@ -76,12 +77,12 @@ WORD_FIGURE = re.compile(
 )
 
 #: Counts that prose may state because they are settings, not results: every integer of
-#: the RigFormer presets (steps, training characters, batch, ...), the zoo's split seeds
-#: and the paired bootstrap's 10,000 resamples.
+#: the RigFormer presets and their training data (steps, batch, training characters, ...),
+#: the zoo's split seeds and the paired bootstrap's 10,000 resamples.
 DEFINED_COUNTS = frozenset(
     {
         v
-        for preset in PRESETS.values()
+        for preset in (*PRESETS.values(), *DATA_PRESETS.values())
         for v in dataclasses.asdict(preset).values()
         if isinstance(v, int) and not isinstance(v, bool)
     }
