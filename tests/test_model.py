@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -18,8 +19,10 @@ from autoconnect_lite.model import (
     next_token_loss,
     save_checkpoint,
 )
-from autoconnect_lite.model.checkpoint import warm_start
+from autoconnect_lite.model.checkpoint import read_config, warm_start
+from autoconnect_lite.model.config import LEGACY_DATA_KEYS
 from autoconnect_lite.model.encoder import farthest_point_indices
+from autoconnect_lite.pretrain.training_data import TrainingData
 
 
 @pytest.fixture
@@ -50,7 +53,11 @@ def test_presets_match_the_paper_and_validate():
     with pytest.raises(ValueError, match="not divisible"):
         RigFormerConfig(d_model=30, n_heads=4)
     with pytest.raises(ValueError, match="test split"):
-        RigFormerConfig(train_seed_start=999_990, train_count=100)
+        TrainingData(train_seed_start=999_990, train_count=100)
+    # the data fields of older configs are accepted and left to TrainingData
+    old = {**RigFormerConfig.preset("tiny").to_dict(), "train_count": 16, "zoo_shape": "mixed"}
+    assert RigFormerConfig.from_dict(old) == RigFormerConfig.preset("tiny")
+    assert set(LEGACY_DATA_KEYS) == {f.name for f in dataclasses.fields(TrainingData)}
     with pytest.raises(ValueError, match="unknown preset"):
         RigFormerConfig.preset("huge")
     with pytest.raises(ValueError, match="unknown RigFormerConfig keys"):
@@ -180,6 +187,29 @@ def test_checkpoint_errors_name_the_problem(tiny, tmp_path):
     (tmp_path / "ck2" / "config.json").write_text("{not json")
     with pytest.raises(ValueError, match="not a RigFormer config"):
         load_checkpoint(tmp_path / "ck2")
+
+
+def test_every_checkpoint_has_one_schema_and_says_its_kind(tiny, tmp_path):
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.skinning import load_skinning_model
+
+    save_checkpoint(tiny, tmp_path / "ck", extra={"step": 3})
+    doc = json.loads((tmp_path / "ck" / "config.json").read_text())
+    assert set(doc) == {"kind", "config", "meta"} and doc["meta"] == {"step": 3}
+    assert doc["kind"] == "autoconnect-lite/rigformer"
+    with pytest.raises(ValueError, match="not a skinning checkpoint"):
+        load_skinning_model(tmp_path / "ck")
+    skinning = json.loads((checkpoint_dir("skinning") / "config.json").read_text())
+    assert skinning["kind"] == "autoconnect-lite/skinning"
+    with pytest.raises(ValueError, match="not a RigFormer checkpoint"):
+        load_checkpoint(checkpoint_dir("skinning"))
+    # the shipped RigFormer checkpoints predate the kind and load unchanged
+    shipped = json.loads((checkpoint_dir("rigformer") / "config.json").read_text())
+    assert "kind" not in shipped
+    assert (
+        load_checkpoint(checkpoint_dir("rigformer")).config
+        == read_config(checkpoint_dir("rigformer"))[0]
+    )
 
 
 def _local_tiny():

@@ -34,18 +34,18 @@ from autoconnect_lite.io import (
 from autoconnect_lite.io.blender import blender_available, inspect_many_in_blender
 from autoconnect_lite.io.gltf_save import gltf_document
 from autoconnect_lite.io.obj import read_obj, write_obj
-from autoconnect_lite.paths import checkpoint_dir, real_rigs_dir
+from autoconnect_lite.paths import REAL_RIGS, checkpoint_dir, real_rigs_dir
 from autoconnect_lite.rigging import SKIN_STAGES, skin_mesh
 from autoconnect_lite.rigging.pipeline import DEFAULT_SKINNING
 from autoconnect_lite.skinning import (
     inverse_distance_weights,
-    load_checkpoint,
+    load_skinning_model,
     predict_weights,
     skinning_metrics,
     weld,
 )
 from autoconnect_lite.skinning.geodesic import euclidean_distances
-from autoconnect_lite.skinning.real_rigs import REAL_RIGS, rig_id
+from autoconnect_lite.skinning.real_rigs import rig_id
 from autoconnect_lite.zoo import make_character
 
 #: The zoo character skinned end to end (the smallest family), and the similarity applied.
@@ -87,7 +87,7 @@ def command_run(tmp_path_factory, zoo_character):
 
 @pytest.fixture(scope="module")
 def skinning():
-    return load_checkpoint(checkpoint_dir(DEFAULT_SKINNING))  # what skin uses by default
+    return load_skinning_model(checkpoint_dir(DEFAULT_SKINNING))  # what skin uses by default
 
 
 def assert_same_rig(got: Character, mesh_vertices, faces, skeleton: Skeleton):

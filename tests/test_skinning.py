@@ -17,16 +17,16 @@ from autoconnect_lite.skinning import (
     SkinningModel,
     avg_l1,
     compute_features,
-    load_checkpoint,
+    load_skinning_model,
     pair_features,
-    save_checkpoint,
+    save_skinning_model,
     skinning_metrics,
     top_k_joints,
     weight_features,
 )
-from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, summarize
+from autoconnect_lite.skinning.evaluation import SkinRow, binding_error, skin_summary
 from autoconnect_lite.skinning.features import N_PAIR_FEATURES, N_WEIGHT_FEATURES
-from autoconnect_lite.skinning.train import TrainConfig, step_losses, train
+from autoconnect_lite.skinning.train import TrainConfig, step_losses, train_skinning
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def trained(tube):
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # small matrices: one thread is fastest, and the CPU is shared
     try:
-        model, log = train(
+        model, log = train_skinning(
             TrainConfig(
                 model=SkinningConfig(selection="geodesic", k=3), steps=200, batch_vertices=128
             ),
@@ -143,7 +143,7 @@ def test_summary_reports_near_contact_characters_apart():
             0.3,
         ),
     ]
-    s = summarize(rows)
+    s = skin_summary(rows)
     assert s["avg_l1"] == pytest.approx(0.4) and s["count"] == 2
     assert s["near_contact_avg_l1"] == pytest.approx(0.6) and s["near_contact_count"] == 1
 
@@ -262,25 +262,25 @@ def test_training_learns_the_tube(tube, trained):
 def test_checkpoint_round_trip(tube, trained, tmp_path):
     _, f = tube
     model, _ = trained
-    save_checkpoint(model, tmp_path / "ck")
-    again = load_checkpoint(tmp_path / "ck")
+    save_skinning_model(model, tmp_path / "ck")
+    again = load_skinning_model(tmp_path / "ck")
     assert again.config == model.config
     np.testing.assert_array_equal(again.predict(f)[0], model.predict(f)[0])
     with pytest.raises(FileNotFoundError, match=r"model\.safetensors is missing"):
         (tmp_path / "ck" / "model.safetensors").unlink()
-        load_checkpoint(tmp_path / "ck")
+        load_skinning_model(tmp_path / "ck")
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "config.json").write_text(json.dumps({"kind": "rigformer"}))
     (tmp_path / "other" / "model.safetensors").write_bytes(b"")
     with pytest.raises(ValueError, match="not a skinning checkpoint"):
-        load_checkpoint(tmp_path / "other")
+        load_skinning_model(tmp_path / "other")
     # a checkpoint of the previous weight predictor (20 features per pair) is named as such
-    save_checkpoint(model, tmp_path / "old")
+    save_skinning_model(model, tmp_path / "old")
     raw = json.loads((tmp_path / "old" / "config.json").read_text())
     del raw["config"]["n_weight_features"]
     (tmp_path / "old" / "config.json").write_text(json.dumps(raw))
     with pytest.raises(ValueError, match=r"older autoconnect-lite.*train-skin"):
-        load_checkpoint(tmp_path / "old")
+        load_skinning_model(tmp_path / "old")
 
 
 # ---------------------------------------------------------------------- commands
@@ -382,10 +382,10 @@ def test_field_views_draw_one_panel_per_field(tube):
 # ---------------------------------------------------------------------- fast path = reference
 def _reference_end_joint(points, sk):
     """The straightforward nearest-segment loop and (V, J, J) end-point match."""
-    from autoconnect_lite.skinning.geodesic import _segment_distances, handle_segments
+    from autoconnect_lite.skeleton import handle_segments, segment_distances
 
     starts, ends, owner = handle_segments(sk)
-    seg_d, _ = _segment_distances(np.asarray(points, dtype=np.float64), starts, ends)
+    seg_d, _ = segment_distances(np.asarray(points, dtype=np.float64), starts, ends)
     dist = np.full((len(points), sk.n_joints), np.inf)
     best = np.zeros((len(points), sk.n_joints), dtype=np.int64)
     for s, j in enumerate(owner):
@@ -421,7 +421,7 @@ def dragon():
 
 
 def test_features_match_the_reference_loops(dragon):
-    from autoconnect_lite.skinning.geodesic import nearest_handle_segment
+    from autoconnect_lite.skeleton import nearest_handle_segment
 
     ch, f = dragon
     some = np.arange(0, ch.n_vertices, 4)  # the reference holds (V, J, J, 3) floats
@@ -441,7 +441,7 @@ def test_predict_matches_the_reference(dragon, monkeypatch, bfloat16):
     # the screen's result does not depend on the CPU, only its speed: run it everywhere
     monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: bfloat16)
     f = dragon[1].subset(np.arange(0, dragon[0].n_vertices, 4))
-    model = load_checkpoint(checkpoint_dir("skinning"))
+    model = load_skinning_model(checkpoint_dir("skinning"))
     ref_w, ref_sel = _reference_predict(model, f)
     w, sel = model.predict(f)
     np.testing.assert_array_equal(sel, ref_sel)  # same joints, best first
@@ -456,7 +456,7 @@ def test_a_screen_that_misses_falls_back_to_float32(dragon, monkeypatch):
     monkeypatch.setattr(model_module, "_fast_bfloat16", lambda: True)
     _, f = dragon
     part = f.subset(np.arange(300))
-    model = load_checkpoint(checkpoint_dir("skinning"))
+    model = load_skinning_model(checkpoint_dir("skinning"))
     exact = model.select(part)
     bad = model.probability.screen
     monkeypatch.setattr(model.probability, "screen", lambda x: 0.5 * bad(x))  # far too flat

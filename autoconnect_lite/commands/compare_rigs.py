@@ -76,13 +76,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
+    from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)
     for path in args.checkpoints:
         if not (Path(path) / "config.json").is_file():
             raise ValueError(f"{path} is not a RigFormer checkpoint (no config.json)")
-    from ..paper.ablation import CANDIDATE_SAMPLING, compare_checkpoints
+    from ..paper.ablation import compare_checkpoints
+    from ..paper.tables import CANDIDATE_SAMPLING
 
     if args.candidates < 1:
         raise ValueError(f"--candidates must be at least 1, got {args.candidates}")

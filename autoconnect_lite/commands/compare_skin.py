@@ -62,9 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
-    from ..paper.ablation import SKIN_CHANGE_KEYS, compare_skinning
-    from ..skinning import load_checkpoint
+    from ..paper.ablation import compare_skinning
+    from ..runs.devices import resolve_device
+    from ..scoring.registry import SKIN_CHANGE_KEYS
+    from ..skinning import load_skinning_model
     from ..skinning.evaluation import BASELINE_CHANGE_KEYS, compare_to_baselines
 
     device = resolve_device(args.device)
@@ -92,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         first = Path(args.checkpoints[0])
         result["baselines"] = compare_to_baselines(
             first.name,
-            load_checkpoint(first, device=device),
+            load_skinning_model(first, device=device),
             {m.name: (lambda mesh, sk, m=m: m.predict(mesh, sk, None)) for m in baselines},
             args.zoo_seed_start,
             args.count,

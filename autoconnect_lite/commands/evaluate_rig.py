@@ -81,11 +81,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..devices import resolve_device
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
-    from ..scoring.reports import FAMILY_KEYS, family_report
+    from ..runs.devices import resolve_device
+    from ..scoring.registry import FAMILY_KEYS
+    from ..scoring.reports import family_report
 
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
@@ -149,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_real_rigs(args: argparse.Namespace, model) -> int:
-    from ..rigging import RIGGED_CHARACTERS, RigOptions, rig_real_characters
+    from ..paths import RIGGED_CHARACTERS
+    from ..rigging import RigOptions, rig_real_characters
 
     paths, shown = real_rig_files(args.real_rigs, RIGGED_CHARACTERS, "rigs the characters of")
     rig = RigOptions()

@@ -100,7 +100,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
+    from ..runs.devices import resolve_device
 
     device = resolve_device(args.device)
     torch.set_num_threads(max(1, args.threads))
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_zoo(args: argparse.Namespace, device) -> int:
     from ..paths import CHECKPOINTS
-    from ..skinning import load_checkpoint
+    from ..skinning import load_skinning_model
     from ..skinning.evaluation import evaluate_zoo, evaluate_zoo_weights, reports
 
     if args.baseline:
@@ -122,7 +122,7 @@ def _run_zoo(args: argparse.Namespace, device) -> int:
             "(--real-rigs compares several)"
         )
     directory = args.checkpoint[0] if args.checkpoint else CHECKPOINTS / "skinning"
-    model = load_checkpoint(directory, device=device)
+    model = load_skinning_model(directory, device=device)
     summary, rows = evaluate_zoo(
         model,
         **_zoo_characters(args),
@@ -214,15 +214,15 @@ def _real_rig_baselines(chosen) -> list[str]:
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
     from ..io.blender import BlenderImportError
-    from ..paths import REPO_ROOT, checkpoint_dir
-    from ..skinning import load_checkpoint
-    from ..skinning.real_rigs import REAL_RIGS, checkpoint_method, real_rig_table, score_real_rigs
+    from ..paths import REAL_RIGS, REPO_ROOT, checkpoint_dir
+    from ..skinning import load_skinning_model
+    from ..skinning.real_rigs import checkpoint_method, real_rig_table, score_real_rigs
 
     files, shown = real_rig_files(args.real_rigs, REAL_RIGS, "scores the artists' weights of")
     directories = args.checkpoint or [checkpoint_dir(name) for name in REAL_RIG_CHECKPOINTS]
     methods, sources = [], {}
     for directory in directories:
-        model = load_checkpoint(directory, device=device)
+        model = load_skinning_model(directory, device=device)
         name = f"{Path(directory).name} ({model.config.selection})"
         if name in sources:
             raise UserError(f"two checkpoints would both be called {name!r}: {directory}")

@@ -83,9 +83,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..devices import resolve_device
-    from ..skinning import SkinningConfig, save_checkpoint
-    from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train
+    from ..runs.devices import resolve_device
+    from ..skinning import SkinningConfig, save_skinning_model
+    from ..skinning.train import DEFAULT_CACHE, MIX, TrainConfig, train_skinning
 
     device = resolve_device(args.device)
     for name in ("characters", "steps", "batch_vertices", "k", "max_vertices", "threads"):
@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     if args.mix and (args.pose, args.detail) != MIX[0]:
         raise ValueError("--mix trains on every --pose and --detail; give it without them")
     cache = args.cache or DEFAULT_CACHE
-    model, log = train(cfg, cache_dir=cache, device=device)
+    model, log = train_skinning(cfg, cache_dir=cache, device=device)
     log["zoo_shape"] = args.shape
     log["end_joints"] = args.end_joints
     if args.mix:
@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         log["zoo_pose"], log["zoo_detail"] = args.pose, args.detail
     log["command"] = _command_from_args(args)
     log["git_commit"] = _git_commit()
-    out = save_checkpoint(model, args.out)
+    out = save_skinning_model(model, args.out)
     write_json(out / "training_log.json", log)
     (out / "README.md").write_text(_readme(log))
     print(json.dumps({k: log[k] for k in ("steps", "seconds", "final_losses")}, indent=2))

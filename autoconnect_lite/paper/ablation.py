@@ -7,117 +7,13 @@ Explained in lessons 04 and 07.
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
-from ..model import dpo_reference, load_checkpoint
-from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_on_zoo
-from ..scoring.reports import paired_bootstrap
+from ..pretrain.sample import SamplingOptions
+from ..scoring.registry import RIG_CHANGE_KEYS, SKIN_CHANGE_KEYS
+from ..scoring.reports import paired_change
 from ..zoo import TEST_SEED_START
-
-#: How candidates after the greedy one are drawn when a comparison decodes several.
-CANDIDATE_SAMPLING = SamplingOptions(temperature=0.5, top_p=0.95)
-
-
-def evaluate_checkpoints(
-    checkpoints,
-    seed_start: int,
-    count: int,
-    progress: bool = True,
-    device="cpu",
-    characters: dict | None = None,
-    refine=("none",),
-    candidates: int = 1,
-    sampling: SamplingOptions | None = None,
-    chooser: str = "likelihood",
-) -> dict:
-    """Decode the same zoo characters with each RigFormer checkpoint and score them.
-
-    Greedy by default; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
-    baselines (no grammar exists for them), as ``evaluate-rig`` does. With ``candidates > 1``
-    each character gets the greedy skeleton and ``candidates - 1`` sampled as ``sampling``
-    says, and the ``chooser`` keeps one, as ``rig`` does.
-
-    Parameters
-    ----------
-    checkpoints : mapping of str to path-like
-        Label to checkpoint folder.
-    seed_start, count : int
-        Characters ``(FAMILIES[i % F], seed_start + i)``.
-    progress : bool
-    device : str or torch.device
-        Where the models run (:func:`autoconnect_lite.devices.resolve_device`).
-    characters : dict, optional
-        Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
-        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
-        shape, rest pose, every family).
-    refine : sequence of str
-        Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
-        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
-        ``label+snap`` for the snap, so one comparison shows what each stage buys.
-    candidates : int
-        Skeletons per character (1: greedy only).
-    sampling : SamplingOptions, optional
-        How candidates 1 ... N-1 are drawn (default :data:`CANDIDATE_SAMPLING`).
-    chooser : str
-        One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS`; ``implicit_reward`` needs
-        DPO checkpoints (their reference is read from their config).
-
-    Returns
-    -------
-    dict of label to (report, extra, predictions, constrained), checkpoint by checkpoint
-    and refinement by refinement in the order given (see
-    :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo`).
-    """
-    if not refine or len(set(refine)) < len(refine):
-        raise ValueError(f"refine must name each refinement once, got {list(refine)}")
-    if chooser not in CHOOSERS:
-        raise ValueError(f"chooser must be one of {CHOOSERS}, got {chooser!r}")
-    if chooser == "implicit_reward" and candidates < 2:
-        raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
-    sampling = sampling or CANDIDATE_SAMPLING
-    out = {}
-    for label, directory in checkpoints.items():
-        model = load_checkpoint(directory, device=device)
-        reference = None
-        if chooser == "implicit_reward":
-            reference = load_checkpoint(dpo_reference(directory), device=device)
-        constrained = model.config.has_grammar
-        options = SamplingOptions(constrained=constrained)
-        if candidates > 1:
-            options = dataclasses.replace(sampling, constrained=constrained)
-        for stage in refine:
-            report, extra, preds = evaluate_on_zoo(
-                model,
-                seed_start,
-                count,
-                options,
-                progress=progress,
-                candidates=candidates,
-                refine=stage,
-                reference=reference,
-                **(characters or {}),
-            )
-            out[label if stage == "none" else f"{label}+{stage}"] = (
-                report,
-                extra,
-                preds,
-                constrained,
-            )
-    return out
-
-
-#: Means whose change is reported with a bootstrap interval.
-KEYS = (
-    "total",
-    "cd_j2j",
-    "r_cd",
-    "r_ted",
-    "r_hjs",
-    "tree_edit_distance",
-    "iou",
-    "outside_rate",
-)
+from .tables import CANDIDATE_SAMPLING, evaluate_rig_checkpoints, evaluate_skinning_checkpoints
 
 
 def compare_checkpoints(
@@ -156,7 +52,7 @@ def compare_checkpoints(
     families : sequence of str, optional
         Zoo families that take turns (default all; one alone tests a held-out family).
     refine : sequence of str
-        Joint refinements each checkpoint is scored under (:func:`evaluate_checkpoints`);
+        Joint refinements each checkpoint is scored under (:func:`~.tables.evaluate_rig_checkpoints`);
         the baseline is the first checkpoint under the first refinement.
     candidates, sampling, chooser
         How each checkpoint decodes (:func:`evaluate_checkpoints`; default greedy).
@@ -177,20 +73,29 @@ def compare_checkpoints(
         "pose": pose,
         "families": None if families is None else tuple(families),
     }
-    results = evaluate_checkpoints(
-        named, seed_start, count, progress, device, knobs, refine, candidates, sampling, chooser
+    results = evaluate_rig_checkpoints(
+        named,
+        count,
+        seed_start,
+        progress,
+        device,
+        knobs,
+        refine,
+        test_only=False,
+        candidates=candidates,
+        sampling=sampling,
+        chooser=chooser,
     )
-    reports = {name: r[0] for name, r in results.items()}
-    summaries = {name: report.summary(extra) for name, (report, extra, _, _) in results.items()}
+    reports = {name: r.report for name, r in results.items()}
+    summaries = {name: r.summary for name, r in results.items()}
     base = next(iter(results))
     changes = {}
     for name, report in reports.items():
         if name == base:
             continue
         changes[name] = {}
-        for key in KEYS:
-            diff, lo, hi = paired_bootstrap(reports[base], report, n=resamples, key=key)
-            changes[name][key] = {"mean_change": diff, "low": lo, "high": hi}
+        for key in RIG_CHANGE_KEYS:
+            changes[name][key] = paired_change(reports[base], report, n=resamples, key=key)
     return {
         "characters": {
             "seed_start": seed_start,
@@ -210,10 +115,6 @@ def compare_checkpoints(
         "summaries": summaries,
         "changes": changes,
     }
-
-
-#: Skinning means whose change is reported (paired bootstrap, and relative for ``avg_l1``).
-SKIN_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall", "binding_error")
 
 
 def compare_skinning(
@@ -248,9 +149,6 @@ def compare_skinning(
     ``relative_change``, ``relative_low``, ``relative_high``: the change of the mean as a
     fraction of the baseline's, 95 % intervals).
     """
-    from ..scoring.reports import paired_relative_change
-    from ..skinning import load_checkpoint as load_skinning
-    from ..skinning.evaluation import evaluate_zoo_models
 
     named = {Path(path).name: path for path in checkpoints}
     if len(named) < len(checkpoints) or len(named) < 2:
@@ -258,12 +156,11 @@ def compare_skinning(
             f"compare at least two skinning checkpoints with distinct folder names, got "
             f"{[Path(p).name for p in checkpoints]}"
         )
-    models = {name: load_skinning(Path(d), device=device) for name, d in named.items()}
-    results = evaluate_zoo_models(
-        models, seed_start, count, progress=progress, pose=pose, detail=detail
+    results = evaluate_skinning_checkpoints(
+        named, count, seed_start, progress, device, pose, detail, test_only=False
     )
-    summaries = {name: summary for name, (summary, _) in results.items()}
-    values = {name: {r.id: r.metrics for r in rows} for name, (_, rows) in results.items()}
+    summaries = {name: r.summary for name, r in results.items()}
+    values = {name: {row.id: row.metrics for row in r.rows} for name, r in results.items()}
     base = Path(checkpoints[0]).name
     ids = list(values[base])
     changes = {}
@@ -274,16 +171,7 @@ def compare_skinning(
         for key in SKIN_CHANGE_KEYS:
             a = [values[base][i][key] for i in ids]
             b = [values[name][i][key] for i in ids]
-            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
-            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
-            changes[name][key] = {
-                "mean_change": diff,
-                "low": lo,
-                "high": hi,
-                "relative_change": rel,
-                "relative_low": rlo,
-                "relative_high": rhi,
-            }
+            changes[name][key] = paired_change(a, b, n=resamples, relative=True)
     return {
         "characters": {"seed_start": seed_start, "count": count, "pose": pose, "detail": detail},
         "baseline": base,

@@ -30,6 +30,7 @@ Explained in lesson 07.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -38,21 +39,29 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..model import dpo_reference, load_checkpoint
 from ..paths import checkpoint_dir
+from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_on_zoo
 from ..runs import read_json
-from ..scoring.reports import (
-    LABELS,
+from ..scoring.registry import (
+    LOWER_IS_BETTER,
     PERCENT_KEYS,
-    Report,
+    RIG_TABLE_KEYS,
+    SKIN_TABLE_KEYS,
+    TOKEN_TABLE_KEYS,
     format_value,
-    paired_bootstrap,
+    metric_label,
+)
+from ..scoring.reports import (
+    PairedChange,
+    Report,
+    paired_change,
     paired_values,
 )
-from ..skinning import load_checkpoint
+from ..skinning import load_skinning_model
 from ..skinning.evaluation import evaluate_zoo_models
 from ..tokenizer.baselines import PAPER_TABLE3, length_table, sequence_lengths
 from ..zoo import TEST_SEED_START, character_specs, make_character
-from .ablation import evaluate_checkpoints
 
 # ---------------------------------------------------------------------- the paper's figures
 
@@ -179,52 +188,6 @@ PAPER_TABLES: dict[str, PaperTable] = {
 
 # ---------------------------------------------------------------------- comparison tables
 
-#: Columns of the rigging tables (Tables 1 and 4 plus what the course adds).
-RIG_TABLE_KEYS = (
-    "cd_j2j",
-    "cd_j2b",
-    "cd_b2b",
-    "iou",
-    "precision",
-    "recall",
-    "tree_edit_distance",
-    "hierarchical_jaccard",
-    "total",
-    "valid_rate",
-    "not_a_tree_rate",
-    "mean_tokens",
-)
-#: Columns of the skinning table (Table 2 plus the binding error).
-SKIN_TABLE_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
-#: Columns of the tokenization table (Table 3).
-TOKEN_TABLE_KEYS = ("mean_tokens", "ratio_to_magic", "min_tokens", "max_tokens")
-
-_EXTRA_LABELS = {
-    "valid_rate": "valid",
-    "not_a_tree_rate": "not tree",
-    "mean_tokens": "tokens",
-    "binding_error": "bindErr",
-    "ratio_to_magic": "÷Magic",
-    "min_tokens": "min",
-    "max_tokens": "max",
-}
-
-
-def _label(key: str) -> str:
-    return _EXTRA_LABELS.get(key, LABELS.get(key, key))
-
-
-def _format(key: str, value: float) -> str:
-    if value is None or math.isnan(value):
-        return "–"
-    if key in ("valid_rate", "not_a_tree_rate", "ratio_to_magic"):
-        return f"{value:.3f}"
-    if key in ("mean_tokens", "min_tokens", "max_tokens"):
-        return f"{value:.1f}"
-    if key == "binding_error":
-        return f"{value:.4f}"
-    return format_value(key, value)
-
 
 @dataclass(frozen=True)
 class ComparisonRow:
@@ -287,7 +250,7 @@ class ComparisonTable:
 
     def markdown(self) -> str:
         """The table in Markdown (percent where the paper prints percent; – = not given)."""
-        head = ["method", "source"] + [_label(k) for k in self.keys]
+        head = ["method", "source"] + [metric_label(k) for k in self.keys]
         lines = [
             f"**{self.title}**",
             "",
@@ -295,15 +258,18 @@ class ComparisonTable:
             "|" + "---|" * 2 + "---:|" * len(self.keys),
         ]
         for r in self.rows:
-            cells = [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys]
+            cells = [r.method, r.source] + [
+                format_value(k, r.values[k], missing="–") for k in self.keys
+            ]
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
 
     def text(self) -> str:
         """The table as aligned plain text."""
-        head = ["method", "source"] + [_label(k) for k in self.keys]
+        head = ["method", "source"] + [metric_label(k) for k in self.keys]
         body = [
-            [r.method, r.source] + [_format(k, r.values[k]) for k in self.keys] for r in self.rows
+            [r.method, r.source] + [format_value(k, r.values[k], missing="–") for k in self.keys]
+            for r in self.rows
         ]
         widths = [max(len(row[i]) for row in [head] + body) for i in range(len(head))]
 
@@ -480,7 +446,7 @@ def tokenization_table(lengths: Mapping[str, np.ndarray]) -> ComparisonTable:
 
 
 @dataclass
-class RigResult:
+class RigEvaluation:
     """A RigFormer checkpoint evaluated live on test characters.
 
     Attributes
@@ -509,43 +475,104 @@ class RigResult:
         return self.report.summary(self.extra)
 
 
+#: How candidates after the greedy one are drawn when a comparison decodes several.
+CANDIDATE_SAMPLING = SamplingOptions(temperature=0.5, top_p=0.95)
+
+
 def evaluate_rig_checkpoints(
     checkpoints: Mapping[str, Path],
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
-) -> dict[str, RigResult]:
-    """Evaluate RigFormer checkpoints on the same test characters, as ``evaluate-rig`` does.
+    device="cpu",
+    characters: dict | None = None,
+    refine: Sequence[str] = ("none",),
+    test_only: bool = True,
+    candidates: int = 1,
+    sampling: SamplingOptions | None = None,
+    chooser: str = "likelihood",
+) -> dict[str, RigEvaluation]:
+    """Decode the same zoo characters with each RigFormer checkpoint and score them, as
+    ``evaluate-rig`` does: the one way the library scores rigging checkpoints.
 
-    Greedy decoding; grammar-constrained for Auto-Connect checkpoints, unconstrained for the
-    baselines (no grammar exists for them).
+    Greedy decoding by default; grammar-constrained for Auto-Connect checkpoints,
+    unconstrained for the baselines (no grammar exists for them). With ``candidates > 1``
+    each character gets the greedy skeleton and ``candidates - 1`` sampled as ``sampling``
+    says, and the ``chooser`` keeps one, as ``rig`` does.
 
     Parameters
     ----------
     checkpoints : mapping of str to path
         Label to checkpoint folder.
     count, seed_start : int
-        Characters ``(FAMILIES[i % F], seed_start + i)``; the test split only.
+        Characters ``(FAMILIES[i % F], seed_start + i)``.
     progress : bool
+    device : str or torch.device
+        Where the models run (:func:`autoconnect_lite.runs.devices.resolve_device`).
+    characters : dict, optional
+        Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
+        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
+        shape, rest pose, every family).
+    refine : sequence of str
+        Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
+        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
+        ``label+snap`` for the snap, so one comparison shows what each stage buys.
+    test_only : bool
+        Refuse characters outside the test split (the paper's tables); ``False`` for a
+        comparison on validation characters.
+    candidates : int
+        Skeletons per character (1: greedy only).
+    sampling : SamplingOptions, optional
+        How candidates 1 ... N-1 are drawn (default :data:`CANDIDATE_SAMPLING`).
+    chooser : str
+        One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS`; ``implicit_reward`` needs
+        DPO checkpoints (their reference is read from their config).
 
     Returns
     -------
-    dict of str to RigResult
-        In the order of ``checkpoints``.
+    dict of str to RigEvaluation
+        Checkpoint by checkpoint and refinement by refinement, in the order given.
     """
-    check_test_seeds(seed_start, count)
+    if test_only:
+        check_test_seeds(seed_start, count)
+    if not refine or len(set(refine)) < len(refine):
+        raise ValueError(f"refine must name each refinement once, got {list(refine)}")
+    if chooser not in CHOOSERS:
+        raise ValueError(f"chooser must be one of {CHOOSERS}, got {chooser!r}")
+    if chooser == "implicit_reward" and candidates < 2:
+        raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
+    sampling = sampling or CANDIDATE_SAMPLING
     out = {}
-    for label, (report, extra, preds, constrained) in evaluate_checkpoints(
-        checkpoints, seed_start, count, progress
-    ).items():
-        report.title = f"{label} on zoo seeds {seed_start}..{seed_start + count - 1}"
-        out[label] = RigResult(label, Path(checkpoints[label]), constrained, report, extra, preds)
+    for label, directory in checkpoints.items():
+        model = load_checkpoint(directory, device=device)
+        reference = None
+        if chooser == "implicit_reward":
+            reference = load_checkpoint(dpo_reference(directory), device=device)
+        constrained = model.config.has_grammar
+        options = SamplingOptions(constrained=constrained)
+        if candidates > 1:
+            options = dataclasses.replace(sampling, constrained=constrained)
+        for stage in refine:
+            report, extra, preds = evaluate_on_zoo(
+                model,
+                seed_start,
+                count,
+                options,
+                progress=progress,
+                candidates=candidates,
+                refine=stage,
+                reference=reference,
+                **(characters or {}),
+            )
+            name = label if stage == "none" else f"{label}+{stage}"
+            report.title = f"{name} on zoo seeds {seed_start}..{seed_start + count - 1}"
+            out[name] = RigEvaluation(name, Path(directory), constrained, report, extra, preds)
     return out
 
 
 def rig_table(
     title: str,
-    results: Mapping[str, RigResult],
+    results: Mapping[str, RigEvaluation],
     paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
 ) -> ComparisonTable:
     """Tables 1 and 4 in miniature: live figures, the shipped test evaluation, the paper.
@@ -553,7 +580,7 @@ def rig_table(
     Parameters
     ----------
     title : str
-    results : mapping of str to RigResult
+    results : mapping of str to RigEvaluation
         :func:`evaluate_rig_checkpoints`.
     paper : mapping of str to list of (str, str), optional
         Our label to the paper rows that stand beside it: (key of :data:`PAPER_TABLES`, the
@@ -587,65 +614,15 @@ def _paper_rows(paper, label) -> list[tuple[str, str]]:
     return entries
 
 
-#: Metrics where a smaller value is better (the rest: larger is better).
-LOWER_IS_BETTER = frozenset(
-    {"cd_j2j", "cd_j2b", "cd_b2b", "tree_edit_distance", "avg_l1", "avg_dist", "binding_error"}
-)
-
-
-@dataclass(frozen=True)
-class PairedChange:
-    """The change of one metric's mean from a baseline to another method, paired by character.
-
-    Attributes
-    ----------
-    baseline, method, key : str
-    mean_diff, lo, hi : float
-        ``mean(method - baseline)`` and its paired bootstrap confidence interval.
-    count : int
-        Characters where both values are defined (for a stored ablation, the characters
-        it evaluated).
-    """
-
-    baseline: str
-    method: str
-    key: str
-    mean_diff: float
-    lo: float
-    hi: float
-    count: int
-
-    @property
-    def excludes_zero(self) -> bool:
-        """The interval lies entirely on one side of 0."""
-        return self.lo > 0 or self.hi < 0
-
-    def verdict(self) -> str:
-        """``"better"`` or ``"worse"`` when the interval excludes 0 (by the metric's
-        direction, :data:`LOWER_IS_BETTER`), else ``"no clear change"``."""
-        if not self.excludes_zero:
-            return "no clear change"
-        improved = self.mean_diff < 0 if self.key in LOWER_IS_BETTER else self.mean_diff > 0
-        return "better" if improved else "worse"
-
-    def __str__(self) -> str:
-        scale, unit = (100, " % points") if self.key in PERCENT_KEYS else (1, "")
-        return (
-            f"{self.method} - {self.baseline}, {self.key}: {scale * self.mean_diff:+.4f}{unit} "
-            f"[{scale * self.lo:+.4f}, {scale * self.hi:+.4f}] over {self.count} characters: "
-            f"{self.verdict()}"
-        )
-
-
 def paired_changes(
-    results: Mapping[str, RigResult],
+    results: Mapping[str, RigEvaluation],
     baseline: str,
     keys: Sequence[str] = ("total", "cd_j2j"),
     n: int = 10000,
     seed: int = 0,
 ) -> list[PairedChange]:
-    """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`) of every other
-    result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
+    """Paired bootstrap (:func:`~autoconnect_lite.scoring.reports.paired_change`) of every
+    other result against ``baseline``, for each metric of ``keys`` (95 % intervals)."""
     if baseline not in results:
         raise KeyError(f"no result {baseline!r} among {list(results)}")
     base = results[baseline].report
@@ -654,10 +631,10 @@ def paired_changes(
         if label == baseline:
             continue
         for key in keys:
-            d, lo, hi = paired_bootstrap(base, res.report, n=n, seed=seed, key=key)
+            entry = paired_change(base, res.report, n=n, seed=seed, key=key)
             a, b = paired_values(base, res.report, key)
             count = int((~(np.isnan(a) | np.isnan(b))).sum())
-            out.append(PairedChange(baseline, label, key, d, lo, hi, count))
+            out.append(PairedChange.from_entry(baseline, label, key, entry, count))
     return out
 
 
@@ -719,7 +696,8 @@ def ablation_changes(
     ablation: Mapping, labels: Mapping[str, str], keys: Sequence[str] = ("total", "cd_j2j")
 ) -> list[PairedChange]:
     """The stored paired bootstrap intervals of a :func:`stored_ablation`, as
-    :class:`PairedChange` (``count`` = the characters it evaluated)."""
+    :class:`~autoconnect_lite.scoring.reports.PairedChange` (``count`` = the characters it
+    evaluated)."""
     base = labels.get(ablation["baseline"], ablation["baseline"])
     count = ablation["characters"]["count"]
     out = []
@@ -727,17 +705,8 @@ def ablation_changes(
         for key in keys:
             if key not in changes:
                 raise KeyError(f"the stored ablation has no interval for {key!r} of {name!r}")
-            c = changes[key]
             out.append(
-                PairedChange(
-                    base,
-                    labels.get(name, name),
-                    key,
-                    float(c["mean_change"]),
-                    float(c["low"]),
-                    float(c["high"]),
-                    count,
-                )
+                PairedChange.from_entry(base, labels.get(name, name), key, changes[key], count)
             )
     return out
 
@@ -746,7 +715,7 @@ def ablation_changes(
 
 
 @dataclass
-class SkinResult:
+class SkinEvaluation:
     """A skinning checkpoint evaluated live: ``summary`` (the flat means of
     ``evaluate-skin``) and ``rows`` (one :class:`~autoconnect_lite.skinning.evaluation.SkinRow`
     per character)."""
@@ -762,22 +731,45 @@ def evaluate_skinning_checkpoints(
     count: int,
     seed_start: int = TEST_SEED_START,
     progress: bool = False,
-) -> dict[str, SkinResult]:
-    """Evaluate skinning checkpoints on the same test characters, as ``evaluate-skin`` does
+    device="cpu",
+    pose: str = "rest",
+    detail: str = "base",
+    test_only: bool = True,
+) -> dict[str, SkinEvaluation]:
+    """Evaluate skinning checkpoints on the same zoo characters, as ``evaluate-skin`` does
     (:func:`autoconnect_lite.skinning.evaluation.evaluate_zoo_models`: the features of each
-    character computed once)."""
-    check_test_seeds(seed_start, count)
-    models = {label: load_checkpoint(directory) for label, directory in checkpoints.items()}
-    results = evaluate_zoo_models(models, seed_start, count, progress=progress)
+    character computed once): the one way the library scores skinning checkpoints.
+
+    Parameters
+    ----------
+    checkpoints : mapping of str to path
+        Label to checkpoint folder.
+    count, seed_start : int
+    progress : bool
+    device : str or torch.device
+    pose, detail : str
+        The zoo setting of the characters (``contact`` + ``dense`` is the hard split).
+    test_only : bool
+        Refuse characters outside the test split (the paper's tables).
+    """
+    if test_only:
+        check_test_seeds(seed_start, count)
+    models = {
+        label: load_skinning_model(directory, device=device)
+        for label, directory in checkpoints.items()
+    }
+    results = evaluate_zoo_models(
+        models, seed_start, count, progress=progress, pose=pose, detail=detail
+    )
     return {
-        label: SkinResult(label, Path(checkpoints[label]), summary, rows)
+        label: SkinEvaluation(label, Path(checkpoints[label]), summary, rows)
         for label, (summary, rows) in results.items()
     }
 
 
 def skinning_table(
     title: str,
-    results: Mapping[str, SkinResult],
+    results: Mapping[str, SkinEvaluation],
     paper: Mapping[str, Sequence[tuple[str, str]]] | None = None,
 ) -> ComparisonTable:
     """Table 2 in miniature: live figures, the shipped ``evaluation.json``, the paper.
@@ -785,7 +777,7 @@ def skinning_table(
     Parameters
     ----------
     title : str
-    results : mapping of str to SkinResult
+    results : mapping of str to SkinEvaluation
     paper : mapping of str to list of (str, str), optional
         Our label to the paper rows that stand beside it (as in :func:`rig_table`).
     """
@@ -812,8 +804,8 @@ __all__ = [
     "ComparisonTable",
     "PairedChange",
     "PaperTable",
-    "RigResult",
-    "SkinResult",
+    "RigEvaluation",
+    "SkinEvaluation",
     "ablation_changes",
     "add_ablation_rows",
     "check_test_seeds",

@@ -58,7 +58,6 @@ import torch
 import trimesh
 
 from ..character import Character, CharacterError, Similarity, normalize
-from ..devices import resolve_device
 from ..model import dpo_reference
 from ..model import load_checkpoint as load_rigformer
 from ..paths import checkpoint_dir
@@ -71,8 +70,9 @@ from ..pretrain.sample import (
     generate,
     shape_points,
 )
+from ..runs.devices import resolve_device
 from ..skeleton import Skeleton
-from ..skinning import load_checkpoint as load_skinning
+from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
 from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer
@@ -80,7 +80,7 @@ from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
 #: The stages of :func:`rig_mesh`, in order.
-STAGES = (
+RIG_STAGES = (
     "models",
     "load",
     "prepare",
@@ -117,7 +117,7 @@ class RigOptions:
         vertices and 61 joints).
     device : str
         Where the networks run: ``auto``, ``cpu``, ``cuda``, ``cuda:N`` or ``mps``
-        (:func:`autoconnect_lite.devices.resolve_device`), for the checkpoints loaded from
+        (:func:`autoconnect_lite.runs.devices.resolve_device`), for the checkpoints loaded from
         folders; models passed in as objects run where they already are.
     end_joints : str
         ``keep`` the chosen skeleton's end joints (the zoo's convention: each chain ends in a
@@ -187,7 +187,7 @@ class RigResult:
     log_likelihoods : (N,) float64 array
         Each candidate's mean log-probability per token (``-inf`` for undecodable ones).
     seconds : dict of str to float
-        Wall-clock seconds of each stage of :data:`STAGES`.
+        Wall-clock seconds of each stage of :data:`RIG_STAGES`.
     notes : list of str
         What preparation changed (merged vertices, decimation).
     source : str
@@ -320,7 +320,7 @@ def rig_mesh(
     """
     options = dataclasses.replace(options or RigOptions(), **overrides)
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)
-    with timed_stages(STAGES, "rig", options.threads, progress) as clock:
+    with timed_stages(RIG_STAGES, "rig", options.threads, progress) as clock:
         device = resolve_device(options.device)
         model, skin_model = _rigformer(rigformer, device), skinning_model(skinning, device)
         ref_model = _reference(options, rigformer, reference, device)
@@ -380,7 +380,7 @@ def rig_mesh(
 
 __all__ = [
     "DEFAULT_SKINNING",
-    "STAGES",
+    "RIG_STAGES",
     "RigOptions",
     "RigResult",
     "choose_candidate",

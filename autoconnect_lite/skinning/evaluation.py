@@ -19,16 +19,15 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .. import zoo
-from ..character import Character
+from ..character import INFLUENCE_THRESHOLD, Character
+from ..scoring.registry import SKIN_CHANGE_KEYS, SKIN_TABLE_KEYS
 from ..scoring.reports import Report
 from ..zoo import TEST_SEED_START, make_character
 from ..zoo.knobs import knob_suffix
 from .features import check_end_joints, compute_features, end_joints_suffix, with_end_joints
-from .metrics import INFLUENCE_THRESHOLD, skinning_metrics
+from .metrics import skinning_metrics
 from .model import SkinningModel
 
-#: Skinning figures of one character, in report order.
-SKIN_KEYS = ("precision", "recall", "avg_l1", "avg_dist", "binding_error")
 #: Share of near-contact vertices from which a character counts as a near-contact one.
 NEAR_CONTACT_SHARE = 0.02
 
@@ -61,7 +60,7 @@ def binding_error(selected: np.ndarray, gt: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class SkinRow:
-    """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_KEYS), and
+    """One character's figures: ``id`` (``family/seed``), ``metrics`` (SKIN_TABLE_KEYS), and
     ``near_contact_share``."""
 
     id: str
@@ -142,13 +141,13 @@ def evaluate_zoo_weights(
         m["binding_error"] = float("nan")
         char_id = f"{fam}/{seed}" + knobs.replace("_", "/")
         rows.append(SkinRow(char_id, m, float(zoo.near_contact_share(character))))
-    summary = summarize(rows)
+    summary = skin_summary(rows)
     summary["seconds_per_character"] = seconds / len(specs)
     return summary, rows
 
 
 #: The figures a baseline is compared on (it has no selection, so no binding error).
-BASELINE_CHANGE_KEYS = ("avg_l1", "avg_dist", "precision", "recall")
+BASELINE_CHANGE_KEYS = tuple(k for k in SKIN_CHANGE_KEYS if k != "binding_error")
 
 
 def compare_to_baselines(
@@ -184,7 +183,7 @@ def compare_to_baselines(
     ``low``, ``high``, ``relative_change``, ``relative_low``, ``relative_high``: the change
     of the baseline's mean from the checkpoint's, 95 % paired intervals).
     """
-    from ..scoring.reports import paired_bootstrap, paired_relative_change
+    from ..scoring.reports import paired_change
 
     summary, rows = evaluate_zoo(
         model, seed_start, count, pose=pose, detail=detail, progress=progress
@@ -199,16 +198,7 @@ def compare_to_baselines(
         for key in BASELINE_CHANGE_KEYS:
             a = [r.metrics[key] for r in rows]
             b = [r.metrics[key] for r in other]
-            diff, lo, hi = paired_bootstrap(a, b, n=resamples)
-            rel, rlo, rhi = paired_relative_change(a, b, n=resamples)
-            changes[label][key] = {
-                "mean_change": diff,
-                "low": lo,
-                "high": hi,
-                "relative_change": rel,
-                "relative_low": rlo,
-                "relative_high": rhi,
-            }
+            changes[label][key] = paired_change(a, b, n=resamples, relative=True)
     return {"baseline": name, "summaries": summaries, "changes": changes}
 
 
@@ -232,14 +222,13 @@ def reports(rows: list[SkinRow]) -> tuple[Report, Report]:
     return everything, near
 
 
-def summarize(rows: list[SkinRow]) -> dict[str, float]:
-    """Flat means: SKIN_KEYS over all rows, ``near_contact_<key>`` over the near-contact
+def skin_summary(rows: list[SkinRow]) -> dict[str, float]:
+    """Flat means: SKIN_TABLE_KEYS over all rows, ``near_contact_<key>`` over the near-contact
     rows (NaN when there are none), ``count`` and ``near_contact_count``."""
     everything, near = reports(rows)
-    out = {k: v for k, v in everything.means().items() if k in SKIN_KEYS}
-    out["count"] = len(everything)
+    out = {k: v for k, v in everything.summary().items() if k in SKIN_TABLE_KEYS + ("count",)}
     near_means = near.means() if len(near) else {}
-    for k in SKIN_KEYS:
+    for k in SKIN_TABLE_KEYS:
         out[f"near_contact_{k}"] = near_means.get(k, float("nan"))
     out["near_contact_count"] = len(near)
     return out
@@ -278,7 +267,7 @@ def evaluate_zoo(
     Returns
     -------
     summary : dict
-        :func:`summarize` plus ``seconds_per_character``.
+        :func:`skin_summary` plus ``seconds_per_character``.
     rows : list of SkinRow
     """
     return evaluate_zoo_models(
@@ -333,7 +322,7 @@ def evaluate_zoo_models(
             seconds[label] += time.perf_counter() - t0
     out = {}
     for label in models:
-        summary = summarize(rows[label])
+        summary = skin_summary(rows[label])
         summary["seconds_per_character"] = seconds[label] / len(specs)
         out[label] = (summary, rows[label])
     return out

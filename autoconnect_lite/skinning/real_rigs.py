@@ -26,11 +26,12 @@ import trimesh
 from tqdm.auto import tqdm
 
 from ..io import load_character
+from ..paths import REAL_RIGS
+from ..scoring.registry import SKIN_KEYS, is_better
 from ..scoring.reports import (
-    SKIN_KEYS,
     Report,
     paired_bootstrap,
-    paired_relative_change,
+    paired_change,
     paired_values,
 )
 from ..skeleton import Skeleton
@@ -43,16 +44,6 @@ from .predict import (
     INVERSE_DISTANCE_POWER,
     inverse_distance_weights,
     predict_weights,
-)
-
-#: The real rigs of ``shared/real_rigs`` that are scored, relative to that folder.
-#: ``SimpleSkin.gltf`` (10 vertices, 2 joints, the glTF tutorial's strip) is left out.
-REAL_RIGS = (
-    "CesiumMan.glb",
-    "RiggedFigure/RiggedFigure.gltf",
-    "Fox.glb",
-    "KayKit_Knight.glb",
-    "RiggedSimple.glb",
 )
 
 #: How tables and JSON name the bone heat method and Blender's Automatic Weights.
@@ -216,7 +207,6 @@ def real_rig_table(
         the method does better than Blender's weights.
     """
     blender = reports.get(BLENDER)
-    lower_is_better = {"avg_l1", "avg_dist"}
     methods = {}
     for name, report in reports.items():
         entry: dict[str, Any] = {
@@ -235,20 +225,9 @@ def real_rig_table(
             entry["change_vs_blender"] = {}
             for key in SKIN_KEYS:
                 a, b = paired_values(blender, report, key)
-                change, low, high = paired_bootstrap(a, b, n=resamples, confidence=confidence)
-                rel, rel_low, rel_high = paired_relative_change(
-                    a, b, n=resamples, confidence=confidence
-                )
-                better = b < a if key in lower_is_better else b > a
-                entry["change_vs_blender"][key] = {
-                    "mean_change": change,
-                    "low": low,
-                    "high": high,
-                    "relative_change": rel,
-                    "relative_low": rel_low,
-                    "relative_high": rel_high,
-                    "rigs_better": int(better.sum()),
-                }
+                change = paired_change(a, b, n=resamples, confidence=confidence, relative=True)
+                change["rigs_better"] = int(is_better(key, b - a).sum())
+                entry["change_vs_blender"][key] = change
         entry["rigs"] = {row.id: row.values for row in report.rows}
         methods[name] = entry
     return {"rigs": rigs, "resamples": resamples, "confidence": confidence, "methods": methods}
