@@ -19,12 +19,17 @@ raises, so every lesson still runs top to bottom. The solutions are in
 A notebook imports its lesson's checks, e.g.
 ``from autoconnect_lite.exercises.tour import check_levels``.
 
+A lesson's central exercise is one of the paper's pieces, and the cells after it run the
+student's version: :func:`~.checking.yours_or_library` takes the check's result, the
+student's function and the library's, and returns the one later cells call (the student's
+once attempted, the library's while it is the stub), saying which.
+
 Explained in every lesson (its exercises section).
 """
 
 from importlib import import_module
 
-from .checking import CORRECT, NOT_ATTEMPTED, WRONG, CheckResult, Exercise
+from .checking import CORRECT, NOT_ATTEMPTED, WRONG, CheckResult, Chosen, Exercise, yours_or_library
 
 #: The lesson modules, in lesson order.
 LESSON_MODULES = (
@@ -58,6 +63,8 @@ __all__ = [
     "NOT_ATTEMPTED",
     "WRONG",
     "CheckResult",
+    "Chosen",
     "Exercise",
     "all_exercises",
+    "yours_or_library",
 ]

@@ -229,3 +229,73 @@ def compare_named(got: Any, expected: Sequence[float], names: Sequence[str], tol
         if not np.isclose(g, e, rtol=tol, atol=tol)
     ]
     return "; ".join(wrong) if wrong else None
+
+
+@dataclass(frozen=True)
+class Chosen:
+    """The function the cells after an exercise run: the student's once attempted, else the
+    library's (see :func:`yours_or_library`). Call it like either.
+
+    Attributes
+    ----------
+    result : CheckResult
+        The check of the student's function.
+    function : callable
+        What runs: the student's function, or the library's while the exercise is not
+        attempted.
+    yours : bool
+        Whether ``function`` is the student's.
+    name : str
+        What runs, in words (``"your my_encode"``, ``"the library's encode"``).
+    """
+
+    result: CheckResult
+    function: Callable
+    yours: bool
+    name: str
+
+    def __call__(self, *args, **kwargs):
+        return self.function(*args, **kwargs)
+
+    def __repr__(self) -> str:
+        if not self.yours:
+            after = f"The cells below run {self.name} until you write yours."
+        elif self.result.passed:
+            after = f"The cells below run {self.name}."
+        else:
+            after = (
+                f"The cells below run {self.name}, which its check found wrong: what they "
+                "print is what your function gives, and their assertions may fail."
+            )
+        return f"{self.result!r}\n{after}"
+
+
+def yours_or_library(result: CheckResult, yours: Callable, library: Callable) -> Chosen:
+    """The function later cells of a lesson run for one exercise.
+
+    The student's function once it is attempted (its check found it correct or wrong: a
+    wrong one runs too, so that its effect on the lesson's results shows), the library's
+    own while it is not (the stub as shipped), so the lesson runs top to bottom either way.
+
+    Parameters
+    ----------
+    result : CheckResult
+        ``check_...(yours)``, the check of the student's function.
+    yours : callable
+        The student's function.
+    library : callable
+        The library's function with the same signature (the reference the check compares
+        with).
+
+    Returns
+    -------
+    Chosen
+        Callable; its ``repr`` shows the check and says which function runs.
+
+    Explained in lessons 01, 02, 03 and 05 (their central exercise).
+    """
+    if result.status == NOT_ATTEMPTED:
+        name = getattr(library, "__name__", repr(library))
+        return Chosen(result, library, False, f"the library's {name}")
+    name = getattr(yours, "__name__", repr(yours))
+    return Chosen(result, yours, True, f"your {name}")

@@ -2,7 +2,9 @@
 tree back, and the level id of every token (DESIGN §3).
 
 - :func:`check_encode`: ``my_encode(skeleton, tok)`` against
-  :meth:`AutoConnectTokenizer.encode`;
+  :meth:`AutoConnectTokenizer.encode` (:func:`library_encode`, also what the lesson's later
+  cells run until ``my_encode`` is written: the tokens of its round trip and its length
+  table);
 - :func:`check_decode_parents`: ``my_decode_parents(tokens, tok)`` against the parents of
   :meth:`AutoConnectTokenizer.decode`;
 - :func:`check_level_ids`: ``my_level_ids(tokens, tok)`` against
@@ -19,6 +21,13 @@ from ..skeleton import Skeleton, dequantize
 from ..tokenizer import AutoConnectTokenizer
 from .cases import random_tree, small_skeletons, zoo_skeletons
 from .checking import Case, CheckResult, Exercise, as_array, compare_arrays, run_cases
+
+
+def library_encode(skeleton: Skeleton, tok: AutoConnectTokenizer) -> list[int]:
+    """The library's encoder with the exercise's signature: ``tok.encode(skeleton)``, what
+    lesson 01's later cells run while ``my_encode`` is the stub."""
+    return tok.encode(skeleton)
+
 
 #: The lesson's five-joint example: a root, a spine, two arms at one height and a head.
 LESSON_BINS = [[64, 64, 10], [64, 64, 40], [80, 64, 60], [48, 64, 60], [64, 64, 70]]
@@ -58,7 +67,7 @@ def check_encode(my_encode) -> CheckResult:
     """Check ``my_encode(skeleton, tok) -> list of int`` on the lesson's example, small
     trees, zoo skeletons and random trees."""
     tok = AutoConnectTokenizer()
-    cases = [Case(what, (sk, tok), tok.encode(sk)) for what, sk in _skeletons(0)]
+    cases = [Case(what, (sk, tok), library_encode(sk, tok)) for what, sk in _skeletons(0)]
     return run_cases(
         "Exercise 01.1 (write a skeleton as tokens)",
         my_encode,

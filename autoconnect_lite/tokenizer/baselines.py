@@ -523,7 +523,7 @@ def _path_to_root(parents: list, j: int) -> list:
 PAPER_TABLE3 = {"MagicArticulate": 201.00, "UniRig": 140.26, "Auto-Connect": 142.01}
 
 
-def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
+def sequence_lengths(skeletons, bits: int = 7, encode=None) -> dict[str, np.ndarray]:
     """Tokens per skeleton under every scheme of the course.
 
     Parameters
@@ -531,6 +531,10 @@ def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
     skeletons : iterable of Skeleton
         Each with at least 2 joints (bone pairs cannot hold a single joint).
     bits : int
+    encode : callable, optional
+        ``encode(skeleton, tokenizer) -> list of int``, what writes the Auto-Connect
+        sequences (lesson 01 passes the student's encoder); by default
+        :meth:`AutoConnectTokenizer.encode`.
 
     Returns
     -------
@@ -545,10 +549,13 @@ def sequence_lengths(skeletons, bits: int = 7) -> dict[str, np.ndarray]:
         "Magic-spatial": MagicSpatialTokenizer(bits),
         "Chain (UniRig)": ChainTokenizer(bits),
     }
+    writers = {name: lambda sk, tok: tok.encode(sk) for name in schemes}
+    if encode is not None:
+        writers["Auto-Connect"] = encode
     lengths: dict[str, list] = {name: [] for name in schemes}
     for sk in skeletons:
         for name, tok in schemes.items():
-            lengths[name].append(len(tok.encode(sk)))
+            lengths[name].append(len(writers[name](sk, tok)))
     return {name: np.asarray(v, dtype=np.int64) for name, v in lengths.items()}
 
 
