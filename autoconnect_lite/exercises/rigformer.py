@@ -1,10 +1,11 @@
-"""Checks of lesson 02's exercises: the masked next-token loss, the learning-rate schedule
-and top-p (nucleus) filtering.
+"""Checks of lesson 02's exercises: the masked next-token loss, the grammar-masked sampling
+step and top-p (nucleus) filtering.
 
 - :func:`check_next_token_loss`: ``my_next_token_loss(logits, tokens, mask)`` against
   :func:`autoconnect_lite.model.next_token_loss`;
-- :func:`check_learning_rate`: ``my_learning_rate(step, lr, min_lr, warmup, total)``
-  against :func:`autoconnect_lite.runs.warmup_cosine`;
+- :func:`check_sampling_step`: ``my_sampling_step(logits, allowed, temperature, top_p)``
+  against :func:`autoconnect_lite.pretrain.sample.next_token_distribution`, the step the
+  sampler runs (and, in the lesson's later cells, the student's step instead);
 - :func:`check_nucleus`: ``my_nucleus(probs, top_p)`` against
   :func:`autoconnect_lite.pretrain.sample.nucleus_mask`, what the sampler keeps.
 
@@ -16,40 +17,78 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from ..model import RigFormerConfig, next_token_loss
-from ..pretrain.sample import nucleus_mask
-from ..runs import warmup_cosine
+from ..model import next_token_loss
+from ..pretrain.sample import next_token_distribution, nucleus_mask
 from ..tokenizer import AutoConnectTokenizer
 from .cases import random_tree, zoo_skeletons
-from .checking import Case, CheckResult, Exercise, compare_arrays, compare_numbers, run_cases
+from .checking import (
+    Case,
+    CheckResult,
+    Exercise,
+    as_array,
+    compare_arrays,
+    compare_numbers,
+    run_cases,
+)
 
 
-def check_learning_rate(my_learning_rate) -> CheckResult:
-    """Check ``my_learning_rate(step, lr, min_lr, warmup, total) -> float`` at every step
-    of the course recipe and past its end, and of schedules without warm-up or without
-    decay."""
-    course = RigFormerConfig.preset("course")
-    schedules = [
-        ("the course recipe", course.lr, course.min_lr, course.warmup_steps, course.max_steps),
-        ("no warm-up", 1e-3, 1e-5, 0, 200),
-        ("warm-up to the last step", 3e-3, 0.0, 50, 50),
-        ("a short run", 3e-3, 3e-4, 10, 60),
+def _grammar_masks(tok: AutoConnectTokenizer, tokens: list[int]) -> np.ndarray:
+    """(T, V) bool: what the grammar allows after each prefix of a valid sequence."""
+    grammar, masks = tok.grammar(), []
+    for t in tokens[:-1]:
+        grammar.feed(t)
+        masks.append(np.asarray(grammar.allowed_mask(), dtype=bool))
+    return np.stack(masks)
+
+
+def check_sampling_step(my_sampling_step) -> CheckResult:
+    """Check ``my_sampling_step(logits, allowed, temperature, top_p) -> (B, V)
+    probabilities`` against :func:`~autoconnect_lite.pretrain.sample.next_token_distribution`
+    on the grammar's masks along a real sequence (a single allowed token, the coordinates
+    only, the separators), greedy and sampled, with and without a nucleus."""
+    gen = torch.Generator().manual_seed(2)
+    tok = AutoConnectTokenizer()
+    biped = zoo_skeletons(np.random.default_rng(3), ["biped"])[0][1]
+    masks = torch.from_numpy(_grammar_masks(tok, tok.encode(biped)))
+    rows = torch.randperm(len(masks), generator=gen)[:6]
+    allowed = masks[rows]
+    only_one = masks[masks.sum(dim=1) == 1][:2]
+    every = torch.ones((3, tok.vocab_size), dtype=torch.bool)
+    settings = [
+        ("greedy (temperature 0), the grammar's masks", allowed, 0.0, 1.0),
+        ("temperature 1, no nucleus", allowed, 1.0, 1.0),
+        ("temperature 0.7, top-p 0.9", allowed, 0.7, 0.9),
+        ("temperature 1.5, top-p 0.5", allowed, 1.5, 0.5),
+        ("positions where the grammar allows a single token, temperature 1", only_one, 1.0, 0.9),
+        ("unconstrained (every token allowed), temperature 1, top-p 0.8", every, 1.0, 0.8),
+        ("unconstrained, greedy", every, 0.0, 1.0),
     ]
     cases = []
-    for what, lr, min_lr, warmup, total in schedules:
-        for step in range(total + 50):
-            args = (step, lr, min_lr, warmup, total)
-            where = (
-                f"{what}: step {step} (lr {lr}, min_lr {min_lr}, warmup {warmup}, total {total})"
-            )
-            cases.append(Case(where, args, warmup_cosine(*args)))
+    for what, mask, temperature, top_p in settings:
+        logits = 3 * torch.randn(mask.shape, generator=gen)
+        args = (logits, mask, temperature, top_p)
+        cases.append(Case(what, args, next_token_distribution(*args).numpy()))
+
+    def compare(got, expected, case):
+        problem = compare_arrays(got, expected, atol=1e-6, what="(row, token)")
+        if problem is None or np.shape(got) != expected.shape:
+            return problem
+        got = np.asarray(as_array(got), dtype=np.float64)
+        forbidden = ~case.args[1].numpy()
+        if (got[forbidden] > 0).any():
+            problem += "; your distribution gives probability to tokens the grammar forbids"
+        if not np.allclose(got.sum(axis=1), 1.0, atol=1e-6):
+            problem += "; your rows do not sum to 1"
+        return problem
+
     return run_cases(
-        "Exercise 02.2 (the learning-rate schedule)",
-        my_learning_rate,
+        "Exercise 02.2 (the grammar-masked sampling step)",
+        my_sampling_step,
         cases,
-        lambda got, expected, case: compare_numbers(got, expected),
-        f"my_learning_rate equals the library's schedule at all {len(cases)} steps of "
-        f"{len(schedules)} schedules (the course recipe, no warm-up, warm-up only, past the end).",
+        compare,
+        f"my_sampling_step gives the sampler's next-token distribution on {len(cases)} batches "
+        "(the grammar's masks along a biped, greedy and sampled, with and without a nucleus, "
+        "a single allowed token, unconstrained).",
     )
 
 
@@ -149,6 +188,6 @@ def check_next_token_loss(my_next_token_loss) -> CheckResult:
 
 EXERCISES = (
     Exercise("02", "my_next_token_loss", "the next-token loss", check_next_token_loss),
-    Exercise("02", "my_learning_rate", "the learning-rate schedule", check_learning_rate),
+    Exercise("02", "my_sampling_step", "the grammar-masked sampling step", check_sampling_step),
     Exercise("02", "my_nucleus", "top-p filtering", check_nucleus),
 )

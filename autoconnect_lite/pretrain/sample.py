@@ -139,13 +139,48 @@ def nucleus_mask(probs: torch.Tensor, top_p: float) -> torch.Tensor:
     return torch.zeros_like(probs, dtype=torch.bool).scatter(-1, order, before < top_p)
 
 
-def _choose(logits: torch.Tensor, options: SamplingOptions, generator) -> torch.Tensor:
-    """(B, V) logits (masked entries -inf) -> (B,) chosen ids."""
-    if options.temperature == 0:
-        return logits.argmax(dim=-1)
-    probs = torch.softmax(logits / options.temperature, dim=-1)
-    if options.top_p < 1:
-        probs = probs.masked_fill(~nucleus_mask(probs, options.top_p), 0.0)
+def next_token_distribution(
+    logits: torch.Tensor, allowed: torch.Tensor, temperature: float, top_p: float = 1.0
+) -> torch.Tensor:
+    """The grammar-masked sampling step: the distribution the next token is drawn from.
+
+    The logits of the tokens the grammar forbids become minus infinity; greedy decoding
+    (``temperature`` 0) puts all the mass on the most probable allowed token; otherwise the
+    softmax of ``logits / temperature`` over the allowed tokens, cut to the top-p nucleus
+    (:func:`nucleus_mask`) and renormalized.
+
+    Parameters
+    ----------
+    logits : (B, V) float tensor
+        The model's logits for the next token of B sequences.
+    allowed : (B, V) bool tensor
+        True on the tokens the grammar allows (all True when decoding unconstrained).
+    temperature : float
+        >= 0.
+    top_p : float
+        In (0, 1].
+
+    Returns
+    -------
+    (B, V) float tensor
+        Rows summing to 1, zero on forbidden tokens (one-hot when greedy).
+
+    Explained in lesson 02 (its exercise: the sampler then runs the student's step).
+    """
+    logits = logits.masked_fill(~allowed, float("-inf"))
+    if temperature == 0:
+        return torch.nn.functional.one_hot(logits.argmax(dim=-1), logits.shape[-1]).to(logits.dtype)
+    probs = torch.softmax(logits / temperature, dim=-1)
+    if top_p < 1:
+        probs = probs.masked_fill(~nucleus_mask(probs, top_p), 0.0)
+        probs = probs / probs.sum(dim=-1, keepdim=True)
+    return probs
+
+
+def _draw(probs: torch.Tensor, temperature: float, generator) -> torch.Tensor:
+    """(B, V) next-token distributions -> (B,) chosen ids (the most probable when greedy)."""
+    if temperature == 0:
+        return probs.argmax(dim=-1)
     return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
 
 
@@ -175,6 +210,7 @@ def generate(
     options: SamplingOptions | None = None,
     seed: int = 0,
     tokenizer=None,
+    step=None,
 ) -> list[list[int]]:
     """Write token sequences for one or more shapes.
 
@@ -190,6 +226,10 @@ def generate(
         Seed of the sampling (unused when greedy).
     tokenizer : optional
         Defaults to the tokenizer of the model's config.
+    step : callable, optional
+        ``step(logits, allowed, temperature, top_p) -> (B, V) probabilities``, the sampling
+        step (lesson 02 passes the student's); by default :func:`next_token_distribution`.
+        The token is the most probable one when greedy, else drawn from it.
 
     Returns
     -------
@@ -212,7 +252,7 @@ def generate(
         raise ValueError(f"points must have shape (N, 6) or (S, N, 6), got {tuple(pts.shape)}")
     device = next(model.parameters()).device
     with _cpu_threads(1, device), torch.no_grad():
-        return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer)
+        return _generate(model, pts.to(device), n_candidates, options, seed, tokenizer, step)
 
 
 #: Steps between the decoding loop's checks that every sequence has ended, on a GPU (each
@@ -221,7 +261,9 @@ def generate(
 DEVICE_CHECK_EVERY = 16
 
 
-def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> list[list[int]]:
+def _generate(
+    model, pts, n_candidates, options, seed, tokenizer: Tokenizer, step=None
+) -> list[list[int]]:
     cfg = model.config
     device = pts.device
     max_length = min(options.max_length or cfg.max_len, cfg.max_len)
@@ -241,6 +283,7 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> 
     tokens[:, 0] = tokenizer.BOS
     grammar.feed(tokens[:, 0])
     check_every = 1 if device.type == "cpu" else DEVICE_CHECK_EVERY
+    step = step or next_token_distribution
     end = max_length
     for t in range(1, max_length):
         if options.use_cache:
@@ -249,8 +292,13 @@ def _generate(model, pts, n_candidates, options, seed, tokenizer: Tokenizer) -> 
             logits = model.decode(tokens[:, :t], levels[:, :t], state)[:, -1]
         logits = logits.float()
         if options.constrained:
-            logits = logits.masked_fill(~grammar.allowed_mask(), float("-inf"))
-        chosen = torch.where(grammar.done, tokenizer.PAD, _choose(logits, options, generator))
+            allowed = grammar.allowed_mask()
+        else:
+            allowed = torch.ones_like(logits, dtype=torch.bool)
+        probs = step(logits, allowed, options.temperature, options.top_p)
+        chosen = torch.where(
+            grammar.done, tokenizer.PAD, _draw(probs, options.temperature, generator)
+        )
         levels[:, t] = grammar.feed(chosen)
         tokens[:, t] = chosen
         if t % check_every == 0 and bool(grammar.done.all()):
@@ -278,11 +326,17 @@ def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:
 
 
 def predict_skeletons(
-    model, points, n_candidates: int = 1, options: SamplingOptions | None = None, seed: int = 0
+    model,
+    points,
+    n_candidates: int = 1,
+    options: SamplingOptions | None = None,
+    seed: int = 0,
+    step=None,
 ) -> list[Prediction]:
-    """:func:`generate`, then strict decoding of every sequence (normalized frame)."""
+    """:func:`generate` (``step``: its sampling step), then strict decoding of every
+    sequence (normalized frame)."""
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
-    seqs = generate(model, points, n_candidates, options, seed, tokenizer)
+    seqs = generate(model, points, n_candidates, options, seed, tokenizer, step)
     return [decode_prediction(s, tokenizer) for s in seqs]
 
 

@@ -8,12 +8,18 @@ import numpy as np
 import torch
 
 
-def my_learning_rate(step, lr, min_lr, warmup, total):
-    """Linear warm-up to lr over `warmup` steps, then a cosine down to min_lr at `total`."""
-    if step < warmup:
-        return lr * (step + 1) / warmup
-    progress = min((step - warmup) / max(total - warmup, 1), 1.0)
-    return min_lr + 0.5 * (lr - min_lr) * (1 + np.cos(np.pi * progress))
+def my_sampling_step(logits, allowed, temperature, top_p):
+    """The grammar mask, then greedy (one-hot) or the tempered softmax cut to the nucleus."""
+    logits = logits.masked_fill(~allowed, float("-inf"))
+    if temperature == 0:
+        probs = torch.zeros_like(logits)
+        return probs.scatter(1, logits.argmax(dim=1, keepdim=True), 1.0)
+    probs = torch.softmax(logits / temperature, dim=1)
+    sorted_p, order = probs.sort(dim=1, descending=True)
+    before = sorted_p.cumsum(dim=1) - sorted_p  # mass of the tokens more probable than each
+    keep = torch.zeros_like(probs, dtype=torch.bool).scatter(1, order, before < top_p)
+    probs = probs.masked_fill(~keep, 0.0)
+    return probs / probs.sum(dim=1, keepdim=True)
 
 
 def my_nucleus(probs, top_p):
