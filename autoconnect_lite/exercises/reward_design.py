@@ -3,7 +3,8 @@ and the preference-pair rule (DESIGN §4–§6).
 
 - :func:`check_cd_j2b`: ``my_cd_j2b(pred, gt)`` against :func:`autoconnect_lite.metrics.cd_j2b`;
 - :func:`check_reward`: ``my_reward(pred, gt)`` against the total of
-  :func:`autoconnect_lite.reward.topology_reward`;
+  :func:`autoconnect_lite.reward.topology_reward` (:func:`library_reward`, also what the
+  lesson's later cells rank candidates by until ``my_reward`` is written);
 - :func:`check_preference_pairs`: ``my_preference_pairs(rewards, threshold, margin)``
   against :func:`autoconnect_lite.dpo.pairs.preference_pairs`.
 
@@ -65,13 +66,20 @@ def check_cd_j2b(my_cd_j2b) -> CheckResult:
         return problem
 
     return run_cases(
-        "Exercise 03.1 (CD-J2B)",
+        "Exercise 03.2 (CD-J2B)",
         my_cd_j2b,
         cases,
         compare,
         f"my_cd_j2b equals metrics.cd_j2b on {len(cases)} pairs of skeletons (identical, "
         "jittered, rewired, one joint, random trees).",
     )
+
+
+def library_reward(pred: Skeleton | None, gt: Skeleton) -> float:
+    """The library's reward with the exercise's signature: ``topology_reward(pred,
+    gt).total``, what lesson 03's later cells rank candidates by while ``my_reward`` is
+    the stub."""
+    return topology_reward(pred, gt).total
 
 
 def check_reward(my_reward) -> CheckResult:
@@ -92,7 +100,7 @@ def check_reward(my_reward) -> CheckResult:
         )
 
     return run_cases(
-        "Exercise 03.2 (the 5-point reward)",
+        "Exercise 03.1 (the 5-point reward)",
         my_reward,
         cases,
         compare,
@@ -142,7 +150,7 @@ def check_preference_pairs(my_preference_pairs) -> CheckResult:
 
 
 EXERCISES = (
-    Exercise("03", "my_cd_j2b", "CD-J2B", check_cd_j2b),
     Exercise("03", "my_reward", "the 5-point reward", check_reward),
+    Exercise("03", "my_cd_j2b", "CD-J2B", check_cd_j2b),
     Exercise("03", "my_preference_pairs", "the preference-pair rule", check_preference_pairs),
 )

@@ -197,3 +197,34 @@ def topology_rewards(
     Equal, element by element, to ``[topology_reward(p, gt, tau) for p in preds]``.
     """
     return RewardModel(gt, tau).score_many(preds)
+
+
+def rank_candidates(
+    preds: Iterable[Skeleton | None], gt: Skeleton, reward=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Candidates for one ground truth, best first by reward.
+
+    Parameters
+    ----------
+    preds : iterable of N Skeleton or None
+    gt : Skeleton
+    reward : callable, optional
+        ``reward(pred, gt) -> float``, the total to rank by (lesson 03 passes the student's
+        reward); by default the topology-aware total (:class:`RewardModel`, the ground
+        truth prepared once).
+
+    Returns
+    -------
+    order : (N,) int64 array
+        Candidate indices, the highest reward first (ties in candidate order).
+    totals : (N,) float64 array
+        Each candidate's reward, in candidate order.
+
+    Explained in lesson 03.
+    """
+    preds = list(preds)
+    if reward is None:
+        totals = RewardModel(gt).totals(preds)
+    else:
+        totals = np.asarray([float(reward(p, gt)) for p in preds], dtype=np.float64)
+    return np.argsort(-totals, kind="stable").astype(np.int64), totals
