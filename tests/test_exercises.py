@@ -7,16 +7,23 @@ from __future__ import annotations
 import ast
 import importlib.util
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 import torch.nn.functional as F
 
 from autoconnect_lite import metrics
-from autoconnect_lite.exercises import CORRECT, NOT_ATTEMPTED, WRONG, all_exercises
+from autoconnect_lite.exercises import (
+    CORRECT,
+    NOT_ATTEMPTED,
+    WRONG,
+    all_exercises,
+    yours_or_library,
+)
 from autoconnect_lite.paths import REPO_ROOT
+from autoconnect_lite.pretrain.sample import nucleus_mask
 from autoconnect_lite.skeleton import quantize
 
 NOTEBOOKS = sorted((REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
@@ -190,11 +197,13 @@ def level_ids_eos_not_lowered(tokens, tok):
     return out
 
 
-def learning_rate_off_by_one(step, lr, min_lr, warmup, total):
-    if step < warmup:
-        return lr * step / warmup
-    progress = min((step - warmup) / max(total - warmup, 1), 1.0)
-    return min_lr + 0.5 * (lr - min_lr) * (1 + math.cos(math.pi * progress))
+def sampling_step_without_the_mask(logits, allowed, temperature, top_p):
+    return solution("my_sampling_step")(logits, torch.ones_like(allowed), temperature, top_p)
+
+
+def sampling_step_not_renormalized(logits, allowed, temperature, top_p):  # the nucleus alone
+    probs = torch.softmax(logits.masked_fill(~allowed, float("-inf")) / max(temperature, 1e-9), 1)
+    return probs.masked_fill(~nucleus_mask(probs, top_p), 0.0)
 
 
 def nucleus_cumsum_within(probs, top_p):  # stops one token early: the mass may not reach top_p
@@ -266,8 +275,12 @@ def distance_to_the_line(x, a, b):  # no clamp of t to [0, 1]
     return np.linalg.norm(x - (a + t[:, None] * ab), axis=1)
 
 
-def binding_error_of_the_least_probable(prob, weights, k):
-    return solution("my_top_k_binding_error")(-prob, weights, k)
+def the_least_probable_joints(prob, k):
+    return solution("my_select_joints")(-prob, k)
+
+
+def the_right_joints_least_probable_first(prob, k):
+    return solution("my_select_joints")(prob, k)[:, ::-1]
 
 
 def precision_and_recall_swapped(pred, gt):
@@ -312,7 +325,7 @@ WRONG_ANSWERS = {
     "my_encode": [encode_with_e1_everywhere, encode_children_by_index],
     "my_decode_parents": [parents_without_e1],
     "my_level_ids": [level_ids_eos_not_lowered],
-    "my_learning_rate": [learning_rate_off_by_one],
+    "my_sampling_step": [sampling_step_without_the_mask, sampling_step_not_renormalized],
     "my_nucleus": [nucleus_cumsum_within, nucleus_not_renormalized],
     "my_next_token_loss": [loss_with_the_wrong_mask],
     "my_cd_j2b": [cd_j2b_own_bones],
@@ -321,7 +334,7 @@ WRONG_ANSWERS = {
     "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss],
     "my_margin_gradient": [gradient_without_beta],
     "my_segment_distance": [distance_to_the_line],
-    "my_top_k_binding_error": [binding_error_of_the_least_probable],
+    "my_select_joints": [the_least_probable_joints, the_right_joints_least_probable_first],
     "my_influence_scores": [precision_and_recall_swapped],
     "my_to_input_frame": [scaled_the_wrong_way, centred_on_the_mean],
     "my_lbs_vertex": [lbs_without_translation],
@@ -359,3 +372,129 @@ def test_a_stub_that_returns_none_is_not_attempted():
         """Write the body."""
 
     assert EXERCISES["my_reward"].check(my_reward).status == NOT_ATTEMPTED
+
+
+# ---------------------------------------------------------------------- the spine
+# A lesson's central exercise is used by its later cells: the student's function once
+# attempted (right or wrong), the library's while it is the stub.
+
+
+def stub(*args):
+    raise NotImplementedError("the stub as shipped")
+
+
+def test_the_library_runs_while_the_exercise_is_the_stub_and_yours_once_written():
+    from autoconnect_lite.exercises.tokenization import check_encode, library_encode
+
+    chosen = yours_or_library(check_encode(stub), stub, library_encode)
+    assert chosen.function is library_encode and not chosen.yours
+    assert "not attempted yet" in repr(chosen) and "the library's library_encode" in repr(chosen)
+    right = solution("my_encode")
+    chosen = yours_or_library(check_encode(right), right, library_encode)
+    assert chosen.function is right and chosen.yours and "run your my_encode." in repr(chosen)
+    wrong = encode_with_e1_everywhere
+    chosen = yours_or_library(check_encode(wrong), wrong, library_encode)
+    assert chosen.function is wrong and "found wrong" in repr(chosen)
+
+
+def test_lesson_01s_length_table_is_written_by_the_chosen_encoder():
+    from autoconnect_lite.exercises.tokenization import check_encode, library_encode
+    from autoconnect_lite.tokenizer.baselines import sequence_lengths
+    from autoconnect_lite.zoo import make_character
+
+    zoo = [make_character(family, 0).skeleton for family in ("biped", "spider", "bird")]
+    default = sequence_lengths(zoo)
+    fallback = yours_or_library(check_encode(stub), stub, library_encode)
+    np.testing.assert_array_equal(
+        sequence_lengths(zoo, encode=fallback)["Auto-Connect"], default["Auto-Connect"]
+    )
+    wrong = yours_or_library(
+        check_encode(encode_with_e1_everywhere), encode_with_e1_everywhere, library_encode
+    )
+    lengths = sequence_lengths(zoo, encode=wrong)
+    assert (lengths["Auto-Connect"] > default["Auto-Connect"]).all()  # one E1 more per leaf
+    np.testing.assert_array_equal(lengths["Magic-hier"], default["Magic-hier"])
+
+
+def test_lesson_02s_sampler_runs_the_chosen_step():
+    from autoconnect_lite.exercises.rigformer import check_sampling_step
+    from autoconnect_lite.model import RigFormer, RigFormerConfig
+    from autoconnect_lite.pretrain.sample import (
+        SamplingOptions,
+        generate,
+        next_token_distribution,
+        predict_skeletons,
+    )
+
+    torch.manual_seed(0)
+    model = RigFormer(RigFormerConfig.preset("tiny", max_len=120)).eval()
+    points = np.random.default_rng(0).normal(size=(model.config.n_points, 6)).astype(np.float32)
+    options = SamplingOptions(temperature=1.0, top_p=0.9)
+    default = generate(model, points, 3, options, seed=1)
+    fallback = yours_or_library(check_sampling_step(stub), stub, next_token_distribution)
+    assert generate(model, points, 3, options, seed=1, step=fallback) == default
+    right = solution("my_sampling_step")
+    assert generate(model, points, 3, options, seed=1, step=right) == default
+
+    def least_likely(logits, allowed, temperature, top_p):  # a different step: the worst token
+        return solution("my_sampling_step")(-logits, allowed, 0.0, 1.0)
+
+    chosen = yours_or_library(
+        check_sampling_step(least_likely), least_likely, next_token_distribution
+    )
+    assert chosen.yours and not chosen.result.passed
+    other = predict_skeletons(model, points, 3, options, seed=1, step=chosen)
+    assert [p.tokens for p in other] != default
+    # the grammar mask is the step's to apply; this step keeps it, so each is still a tree
+    assert all(p.valid for p in other)
+
+
+def test_lesson_03s_ranking_uses_the_chosen_reward():
+    from autoconnect_lite.exercises.reward_design import check_reward, library_reward
+    from autoconnect_lite.reward import rank_candidates
+    from autoconnect_lite.scoring.perturb import Perturbation
+    from autoconnect_lite.zoo import make_character
+
+    gt = make_character("biped", 7).skeleton
+    candidates = [Perturbation(jitter=s, seed=k).apply(gt) for k, s in enumerate((0.03, 0.0, 0.01))]
+    order, totals = rank_candidates(candidates, gt)
+    assert order.tolist() == [1, 2, 0] and totals[1] == 5.0
+    fallback = yours_or_library(check_reward(stub), stub, library_reward)
+    same_order, same = rank_candidates(candidates, gt, fallback)
+    np.testing.assert_array_equal(same_order, order)
+    np.testing.assert_allclose(same, totals)
+
+    def jitter_loving(pred, gt):  # a different reward: the further, the better
+        return metrics.cd_j2j(pred, gt)
+
+    chosen = yours_or_library(check_reward(jitter_loving), jitter_loving, library_reward)
+    assert rank_candidates(candidates, gt, chosen)[0].tolist() == [0, 2, 1]
+
+
+def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():
+    from conftest import make_tube_character
+
+    from autoconnect_lite.exercises.skinning import check_select_joints
+    from autoconnect_lite.skinning import (
+        SkinningConfig,
+        SkinningModel,
+        compute_features,
+        top_k_joints,
+    )
+
+    character = make_tube_character(n_joints=5)
+    features = compute_features(character)
+    torch.manual_seed(0)
+    model = SkinningModel(SkinningConfig(selection="geodesic", k=3))
+    own_w, own_sel = model.predict(features)
+    with torch.no_grad():
+        prob = torch.sigmoid(model.influence_logits(features)).numpy()
+    fallback = yours_or_library(check_select_joints(stub), stub, top_k_joints)
+    w, sel = model.predict(features, selected=fallback(prob, 3))
+    np.testing.assert_array_equal(sel, own_sel)
+    np.testing.assert_allclose(w, own_w, atol=1e-6)
+    chosen = yours_or_library(
+        check_select_joints(the_least_probable_joints), the_least_probable_joints, top_k_joints
+    )
+    w_other, sel_other = model.predict(features, selected=chosen(prob, 3))
+    assert not np.array_equal(sel_other, own_sel) and not np.allclose(w_other, own_w)

@@ -1,11 +1,11 @@
-"""Checks of lesson 05's exercises: the distance to a bone, the binding error of a top-k
-joint selection, and the influence precision, recall and avg L1 (DESIGN §7).
+"""Checks of lesson 05's exercises: the distance to a bone, the bone probability module's
+top-k joint selection, and the influence precision, recall and avg L1 (DESIGN §7).
 
 - :func:`check_segment_distance`: ``my_segment_distance(x, a, b)`` against
   :func:`autoconnect_lite.skinning.geodesic.euclidean_distances` of a one-bone skeleton;
-- :func:`check_top_k_binding_error`: ``my_top_k_binding_error(prob, weights, k)`` against
-  :func:`~autoconnect_lite.skinning.evaluation.binding_error` of
-  :func:`~autoconnect_lite.skinning.top_k_joints`;
+- :func:`check_select_joints`: ``my_select_joints(prob, k)`` against
+  :func:`~autoconnect_lite.skinning.top_k_joints`, the bone probability module's selection
+  (the joints lesson 05 then skins with, the student's once written);
 - :func:`check_influence_scores`: ``my_influence_scores(pred, gt)`` against
   :func:`autoconnect_lite.skinning.skinning_metrics`.
 
@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..skeleton import Skeleton
-from ..skinning.evaluation import binding_error
 from ..skinning.geodesic import euclidean_distances
 from ..skinning.metrics import skinning_metrics
 from ..skinning.model import top_k_joints
@@ -82,62 +81,39 @@ def _random_weights(rng: np.random.Generator, n_vertices: int, n_joints: int) ->
     return w
 
 
-def check_top_k_binding_error(my_top_k_binding_error) -> CheckResult:
-    """Check ``my_top_k_binding_error(prob, weights, k) -> float`` on random
-    probabilities, a k at least the number of joints, weights without influences, and a
-    zoo character."""
+def check_select_joints(my_select_joints) -> CheckResult:
+    """Check ``my_select_joints(prob, k) -> (V, min(k, J))`` joint indices, most probable
+    first, against :func:`~autoconnect_lite.skinning.top_k_joints` on a zoo character's
+    blurred weights, k 1, k at least the number of joints, and random probabilities."""
     rng = np.random.default_rng(1)
     character = zoo_character("quadruped", 3)
-    w_zoo = character.weights
-    noisy = 0.6 * w_zoo + rng.uniform(0, 0.4, w_zoo.shape)  # a rough probability, no ties
+    noisy = 0.6 * character.weights + rng.uniform(0, 0.4, character.weights.shape)  # no ties
     inputs = [
-        ("a zoo quadruped, k 6, probabilities = its weights blurred by noise", noisy, w_zoo, 6),
-        ("a zoo quadruped, k 2", noisy, w_zoo, 2),
-        (
-            "k = 6 of 4 joints (everything is selected)",
-            rng.uniform(size=(30, 4)),
-            _random_weights(rng, 30, 4),
-            6,
-        ),
-        ("k = 1", rng.uniform(size=(40, 10)), _random_weights(rng, 40, 10), 1),
-        (
-            "no influence anywhere (all weights below 0.05)",
-            rng.uniform(size=(20, 30)),
-            np.full((20, 30), 1 / 30),
-            3,
-        ),
+        ("a zoo quadruped, k 6, probabilities = its weights blurred by noise", noisy, 6),
+        ("a zoo quadruped, k 2", noisy, 2),
+        ("k = 6 of 4 joints (every joint is selected)", rng.uniform(size=(30, 4)), 6),
+        ("k = 1 (the most probable joint alone)", rng.uniform(size=(40, 10)), 1),
+        ("random probabilities (200 vertices, 25 joints, k 6)", rng.uniform(size=(200, 25)), 6),
     ]
-    for k in range(2):
-        inputs.append(
-            (
-                f"random probabilities #{k + 1} (200 vertices, 25 joints, k 6)",
-                rng.uniform(size=(200, 25)),
-                _random_weights(rng, 200, 25),
-                6,
-            )
-        )
-    cases = [
-        Case(what, (p, w, k), binding_error(top_k_joints(p, k), w)) for what, p, w, k in inputs
-    ]
+    cases = [Case(what, (p, k), top_k_joints(p, k)) for what, p, k in inputs]
 
     def compare(got, expected, case):
-        value = float(as_array(got))
-        if np.isclose(value, expected, rtol=1e-9, atol=1e-12):
-            return None
-        gt = case.args[1] >= 0.05
-        missed = round(expected * gt.sum())
-        return (
-            f"expected {expected:.6g} ({missed} of {int(gt.sum())} influences left out), "
-            f"got {value:.6g}"
-        )
+        problem = compare_arrays(got, expected, what="(vertex, rank)")
+        if problem is None or np.shape(got) != expected.shape:
+            return problem
+        got = as_array(got)
+        same_sets = all(set(a) == set(b) for a, b in zip(got.tolist(), expected.tolist()))
+        if same_sets:
+            problem += " (the right joints in another order: most probable first)"
+        return problem
 
     return run_cases(
-        "Exercise 05.2 (the binding error of a top-k selection)",
-        my_top_k_binding_error,
+        "Exercise 05.2 (the module's top-k selection)",
+        my_select_joints,
         cases,
         compare,
-        f"my_top_k_binding_error equals binding_error(top_k_joints(prob, k), weights) on "
-        f"{len(cases)} cases (a zoo character, k 1, k beyond the joints, no influences).",
+        f"my_select_joints selects the joints top_k_joints selects, in its order, on "
+        f"{len(cases)} probability matrices (a zoo character, k 1, k beyond the joints, random).",
     )
 
 
@@ -187,12 +163,7 @@ def check_influence_scores(my_influence_scores) -> CheckResult:
 
 EXERCISES = (
     Exercise("05", "my_segment_distance", "the distance to a bone", check_segment_distance),
-    Exercise(
-        "05",
-        "my_top_k_binding_error",
-        "the binding error of a top-k selection",
-        check_top_k_binding_error,
-    ),
+    Exercise("05", "my_select_joints", "the module's top-k selection", check_select_joints),
     Exercise(
         "05", "my_influence_scores", "influence precision, recall, avg L1", check_influence_scores
     ),

@@ -14,15 +14,9 @@ def my_segment_distance(x, a, b):
     return np.linalg.norm(x - (a + t[:, None] * ab), axis=1)
 
 
-def my_top_k_binding_error(prob, weights, k):
-    """Share of the influences (weight >= 0.05) outside each vertex's k most probable joints."""
-    selected = np.argsort(-prob, axis=1)[:, :k]
-    chosen = np.zeros(prob.shape, dtype=bool)
-    np.put_along_axis(chosen, selected, True, axis=1)
-    influences = weights >= 0.05
-    if not influences.any():
-        return 0.0
-    return (influences & ~chosen).sum() / influences.sum()
+def my_select_joints(prob, k):
+    """The k most probable joints of every vertex (all of them when fewer), most probable first."""
+    return np.argsort(-prob, axis=1, kind="stable")[:, :k]
 
 
 def my_influence_scores(pred, gt):
