@@ -379,6 +379,40 @@ def test_field_views_draw_one_panel_per_field(tube):
         field_views(ch.vertices, ch.mesh.faces, {"bad": np.zeros(3)})
 
 
+def test_the_field_picker_shows_the_field_and_joint_picked(tube):
+    pytest.importorskip("pyvista")
+    from autoconnect_lite.skinning.figures import FieldPicker, field_views
+
+    ch, f = tube
+    fields = {"Euclidean": f.distances[:, :, 0], "volumetric": f.distances[:, :, 3]}
+    picker = FieldPicker(ch.vertices, ch.mesh.faces, fields, ch.skeleton, joint=1)
+    try:
+        first = picker.view.image()
+        picker.field.value = "volumetric"
+        assert (picker.view.image() != first).any(axis=2).mean() > 0.01  # another field
+        picker.field.value = "Euclidean"
+        np.testing.assert_array_equal(picker.view.image(), first)  # redrawn, not drifted
+        picker.joint.value = ch.skeleton.names[3]
+        # the same picture field_views draws of that joint's field, on the joint's scale
+        top = max(np.percentile(d[:, 3], 95) for d in fields.values())
+        name = f"Euclidean distance to {ch.skeleton.names[3]}"
+        fresh = field_views(
+            ch.vertices,
+            ch.mesh.faces,
+            {name: fields["Euclidean"][:, 3]},
+            skeleton=ch.skeleton,
+            highlight=3,
+            clim=(0.0, top),
+            bar="distance",
+        )
+        np.testing.assert_array_equal(picker.view.image(), fresh.image())
+        fresh.close()
+    finally:
+        picker.view.close()
+    with pytest.raises(ValueError, match="must have shape"):
+        FieldPicker(ch.vertices, ch.mesh.faces, {"bad": np.zeros(3)}, ch.skeleton)
+
+
 # ---------------------------------------------------------------------- fast path = reference
 def _reference_end_joint(points, sk):
     """The straightforward nearest-segment loop and (V, J, J) end-point match."""
