@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import json
 
 import numpy as np
@@ -407,6 +408,9 @@ def test_the_field_picker_shows_the_field_and_joint_picked(tube):
         )
         np.testing.assert_array_equal(picker.view.image(), fresh.image())
         fresh.close()
+        assert picker.view.mode == "static"  # the tests' headless setting
+        still = base64.b64decode(picker._repr_mimebundle_()["image/png"])
+        assert still == picker.view.png()  # a page without a kernel shows the field picked
     finally:
         picker.view.close()
     with pytest.raises(ValueError, match="must have shape"):

@@ -17,6 +17,7 @@ import numpy as np
 from ..skeleton import Skeleton
 from ..viz import View, new_plotter, scene
 from ..viz.colors import level_colors
+from ..viz.widgets import _with_still
 
 #: Pixels of one panel.
 PANEL_SIZE = (360, 420)
@@ -182,6 +183,13 @@ class FieldPicker(ipywidgets.VBox):
         top = max(float(np.percentile(f[:, j], 95)) for f in self._fields.values())
         title = f"{self.field.value} distance to {self.joint.value}"
         return [(title, self._fields[self.field.value][:, j])], (0.0, max(top, 1e-12)), j
+
+    def still(self) -> bytes:
+        """The field shown now, as PNG bytes (the picture a page without a kernel shows)."""
+        return self.view.png()
+
+    def _repr_mimebundle_(self, **kwargs):
+        return _with_still(self, super()._repr_mimebundle_(**kwargs))
 
     def _on_change(self, change) -> None:
         self.view.update(self._redraw)
