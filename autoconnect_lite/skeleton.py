@@ -377,7 +377,8 @@ def handle_segments(skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray, np.ndar
         adjacent. Every joint owns at least one segment: one per child, or its own point
         when it is a leaf.
     """
-    owner, end_joint = [], []
+    owner: list[int] = []
+    end_joint: list[int] = []
     for j in range(skeleton.n_joints):
         kids = skeleton.children[j] or (j,)
         owner.extend([j] * len(kids))

@@ -102,7 +102,9 @@ def check_select_joints(my_select_joints) -> CheckResult:
         if problem is None or np.shape(got) != expected.shape:
             return problem
         got = as_array(got)
-        same_sets = all(set(a) == set(b) for a, b in zip(got.tolist(), expected.tolist()))
+        same_sets = all(
+            set(a) == set(b) for a, b in zip(got.tolist(), expected.tolist(), strict=False)
+        )
         if same_sets:
             problem += " (the right joints in another order: most probable first)"
         return problem

@@ -11,7 +11,12 @@ from pathlib import Path
 import torch
 
 from ..paths import REPO_ROOT
-from ..runs import read_checkpoint_config, read_checkpoint_weights, save_checkpoint_files
+from ..runs import (
+    CHECKPOINT_CONFIG,
+    read_checkpoint_config,
+    read_checkpoint_weights,
+    save_checkpoint_files,
+)
 from .config import RigFormerConfig
 from .rigformer import RigFormer
 
@@ -103,7 +108,7 @@ def dpo_reference(directory) -> Path:
         )
     init = Path(meta["init"])
     for candidate in (init, REPO_ROOT / init):
-        if (candidate / CONFIG).is_file():
+        if (candidate / CHECKPOINT_CONFIG).is_file():
             return candidate
     raise ValueError(f"{directory}: its DPO reference {init} is not a checkpoint folder here")
 

@@ -226,7 +226,9 @@ def skin_summary(rows: list[SkinRow]) -> dict[str, float]:
     """Flat means: SKIN_TABLE_KEYS over all rows, ``near_contact_<key>`` over the near-contact
     rows (NaN when there are none), ``count`` and ``near_contact_count``."""
     everything, near = reports(rows)
-    out = {k: v for k, v in everything.summary().items() if k in SKIN_TABLE_KEYS + ("count",)}
+    means = everything.means()
+    out = {k: float(means[k]) for k in SKIN_TABLE_KEYS if k in means}
+    out["count"] = len(everything)
     near_means = near.means() if len(near) else {}
     for k in SKIN_TABLE_KEYS:
         out[f"near_contact_{k}"] = near_means.get(k, float("nan"))

@@ -226,7 +226,7 @@ def real_rig_table(
             for key in SKIN_KEYS:
                 a, b = paired_values(blender, report, key)
                 change = paired_change(a, b, n=resamples, confidence=confidence, relative=True)
-                change["rigs_better"] = int(is_better(key, b - a).sum())
+                change["rigs_better"] = sum(is_better(key, float(d)) for d in b - a)
                 entry["change_vs_blender"][key] = change
         entry["rigs"] = {row.id: row.values for row in report.rows}
         methods[name] = entry
