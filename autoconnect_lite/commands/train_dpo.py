@@ -79,6 +79,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "its best sample over the greedy candidate when it wins by the margin (over_greedy)",
     )
     parser.add_argument(
+        "--margin",
+        type=float,
+        default=0.5,
+        help="the pair rule's reward margin (default 0.5, DESIGN §6); over_greedy's gap",
+    )
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=3.0,
+        help="the pair rule's threshold: no pair of two candidates both below it (default 3)",
+    )
+    parser.add_argument(
         "--rounds",
         type=int,
         default=1,
@@ -146,6 +158,8 @@ def run(args: argparse.Namespace) -> int:
         temperature=args.temperature,
         greedy_first=not args.sampled_only,
         pairing=args.pairing,
+        margin=args.margin,
+        threshold=args.threshold,
         seed=args.seed,
     )
     prefs, path = cached_preference_set(
