@@ -65,10 +65,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--chooser",
+        nargs="+",
         choices=("likelihood", "implicit_reward"),
-        default="likelihood",
+        default=["likelihood"],
         help="how one of several candidates is kept: the highest mean log-probability per "
-        "token (default), or the DPO implicit reward against the checkpoint's DPO reference",
+        "token (default), or the DPO implicit reward against the checkpoint's DPO reference "
+        "(labelled NAME+implicit); one for all checkpoints or one per checkpoint",
     )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
@@ -104,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
         refine=tuple(args.refine),
         candidates=args.candidates,
         sampling=sampling,
-        chooser=args.chooser,
+        chooser=args.chooser[0] if len(args.chooser) == 1 else args.chooser,
     )
     names = list(result["summaries"])
     width = max(24, *(len(n) + 2 for n in names))  # a long folder name keeps a gap before it

@@ -7,6 +7,7 @@ Explained in lessons 04 and 07.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..pretrain.sample import SamplingOptions
@@ -29,7 +30,7 @@ def compare_checkpoints(
     refine=("none",),
     candidates: int = 1,
     sampling: SamplingOptions | None = None,
-    chooser: str = "likelihood",
+    chooser: str | Sequence[str] = "likelihood",
 ) -> dict:
     """Summaries of each checkpoint and the paired bootstrap of each change vs the first.
 
@@ -54,19 +55,32 @@ def compare_checkpoints(
     refine : sequence of str
         Joint refinements each checkpoint is scored under (:func:`~.tables.evaluate_rig_checkpoints`);
         the baseline is the first checkpoint under the first refinement.
-    candidates, sampling, chooser
-        How each checkpoint decodes (:func:`evaluate_checkpoints`; default greedy).
+    candidates, sampling
+        How each checkpoint decodes (:func:`~.tables.evaluate_rig_checkpoints`; default
+        greedy).
+    chooser : str or sequence of str
+        How one of several candidates is kept: one chooser for every checkpoint, or one per
+        checkpoint; a checkpoint chosen by ``implicit_reward`` is labelled ``NAME+implicit``,
+        so one folder may appear twice, once per chooser.
 
     Returns
     -------
     dict with ``characters`` (count, seed_start, shape, pose, families, refine), ``summaries`` (name -> mean metrics) and
     ``changes`` (name -> key -> {"mean_change", "low", "high"}, 95 % intervals).
     """
-    named = {Path(path).name: path for path in checkpoints}
-    if len(named) < len(checkpoints):
-        names = [Path(p).name for p in checkpoints]
+    choosers = [chooser] * len(checkpoints) if isinstance(chooser, str) else list(chooser)
+    if len(choosers) != len(checkpoints):
         raise ValueError(
-            f"two checkpoints share a folder name among {names}; give folders distinct names"
+            f"give one chooser, or one per checkpoint: {len(choosers)} for {len(checkpoints)}"
+        )
+    labels = [
+        Path(p).name + ("+implicit" if c == "implicit_reward" else "")
+        for p, c in zip(checkpoints, choosers, strict=True)
+    ]
+    named = dict(zip(labels, checkpoints, strict=True))
+    if len(named) < len(checkpoints):
+        raise ValueError(
+            f"two checkpoints share a folder name among {labels}; give folders distinct names"
         )
     knobs = {
         "shape": shape,
@@ -84,7 +98,7 @@ def compare_checkpoints(
         test_only=False,
         candidates=candidates,
         sampling=sampling,
-        chooser=chooser,
+        chooser=dict(zip(labels, choosers, strict=True)),
     )
     reports = {name: r.report for name, r in results.items()}
     summaries = {name: r.summary for name, r in results.items()}
@@ -104,7 +118,7 @@ def compare_checkpoints(
             "families": None if families is None else list(families),
             "refine": list(refine),
             "candidates": candidates,
-            "chooser": chooser if candidates > 1 else "greedy",
+            "chooser": choosers if candidates > 1 else "greedy",
             **(
                 {"temperature": (sampling or CANDIDATE_SAMPLING).temperature}
                 if candidates > 1

@@ -490,7 +490,7 @@ def evaluate_rig_checkpoints(
     test_only: bool = True,
     candidates: int = 1,
     sampling: SamplingOptions | None = None,
-    chooser: str = "likelihood",
+    chooser: str | Mapping[str, str] = "likelihood",
 ) -> dict[str, RigEvaluation]:
     """Decode the same zoo characters with each RigFormer checkpoint and score them, as
     ``evaluate-rig`` does: the one way the library scores rigging checkpoints.
@@ -524,9 +524,10 @@ def evaluate_rig_checkpoints(
         Skeletons per character (1: greedy only).
     sampling : SamplingOptions, optional
         How candidates 1 ... N-1 are drawn (default :data:`CANDIDATE_SAMPLING`).
-    chooser : str
-        One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS`; ``implicit_reward`` needs
-        DPO checkpoints (their reference is read from their config).
+    chooser : str or mapping of str to str
+        One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS` for every checkpoint, or
+        per label; ``implicit_reward`` needs DPO checkpoints (their reference is read from
+        their config).
 
     Returns
     -------
@@ -537,16 +538,20 @@ def evaluate_rig_checkpoints(
         check_test_seeds(seed_start, count)
     if not refine or len(set(refine)) < len(refine):
         raise ValueError(f"refine must name each refinement once, got {list(refine)}")
-    if chooser not in CHOOSERS:
-        raise ValueError(f"chooser must be one of {CHOOSERS}, got {chooser!r}")
-    if chooser == "implicit_reward" and candidates < 2:
-        raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
+    choosers = dict.fromkeys(checkpoints, chooser) if isinstance(chooser, str) else chooser
+    for label in checkpoints:
+        if choosers.get(label) not in CHOOSERS:
+            raise ValueError(
+                f"{label}: chooser must be one of {CHOOSERS}, got {choosers.get(label)!r}"
+            )
+        if choosers[label] == "implicit_reward" and candidates < 2:
+            raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
     sampling = sampling or CANDIDATE_SAMPLING
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory, device=device)
         reference = None
-        if chooser == "implicit_reward":
+        if choosers[label] == "implicit_reward":
             reference = load_checkpoint(dpo_reference(directory), device=device)
         constrained = model.config.has_grammar
         options = SamplingOptions(constrained=constrained)
