@@ -259,6 +259,8 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
         "pose": "contact",
         "families": ["snake"],
         "refine": ["none"],
+        "candidates": 1,
+        "chooser": "greedy",
     }
     printed = capsys.readouterr().out
     assert f"{long_name} - tiny: total" in printed
@@ -395,6 +397,39 @@ def test_prefs_only_samples_the_characters_from_seed_start(
     assert main(train) == 2
     assert "validation and test splits" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_compare_checkpoints_chooses_among_candidates_by_likelihood_or_implicit_reward(
+    tiny_checkpoint, tmp_path
+):
+    from autoconnect_lite.model import dpo_reference
+    from autoconnect_lite.paper.ablation import compare_checkpoints
+
+    torch.manual_seed(2)
+    dpo = save_checkpoint(
+        RigFormer(RigFormerConfig.preset("tiny")),
+        tmp_path / "dpo",
+        extra={"stage": "dpo", "init": str(tiny_checkpoint)},
+    )
+    assert dpo_reference(dpo) == tiny_checkpoint
+    result = compare_checkpoints(
+        [tiny_checkpoint, dpo, dpo],
+        count=2,
+        resamples=100,
+        progress=False,
+        candidates=3,
+        chooser=["likelihood", "likelihood", "implicit_reward"],
+    )
+    assert list(result["summaries"]) == ["tiny", "dpo", "dpo+implicit"]
+    assert set(result["changes"]) == {"dpo", "dpo+implicit"}
+    assert result["characters"]["chooser"] == ["likelihood", "likelihood", "implicit_reward"]
+    assert result["characters"]["candidates"] == 3 and result["characters"]["temperature"] == 0.5
+    with pytest.raises(ValueError, match="not a DPO-trained checkpoint"):
+        compare_checkpoints(
+            [tiny_checkpoint], count=1, progress=False, candidates=2, chooser="implicit_reward"
+        )
+    with pytest.raises(ValueError, match="one per checkpoint"):
+        compare_checkpoints([tiny_checkpoint], count=1, progress=False, chooser=["a", "b"])
 
 
 def test_compare_checkpoints_scores_each_refinement_as_its_own_column(tiny_checkpoint):
