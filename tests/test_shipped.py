@@ -242,19 +242,24 @@ def test_the_width_runs_differ_only_in_width_and_steps():
     assert steps == sorted(steps, reverse=True) and seconds == sorted(seconds)
 
 
-def test_the_refine_effect_is_the_stored_comparison_of_the_snap():
+REFINE_COLUMNS = ("model's joints", "snapped joints", "centred joints")
+
+
+def test_the_refine_effect_is_the_stored_comparison_of_the_refinements():
     stored_file = stored("rigformer", "refine_test_256.json")
-    assert stored_file["characters"]["refine"] == ["none", "snap"]
+    assert stored_file["characters"]["refine"] == ["none", "snap", "center"]
     assert stored_file["characters"]["seed_start"] == TEST_SEED_START
     effect = shipped.refine_effect()
-    assert effect.baseline == "model's joints" and effect.methods == ["snapped joints"]
-    for key in effect.keys:
-        c, want = (
-            effect.change("snapped joints", key),
-            stored_file["changes"]["rigformer+snap"][key],
-        )
-        assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
-    assert effect.summaries["snapped joints"] == stored_file["summaries"]["rigformer+snap"]
-    # the snap keeps every joint: the two columns have the same joint counts
-    plain, snapped = (effect.summaries[k] for k in ("model's joints", "snapped joints"))
-    assert plain["joint_ratio"] == snapped["joint_ratio"] and plain["count"] == 256
+    assert effect.baseline == "model's joints"
+    assert effect.methods == ["snapped joints", "centred joints"]
+    for label, name in (
+        ("snapped joints", "rigformer+snap"),
+        ("centred joints", "rigformer+center"),
+    ):
+        for key in effect.keys:
+            c, want = effect.change(label, key), stored_file["changes"][name][key]
+            assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+        assert effect.summaries[label] == stored_file["summaries"][name]
+    # the refinements keep every joint: the columns have the same joint counts
+    counts = {effect.summaries[k]["joint_ratio"] for k in REFINE_COLUMNS}
+    assert len(counts) == 1 and effect.summaries["model's joints"]["count"] == 256

@@ -570,7 +570,7 @@ def test_train_rig_warm_starts_a_model_with_local_tokens(cache, tmp_path):
     summary = json.loads((local / "summary.json").read_text())
     assert summary["init"] == str(plain) and summary["steps"] == 2
     # the warm-started model is evaluated like any other; the JSON names its refinement
-    for refine in ("none", "snap"):
+    for refine in ("none", "snap", "center"):
         out_json = tmp_path / f"eval_{refine}.json"
         argv = ["evaluate-rig", "--checkpoint", str(local), "--count", "2", "--no-progress"]
         assert main([*argv, "--refine", refine, "--json", str(out_json)]) == 0

@@ -59,10 +59,10 @@ def add_refine_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--refine",
         choices=("none", "snap", "center"),
-        default="snap",
-        help="joint placement after decoding: snap joints outside or near the surface to the "
-        "deepest point inside within 4.5%% of the character's size (default); center each "
-        "joint in its limb's cross-section first, then snap; or none",
+        default="center",
+        help="joint placement after decoding: center each joint in its limb's cross-section, "
+        "then snap joints outside or near the surface to the deepest point inside within "
+        "4.5%% of the character's size (default); snap alone; or none",
     )
 
 

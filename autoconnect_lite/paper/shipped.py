@@ -329,14 +329,19 @@ def dpo_effect() -> ShippedComparison:
     )
 
 
-#: What the lessons call the two columns of ``rigformer/refine_test_256.json``.
-REFINE_LABELS = {"rigformer": "model's joints", "rigformer+snap": "snapped joints"}
+#: What the lessons call the three columns of ``rigformer/refine_test_256.json``.
+REFINE_LABELS = {
+    "rigformer": "model's joints",
+    "rigformer+snap": "snapped joints",
+    "rigformer+center": "centred joints",
+}
 
 
 def refine_effect() -> ShippedComparison:
-    """The snap of joints into the mesh on the shipped ``rigformer``, over 256 test
-    characters (``rigformer/refine_test_256.json``, made by ``autoconnect-lite compare-rigs
-    --checkpoints data_samples/checkpoints/rigformer --refine none snap --count 256``)."""
+    """The refinements of decoded joints on the shipped ``rigformer`` (the snap into the
+    mesh, and the centring across each bone before it), over 256 test characters
+    (``rigformer/refine_test_256.json``, made by ``autoconnect-lite compare-rigs
+    --checkpoints data_samples/checkpoints/rigformer --refine none snap center --count 256``)."""
     return shipped_comparison(
         "rigformer/refine_test_256.json",
         REFINE_LABELS,

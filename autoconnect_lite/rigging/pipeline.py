@@ -34,7 +34,9 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     reward, ``log pi(y) - log pi_ref(y)`` against the checkpoint it was post-trained from.
 ``refine``
     Joint placement that respects the surface (:func:`autoconnect_lite.pretrain.refine.refine_skeleton`):
-    with ``refine="snap"`` (the default) each joint of the chosen skeleton that lies outside
+    with ``refine="center"`` (the default) each joint of the chosen skeleton first moves
+    across its bone to the middle of the limb's cross-section (repeated until no joint
+    moves), then, as with ``refine="snap"``, each joint that lies outside
     the mesh or near its surface moves to the deepest point inside within 4.5 % of the
     character's size; the tree is kept. ``"none"`` keeps the model's joints.
 ``skinning``
@@ -141,7 +143,7 @@ class RigOptions:
     threads: int | None = 1
     device: str = "cpu"
     end_joints: str = "keep"
-    refine: str = "snap"
+    refine: str = "center"
     chooser: str = "likelihood"
 
     def __post_init__(self):
