@@ -60,7 +60,7 @@ def test_a_notebooks_imports_and_module_attributes_are_its_uses_in_order(rp, tmp
         "character = zoo.make_character('biped', 0)\n!ls",
         (
             "from autoconnect_lite.tokenizer import AutoConnectTokenizer as Tok\n"
-            "from autoconnect_lite.skinning import geodesic\ngeodesic.handle_segments"
+            "from autoconnect_lite.skinning import geodesic\ngeodesic.smoothed_distances"
         ),
     ]
     notebook = tmp_path / "00_x.ipynb"

@@ -138,3 +138,22 @@ def test_repeated_passes_stop_where_no_joint_moves():
     )
     again = center_joints(settled, field, CenterOptions(iterations=1))
     np.testing.assert_array_equal(again.joints, settled.joints)
+
+
+def test_a_limbs_first_joint_keeps_its_place_beside_its_sibling():
+    # a box-shaped body, two legs hanging from a hip joint above them: each leg's first joint
+    # hangs almost straight down from the hip, so its cross-section is nearly horizontal and
+    # its deepest point is the body's middle line, where both legs' roots would meet
+    body = trimesh.creation.box(extents=(0.6, 0.3, 0.2))
+    field = SurfaceField.from_mesh(body, samples=60_000)
+    hip, left, right = [0.2, 0.0, 0.09], [0.2, 0.12, 0.0], [0.2, -0.12, 0.0]
+    joints = np.array([hip, left, right, [0.2, 0.12, -0.3], [0.2, -0.12, -0.3]])
+    skeleton = Skeleton(joints, [-1, 0, 0, 1, 2])
+    centred = center_joints(skeleton, field)
+    np.testing.assert_array_equal(centred.joints[1:3], joints[1:3])
+    # the rule is what keeps them: one pass of the disc search alone would pull them inwards
+    from autoconnect_lite.pretrain.refine import _center_pass
+
+    chain = Skeleton(joints[[0, 1]], [-1, 0])
+    moved = _center_pass(chain, field, CenterOptions())
+    assert abs(moved.joints[1, 1]) < abs(joints[1, 1])

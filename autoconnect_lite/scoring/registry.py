@@ -84,7 +84,7 @@ _ALL = (
     Metric("cd_j2b", "CD-J2B%", "percent", True),
     Metric("cd_b2b", "CD-B2B%", "percent", True),
     Metric("iou", "IoU%", "percent", False),
-    Metric("precision", "Prec%", "percent", False),  # joint matching, and skinning (§7)
+    Metric("precision", "Prec%", "percent", False),  # joint matching, and skinning (DESIGN §7)
     Metric("recall", "Rec%", "percent", False),
     Metric("tree_edit_distance", "TED", "count", True),
     Metric("hierarchical_jaccard", "HJS", "fraction", False),
