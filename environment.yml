@@ -21,6 +21,7 @@ dependencies:
       - argon2-cffi==25.1.0
       - argon2-cffi-bindings==26.2.0
       - arrow==1.4.0
+      - ast-serialize==0.13.1
       - asttokens==3.0.2
       - async-lru==2.5.0
       - attrs==26.1.0
@@ -89,6 +90,7 @@ dependencies:
       - lark==1.3.1
       - lazy-importer==0.1.0
       - lazy-loader==0.6
+      - librt==0.17.0
       - loguru==0.8.0
       - markdown-it-py==4.3.0
       - markupsafe==3.0.4
@@ -102,6 +104,7 @@ dependencies:
       - mpmath==1.3.0
       - msgpack==1.2.4
       - multidict==7.2.1
+      - mypy==2.5.0
       - mypy-extensions==1.2.0
       - myst-nb==1.4.0
       - myst-parser==5.2.0
@@ -113,10 +116,13 @@ dependencies:
       - networkx==3.6.1
       - notebook-shim==0.2.4
       - numpy==2.4.6
+      - numpy-typing-compat==20251206.2.4
+      - optype==0.17.1
       - overrides==7.7.0
       - packaging==26.4
       - pandocfilters==1.5.1
       - parso==0.8.8
+      - pathspec==1.1.1
       - pexpect==4.9.0
       - pillow==13.0.0
       - pip-tools==7.7.0
@@ -159,6 +165,7 @@ dependencies:
       - safetensors==0.8.0
       - scikit-image==0.26.0
       - scipy==1.17.1
+      - scipy-stubs==1.17.1.5
       - scooby==0.12.1
       - send2trash==2.2.0
       - simpervisor==1.0.0
@@ -197,6 +204,7 @@ dependencies:
       - trimesh==5.2.5
       - truststore==0.10.5
       - turbohtml==1.16.5
+      - types-tqdm==4.70.0.20261217
       - typing-extensions==4.16.0
       - typing-inspect==0.9.0
       - tzdata==2026.6

@@ -66,7 +66,10 @@ def test_the_viewers_and_the_course_are_extras_that_make_env_installs():
     core = {_name(r) for r in project["dependencies"]}
     assert {"pyvista", "ipywidgets", "jupyterlab"} <= set(_optional_modules())
     assert not core & {"pyvista", "ipywidgets", "jupyterlab"}, "a viewer dependency is required"
-    assert "autoconnect-lite[viewer]" in project["optional-dependencies"]["course"]
+    extras = project["optional-dependencies"]
+    # the viewers spelled out (a self-reference, autoconnect-lite[viewer], would put the
+    # package itself into the lock as a file:// path)
+    assert set(extras["viewer"]) <= set(extras["course"]), "the course holds the viewers"
     makefile = (REPO_ROOT / "Makefile").read_text()
     assert "--all-extras --output-file $(LOCK)" in makefile, "the lock must hold every extra"
     assert '-e ".[course,dev]"' in makefile, "make env from the ranges must install the course"
