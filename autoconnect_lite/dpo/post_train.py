@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -238,6 +239,60 @@ def pretraining_sft_term(
     return _teacher_forced_loss(model, batch.pop("points"), batch)
 
 
+def sft_source(
+    config: DPOConfig, init, prefs: PreferenceSet, tokenizer: Tokenizer, progress: bool = True
+) -> Callable[[torch.nn.Module, dict, torch.Tensor], torch.Tensor] | None:
+    """The SFT term of :attr:`DPOConfig.sft_data` as one callable ``(policy, batch, pol_good)
+    -> loss`` for the loop of :func:`post_train` (``None`` when ``sft_weight`` is 0).
+
+    ``"pairs"``: :func:`sft_term` on the batch's characters; ``"chosen"``:
+    :func:`chosen_sft_term` from the preferred sides' log-probabilities; ``"pretraining"``:
+    :func:`pretraining_sft_term` on the checkpoint's pre-training characters (built once
+    here; its own generator, so the pair order is the same whatever the source).
+    """
+    if not config.sft_weight:
+        return None
+    if config.sft_data == "chosen":
+        return lambda policy, batch, pol_good: chosen_sft_term(pol_good, batch)
+    if config.sft_data == "pretraining":
+        rng, data = np.random.default_rng((config.seed, 1)), checkpoint_training_data(init)
+        train_set = cached_character_set(
+            data.train_count,
+            data.train_seed_start,
+            progress=progress,
+            shape=data.zoo_shape,
+            families=data.training_families,
+        )
+        return lambda policy, batch, pol_good: pretraining_sft_term(
+            policy, train_set, tokenizer, len(batch["chars"]), rng
+        )
+    return lambda policy, batch, pol_good: sft_term(policy, prefs, tokenizer, batch["chars"])
+
+
+class _StepLog:
+    """The training rows of :func:`post_train`: per-step figures averaged over ``every`` steps."""
+
+    def __init__(self, log: JsonlLog, every: int, t0: float):
+        self.log, self.every, self.t0 = log, every, t0
+        self.rows: list[dict[str, float]] = []
+
+    def add(self, done: int, total: int, row: dict, lr: float, grad_norm: float) -> None:
+        self.rows.append(row)
+        if done % self.every == 0 or done == total:
+            means = {k: round(float(np.mean([r[k] for r in self.rows])), 5) for k in row}
+            self.log.write(
+                {
+                    "kind": "train",
+                    "step": done,
+                    **means,
+                    "lr": lr,
+                    "grad_norm": round(grad_norm, 4),
+                    "seconds": round(time.perf_counter() - self.t0, 1),
+                }
+            )
+            self.rows = []
+
+
 def _validate(model, seed_start: int, count: int) -> dict:
     report, extra, _ = evaluate_on_zoo(model, seed_start, count, progress=False)
     means = report.summary(extra)
@@ -257,6 +312,10 @@ def post_train(
     device="cpu",
 ) -> dict:
     """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
+
+    The paper's loop (DESIGN §6): each step a batch of pairs, the DPO term of
+    :data:`DPO_TERMS` chosen by ``config.loss`` plus lambda times the SFT term of
+    :func:`sft_source` chosen by ``config.sft_data``; the variants are those two parts.
 
     Parameters
     ----------
@@ -293,21 +352,15 @@ def post_train(
     )
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
-    if config.sft_data == "pretraining":  # its own generator: the pair order stays the same
-        sft_rng, data = np.random.default_rng((config.seed, 1)), checkpoint_training_data(init)
-        train_set = cached_character_set(
-            data.train_count,
-            data.train_seed_start,
-            progress=progress,
-            shape=data.zoo_shape,
-            families=data.training_families,
-        )
+    dpo_term_of = DPO_TERMS.get(config.loss)  # None for "sft": the ground-truth term alone
+    sft_of = sft_source(config, init, prefs, tokenizer, progress)
     order = np.zeros(0, dtype=np.int64)
     log = JsonlLog(out / RUN_LOG)
     t0 = time.perf_counter()
+    steps = _StepLog(log, log_every, t0)
     first_val = {"kind": "val", "step": 0, **_validate(policy, val_seed_start, val_count)}
     log.write(first_val)
-    last_val, acc_rows = first_val, []
+    last_val = first_val
     for step in tqdm(range(total), desc=f"train-dpo ({config.loss})", disable=not progress):
         if len(order) < config.pairs_per_step:
             order = np.concatenate([order, rng.permutation(len(prefs))])
@@ -318,20 +371,13 @@ def post_train(
         pol_good, pol_bad = pair_log_probs(policy, pb)
         rg = torch.from_numpy(ref_good[idx]).to(pol_good)
         rb = torch.from_numpy(ref_bad[idx]).to(pol_good)
-        if config.loss in DPO_TERMS:
-            dpo_term = DPO_TERMS[config.loss](
-                pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta
-            )
-        else:
-            dpo_term = torch.zeros((), device=pol_good.device)
-        if not config.sft_weight:
-            sft = torch.zeros((), device=pol_good.device)
-        elif config.sft_data == "pretraining":
-            sft = pretraining_sft_term(policy, train_set, tokenizer, len(pb["chars"]), sft_rng)
-        elif config.sft_data == "chosen":
-            sft = chosen_sft_term(pol_good, pb)
-        else:
-            sft = sft_term(policy, prefs, tokenizer, pb["chars"])
+        zero = torch.zeros((), device=pol_good.device)
+        dpo_term = (
+            zero
+            if dpo_term_of is None
+            else dpo_term_of(pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta)
+        )
+        sft = zero if sft_of is None else sft_of(policy, pb, pol_good)
         loss = stage2_loss(dpo_term, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -339,31 +385,17 @@ def post_train(
         optimizer.step()
         good_r, bad_r = implicit_rewards(pol_good.detach(), pol_bad.detach(), rg, rb, config.beta)
         margin = good_r - bad_r
-        acc_rows.append(
-            {
-                "loss": loss.item(),
-                "dpo": dpo_term.item(),
-                "sft": sft.item(),
-                "margin": float(margin.mean()),
-                "accuracy": float((margin > 0).float().mean()),
-                "chosen": float(good_r.mean()),
-                "rejected": float(bad_r.mean()),
-            }
-        )
+        row = {
+            "loss": loss.item(),
+            "dpo": dpo_term.item(),
+            "sft": sft.item(),
+            "margin": float(margin.mean()),
+            "accuracy": float((margin > 0).float().mean()),
+            "chosen": float(good_r.mean()),
+            "rejected": float(bad_r.mean()),
+        }
         done = step + 1
-        if done % log_every == 0 or done == total:
-            row = {k: round(float(np.mean([r[k] for r in acc_rows])), 5) for k in acc_rows[0]}
-            log.write(
-                {
-                    "kind": "train",
-                    "step": done,
-                    **row,
-                    "lr": config.learning_rate(step, total),
-                    "grad_norm": round(float(grad_norm), 4),
-                    "seconds": round(time.perf_counter() - t0, 1),
-                }
-            )
-            acc_rows = []
+        steps.add(done, total, row, config.learning_rate(step, total), float(grad_norm))
         if (val_every and done % val_every == 0) or done == total:
             last_val = {
                 "kind": "val",
