@@ -150,7 +150,7 @@ def test_a_limbs_first_joint_keeps_its_place_beside_its_sibling():
     joints = np.array([hip, left, right, [0.2, 0.12, -0.3], [0.2, -0.12, -0.3]])
     skeleton = Skeleton(joints, [-1, 0, 0, 1, 2])
     centred = center_joints(skeleton, field)
-    np.testing.assert_array_equal(centred.joints[1:3], joints[1:3])
+    np.testing.assert_array_equal(centred.joints[:3], joints[:3])  # the root and the limb roots
     # the rule is what keeps them: one pass of the disc search alone would pull them inwards
     from autoconnect_lite.pretrain.refine import _center_pass
 

@@ -24,8 +24,8 @@ the root's towards its children), to the deepest point of that cross-section wit
 which puts a limb's joint on the limb's centre line and keeps where along the limb the model
 put it. Each move turns the bones next to it, so the centring repeats (``iterations``, until
 no joint moves) before the snap follows. An artist's (and the zoo's) joints sit near the middle of the
-limb, so the truth moves little under it. A limb's first joint (one of several children, the
-top of a leg or an arm) is left where it is: the deepest point of the body it leaves is the
+limb, so the truth moves little under it. The root (no bone of its own) and a limb's first
+joint (one of several children, the top of a leg or an arm) are left where they are: the deepest point of the body it leaves is the
 body's middle, where two legs' roots would meet.
 
 Explained in lesson 02; a stage of ``rig`` and ``evaluate-rig`` (``--refine``).
@@ -205,7 +205,8 @@ def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions
     normal = bone_directions(skeleton)
     # a limb's first joint (one of several children) stays: the middle of the body it leaves
     # is not its place (two legs' roots would meet there)
-    siblings = np.array([len(skeleton.children[p]) if p >= 0 else 1 for p in skeleton.parents])
+    # and the root stays: it has no bone of its own to be centred across
+    siblings = np.array([len(skeleton.children[p]) if p >= 0 else 0 for p in skeleton.parents])
     has = np.flatnonzero((np.linalg.norm(normal, axis=1) > 0) & (siblings == 1))
     if len(has) == 0:
         return skeleton
