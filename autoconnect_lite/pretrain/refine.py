@@ -45,6 +45,12 @@ from ..skeleton import Skeleton
 REFINEMENTS = ("none", "snap", "center")
 
 
+def _check(name: str, value, ok: bool, wanted: str) -> None:
+    """A setting's one-line error: ``name must be a number {wanted}, got value``."""
+    if not ok:
+        raise ValueError(f"{name} must be a number {wanted}, got {value}")
+
+
 @dataclass(frozen=True)
 class SnapOptions:
     """Settings of :func:`snap_joints` (normalized frame: the longest side of the mesh is 1).
@@ -66,12 +72,9 @@ class SnapOptions:
     grid: int = 9
 
     def __post_init__(self):
-        if not (np.isfinite(self.radius) and self.radius > 0):
-            raise ValueError(f"snap radius must be a positive number, got {self.radius}")
-        if not (np.isfinite(self.near) and self.near >= 0):
-            raise ValueError(f"snap near must be a number >= 0, got {self.near}")
-        if self.grid < 2:
-            raise ValueError(f"snap grid must be >= 2, got {self.grid}")
+        _check("snap radius", self.radius, np.isfinite(self.radius) and self.radius > 0, "> 0")
+        _check("snap near", self.near, np.isfinite(self.near) and self.near >= 0, ">= 0")
+        _check("snap grid", self.grid, self.grid >= 2, ">= 2")
 
     def offsets(self) -> np.ndarray:
         """(G, 3) candidate offsets: the grid points inside the ball of ``radius``."""
@@ -135,12 +138,9 @@ class CenterOptions:
     iterations: int = 10
 
     def __post_init__(self):
-        if not (np.isfinite(self.radius) and self.radius > 0):
-            raise ValueError(f"centre radius must be a positive number, got {self.radius}")
-        if self.rings < 1:
-            raise ValueError(f"centre rings must be >= 1, got {self.rings}")
-        if self.iterations < 1:
-            raise ValueError(f"centre iterations must be >= 1, got {self.iterations}")
+        _check("centre radius", self.radius, np.isfinite(self.radius) and self.radius > 0, "> 0")
+        _check("centre rings", self.rings, self.rings >= 1, ">= 1")
+        _check("centre iterations", self.iterations, self.iterations >= 1, ">= 1")
 
     def disc(self) -> np.ndarray:
         """(G, 2) candidate offsets in the disc's plane: its centre and ``rings`` rings."""
