@@ -7,11 +7,14 @@ from __future__ import annotations
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from autoconnect_lite.paper import catalogue, scoreboard, shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES, PairedChange
-from autoconnect_lite.paths import CHECKPOINTS
+from autoconnect_lite.paths import CHECKPOINTS, REPO_ROOT
+
+NOTEBOOKS = REPO_ROOT / "notebooks"
 
 #: Each claim's shipped file, its baseline and method as the file names them, and the
 #: metric the row compares.
@@ -29,7 +32,7 @@ def stored(source: str) -> dict:
 
 def test_the_board_has_the_four_claims_in_lesson_order():
     assert [c.key for c in scoreboard.CLAIMS] == list(SOURCES)
-    lessons = [c.lessons[0] for c in scoreboard.CLAIMS]
+    lessons = [next(iter(c.lessons)) for c in scoreboard.CLAIMS]
     assert lessons == sorted(lessons)
     for c in scoreboard.CLAIMS:  # each compares a metric the paper's own table reports
         table, method, baseline = c.paper
@@ -94,7 +97,7 @@ def test_a_lesson_row_carries_its_live_figure():
     assert [c.key for c in board.claims] == ["skinning"]
     (line,) = board.markdown().splitlines()[2:]
     assert "-0.0200 [-0.0300, -0.0100] (live, 12 characters; as the paper)" in line
-    assert scoreboard.row("05", live=-0.5).live["skinning"].change == -0.5
+    assert scoreboard.row("05", live=-0.5).live["skinning"]["05"].change == -0.5
     assert [c.key for c in scoreboard.row("03").claims] == ["dpo"]  # the reward feeds DPO
     with pytest.raises(KeyError, match="no claim '06'"):
         scoreboard.row("06")
@@ -102,6 +105,65 @@ def test_a_lesson_row_carries_its_live_figure():
         scoreboard.row("05", live=float("nan"))
     with pytest.raises(KeyError, match="not on this board"):
         scoreboard.board(live={"speed": 1.0})
+
+
+def test_a_live_change_is_the_paired_means_and_their_interval():
+    baseline = np.array([0.05, 0.04, np.nan, 0.06, 0.03])
+    method = np.array([0.04, 0.035, 0.02, 0.05, 0.025])
+    fig = scoreboard.live_change(baseline, method)
+    kept = ~np.isnan(baseline)  # the character without a baseline value is left out
+    assert fig.count == 4 and fig.unit == "characters" and fig.source == "live"
+    assert fig.before == pytest.approx(baseline[kept].mean())
+    assert fig.after == pytest.approx(method[kept].mean())
+    assert fig.change == pytest.approx(fig.after - fig.before)
+    assert fig.lo <= fig.change <= fig.hi < 0  # every kept character improved
+    (line,) = scoreboard.row("05", live=fig).markdown().splitlines()[2:]
+    assert "0.0450 → 0.0375: -0.0075 [" in line and "(live, 4 characters; as the paper)" in line
+    assert "geodesic-aware − k-nearest selection, both trained live" in line
+    pairs = scoreboard.live_change([0.05, 0.06], [0.04, 0.07], unit="pairs")
+    assert "(live, 2 pairs; no clear change)" in scoreboard.row("03", live=pairs).markdown()
+    with pytest.raises(ValueError, match="one length"):
+        scoreboard.live_change([0.1, 0.2], [0.1])
+    with pytest.raises(ValueError, match="measured live"):
+        scoreboard.row("05", live=scoreboard.claim("skinning")[0].shipped())
+
+
+def test_a_claim_two_lessons_fill_carries_a_live_figure_for_each():
+    (dpo,) = scoreboard.claim("dpo")
+    assert list(dpo.lessons) == ["03", "04"]
+    reward = scoreboard.live_change([0.05, 0.06, 0.07], [0.03, 0.04, 0.05], unit="pairs")
+    board = scoreboard.board(live={"03": reward, "04_reward_guided_dpo": 0.001})
+    assert set(board.live["dpo"]) == {"03", "04"}
+    line = next(line for line in board.markdown().splitlines() if "DPO" in line)
+    live = line.split(" | ")[4]  # the live column, one figure per lesson
+    first, second = live.split("<br>")
+    assert first.startswith("03, chosen − rejected") and "(live, 3 pairs; as the paper)" in first
+    assert second.startswith("04, reward-weighted DPO − its start") and "the opposite" in second
+    assert "not measured here" not in live
+    only = scoreboard.row("03", live=reward)
+    assert set(only.live["dpo"]) == {"03"}
+    with pytest.raises(
+        ValueError, match="filled by lessons 03, 04: key its live figures by lesson"
+    ):
+        scoreboard.board(live={"dpo": -0.001})
+    with pytest.raises(ValueError, match="by lesson"):
+        scoreboard.row("dpo", live=-0.001)
+    with pytest.raises(ValueError, match="two live figures for lesson 04"):
+        scoreboard.board(live={"04": -0.001, "04_reward_guided_dpo": -0.002})
+    # a claim one lesson fills may still be keyed by its name
+    assert set(scoreboard.board(live={"tokens": -3.0}).live["tokens"]) == {"01"}
+
+
+def test_every_lesson_on_the_board_fills_its_row_live():
+    lessons = {lesson: c.key for c in scoreboard.CLAIMS for lesson in c.lessons}
+    for lesson in lessons:
+        (notebook,) = NOTEBOOKS.glob(f"{lesson}_*.ipynb")
+        code = "\n".join(
+            "".join(cell["source"])
+            for cell in json.loads(notebook.read_text())["cells"]
+            if cell["cell_type"] == "code"
+        )
+        assert f'scoreboard.row("{lesson}", live=' in code, f"{notebook.name} fills no row"
 
 
 @pytest.mark.parametrize("key", ["tokens", "dpo", "skinning"])

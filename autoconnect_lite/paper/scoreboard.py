@@ -4,12 +4,16 @@ lesson measured live and what the shipped checkpoints show, with its interval.
 Each claim is one row. The paper's figure is the change the paper's own table reports
 (:data:`~.tables.PAPER_TABLES`); the shipped figure is read from the JSON stored beside the
 checkpoints by :mod:`.shipped`'s readers each time the board is drawn, so the board follows
-the checkpoints when they are retrained; the live figure is what the lesson that fills the
-row has just measured (a :class:`~.tables.PairedChange`, or a number), passed in.
+the checkpoints when they are retrained; the live figures are what the lessons that fill the
+row have just measured (per-character values through :func:`live_change`, a
+:class:`~.tables.PairedChange`, or a number), passed in, one per lesson: a claim two lessons
+fill (the reward of lesson 03 and the DPO of lesson 04) carries a live figure for each, and
+each lesson says what its own live run compared (:attr:`Claim.lessons`).
 
     from autoconnect_lite.paper import scoreboard
     scoreboard.board()                   # every claim (lessons 00 and 07)
     scoreboard.row("04", live=change)    # the row lesson 04 fills, with its live figure
+    scoreboard.row("01", live=scoreboard.live_change(magic_lengths, ours_lengths))
 
 A missing or malformed shipped file stops the board with a one-line error naming the file.
 
@@ -21,9 +25,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TypeAlias
+
+import numpy as np
 
 from ..paths import CHECKPOINTS
-from ..scoring.reports import PERCENT_KEYS
+from ..scoring.reports import PERCENT_KEYS, paired_bootstrap
 from .shipped import (
     TOKENIZATION_ABLATION,
     dpo_effect,
@@ -46,10 +53,14 @@ class Figure:
     lo, hi : float
         Its 95 % paired bootstrap interval (NaN when none is stored).
     count : int
-        Characters (0 for the paper's figures, measured on its own test sets).
+        Characters (0 for the paper's figures, measured on its own test sets), or the
+        ``unit`` counted.
     source : str
         Where it comes from: a shipped file (relative to ``data_samples/checkpoints``), the
         paper's table, or ``"live"``.
+    unit : str
+        What ``count`` counts (``"characters"``; a live figure over preference pairs counts
+        ``"pairs"``).
     """
 
     before: float
@@ -59,6 +70,7 @@ class Figure:
     hi: float
     count: int
     source: str
+    unit: str = "characters"
 
     @property
     def has_interval(self) -> bool:
@@ -75,8 +87,9 @@ class Claim:
         ``"tokens"``, ``"tokenization"``, ``"dpo"`` or ``"skinning"``.
     statement : str
         The claim, in the paper's terms.
-    lessons : tuple of str
-        The lessons that fill this row (``"01"``).
+    lessons : mapping of str to str
+        The lessons that fill this row (``"01"``), each with what its live run compares
+        (method − baseline, in the claim's metric).
     metric : str
         The metric the row compares (a key of :mod:`autoconnect_lite.scoring.reports`, or
         ``"mean_tokens"``); lower is better for those in :data:`~.tables.LOWER_IS_BETTER`.
@@ -91,7 +104,7 @@ class Claim:
 
     key: str
     statement: str
-    lessons: tuple[str, ...]
+    lessons: Mapping[str, str]
     metric: str
     paper: tuple[str, str, str]
     comparison: str
@@ -169,7 +182,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "tokens",
         "connectivity-preserving tokens write a skeleton in fewer tokens (Table 3)",
-        ("01",),
+        {"01": "Auto-Connect − Magic-hier tokens of the lesson's zoo skeletons"},
         "mean_tokens",
         ("tokens", "Ours", "MagicArticulate"),
         "Auto-Connect − Magic-hier, tokens per skeleton (shipped: decoded ones)",
@@ -178,7 +191,10 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "tokenization",
         "the tokenization gives more accurate skeletons than MagicArticulate's (Table 1)",
-        ("02",),
+        {
+            "02": "`rigformer` − `rigformer_magic_hier` (unconstrained), greedy, decoded live "
+            "on the lesson's test characters"
+        },
         "cd_j2j",
         ("rigging", "Ours", "Magic-hier"),
         "Auto-Connect − Magic-hier tokens, same model and recipe",
@@ -187,7 +203,11 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "dpo",
         "reward-guided DPO with the topology-aware reward improves the skeletons (Table 4)",
-        ("03", "04"),
+        {
+            "03": "chosen − rejected skeleton of the preference pairs the reward keeps (what "
+            "DPO is taught to move towards)",
+            "04": "reward-weighted DPO − its start, decoded live on the lesson's test characters",
+        },
         "cd_j2j",
         ("dpo", "Ours", "w/o DPO"),
         "reward-weighted DPO − its pre-trained start",
@@ -196,7 +216,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "skinning",
         "the geodesic-aware bone-probability module improves skinning (Table 2)",
-        ("05",),
+        {"05": "geodesic-aware − k-nearest selection, both trained live, on validation characters"},
         "avg_l1",
         ("skinning", "RigNet*", "RigNet"),
         "geodesic-aware − k-nearest bone selection",
@@ -252,7 +272,7 @@ def _change(metric: str, figure: Figure) -> str:
 
 def _cell(claim: Claim, figure: Figure, judge: bool = True) -> str:
     m = claim.metric
-    where = f", {figure.count} characters" if figure.count else ""
+    where = f", {figure.count} {figure.unit}" if figure.count else ""
     judged = f"; {verdict(claim, figure)}" if judge else ""
     return (
         f"{_value(m, figure.before)} → {_value(m, figure.after)}: {_change(m, figure)} "
@@ -260,24 +280,72 @@ def _cell(claim: Claim, figure: Figure, judge: bool = True) -> str:
     )
 
 
-def live_figure(live: PairedChange | float) -> Figure:
-    """A lesson's live measurement as a :class:`Figure`: a paired change (with its interval)
-    or a bare change."""
+def live_change(baseline, method, unit: str = "characters") -> Figure:
+    """A live paired comparison: the means of two sets of per-item values measured now, the
+    change and its 95 % paired bootstrap interval
+    (:func:`~autoconnect_lite.scoring.reports.paired_bootstrap`).
+
+    Parameters
+    ----------
+    baseline, method : (N,) array_like of float
+        One value per character (or per ``unit``), the same items in the same order; items
+        where either value is NaN (a failed decode's distance) are left out.
+    unit : str
+        What the items are (``"characters"``, ``"pairs"``).
+
+    Returns
+    -------
+    Figure
+        ``before``/``after`` the two means over the items kept, ``count`` those items,
+        ``source`` ``"live"``.
+
+    Raises
+    ------
+    ValueError
+        When the two do not pair up (other lengths, not 1-D) or no item has both values.
+    """
+    a = np.asarray(baseline, dtype=np.float64)
+    b = np.asarray(method, dtype=np.float64)
+    change, lo, hi = paired_bootstrap(a, b)
+    keep = ~(np.isnan(a) | np.isnan(b))
+    before, after = float(a[keep].mean()), float(b[keep].mean())
+    return Figure(before, after, change, lo, hi, int(keep.sum()), "live", unit)
+
+
+def live_figure(live: Figure | PairedChange | float) -> Figure:
+    """A lesson's live measurement as a :class:`Figure`: one from :func:`live_change`, a
+    paired change (with its interval) or a bare change."""
+    nan = float("nan")
+    if isinstance(live, Figure):
+        if live.source != "live":
+            raise ValueError(f"a live figure must be measured live, got one from {live.source}")
+        return live
     if isinstance(live, PairedChange):
-        nan = float("nan")
         return Figure(nan, nan, live.mean_diff, live.lo, live.hi, live.count, "live")
     value = float(live)
     if not math.isfinite(value):
         raise ValueError(f"a live figure must be a finite number, got {live!r}")
-    nan = float("nan")
     return Figure(nan, nan, value, nan, nan, 0, "live")
 
 
-def _live_cell(claim: Claim, figure: Figure | None) -> str:
-    if figure is None:
+def _live_text(claim: Claim, lesson: str, figure: Figure) -> str:
+    m = claim.metric
+    where = f", {figure.count} {figure.unit}" if figure.count else ""
+    means = (
+        ""
+        if math.isnan(figure.before)
+        else f"{_value(m, figure.before)} → {_value(m, figure.after)}: "
+    )
+    return (
+        f"{lesson}, {claim.lessons[lesson]}: {means}{_change(m, figure)} "
+        f"(live{where}; {verdict(claim, figure)})"
+    )
+
+
+def _live_cell(claim: Claim, figures: Mapping[str, Figure]) -> str:
+    if not figures:
         return "not measured here"
-    where = f", {figure.count} characters" if figure.count else ""
-    return f"{_change(claim.metric, figure)} (live{where}; {verdict(claim, figure)})"
+    return "<br>".join(_live_text(claim, lesson, figures[lesson]) for lesson in sorted(figures))
 
 
 @dataclass(frozen=True)
@@ -289,8 +357,8 @@ class Board:
     claims : tuple of Claim
     paper, shipped : dict of str to Figure
         Claim key to the paper's and the shipped figure.
-    live : dict of str to Figure
-        Claim key to the live figure, for the rows a lesson measured.
+    live : dict of str to dict of str to Figure
+        Claim key to the live figures measured, by lesson (``{"dpo": {"03": ...}}``).
     """
 
     claims: tuple[Claim, ...]
@@ -309,8 +377,8 @@ class Board:
         for c in self.claims:
             lines.append(
                 f"| {c.statement} | {', '.join(c.lessons)} | {c.comparison}, `{c.metric}` | "
-                f"{_cell(c, self.paper[c.key], judge=False)} | {_live_cell(c, self.live.get(c.key))} | "
-                f"{_cell(c, self.shipped[c.key])} |"
+                f"{_cell(c, self.paper[c.key], judge=False)} | "
+                f"{_live_cell(c, self.live.get(c.key, {}))} | {_cell(c, self.shipped[c.key])} |"
             )
         return "\n".join(lines)
 
@@ -322,44 +390,68 @@ class Board:
         return {c.key: verdict(c, self.shipped[c.key]) for c in self.claims}
 
 
-def _board(claims: tuple[Claim, ...], live: Mapping[str, PairedChange | float]) -> Board:
-    keys = {c.key for c in claims}
-    unknown = sorted(set(live) - keys)
-    if unknown:
-        raise KeyError(f"live figures for claims not on this board: {unknown}")
+def _lesson_of(claims: tuple[Claim, ...], name: str) -> tuple[Claim, str]:
+    """The claim and lesson a live figure keyed ``name`` (a lesson or a claim key) fills."""
+    for c in claims:
+        if name[:2] in c.lessons:
+            return c, name[:2]
+        if name == c.key:
+            if len(c.lessons) != 1:
+                raise ValueError(
+                    f"claim {name!r} is filled by lessons {', '.join(c.lessons)}: "
+                    "key its live figures by lesson"
+                )
+            return c, next(iter(c.lessons))
+    raise KeyError(
+        f"live figures for claims not on this board: {name!r} "
+        f"(the board's claims: {', '.join(c.key for c in claims)})"
+    )
+
+
+#: What a lesson may pass as its live figure.
+LiveFigure: TypeAlias = Figure | PairedChange | float
+
+
+def _board(claims: tuple[Claim, ...], live: Mapping[str, LiveFigure]) -> Board:
+    by_claim: dict[str, dict[str, Figure]] = {}
+    for name, value in live.items():
+        c, lesson = _lesson_of(claims, str(name))
+        if lesson in by_claim.get(c.key, {}):
+            raise ValueError(f"two live figures for lesson {lesson} of claim {c.key!r}")
+        by_claim.setdefault(c.key, {})[lesson] = live_figure(value)
     return Board(
         claims,
         {c.key: c.paper_figure() for c in claims},
         {c.key: c.shipped() for c in claims},
-        {k: live_figure(v) for k, v in live.items()},
+        by_claim,
     )
 
 
-def board(live: Mapping[str, PairedChange | float] | None = None) -> Board:
+def board(live: Mapping[str, LiveFigure] | None = None) -> Board:
     """Every claim: the paper, the shipped checkpoints and any live figures given.
 
     Parameters
     ----------
-    live : mapping of str to PairedChange or float, optional
-        Claim key to a change measured now (in the claim's metric, method − baseline).
+    live : mapping of str to Figure, PairedChange or float, optional
+        A lesson (``"03"``), or the key of a claim one lesson fills (``"tokens"``), to a
+        change measured now (in the claim's metric, method − baseline).
     """
     return _board(CLAIMS, dict(live or {}))
 
 
-def row(lesson: str, live: PairedChange | float | None = None) -> Board:
+def row(lesson: str, live: LiveFigure | None = None) -> Board:
     """The row a lesson fills (``"04"``; or a claim's key), with its live figure.
 
     Parameters
     ----------
     lesson : str
         A lesson number (``"01"``, or the notebook's stem) or a claim key.
-    live : PairedChange or float, optional
-        The change the lesson measured, in the claim's metric (method − baseline).
+    live : Figure, PairedChange or float, optional
+        The change the lesson measured, in the claim's metric (method − baseline):
+        :func:`live_change` of its per-character values, a paired change or a bare number.
     """
     claims = claim(lesson)
-    if live is not None and len(claims) != 1:
-        raise ValueError(f"{lesson!r} fills {len(claims)} rows; give live figures to board()")
-    return _board(claims, {} if live is None else {claims[0].key: live})
+    return _board(claims, {} if live is None else {lesson: live})
 
 
 __all__ = [
@@ -369,6 +461,7 @@ __all__ = [
     "Figure",
     "board",
     "claim",
+    "live_change",
     "live_figure",
     "row",
     "verdict",
