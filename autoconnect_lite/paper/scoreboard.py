@@ -17,7 +17,8 @@ each lesson says what its own live run compared (:attr:`Claim.lessons`).
 
 A missing or malformed shipped file stops the board with a one-line error naming the file.
 
-Introduced in lesson 00; each lesson with a claim fills its row; lesson 07 shows the board.
+Explained in lesson 00, which introduces the board; each lesson with a claim fills its row; lesson
+07 shows the board.
 """
 
 from __future__ import annotations
