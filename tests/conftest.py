@@ -31,6 +31,47 @@ def make_tube_character(n_joints: int = 4, radius: float = 0.08) -> Character:
     return Character(mesh, skeleton, weights, family="tube")
 
 
+def handmade_preference_set(model):
+    """Two zoo characters, each with one pair: its ground truth (reward 5) preferred over
+    ``model``'s greedy output (scored), on 256 points (the data cache must be set, e.g. by
+    the ``cache`` fixture)."""
+    from autoconnect_lite.dpo.preferences import PreferenceSet
+    from autoconnect_lite.pretrain.data import cached_character_set
+    from autoconnect_lite.pretrain.sample import decode_prediction, generate
+    from autoconnect_lite.reward import RewardModel
+    from autoconnect_lite.tokenizer import make_tokenizer
+
+    tokenizer = make_tokenizer("autoconnect")
+    data = cached_character_set(2, 0, progress=False)
+    pts = np.concatenate([data.points[:, :256], data.normals[:, :256]], axis=2).astype(np.float32)
+    gts = [tokenizer.encode(data.skeleton(c)) for c in range(2)]
+    bads = generate(model, pts, 1)
+    width = max(len(s) for s in gts + bads)
+    pad = lambda s: s + [tokenizer.PAD] * (width - len(s))
+    rewards = np.array(
+        [
+            [
+                5.0,
+                RewardModel(data.skeleton(c)).totals(
+                    [decode_prediction(bads[c], tokenizer).skeleton]
+                )[0],
+            ]
+            for c in range(2)
+        ]
+    )
+    return PreferenceSet(
+        families=data.families,
+        seeds=data.seeds,
+        points=pts,
+        gt_tokens=np.array([pad(s) for s in gts]),
+        candidate_tokens=np.array([[pad(gts[c]), pad(bads[c])] for c in range(2)]),
+        rewards=rewards,
+        pairs=np.array([[0, 0, 1], [1, 0, 1]]),
+        pad=tokenizer.PAD,
+        config={"threshold": 3.0, "margin": 0.5},
+    )
+
+
 @pytest.fixture
 def cache(tmp_path, monkeypatch):
     """A fresh, empty data cache folder (``AUTOCONNECT_CACHE``) for one test."""

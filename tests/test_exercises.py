@@ -255,14 +255,26 @@ def pairs_with_a_strict_margin(rewards, threshold=3.0, margin=0.5):
 
 
 def dpo_loss_naive_sigmoid(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
-    with np.errstate(over="ignore", divide="ignore"):
-        return float(np.mean(-np.log(1 / (1 + np.exp(-beta * margin))) * (r_good - r_bad)))
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)  # log(sigmoid) is -inf at -3000
+    return (-torch.log(torch.sigmoid(beta * margin)) * (r_good - r_bad)).mean()
 
 
 def plain_dpo_loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
     margin = (pol_good - ref_good) - (pol_bad - ref_bad)
-    return float(np.mean(np.logaddexp(0.0, -beta * margin)))
+    return -F.logsigmoid(beta * margin).mean()
+
+
+def dpo_loss_in_numpy(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    # the right value, but a float: no gradient reaches the policy
+    margin = ((pol_good - ref_good) - (pol_bad - ref_bad)).detach().numpy()
+    return float(np.mean(np.logaddexp(0.0, -beta * margin) * (r_good - r_bad).numpy()))
+
+
+def dpo_loss_detached(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    # the right value, but the preferred side's log-probability is cut off from the gradient
+    return solution("my_dpo_loss")(
+        pol_good.detach(), pol_bad, ref_good, ref_bad, r_good, r_bad, beta
+    )
 
 
 def gradient_without_beta(margin, gap, beta=0.3):
@@ -331,7 +343,7 @@ WRONG_ANSWERS = {
     "my_cd_j2b": [cd_j2b_own_bones],
     "my_reward": [reward_without_the_clamp],
     "my_preference_pairs": [pairs_with_a_strict_margin],
-    "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss],
+    "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss, dpo_loss_in_numpy, dpo_loss_detached],
     "my_margin_gradient": [gradient_without_beta],
     "my_segment_distance": [distance_to_the_line],
     "my_select_joints": [the_least_probable_joints, the_right_joints_least_probable_first],
@@ -469,6 +481,52 @@ def test_lesson_03s_ranking_uses_the_chosen_reward():
 
     chosen = yours_or_library(check_reward(jitter_loving), jitter_loving, library_reward)
     assert rank_candidates(candidates, gt, chosen)[0].tolist() == [0, 2, 1]
+
+
+def test_lesson_04s_live_post_training_trains_with_the_chosen_loss(cache, tmp_path):
+    from conftest import handmade_preference_set
+
+    from autoconnect_lite.dpo import reward_weighted_dpo_loss
+    from autoconnect_lite.dpo.post_train import DPOConfig, post_train
+    from autoconnect_lite.exercises.dpo import check_dpo_loss
+    from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
+
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    init = save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "tiny")
+    prefs = handmade_preference_set(load_checkpoint(init))
+    config = DPOConfig(sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=3, pairs_per_step=2)
+
+    def dpo_column(name, term=None):
+        out = tmp_path / name
+        summary = post_train(
+            init,
+            prefs,
+            config,
+            out,
+            log_every=1,
+            val_every=0,
+            val_count=1,
+            progress=False,
+            dpo_term=term,
+        )
+        assert summary["dpo_term_given"] == (term is not None)
+        rows = [json.loads(line) for line in (out / "train_log.jsonl").read_text().splitlines()]
+        return [r["dpo"] for r in rows if r["kind"] == "train"]
+
+    default = dpo_column("default")
+    fallback = yours_or_library(check_dpo_loss(stub), stub, reward_weighted_dpo_loss)
+    assert not fallback.yours and dpo_column("fallback", fallback) == default
+    right = solution("my_dpo_loss")
+    np.testing.assert_allclose(dpo_column("right", right), default, rtol=1e-5)
+    chosen = yours_or_library(
+        check_dpo_loss(plain_dpo_loss), plain_dpo_loss, reward_weighted_dpo_loss
+    )
+    assert chosen.yours and not chosen.result.passed
+    plain = dpo_column("plain", chosen)  # no reward gap: other values from the first step on
+    assert not np.allclose(plain, default, rtol=1e-3)
+    with pytest.raises(ValueError, match="sft"):
+        post_train(init, prefs, DPOConfig(loss="sft"), tmp_path / "sft", dpo_term=right)
 
 
 def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():

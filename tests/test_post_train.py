@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from conftest import handmade_preference_set
 
 from autoconnect_lite.cli import main
 from autoconnect_lite.dpo.pairs import preference_pairs
@@ -131,47 +132,12 @@ def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint)
         PreferenceSet.load(cache / "bad.npz")
 
 
-def _handmade_pairs(cache, model) -> PreferenceSet:
-    """Two characters: the ground truth preferred over the untrained model's greedy output."""
-    from autoconnect_lite.pretrain.sample import generate
-
-    tokenizer = make_tokenizer("autoconnect")
-    data = cached_character_set(2, 0, progress=False)
-    pts = np.concatenate([data.points[:, :256], data.normals[:, :256]], axis=2).astype(np.float32)
-    gts = [tokenizer.encode(data.skeleton(c)) for c in range(2)]
-    bads = generate(model, pts, 1)
-    width = max(len(s) for s in gts + bads)
-    pad = lambda s: s + [tokenizer.PAD] * (width - len(s))
-    rewards = np.array(
-        [
-            [
-                5.0,
-                RewardModel(data.skeleton(c)).totals(
-                    [decode_prediction(bads[c], tokenizer).skeleton]
-                )[0],
-            ]
-            for c in range(2)
-        ]
-    )
-    return PreferenceSet(
-        families=data.families,
-        seeds=data.seeds,
-        points=pts,
-        gt_tokens=np.array([pad(s) for s in gts]),
-        candidate_tokens=np.array([[pad(gts[c]), pad(bads[c])] for c in range(2)]),
-        rewards=rewards,
-        pairs=np.array([[0, 0, 1], [1, 0, 1]]),
-        pad=tokenizer.PAD,
-        config={"threshold": 3.0, "margin": 0.5},
-    )
-
-
 @pytest.mark.parametrize("loss", ["reward_weighted", "plain", "ipo", "dpo_positive"])
 def test_dpo_raises_the_preferred_sequence_relative_to_the_reference(
     cache, tiny_checkpoint, tmp_path, loss
 ):
     ref = load_checkpoint(tiny_checkpoint)
-    prefs = _handmade_pairs(cache, ref)
+    prefs = handmade_preference_set(ref)
     config = DPOConfig(
         loss=loss, sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=12, pairs_per_step=2
     )
@@ -309,7 +275,7 @@ def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache,
     start = save_checkpoint(
         RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "start", {"data": data.to_dict()}
     )
-    prefs = _handmade_pairs(cache, load_checkpoint(start))
+    prefs = handmade_preference_set(load_checkpoint(start))
     tokenizer = make_tokenizer("autoconnect")
 
     @torch.no_grad()
@@ -354,7 +320,7 @@ def test_the_chosen_sft_term_is_the_loss_of_each_pairs_preferred_candidate(cache
     )
 
     model = load_checkpoint(tiny_checkpoint)
-    prefs = _handmade_pairs(cache, model)  # candidate 0 of each character is its ground truth
+    prefs = handmade_preference_set(model)  # candidate 0 of each character is its ground truth
     tokenizer = make_tokenizer("autoconnect")
     both = np.array([0, 1])
 

@@ -310,12 +310,13 @@ def post_train(
     val_seed_start: int = VAL_SEED_START,
     progress: bool = True,
     device="cpu",
+    dpo_term: Callable[..., torch.Tensor] | None = None,
 ) -> dict:
     """Fine-tune the checkpoint ``init`` on preference pairs; write a checkpoint to ``out``.
 
     The paper's loop (DESIGN §6): each step a batch of pairs, the DPO term of
-    :data:`DPO_TERMS` chosen by ``config.loss`` plus lambda times the SFT term of
-    :func:`sft_source` chosen by ``config.sft_data``; the variants are those two parts.
+    :data:`DPO_TERMS` chosen by ``config.loss`` (or ``dpo_term``) plus lambda times the SFT
+    term of :func:`sft_source` chosen by ``config.sft_data``; the variants are those two parts.
 
     Parameters
     ----------
@@ -333,6 +334,11 @@ def post_train(
     progress : bool
     device : str or torch.device
         Where the policy trains (the saved checkpoint is device-free safetensors).
+    dpo_term : callable, optional
+        The DPO term in place of ``DPO_TERMS[config.loss]``, called as those are,
+        ``dpo_term(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta)`` on (P,)
+        tensors, returning a scalar tensor to differentiate (lesson 04 trains with the
+        student's loss this way). The summary's ``dpo_term_given`` records it.
 
     Returns
     -------
@@ -340,6 +346,8 @@ def post_train(
     """
     if len(prefs) == 0:
         raise ValueError("the preference set holds no pairs: nothing to train on")
+    if dpo_term is not None and config.loss == "sft":
+        raise ValueError("dpo_term was given, but loss 'sft' trains without a DPO term")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
@@ -352,7 +360,8 @@ def post_train(
     )
     total = config.total_steps(len(prefs))
     rng = np.random.default_rng(config.seed)
-    dpo_term_of = DPO_TERMS.get(config.loss)  # None for "sft": the ground-truth term alone
+    given = dpo_term is not None
+    dpo_term_of = dpo_term if given else DPO_TERMS.get(config.loss)  # None for "sft"
     sft_of = sft_source(config, init, prefs, tokenizer, progress)
     order = np.zeros(0, dtype=np.int64)
     log = JsonlLog(out / RUN_LOG)
@@ -372,13 +381,13 @@ def post_train(
         rg = torch.from_numpy(ref_good[idx]).to(pol_good)
         rb = torch.from_numpy(ref_bad[idx]).to(pol_good)
         zero = torch.zeros((), device=pol_good.device)
-        dpo_term = (
+        dpo = (
             zero
             if dpo_term_of is None
             else dpo_term_of(pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta)
         )
         sft = zero if sft_of is None else sft_of(policy, pb, pol_good)
-        loss = stage2_loss(dpo_term, sft, config.sft_weight)
+        loss = stage2_loss(dpo, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
@@ -387,7 +396,7 @@ def post_train(
         margin = good_r - bad_r
         row = {
             "loss": loss.item(),
-            "dpo": dpo_term.item(),
+            "dpo": dpo.item(),
             "sft": sft.item(),
             "margin": float(margin.mean()),
             "accuracy": float((margin > 0).float().mean()),
@@ -420,6 +429,7 @@ def post_train(
     write_json(out / "dpo_config.json", dataclasses.asdict(config))
     summary = {
         "loss": config.loss,
+        "dpo_term_given": given,
         "steps": total,
         "pairs": len(prefs),
         "train_seconds": seconds,

@@ -1,8 +1,11 @@
 """Checks of lesson 04's exercises: the reward-weighted DPO loss from log-probabilities
-(DESIGN §6) and its gradient with respect to a pair's margin.
+(DESIGN §6), the term that trains the lesson's live post-training run, and its gradient with
+respect to a pair's margin.
 
 - :func:`check_dpo_loss`: ``my_dpo_loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad,
-  beta)`` against :func:`autoconnect_lite.dpo.reward_weighted_dpo_loss`;
+  beta)`` against :func:`autoconnect_lite.dpo.reward_weighted_dpo_loss`, in value and in its
+  gradients with respect to the policy's log-probabilities (the student's loss is the DPO
+  term of ``post_train(..., dpo_term=)``, so it must be differentiable torch);
 - :func:`check_margin_gradient`: ``my_margin_gradient(margin, gap, beta)`` against
   autograd through the same loss.
 
@@ -11,24 +14,43 @@ Explained in lesson 04.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import torch
 
 from ..dpo.losses import reward_weighted_dpo_loss
-from .checking import Case, CheckResult, Exercise, compare_arrays, compare_numbers, run_cases
+from .checking import (
+    Case,
+    CheckResult,
+    Exercise,
+    compare_arrays,
+    compare_numbers,
+    run_cases,
+    short,
+)
 
 
-def _loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta) -> float:
-    tensors = [
-        torch.as_tensor(np.asarray(a, dtype=np.float64))
-        for a in (pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad)
-    ]
-    return float(reward_weighted_dpo_loss(*tensors, beta=beta))
+def _value_and_gradients(loss, pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta):
+    """``loss`` on copies of the policy's log-probabilities that require gradients: (its
+    value, d/d pol_good, d/d pol_bad), or what ``loss`` returned when it is not a tensor
+    with a gradient (None, a float ...), for the comparison to name."""
+    good = pol_good.detach().clone().requires_grad_(True)
+    bad = pol_bad.detach().clone().requires_grad_(True)
+    out = loss(good, bad, ref_good, ref_bad, r_good, r_bad, beta)
+    if not isinstance(out, torch.Tensor) or out.numel() != 1 or not out.requires_grad:
+        return out
+    grads = torch.autograd.grad(out.sum(), [good, bad], allow_unused=True)
+    return tuple(
+        [float(out)] + [np.zeros(len(pol_good)) if g is None else g.detach().numpy() for g in grads]
+    )
 
 
 def check_dpo_loss(my_dpo_loss) -> CheckResult:
-    """Check ``my_dpo_loss(...) -> float`` (numpy arrays of P pairs in) on the lesson's two
-    pairs, a policy equal to its reference, very confident pairs and random batches."""
+    """Check ``my_dpo_loss(...) -> scalar tensor`` ((P,) float64 tensors in) on the lesson's
+    two pairs, a policy equal to its reference, very confident pairs and random batches: its
+    value, and its gradients with respect to ``pol_good`` and ``pol_bad`` (what training
+    follows)."""
     rng = np.random.default_rng(0)
     lesson = (
         [-50.0, -80.0],
@@ -72,15 +94,42 @@ def check_dpo_loss(my_dpo_loss) -> CheckResult:
         inputs.append((f"a random batch #{k + 1} of {p} pairs", (*logps, r_good, r_bad), 0.3))
     cases = []
     for what, given, beta in inputs:
-        arrays = tuple(np.asarray(a, dtype=np.float64) for a in given)
-        cases.append(Case(what, (*arrays, beta), _loss(*arrays, beta)))
+        tensors = tuple(torch.tensor(a, dtype=torch.float64) for a in given)
+        cases.append(
+            Case(
+                what,
+                (*tensors, beta),
+                _value_and_gradients(reward_weighted_dpo_loss, *tensors, beta),
+            )
+        )
+
+    @functools.wraps(my_dpo_loss)
+    def with_gradients(*args):
+        return _value_and_gradients(my_dpo_loss, *args)
+
+    def compare(got, expected, case):
+        if not isinstance(got, tuple):
+            return (
+                f"expected a scalar torch tensor that carries a gradient (torch operations on "
+                f"the tensors given, such as torch.nn.functional.logsigmoid), got {short(got)}"
+            )
+        problem = compare_numbers(got[0], expected[0])
+        if problem is not None:
+            return f"the loss: {problem}"
+        for name, g, e in zip(("pol_good", "pol_bad"), got[1:], expected[1:], strict=True):
+            problem = compare_arrays(g, e, atol=1e-9, what="pair")
+            if problem is not None:
+                return f"the right loss, but its gradient with respect to {name}: {problem}"
+        return None
+
     return run_cases(
         "Exercise 04.1 (the reward-weighted DPO loss)",
-        my_dpo_loss,
+        with_gradients if callable(my_dpo_loss) else my_dpo_loss,
         cases,
-        lambda got, expected, case: compare_numbers(got, expected),
-        f"my_dpo_loss equals dpo.reward_weighted_dpo_loss on {len(cases)} batches (the lesson's "
-        "pairs, another beta, policy = reference, margins of +-3000, random batches).",
+        compare,
+        f"my_dpo_loss equals dpo.reward_weighted_dpo_loss, value and gradients, on {len(cases)} "
+        "batches (the lesson's pairs, another beta, policy = reference, margins of +-3000, "
+        "random batches).",
     )
 
 

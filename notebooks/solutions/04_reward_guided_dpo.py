@@ -4,13 +4,14 @@ Reveal one in the notebook with ``%load -s my_dpo_loss solutions/04_reward_guide
 """
 
 import numpy as np
+import torch
 
 
 def my_dpo_loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
-    """mean over pairs of -log sigma(beta * margin) * (r_good - r_bad)."""
+    """mean over pairs of -log sigma(beta * margin) * (r_good - r_bad), in torch (it trains)."""
     margin = (pol_good - ref_good) - (pol_bad - ref_bad)
-    neg_log_sigmoid = np.logaddexp(0.0, -beta * margin)  # -log sigma(x) = log(1 + e^-x), stable
-    return float(np.mean(neg_log_sigmoid * (r_good - r_bad)))
+    neg_log_sigmoid = -torch.nn.functional.logsigmoid(beta * margin)  # stable: log(1 + e^-x)
+    return (neg_log_sigmoid * (r_good - r_bad)).mean()
 
 
 def my_margin_gradient(margin, gap, beta=0.3):
