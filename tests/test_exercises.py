@@ -300,6 +300,44 @@ def precision_and_recall_swapped(pred, gt):
     return recall, precision, l1
 
 
+def solid_distances_six_neighbours(solid, pitch, start):  # faces only: no diagonal steps
+    from scipy import sparse
+    from scipy.sparse import csgraph
+
+    cells = np.argwhere(solid)
+    number = np.full(solid.shape, -1)
+    number[tuple(cells.T)] = np.arange(len(cells))
+    rows, cols = [], []
+    for step in np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)]):
+        other = cells + step
+        inside = ((other >= 0) & (other < solid.shape)).all(axis=1)
+        neighbour = np.full(len(cells), -1)
+        neighbour[inside] = number[tuple(other[inside].T)]
+        rows.append(np.flatnonzero(neighbour >= 0))
+        cols.append(neighbour[neighbour >= 0])
+    n, k = len(cells), len(start)
+    field, cell = np.nonzero(np.isfinite(start))
+    lengths = [np.full(sum(len(r) for r in rows), pitch), np.maximum(start[field, cell], 1e-12)]
+    graph = sparse.csr_matrix(
+        (
+            np.concatenate(lengths),
+            (np.concatenate([*rows, n + field]), np.concatenate([*cols, cell])),
+        ),
+        shape=(n + k, n + k),
+    )
+    return csgraph.dijkstra(graph, indices=np.arange(n, n + k))[:, :n]
+
+
+def solid_distances_in_straight_lines(solid, pitch, start):  # through the walls
+    cells = np.argwhere(solid) * pitch
+    gap = np.linalg.norm(cells[:, None] - cells[None], axis=2)  # (N, N)
+    return (start[:, :, None] + gap[None]).min(axis=1)
+
+
+def solid_distances_in_voxel_steps(solid, pitch, start):  # forgets the pitch
+    return solution("my_solid_distances")(solid, 1.0, start)
+
+
 def scaled_the_wrong_way(points, vertices):
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     return points * (hi - lo).max() ** -1 + (lo + hi) / 2
@@ -348,6 +386,11 @@ WRONG_ANSWERS = {
     "my_segment_distance": [distance_to_the_line],
     "my_select_joints": [the_least_probable_joints, the_right_joints_least_probable_first],
     "my_influence_scores": [precision_and_recall_swapped],
+    "my_solid_distances": [
+        solid_distances_six_neighbours,
+        solid_distances_in_straight_lines,
+        solid_distances_in_voxel_steps,
+    ],
     "my_to_input_frame": [scaled_the_wrong_way, centred_on_the_mean],
     "my_lbs_vertex": [lbs_without_translation],
     "my_paired_bootstrap": [unpaired_bootstrap],
@@ -556,3 +599,39 @@ def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():
     )
     w_other, sel_other = model.predict(features, selected=chosen(prob, 3))
     assert not np.array_equal(sel_other, own_sel) and not np.allclose(w_other, own_w)
+
+
+def test_lesson_06s_creature_is_skinned_with_the_chosen_paths():
+    from conftest import make_tube_character
+
+    from autoconnect_lite.exercises.end_to_end import check_solid_distances
+    from autoconnect_lite.skinning import SkinningConfig, SkinningModel, predict_weights
+    from autoconnect_lite.skinning.geodesic import solid_distances
+
+    character = make_tube_character(n_joints=5)
+    torch.manual_seed(0)
+    model = SkinningModel(SkinningConfig(selection="geodesic", k=3, resolution=24))
+    default = predict_weights(model, character.mesh, character.skeleton)
+    fallback = yours_or_library(check_solid_distances(stub), stub, solid_distances)
+    assert not fallback.yours
+    np.testing.assert_array_equal(
+        predict_weights(model, character.mesh, character.skeleton, fallback), default
+    )
+    right = solution("my_solid_distances")
+    np.testing.assert_allclose(
+        predict_weights(model, character.mesh, character.skeleton, right), default, atol=1e-6
+    )
+
+    def far_inside(solid, pitch, start):  # a different geodesic: every path ten times longer
+        return 10 * solid_distances(solid, pitch, start)
+
+    chosen = yours_or_library(check_solid_distances(far_inside), far_inside, solid_distances)
+    assert chosen.yours and not chosen.result.passed
+    other = predict_weights(model, character.mesh, character.skeleton, chosen)
+    assert not np.allclose(other, default, atol=1e-3)
+
+    def wrong_shape(solid, pitch, start):
+        return solid_distances(solid, pitch, start)[:, :-1]
+
+    with pytest.raises(ValueError, match="wrong_shape returned shape"):
+        predict_weights(model, character.mesh, character.skeleton, wrong_shape)

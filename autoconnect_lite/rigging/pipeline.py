@@ -286,6 +286,7 @@ def rig_mesh(
     skinning=None,
     reference=None,
     progress: bool = True,
+    path_lengths=None,
     **overrides,
 ) -> RigResult:
     """Rig a mesh end to end: skeleton candidates, the model's choice, skin weights.
@@ -307,6 +308,10 @@ def rig_mesh(
         checkpoint's config names, :func:`autoconnect_lite.model.dpo_reference`).
     progress : bool
         Show a tqdm bar over the stages.
+    path_lengths : callable, optional
+        The volumetric distance's shortest paths inside the solid for the skinning, in place
+        of :func:`autoconnect_lite.skinning.geodesic.solid_distances` (lesson 06 rigs its
+        creature with the student's).
 
     Returns
     -------
@@ -360,7 +365,7 @@ def rig_mesh(
         clock.done("choose")
         norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine)
         clock.done("refine")
-        weights = predict_weights(skin_model, norm_mesh, norm_skeleton)
+        weights = predict_weights(skin_model, norm_mesh, norm_skeleton, path_lengths)
         clock.done("skinning")
         normalized = Character(norm_mesh, norm_skeleton, weights)
         skeleton = norm_skeleton.with_joints(transform.invert(norm_skeleton.joints))

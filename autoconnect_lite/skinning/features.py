@@ -33,6 +33,7 @@ Explained in lesson 05.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -183,7 +184,10 @@ class SkinFeatures:
 
 
 def compute_features(
-    character: Character, resolution: int = geodesic.DEFAULT_RESOLUTION, heat: bool = False
+    character: Character,
+    resolution: int = geodesic.DEFAULT_RESOLUTION,
+    heat: bool = False,
+    path_lengths: Callable[[np.ndarray, float, np.ndarray], np.ndarray] | None = None,
 ) -> SkinFeatures:
     """All distances and geometric inputs of one character.
 
@@ -195,6 +199,9 @@ def compute_features(
         Voxel resolution of the volumetric distance.
     heat : bool
         Also compute the bone-heat weights (:attr:`SkinFeatures.heat`).
+    path_lengths : callable, optional
+        The volumetric distance's shortest paths inside the solid, in place of
+        :func:`~.geodesic.solid_distances` (:func:`~.geodesic.volumetric_distances`).
 
     Returns
     -------
@@ -216,7 +223,7 @@ def compute_features(
             euclid,
             geodesic.smoothed_distances(mesh, sk, geodesic.SMOOTHING_ITERATIONS[0]),
             geodesic.smoothed_distances(mesh, sk, geodesic.SMOOTHING_ITERATIONS[1]),
-            geodesic.volumetric_distances(mesh, sk, resolution),
+            geodesic.volumetric_distances(mesh, sk, resolution, path_lengths=path_lengths),
         ],
         axis=2,
     )

@@ -15,7 +15,7 @@ the union of those segments; a leaf's handle is its own point. All functions ret
 - :func:`volumetric_distances`: the length of the shortest path that stays inside the solid
   (HeterSkinNet's "HollowDist", the paper's §3.3 at 256^3): the watertight mesh is voxelized,
   and a multi-source Dijkstra runs from each handle's voxels over the 26-neighbour graph of
-  interior voxels. A path from the hip bone to the hand must go up the body and down the
+  interior voxels (:func:`solid_distances`, the part lesson 06's students write). A path from the hip bone to the hand must go up the body and down the
   arm, so it cannot shortcut through the air between them.
 - :func:`surface_distances`: an optional geodesic along the surface (heat method of
   potpourri3d), from the vertices closest to each handle.
@@ -25,6 +25,7 @@ Explained in lesson 05.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -178,12 +179,19 @@ _OFFSETS = np.array(
 )  # the 13 "forward" offsets of the 26-neighbourhood
 
 
-def _interior_graph(grid: Voxelization) -> tuple[sparse.csr_matrix, np.ndarray, np.ndarray]:
-    """Symmetric 26-neighbour graph of the solid voxels; edge weight = centre distance."""
-    solid = grid.solid
-    number = np.full(solid.shape, -1, dtype=np.int64)
+def _numbered(solid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (N, 3) indices of the solid voxels (``np.argwhere`` order) and a grid holding each
+    solid voxel's number in that order (-1 elsewhere)."""
     cells = np.argwhere(solid)
+    number = np.full(solid.shape, -1, dtype=np.int64)
     number[tuple(cells.T)] = np.arange(len(cells))
+    return cells, number
+
+
+def _interior_graph(solid: np.ndarray, pitch: float) -> sparse.csr_matrix:
+    """Symmetric 26-neighbour graph of the solid voxels (numbered as :func:`_numbered`);
+    edge weight = centre distance."""
+    cells, number = _numbered(solid)
     padded = np.pad(number, 1, constant_values=-1)
     rows, cols, vals = [], [], []
     for off in _OFFSETS:
@@ -193,14 +201,62 @@ def _interior_graph(grid: Voxelization) -> tuple[sparse.csr_matrix, np.ndarray, 
         src = np.flatnonzero(ok)
         rows.append(src)
         cols.append(nb[ok])
-        vals.append(np.full(len(src), grid.pitch * float(np.linalg.norm(off))))
+        vals.append(np.full(len(src), pitch * float(np.linalg.norm(off))))
     r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
     n = len(cells)
-    return (
-        sparse.coo_matrix((np.r_[w, w], (np.r_[r, c], np.r_[c, r])), shape=(n, n)).tocsr(),
-        cells,
-        number,
-    )
+    return sparse.coo_matrix((np.r_[w, w], (np.r_[r, c], np.r_[c, r])), shape=(n, n)).tocsr()
+
+
+def solid_distances(solid: np.ndarray, pitch: float, start: np.ndarray) -> np.ndarray:
+    """Shortest-path lengths inside a solid voxel grid, from K sets of start voxels.
+
+    The volumetric geodesic's core (HeterSkinNet's HollowDist): a path steps from a solid
+    voxel to any of its 26 solid neighbours, each step as long as the distance between the
+    two centres (``pitch`` times 1, sqrt 2 or sqrt 3), and starts at a start voxel with that
+    voxel's start length. One virtual source per field is joined to its start voxels (edges
+    as long as the start lengths) and ``scipy.sparse.csgraph.dijkstra`` runs from the K
+    sources.
+
+    Parameters
+    ----------
+    solid : (X, Y, Z) array of bool
+        The solid voxels; the N of them are numbered in ``np.argwhere(solid)`` order.
+    pitch : float
+        Side of a voxel (> 0).
+    start : (K, N) array of float
+        Field k's length at each solid voxel where its paths may start (for a handle: the
+        distance from the voxel's centre to the handle), ``inf`` elsewhere.
+
+    Returns
+    -------
+    (K, N) array of float64
+        ``D[k, n] = min over start voxels s of start[k, s] + the shortest path from s to
+        n``; ``inf`` where no path of solid voxels leads from a start voxel of field k.
+
+    Explained in lesson 06 (its central exercise).
+    """
+    solid = np.asarray(solid)
+    if solid.ndim != 3 or solid.dtype != bool:
+        raise ValueError(f"solid must be a 3D bool array, got {solid.dtype} of shape {solid.shape}")
+    if not (np.isfinite(pitch) and pitch > 0):
+        raise ValueError(f"pitch must be > 0, got {pitch}")
+    n = int(solid.sum())
+    start = np.asarray(start, dtype=np.float64)
+    if start.ndim != 2 or start.shape[1] != n:
+        raise ValueError(f"start must be (K, {n}), one column per solid voxel, got {start.shape}")
+    if np.isnan(start).any() or (start < 0).any():
+        raise ValueError("start lengths must be >= 0 (inf where a path may not start)")
+    k = len(start)
+    g = _interior_graph(solid, float(pitch)).tocoo()
+    field, cell = np.nonzero(np.isfinite(start))
+    full = sparse.coo_matrix(
+        (
+            np.r_[g.data, np.maximum(start[field, cell], 1e-12)],  # csgraph drops explicit zeros
+            (np.r_[g.row, n + field], np.r_[g.col, cell]),
+        ),
+        shape=(n + k, n + k),
+    ).tocsr()
+    return csgraph.dijkstra(full, directed=True, indices=np.arange(n, n + k))[:, :n]
 
 
 def volumetric_distances(
@@ -208,15 +264,15 @@ def volumetric_distances(
     skeleton: Skeleton,
     resolution: int = DEFAULT_RESOLUTION,
     points=None,
+    path_lengths: Callable[[np.ndarray, float, np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
     """Shortest-path distance inside the solid from each vertex to each joint's handle.
 
-    The watertight mesh is voxelized (:func:`voxelize`); the solid voxels form a graph with
-    edges to their 26 neighbours, weighted by the distance between centres. Each handle
-    becomes a virtual source joined to the solid voxels it passes through (weight: centre to
-    handle distance; a handle that lies wholly outside the solid is joined to the solid
-    voxels nearest to it instead), and ``scipy.sparse.csgraph.dijkstra`` runs once per
-    joint. A vertex reads the distance of its nearest solid voxel. Because no path through
+    The watertight mesh is voxelized (:func:`voxelize`). Each handle starts its paths at the
+    solid voxels it passes through, at the distance of their centres from it (a handle that
+    lies wholly outside the solid starts at the solid voxels nearest to it instead), and
+    :func:`solid_distances` finds every solid voxel's shortest path from there over the
+    26-neighbour graph of the solid voxels. A vertex reads the distance of its nearest solid voxel. Because no path through
     the solid is shorter than the straight line, the result is
     ``max(euclidean, voxel path length)``: close to the Euclidean distance where the
     straight line stays inside (the 26-neighbour paths run a few percent long, plus about
@@ -234,6 +290,9 @@ def volumetric_distances(
         Voxels along the longest side (64 by default, 256 as in the paper).
     points : (P, 3) array of float, optional
         Where to measure (the mesh vertices when omitted).
+    path_lengths : callable, optional
+        ``path_lengths(solid, pitch, start) -> (J, N)`` in place of :func:`solid_distances`
+        (lesson 06 skins its creature with the student's).
 
     Returns
     -------
@@ -244,16 +303,15 @@ def volumetric_distances(
     _check_mesh(mesh)
     p = as_points(mesh.vertices if points is None else points)
     grid = voxelize(mesh, resolution)
-    graph, cells, number = _interior_graph(grid)
-    n_cells = len(cells)
+    cells, number = _numbered(grid.solid)
     centers = grid.centers(cells)
     tree = cKDTree(centers)
     starts, ends, owner = handle_segments(skeleton)
-    n_joints = skeleton.n_joints
 
-    # virtual source node n_cells + j -> solid voxels near handle j
-    src_rows, src_cols, src_w = [], [], []
-    for j in range(n_joints):
+    # the start voxels of each handle: the solid voxels it passes through, at their centre's
+    # distance from it
+    start = np.full((skeleton.n_joints, len(cells)), np.inf)
+    for j in range(skeleton.n_joints):
         segs = np.flatnonzero(owner == j)
         pieces = []
         for s in segs:
@@ -266,20 +324,12 @@ def volumetric_distances(
         if len(near) == 0:  # the handle lies outside the solid: join its nearest voxels
             _, nearest = tree.query(samples, k=1)
             near = np.unique(nearest)
-        d = segment_distances(centers[near], starts[segs], ends[segs])[0].min(axis=1)
-        src_rows.append(np.full(len(near), n_cells + j))
-        src_cols.append(near)
-        src_w.append(np.maximum(d, 1e-12))  # csgraph drops explicit zeros
-    g = graph.tocoo()
-    n_all = n_cells + n_joints
-    full = sparse.coo_matrix(
-        (
-            np.r_[g.data, np.concatenate(src_w)],
-            (np.r_[g.row, np.concatenate(src_rows)], np.r_[g.col, np.concatenate(src_cols)]),
-        ),
-        shape=(n_all, n_all),
-    ).tocsr()
-    dist = csgraph.dijkstra(full, directed=True, indices=np.arange(n_cells, n_all))  # (J, n_all)
+        start[j, near] = segment_distances(centers[near], starts[segs], ends[segs])[0].min(axis=1)
+    paths = solid_distances if path_lengths is None else path_lengths
+    dist = np.asarray(paths(grid.solid, grid.pitch, start), dtype=np.float64)  # (J, n_cells)
+    if dist.shape != start.shape:
+        name = getattr(paths, "__name__", "path_lengths")
+        raise ValueError(f"{name} returned shape {dist.shape}, expected {start.shape} (K, N)")
 
     idx = grid.index_of(p)
     cell = number[tuple(idx.T)]
@@ -334,6 +384,7 @@ __all__ = [
     "euclidean_distances",
     "smoothed_distances",
     "smoothed_vertices",
+    "solid_distances",
     "surface_distances",
     "volumetric_distances",
     "voxelize",

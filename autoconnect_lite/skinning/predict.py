@@ -16,6 +16,8 @@ Explained in lesson 05 (and lesson 06, where ``rig`` uses :func:`predict_weights
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import trimesh
 
@@ -26,6 +28,8 @@ from .geodesic import euclidean_distances
 from .model import top_k_joints
 from .weld import weld
 
+#: A function like :func:`~.geodesic.solid_distances`: ``(solid, pitch, start) -> (K, N)``.
+PathLengths = Callable[[np.ndarray, float, np.ndarray], np.ndarray]
 #: Handles of the inverse-distance baseline, and the power of the distance.
 INVERSE_DISTANCE_K, INVERSE_DISTANCE_POWER = 6, 4.0
 #: Distances below this (normalized units) count as this, so a vertex on a bone gets a
@@ -34,7 +38,11 @@ MIN_DISTANCE = 1e-9
 
 
 def welded_features(
-    mesh: trimesh.Trimesh, skeleton: Skeleton, resolution: int, heat: bool = False
+    mesh: trimesh.Trimesh,
+    skeleton: Skeleton,
+    resolution: int,
+    heat: bool = False,
+    path_lengths: PathLengths | None = None,
 ) -> tuple[SkinFeatures, np.ndarray]:
     """The skinning features of a normalized mesh and skeleton, on the mesh welded.
 
@@ -48,6 +56,9 @@ def welded_features(
         Voxel grid of the geodesic distances (:func:`~.features.compute_features`).
     heat : bool
         Also the bone-heat weights (:attr:`~.features.SkinFeatures.heat`).
+    path_lengths : callable, optional
+        The volumetric distance's paths inside the solid, in place of
+        :func:`~.geodesic.solid_distances`.
 
     Returns
     -------
@@ -61,10 +72,15 @@ def welded_features(
     # weights are there to make a valid Character, never to be used.
     n_j = skeleton.n_joints
     unskinned = Character(welded, skeleton, np.full((len(welded.vertices), n_j), 1.0 / n_j))
-    return compute_features(unskinned, resolution, heat), index
+    return compute_features(unskinned, resolution, heat, path_lengths), index
 
 
-def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -> np.ndarray:
+def predict_weights(
+    skinning_model,
+    mesh: trimesh.Trimesh,
+    skeleton: Skeleton,
+    path_lengths: PathLengths | None = None,
+) -> np.ndarray:
     """Skin weights of a normalized mesh for a normalized skeleton.
 
     Parameters
@@ -75,6 +91,10 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
         prediction (:func:`weld`) and get the same weights.
     skeleton : Skeleton
         J joints, normalized frame.
+    path_lengths : callable, optional
+        ``path_lengths(solid, pitch, start)``, the volumetric distance's shortest paths
+        inside the solid, in place of :func:`~.geodesic.solid_distances` (lesson 06 skins its
+        creature with the student's).
 
     Returns
     -------
@@ -84,7 +104,7 @@ def predict_weights(skinning_model, mesh: trimesh.Trimesh, skeleton: Skeleton) -
     Explained in lesson 06.
     """
     cfg = skinning_model.config
-    features, index = welded_features(mesh, skeleton, cfg.resolution, cfg.heat_prior)
+    features, index = welded_features(mesh, skeleton, cfg.resolution, cfg.heat_prior, path_lengths)
     weights, _ = skinning_model.predict(features)
     return np.asarray(weights, dtype=np.float64)[index]
 
