@@ -351,6 +351,27 @@ def lbs_without_translation(x, w, matrices):
     return np.einsum("j,jab->ab", w, matrices)[:3, :3] @ x
 
 
+def decoder_input_without_levels(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    return solution("my_decoder_input")(token_table, position_table, None, tokens, level_ids, start)
+
+
+def decoder_input_from_position_zero(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    return solution("my_decoder_input")(token_table, position_table, level_table, tokens, level_ids)
+
+
+def decoder_input_levels_wrapped(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    x = token_table[tokens] + position_table[start : start + tokens.shape[1]]
+    if level_table is not None:  # a level beyond the table wraps round instead of clamping
+        x = x + level_table[level_ids % len(level_table)]
+    return x
+
+
 def unpaired_bootstrap(a, b, n=10000, seed=0, confidence=0.95):
     keep = ~(np.isnan(a) | np.isnan(b))
     a, b = a[keep], b[keep]
@@ -393,6 +414,11 @@ WRONG_ANSWERS = {
     ],
     "my_to_input_frame": [scaled_the_wrong_way, centred_on_the_mean],
     "my_lbs_vertex": [lbs_without_translation],
+    "my_decoder_input": [
+        decoder_input_without_levels,
+        decoder_input_from_position_zero,
+        decoder_input_levels_wrapped,
+    ],
     "my_paired_bootstrap": [unpaired_bootstrap],
     "my_verdict": [verdict_ignoring_direction],
 }
@@ -635,3 +661,49 @@ def test_lesson_06s_creature_is_skinned_with_the_chosen_paths():
 
     with pytest.raises(ValueError, match="wrong_shape returned shape"):
         predict_weights(model, character.mesh, character.skeleton, wrong_shape)
+
+
+def test_lesson_07s_table_1_is_decoded_with_the_chosen_decoder_input(tmp_path):
+    from autoconnect_lite.exercises.statistics import check_decoder_input
+    from autoconnect_lite.model import RigFormer, RigFormerConfig, decoder_input, save_checkpoint
+    from autoconnect_lite.paper.tables import evaluate_rig_checkpoints
+    from autoconnect_lite.pretrain.sample import generate
+
+    torch.manual_seed(0)
+    model = RigFormer(RigFormerConfig.preset("tiny", max_len=120)).eval()
+    points = np.random.default_rng(0).normal(size=(model.config.n_points, 6)).astype(np.float32)
+    default = generate(model, points, 2, seed=1)
+    fallback = yours_or_library(check_decoder_input(stub), stub, decoder_input)
+    model.decoder_input = fallback
+    assert not fallback.yours and generate(model, points, 2, seed=1) == default
+    model.decoder_input = solution("my_decoder_input")
+    assert generate(model, points, 2, seed=1) == default
+
+    def loud_levels(token_table, position_table, level_table, tokens, level_ids, start=0):
+        # a different input: the level term a hundred times as strong
+        x = decoder_input(token_table, position_table, None, tokens, level_ids, start)
+        return x + 100 * level_table[level_ids.clamp(max=len(level_table) - 1)]
+
+    chosen = yours_or_library(check_decoder_input(loud_levels), loud_levels, decoder_input)
+    assert chosen.yours and not chosen.result.passed
+    model.decoder_input = chosen
+    assert generate(model, points, 2, seed=1) != default
+
+    model.decoder_input = lambda *args: decoder_input(*args)[:, :-1]
+    with pytest.raises(ValueError, match="expected a tensor of shape"):
+        generate(model, points, 1)
+
+    # evaluate_rig_checkpoints runs every model it loads with the given input
+    model.decoder_input = decoder_input
+    directory = save_checkpoint(model, tmp_path / "tiny")
+    calls = []
+
+    def counted(*args):
+        calls.append(args[3].shape)
+        return decoder_input(*args)
+
+    plain = evaluate_rig_checkpoints({"tiny": directory}, 1)["tiny"]
+    spied = evaluate_rig_checkpoints({"tiny": directory}, 1, decoder_input=counted)["tiny"]
+    assert calls and [p.tokens for p in spied.predictions] == [p.tokens for p in plain.predictions]
+    louder = evaluate_rig_checkpoints({"tiny": directory}, 1, decoder_input=chosen)["tiny"]
+    assert [p.tokens for p in louder.predictions] != [p.tokens for p in plain.predictions]

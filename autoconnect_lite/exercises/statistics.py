@@ -1,6 +1,10 @@
-"""Checks of lesson 07's exercises: the paired bootstrap interval of a change of means, and
+"""Checks of lesson 07's exercises: RigFormer's level-embedded decoder input (the one the
+lesson's Table 1 is decoded with), the paired bootstrap interval of a change of means, and
 the verdict it supports.
 
+- :func:`check_decoder_input`: ``my_decoder_input(token_table, position_table, level_table,
+  tokens, level_ids, start)`` against :func:`autoconnect_lite.model.decoder_input` (the
+  student's is what ``evaluate_rig_checkpoints(..., decoder_input=)`` runs the models with);
 - :func:`check_paired_bootstrap`: ``my_paired_bootstrap(a, b, n, seed, confidence)`` against
   :func:`autoconnect_lite.scoring.reports.paired_bootstrap`;
 - :func:`check_verdict`: ``my_verdict(key, mean_diff, lo, hi)`` against
@@ -12,9 +16,110 @@ Explained in lesson 07.
 from __future__ import annotations
 
 import numpy as np
+import torch
 
+from ..model import decoder_input, load_checkpoint
+from ..paths import checkpoint_dir
 from ..scoring.reports import PairedChange, paired_bootstrap
-from .checking import Case, CheckResult, Exercise, as_array, compare_named, run_cases
+from ..tokenizer import make_tokenizer
+from .cases import zoo_character
+from .checking import (
+    Case,
+    CheckResult,
+    Exercise,
+    as_array,
+    compare_arrays,
+    compare_named,
+    run_cases,
+)
+
+
+def check_decoder_input(my_decoder_input) -> CheckResult:
+    """Check ``my_decoder_input(token_table, position_table, level_table, tokens, level_ids,
+    start) -> (B, T, d)`` on small tables (from position 0, a later start, one cached step,
+    levels beyond the table, no level table) and on the shipped ``rigformer``'s own tables
+    with a zoo skeleton's tokens."""
+    gen = torch.Generator().manual_seed(0)
+
+    def tables(vocab, length, levels, d):
+        token, position = (
+            torch.randn(vocab, d, generator=gen),
+            torch.randn(length, d, generator=gen),
+        )
+        return token, position, None if levels == 0 else torch.randn(levels, d, generator=gen)
+
+    small = tables(12, 40, 6, 8)
+    model = load_checkpoint(checkpoint_dir("rigformer")).eval()
+    tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
+    real = tokenizer.encode(zoo_character("quadruped", 4).skeleton)
+    real = real[: model.config.max_len]
+    with torch.no_grad():
+        shipped = (
+            model.token_emb.weight.clone(),
+            model.pos_emb.weight.clone(),
+            None if model.level_emb is None else model.level_emb.weight.clone(),
+        )
+
+    def ids(rows):
+        return torch.tensor(rows, dtype=torch.long)
+
+    inputs = [
+        (
+            "one sequence of 5 tokens from position 0, levels 0 to 2",
+            small,
+            ids([[1, 4, 7, 2, 9]]),
+            ids([[0, 0, 1, 1, 2]]),
+            0,
+        ),
+        (
+            "a batch of 2 sequences of 3 tokens starting at position 5",
+            small,
+            ids([[3, 3, 8], [0, 11, 5]]),
+            ids([[1, 2, 2], [0, 0, 3]]),
+            5,
+        ),
+        (
+            "one new token at position 17 (a cached decoding step)",
+            small,
+            ids([[6]]),
+            ids([[4]]),
+            17,
+        ),
+        (
+            "levels 6 to 9, beyond the table of 6 levels (they read its last row)",
+            small,
+            ids([[2, 5, 7, 1]]),
+            ids([[5, 6, 8, 9]]),
+            0,
+        ),
+        (
+            "no level table (a model without the level embedding)",
+            tables(12, 40, 0, 8),
+            ids([[1, 4, 7]]),
+            ids([[0, 1, 2]]),
+            2,
+        ),
+        (
+            f"the shipped rigformer's tables, a zoo quadruped's {len(real)} tokens",
+            shipped,
+            ids([real]),
+            ids([tokenizer.level_ids(real)]),
+            0,
+        ),
+    ]
+    cases = []
+    for what, (token, position, level), tokens, levels, start in inputs:
+        args = (token, position, level, tokens, levels, start)
+        cases.append(Case(what, args, decoder_input(*args).numpy()))
+    return run_cases(
+        "Exercise 07.1 (the level-embedded decoder input)",
+        my_decoder_input,
+        cases,
+        lambda got, expected, case: compare_arrays(got, expected, atol=1e-5, what="(row, t, d)"),
+        f"my_decoder_input equals model.decoder_input on {len(cases)} inputs (from position 0, "
+        "a later start, a cached step, levels beyond the table, no level table, the shipped "
+        "rigformer's tables).",
+    )
 
 
 def check_paired_bootstrap(my_paired_bootstrap) -> CheckResult:
@@ -81,7 +186,7 @@ def check_paired_bootstrap(my_paired_bootstrap) -> CheckResult:
         return problem
 
     return run_cases(
-        "Exercise 07.1 (the paired bootstrap)",
+        "Exercise 07.2 (the paired bootstrap)",
         my_paired_bootstrap,
         cases,
         compare,
@@ -119,7 +224,7 @@ def check_verdict(my_verdict) -> CheckResult:
         return None if got == expected else f"expected {expected!r}, got {got!r}"
 
     return run_cases(
-        "Exercise 07.2 (the verdict of an interval)",
+        "Exercise 07.3 (the verdict of an interval)",
         my_verdict,
         cases,
         compare,
@@ -129,6 +234,7 @@ def check_verdict(my_verdict) -> CheckResult:
 
 
 EXERCISES = (
+    Exercise("07", "my_decoder_input", "the level-embedded decoder input", check_decoder_input),
     Exercise("07", "my_paired_bootstrap", "the paired bootstrap", check_paired_bootstrap),
     Exercise("07", "my_verdict", "the verdict of an interval", check_verdict),
 )

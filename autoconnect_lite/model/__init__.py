@@ -7,7 +7,7 @@ Explained in lesson 02.
 from .checkpoint import dpo_reference, load_checkpoint, read_config, save_checkpoint, warm_start
 from .config import PRESETS, TOKENIZERS, Augmentation, RigFormerConfig
 from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder, farthest_point_indices
-from .rigformer import DecodeState, RigFormer, next_token_loss
+from .rigformer import DecodeState, RigFormer, decoder_input, next_token_loss
 
 __all__ = [
     "PRESETS",
@@ -19,6 +19,7 @@ __all__ = [
     "PointEncoder",
     "RigFormer",
     "RigFormerConfig",
+    "decoder_input",
     "dpo_reference",
     "farthest_point_indices",
     "load_checkpoint",

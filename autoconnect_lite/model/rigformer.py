@@ -5,7 +5,9 @@ Each input token is embedded as the sum of three vectors,
     h_t = E_token[tau_t] + E_position[t] + E_level[l_t],
 
 where ``l_t`` is the token's skeleton level (DESIGN §3: root segment 0, BOS level 0, EOS
-the deepest level). The level position embedding tells the network which level of the tree
+the deepest level; levels beyond the table share its last row): :func:`decoder_input`, which
+:attr:`RigFormer.decoder_input` names (lesson 07 puts the student's there). The level
+position embedding tells the network which level of the tree
 it is writing (``level_embedding=False`` in the config drops ``E_level``: the ablation of
 lesson 02). The blocks apply causal self-attention over the tokens so far,
 cross-attention to the shape latents of :class:`PointEncoder`, and an MLP. Training
@@ -26,6 +28,7 @@ Explained in lesson 02.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import cast
 
@@ -36,6 +39,48 @@ from torch.nn import functional as F
 from .config import RigFormerConfig
 from .encoder import LocalPatchEncoder, PointEncoder
 from .layers import DecoderBlock, LayerCache
+
+
+def decoder_input(
+    token_table: torch.Tensor,
+    position_table: torch.Tensor,
+    level_table: torch.Tensor | None,
+    tokens: torch.Tensor,
+    level_ids: torch.Tensor,
+    start: int = 0,
+) -> torch.Tensor:
+    """The decoder's input ``h_t = E_token[tau_t] + E_position[start + t] + E_level[l_t]``.
+
+    Parameters
+    ----------
+    token_table : (V, d) tensor
+        One row per token id.
+    position_table : (max_len, d) tensor
+        One row per position in the sequence.
+    level_table : (L, d) tensor or None
+        One row per skeleton level; levels at or beyond ``L`` read row ``L - 1``. ``None``
+        for a model without the level embedding (no level term).
+    tokens, level_ids : (B, T) long tensors
+        The tokens and their levels.
+    start : int
+        Position of the first of the T tokens (a cached decoding step feeds one new token
+        at the position it has in the sequence).
+
+    Returns
+    -------
+    (B, T, d) tensor
+
+    Explained in lesson 07 (its central exercise).
+    """
+    positions = torch.arange(start, start + tokens.shape[1], device=tokens.device)
+    x = token_table[tokens] + position_table[positions]
+    if level_table is not None:
+        x = x + level_table[level_ids.clamp(0, len(level_table) - 1)]
+    return x
+
+
+#: A function like :func:`decoder_input`.
+DecoderInput = Callable[..., torch.Tensor]
 
 
 @dataclass
@@ -67,11 +112,20 @@ class RigFormer(nn.Module):
     Parameters
     ----------
     config : RigFormerConfig
+
+    Attributes
+    ----------
+    decoder_input : callable
+        What :meth:`embed` computes the decoder's input with, called as :func:`decoder_input`
+        (the default) is: replace it to run the model on another definition (lesson 07 runs
+        the student's: ``paper.tables.evaluate_rig_checkpoints(decoder_input=)`` sets it on
+        the models it loads).
     """
 
     def __init__(self, config: RigFormerConfig):
         super().__init__()
         self.config = config
+        self.decoder_input: DecoderInput = decoder_input
         d = config.d_model
         self.encoder = PointEncoder(config)
         self.patches = LocalPatchEncoder(config) if config.local_tokens else None
@@ -126,7 +180,8 @@ class RigFormer(nn.Module):
         return torch.cat([latents, self.patches(points)], dim=1)
 
     def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
-        """Token + position + level embeddings of (B, T) tokens at positions start.. ."""
+        """Token + position + level embeddings of (B, T) tokens at positions start.. .
+        (:attr:`decoder_input`, then dropout)."""
         if tokens.shape != level_ids.shape:
             raise ValueError(
                 f"tokens {tuple(tokens.shape)} and level_ids {tuple(level_ids.shape)} differ in shape"
@@ -140,10 +195,15 @@ class RigFormer(nn.Module):
             int(tokens.min()) < 0 or int(tokens.max()) >= self.config.vocab_size
         ):
             raise ValueError(f"token ids must lie in [0, {self.config.vocab_size - 1}]")
-        pos = torch.arange(start, start + t, device=tokens.device)
-        x = self.token_emb(tokens) + self.pos_emb(pos)
-        if self.level_emb is not None:
-            x = x + self.level_emb(level_ids.clamp(0, self.config.max_levels - 1))
+        level_table = None if self.level_emb is None else self.level_emb.weight
+        x = self.decoder_input(
+            self.token_emb.weight, self.pos_emb.weight, level_table, tokens, level_ids, start
+        )
+        expected = (*tokens.shape, self.config.d_model)
+        if not isinstance(x, torch.Tensor) or tuple(x.shape) != expected:
+            name = getattr(self.decoder_input, "__name__", "decoder_input")
+            got = tuple(x.shape) if isinstance(x, torch.Tensor) else type(x).__name__
+            raise ValueError(f"{name} returned {got}, expected a tensor of shape {expected}")
         return self.drop(x)
 
     def start(self, latents: torch.Tensor, use_cache: bool = True) -> DecodeState:

@@ -40,6 +40,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..model import dpo_reference, load_checkpoint
+from ..model.rigformer import DecoderInput
 from ..paths import checkpoint_dir
 from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_on_zoo
 from ..runs import read_json
@@ -491,6 +492,7 @@ def evaluate_rig_checkpoints(
     candidates: int = 1,
     sampling: SamplingOptions | None = None,
     chooser: str | Mapping[str, str] = "likelihood",
+    decoder_input: DecoderInput | None = None,
 ) -> dict[str, RigEvaluation]:
     """Decode the same zoo characters with each RigFormer checkpoint and score them, as
     ``evaluate-rig`` does: the one way the library scores rigging checkpoints.
@@ -528,6 +530,10 @@ def evaluate_rig_checkpoints(
         One of :data:`~autoconnect_lite.pretrain.sample.CHOOSERS` for every checkpoint, or
         per label; ``implicit_reward`` needs DPO checkpoints (their reference is read from
         their config).
+    decoder_input : callable, optional
+        The decoder's input embedding every loaded model runs with, in place of
+        :func:`autoconnect_lite.model.decoder_input` (:attr:`~autoconnect_lite.model.RigFormer.decoder_input`;
+        lesson 07 decodes its Table 1 with the student's).
 
     Returns
     -------
@@ -550,6 +556,8 @@ def evaluate_rig_checkpoints(
     out = {}
     for label, directory in checkpoints.items():
         model = load_checkpoint(directory, device=device)
+        if decoder_input is not None:
+            model.decoder_input = decoder_input
         reference = None
         if choosers[label] == "implicit_reward":
             reference = load_checkpoint(dpo_reference(directory), device=device)

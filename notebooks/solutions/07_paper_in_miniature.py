@@ -1,11 +1,21 @@
 """Solutions of lesson 07's exercises (07_paper_in_miniature.ipynb), one function per exercise.
 
-Reveal one in the notebook with ``%load -s my_verdict solutions/07_paper_in_miniature.py``.
+Reveal one in the notebook with ``%load -s my_decoder_input solutions/07_paper_in_miniature.py``.
 """
 
 import numpy as np
+import torch
 
 from autoconnect_lite.paper.tables import LOWER_IS_BETTER
+
+
+def my_decoder_input(token_table, position_table, level_table, tokens, level_ids, start=0):
+    """E_token[tau_t] + E_position[start + t] + E_level[l_t], the levels clamped to the table."""
+    positions = torch.arange(start, start + tokens.shape[1])
+    x = token_table[tokens] + position_table[positions]  # (B, T, d) + (T, d)
+    if level_table is not None:
+        x = x + level_table[level_ids.clamp(max=len(level_table) - 1)]
+    return x
 
 
 def my_paired_bootstrap(a, b, n=10000, seed=0, confidence=0.95):
