@@ -596,6 +596,17 @@ def test_lesson_04s_live_post_training_trains_with_the_chosen_loss(cache, tmp_pa
     assert not np.allclose(plain, default, rtol=1e-3)
     with pytest.raises(ValueError, match="sft"):
         post_train(init, prefs, DPOConfig(loss="sft"), tmp_path / "sft", dpo_term=right)
+    with pytest.raises(ValueError, match="expected a scalar tensor"):
+        post_train(
+            init,
+            prefs,
+            config,
+            tmp_path / "numpy",
+            val_every=0,
+            val_count=1,
+            progress=False,
+            dpo_term=dpo_loss_in_numpy,
+        )
 
 
 def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():

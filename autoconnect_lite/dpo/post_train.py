@@ -386,6 +386,11 @@ def post_train(
             if dpo_term_of is None
             else dpo_term_of(pol_good, pol_bad, rg, rb, pb["r_good"], pb["r_bad"], config.beta)
         )
+        if given and not (isinstance(dpo, torch.Tensor) and dpo.numel() == 1 and dpo.requires_grad):
+            raise ValueError(
+                f"dpo_term returned {type(dpo).__name__} {getattr(dpo, 'shape', '')}, expected a "
+                "scalar tensor that carries the policy's gradient"
+            )
         sft = zero if sft_of is None else sft_of(policy, pb, pol_good)
         loss = stage2_loss(dpo, sft, config.sft_weight)
         optimizer.zero_grad(set_to_none=True)

@@ -292,7 +292,7 @@ def yours_or_library(result: CheckResult, yours: Callable, library: Callable) ->
     Chosen
         Callable; its ``repr`` shows the check and says which function runs.
 
-    Explained in lessons 01, 02, 03 and 05 (their central exercise).
+    Explained in lessons 01 to 07 (their central exercise).
     """
     if result.status == NOT_ATTEMPTED:
         name = getattr(library, "__name__", repr(library))
