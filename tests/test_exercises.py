@@ -255,14 +255,26 @@ def pairs_with_a_strict_margin(rewards, threshold=3.0, margin=0.5):
 
 
 def dpo_loss_naive_sigmoid(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
-    margin = (pol_good - ref_good) - (pol_bad - ref_bad)
-    with np.errstate(over="ignore", divide="ignore"):
-        return float(np.mean(-np.log(1 / (1 + np.exp(-beta * margin))) * (r_good - r_bad)))
+    margin = (pol_good - ref_good) - (pol_bad - ref_bad)  # log(sigmoid) is -inf at -3000
+    return (-torch.log(torch.sigmoid(beta * margin)) * (r_good - r_bad)).mean()
 
 
 def plain_dpo_loss(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
     margin = (pol_good - ref_good) - (pol_bad - ref_bad)
-    return float(np.mean(np.logaddexp(0.0, -beta * margin)))
+    return -F.logsigmoid(beta * margin).mean()
+
+
+def dpo_loss_in_numpy(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    # the right value, but a float: no gradient reaches the policy
+    margin = ((pol_good - ref_good) - (pol_bad - ref_bad)).detach().numpy()
+    return float(np.mean(np.logaddexp(0.0, -beta * margin) * (r_good - r_bad).numpy()))
+
+
+def dpo_loss_detached(pol_good, pol_bad, ref_good, ref_bad, r_good, r_bad, beta=0.3):
+    # the right value, but the preferred side's log-probability is cut off from the gradient
+    return solution("my_dpo_loss")(
+        pol_good.detach(), pol_bad, ref_good, ref_bad, r_good, r_bad, beta
+    )
 
 
 def gradient_without_beta(margin, gap, beta=0.3):
@@ -288,6 +300,44 @@ def precision_and_recall_swapped(pred, gt):
     return recall, precision, l1
 
 
+def solid_distances_six_neighbours(solid, pitch, start):  # faces only: no diagonal steps
+    from scipy import sparse
+    from scipy.sparse import csgraph
+
+    cells = np.argwhere(solid)
+    number = np.full(solid.shape, -1)
+    number[tuple(cells.T)] = np.arange(len(cells))
+    rows, cols = [], []
+    for step in np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)]):
+        other = cells + step
+        inside = ((other >= 0) & (other < solid.shape)).all(axis=1)
+        neighbour = np.full(len(cells), -1)
+        neighbour[inside] = number[tuple(other[inside].T)]
+        rows.append(np.flatnonzero(neighbour >= 0))
+        cols.append(neighbour[neighbour >= 0])
+    n, k = len(cells), len(start)
+    field, cell = np.nonzero(np.isfinite(start))
+    lengths = [np.full(sum(len(r) for r in rows), pitch), np.maximum(start[field, cell], 1e-12)]
+    graph = sparse.csr_matrix(
+        (
+            np.concatenate(lengths),
+            (np.concatenate([*rows, n + field]), np.concatenate([*cols, cell])),
+        ),
+        shape=(n + k, n + k),
+    )
+    return csgraph.dijkstra(graph, indices=np.arange(n, n + k))[:, :n]
+
+
+def solid_distances_in_straight_lines(solid, pitch, start):  # through the walls
+    cells = np.argwhere(solid) * pitch
+    gap = np.linalg.norm(cells[:, None] - cells[None], axis=2)  # (N, N)
+    return (start[:, :, None] + gap[None]).min(axis=1)
+
+
+def solid_distances_in_voxel_steps(solid, pitch, start):  # forgets the pitch
+    return solution("my_solid_distances")(solid, 1.0, start)
+
+
 def scaled_the_wrong_way(points, vertices):
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     return points * (hi - lo).max() ** -1 + (lo + hi) / 2
@@ -299,6 +349,27 @@ def centred_on_the_mean(points, vertices):
 
 def lbs_without_translation(x, w, matrices):
     return np.einsum("j,jab->ab", w, matrices)[:3, :3] @ x
+
+
+def decoder_input_without_levels(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    return solution("my_decoder_input")(token_table, position_table, None, tokens, level_ids, start)
+
+
+def decoder_input_from_position_zero(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    return solution("my_decoder_input")(token_table, position_table, level_table, tokens, level_ids)
+
+
+def decoder_input_levels_wrapped(
+    token_table, position_table, level_table, tokens, level_ids, start=0
+):
+    x = token_table[tokens] + position_table[start : start + tokens.shape[1]]
+    if level_table is not None:  # a level beyond the table wraps round instead of clamping
+        x = x + level_table[level_ids % len(level_table)]
+    return x
 
 
 def unpaired_bootstrap(a, b, n=10000, seed=0, confidence=0.95):
@@ -331,13 +402,23 @@ WRONG_ANSWERS = {
     "my_cd_j2b": [cd_j2b_own_bones],
     "my_reward": [reward_without_the_clamp],
     "my_preference_pairs": [pairs_with_a_strict_margin],
-    "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss],
+    "my_dpo_loss": [dpo_loss_naive_sigmoid, plain_dpo_loss, dpo_loss_in_numpy, dpo_loss_detached],
     "my_margin_gradient": [gradient_without_beta],
     "my_segment_distance": [distance_to_the_line],
     "my_select_joints": [the_least_probable_joints, the_right_joints_least_probable_first],
     "my_influence_scores": [precision_and_recall_swapped],
+    "my_solid_distances": [
+        solid_distances_six_neighbours,
+        solid_distances_in_straight_lines,
+        solid_distances_in_voxel_steps,
+    ],
     "my_to_input_frame": [scaled_the_wrong_way, centred_on_the_mean],
     "my_lbs_vertex": [lbs_without_translation],
+    "my_decoder_input": [
+        decoder_input_without_levels,
+        decoder_input_from_position_zero,
+        decoder_input_levels_wrapped,
+    ],
     "my_paired_bootstrap": [unpaired_bootstrap],
     "my_verdict": [verdict_ignoring_direction],
 }
@@ -471,6 +552,63 @@ def test_lesson_03s_ranking_uses_the_chosen_reward():
     assert rank_candidates(candidates, gt, chosen)[0].tolist() == [0, 2, 1]
 
 
+def test_lesson_04s_live_post_training_trains_with_the_chosen_loss(cache, tmp_path):
+    from conftest import handmade_preference_set
+
+    from autoconnect_lite.dpo import reward_weighted_dpo_loss
+    from autoconnect_lite.dpo.post_train import DPOConfig, post_train
+    from autoconnect_lite.exercises.dpo import check_dpo_loss
+    from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
+
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    init = save_checkpoint(RigFormer(RigFormerConfig.preset("tiny")), tmp_path / "tiny")
+    prefs = handmade_preference_set(load_checkpoint(init))
+    config = DPOConfig(sft_weight=0.0, lr=3e-3, warmup_steps=1, steps=3, pairs_per_step=2)
+
+    def dpo_column(name, term=None):
+        out = tmp_path / name
+        summary = post_train(
+            init,
+            prefs,
+            config,
+            out,
+            log_every=1,
+            val_every=0,
+            val_count=1,
+            progress=False,
+            dpo_term=term,
+        )
+        assert summary["dpo_term_given"] == (term is not None)
+        rows = [json.loads(line) for line in (out / "train_log.jsonl").read_text().splitlines()]
+        return [r["dpo"] for r in rows if r["kind"] == "train"]
+
+    default = dpo_column("default")
+    fallback = yours_or_library(check_dpo_loss(stub), stub, reward_weighted_dpo_loss)
+    assert not fallback.yours and dpo_column("fallback", fallback) == default
+    right = solution("my_dpo_loss")
+    np.testing.assert_allclose(dpo_column("right", right), default, rtol=1e-5)
+    chosen = yours_or_library(
+        check_dpo_loss(plain_dpo_loss), plain_dpo_loss, reward_weighted_dpo_loss
+    )
+    assert chosen.yours and not chosen.result.passed
+    plain = dpo_column("plain", chosen)  # no reward gap: other values from the first step on
+    assert not np.allclose(plain, default, rtol=1e-3)
+    with pytest.raises(ValueError, match="sft"):
+        post_train(init, prefs, DPOConfig(loss="sft"), tmp_path / "sft", dpo_term=right)
+    with pytest.raises(ValueError, match="expected a scalar tensor"):
+        post_train(
+            init,
+            prefs,
+            config,
+            tmp_path / "numpy",
+            val_every=0,
+            val_count=1,
+            progress=False,
+            dpo_term=dpo_loss_in_numpy,
+        )
+
+
 def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():
     from conftest import make_tube_character
 
@@ -498,3 +636,85 @@ def test_lesson_05s_weights_are_predicted_over_the_chosen_selection():
     )
     w_other, sel_other = model.predict(features, selected=chosen(prob, 3))
     assert not np.array_equal(sel_other, own_sel) and not np.allclose(w_other, own_w)
+
+
+def test_lesson_06s_creature_is_skinned_with_the_chosen_paths():
+    from conftest import make_tube_character
+
+    from autoconnect_lite.exercises.end_to_end import check_solid_distances
+    from autoconnect_lite.skinning import SkinningConfig, SkinningModel, predict_weights
+    from autoconnect_lite.skinning.geodesic import solid_distances
+
+    character = make_tube_character(n_joints=5)
+    torch.manual_seed(0)
+    model = SkinningModel(SkinningConfig(selection="geodesic", k=3, resolution=24))
+    default = predict_weights(model, character.mesh, character.skeleton)
+    fallback = yours_or_library(check_solid_distances(stub), stub, solid_distances)
+    assert not fallback.yours
+    np.testing.assert_array_equal(
+        predict_weights(model, character.mesh, character.skeleton, fallback), default
+    )
+    right = solution("my_solid_distances")
+    np.testing.assert_allclose(
+        predict_weights(model, character.mesh, character.skeleton, right), default, atol=1e-6
+    )
+
+    def far_inside(solid, pitch, start):  # a different geodesic: every path ten times longer
+        return 10 * solid_distances(solid, pitch, start)
+
+    chosen = yours_or_library(check_solid_distances(far_inside), far_inside, solid_distances)
+    assert chosen.yours and not chosen.result.passed
+    other = predict_weights(model, character.mesh, character.skeleton, chosen)
+    assert not np.allclose(other, default, atol=1e-3)
+
+    def wrong_shape(solid, pitch, start):
+        return solid_distances(solid, pitch, start)[:, :-1]
+
+    with pytest.raises(ValueError, match="wrong_shape returned shape"):
+        predict_weights(model, character.mesh, character.skeleton, wrong_shape)
+
+
+def test_lesson_07s_table_1_is_decoded_with_the_chosen_decoder_input(tmp_path):
+    from autoconnect_lite.exercises.statistics import check_decoder_input
+    from autoconnect_lite.model import RigFormer, RigFormerConfig, decoder_input, save_checkpoint
+    from autoconnect_lite.paper.tables import evaluate_rig_checkpoints
+    from autoconnect_lite.pretrain.sample import generate
+
+    torch.manual_seed(0)
+    model = RigFormer(RigFormerConfig.preset("tiny", max_len=120)).eval()
+    points = np.random.default_rng(0).normal(size=(model.config.n_points, 6)).astype(np.float32)
+    default = generate(model, points, 2, seed=1)
+    fallback = yours_or_library(check_decoder_input(stub), stub, decoder_input)
+    model.decoder_input = fallback
+    assert not fallback.yours and generate(model, points, 2, seed=1) == default
+    model.decoder_input = solution("my_decoder_input")
+    assert generate(model, points, 2, seed=1) == default
+
+    def loud_levels(token_table, position_table, level_table, tokens, level_ids, start=0):
+        # a different input: the level term a hundred times as strong
+        x = decoder_input(token_table, position_table, None, tokens, level_ids, start)
+        return x + 100 * level_table[level_ids.clamp(max=len(level_table) - 1)]
+
+    chosen = yours_or_library(check_decoder_input(loud_levels), loud_levels, decoder_input)
+    assert chosen.yours and not chosen.result.passed
+    model.decoder_input = chosen
+    assert generate(model, points, 2, seed=1) != default
+
+    model.decoder_input = lambda *args: decoder_input(*args)[:, :-1]
+    with pytest.raises(ValueError, match="expected a tensor of shape"):
+        generate(model, points, 1)
+
+    # evaluate_rig_checkpoints runs every model it loads with the given input
+    model.decoder_input = decoder_input
+    directory = save_checkpoint(model, tmp_path / "tiny")
+    calls = []
+
+    def counted(*args):
+        calls.append(args[3].shape)
+        return decoder_input(*args)
+
+    plain = evaluate_rig_checkpoints({"tiny": directory}, 1)["tiny"]
+    spied = evaluate_rig_checkpoints({"tiny": directory}, 1, decoder_input=counted)["tiny"]
+    assert calls and [p.tokens for p in spied.predictions] == [p.tokens for p in plain.predictions]
+    louder = evaluate_rig_checkpoints({"tiny": directory}, 1, decoder_input=chosen)["tiny"]
+    assert [p.tokens for p in louder.predictions] != [p.tokens for p in plain.predictions]
