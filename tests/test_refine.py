@@ -83,7 +83,7 @@ def test_the_snap_leaves_the_zoos_ground_truth_almost_alone():
         assert cd_j2j(refined, character.skeleton) < 0.001
         assert refine_skeleton(character.skeleton, character.mesh, "none") is character.skeleton
     with pytest.raises(ValueError, match="refine must be one of"):
-        refine_skeleton(character.skeleton, character.mesh, "learned")
+        refine_skeleton(character.skeleton, character.mesh, "sharpen")
     with pytest.raises(ValueError, match="radius"):
         SnapOptions(radius=0)
 

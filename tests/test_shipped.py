@@ -242,19 +242,20 @@ def test_the_width_runs_differ_only_in_width_and_steps():
     assert steps == sorted(steps, reverse=True) and seconds == sorted(seconds)
 
 
-REFINE_COLUMNS = ("model's joints", "snapped joints", "centred joints")
+REFINE_COLUMNS = ("model's joints", "snapped joints", "centred joints", "learned offsets")
 
 
 def test_the_refine_effect_is_the_stored_comparison_of_the_refinements():
     stored_file = stored("rigformer", "refine_test_256.json")
-    assert stored_file["characters"]["refine"] == ["none", "snap", "center"]
+    assert stored_file["characters"]["refine"] == ["none", "snap", "center", "learned"]
     assert stored_file["characters"]["seed_start"] == TEST_SEED_START
     effect = shipped.refine_effect()
     assert effect.baseline == "model's joints"
-    assert effect.methods == ["snapped joints", "centred joints"]
+    assert effect.methods == ["snapped joints", "centred joints", "learned offsets"]
     for label, name in (
         ("snapped joints", "rigformer+snap"),
         ("centred joints", "rigformer+center"),
+        ("learned offsets", "rigformer+learned"),
     ):
         for key in effect.keys:
             c, want = effect.change(label, key), stored_file["changes"][name][key]

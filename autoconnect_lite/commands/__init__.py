@@ -55,14 +55,18 @@ def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> 
 
 
 def add_refine_argument(parser: argparse.ArgumentParser) -> None:
-    """``--refine none|snap|center``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
+    """``--refine none|snap|center|learned``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
+    from ..pretrain.refine import REFINEMENTS
+
     parser.add_argument(
         "--refine",
-        choices=("none", "snap", "center"),
-        default="center",
+        choices=REFINEMENTS,
+        default="learned",
         help="joint placement after decoding: center each joint in its limb's cross-section, "
+        "move it by the learned refiner's offset (data_samples/checkpoints/joint_refiner), "
         "then snap joints outside or near the surface to the deepest point inside within "
-        "4.5%% of the character's size (default); snap alone; or none",
+        "4.5%% of the character's size (learned, the default); center without the offsets; "
+        "snap alone; or none",
     )
 
 

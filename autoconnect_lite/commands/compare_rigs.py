@@ -30,6 +30,8 @@ HELP = "evaluate checkpoints on the same test characters, with paired bootstrap 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..pretrain.refine import REFINEMENTS
+
     parser.add_argument(
         "--checkpoints",
         nargs="+",
@@ -48,10 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--refine",
         nargs="+",
-        choices=("none", "snap", "center"),
+        choices=REFINEMENTS,
         default=["none"],
         help="joint refinements to score each checkpoint under (default none: the models' own "
-        "joints); 'none snap center' shows what each buys, as NAME, NAME+snap, NAME+center",
+        "joints); 'none snap center learned' shows what each buys, as NAME, NAME+snap, ...",
     )
     parser.add_argument(
         "--candidates",

@@ -5,9 +5,10 @@ Writes the mean DESIGN §4–§5 metrics as one flat JSON object (normalized uni
 ``--error-split`` it also prints :func:`autoconnect_lite.pretrain.error_analysis.error_split`.
 ``--shape varied`` scores the varied zoo's characters of the same seeds (stylized proportions),
 ``--pose contact`` the same characters posed into contact (lesson 07's pose-shift test).
-``--refine center`` (the default, as in ``rig``) centres each joint in its limb's
-cross-section and then snaps joints outside or near the surface into the mesh before
-scoring; ``--refine snap`` snaps only; ``--refine none`` scores the model's own joints. Beside the metrics
+``--refine learned`` (the default, as in ``rig``) centres each joint in its limb's
+cross-section, moves it by the learned refiner's offset and then snaps joints outside or near
+the surface into the mesh before scoring; ``--refine center`` leaves out the offsets,
+``--refine snap`` snaps only, ``--refine none`` scores the model's own joints. Beside the metrics
 it reports ``outside_rate`` (the share of predicted joints outside the mesh) and
 ``joint_ratio`` (predicted over true joints), and prints their means per family.
 """

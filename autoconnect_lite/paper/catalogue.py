@@ -34,7 +34,7 @@ class CheckpointEntry:
         Its folder relative to ``data_samples/checkpoints`` (``"ablations/no_augment"``),
         the name every loader takes.
     kind : str
-        ``"RigFormer"``, ``"RigFormer + DPO"`` or ``"skinning"``.
+        ``"RigFormer"``, ``"RigFormer + DPO"``, ``"skinning"`` or ``"joint refiner"``.
     title : str
         The first heading of its README (or its group's).
     recipe : str
@@ -64,6 +64,13 @@ def _recipe(config: dict) -> tuple[str, str]:
     if config.get("kind") == "autoconnect-lite/skinning":
         c = config.get("config", {})
         return "skinning", f"{c.get('selection')} bone selection, top {c.get('k')}"
+    if config.get("kind") == "autoconnect-lite/joint-refiner":
+        c, meta = config.get("config", {}), config.get("meta", {})
+        return "joint refiner", (
+            f"PointNet {c.get('width')} wide on {c.get('neighbours')} points per joint, "
+            f"{meta.get('steps', 0):,} steps on `{Path(str(meta.get('rigformer', '?'))).name}`'s "
+            "predictions"
+        )
     c, meta = config.get("config", {}), config.get("meta", {})
     shape = f"{c.get('d_model')} wide × {c.get('n_layers')} layers"
     if meta.get("stage"):

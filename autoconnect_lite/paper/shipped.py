@@ -329,19 +329,21 @@ def dpo_effect() -> ShippedComparison:
     )
 
 
-#: What the lessons call the three columns of ``rigformer/refine_test_256.json``.
+#: What the lessons call the four columns of ``rigformer/refine_test_256.json``.
 REFINE_LABELS = {
     "rigformer": "model's joints",
     "rigformer+snap": "snapped joints",
     "rigformer+center": "centred joints",
+    "rigformer+learned": "learned offsets",
 }
 
 
 def refine_effect() -> ShippedComparison:
     """The refinements of decoded joints on the shipped ``rigformer`` (the snap into the
-    mesh, and the centring across each bone before it), over 256 test characters
-    (``rigformer/refine_test_256.json``, made by ``autoconnect-lite compare-rigs
-    --checkpoints data_samples/checkpoints/rigformer --refine none snap center --count 256``)."""
+    mesh, the centring across each bone before it, and the learned refiner's offsets after
+    the centring), over 256 test characters (``rigformer/refine_test_256.json``, made by
+    ``autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer
+    --refine none snap center learned --count 256``)."""
     return shipped_comparison(
         "rigformer/refine_test_256.json",
         REFINE_LABELS,

@@ -41,8 +41,9 @@ from ..scoring.surface import SurfaceField
 from ..skeleton import Skeleton
 
 #: The refinement stages ``rig`` and ``evaluate-rig`` offer (``--refine``): the model's
-#: joints, the snap, or the centring across each bone followed by the snap.
-REFINEMENTS = ("none", "snap", "center")
+#: joints, the snap, the centring across each bone followed by the snap, or the centring
+#: then the learned offsets (:mod:`.joint_refiner`) then the snap.
+REFINEMENTS = ("none", "snap", "center", "learned")
 
 
 def _check(name: str, value, ok: bool, wanted: str) -> None:
@@ -224,23 +225,46 @@ def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions
     return skeleton.with_joints(joints)
 
 
-def refine_with_field(skeleton: Skeleton, field: SurfaceField, refine: str) -> Skeleton:
-    """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``."""
+def refine_with_field(
+    skeleton: Skeleton, field: SurfaceField, refine: str, points=None, refiner=None
+) -> Skeleton:
+    """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    field : SurfaceField
+    refine : str
+    points : (N, 6) float array, optional
+        The shape condition the skeleton was generated from (``"learned"`` reads it).
+    refiner : JointRefiner, optional
+        For ``"learned"``; the shipped one when not given.
+    """
     if refine not in REFINEMENTS:
         raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
     if refine == "none":
         return skeleton
-    if refine == "center":
+    if refine == "learned":
+        if points is None:
+            raise ValueError("the learned refinement reads the shape's surface points: pass points")
+        from .joint_refiner import shipped_refiner
+
+        centred = refine_with_field(skeleton, field, "center")
+        skeleton = (refiner if refiner is not None else shipped_refiner()).refine(centred, points)
+    elif refine == "center":
         skeleton = center_joints(skeleton, field)
     return snap_joints(skeleton, field)[0]
 
 
-def refine_skeleton(skeleton: Skeleton, mesh, refine: str = "snap") -> Skeleton:
+def refine_skeleton(
+    skeleton: Skeleton, mesh, refine: str = "snap", points=None, refiner=None
+) -> Skeleton:
     """The refinement stage of ``rig``: ``"none"`` returns the skeleton, ``"snap"``
-    :func:`snap_joints` and ``"center"`` :func:`center_joints` then the snap, against the
-    mesh's :class:`SurfaceField` (seeded, so repeatable)."""
+    :func:`snap_joints`, ``"center"`` :func:`center_joints` then the snap and ``"learned"``
+    the centring, the refiner's offsets (from ``points``, the shape condition) and the snap,
+    against the mesh's :class:`SurfaceField` (seeded, so repeatable)."""
     if refine not in REFINEMENTS:
         raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
     if refine == "none":
         return skeleton
-    return refine_with_field(skeleton, SurfaceField.from_mesh(mesh), refine)
+    return refine_with_field(skeleton, SurfaceField.from_mesh(mesh), refine, points, refiner)

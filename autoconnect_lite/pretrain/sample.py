@@ -486,6 +486,7 @@ def evaluate_on_zoo(
     pose: str = "rest",
     refine: str = "none",
     reference=None,
+    refiner=None,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
     ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
@@ -499,8 +500,8 @@ def evaluate_on_zoo(
     ``families``
     (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
     ``refine`` is the joint refinement applied to each decoded skeleton before it is scored
-    (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"`` or
-    ``"center"``).
+    (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"``,
+    ``"center"`` or ``"learned"``, the last with ``refiner``, by default the shipped one).
 
     Returns
     -------
@@ -551,11 +552,11 @@ def evaluate_on_zoo(
                     model, pts, candidates, options, seed_start + start, reference
                 )
             seconds += time.perf_counter() - t0
-            for (family, s), c, decoded in zip(chunk, chars, preds, strict=True):
+            for (family, s), c, decoded, points in zip(chunk, chars, preds, pts, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
                 pred = decoded
                 if pred.skeleton is not None and refine != "none":
-                    refined = refine_with_field(pred.skeleton, field, refine)
+                    refined = refine_with_field(pred.skeleton, field, refine, points, refiner)
                     pred = dataclasses.replace(pred, skeleton=refined)
                 skeleton = pred.skeleton
                 row = skeleton_report_row(skeleton, c.skeleton)

@@ -34,11 +34,13 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     reward, ``log pi(y) - log pi_ref(y)`` against the checkpoint it was post-trained from.
 ``refine``
     Joint placement that respects the surface (:func:`autoconnect_lite.pretrain.refine.refine_skeleton`):
-    with ``refine="center"`` (the default) each joint of the chosen skeleton first moves
-    across its bone to the middle of the limb's cross-section (repeated until no joint
-    moves), then, as with ``refine="snap"``, each joint that lies outside
-    the mesh or near its surface moves to the deepest point inside within 4.5 % of the
-    character's size; the tree is kept. ``"none"`` keeps the model's joints.
+    with ``refine="center"`` each joint of the chosen skeleton first moves across its bone
+    to the middle of the limb's cross-section (repeated until no joint moves), then, as
+    with ``refine="snap"``, each joint that lies outside the mesh or near its surface moves
+    to the deepest point inside within 4.5 % of the character's size; ``"learned"`` (the
+    default) adds, after the centring, the offset the shipped refiner reads from the
+    surface points around each joint (:mod:`autoconnect_lite.pretrain.joint_refiner`), then
+    snaps again. The tree is kept. ``"none"`` keeps the model's joints.
 ``skinning``
     Geodesic-aware skin weights from a skinning checkpoint
     (:func:`autoconnect_lite.skinning.predict_weights`), in the normalized frame.
@@ -129,7 +131,8 @@ class RigOptions:
         beyond it.
     refine : str
         The joint refinement after the choice (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`):
-        ``snap`` (the default) or ``none``.
+        ``learned`` (the default: the centring, the shipped refiner's offsets, the snap),
+        ``center``, ``snap`` or ``none``.
     chooser : str
         How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
         ``likelihood`` or ``implicit_reward`` (a DPO checkpoint against its reference).
@@ -143,7 +146,7 @@ class RigOptions:
     threads: int | None = 1
     device: str = "cpu"
     end_joints: str = "keep"
-    refine: str = "center"
+    refine: str = "learned"
     chooser: str = "likelihood"
 
     def __post_init__(self):
@@ -363,7 +366,7 @@ def rig_mesh(
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("choose")
-        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine)
+        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points)
         clock.done("refine")
         weights = predict_weights(skin_model, norm_mesh, norm_skeleton, path_lengths)
         clock.done("skinning")
