@@ -8,10 +8,16 @@ World transforms compose from the root to the leaves,
 the skinning matrix of joint ``j`` is ``M_j = G_j T(-p_j)`` (the identity in the rest pose),
 and a vertex moves to the weight-blended ``x' = sum_j W_vj M_j x``.
 
+Posing takes the function that computes the ``M_j`` as an argument (``matrices=``, by
+default :func:`skinning_matrices`), so that lesson 00 can pose its character with the
+student's own.
+
 Explained in lessons 00 and 05.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -61,14 +67,61 @@ def skinning_matrices(skeleton: Skeleton, rotations: np.ndarray) -> np.ndarray:
     return world @ to_rest
 
 
-def posed_joints(skeleton: Skeleton, rotations: np.ndarray) -> np.ndarray:
-    """(J, 3) joint positions in the pose (each joint moves with its own matrix)."""
-    m = skinning_matrices(skeleton, rotations)
+#: ``matrices(skeleton, rotations) -> (J, 4, 4)``: the skinning matrices of a pose.
+MatricesFunction = Callable[[Skeleton, np.ndarray], np.ndarray]
+
+
+def pose_matrices(
+    skeleton: Skeleton, rotations: np.ndarray, matrices: MatricesFunction = skinning_matrices
+) -> np.ndarray:
+    """The skinning matrices of a pose, computed by ``matrices`` and checked.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+        J joints in their rest positions.
+    rotations : (J, 3, 3) array of float
+        Local rotation of every joint about its own rest position.
+    matrices : callable
+        ``matrices(skeleton, rotations) -> (J, 4, 4)``; :func:`skinning_matrices` by default
+        (lesson 00 passes the student's).
+
+    Returns
+    -------
+    (J, 4, 4) array of float64
+
+    Raises
+    ------
+    ValueError
+        When ``matrices`` returns another shape, or NaN or inf.
+    """
+    r = _check_rotations(rotations, skeleton.n_joints)
+    m = np.asarray(matrices(skeleton, r), dtype=np.float64)
+    name = getattr(matrices, "__name__", "matrices")
+    if m.shape != (skeleton.n_joints, 4, 4):
+        raise ValueError(
+            f"{name} returned shape {m.shape}, expected (J, 4, 4) = ({skeleton.n_joints}, 4, 4)"
+        )
+    if not np.isfinite(m).all():
+        raise ValueError(f"{name} returned NaN or inf")
+    return m
+
+
+def posed_joints(
+    skeleton: Skeleton, rotations: np.ndarray, matrices: MatricesFunction = skinning_matrices
+) -> np.ndarray:
+    """(J, 3) joint positions in the pose (each joint moves with its own matrix, computed
+    by ``matrices``: see :func:`pose_matrices`)."""
+    m = pose_matrices(skeleton, rotations, matrices)
     return np.einsum("jab,jb->ja", m[:, :3, :3], skeleton.joints) + m[:, :3, 3]
 
 
 def linear_blend_skinning(
-    vertices: np.ndarray, skeleton: Skeleton, weights: np.ndarray, rotations: np.ndarray
+    vertices: np.ndarray,
+    skeleton: Skeleton,
+    weights: np.ndarray,
+    rotations: np.ndarray,
+    matrices: MatricesFunction = skinning_matrices,
 ) -> np.ndarray:
     """Pose a mesh by linear blend skinning (DESIGN §7).
 
@@ -82,6 +135,9 @@ def linear_blend_skinning(
         Skinning weights, rows summing to 1.
     rotations : (J, 3, 3) array of float
         Local rotation of every joint about its own rest position.
+    matrices : callable
+        ``matrices(skeleton, rotations) -> (J, 4, 4)``, the ``M_j``;
+        :func:`skinning_matrices` by default (see :func:`pose_matrices`).
 
     Returns
     -------
@@ -96,7 +152,7 @@ def linear_blend_skinning(
         raise ValueError(
             f"weights must have shape (V, J) = ({len(x)}, {skeleton.n_joints}), got {w.shape}"
         )
-    m = skinning_matrices(skeleton, rotations)
+    m = pose_matrices(skeleton, rotations, matrices)
     blended = np.einsum("vj,jab->vab", w, m[:, :3, :])  # (V, 3, 4)
     return np.einsum("vab,vb->va", blended[:, :, :3], x) + blended[:, :, 3]
 

@@ -478,6 +478,50 @@ def test_the_library_runs_while_the_exercise_is_the_stub_and_yours_once_written(
     assert chosen.function is wrong and "found wrong" in repr(chosen)
 
 
+def test_lesson_00s_character_is_posed_with_the_chosen_matrices():
+    from conftest import make_tube_character
+
+    from autoconnect_lite import lbs, viz
+    from autoconnect_lite.exercises.tour import check_skinning_matrices
+
+    ch = make_tube_character(n_joints=5)
+    sk, w = ch.skeleton, ch.weights
+    frames = lbs.swing_animation(sk, amplitude_deg=40, n_frames=4, seed=1)
+    default = [lbs.linear_blend_skinning(ch.vertices, sk, w, f) for f in frames]
+    fallback = yours_or_library(check_skinning_matrices(stub), stub, lbs.skinning_matrices)
+    assert not fallback.yours
+    player = viz.pose_player(ch, frames, matrices=fallback)
+    try:  # the lesson's player poses every frame (and its strip) with the function chosen
+        for t, expected in enumerate(default):
+            vertices, joints = player.frame(t)
+            np.testing.assert_array_equal(vertices, expected)
+            np.testing.assert_array_equal(joints, lbs.posed_joints(sk, frames[t]))
+    finally:
+        player.view.close()
+    right = solution("my_skinning_matrices")
+    np.testing.assert_allclose(
+        lbs.linear_blend_skinning(ch.vertices, sk, w, frames[1], matrices=right), default[1]
+    )
+    chosen = yours_or_library(
+        check_skinning_matrices(world_transforms), world_transforms, lbs.skinning_matrices
+    )
+    assert chosen.yours and not chosen.result.passed
+    rest = lbs.linear_blend_skinning(ch.vertices, sk, w, np.tile(np.eye(3), (5, 1, 1)), chosen)
+    assert not np.allclose(rest, ch.vertices)  # the lesson's rest-pose assertion fails
+    player = viz.pose_player(ch, frames, matrices=chosen)
+    try:
+        assert not np.allclose(player.frame(1)[0], default[1])
+        assert not np.allclose(player.frame(1)[1], lbs.posed_joints(sk, frames[1]))
+    finally:
+        player.view.close()
+
+    def too_few(skeleton, rotations):
+        return lbs.skinning_matrices(skeleton, rotations)[:-1]
+
+    with pytest.raises(ValueError, match=r"too_few returned shape \(4, 4, 4\), expected"):
+        lbs.linear_blend_skinning(ch.vertices, sk, w, frames[0], matrices=too_few)
+
+
 def test_lesson_01s_length_table_is_written_by_the_chosen_encoder():
     from autoconnect_lite.exercises.tokenization import check_encode, library_encode
     from autoconnect_lite.tokenizer.baselines import sequence_lengths

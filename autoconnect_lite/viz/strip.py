@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..character import Character
-from ..lbs import linear_blend_skinning, posed_joints
+from ..lbs import MatricesFunction, linear_blend_skinning, posed_joints, skinning_matrices
 
 
 def frame_strip(
@@ -28,6 +28,7 @@ def frame_strip(
     title: str | None = None,
     panel_size: float = 1.8,
     max_points: int = 4000,
+    matrices: MatricesFunction = skinning_matrices,
 ):
     """Draw some frames of an animation in a row, seen from the side.
 
@@ -48,6 +49,9 @@ def frame_strip(
         Inches per panel.
     max_points : int
         Vertices drawn per panel (an even subsample of larger meshes).
+    matrices : callable
+        ``matrices(skeleton, rotations) -> (J, 4, 4)``, the skinning matrices that pose
+        each frame; :func:`~autoconnect_lite.lbs.skinning_matrices` by default.
 
     Returns
     -------
@@ -64,8 +68,10 @@ def frame_strip(
     posed = []
     for f in frames:
         shift = 0.0 if root_positions is None else root_positions[f] - sk.joints[sk.root]
-        verts = linear_blend_skinning(character.vertices, sk, character.weights, rotations[f])
-        joints = posed_joints(sk, rotations[f])
+        verts = linear_blend_skinning(
+            character.vertices, sk, character.weights, rotations[f], matrices
+        )
+        joints = posed_joints(sk, rotations[f], matrices)
         posed.append((verts[keep] + shift, joints + shift))
     every = np.concatenate([np.concatenate([v, j]) for v, j in posed])
     across, up = every @ ahead, every[:, 2]

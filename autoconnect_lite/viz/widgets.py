@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..character import Character
-from ..lbs import linear_blend_skinning, posed_joints
+from ..lbs import MatricesFunction, linear_blend_skinning, posed_joints, skinning_matrices
 from . import scene
 from .backend import WINDOW_SIZE, View, new_plotter
 from .strip import frame_strip
@@ -96,8 +96,9 @@ def weight_picker(character: Character, joint=None, window_size=WINDOW_SIZE) -> 
 class PosePlayer(ipywidgets.VBox):
     """A frame slider (and a play button) over a character posed by linear blend skinning.
 
-    Frame ``t`` shows ``linear_blend_skinning(vertices, skeleton, weights, poses[t])`` and
-    the posed skeleton. Posed vertices are computed when a frame is first shown and kept.
+    Frame ``t`` shows ``linear_blend_skinning(vertices, skeleton, weights, poses[t],
+    matrices)`` and the posed skeleton. Posed vertices are computed when a frame is first
+    shown and kept.
 
     Parameters
     ----------
@@ -108,6 +109,10 @@ class PosePlayer(ipywidgets.VBox):
     interval_ms : int
         Time between frames when playing.
     window_size : (width, height)
+    matrices : callable
+        ``matrices(skeleton, rotations) -> (J, 4, 4)``, the skinning matrices that pose
+        every frame (and its still picture); :func:`~autoconnect_lite.lbs.skinning_matrices`
+        by default (lesson 00 passes the student's).
 
     Attributes
     ----------
@@ -116,12 +121,20 @@ class PosePlayer(ipywidgets.VBox):
     play : ipywidgets.Play
         Steps the slider.
     view : View
+    matrices : callable
+        The function that poses the frames.
     """
 
     def __init__(
-        self, character: Character, poses, interval_ms: int = 150, window_size=WINDOW_SIZE
+        self,
+        character: Character,
+        poses,
+        interval_ms: int = 150,
+        window_size=WINDOW_SIZE,
+        matrices: MatricesFunction = skinning_matrices,
     ):
         self.character = _check_character(character)
+        self.matrices = matrices
         sk = character.skeleton
         poses = np.asarray(poses, dtype=np.float64)
         if poses.ndim != 4 or poses.shape[1:] != (sk.n_joints, 3, 3) or len(poses) == 0:
@@ -137,7 +150,8 @@ class PosePlayer(ipywidgets.VBox):
         self.surface, self.geometry = draw_character(plotter, character, mesh_opacity=0.6)
         self._size = scene.extent_of(character.vertices, sk.joints)
         # frame the camera on every frame's joints, so the character stays in view
-        reach = np.concatenate([posed_joints(sk, p) for p in poses[:: max(1, len(poses) // 8)]])
+        some = poses[:: max(1, len(poses) // 8)]
+        reach = np.concatenate([posed_joints(sk, p, matrices) for p in some])
         scene.frame_camera(plotter, np.concatenate([character.vertices, sk.joints, reach]))
         self._title = plotter.add_text("", font_size=10, color="black")
         self.view = View(plotter)
@@ -159,16 +173,17 @@ class PosePlayer(ipywidgets.VBox):
             raise IndexError(f"frame {t} is out of range for {len(self.poses)} frames")
         if t not in self._cache:
             ch = self.character
+            pose = self.poses[t]
             self._cache[t] = (
-                linear_blend_skinning(ch.vertices, ch.skeleton, ch.weights, self.poses[t]),
-                posed_joints(ch.skeleton, self.poses[t]),
+                linear_blend_skinning(ch.vertices, ch.skeleton, ch.weights, pose, self.matrices),
+                posed_joints(ch.skeleton, pose, self.matrices),
             )
         return self._cache[t]
 
     def still(self, n_frames: int = 6) -> bytes:
         """A frame strip of the motion (``n_frames`` frames spread over it), as PNG bytes."""
         frames = np.unique(np.linspace(0, len(self.poses) - 1, n_frames).round().astype(int))
-        fig = frame_strip(self.character, self.poses, frames)
+        fig = frame_strip(self.character, self.poses, frames, matrices=self.matrices)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=100)
         plt.close(fig)
@@ -193,10 +208,15 @@ class PosePlayer(ipywidgets.VBox):
 
 
 def pose_player(
-    character: Character, poses, interval_ms: int = 150, window_size=WINDOW_SIZE
+    character: Character,
+    poses,
+    interval_ms: int = 150,
+    window_size=WINDOW_SIZE,
+    matrices: MatricesFunction = skinning_matrices,
 ) -> PosePlayer:
-    """A pose/animation player: a slider over the frames of a (T, J, 3, 3) pose sequence.
+    """A pose/animation player: a slider over the frames of a (T, J, 3, 3) pose sequence,
+    posed with the skinning matrices of ``matrices`` (the library's by default).
 
     See :class:`PosePlayer`.
     """
-    return PosePlayer(character, poses, interval_ms, window_size)
+    return PosePlayer(character, poses, interval_ms, window_size, matrices)
