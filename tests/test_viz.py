@@ -453,3 +453,24 @@ def test_frame_strip_draws_one_panel_per_frame_on_one_scale():
     with pytest.raises(ValueError, match=r"frames must lie in 0\.\.5"):
         frame_strip(character, frames, [6])
     plt.close(fig)
+
+
+def test_frame_strip_poses_with_the_matrices_it_is_given(tube_character):
+    import matplotlib.pyplot as plt
+
+    from autoconnect_lite.viz import frame_strip
+
+    def raised(skeleton, rotations):  # every M_j lifted 0.3 up: the whole character rises
+        m = lbs.skinning_matrices(skeleton, rotations)
+        m[:, 2, 3] += 0.3
+        return m
+
+    frames = lbs.swing_animation(tube_character.skeleton, n_frames=4, seed=0)
+    plain = frame_strip(tube_character, frames, [1])
+    lifted = frame_strip(tube_character, frames, [1], matrices=raised)
+    (a,), (b,) = plain.axes, lifted.axes
+    heights = [ax.collections[0].get_offsets()[:, 1].mean() for ax in (a, b)]
+    assert heights[1] - heights[0] == pytest.approx(0.3)
+    np.testing.assert_allclose(b.lines[0].get_ydata(), a.lines[0].get_ydata() + 0.3)
+    plt.close(plain)
+    plt.close(lifted)
