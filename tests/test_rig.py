@@ -167,12 +167,15 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     again = sequence_log_likelihoods(model, points, r.tokens, per_token=True)
     np.testing.assert_allclose(r.log_likelihoods, again, rtol=1e-5)
     assert r.chosen == int(np.argmax(again))
-    # the chosen candidate's tree, its joints refined against the surface (centred, snapped)
+    # the chosen candidate's tree, its joints refined against the surface (centred, moved by
+    # the shipped refiner from the points the model read, snapped)
     from autoconnect_lite.pretrain.refine import refine_skeleton
 
     chosen = r.candidates[r.chosen]
     assert np.array_equal(r.normalized.skeleton.parents, chosen.parents)
-    assert r.normalized.skeleton.allclose(refine_skeleton(chosen, r.normalized.mesh, "center"))
+    refined = refine_skeleton(chosen, r.normalized.mesh, "learned", points)
+    assert r.normalized.skeleton.allclose(refined)
+    assert not refined.allclose(refine_skeleton(chosen, r.normalized.mesh, "center"))
     np.testing.assert_allclose(
         r.transform.apply(r.character.skeleton.joints), r.normalized.skeleton.joints, atol=1e-9
     )

@@ -247,4 +247,4 @@ def test_evaluate_on_zoo_reports_joints_outside_and_refines_when_asked(model):
         assert refined[i].skeleton == expected and refined[i].tokens == raw[i].tokens
         assert snapped.rows[i].values["outside_rate"] <= row["outside_rate"]
     with pytest.raises(ValueError, match="refine must be one of"):
-        evaluate_on_zoo(model, TEST_SEED_START, 1, opts, progress=False, refine="learned")
+        evaluate_on_zoo(model, TEST_SEED_START, 1, opts, progress=False, refine="sharpen")

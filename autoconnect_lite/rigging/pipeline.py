@@ -363,10 +363,11 @@ def rig_mesh(
         chosen, scores = choose_candidate(model, points, seqs, skeletons, ref_model)
         norm_skeleton = skeletons[chosen]
         assert norm_skeleton is not None  # choose_candidate never picks an invalid one
+        clock.done("choose")
+        # refined with its tips, as the refiner was trained (the zoo's skeletons have them)
+        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points)
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
-        clock.done("choose")
-        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points)
         clock.done("refine")
         weights = predict_weights(skin_model, norm_mesh, norm_skeleton, path_lengths)
         clock.done("skinning")
