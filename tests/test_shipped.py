@@ -264,3 +264,16 @@ def test_the_refine_effect_is_the_stored_comparison_of_the_refinements():
     # the refinements keep every joint: the columns have the same joint counts
     counts = {effect.summaries[k]["joint_ratio"] for k in REFINE_COLUMNS}
     assert len(counts) == 1 and effect.summaries["model's joints"]["count"] == 256
+
+
+def test_the_shape_pathway_effect_is_the_stored_equal_time_comparison():
+    stored_file = stored("rigformer", "shape_pathway_val128.json")
+    effect = shipped.shape_pathway_effect()
+    assert effect.baseline == "shipped rigformer" and effect.count == 128
+    assert effect.methods == ["more training", "more training, local shape tokens"]
+    for label, name in (
+        ("more training", "ft_control"),
+        ("more training, local shape tokens", "ft_local128"),
+    ):
+        c, want = effect.change(label, "cd_j2j"), stored_file["changes"][name]["cd_j2j"]
+        assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])

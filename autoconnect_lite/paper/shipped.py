@@ -352,6 +352,27 @@ def refine_effect() -> ShippedComparison:
     )
 
 
+#: What the lessons call the runs of ``rigformer/shape_pathway_val128.json``.
+SHAPE_PATHWAY_LABELS = {
+    "rigformer": "shipped rigformer",
+    "ft_control": "more training",
+    "ft_local128": "more training, local shape tokens",
+}
+
+
+def shape_pathway_effect() -> ShippedComparison:
+    """Local shape tokens at equal CPU time: the shipped ``rigformer`` continued for the same
+    95 minutes with and without 128 local surface patches its decoder cross-attends to, on
+    128 validation characters, the models' own joints (``rigformer/shape_pathway_val128.json``;
+    the commands in ``data_samples/checkpoints/rigformer/README.md``)."""
+    return shipped_comparison(
+        "rigformer/shape_pathway_val128.json",
+        SHAPE_PATHWAY_LABELS,
+        ("cd_j2j", "total", "outside_rate"),
+        "validation characters",
+    )
+
+
 #: The equal-budget ablation checkpoints (``data_samples/checkpoints/ablations``) and what
 #: the lessons call them.
 ABLATION_LABELS = {
@@ -637,6 +658,7 @@ __all__ = [
     "REAL_RIG_SKINNING_EXTRA_LABELS",
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
+    "SHAPE_PATHWAY_LABELS",
     "SHORT_PRETRAINING",
     "SKINNING_LABELS",
     "SKINNING_MIX_LABELS",
@@ -653,6 +675,7 @@ __all__ = [
     "pretraining_budget",
     "real_rig_skinning",
     "refine_effect",
+    "shape_pathway_effect",
     "shipped_comparison",
     "skinning_effect",
     "skinning_split_comparison",
