@@ -92,6 +92,22 @@ def test_zoo_bipeds_get_the_humanoid_map_whatever_the_joint_order(seed):
     assert {b for b in found if b not in truth} <= {"leftToes", "rightToes"}
 
 
+def test_a_limb_whose_tip_is_misplaced_still_pairs_with_its_mirror():
+    """Predicted skeletons place the tips worst: a tip pulled far back along its bone (one
+    hand's last bone at a tenth of its length, one foot's at three times) leaves the pairs
+    and the humanoid map, since limbs are compared up to their last joint."""
+    truth = make_character("biped", 3).skeleton
+    joints = truth.joints.copy()
+    shape = find_bone_map(truth, from_names=False)
+    assert shape.kind == "humanoid"
+    for tip_of, scale in (("leftHand", 0.1), ("rightFoot", 3.0)):
+        j = shape.bones[tip_of]
+        for leaf in truth.subtree(j)[1:]:
+            joints[leaf] = joints[j] + scale * (joints[leaf] - joints[j])
+    moved = truth.with_joints(joints)
+    assert find_bone_map(moved, from_names=False).kind == "humanoid"
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_dense_zoo_bipeds_name_the_fingers(seed):
     skeleton = shuffled(make_character("biped", seed, detail="dense").skeleton, seed)

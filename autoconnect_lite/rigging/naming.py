@@ -283,7 +283,8 @@ class _Shape:
         """Symmetric pairs of limbs hanging from ``joint``, longest first.
 
         A limb is a child's single-child path of at least 3 joints and a sixth of the
-        skeleton's height; a pair is two limbs of lengths within 20 % whose first or second
+        skeleton's height; a pair is two limbs whose lengths up to their last joint (the tip,
+        the joint a predicted skeleton places worst) are within 20 %, whose first or second
         joints are apart by 3 % of the height and whose first two joints are as far from
         ``joint`` as each other (within 25 %, plus 3 % of the height: predicted skeletons
         are not exactly symmetric), as mirror images are, in any pose. Pairs of equal joint counts come first, then the
@@ -293,18 +294,19 @@ class _Shape:
         limbs = []
         for c in self.sk.children[joint]:
             chain = self._chain(c)
-            length = float(np.linalg.norm(np.diff(self.p[chain], axis=0), axis=1).sum())
+            bones = np.linalg.norm(np.diff(self.p[chain], axis=0), axis=1)
+            length = float(bones.sum())
             if len(chain) >= 3 and length >= h / 6:
                 reach = np.linalg.norm(self.p[chain[:2]] - self.p[joint], axis=1)
-                limbs.append((c, length, len(chain), reach, chain[:2]))
+                limbs.append((c, length, len(chain), reach, chain[:2], float(bones[:-1].sum())))
         found = []
-        for i, (a, len_a, n_a, reach_a, top_a) in enumerate(limbs):
-            for b, len_b, n_b, reach_b, top_b in limbs[i + 1 :]:
+        for i, (a, len_a, n_a, reach_a, top_a, body_a) in enumerate(limbs):
+            for b, len_b, n_b, reach_b, top_b, body_b in limbs[i + 1 :]:
                 apart = float(np.linalg.norm(self.p[top_a] - self.p[top_b], axis=1).max())
                 tolerance = 0.25 * np.maximum(reach_a, reach_b) + 0.03 * h
                 mirrored = np.abs(reach_a - reach_b) <= tolerance
                 if (
-                    abs(len_a - len_b) <= 0.2 * max(len_a, len_b)
+                    abs(body_a - body_b) <= 0.2 * max(body_a, body_b)
                     and apart > 0.03 * h
                     and mirrored.all()
                 ):
