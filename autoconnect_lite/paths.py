@@ -72,6 +72,17 @@ RIGGED_CHARACTERS = (
 REAL_RIGS = (*RIGGED_CHARACTERS, "RiggedSimple.glb")
 
 
+def shown_path(path) -> str:
+    """``path`` relative to the repository when it lies inside it, else as given: what logs
+    and result files record, so they read the same on every clone."""
+    resolved = Path(path).resolve()
+    return (
+        resolved.relative_to(REPO_ROOT).as_posix()
+        if resolved.is_relative_to(REPO_ROOT)
+        else str(path)
+    )
+
+
 def checkpoint_dir(name: str) -> Path:
     """The folder of the shipped checkpoint ``name``; ``FileNotFoundError`` when absent."""
     path = CHECKPOINTS / name

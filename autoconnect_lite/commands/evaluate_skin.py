@@ -214,7 +214,7 @@ def _real_rig_baselines(chosen) -> list[str]:
 
 def _run_real_rigs(args: argparse.Namespace, device) -> int:
     from ..io.blender import BlenderImportError
-    from ..paths import REAL_RIGS, REPO_ROOT, checkpoint_dir
+    from ..paths import REAL_RIGS, checkpoint_dir, shown_path
     from ..skinning import load_skinning_model
     from ..skinning.real_rigs import checkpoint_method, real_rig_table, score_real_rigs
 
@@ -227,9 +227,7 @@ def _run_real_rigs(args: argparse.Namespace, device) -> int:
         if name in sources:
             raise UserError(f"two checkpoints would both be called {name!r}: {directory}")
         methods.append(checkpoint_method(model, name))
-        resolved = Path(directory).resolve()
-        inside = resolved.is_relative_to(REPO_ROOT)
-        sources[name] = str(resolved.relative_to(REPO_ROOT) if inside else directory)
+        sources[name] = shown_path(directory)
     for method in _baseline_methods(_real_rig_baselines(args.baseline)):
         methods.append(method)
         sources[method.name] = None

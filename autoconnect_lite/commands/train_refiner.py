@@ -8,7 +8,7 @@ import json
 import shlex
 from pathlib import Path
 
-from ..paths import CHECKPOINTS
+from ..paths import CHECKPOINTS, shown_path
 from ..runs import write_json
 
 HELP = "train the learned joint refinement (--refine learned) on a RigFormer's predictions"
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from ..dpo.preferences import PreferenceConfig, cached_preference_set, weights_digest
-    from ..model.checkpoint import load_checkpoint
+    from ..model.checkpoint import read_config
     from ..pretrain.joint_refiner import (
         RefinerConfig,
         RefinerTraining,
@@ -65,10 +65,10 @@ def run(args: argparse.Namespace) -> int:
     sampling = PreferenceConfig(
         count=args.characters, candidates=args.sampled, temperature=args.temperature
     )
+    rig_config, _ = read_config(args.rigformer)
+    tokenizer = make_tokenizer(rig_config.tokenizer, rig_config.bits)
     prefs, cache = cached_preference_set(args.rigformer, sampling)
     print(f"candidates: {cache}")
-    rig_config = load_checkpoint(args.rigformer).config
-    tokenizer = make_tokenizer(rig_config.tokenizer, rig_config.bits)
     specs = list(zip(prefs.families.tolist(), prefs.seeds.tolist(), strict=True))
     examples = examples_from_candidates(
         specs, prefs.points, prefs.candidate_tokens[:, : args.use], tokenizer
@@ -79,13 +79,13 @@ def run(args: argparse.Namespace) -> int:
     training = RefinerTraining(steps=args.steps, batch=args.batch, lr=args.lr, seed=args.seed)
     model, log = train_refiner(examples, config, training)
     log["command"] = _command(args)
-    log["rigformer"] = _shown(args.rigformer)
+    log["rigformer"] = shown_path(args.rigformer)
     log["characters"] = args.characters
     log["candidates_used"] = args.use
     out = save_refiner(
         model,
         args.out,
-        {"steps": args.steps, "seconds": log["seconds"], "rigformer": _shown(args.rigformer)},
+        {"steps": args.steps, "seconds": log["seconds"], "rigformer": shown_path(args.rigformer)},
     )
     write_json(out / "training_log.json", log)
     print(json.dumps({k: log[k] for k in ("joints", "steps", "seconds", "final_loss")}, indent=2))
@@ -99,18 +99,6 @@ def _command(args: argparse.Namespace) -> str:
     names += ("batch", "lr", "width", "neighbours", "seed", "threads")
     parts = ["autoconnect-lite", "train-refiner"]
     for name in names:
-        parts += [f"--{name}", _shown(getattr(args, name))]
+        value = getattr(args, name)
+        parts += [f"--{name}", shown_path(value) if isinstance(value, Path) else str(value)]
     return shlex.join(parts)
-
-
-def _shown(value) -> str:
-    """A path relative to the repository when it is inside it (logs read the same on every
-    clone); anything else as text."""
-    from ..paths import REPO_ROOT
-
-    if isinstance(value, Path):
-        try:
-            return value.resolve().relative_to(REPO_ROOT).as_posix()
-        except ValueError:
-            return str(value)
-    return str(value)

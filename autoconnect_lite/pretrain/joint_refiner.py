@@ -42,7 +42,11 @@ from ..runs import (
     read_checkpoint_weights,
     save_checkpoint_files,
 )
+from ..scoring.surface import SurfaceField
 from ..skeleton import Skeleton
+from ..tokenizer import TokenizationError
+from ..zoo import make_character
+from .refine import bone_directions, refine_with_field
 
 #: The ``kind`` in a joint refiner checkpoint's config.json.
 REFINER_KIND = "autoconnect-lite/joint-refiner"
@@ -139,8 +143,6 @@ def joint_neighbourhoods(
     local : (J, neighbours, 6) float32 array
         The nearest surface points, positions relative to the joint, and their normals.
     """
-    from .refine import bone_directions
-
     points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 6:
         raise ValueError(f"points must be (N, 6) positions and normals, got {points.shape}")
@@ -264,11 +266,6 @@ def examples_from_candidates(
     tokenizer : Tokenizer
     progress : bool
     """
-    from ..scoring.surface import SurfaceField
-    from ..tokenizer import TokenizationError
-    from ..zoo import make_character
-    from .refine import refine_with_field
-
     preds, truths, clouds = [], [], []
     for (family, seed), pts, tokens in tqdm(
         list(zip(specs, points, candidate_tokens, strict=True)),
