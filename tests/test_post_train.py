@@ -3,6 +3,7 @@ training loop (the preferred sequence gains probability relative to the referenc
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -18,6 +19,7 @@ from autoconnect_lite.dpo.preferences import (
     PreferenceSet,
     build_preference_set,
     cached_preference_set,
+    pair_candidates,
 )
 from autoconnect_lite.model import RigFormer, RigFormerConfig, load_checkpoint, save_checkpoint
 from autoconnect_lite.model.likelihood import sequence_log_likelihoods
@@ -104,14 +106,37 @@ def test_beats_greedy_keeps_the_pairs_of_the_rule_that_point_past_the_greedy_ans
         PreferenceConfig(pairing="best")
 
 
+def test_a_longer_preference_set_is_its_chunks_joined(cache, tiny_checkpoint):
+    config = PreferenceConfig(count=3, candidates=2, threshold=0.0, margin=0.0)
+    whole, paths = cached_preference_set(tiny_checkpoint, config, progress=False, chunk=2)
+    assert len(paths) == 2 and all(p.is_file() for p in paths)
+    # the first chunk is the file a two-character set reads: a longer set reuses it
+    head, [head_path] = cached_preference_set(
+        tiny_checkpoint, dataclasses.replace(config, count=2), progress=False, chunk=2
+    )
+    tail, _ = cached_preference_set(
+        tiny_checkpoint, dataclasses.replace(config, count=1, seed_start=2), progress=False
+    )
+    assert head_path == paths[0]
+    assert whole.seeds.tolist() == [0, 1, 2] and whole.config["count"] == 3
+    assert np.array_equal(whole.rewards, np.concatenate([head.rewards, tail.rewards]))
+    for c, part, i in ((0, head, 0), (1, head, 1), (2, tail, 0)):
+        assert whole.candidate(c, 1) == part.candidate(i, 1)
+        assert whole.ground_truth(c) == part.ground_truth(i)
+    # the joined pairs are the rule's pairs of the joined rewards, numbered across chunks
+    assert np.array_equal(whole.pairs, pair_candidates(whole.rewards, 0.0, 0.0))
+    with pytest.raises(ValueError, match="do not follow each other"):
+        PreferenceSet.concatenate([tail, head])
+
+
 def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint):
     config = PreferenceConfig(count=2, candidates=2)
-    first, path = cached_preference_set(tiny_checkpoint, config, progress=False)
-    again, path2 = cached_preference_set(tiny_checkpoint, config, progress=False)
+    first, [path] = cached_preference_set(tiny_checkpoint, config, progress=False)
+    again, [path2] = cached_preference_set(tiny_checkpoint, config, progress=False)
     assert path == path2 and path.is_file()
     assert np.array_equal(first.candidate_tokens, again.candidate_tokens)
     assert again.config["checkpoint_weights"] in path.name
-    _, other = cached_preference_set(
+    _, [other] = cached_preference_set(
         tiny_checkpoint, PreferenceConfig(count=2, candidates=3), progress=False
     )
     assert other != path
@@ -119,7 +144,7 @@ def test_preference_cache_is_named_by_weights_and_recipe(cache, tiny_checkpoint)
     strict = PreferenceConfig(
         count=2, candidates=2, threshold=0.0, margin=0.0, pairing="beats_greedy"
     )
-    repaired, path3 = cached_preference_set(tiny_checkpoint, strict, progress=False)
+    repaired, [path3] = cached_preference_set(tiny_checkpoint, strict, progress=False)
     assert path3 == path and np.array_equal(repaired.rewards, first.rewards)
     r = first.rewards
     expected = [(c, 1, 0) for c in range(2) if r[c, 1] > r[c, 0]]
@@ -254,8 +279,8 @@ def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_ch
     first, second = summary["rounds"]
     assert first["init"] == str(tiny_checkpoint) and second["init"] == str(out / "round_1")
     # round 2's candidates were sampled by round 1's weights, which differ from the start
-    assert weights_digest(tiny_checkpoint) in first["preferences"]
-    assert weights_digest(out / "round_1") in second["preferences"]
+    assert weights_digest(tiny_checkpoint) in first["preferences"][0]
+    assert weights_digest(out / "round_1") in second["preferences"][0]
     assert weights_digest(out / "round_1") != weights_digest(tiny_checkpoint)
     assert weights_digest(out) == weights_digest(out / "round_2")
     assert json.loads((out / "summary.json").read_text())["rounds"][1]["round"] == 2

@@ -162,11 +162,11 @@ def run(args: argparse.Namespace) -> int:
         threshold=args.threshold,
         seed=args.seed,
     )
-    prefs, path = cached_preference_set(
+    prefs, paths = cached_preference_set(
         init, prefs_config, progress=not args.no_progress, device=device
     )
     stats = prefs.stats()
-    print(f"preference data: {path}")
+    print("preference data: " + ", ".join(str(p) for p in paths))
     print(json.dumps(stats, indent=2))
     if args.stats_json:
         record = {"checkpoint": str(init), "preferences": dataclasses.asdict(prefs_config)}
@@ -182,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
         val_every=args.val_every,
         progress=not args.no_progress,
         device=device,
-        first=(prefs, path),
+        first=(prefs, paths),
     )
     keep = ("loss", "steps", "pairs", "train_seconds", "val_before", "val_after")
     for row in summary["rounds"]:

@@ -67,8 +67,8 @@ def run(args: argparse.Namespace) -> int:
     )
     rig_config, _ = read_config(args.rigformer)
     tokenizer = make_tokenizer(rig_config.tokenizer, rig_config.bits)
-    prefs, cache = cached_preference_set(args.rigformer, sampling)
-    print(f"candidates: {cache}")
+    prefs, caches = cached_preference_set(args.rigformer, sampling)
+    print("candidates: " + ", ".join(str(p) for p in caches))
     specs = list(zip(prefs.families.tolist(), prefs.seeds.tolist(), strict=True))
     examples = examples_from_candidates(
         specs, prefs.points, prefs.candidate_tokens[:, : args.use], tokenizer

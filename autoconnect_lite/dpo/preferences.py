@@ -202,6 +202,49 @@ class PreferenceSet:
             self, pairs=pairs, config={**self.config, **dataclasses.asdict(config)}
         )
 
+    @classmethod
+    def concatenate(cls, sets) -> PreferenceSet:
+        """The characters of several sets in order, as one set: sequences re-padded to the
+        longest, pairs renumbered, the config that of the first set with ``count`` the total
+        (the sets must share the checkpoint, the sampling recipe but its characters, and
+        follow each other: each ``seed_start`` where the previous set ends)."""
+        sets = list(sets)
+        if not sets:
+            raise ValueError("no preference sets to join")
+        first = sets[0].config
+        fixed = {k: v for k, v in first.items() if k not in ("count", "seed_start")}
+        end = first["seed_start"]
+        for s in sets:
+            other = {k: v for k, v in s.config.items() if k not in ("count", "seed_start")}
+            if other != fixed or s.pad != sets[0].pad:
+                raise ValueError(f"cannot join preference sets of {first} and {s.config}")
+            if s.config["seed_start"] != end:
+                raise ValueError(
+                    f"preference sets do not follow each other: one starts at seed "
+                    f"{s.config['seed_start']}, the one before ends at {end}"
+                )
+            end += s.config["count"]
+        longest = max(s.candidate_tokens.shape[-1] for s in sets)
+        pad = sets[0].pad
+
+        def padded(a: np.ndarray) -> np.ndarray:
+            widths = [(0, 0)] * (a.ndim - 1) + [(0, longest - a.shape[-1])]
+            return np.pad(a, widths, constant_values=pad)
+
+        starts = np.cumsum([0] + [len(s.rewards) for s in sets[:-1]])
+        pairs = [s.pairs + np.array([a, 0, 0]) for s, a in zip(sets, starts, strict=True)]
+        return cls(
+            families=np.concatenate([s.families for s in sets]),
+            seeds=np.concatenate([s.seeds for s in sets]),
+            points=np.concatenate([s.points for s in sets]),
+            gt_tokens=np.concatenate([padded(s.gt_tokens) for s in sets]),
+            candidate_tokens=np.concatenate([padded(s.candidate_tokens) for s in sets]),
+            rewards=np.concatenate([s.rewards for s in sets]),
+            pairs=np.concatenate(pairs).reshape(-1, 3).astype(np.int64),
+            pad=pad,
+            config={**first, "count": end - first["seed_start"]},
+        )
+
     def candidate(self, c: int, k: int) -> list[int]:
         """Token list of candidate ``k`` of character ``c``."""
         return strip_padding(self.candidate_tokens[c, k], self.pad)
@@ -341,7 +384,7 @@ def build_preference_set(
                     for i in idx
                 ]
             )
-            seed = config.seed * 1_000_003 + start
+            seed = config.seed * 1_000_003 + config.seed_start + start
             if config.greedy_first:
                 greedy = generate(model, pts, 1, SamplingOptions(constrained=True))
                 sampled = generate(model, pts, k - 1, options, seed=seed)
@@ -383,28 +426,55 @@ def weights_digest(checkpoint) -> str:
     return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
+#: Characters per cache file: a larger preference set is sampled and stored in chunks of this
+#: many consecutive characters, each its own file, so a longer set reuses the files of a
+#: shorter one and separate processes can sample chunks side by side.
+CHUNK = 1000
+
+
 def cached_preference_set(
     checkpoint,
     config: PreferenceConfig = PreferenceConfig(),
     directory=None,
     progress: bool = True,
     device="cpu",
-) -> tuple[PreferenceSet, Path]:
+    chunk: int = CHUNK,
+) -> tuple[PreferenceSet, list[Path]]:
     """The preference set of a checkpoint folder and a recipe, sampled once and cached.
 
-    The cache file holds the candidates and their rewards; it is named by the checkpoint's
-    weights and the sampling fields of the recipe (:meth:`PreferenceConfig.sampling`), so
-    recipes that differ only in the pair rule or the pairing share one sampling, and the
-    pairs are drawn from the rewards on every load. ``device`` is where the candidates are
-    sampled when the set is built (a set sampled on a GPU may differ in the last bits from
-    one sampled on the CPU).
+    Each cache file holds the candidates and their rewards of up to ``chunk`` consecutive
+    characters; it is named by the checkpoint's weights and the sampling fields of the
+    chunk's recipe (:meth:`PreferenceConfig.sampling`), so recipes that differ only in the
+    pair rule or the pairing share one sampling, and the pairs are drawn from the rewards on
+    every load. A set of more characters is the chunks joined in order
+    (:meth:`PreferenceSet.concatenate`): 6,000 characters from seed 0 reuse the file of the
+    first 1,000. ``device`` is where the candidates are sampled when a chunk is built (a
+    chunk sampled on a GPU may differ in the last bits from one sampled on the CPU).
 
     Returns
     -------
-    (PreferenceSet, path of the cached ``.npz``)
+    (PreferenceSet, the cached ``.npz`` files it was read from, one per chunk)
     """
-    recipe = hashlib.sha256(json.dumps(config.sampling(), sort_keys=True).encode())
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1 character, got {chunk}")
     folder = Path(directory) if directory is not None else cache_dir()
+    starts = range(0, config.count, chunk)
+    parts, paths = [], []
+    for a in starts:
+        part = dataclasses.replace(
+            config, count=min(chunk, config.count - a), seed_start=config.seed_start + a
+        )
+        prefs, path = _cached_chunk(checkpoint, part, folder, progress, device)
+        parts.append(prefs)
+        paths.append(path)
+    if len(parts) == 1:
+        return parts[0], paths
+    return PreferenceSet.concatenate(parts).repaired(config), paths
+
+
+def _cached_chunk(checkpoint, config: PreferenceConfig, folder: Path, progress, device):
+    """One chunk of :func:`cached_preference_set`: (set, its cache file)."""
+    recipe = hashlib.sha256(json.dumps(config.sampling(), sort_keys=True).encode())
     path = folder / f"candidates_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
     if path.is_file():
         return PreferenceSet.load(path).repaired(config), path

@@ -33,7 +33,7 @@ def post_train_rounds(
     val_count: int = 16,
     progress: bool = True,
     device="cpu",
-    first: tuple[PreferenceSet, Path] | None = None,
+    first: tuple[PreferenceSet, list[Path]] | None = None,
 ) -> dict:
     """``rounds`` rounds of sampling, pairing and DPO from the checkpoint ``init``.
 
@@ -55,7 +55,7 @@ def post_train_rounds(
     progress : bool
     device : str or torch.device
     first : (PreferenceSet, Path), optional
-        Round 1's preference data and its cache file, when the caller already has them
+        Round 1's preference data and its cache files, when the caller already has them
         (:func:`~autoconnect_lite.dpo.preferences.cached_preference_set` of ``init`` and
         ``prefs_config``); read from the cache otherwise.
 
@@ -70,9 +70,9 @@ def post_train_rounds(
     start, history = Path(init), []
     for r in range(1, rounds + 1):
         if r == 1 and first is not None:
-            prefs, cache = first
+            prefs, caches = first
         else:
-            prefs, cache = cached_preference_set(
+            prefs, caches = cached_preference_set(
                 start, prefs_config, progress=progress, device=device
             )
         folder = out if rounds == 1 else out / f"round_{r}"
@@ -87,7 +87,9 @@ def post_train_rounds(
             device=device,
         )
         write_json(folder / "preference_stats.json", {**prefs.stats(), "config": prefs.config})
-        history.append({"round": r, "init": str(start), "preferences": cache.name, **summary})
+        history.append(
+            {"round": r, "init": str(start), "preferences": [p.name for p in caches], **summary}
+        )
         start = folder
     if rounds > 1:  # the last round is the result
         for item in start.iterdir():
