@@ -21,7 +21,7 @@ NOTEBOOKS = REPO_ROOT / "notebooks"
 SOURCES = {
     "tokens": ("rigformer_magic_hier/ablation.json", "rigformer_magic_hier", "rigformer"),
     "tokenization": ("rigformer_magic_hier/ablation.json", "rigformer_magic_hier", "rigformer"),
-    "dpo": ("rigformer_dpo/ablation.json", "rigformer_5400", "rigformer_dpo"),
+    "dpo": ("rigformer_dpo/ablation.json", "rigformer", "rigformer_dpo"),
     "skinning": ("skinning/mix_compare_rest.json", "mix_knn", "mix_geodesic"),
 }
 
@@ -138,7 +138,7 @@ def test_a_claim_two_lessons_fill_carries_a_live_figure_for_each():
     live = line.split(" | ")[4]  # the live column, one figure per lesson
     first, second = live.split("<br>")
     assert first.startswith("03, chosen − rejected") and "(live, 3 pairs; as the paper)" in first
-    assert second.startswith("04, reward-weighted DPO − its start") and "the opposite" in second
+    assert second.startswith("04, `rigformer_dpo` − its start") and "the opposite" in second
     assert "not measured here" not in live
     only = scoreboard.row("03", live=reward)
     assert set(only.live["dpo"]) == {"03"}
@@ -208,7 +208,7 @@ def test_the_catalogue_lists_every_shipped_checkpoint_from_its_files():
     readme = (CHECKPOINTS / "rigformer" / "README.md").read_text().splitlines()[0]
     assert rig.title == readme.removeprefix("# ")
     assert by_name["rigformer_dpo"].kind == "RigFormer + DPO"
-    assert "from `rigformer_5400`" in by_name["rigformer_dpo"].recipe
+    assert "from `rigformer`" in by_name["rigformer_dpo"].recipe
     assert by_name["skinning_knn"].recipe.startswith("knn bone selection")
     assert by_name["ablations/no_augment"].title  # the group's README heading
     table = catalogue.catalogue_markdown(entries)

@@ -8,6 +8,8 @@ import json
 
 import pytest
 
+from autoconnect_lite.dpo.preferences import weights_digest
+from autoconnect_lite.model.checkpoint import dpo_reference
 from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import CHECKPOINTS, checkpoint_dir
@@ -45,40 +47,73 @@ def test_the_budget_sentence_states_both_runs_and_refuses_unequal_ones():
     assert f"`{names[0]}` {a['train_seconds'] / 60:.1f} min" in text
     assert f"`rigformer_magic_hier` {b['train_seconds'] / 60:.1f} min" in text
     with pytest.raises(ValueError, match="did not have one budget"):
-        shipped.pretraining_budget(["rigformer", "rigformer_dpo"])  # DPO: 486 steps
+        shipped.pretraining_budget(["rigformer", "rigformer_dpo"])  # DPO: a few hundred steps
     with pytest.raises(ValueError, match="did not have one budget"):
         shipped.pretraining_budget(["rigformer", "rigformer_5400"])  # 8,000 vs 5,400 steps
 
 
 def test_the_dpo_effect_is_the_stored_ablation():
     ablation = stored("rigformer_dpo", "ablation.json")
-    # the baseline is the checkpoint both DPO runs started from, and it is shipped
-    assert ablation["baseline"] == shipped.SHORT_PRETRAINING
-    assert (checkpoint_dir(shipped.SHORT_PRETRAINING) / "model.safetensors").is_file()
+    # the baseline is the checkpoint DPO started from, and it is shipped
+    assert ablation["baseline"] == shipped.DPO_START
+    assert (checkpoint_dir(shipped.DPO_START) / "model.safetensors").is_file()
     effect = shipped.dpo_effect()
     assert effect.count == ablation["characters"]["count"]
-    assert len(effect.changes) == 2 * len(shipped.DPO_KEYS)
-    for name, label in (
-        ("rigformer_dpo", "reward-weighted DPO"),
-        ("rigformer_dpo_plain", "plain DPO"),
-    ):
-        for key in shipped.DPO_KEYS:
-            c, want = effect.change(label, key), ablation["changes"][name][key]
-            assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
-        assert effect.summaries[label] == ablation["summaries"][name]
+    assert len(effect.changes) == len(shipped.DPO_KEYS)
+    label = shipped.DPO_LABELS["rigformer_dpo"]
+    for key in shipped.DPO_KEYS:
+        c, want = effect.change(label, key), ablation["changes"]["rigformer_dpo"][key]
+        assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+    assert effect.summaries[label] == ablation["summaries"]["rigformer_dpo"]
     clear = {(c.method, c.key) for c in effect.clear}
     assert clear == {
-        (shipped.DPO_LABELS[n], k)
-        for n, ch in ablation["changes"].items()
+        (label, k)
         for k in shipped.DPO_KEYS
-        if ch[k]["low"] > 0 or ch[k]["high"] < 0
+        if ablation["changes"]["rigformer_dpo"][k]["low"] > 0
+        or ablation["changes"]["rigformer_dpo"][k]["high"] < 0
     }
     text = effect.markdown()
     ted = ablation["changes"]["rigformer_dpo"]["tree_edit_distance"]
     assert f"{ted['mean_change']:+.3f} [{ted['low']:+.3f}, {ted['high']:+.3f}]" in text
     assert f"{len(effect.changes) * 0.05:.1f} of them would exclude 0 by chance" in text
     with pytest.raises(KeyError, match="no change of 'avg_l1'"):
-        effect.change("plain DPO", "avg_l1")
+        effect.change(label, "avg_l1")
+
+
+def test_the_shipped_dpo_checkpoint_was_post_trained_from_the_shipped_rigformer():
+    # its reference, its candidates' sampler and the ablation's baseline are today's rigformer
+    meta = stored("rigformer_dpo", "config.json")["meta"]
+    assert meta["stage"] == "dpo" and meta["init"] == "data_samples/checkpoints/rigformer"
+    assert (
+        dpo_reference(checkpoint_dir("rigformer_dpo")).resolve()
+        == checkpoint_dir("rigformer").resolve()
+    )
+    prefs = stored("rigformer_dpo", "preference_stats.json")
+    assert prefs["config"]["checkpoint_weights"] == weights_digest(checkpoint_dir("rigformer"))
+    # the course's variant: one pair per character, its best sample over the greedy answer
+    assert prefs["config"]["pairing"] == "over_greedy" and prefs["config"]["greedy_first"]
+    assert (
+        prefs["greedy_preferred_pairs"] == 0 < prefs["greedy_dispreferred_pairs"] == prefs["pairs"]
+    )
+    summary = stored("rigformer_dpo", "summary.json")
+    assert (
+        summary["pairs"] == prefs["pairs"]
+        and summary["loss"] == stored("rigformer_dpo", "dpo_config.json")["loss"]
+    )
+    # the recipe the README gives is the one the files record
+    readme = (checkpoint_dir("rigformer_dpo") / "README.md").read_text()
+    recipe = stored("rigformer_dpo", "dpo_config.json")
+    for flag in (
+        f"--characters {prefs['config']['count']}",
+        f"--candidates {prefs['config']['candidates']}",
+        f"--temperature {prefs['config']['temperature']}",
+        f"--pairing {prefs['config']['pairing']}",
+        f"--margin {prefs['config']['margin']}",
+        f"--loss {recipe['loss']}",
+        f"--sft-data {recipe['sft_data']}",
+        f"--lr {recipe['lr']:g}".replace("e-0", "e-"),
+    ):
+        assert flag in readme, flag
 
 
 def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():

@@ -2,9 +2,9 @@
 
 The DPO ablation (the paper's Table 4, ``tab:ab dpo``) is::
 
-    autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer_5400 \\
-        data_samples/checkpoints/rigformer_dpo data_samples/checkpoints/rigformer_dpo_plain \\
-        --count 256 --json data_samples/checkpoints/rigformer_dpo/ablation.json
+    autoconnect-lite compare-rigs --checkpoints data_samples/checkpoints/rigformer \\
+        data_samples/checkpoints/rigformer_dpo --count 256 \\
+        --json data_samples/checkpoints/rigformer_dpo/ablation.json
 
 Each checkpoint decodes the same characters (greedy, grammar-constrained where it can); the
 change of every mean against the first checkpoint comes with a paired bootstrap confidence

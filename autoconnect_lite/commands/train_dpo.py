@@ -1,11 +1,14 @@
 """``autoconnect-lite train-dpo``: reward-guided DPO post-training of a RigFormer.
 
-``--init`` defaults to the shipped ``rigformer``. The shipped ``rigformer_dpo`` checkpoint
-started from its shorter predecessor, ``rigformer_5400``::
+``--init`` defaults to the shipped ``rigformer``, the start of the shipped ``rigformer_dpo``
+(DPO-Positive on the course's pairs that pull the mode, from 5,000 training characters)::
 
-    autoconnect-lite train-dpo --init data_samples/checkpoints/rigformer_5400 --out data_samples/checkpoints/rigformer_dpo
+    autoconnect-lite train-dpo --out data_samples/checkpoints/rigformer_dpo --characters 5000 \
+        --candidates 8 --temperature 0.5 --pairing over_greedy --margin 0.2 \
+        --loss dpo_positive --sft-data pretraining --lr 1e-5 --threads 1 --val-every 0
 
-Its plain-DPO ablation adds ``--loss plain``; ``--loss sft`` trains the SFT term alone;
+The defaults are the paper's recipe (four candidates, every pair of the rule, reward-weighted
+DPO); ``--loss plain`` is its plain-DPO ablation, ``--loss sft`` trains the SFT term alone;
 ``--sampled-only`` samples all four candidates instead of starting with the greedy one;
 ``--pairing beats_greedy`` keeps only the pairs whose preferred side beats the greedy one,
 ``--pairing over_greedy`` one pair per character that pulls the greedy answer towards its

@@ -40,6 +40,7 @@ from tqdm.auto import tqdm
 
 from ..model import load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
+from ..paths import shown_path
 from ..pretrain.data import CharacterSet, cached_character_set, make_batch
 from ..pretrain.sample import evaluate_on_zoo
 from ..pretrain.training_data import checkpoint_training_data
@@ -425,7 +426,7 @@ def post_train(
         out,
         extra={
             "stage": "dpo",
-            "init": str(init),
+            "init": shown_path(init),
             "steps": total,
             "train_seconds": seconds,
             "data": checkpoint_training_data(init).to_dict(),  # what the policy was pre-trained on

@@ -18,6 +18,7 @@ import dataclasses
 import shutil
 from pathlib import Path
 
+from ..paths import shown_path
 from ..runs import RUN_SUMMARY, write_json
 from .post_train import DPOConfig, post_train
 from .preferences import PreferenceConfig, PreferenceSet, cached_preference_set
@@ -88,7 +89,12 @@ def post_train_rounds(
         )
         write_json(folder / "preference_stats.json", {**prefs.stats(), "config": prefs.config})
         history.append(
-            {"round": r, "init": str(start), "preferences": [p.name for p in caches], **summary}
+            {
+                "round": r,
+                "init": shown_path(start),
+                "preferences": [p.name for p in caches],
+                **summary,
+            }
         )
         start = folder
     if rounds > 1:  # the last round is the result

@@ -33,6 +33,7 @@ import numpy as np
 from ..paths import CHECKPOINTS
 from ..scoring.reports import PERCENT_KEYS, paired_bootstrap
 from .shipped import (
+    DPO_LABELS,
     TOKENIZATION_ABLATION,
     dpo_effect,
     shipped_comparison,
@@ -157,7 +158,7 @@ def _shipped_tokenization() -> Figure:
 
 def _shipped_dpo() -> Figure:
     effect = dpo_effect()
-    change = effect.change("reward-weighted DPO", "cd_j2j")
+    change = effect.change(DPO_LABELS["rigformer_dpo"], "cd_j2j")
     return _from_change(change, effect.summaries, effect.source)
 
 
@@ -207,11 +208,11 @@ CLAIMS: tuple[Claim, ...] = (
         {
             "03": "chosen − rejected skeleton of the preference pairs the reward keeps (what "
             "DPO is taught to move towards)",
-            "04": "reward-weighted DPO − its start, decoded live on the lesson's test characters",
+            "04": "`rigformer_dpo` − its start, decoded live on the lesson's test characters",
         },
         "cd_j2j",
         ("dpo", "Ours", "w/o DPO"),
-        "reward-weighted DPO − its pre-trained start",
+        "`rigformer_dpo` − its pre-trained start, `rigformer`",
         _shipped_dpo,
     ),
     Claim(

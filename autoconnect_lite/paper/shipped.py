@@ -49,17 +49,18 @@ from .tables import (
     stored_evaluation,
 )
 
-#: The pre-trained checkpoint the shipped DPO checkpoints started from: the default
-#: ``rigformer``'s shorter predecessor (5,400 steps over 2,000 characters).
+#: The default ``rigformer``'s shorter predecessor (5,400 steps over 2,000 characters): the
+#: ``course`` preset's recipe, and the start of the course's first DPO runs, whose record
+#: (logs and comparisons, no weights) is :data:`FIRST_DPO`.
 SHORT_PRETRAINING = "rigformer_5400"
+#: The record of the first DPO runs, relative to ``data_samples/checkpoints``.
+FIRST_DPO = f"{SHORT_PRETRAINING}/dpo_first"
+#: The checkpoint the shipped ``rigformer_dpo`` was post-trained from (and its DPO reference).
+DPO_START = "rigformer"
 #: The tokenization ablation's two checkpoints (same steps, data and batch) and their labels.
 TOKENIZATION_ABLATION = {"rigformer": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
 #: The DPO ablation's checkpoints and what the lessons call them.
-DPO_LABELS = {
-    SHORT_PRETRAINING: "pre-trained",
-    "rigformer_dpo": "reward-weighted DPO",
-    "rigformer_dpo_plain": "plain DPO",
-}
+DPO_LABELS = {DPO_START: "pre-trained", "rigformer_dpo": "DPO"}
 #: The metrics whose change the DPO ablation reports (in ``ablation.json``), in this order.
 DPO_KEYS = ("total", "cd_j2j", "iou", "r_cd", "r_ted", "r_hjs", "tree_edit_distance")
 #: The two skinning checkpoints and what the lessons call them.
@@ -219,6 +220,8 @@ class ShippedComparison:
         95 % paired bootstrap interval.
     keys : tuple of str
         The metrics, in table order.
+    decoding : str
+        How each checkpoint decoded them, in words (:func:`decoding_of`).
     """
 
     source: str
@@ -228,6 +231,7 @@ class ShippedComparison:
     summaries: dict
     changes: list
     keys: tuple
+    decoding: str = "decoded greedily by each checkpoint"
 
     def change(self, method: str, key: str) -> PairedChange:
         """The change of ``key`` for ``method`` (a label)."""
@@ -252,7 +256,7 @@ class ShippedComparison:
         lines = [
             (
                 f"**What the shipped files show** (`{self.source}`: the same {self.count} "
-                f"{self.characters} decoded greedily by each checkpoint; each change against "
+                f"{self.characters} {self.decoding}; each change against "
                 f"the {self.baseline} model with its {CONFIDENCE:.0%} paired bootstrap interval, "
                 f"lesson 03 §9):"
             ),
@@ -318,7 +322,45 @@ def shipped_comparison(
     changes = ablation_changes(ablation, labels, keys=keys)
     base = labels.get(ablation["baseline"], ablation["baseline"])
     count = ablation["characters"]["count"]
-    return ShippedComparison(source, characters, count, base, summaries, changes, tuple(keys))
+    return ShippedComparison(
+        source,
+        characters,
+        count,
+        base,
+        summaries,
+        changes,
+        tuple(keys),
+        decoding_of(ablation["characters"]),
+    )
+
+
+def decoding_of(characters: Mapping) -> str:
+    """How a ``compare-rigs --json`` file's checkpoints decoded its characters, in words, from
+    its ``characters`` record (``candidates``, ``chooser``, ``temperature``, ``refine``).
+
+    Examples
+    --------
+    >>> decoding_of({"count": 8})
+    'decoded greedily by each checkpoint'
+    >>> decoding_of({"candidates": 4, "chooser": ["likelihood"] * 2, "temperature": 0.5})
+    'decoded by each checkpoint as 4 candidates (greedy, then 3 at temperature 0.5), one kept by likelihood'
+    >>> decoding_of({"refine": ["learned"]})
+    'decoded greedily by each checkpoint, joints refined (learned)'
+    """
+    n = int(characters.get("candidates", 1))
+    if n > 1:
+        chooser = characters.get("chooser", "likelihood")
+        choosers = sorted(set([chooser] if isinstance(chooser, str) else chooser))
+        text = (
+            f"decoded by each checkpoint as {n} candidates (greedy, then {n - 1} at temperature "
+            f"{characters.get('temperature', '?')}), one kept by {' or '.join(choosers)}"
+        )
+    else:
+        text = "decoded greedily by each checkpoint"
+    refine = [r for r in characters.get("refine", ["none"]) if r != "none"]
+    if refine:
+        text += f", joints refined ({', '.join(refine)})"
+    return text
 
 
 def dpo_effect() -> ShippedComparison:
@@ -655,6 +697,8 @@ __all__ = [
     "CONFIDENCE",
     "DPO_KEYS",
     "DPO_LABELS",
+    "DPO_START",
+    "FIRST_DPO",
     "REAL_RIG_SKINNING_EXTRA_LABELS",
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
@@ -671,6 +715,7 @@ __all__ = [
     "ValidationCurve",
     "ablation_effect",
     "checkpoint_config",
+    "decoding_of",
     "dpo_effect",
     "pretraining_budget",
     "real_rig_skinning",
