@@ -57,7 +57,9 @@ def test_presets_match_the_paper_and_validate():
     # the data fields of older configs are accepted and left to TrainingData
     old = {**RigFormerConfig.preset("tiny").to_dict(), "train_count": 16, "zoo_shape": "mixed"}
     assert RigFormerConfig.from_dict(old) == RigFormerConfig.preset("tiny")
-    assert set(LEGACY_DATA_KEYS) == {f.name for f in dataclasses.fields(TrainingData)}
+    # every data field but those added after the data left the model config (the densities)
+    later = {"density_count", "density_seed_start"}
+    assert set(LEGACY_DATA_KEYS) == {f.name for f in dataclasses.fields(TrainingData)} - later
     with pytest.raises(ValueError, match="unknown preset"):
         RigFormerConfig.preset("huge")
     with pytest.raises(ValueError, match="unknown RigFormerConfig keys"):

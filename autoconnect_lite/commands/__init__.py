@@ -70,6 +70,21 @@ def add_refine_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_density_argument(parser: argparse.ArgumentParser) -> None:
+    """``--density coarse|standard|digits``: :attr:`~autoconnect_lite.rigging.RigOptions.density`."""
+    from ..model.config import DENSITIES
+
+    parser.add_argument(
+        "--density",
+        choices=DENSITIES,
+        default="standard",
+        help="joint density: standard (default); coarse (spines, necks, tails, bodies and "
+        "tentacles at half their joints) or digits (with fingers, thumbs, toes and claws), "
+        "from the density-aware RigFormer (data_samples/checkpoints/rigformer_density) "
+        "unless --checkpoint names another",
+    )
+
+
 def add_rigging_run_arguments(parser: argparse.ArgumentParser) -> None:
     """``--threads``, ``--quiet`` and ``--device``: how ``rig`` and ``skin`` run."""
     parser.add_argument(

@@ -11,6 +11,9 @@ the surface into the mesh before scoring; ``--refine center`` leaves out the off
 ``--refine snap`` snaps only, ``--refine none`` scores the model's own joints. Beside the metrics
 it reports ``outside_rate`` (the share of predicted joints outside the mesh) and
 ``joint_ratio`` (predicted over true joints), and prints their means per family.
+``--density coarse|digits`` asks a density-aware RigFormer (by default the shipped
+``rigformer_density``) for that density and scores it against the dense zoo characters'
+skeletons at the same density (``--dense-surfaces`` does so at the standard density too).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from ..paths import real_rig_files
 from ..zoo.splits import TEST_SEED_START
 from . import (
     add_character_arguments,
+    add_density_argument,
     add_device_argument,
     add_end_joints_argument,
     add_real_rigs_argument,
@@ -77,6 +81,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_end_joints_argument(parser, "with --real-rigs: ")
     add_refine_argument(parser)
+    add_density_argument(parser)
+    parser.add_argument(
+        "--dense-surfaces",
+        action="store_true",
+        help="score the dense zoo characters (fingers, toes, hair and cloth on the surface) "
+        "with their skeletons at --density, even the standard one (implied by another density)",
+    )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)
     add_device_argument(parser)
@@ -86,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
+    from ..rigging.pipeline import DENSITY_RIGFORMER
     from ..runs.devices import resolve_device
     from ..scoring.registry import FAMILY_KEYS
     from ..scoring.reports import family_report
@@ -93,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
     device = resolve_device(args.device)
-    model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"), device=device)
+    default = "rigformer" if args.density == "standard" else DENSITY_RIGFORMER
+    model = load_checkpoint(args.checkpoint or checkpoint_dir(default), device=device)
     if args.real_rigs is not None:
         return _run_real_rigs(args, model)
     if args.end_joints != "keep":
@@ -113,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
         temperature = args.temperature or 0.0
         top_p = 1.0 if args.top_p is None else args.top_p
     options = SamplingOptions(temperature=temperature, top_p=top_p, constrained=constrained)
+    density = None if args.density == "standard" and not args.dense_surfaces else args.density
     report, extra, _ = evaluate_on_zoo(
         model,
         args.zoo_seed_start,
@@ -124,9 +138,12 @@ def run(args: argparse.Namespace) -> int:
         shape=args.shape,
         pose=args.pose,
         refine=args.refine,
+        density=density,
     )
     extra["candidates"] = args.candidates
     extra["refine"] = args.refine
+    extra["density"] = args.density
+    extra["dense_surfaces"] = density is not None
     print(report.table(per_character=args.per_character))
     print(family_report(report).table(per_character=True, keys=FAMILY_KEYS))
     summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
@@ -164,6 +181,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         device=str(next(model.parameters()).device),
         end_joints=args.end_joints,
         refine=args.refine,
+        density=args.density,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
     keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total", "outside_rate"]
@@ -176,6 +194,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
                 "candidates": options.candidates,
                 "end_joints": options.end_joints,
                 "refine": options.refine,
+                "density": options.density,
                 "mean": report.means(),
             },
         )

@@ -13,7 +13,12 @@ import tempfile
 from pathlib import Path
 
 from ..cli import UserError
-from . import add_end_joints_argument, add_refine_argument, add_rigging_run_arguments
+from . import (
+    add_density_argument,
+    add_end_joints_argument,
+    add_refine_argument,
+    add_rigging_run_arguments,
+)
 
 HELP = "rig a mesh (obj ply stl off glb gltf): skeleton, skin weights, a skinned .glb or .fbx"
 
@@ -50,6 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
     add_end_joints_argument(parser)
     add_refine_argument(parser)
+    add_density_argument(parser)
     parser.add_argument(
         "--names",
         choices=("humanoid", "generic"),
@@ -194,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         end_joints=args.end_joints,
         refine=args.refine,
         chooser=args.chooser,
+        density=args.density,
     )
     check_character_output(args.output)
     outputs = [args.output]

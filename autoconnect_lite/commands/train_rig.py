@@ -58,6 +58,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=FAMILIES,
         help="train and validate without this zoo family (test it with evaluate-rig --families)",
     )
+    parser.add_argument(
+        "--density-count",
+        type=int,
+        help="dense zoo characters added at the three joint densities in turn (coarse, "
+        "standard, digits; needs --set n_densities=3)",
+    )
     from ..pretrain.training_data import TRAINING_SHAPES
     from ..zoo.knobs import add_shape_argument
 
@@ -154,6 +160,7 @@ def run(args: argparse.Namespace) -> int:
         "val_count": args.val_count,
         "zoo_shape": args.shape,
         "held_out_family": args.hold_out,
+        "density_count": args.density_count,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     data_overrides = {k: v for k, v in data_overrides.items() if v is not None}

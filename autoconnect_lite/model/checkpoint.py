@@ -113,13 +113,19 @@ def dpo_reference(directory) -> Path:
     raise ValueError(f"{directory}: its DPO reference {init} is not a checkpoint folder here")
 
 
+#: The position-embedding table, which a warm start may lengthen.
+POSITION_TABLE = "pos_emb.weight"
+
+
 def warm_start(model: RigFormer, directory) -> list[str]:
     """Copy a checkpoint's weights into a model that may have more parts than it.
 
     Every tensor of the checkpoint must exist in ``model`` with the same shape (a wider model,
     another tokenizer or vocabulary is refused); the model's tensors the checkpoint lacks keep
-    their initialization. This is how a model with local shape tokens starts from one without
-    them: its local branches start silent, so it begins exactly where the checkpoint was.
+    their initialization. This is how a model with local shape tokens or a density condition
+    starts from one without them: those parts start silent, so it begins exactly where the
+    checkpoint was. A model with a longer position table (``max_len``) takes the checkpoint's
+    rows for the first positions and keeps its initialization for the others.
 
     Parameters
     ----------
@@ -144,6 +150,13 @@ def warm_start(model: RigFormer, directory) -> list[str]:
     read_config(directory)  # a folder without a config is not a checkpoint: say so
     state = read_checkpoint_weights(directory, next(model.parameters()).device)
     own = model.state_dict()
+    longer = POSITION_TABLE in state and POSITION_TABLE in own
+    if longer and state[POSITION_TABLE].shape[1:] == own[POSITION_TABLE].shape[1:]:
+        rows = state[POSITION_TABLE].shape[0]
+        if rows < own[POSITION_TABLE].shape[0]:  # a longer table: its first rows
+            table = own[POSITION_TABLE].clone()
+            table[:rows] = state[POSITION_TABLE]
+            state[POSITION_TABLE] = table
     unexpected = sorted(set(state) - set(own))
     bad_shape = sorted(k for k in state if k in own and state[k].shape != own[k].shape)
     if unexpected or bad_shape:

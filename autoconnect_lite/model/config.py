@@ -25,6 +25,29 @@ import numpy as np
 from ..runs import dataclass_from_dict
 from ..tokenizer import TOKENIZERS
 
+#: The joint densities a density-aware RigFormer can be asked for (``n_densities`` of them,
+#: in this order): thinned axial chains, the zoo's own joints, and those with fingers and
+#: toes (:mod:`autoconnect_lite.zoo.density` makes the characters of each).
+DENSITIES: tuple[str, ...] = ("coarse", "standard", "digits")
+#: The density of a model without a density condition, and the one asked for by default.
+STANDARD_DENSITY = DENSITIES.index("standard")
+
+
+def density_index(density: str) -> int:
+    """The index of a density name in :data:`DENSITIES`; ``ValueError`` naming them.
+
+    Examples
+    --------
+    >>> density_index("digits")
+    2
+    """
+    if density not in DENSITIES:
+        raise ValueError(
+            f"unknown joint density {density!r}; the densities are {', '.join(DENSITIES)}"
+        )
+    return DENSITIES.index(density)
+
+
 #: The data-selection fields this config held before they moved to
 #: :class:`~autoconnect_lite.pretrain.training_data.TrainingData`: old ``config.json``
 #: files carry them, :meth:`RigFormerConfig.from_dict` accepts and leaves them to it.
@@ -139,6 +162,11 @@ class RigFormerConfig:
         before them).
     local_k : int
         Surface points summarized by each local shape token.
+    n_densities : int
+        Joint densities the model can be asked for (a learned vector per density added to
+        every shape latent, :meth:`~autoconnect_lite.model.RigFormer.encode`); 0: no
+        density condition (the checkpoints trained before it). The density-aware models
+        use 3 (:data:`DENSITIES`).
     batch_size : int
         Global batch (split over DDP processes).
     lr, min_lr : float
@@ -174,6 +202,7 @@ class RigFormerConfig:
     n_freqs: int = 8
     local_tokens: int = 0
     local_k: int = 32
+    n_densities: int = 0
     batch_size: int = 32
     lr: float = 1e-3
     min_lr: float = 5e-5
@@ -213,8 +242,8 @@ class RigFormerConfig:
         ):
             if int(getattr(self, name)) < 1:
                 problems.append(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.encoder_layers < 0 or self.n_freqs < 0 or self.warmup_steps < 0:
-            problems.append("encoder_layers, n_freqs and warmup_steps must be >= 0")
+        if min(self.encoder_layers, self.n_freqs, self.warmup_steps, self.n_densities) < 0:
+            problems.append("encoder_layers, n_freqs, warmup_steps and n_densities must be >= 0")
         if self.local_tokens < 0 or self.local_k < 1:
             problems.append(
                 f"local_tokens must be >= 0 and local_k >= 1, got {self.local_tokens} "
@@ -225,6 +254,8 @@ class RigFormerConfig:
                 f"local_tokens ({self.local_tokens}) and local_k ({self.local_k}) cannot "
                 f"exceed n_points ({self.n_points})"
             )
+        if self.n_densities > len(DENSITIES):
+            problems.append(f"n_densities must be at most {len(DENSITIES)}, got {self.n_densities}")
         if not 0 <= self.dropout < 1:
             problems.append(f"dropout must be in [0, 1), got {self.dropout}")
         if problems:

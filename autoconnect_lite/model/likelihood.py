@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from ..tokenizer import Tokenizer, make_tokenizer, pad_sequences, stream_level_ids
+from .config import STANDARD_DENSITY, density_index
 
 
 def sequence_log_probs(
@@ -69,7 +70,9 @@ def sequence_batch(token_lists, tokenizer: Tokenizer) -> dict[str, torch.Tensor]
     return pad_sequences(seqs, tokenizer.PAD, [stream_level_ids(s, tokenizer) for s in seqs])
 
 
-def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+def batch_log_probs(
+    model, points: torch.Tensor, batch: dict[str, torch.Tensor], density=None
+) -> torch.Tensor:
     """Per-sequence log-probabilities of a padded batch (differentiable).
 
     Parameters
@@ -78,6 +81,8 @@ def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor])
     points : (K, N, 6) float tensor
         The shape condition of each sequence.
     batch : dict from :func:`sequence_batch` (``tokens``, ``attention_mask``, ``level_ids``)
+    density : (K,) long tensor, optional
+        The joint density of each sequence (:meth:`RigFormer.encode`); None: standard.
 
     Returns
     -------
@@ -86,12 +91,17 @@ def batch_log_probs(model, points: torch.Tensor, batch: dict[str, torch.Tensor])
     tokens, mask = batch["tokens"], batch["attention_mask"]
     if points.shape[0] != tokens.shape[0]:
         raise ValueError(f"{points.shape[0]} shapes for {tokens.shape[0]} sequences")
-    logits = model(points, tokens, batch["level_ids"])
+    logits = model(points, tokens, batch["level_ids"], density)
     return sequence_log_probs(logits[:, :-1], tokens[:, 1:], mask[:, 1:])
 
 
 def sequence_log_likelihoods(
-    model, points, token_lists, per_token: bool = False, batch_size: int = 32
+    model,
+    points,
+    token_lists,
+    per_token: bool = False,
+    batch_size: int = 32,
+    density: str = "standard",
 ) -> np.ndarray:
     """Log-likelihood of each of K token sequences under a RigFormer (no gradients).
 
@@ -106,6 +116,10 @@ def sequence_log_likelihoods(
         so long and short skeletons are compared on one footing.
     batch_size : int
         Sequences per forward pass.
+    density : str
+        The joint density the sequences are scored at
+        (:data:`~autoconnect_lite.model.config.DENSITIES`; only ``standard`` for a model
+        without a density condition).
 
     Returns
     -------
@@ -127,7 +141,10 @@ def sequence_log_likelihoods(
         for start in range(0, k, batch_size):
             chunk = token_lists[start : start + batch_size]
             batch = {k: v.to(device) for k, v in sequence_batch(chunk, tokenizer).items()}
-            lp = batch_log_probs(model, pts[start : start + len(chunk)], batch)
+            cond = None
+            if density_index(density) != STANDARD_DENSITY:
+                cond = torch.full((len(chunk),), density_index(density), device=device)
+            lp = batch_log_probs(model, pts[start : start + len(chunk)], batch, cond)
             if per_token:
                 lp = lp / batch["attention_mask"][:, 1:].sum(dim=1)
             out.append(lp.double().cpu().numpy())

@@ -15,6 +15,10 @@ minimizes the next-token loss
 
     L = - sum_t log p(tau_{t+1} | tau_{<=t}, l_{<=t}, c_g).
 
+With ``n_densities > 0``, the shape condition also carries the joint density asked for: a
+learned vector ``E_density[c]`` is added to every shape latent (it starts at zero, so a model
+warm-started from one without it begins exactly where that one was).
+
 With ``local_tokens > 0`` in the config, the shape condition also holds local shape tokens
 (:class:`~autoconnect_lite.model.encoder.LocalPatchEncoder`): :meth:`RigFormer.encode` returns
 the latents followed by the patch tokens, and every block cross-attends to the two in turn.
@@ -36,7 +40,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from .config import RigFormerConfig
+from .config import STANDARD_DENSITY, RigFormerConfig
 from .encoder import LocalPatchEncoder, PointEncoder
 from .layers import DecoderBlock, LayerCache
 
@@ -129,6 +133,7 @@ class RigFormer(nn.Module):
         d = config.d_model
         self.encoder = PointEncoder(config)
         self.patches = LocalPatchEncoder(config) if config.local_tokens else None
+        self.density_emb = nn.Embedding(config.n_densities, d) if config.n_densities else None
         self.token_emb = nn.Embedding(config.vocab_size, d)
         self.pos_emb = nn.Embedding(config.max_len, d)
         self.level_emb = nn.Embedding(config.max_levels, d) if config.level_embedding else None
@@ -148,6 +153,8 @@ class RigFormer(nn.Module):
         for block in self._decoder_blocks:  # the local branch starts silent (see DecoderBlock)
             if block.local_attn is not None:
                 nn.init.zeros_(block.local_attn.proj.weight)
+        if self.density_emb is not None:  # so does the density condition
+            nn.init.zeros_(self.density_emb.weight)
 
     @property
     def _decoder_blocks(self) -> list[DecoderBlock]:
@@ -168,13 +175,42 @@ class RigFormer(nn.Module):
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
     # ------------------------------------------------------------------ pieces
-    def encode(self, points: torch.Tensor) -> torch.Tensor:
+    def encode(self, points: torch.Tensor, density: torch.Tensor | None = None) -> torch.Tensor:
         """(B, N, 6) points with normals -> (B, S, d_model) shape condition.
 
         ``S = n_latents``, or ``n_latents + local_tokens`` with local shape tokens (the
         latents first, then the patch tokens).
+
+        Parameters
+        ----------
+        points : (B, N, 6) tensor
+        density : (B,) long tensor, optional
+            The joint density asked for per shape (indices into
+            :data:`~autoconnect_lite.model.config.DENSITIES`), added to the latents as
+            ``E_density[density]``; ``None``: the standard density (a model without a
+            density condition accepts only that).
         """
         latents = self.encoder(points)
+        if self.density_emb is not None:
+            if density is None:
+                density = torch.full((latents.shape[0],), STANDARD_DENSITY)
+            density = torch.as_tensor(density, device=latents.device).reshape(-1)
+            n = self.config.n_densities
+            if (
+                density.shape != (latents.shape[0],)
+                or int(density.min()) < 0
+                or int(density.max()) >= n
+            ):
+                raise ValueError(
+                    f"density must hold one index in [0, {n - 1}] per shape "
+                    f"({latents.shape[0]}), got {density.tolist()}"
+                )
+            latents = latents + self.density_emb(density.long())[:, None, :]
+        elif density is not None and bool((torch.as_tensor(density) != STANDARD_DENSITY).any()):
+            raise ValueError(
+                "this RigFormer has no density condition (n_densities = 0): it writes the "
+                "standard density only"
+            )
         if self.patches is None:
             return latents
         return torch.cat([latents, self.patches(points)], dim=1)
@@ -259,7 +295,13 @@ class RigFormer(nn.Module):
         return self.head(self.ln_f(x))
 
     # ------------------------------------------------------------------ training
-    def forward(self, points: torch.Tensor, tokens: torch.Tensor, level_ids: torch.Tensor):
+    def forward(
+        self,
+        points: torch.Tensor,
+        tokens: torch.Tensor,
+        level_ids: torch.Tensor,
+        density: torch.Tensor | None = None,
+    ):
         """Teacher-forced logits.
 
         Parameters
@@ -267,12 +309,14 @@ class RigFormer(nn.Module):
         points : (B, N, 6) float tensor
         tokens : (B, T) long tensor, starting with BOS, right-padded
         level_ids : (B, T) long tensor
+        density : (B,) long tensor, optional
+            The joint densities (see :meth:`encode`).
 
         Returns
         -------
         (B, T, vocab_size) tensor: position t predicts token t + 1.
         """
-        state = self.start(self.encode(points), use_cache=False)
+        state = self.start(self.encode(points, density), use_cache=False)
         return self.decode(tokens, level_ids, state)
 
 

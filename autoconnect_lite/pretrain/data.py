@@ -22,13 +22,14 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ..model.config import Augmentation
+from ..model.config import DENSITIES, STANDARD_DENSITY, Augmentation
 from ..paths import REPO_ROOT
 from ..runs import atomic_path
 from ..scoring.surface import sample_surface
 from ..skeleton import Skeleton
 from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
 from ..zoo import FAMILIES, character_specs, check_training_seeds, make_character
+from ..zoo.density import character_at_density
 from ..zoo.generate import check_knobs
 from ..zoo.knobs import knob_suffix
 from .augment import augment
@@ -117,6 +118,11 @@ class CharacterSet:
     joints : (sum J, 3) float64 array, parents : (sum J,) int64 array
         All skeletons back to back; character c owns rows ``offsets[c]:offsets[c + 1]``.
     offsets : (C + 1,) int64 array
+    densities : (C,) int8 array or None
+        Each character's joint density (an index into
+        :data:`~autoconnect_lite.model.config.DENSITIES`), the condition a density-aware
+        RigFormer is trained with; ``None``: every character at the standard density (the
+        sets written before densities existed).
     """
 
     families: np.ndarray
@@ -128,9 +134,20 @@ class CharacterSet:
     joints: np.ndarray
     parents: np.ndarray
     offsets: np.ndarray
+    densities: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.seeds)
+
+    def density(self, i: int) -> int:
+        """The joint density of character ``i`` (standard when the set has none)."""
+        return STANDARD_DENSITY if self.densities is None else int(self.densities[i])
+
+    def density_array(self) -> np.ndarray:
+        """(C,) int8 densities of every character (standard where the set has none)."""
+        if self.densities is None:
+            return np.full(len(self), STANDARD_DENSITY, dtype=np.int8)
+        return self.densities
 
     def skeleton(self, i: int) -> Skeleton:
         """The (normalized) ground-truth skeleton of character ``i``."""
@@ -146,7 +163,8 @@ class CharacterSet:
         return cloud.astype(np.float32)
 
     def save(self, path) -> None:
-        np.savez(path, **{k: getattr(self, k) for k in self.__dataclass_fields__})
+        fields = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        np.savez(path, **{k: v for k, v in fields.items() if v is not None})
 
     @classmethod
     def concatenate(cls, sets) -> CharacterSet:
@@ -162,21 +180,29 @@ class CharacterSet:
         joined = {
             k: np.concatenate([getattr(s, k) for s in sets])
             for k in cls.__dataclass_fields__
-            if k != "offsets"
+            if k not in ("offsets", "densities")
         }
-        return cls(**joined, offsets=np.concatenate(offsets))
+        densities = None
+        if any(s.densities is not None for s in sets):
+            densities = np.concatenate([s.density_array() for s in sets])
+        return cls(**joined, offsets=np.concatenate(offsets), densities=densities)
 
     @classmethod
     def load(cls, path) -> CharacterSet:
         with np.load(path, allow_pickle=False) as f:
-            missing = [k for k in cls.__dataclass_fields__ if k not in f]
+            missing = [k for k in cls.__dataclass_fields__ if k not in f and k != "densities"]
             if missing:
                 raise ValueError(f"{path} is not a cached character set (missing {missing})")
-            return cls(**{k: f[k] for k in cls.__dataclass_fields__})
+            return cls(**{k: f[k] for k in cls.__dataclass_fields__ if k in f})
 
 
 def build_character_set(
-    specs, pool: int = 4096, seed: int = 0, progress: bool = True, shape: str = "base"
+    specs,
+    pool: int = 4096,
+    seed: int = 0,
+    progress: bool = True,
+    shape: str = "base",
+    densities: bool = False,
 ) -> CharacterSet:
     """Generate zoo characters and sample their point pools.
 
@@ -191,10 +217,17 @@ def build_character_set(
         Show a tqdm bar.
     shape : str
         The zoo shape (``make_character(..., shape=shape)``).
+    densities : bool
+        Make every character at a joint density, the densities in turn by seed
+        (:func:`density_of_seed`; :func:`~autoconnect_lite.zoo.density.character_at_density`:
+        the dense surface, the skeleton cut to the density) instead of the zoo's own.
     """
     fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
     for family, s in tqdm(specs, desc="zoo characters", disable=not progress, leave=False):
-        ch = make_character(family, int(s), shape=shape)
+        if densities:
+            ch = character_at_density(family, int(s), DENSITIES[density_of_seed(s)], shape)
+        else:
+            ch = make_character(family, int(s), shape=shape)
         rng = np.random.default_rng((seed, int(s)))
         p, n, w = sample_surface(ch.mesh, pool, rng, ch.weights)
         top_i, top_v = top_influences(w, TOP_INFLUENCES)
@@ -221,7 +254,22 @@ def build_character_set(
         joints=np.concatenate(joints).astype(np.float64),
         parents=np.concatenate(parents).astype(np.int64),
         offsets=np.asarray(offsets, dtype=np.int64),
+        densities=(
+            np.asarray([density_of_seed(s) for s in seeds], dtype=np.int8) if densities else None
+        ),
     )
+
+
+def density_of_seed(seed: int) -> int:
+    """The joint density of a density set's character: the densities in turn by seed, so
+    every family (which turns with the seed's index modulo 8) meets each of the three.
+
+    Examples
+    --------
+    >>> [density_of_seed(s) for s in range(4)]
+    [0, 1, 2, 0]
+    """
+    return int(seed) % len(DENSITIES)
 
 
 def cached_character_set(
@@ -234,6 +282,7 @@ def cached_character_set(
     build: bool = True,
     shape: str = "base",
     families: tuple[str, ...] | None = None,
+    densities: bool = False,
 ) -> CharacterSet:
     """The character set of :func:`character_specs`, built once and cached as ``.npz``.
 
@@ -265,13 +314,16 @@ def cached_character_set(
     families : tuple of str, optional
         The families that take turns (default: all of them); a subset is named in the file
         (``_only-fish+bird``), so sets of other families never share a file.
+    densities : bool
+        The dense characters at the three joint densities in turn
+        (:func:`build_character_set`); their files are named ``zoo_densities…``.
     """
     if shape == "mixed":
         half = count // 2
         parts = [(half, seed_start, "base"), (count - half, seed_start + half, "varied")]
         return CharacterSet.concatenate(
             cached_character_set(
-                n, start, pool, progress, directory, fingerprint, build, part, families
+                n, start, pool, progress, directory, fingerprint, build, part, families, densities
             )
             for n, start, part in parts
             if n
@@ -284,7 +336,7 @@ def cached_character_set(
     check_training_seeds(range(seed_start, seed_start + count))
     folder = Path(directory) if directory is not None else cache_dir()
     name = (
-        f"zoo{knob_suffix('rest', 'base', shape)}"
+        f"zoo{'_densities' if densities else ''}{knob_suffix('rest', 'base', shape)}"
         + ("" if families is None else "_only-" + "+".join(families))
         + f"_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_"
         f"{fingerprint or zoo_fingerprint()}.npz"
@@ -295,7 +347,11 @@ def cached_character_set(
     if not build:
         raise FileNotFoundError(f"no cached character set {path}")
     data = build_character_set(
-        character_specs(count, seed_start, families), pool=pool, progress=progress, shape=shape
+        character_specs(count, seed_start, families),
+        pool=pool,
+        progress=progress,
+        shape=shape,
+        densities=densities,
     )
     folder.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
@@ -387,7 +443,8 @@ def make_batch(
     Returns
     -------
     dict with ``points`` (B, n_points, 6) float32, ``tokens`` (B, T) long (PAD-padded),
-    ``attention_mask`` (B, T) bool and ``level_ids`` (B, T) long.
+    ``attention_mask`` (B, T) bool, ``level_ids`` (B, T) long and ``density`` (B,) long
+    (each character's joint density, :meth:`CharacterSet.density`).
 
     Raises
     ------
@@ -406,4 +463,5 @@ def make_batch(
         seqs.append(tokens)
     batch = pad_sequences(seqs, tokenizer.PAD, [stream_level_ids(s, tokenizer) for s in seqs])
     batch["points"] = torch.from_numpy(np.stack(pts))
+    batch["density"] = torch.tensor([data.density(int(i)) for i in indices], dtype=torch.long)
     return batch

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from ..model.config import STANDARD_DENSITY, density_index
 from ..model.likelihood import sequence_log_likelihoods
 from ..scoring.reports import Report, skeleton_report_row
 from ..scoring.surface import SurfaceField, outside_rate
@@ -34,6 +35,7 @@ from ..tokenizer import (
     strip_padding,
 )
 from ..zoo import character_specs, make_character
+from ..zoo.density import character_at_density
 from .data import sample_surface
 from .refine import REFINEMENTS, refine_with_field
 
@@ -55,6 +57,9 @@ class SamplingOptions:
         whole prefix every step. Same result, much faster.
     max_length : int or None
         Most tokens per sequence, BOS and EOS included (default: the model's ``max_len``).
+    density : str
+        The joint density asked for (:data:`~autoconnect_lite.model.config.DENSITIES`):
+        ``standard``, or ``coarse`` / ``digits`` from a model with a density condition.
     """
 
     temperature: float = 0.0
@@ -62,6 +67,7 @@ class SamplingOptions:
     constrained: bool = True
     use_cache: bool = True
     max_length: int | None = None
+    density: str = "standard"
 
     def __post_init__(self):
         if not (np.isfinite(self.temperature) and self.temperature >= 0):
@@ -70,6 +76,7 @@ class SamplingOptions:
             raise ValueError(f"top_p must be in (0, 1], got {self.top_p}")
         if self.max_length is not None and self.max_length < 6:
             raise ValueError(f"max_length must be at least 6 tokens, got {self.max_length}")
+        density_index(self.density)
 
 
 @dataclass
@@ -269,7 +276,8 @@ def _generate(
     max_length = min(options.max_length or cfg.max_len, cfg.max_len)
     was_training = model.training
     model.eval()
-    latents = model.encode(pts).repeat_interleave(n_candidates, dim=0)
+    latents = model.encode(pts, density_condition(model, options.density, len(pts)))
+    latents = latents.repeat_interleave(n_candidates, dim=0)
     b = latents.shape[0]
     state = model.start(latents, use_cache=options.use_cache)
     generator = torch.Generator(device=device).manual_seed(int(seed))
@@ -306,6 +314,23 @@ def _generate(
             break
     model.train(was_training)
     return [strip_padding(row, tokenizer.PAD) for row in tokens[:, :end].tolist()]
+
+
+def density_condition(model, density: str, n: int) -> torch.Tensor | None:
+    """The ``density`` argument of :meth:`RigFormer.encode` for ``n`` shapes at a named
+    density: ``None`` for the standard one, else (n,) indices. ``ValueError`` when the
+    checkpoint was trained without a density condition and another density is asked for.
+    """
+    index = density_index(density)
+    if index == STANDARD_DENSITY:
+        return None
+    if not model.config.n_densities:
+        raise ValueError(
+            f"density {density!r} needs a RigFormer trained with a density condition "
+            "(data_samples/checkpoints/rigformer_density); this checkpoint writes the "
+            "standard density only"
+        )
+    return torch.full((n,), index, dtype=torch.long, device=next(model.parameters()).device)
 
 
 def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:
@@ -359,7 +384,7 @@ CHOOSERS = ("likelihood", "implicit_reward")
 
 
 def choose_candidate(
-    model, points: np.ndarray, token_lists, skeletons, reference=None
+    model, points: np.ndarray, token_lists, skeletons, reference=None, density: str = "standard"
 ) -> tuple[int, np.ndarray]:
     """The candidate the model itself prefers: the most likely, or the highest implicit reward.
 
@@ -376,6 +401,8 @@ def choose_candidate(
         candidate scores its mean log-probability per token (``likelihood``); with it, the
         summed log-ratio ``log pi(y) - log pi_ref(y)`` (``implicit_reward``: DPO's implicit
         reward over beta).
+    density : str
+        The joint density the candidates were generated at (their condition).
 
     Returns
     -------
@@ -393,12 +420,16 @@ def choose_candidate(
     """
     if reference is None:
         scores = np.asarray(
-            sequence_log_likelihoods(model, points, token_lists, per_token=True),
+            sequence_log_likelihoods(model, points, token_lists, per_token=True, density=density),
             dtype=np.float64,
         )
     else:
-        policy = np.asarray(sequence_log_likelihoods(model, points, token_lists), np.float64)
-        ref = np.asarray(sequence_log_likelihoods(reference, points, token_lists), np.float64)
+        policy = np.asarray(
+            sequence_log_likelihoods(model, points, token_lists, density=density), np.float64
+        )
+        ref = np.asarray(
+            sequence_log_likelihoods(reference, points, token_lists, density=density), np.float64
+        )
         scores = policy - ref
     scores[[s is None for s in skeletons]] = -np.inf
     if not np.isfinite(scores).any():
@@ -452,7 +483,8 @@ def predict_chosen(
     -------
     list of S Prediction
     """
-    greedy = predict_skeletons(model, points, 1, SamplingOptions(constrained=sampled.constrained))
+    first_options = SamplingOptions(constrained=sampled.constrained, density=sampled.density)
+    greedy = predict_skeletons(model, points, 1, first_options)
     if candidates == 1:
         return greedy
     others = predict_skeletons(model, points, candidates - 1, sampled, seed)
@@ -468,6 +500,7 @@ def predict_chosen(
             [p.tokens for p in preds],
             [p.skeleton if p.valid else None for p in preds],
             reference,
+            density=sampled.density,
         )
         chosen.append(preds[i])
     return chosen
@@ -487,10 +520,14 @@ def evaluate_on_zoo(
     refine: str = "none",
     reference=None,
     refiner=None,
+    density: str | None = None,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
     ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
     poses are unlike the rest poses training sees: lesson 07's pose-shift test).
+    With a ``density``, the characters are the dense ones with their skeletons at that
+    density (:func:`~autoconnect_lite.zoo.density.character_at_density`, rest pose) and the
+    model is asked for it (``options.density`` replaced).
 
     Each character's points are sampled with its own seed, so results are reproducible.
     With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
@@ -528,16 +565,24 @@ def evaluate_on_zoo(
         )
     if reference is not None and candidates == 1:
         raise ValueError("a DPO reference chooses among candidates: give candidates > 1")
+    if density is not None:
+        if pose != "rest":
+            raise ValueError("the characters at a joint density are in the rest pose")
+        options = dataclasses.replace(options, density=density)
     specs = character_specs(count, seed_start, families)
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
     knobs = [f"{shape} shape"] * (shape != "base") + [f"{pose} pose"] * (pose != "rest")
+    knobs += [f"{density} density, dense surfaces"] * (density is not None)
     report = Report(title + (f" ({', '.join(knobs)})" if knobs else ""))
     predictions, tokens = [], []
     seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
             chunk = specs[start : start + batch]
-            chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
+            if density is None:
+                chars = [make_character(f, s, pose=pose, shape=shape) for f, s in chunk]
+            else:
+                chars = [character_at_density(f, s, density, shape) for f, s in chunk]
             t0 = time.perf_counter()
             pts = np.stack(
                 [

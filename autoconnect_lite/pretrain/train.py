@@ -275,11 +275,34 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
             )
         ]
 
+    def density_set(build: bool):
+        return cached_character_set(
+            data.density_count,
+            data.density_seed_start,
+            fingerprint=fingerprint,
+            build=build,
+            progress=options.progress and build,
+            shape="mixed",
+            families=data.training_families,
+            densities=True,
+        )
+
+    if data.density_count and not config.n_densities:
+        raise ValueError(
+            f"the training data holds {data.density_count} characters at several joint "
+            "densities; the model needs a density condition (n_densities = 3)"
+        )
     if rank == 0:
         train_set, val_set = character_sets(build=True)
     _barrier(world)
     if rank != 0:
         train_set, val_set = character_sets(build=False)
+    if data.density_count:
+        if rank == 0:
+            train_set = CharacterSet.concatenate([train_set, density_set(build=True)])
+        _barrier(world)
+        if rank != 0:
+            train_set = CharacterSet.concatenate([train_set, density_set(build=False)])
 
     model = RigFormer(config).to(device)
     optimizer = make_optimizer(model, config)
@@ -340,7 +363,8 @@ def _train_step(run: _Run) -> dict:
     )
     batch = {k: v.to(run.device, non_blocking=True) for k, v in batch.items()}
     with autocast(run.device):
-        logits = run.net(batch["points"], batch["tokens"], batch["level_ids"])
+        density = batch["density"] if config.n_densities else None
+        logits = run.net(batch["points"], batch["tokens"], batch["level_ids"], density)
     loss = next_token_loss(logits.float(), batch["tokens"], batch["attention_mask"])
     run.optimizer.zero_grad(set_to_none=True)
     loss.backward()

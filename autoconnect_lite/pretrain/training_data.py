@@ -44,6 +44,13 @@ class TrainingData:
     held_out_family : str or None
         A zoo family left out of training and validation (the other families take turns),
         to test generalization to a family never seen (lesson 07); ``None``: every family.
+    density_count : int
+        Dense zoo characters added to the training set at the three joint densities in turn
+        (:func:`~autoconnect_lite.zoo.density.character_at_density`; half base shape, half
+        varied), seeds from ``density_seed_start``; 0: none (every character at the
+        standard density). A model trained with them needs ``n_densities = 3``.
+    density_seed_start : int
+        First zoo seed of those characters (after the 12,000 of the shipped recipe).
     """
 
     train_count: int = 2000
@@ -52,6 +59,8 @@ class TrainingData:
     val_seed_start: int = VAL_SEED_START
     zoo_shape: str = "base"
     held_out_family: str | None = None
+    density_count: int = 0
+    density_seed_start: int = 12_000
 
     def __post_init__(self):
         problems = []
@@ -65,8 +74,12 @@ class TrainingData:
             problems.append(
                 f"train_count and val_count must be >= 1, got {self.train_count}, {self.val_count}"
             )
-        if self.val_seed_start + self.val_count > TEST_SEED_START or (
-            self.train_seed_start + self.train_count > TEST_SEED_START
+        if self.density_count < 0:
+            problems.append(f"density_count must be >= 0, got {self.density_count}")
+        if (
+            self.val_seed_start + self.val_count > TEST_SEED_START
+            or self.train_seed_start + self.train_count > TEST_SEED_START
+            or self.density_seed_start + self.density_count > TEST_SEED_START
         ):
             problems.append(
                 f"training and validation seeds must stay below {TEST_SEED_START:,} (test split)"

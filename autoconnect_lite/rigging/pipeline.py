@@ -64,6 +64,7 @@ import trimesh
 from ..character import Character, CharacterError, Similarity, normalize
 from ..model import dpo_reference
 from ..model import load_checkpoint as load_rigformer
+from ..model.config import density_index
 from ..paths import checkpoint_dir
 from ..pretrain.refine import REFINEMENTS, refine_skeleton
 from ..pretrain.sample import (
@@ -136,6 +137,11 @@ class RigOptions:
     chooser : str
         How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
         ``likelihood`` or ``implicit_reward`` (a DPO checkpoint against its reference).
+    density : str
+        The joint density asked for (:data:`~autoconnect_lite.model.config.DENSITIES`):
+        ``standard``, or ``coarse`` (thinned spines, necks, tails, bodies and tentacles) and
+        ``digits`` (with fingers and toes) from a RigFormer with a density condition
+        (:data:`DENSITY_RIGFORMER`).
     """
 
     candidates: int = 4
@@ -148,6 +154,7 @@ class RigOptions:
     end_joints: str = "keep"
     refine: str = "learned"
     chooser: str = "likelihood"
+    density: str = "standard"
 
     def __post_init__(self):
         if int(self.candidates) != self.candidates or self.candidates < 1:
@@ -167,6 +174,7 @@ class RigOptions:
         check_end_joints(self.end_joints)
         if self.refine not in REFINEMENTS:
             raise ValueError(f"refine must be one of {REFINEMENTS}, got {self.refine!r}")
+        density_index(self.density)
 
 
 @dataclass
@@ -254,9 +262,15 @@ def _reference(options: RigOptions, rigformer, reference, device: torch.device):
     return _rigformer(reference, device)
 
 
-def _rigformer(model, device: torch.device):
+#: The shipped RigFormer with a density condition, which ``rig`` uses for a density other
+#: than ``standard`` unless given another checkpoint.
+DENSITY_RIGFORMER = "rigformer_density"
+
+
+def _rigformer(model, device: torch.device, density: str = "standard"):
     if model is None:
-        return load_rigformer(checkpoint_dir("rigformer"), device=device)
+        name = "rigformer" if density == "standard" else DENSITY_RIGFORMER
+        return load_rigformer(checkpoint_dir(name), device=device)
     if isinstance(model, (str, Path)):
         return load_rigformer(Path(model), device=device)
     return model
@@ -302,7 +316,8 @@ def rig_mesh(
         Candidates, seed, sampling and vertex limit; keyword ``overrides`` replace fields
         (``rig_mesh(path, candidates=8)``).
     rigformer : RigFormer or path, optional
-        The skeleton model, or its checkpoint folder (default: the shipped ``rigformer``).
+        The skeleton model, or its checkpoint folder (default: the shipped ``rigformer``, or
+        :data:`DENSITY_RIGFORMER` for a density other than ``standard``).
     skinning : SkinningModel or path, optional
         The skinning model, or its checkpoint folder (default: the shipped
         :data:`DEFAULT_SKINNING`).
@@ -332,7 +347,8 @@ def rig_mesh(
     source = "(mesh)" if isinstance(mesh_or_path, trimesh.Trimesh) else str(mesh_or_path)
     with timed_stages(RIG_STAGES, "rig", options.threads, progress) as clock:
         device = resolve_device(options.device)
-        model, skin_model = _rigformer(rigformer, device), skinning_model(skinning, device)
+        model = _rigformer(rigformer, device, options.density)
+        skin_model = skinning_model(skinning, device)
         ref_model = _reference(options, rigformer, reference, device)
         clock.done("models")
         if isinstance(mesh_or_path, trimesh.Trimesh):
@@ -353,14 +369,18 @@ def rig_mesh(
         clock.done("normalize")
         points = shape_points(norm_mesh, model.config.n_points, options.seed)
         clock.done("points")
-        seqs = generate(model, points, 1, SamplingOptions(temperature=0.0))
+        seqs = generate(model, points, 1, SamplingOptions(temperature=0.0, density=options.density))
         if options.candidates > 1:
-            sampled = SamplingOptions(temperature=options.temperature, top_p=options.top_p)
+            sampled = SamplingOptions(
+                temperature=options.temperature, top_p=options.top_p, density=options.density
+            )
             seqs += generate(model, points, options.candidates - 1, sampled, seed=options.seed)
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
         clock.done("candidates")
-        chosen, scores = choose_candidate(model, points, seqs, skeletons, ref_model)
+        chosen, scores = choose_candidate(
+            model, points, seqs, skeletons, ref_model, density=options.density
+        )
         norm_skeleton = skeletons[chosen]
         assert norm_skeleton is not None  # choose_candidate never picks an invalid one
         clock.done("choose")

@@ -116,6 +116,32 @@ class CharacterParts:
     pieces: list[Piece]
 
 
+def _builder(family: str, seed: int, detail: str, shape: str):
+    """The family's builder for one character (before meshing) and the varied shape's
+    random generator (``None`` for the base shape), which then draws the outfit."""
+    index = family_index(family)
+    seed = check_seed(seed)
+    rng = np.random.default_rng([index, seed])
+    dense = np.random.default_rng([index, seed, DETAIL_STREAM]) if detail == "dense" else None
+    varied = np.random.default_rng([index, seed, SHAPE_STREAM]) if shape == "varied" else None
+    proportions = BASE if varied is None else draw_proportions(family, varied)
+    return FAMILY_BUILDERS[family](rng, dense=dense, proportions=proportions), varied
+
+
+def joint_names(
+    family: str, seed: int, detail: str = "base", shape: str = "base"
+) -> tuple[str, ...]:
+    """The names of a character's joints, in order, without meshing it (cheap).
+
+    Examples
+    --------
+    >>> joint_names("fish", 0)[:2]
+    ('root', 'spine_1')
+    """
+    check_knobs("rest", detail, shape)
+    return tuple(_builder(family, seed, detail, shape)[0].skeleton().names)
+
+
 def character_parts(
     family: str,
     seed: int,
@@ -126,13 +152,7 @@ def character_parts(
     """The skeleton, body and pieces of a rest character (see :func:`make_character`)."""
     check_knobs("rest", detail, shape)
     config = config or ZooConfig()
-    index = family_index(family)
-    seed = check_seed(seed)
-    rng = np.random.default_rng([index, seed])
-    dense = np.random.default_rng([index, seed, DETAIL_STREAM]) if detail == "dense" else None
-    varied = np.random.default_rng([index, seed, SHAPE_STREAM]) if shape == "varied" else None
-    proportions = BASE if varied is None else draw_proportions(family, varied)
-    builder = FAMILY_BUILDERS[family](rng, dense=dense, proportions=proportions)
+    builder, varied = _builder(family, seed, detail, shape)
     skeleton = builder.skeleton()
     mesh, primitives = mesh_primitives(builder.primitives, config.mesher)
     weights, _ = paint_weights(mesh.vertices, skeleton, primitives, config.painter)
