@@ -261,7 +261,7 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
 
 def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_checkpoint, tmp_path):
     from autoconnect_lite.dpo.preferences import weights_digest
-    from autoconnect_lite.dpo.rounds import post_train_rounds
+    from autoconnect_lite.dpo.rounds import post_train_rounds, read_recipe
 
     prefs_config = PreferenceConfig(count=2, candidates=3, threshold=0.0, margin=0.0)
     config = DPOConfig(steps=2, pairs_per_step=2, lr=1e-3)
@@ -286,6 +286,15 @@ def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_ch
     assert json.loads((out / "summary.json").read_text())["rounds"][1]["round"] == 2
     with pytest.raises(ValueError, match="rounds must be"):
         post_train_rounds(tiny_checkpoint, prefs_config, config, out, rounds=0)
+    # each round's folder holds its recipe, which reads back as the configs it ran with
+    assert read_recipe(out / "round_2") == (prefs_config, config)
+    (out / "round_2" / "dpo_config.json").write_text(json.dumps({"loss": "plain", "bta": 1}))
+    with pytest.raises(ValueError, match=r"unknown DPOConfig keys \['bta'\]"):
+        read_recipe(out / "round_2")
+    with pytest.raises(
+        FileNotFoundError, match="preference_stats.json not found: .* is not a DPO checkpoint"
+    ):
+        read_recipe(tiny_checkpoint)
 
 
 def test_sft_on_pretraining_data_trains_on_the_checkpoints_own_characters(cache, tmp_path):

@@ -458,30 +458,26 @@ def cached_preference_set(
     if chunk < 1:
         raise ValueError(f"chunk must be >= 1 character, got {chunk}")
     folder = Path(directory) if directory is not None else cache_dir()
-    starts = range(0, config.count, chunk)
+    digest = weights_digest(checkpoint)
+    model = None  # loaded once, for the first chunk that has to be sampled
     parts, paths = [], []
-    for a in starts:
+    for a in range(0, config.count, chunk):
         part = dataclasses.replace(
             config, count=min(chunk, config.count - a), seed_start=config.seed_start + a
         )
-        prefs, path = _cached_chunk(checkpoint, part, folder, progress, device)
+        recipe = hashlib.sha256(json.dumps(part.sampling(), sort_keys=True).encode())
+        path = folder / f"candidates_{digest}_{recipe.hexdigest()[:12]}.npz"
+        if path.is_file():  # paired by this recipe's rule (the file may have another)
+            prefs = PreferenceSet.load(path).repaired(part)
+        else:
+            if model is None:
+                model = load_checkpoint(checkpoint, device=device)
+            prefs = build_preference_set(model, part, progress=progress)
+            prefs.config["checkpoint_weights"] = digest
+            folder.mkdir(parents=True, exist_ok=True)
+            with atomic_path(path) as tmp:
+                prefs.save(tmp)
         parts.append(prefs)
         paths.append(path)
-    if len(parts) == 1:
-        return parts[0], paths
-    return PreferenceSet.concatenate(parts).repaired(config), paths
-
-
-def _cached_chunk(checkpoint, config: PreferenceConfig, folder: Path, progress, device):
-    """One chunk of :func:`cached_preference_set`: (set, its cache file)."""
-    recipe = hashlib.sha256(json.dumps(config.sampling(), sort_keys=True).encode())
-    path = folder / f"candidates_{weights_digest(checkpoint)}_{recipe.hexdigest()[:12]}.npz"
-    if path.is_file():
-        return PreferenceSet.load(path).repaired(config), path
-    model = load_checkpoint(checkpoint, device=device)
-    prefs = build_preference_set(model, config, progress=progress)
-    prefs.config["checkpoint_weights"] = weights_digest(checkpoint)
-    folder.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        prefs.save(tmp)
-    return prefs, path
+    # the pair rule is per character, so the chunks' pairs joined are the whole set's
+    return (parts[0] if len(parts) == 1 else PreferenceSet.concatenate(parts)), paths

@@ -15,13 +15,54 @@ Explained in lesson 04.
 from __future__ import annotations
 
 import dataclasses
+import json
 import shutil
 from pathlib import Path
 
 from ..paths import shown_path
-from ..runs import RUN_SUMMARY, write_json
+from ..runs import RUN_SUMMARY, dataclass_from_dict, write_json
 from .post_train import DPOConfig, post_train
 from .preferences import PreferenceConfig, PreferenceSet, cached_preference_set
+
+#: What a preference set records beside its :class:`PreferenceConfig` (which weights sampled it).
+RECORDED_KEYS = ("checkpoint_weights",)
+
+
+def read_recipe(directory) -> tuple[PreferenceConfig, DPOConfig]:
+    """The recipe a DPO checkpoint was trained with, read back from the files
+    :func:`post_train_rounds` writes beside it (``preference_stats.json``, ``dpo_config.json``),
+    so a shipped run can be rerun as it was (lesson 04's full run).
+
+    Parameters
+    ----------
+    directory : path-like
+        A DPO checkpoint folder.
+
+    Returns
+    -------
+    (PreferenceConfig, DPOConfig)
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming the file that is missing.
+    ValueError
+        For a key that is neither a field nor a recorded value (named in one line).
+    """
+    folder = Path(directory)
+    files = [folder / "preference_stats.json", folder / "dpo_config.json"]
+    for path in files:
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} not found: {folder} is not a DPO checkpoint folder")
+    prefs = json.loads(files[0].read_text())["config"]
+    prefs = {k: v for k, v in prefs.items() if k not in RECORDED_KEYS}
+    recipe = json.loads(files[1].read_text())
+    if "betas" in recipe:
+        recipe["betas"] = tuple(recipe["betas"])
+    return (
+        dataclass_from_dict(PreferenceConfig, prefs, "PreferenceConfig"),
+        dataclass_from_dict(DPOConfig, recipe, "DPOConfig"),
+    )
 
 
 def post_train_rounds(
