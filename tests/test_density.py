@@ -13,6 +13,7 @@ from autoconnect_lite.model import PRESETS, RigFormer, save_checkpoint, warm_sta
 from autoconnect_lite.model.config import DENSITIES, STANDARD_DENSITY
 from autoconnect_lite.pretrain.data import CharacterSet, cached_character_set, make_batch
 from autoconnect_lite.pretrain.sample import SamplingOptions, predict_skeletons
+from autoconnect_lite.scoring.reports import Report
 from autoconnect_lite.skeleton import Skeleton, SkeletonError
 from autoconnect_lite.tokenizer import make_tokenizer
 from autoconnect_lite.zoo import make_character
@@ -145,7 +146,12 @@ def test_training_on_several_densities_needs_the_condition_then_evaluates_each(
     for density in DENSITIES:
         path = tmp_path / f"{density}.json"
         argv = ["evaluate-rig", "--checkpoint", str(out), "--count", "2", "--no-progress"]
-        argv += ["--refine", "none", "--density", density, "--json", str(path)]
+        argv += ["--refine", "none", "--density", density, "--json", str(path), "--rows"]
         assert main(argv) == 0
-        summary = json.loads(path.read_text())
-        assert summary["density"] == density and summary["joint_ratio"] > 0
+        written = json.loads(path.read_text())
+        summary, rows = written["mean"], Report.from_rows_json(path).rows
+        assert written["density"] == density and summary["joint_ratio"] > 0
+        # every row names its character and its joints at the density asked for
+        family, seed = rows[1].id.split("/")
+        target = character_at_density(family, int(seed), density).skeleton.n_joints
+        assert len(rows) == 2 and rows[1].values["true_joints"] == target

@@ -292,7 +292,7 @@ def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_ch
     with pytest.raises(ValueError, match=r"unknown DPOConfig keys \['bta'\]"):
         read_recipe(out / "round_2")
     with pytest.raises(
-        FileNotFoundError, match="preference_stats.json not found: .* is not a DPO checkpoint"
+        FileNotFoundError, match=r"preference_stats\.json not found: .* is not a DPO checkpoint"
     ):
         read_recipe(tiny_checkpoint)
 

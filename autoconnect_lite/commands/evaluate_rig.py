@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from ..cli import UserError
 from ..paths import real_rig_files
@@ -66,6 +67,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
     )
     parser.add_argument("--per-character", action="store_true", help="print every row")
+    parser.add_argument(
+        "--rows",
+        action="store_true",
+        help="with --json: write every character's row (and the means under 'mean'), not "
+        "only the means",
+    )
     parser.add_argument(
         "--error-split",
         action="store_true",
@@ -146,7 +153,14 @@ def run(args: argparse.Namespace) -> int:
     extra["dense_surfaces"] = density is not None
     print(report.table(per_character=args.per_character))
     print(family_report(report).table(per_character=True, keys=FAMILY_KEYS))
-    summary = report.to_json(args.json_out, extra) if args.json_out else report.summary(extra)
+    summary = report.summary(extra)
+    if args.json_out and args.rows:
+        mean = {
+            k: None if isinstance(v, float) and math.isnan(v) else v for k, v in summary.items()
+        }
+        report.rows_to_json(args.json_out, {**extra, "mean": mean})
+    elif args.json_out:
+        report.to_json(args.json_out, extra)
     print(json.dumps(summary, indent=2))
     if args.error_split:
         from ..pretrain.error_analysis import error_split

@@ -544,8 +544,8 @@ def evaluate_on_zoo(
     -------
     report : autoconnect_lite.scoring.reports.Report
         One row per character (id ``family/seed``): the rig metrics, ``outside_rate`` (the
-        share of predicted joints outside the mesh, :mod:`autoconnect_lite.scoring.surface`)
-        and ``joint_ratio`` (predicted joints over true joints).
+        share of predicted joints outside the mesh, :mod:`autoconnect_lite.scoring.surface`),
+        ``joint_ratio`` (predicted joints over true joints), ``joints`` and ``true_joints``.
     extra : dict
         ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
         batches of ``batch`` characters; building the zoo characters and scoring excluded)
@@ -608,6 +608,8 @@ def evaluate_on_zoo(
                 if skeleton is not None:
                     row["outside_rate"] = outside_rate(skeleton.joints, field)
                     row["joint_ratio"] = skeleton.n_joints / c.skeleton.n_joints
+                    row["joints"] = float(skeleton.n_joints)
+                row["true_joints"] = float(c.skeleton.n_joints)
                 report.add(f"{family}/{s}", row)
                 tokens.append(len(pred.tokens))
                 predictions.append(pred)
