@@ -117,7 +117,7 @@ def test_the_density_condition_starts_silent_and_then_steers_the_model(tmp_path)
     assert not torch.allclose(after[0], after[2], atol=1e-3)
     assert torch.allclose(standard[1], after[1], atol=1e-5)
     with pytest.raises(ValueError, match=r"one index in \[0, 2\]"):
-        conditioned.encode(points, torch.tensor([0, 1, 3]))
+        conditioned(points, tokens, levels, torch.tensor([0, 1, 3]))
 
 
 def test_a_model_without_the_condition_refuses_another_density_in_one_line():
@@ -155,3 +155,55 @@ def test_training_on_several_densities_needs_the_condition_then_evaluates_each(
         family, seed = rows[1].id.split("/")
         target = character_at_density(family, int(seed), density).skeleton.n_joints
         assert len(rows) == 2 and rows[1].values["true_joints"] == target
+
+
+def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condition():
+    from autoconnect_lite.model import read_config
+    from autoconnect_lite.paths import checkpoint_dir
+    from autoconnect_lite.pretrain.training_data import checkpoint_training_data
+    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER
+
+    folder = checkpoint_dir(DENSITY_RIGFORMER)
+    config, meta = read_config(folder)
+    base, _ = read_config(checkpoint_dir("rigformer"))
+    assert (
+        config.n_densities == len(DENSITIES)
+        and meta["init"] == "data_samples/checkpoints/rigformer"
+    )
+    # the same network as rigformer but for the condition and a longer position table
+    assert (
+        config.replace(
+            n_densities=0,
+            max_len=base.max_len,
+            max_steps=base.max_steps,
+            warmup_steps=base.warmup_steps,
+            lr=base.lr,
+            min_lr=base.min_lr,
+        )
+        == base
+    )
+    data = checkpoint_training_data(folder)
+    plain = checkpoint_training_data(checkpoint_dir("rigformer"))
+    assert data.density_count > 0 and data.train_count <= plain.train_count
+    assert data.replace(density_count=0, train_count=plain.train_count) == plain
+    # the recipe the README gives is the one the config records
+    readme = (folder / "README.md").read_text()
+    for flag in (
+        f"--steps {config.max_steps}",
+        f"--density-count {data.density_count}",
+        f"--train-count {data.train_count}",
+        f"--set max_len={config.max_len}",
+        f"--lr {config.lr:g}",
+        "--init data_samples/checkpoints/rigformer",
+    ):
+        assert flag in readme, flag
+    # each density file scores the density it names, against the characters at it
+    for density in DENSITIES:
+        written = json.loads((folder / f"density_val128_{density}.json").read_text())
+        assert written["density"] == density and written["dense_surfaces"] == 1
+        assert len(written["rows"]) == 128
+        rows = Report.from_rows_json(folder / f"density_val128_{density}.json").rows
+        family, seed = rows[0].id.split("/")
+        assert int(seed) == 900_000
+        want = character_at_density(family, int(seed), density).skeleton.n_joints
+        assert rows[0].values["true_joints"] == want

@@ -164,7 +164,8 @@ class RigFormerConfig:
         Surface points summarized by each local shape token.
     n_densities : int
         Joint densities the model can be asked for (a learned vector per density added to
-        every shape latent, :meth:`~autoconnect_lite.model.RigFormer.encode`); 0: no
+        the decoder's input at every position,
+        :meth:`~autoconnect_lite.model.RigFormer.density_vectors`); 0: no
         density condition (the checkpoints trained before it). The density-aware models
         use 3 (:data:`DENSITIES`).
     batch_size : int

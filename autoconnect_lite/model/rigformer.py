@@ -15,9 +15,10 @@ minimizes the next-token loss
 
     L = - sum_t log p(tau_{t+1} | tau_{<=t}, l_{<=t}, c_g).
 
-With ``n_densities > 0``, the shape condition also carries the joint density asked for: a
-learned vector ``E_density[c]`` is added to every shape latent (it starts at zero, so a model
-warm-started from one without it begins exactly where that one was).
+With ``n_densities > 0``, the decoder is also told the joint density asked for: a learned
+vector ``E_density[c]`` is added to the input of every position, ``h_t + E_density[c]`` (it
+starts at zero, so a model warm-started from one without it begins exactly where that one
+was).
 
 With ``local_tokens > 0`` in the config, the shape condition also holds local shape tokens
 (:class:`~autoconnect_lite.model.encoder.LocalPatchEncoder`): :meth:`RigFormer.encode` returns
@@ -102,12 +103,16 @@ class DecodeState:
         Per block, the self-attention cache (``None`` when decoding without a cache).
     position : int
         Number of tokens fed so far.
+    density : (B, d_model) tensor or None
+        ``E_density`` of each sequence's joint density, added to every decoder input
+        (``None`` for a model without the condition).
     """
 
     context_kv: list
     caches: list | None
     position: int = 0
     local_kv: list | None = None
+    density: torch.Tensor | None = None
 
 
 class RigFormer(nn.Module):
@@ -175,45 +180,44 @@ class RigFormer(nn.Module):
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
     # ------------------------------------------------------------------ pieces
-    def encode(self, points: torch.Tensor, density: torch.Tensor | None = None) -> torch.Tensor:
+    def encode(self, points: torch.Tensor) -> torch.Tensor:
         """(B, N, 6) points with normals -> (B, S, d_model) shape condition.
 
         ``S = n_latents``, or ``n_latents + local_tokens`` with local shape tokens (the
         latents first, then the patch tokens).
-
-        Parameters
-        ----------
-        points : (B, N, 6) tensor
-        density : (B,) long tensor, optional
-            The joint density asked for per shape (indices into
-            :data:`~autoconnect_lite.model.config.DENSITIES`), added to the latents as
-            ``E_density[density]``; ``None``: the standard density (a model without a
-            density condition accepts only that).
         """
         latents = self.encoder(points)
-        if self.density_emb is not None:
-            if density is None:
-                density = torch.full((latents.shape[0],), STANDARD_DENSITY)
-            density = torch.as_tensor(density, device=latents.device).reshape(-1)
-            n = self.config.n_densities
-            if (
-                density.shape != (latents.shape[0],)
-                or int(density.min()) < 0
-                or int(density.max()) >= n
-            ):
-                raise ValueError(
-                    f"density must hold one index in [0, {n - 1}] per shape "
-                    f"({latents.shape[0]}), got {density.tolist()}"
-                )
-            latents = latents + self.density_emb(density.long())[:, None, :]
-        elif density is not None and bool((torch.as_tensor(density) != STANDARD_DENSITY).any()):
-            raise ValueError(
-                "this RigFormer has no density condition (n_densities = 0): it writes the "
-                "standard density only"
-            )
         if self.patches is None:
             return latents
         return torch.cat([latents, self.patches(points)], dim=1)
+
+    def density_vectors(self, density, batch: int, device) -> torch.Tensor | None:
+        """(batch, d_model) ``E_density[density]`` added to the decoder's inputs, or ``None``
+        for the standard density of a model without the condition.
+
+        Parameters
+        ----------
+        density : (batch,) long tensor or None
+            Indices into :data:`~autoconnect_lite.model.config.DENSITIES`; ``None``: the
+            standard density (the only one a model without the condition accepts).
+        """
+        if self.density_emb is None:
+            if density is not None and bool((torch.as_tensor(density) != STANDARD_DENSITY).any()):
+                raise ValueError(
+                    "this RigFormer has no density condition (n_densities = 0): it writes the "
+                    "standard density only"
+                )
+            return None
+        if density is None:
+            density = torch.full((batch,), STANDARD_DENSITY)
+        density = torch.as_tensor(density, device=device).reshape(-1).long()
+        n = self.config.n_densities
+        if density.shape != (batch,) or int(density.min()) < 0 or int(density.max()) >= n:
+            raise ValueError(
+                f"density must hold one index in [0, {n - 1}] per shape ({batch}), "
+                f"got {density.tolist()}"
+            )
+        return self.density_emb(density)
 
     def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
         """Token + position + level embeddings of (B, T) tokens at positions start.. .
@@ -242,8 +246,9 @@ class RigFormer(nn.Module):
             raise ValueError(f"{name} returned {got}, expected a tensor of shape {expected}")
         return self.drop(x)
 
-    def start(self, latents: torch.Tensor, use_cache: bool = True) -> DecodeState:
-        """Prepare generation for the (B, S, C) shape condition of :meth:`encode`."""
+    def start(self, latents: torch.Tensor, use_cache: bool = True, density=None) -> DecodeState:
+        """Prepare generation for the (B, S, C) shape condition of :meth:`encode` and the
+        (B,) joint densities asked for (``None``: standard; :meth:`density_vectors`)."""
         expected = self.config.n_latents + self.config.local_tokens
         if latents.ndim != 3 or latents.shape[1] != expected:
             raise ValueError(
@@ -273,7 +278,8 @@ class RigFormer(nn.Module):
                 )
                 for _ in self.blocks
             ]
-        return DecodeState(context_kv=kv, caches=caches, local_kv=local_kv)
+        vectors = self.density_vectors(density, latents.shape[0], latents.device)
+        return DecodeState(context_kv=kv, caches=caches, local_kv=local_kv, density=vectors)
 
     def decode(self, tokens, level_ids, state: DecodeState) -> torch.Tensor:
         """Logits for the next token after each position of ``tokens``.
@@ -287,6 +293,8 @@ class RigFormer(nn.Module):
         """
         start = state.position if state.caches is not None else 0
         x = self.embed(tokens, level_ids, start)
+        if state.density is not None:
+            x = x + state.density[:, None, :]
         for i, block in enumerate(self.blocks):
             cache = state.caches[i] if state.caches is not None else None
             local = state.local_kv[i] if state.local_kv is not None else None
@@ -310,13 +318,13 @@ class RigFormer(nn.Module):
         tokens : (B, T) long tensor, starting with BOS, right-padded
         level_ids : (B, T) long tensor
         density : (B,) long tensor, optional
-            The joint densities (see :meth:`encode`).
+            The joint densities (see :meth:`density_vectors`).
 
         Returns
         -------
         (B, T, vocab_size) tensor: position t predicts token t + 1.
         """
-        state = self.start(self.encode(points, density), use_cache=False)
+        state = self.start(self.encode(points), use_cache=False, density=density)
         return self.decode(tokens, level_ids, state)
 
 

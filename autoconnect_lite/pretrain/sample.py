@@ -276,10 +276,10 @@ def _generate(
     max_length = min(options.max_length or cfg.max_len, cfg.max_len)
     was_training = model.training
     model.eval()
-    latents = model.encode(pts, density_condition(model, options.density, len(pts)))
-    latents = latents.repeat_interleave(n_candidates, dim=0)
+    latents = model.encode(pts).repeat_interleave(n_candidates, dim=0)
     b = latents.shape[0]
-    state = model.start(latents, use_cache=options.use_cache)
+    density = density_condition(model, options.density, b)
+    state = model.start(latents, use_cache=options.use_cache, density=density)
     generator = torch.Generator(device=device).manual_seed(int(seed))
     # the grammar (or, unconstrained, only the level rule) as (B,) tensors on the device, so
     # the loop never copies a token to the host
@@ -317,7 +317,7 @@ def _generate(
 
 
 def density_condition(model, density: str, n: int) -> torch.Tensor | None:
-    """The ``density`` argument of :meth:`RigFormer.encode` for ``n`` shapes at a named
+    """The ``density`` argument of :meth:`RigFormer.start` for ``n`` sequences at a named
     density: ``None`` for the standard one, else (n,) indices. ``ValueError`` when the
     checkpoint was trained without a density condition and another density is asked for.
     """
