@@ -55,7 +55,7 @@ FIGURE = re.compile(
 #: Run figures written in words or as counts: a share of a percent or a point ("a third of a
 #: percent"), a number word from eleven up counting runs or recipes ("eleven recipes"; the
 #: small counts name the runs a lesson shows, "the two runs"), and a count of steps,
-#: characters, pairs, minutes ... ("8,000 steps over 12,000 characters") that is not one of
+#: characters, pairs, minutes ... ("8,000 steps over 14,000 characters") that is not one of
 #: :data:`DEFINED_COUNTS`.
 _SMALL = ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
 _TEENS = ("eleven", "twelve", "thirteen", "fourteen", "fifteen")
@@ -182,8 +182,8 @@ def test_typed_run_figures_are_found(text, found):
         ("it moves the reward by half a point", ["half a point"]),
         ("two percent of the joints", ["two percent"]),
         (
-            "the same model trained for 8,000 steps over 12,000 characters",
-            ["8,000 steps", "12,000 characters"],
+            "the same model trained for 8,000 steps over 14,000 characters",
+            ["8,000 steps", "14,000 characters"],
         ),
         ("Even 500 characters give the same validation loss.", ["500 characters"]),
     ],

@@ -79,9 +79,10 @@ def add_density_argument(parser: argparse.ArgumentParser) -> None:
         choices=DENSITIES,
         default="standard",
         help="joint density: standard (default); coarse (spines, necks, tails, bodies and "
-        "tentacles at half their joints) or digits (with fingers, thumbs, toes and claws), "
-        "from the density-aware RigFormer (data_samples/checkpoints/rigformer_density) "
-        "unless --checkpoint names another",
+        "tentacles at half their joints) or digits (with fingers, thumbs, toes and claws; "
+        "the shipped checkpoint writes only part of them: see its README), from the "
+        "density-aware RigFormer (data_samples/checkpoints/rigformer_density) unless "
+        "--checkpoint names another",
     )
 
 
