@@ -12,17 +12,17 @@ import torch
 from autoconnect_lite.model import PRESETS, RigFormer, save_checkpoint, warm_start
 from autoconnect_lite.model.config import DENSITIES, STANDARD_DENSITY
 from autoconnect_lite.pretrain.data import CharacterSet, cached_character_set, make_batch
-from autoconnect_lite.pretrain.sample import SamplingOptions, predict_skeletons
-from autoconnect_lite.scoring.reports import Report
-from autoconnect_lite.skeleton import Skeleton, SkeletonError
-from autoconnect_lite.tokenizer import make_tokenizer
-from autoconnect_lite.zoo import make_character
-from autoconnect_lite.zoo.density import (
+from autoconnect_lite.pretrain.density import (
     DIGIT_PREFIXES,
     character_at_density,
     coarse_mask,
     keep_joints,
 )
+from autoconnect_lite.pretrain.sample import SamplingOptions, predict_skeletons
+from autoconnect_lite.scoring.reports import Report
+from autoconnect_lite.skeleton import Skeleton, SkeletonError
+from autoconnect_lite.tokenizer import make_tokenizer
+from autoconnect_lite.zoo import make_character
 from autoconnect_lite.zoo.generate import joint_names
 
 
@@ -75,7 +75,7 @@ def test_density_sets_are_cached_with_their_densities_and_join_plain_ones(cache)
     assert plain.densities is None and dense.densities.tolist() == [0, 1, 2]  # seed % 3
     again = cached_character_set(3, 12_000, pool=256, progress=False, densities=True)
     assert np.array_equal(again.densities, dense.densities)
-    assert len(list(cache.glob("zoo_densities_12000_3_*.npz"))) == 1
+    assert len(list(cache.glob("zoo_densities_12000_3_*_d*.npz"))) == 1
     joined = CharacterSet.concatenate([plain, dense])
     assert joined.densities.tolist() == [STANDARD_DENSITY] * 2 + [0, 1, 2]
     family, seed = joined.families[4], int(joined.seeds[4])

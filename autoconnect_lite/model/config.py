@@ -27,7 +27,7 @@ from ..tokenizer import TOKENIZERS
 
 #: The joint densities a density-aware RigFormer can be asked for (``n_densities`` of them,
 #: in this order): thinned axial chains, the zoo's own joints, and those with fingers and
-#: toes (:mod:`autoconnect_lite.zoo.density` makes the characters of each).
+#: toes (:mod:`autoconnect_lite.pretrain.density` makes the characters of each).
 DENSITIES: tuple[str, ...] = ("coarse", "standard", "digits")
 #: The density of a model without a density condition, and the one asked for by default.
 STANDARD_DENSITY = DENSITIES.index("standard")

@@ -29,10 +29,10 @@ from ..scoring.surface import sample_surface
 from ..skeleton import Skeleton
 from ..tokenizer import Tokenizer, pad_sequences, stream_level_ids
 from ..zoo import FAMILIES, character_specs, check_training_seeds, make_character
-from ..zoo.density import character_at_density
 from ..zoo.generate import check_knobs
 from ..zoo.knobs import knob_suffix
 from .augment import augment
+from .density import character_at_density
 
 #: Bumped whenever the cache layout changes.
 CACHE_FORMAT = 1
@@ -101,6 +101,17 @@ def zoo_fingerprint(root: Path = ZOO_SOURCE) -> str:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(_code_only(path.read_text(encoding="utf-8"), path).encode())
     return h.hexdigest()[:12]
+
+
+#: The module that cuts a dense character to a joint density (its rules name the density sets).
+DENSITY_SOURCE = Path(__file__).with_name("density.py")
+
+
+def density_fingerprint() -> str:
+    """Hash of the code of :mod:`autoconnect_lite.pretrain.density` (as
+    :func:`zoo_fingerprint`: comments and docstrings left out), 8 hex digits."""
+    code = _code_only(DENSITY_SOURCE.read_text(encoding="utf-8"), DENSITY_SOURCE)
+    return hashlib.sha256(code.encode()).hexdigest()[:8]
 
 
 @dataclass
@@ -219,7 +230,7 @@ def build_character_set(
         The zoo shape (``make_character(..., shape=shape)``).
     densities : bool
         Make every character at a joint density, the densities in turn by seed
-        (:func:`density_of_seed`; :func:`~autoconnect_lite.zoo.density.character_at_density`:
+        (:func:`density_of_seed`; :func:`~autoconnect_lite.pretrain.density.character_at_density`:
         the dense surface, the skeleton cut to the density) instead of the zoo's own.
     """
     fams, seeds, pts, nrm, idx, val, joints, parents, offsets = [], [], [], [], [], [], [], [], [0]
@@ -316,7 +327,8 @@ def cached_character_set(
         (``_only-fish+bird``), so sets of other families never share a file.
     densities : bool
         The dense characters at the three joint densities in turn
-        (:func:`build_character_set`); their files are named ``zoo_densities…``.
+        (:func:`build_character_set`); their files are named ``zoo_densities…`` and end in
+        :func:`density_fingerprint`, so a change to the density rules builds new ones.
     """
     if shape == "mixed":
         half = count // 2
@@ -339,7 +351,9 @@ def cached_character_set(
         f"zoo{'_densities' if densities else ''}{knob_suffix('rest', 'base', shape)}"
         + ("" if families is None else "_only-" + "+".join(families))
         + f"_{seed_start}_{count}_p{pool}_f{CACHE_FORMAT}_"
-        f"{fingerprint or zoo_fingerprint()}.npz"
+        f"{fingerprint or zoo_fingerprint()}"
+        + (f"_d{density_fingerprint()}" if densities else "")
+        + ".npz"
     )
     path = folder / name
     if path.is_file():

@@ -35,8 +35,8 @@ from ..tokenizer import (
     strip_padding,
 )
 from ..zoo import character_specs, make_character
-from ..zoo.density import character_at_density
 from .data import sample_surface
+from .density import character_at_density
 from .refine import REFINEMENTS, refine_with_field
 
 
@@ -526,7 +526,7 @@ def evaluate_on_zoo(
     ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
     poses are unlike the rest poses training sees: lesson 07's pose-shift test).
     With a ``density``, the characters are the dense ones with their skeletons at that
-    density (:func:`~autoconnect_lite.zoo.density.character_at_density`, rest pose) and the
+    density (:func:`~autoconnect_lite.pretrain.density.character_at_density`, rest pose) and the
     model is asked for it (``options.density`` replaced).
 
     Each character's points are sampled with its own seed, so results are reproducible.

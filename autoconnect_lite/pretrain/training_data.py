@@ -46,7 +46,7 @@ class TrainingData:
         to test generalization to a family never seen (lesson 07); ``None``: every family.
     density_count : int
         Dense zoo characters added to the training set at the three joint densities in turn
-        (:func:`~autoconnect_lite.zoo.density.character_at_density`; half base shape, half
+        (:func:`~autoconnect_lite.pretrain.density.character_at_density`; half base shape, half
         varied), seeds from ``density_seed_start``; 0: none (every character at the
         standard density). A model trained with them needs ``n_densities = 3``.
     density_seed_start : int

@@ -28,7 +28,7 @@ import numpy as np
 from ..character import Character
 from ..model.config import DENSITIES, density_index
 from ..skeleton import Skeleton, SkeletonError
-from .generate import joint_names, make_character
+from ..zoo.generate import joint_names, make_character
 
 #: Name prefixes of the dense joints that ``digits`` keeps.
 DIGIT_PREFIXES: tuple[str, ...] = ("finger_", "thumb_", "toe_", "claw_")
