@@ -207,3 +207,14 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
         assert int(seed) == 900_000
         want = character_at_density(family, int(seed), density).skeleton.n_joints
         assert rows[0].values["true_joints"] == want
+
+
+def test_rig_asked_for_a_coarse_snake_loads_the_density_checkpoint_and_thins_it():
+    from autoconnect_lite.rigging import rig_mesh
+
+    snake = make_character("snake", 1_000_004)  # a test character
+    standard = rig_mesh(snake.mesh, progress=False)
+    coarse = rig_mesh(snake.mesh, progress=False, density="coarse")
+    assert coarse.normalized.skeleton.n_joints < standard.normalized.skeleton.n_joints
+    with pytest.raises(ValueError, match="the densities are coarse, standard, digits"):
+        rig_mesh(snake.mesh, progress=False, density="fingers")
