@@ -11,6 +11,7 @@ import torch
 
 from autoconnect_lite.model import PRESETS, RigFormer, save_checkpoint, warm_start
 from autoconnect_lite.model.config import DENSITIES, STANDARD_DENSITY
+from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.pretrain.data import CharacterSet, cached_character_set, make_batch
 from autoconnect_lite.pretrain.density import (
     DIGIT_PREFIXES,
@@ -124,8 +125,12 @@ def test_a_model_without_the_condition_refuses_another_density_in_one_line():
     model = _tiny()
     pts = np.random.default_rng(0).normal(size=(model.config.n_points, 6)).astype(np.float32)
     assert predict_skeletons(model, pts, 1, SamplingOptions(max_length=12))  # standard: fine
-    with pytest.raises(ValueError, match="needs a RigFormer trained with a density condition"):
-        predict_skeletons(model, pts, 1, SamplingOptions(density="coarse"))
+    for refuse in (
+        lambda: predict_skeletons(model, pts, 1, SamplingOptions(density="coarse")),
+        lambda: sequence_log_likelihoods(model, pts, [[130, 5, 6, 7, 129]], density="digits"),
+    ):
+        with pytest.raises(ValueError, match="needs a RigFormer trained with a density condition"):
+            refuse()
     with pytest.raises(ValueError, match="the densities are coarse, standard, digits"):
         SamplingOptions(density="fingers")
 
@@ -211,7 +216,10 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
 
 def test_rig_asked_for_a_coarse_snake_loads_the_density_checkpoint_and_thins_it():
     from autoconnect_lite.rigging import rig_mesh
+    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER, default_rigformer
 
+    assert default_rigformer("standard") == "rigformer"  # better there than the density model
+    assert default_rigformer("coarse") == default_rigformer("digits") == DENSITY_RIGFORMER
     snake = make_character("snake", 1_000_004)  # a test character
     standard = rig_mesh(snake.mesh, progress=False)
     coarse = rig_mesh(snake.mesh, progress=False, density="coarse")

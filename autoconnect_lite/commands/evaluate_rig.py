@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, evaluate_on_zoo
-    from ..rigging.pipeline import DENSITY_RIGFORMER
+    from ..rigging.pipeline import default_rigformer
     from ..runs.devices import resolve_device
     from ..scoring.registry import FAMILY_KEYS
     from ..scoring.reports import family_report
@@ -112,8 +112,8 @@ def run(args: argparse.Namespace) -> int:
     if args.zoo_seed_start < 0:
         raise ValueError(f"--zoo-seed-start must be >= 0, got {args.zoo_seed_start}")
     device = resolve_device(args.device)
-    default = "rigformer" if args.density == "standard" else DENSITY_RIGFORMER
-    model = load_checkpoint(args.checkpoint or checkpoint_dir(default), device=device)
+    default = checkpoint_dir(default_rigformer(args.density))
+    model = load_checkpoint(args.checkpoint or default, device=device)
     if args.real_rigs is not None:
         return _run_real_rigs(args, model)
     if args.end_joints != "keep":

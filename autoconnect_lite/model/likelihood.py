@@ -16,7 +16,6 @@ import numpy as np
 import torch
 
 from ..tokenizer import Tokenizer, make_tokenizer, pad_sequences, stream_level_ids
-from .config import STANDARD_DENSITY, density_index
 
 
 def sequence_log_probs(
@@ -82,7 +81,7 @@ def batch_log_probs(
         The shape condition of each sequence.
     batch : dict from :func:`sequence_batch` (``tokens``, ``attention_mask``, ``level_ids``)
     density : (K,) long tensor, optional
-        The joint density of each sequence (:meth:`RigFormer.encode`); None: standard.
+        The joint density of each sequence (:meth:`RigFormer.density_vectors`); None: standard.
 
     Returns
     -------
@@ -141,9 +140,7 @@ def sequence_log_likelihoods(
         for start in range(0, k, batch_size):
             chunk = token_lists[start : start + batch_size]
             batch = {k: v.to(device) for k, v in sequence_batch(chunk, tokenizer).items()}
-            cond = None
-            if density_index(density) != STANDARD_DENSITY:
-                cond = torch.full((len(chunk),), density_index(density), device=device)
+            cond = model.density_indices(density, len(chunk))
             lp = batch_log_probs(model, pts[start : start + len(chunk)], batch, cond)
             if per_token:
                 lp = lp / batch["attention_mask"][:, 1:].sum(dim=1)

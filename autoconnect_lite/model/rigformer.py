@@ -41,7 +41,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from .config import STANDARD_DENSITY, RigFormerConfig
+from .config import STANDARD_DENSITY, RigFormerConfig, density_index
 from .encoder import LocalPatchEncoder, PointEncoder
 from .layers import DecoderBlock, LayerCache
 
@@ -190,6 +190,33 @@ class RigFormer(nn.Module):
         if self.patches is None:
             return latents
         return torch.cat([latents, self.patches(points)], dim=1)
+
+    def density_indices(self, density: str, n: int) -> torch.Tensor | None:
+        """The ``density`` argument of :meth:`start` and :meth:`forward` for ``n`` sequences
+        at a named density.
+
+        Parameters
+        ----------
+        density : str
+            A name in :data:`~autoconnect_lite.model.config.DENSITIES`.
+        n : int
+            Sequences.
+
+        Returns
+        -------
+        (n,) long tensor on the model's device, or ``None`` for the standard density.
+        ``ValueError`` when the model has no density condition and another is asked for.
+        """
+        index = density_index(density)
+        if index == STANDARD_DENSITY:
+            return None
+        if self.density_emb is None:
+            raise ValueError(
+                f"density {density!r} needs a RigFormer trained with a density condition "
+                "(data_samples/checkpoints/rigformer_density); this checkpoint writes the "
+                "standard density only"
+            )
+        return torch.full((n,), index, dtype=torch.long, device=self.density_emb.weight.device)
 
     def density_vectors(self, density, batch: int, device) -> torch.Tensor | None:
         """(batch, d_model) ``E_density[density]`` added to the decoder's inputs, or ``None``

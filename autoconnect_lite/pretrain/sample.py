@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ..model.config import STANDARD_DENSITY, density_index
+from ..model.config import density_index
 from ..model.likelihood import sequence_log_likelihoods
 from ..scoring.reports import Report, skeleton_report_row
 from ..scoring.surface import SurfaceField, outside_rate
@@ -278,7 +278,7 @@ def _generate(
     model.eval()
     latents = model.encode(pts).repeat_interleave(n_candidates, dim=0)
     b = latents.shape[0]
-    density = density_condition(model, options.density, b)
+    density = model.density_indices(options.density, b)
     state = model.start(latents, use_cache=options.use_cache, density=density)
     generator = torch.Generator(device=device).manual_seed(int(seed))
     # the grammar (or, unconstrained, only the level rule) as (B,) tensors on the device, so
@@ -314,23 +314,6 @@ def _generate(
             break
     model.train(was_training)
     return [strip_padding(row, tokenizer.PAD) for row in tokens[:, :end].tolist()]
-
-
-def density_condition(model, density: str, n: int) -> torch.Tensor | None:
-    """The ``density`` argument of :meth:`RigFormer.start` for ``n`` sequences at a named
-    density: ``None`` for the standard one, else (n,) indices. ``ValueError`` when the
-    checkpoint was trained without a density condition and another density is asked for.
-    """
-    index = density_index(density)
-    if index == STANDARD_DENSITY:
-        return None
-    if not model.config.n_densities:
-        raise ValueError(
-            f"density {density!r} needs a RigFormer trained with a density condition "
-            "(data_samples/checkpoints/rigformer_density); this checkpoint writes the "
-            "standard density only"
-        )
-    return torch.full((n,), index, dtype=torch.long, device=next(model.parameters()).device)
 
 
 def decode_prediction(tokens: list[int], tokenizer: Tokenizer) -> Prediction:

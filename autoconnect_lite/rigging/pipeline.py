@@ -64,7 +64,7 @@ import trimesh
 from ..character import Character, CharacterError, Similarity, normalize
 from ..model import dpo_reference
 from ..model import load_checkpoint as load_rigformer
-from ..model.config import density_index
+from ..model.config import STANDARD_DENSITY, density_index
 from ..paths import checkpoint_dir
 from ..pretrain.refine import REFINEMENTS, refine_skeleton
 from ..pretrain.sample import (
@@ -267,10 +267,16 @@ def _reference(options: RigOptions, rigformer, reference, device: torch.device):
 DENSITY_RIGFORMER = "rigformer_density"
 
 
+def default_rigformer(density: str = "standard") -> str:
+    """The shipped checkpoint that rigs at a joint density unless another is given:
+    ``rigformer`` at the standard density (better there than the density model, which saw
+    fewer standard characters), :data:`DENSITY_RIGFORMER` for ``coarse`` and ``digits``."""
+    return "rigformer" if density_index(density) == STANDARD_DENSITY else DENSITY_RIGFORMER
+
+
 def _rigformer(model, device: torch.device, density: str = "standard"):
     if model is None:
-        name = "rigformer" if density == "standard" else DENSITY_RIGFORMER
-        return load_rigformer(checkpoint_dir(name), device=device)
+        return load_rigformer(checkpoint_dir(default_rigformer(density)), device=device)
     if isinstance(model, (str, Path)):
         return load_rigformer(Path(model), device=device)
     return model
@@ -411,10 +417,12 @@ def rig_mesh(
 
 __all__ = [
     "DEFAULT_SKINNING",
+    "DENSITY_RIGFORMER",
     "RIG_STAGES",
     "RigOptions",
     "RigResult",
     "choose_candidate",
+    "default_rigformer",
     "predict_weights",
     "rig_mesh",
     "skinning_model",
