@@ -10,6 +10,7 @@ from autoconnect_lite.model import RigFormer, RigFormerConfig
 from autoconnect_lite.pretrain.sample import (
     SamplingOptions,
     evaluate_on_zoo,
+    evaluate_refinements_on_zoo,
     generate,
     nucleus_mask,
     predict_character,
@@ -248,3 +249,29 @@ def test_evaluate_on_zoo_reports_joints_outside_and_refines_when_asked(model):
         assert snapped.rows[i].values["outside_rate"] <= row["outside_rate"]
     with pytest.raises(ValueError, match="refine must be one of"):
         evaluate_on_zoo(model, TEST_SEED_START, 1, opts, progress=False, refine="sharpen")
+
+
+def test_several_refinements_score_one_decoding(model, monkeypatch):
+    from autoconnect_lite.pretrain import sample
+
+    opts = SamplingOptions(max_length=60)
+    alone = {
+        r: evaluate_on_zoo(model, TEST_SEED_START, 2, opts, progress=False, refine=r)
+        for r in ("none", "snap")
+    }
+    calls = []
+    decode = sample.predict_skeletons
+    monkeypatch.setattr(
+        sample, "predict_skeletons", lambda *a, **k: calls.append(1) or decode(*a, **k)
+    )
+    together = evaluate_refinements_on_zoo(
+        model, TEST_SEED_START, 2, ("none", "snap"), opts, progress=False, batch=2
+    )
+    assert len(calls) == 1  # one batch, decoded once for both refinements
+    for stage, (report, extra, preds) in together.items():
+        want, want_extra, want_preds = alone[stage]
+        assert [r.values for r in report.rows] == [r.values for r in want.rows]
+        assert [p.skeleton for p in preds] == [p.skeleton for p in want_preds]
+        assert extra["mean_tokens"] == want_extra["mean_tokens"]
+    with pytest.raises(ValueError, match="refine must be one of"):
+        evaluate_refinements_on_zoo(model, TEST_SEED_START, 1, ("snap", "sharpen"), opts)

@@ -5,7 +5,7 @@ Each comparison is a :class:`ComparisonTable`: one row per (method, source), whe
 source is ``live`` (computed now, on the first ``count`` test characters), ``shipped`` (the
 evaluation JSON stored beside a checkpoint, a larger test set) or the paper (typed in from
 the .tex, :data:`PAPER_TABLES`). Every figure comes from the library's own evaluation
-(:func:`autoconnect_lite.pretrain.sample.evaluate_on_zoo`,
+(:func:`autoconnect_lite.pretrain.sample.evaluate_refinements_on_zoo`,
 :func:`autoconnect_lite.skinning.evaluation.evaluate_zoo`,
 :func:`autoconnect_lite.tokenizer.baselines.sequence_lengths`); this module only gathers
 them. Values are in normalized units (fractions, not percent), as in
@@ -42,7 +42,7 @@ from tqdm.auto import tqdm
 from ..model import dpo_reference, load_checkpoint
 from ..model.rigformer import DecoderInput
 from ..paths import checkpoint_dir
-from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_on_zoo
+from ..pretrain.sample import CHOOSERS, SamplingOptions, evaluate_refinements_on_zoo
 from ..runs import read_json
 from ..scoring.registry import (
     LOWER_IS_BETTER,
@@ -513,12 +513,12 @@ def evaluate_rig_checkpoints(
         Where the models run (:func:`autoconnect_lite.runs.devices.resolve_device`).
     characters : dict, optional
         Zoo knobs of the characters: ``shape``, ``pose`` and ``families``, as
-        :func:`~autoconnect_lite.pretrain.sample.evaluate_on_zoo` takes them (default: base
-        shape, rest pose, every family).
+        :func:`~autoconnect_lite.pretrain.sample.evaluate_refinements_on_zoo` takes them
+        (default: base shape, rest pose, every family).
     refine : sequence of str
         Joint refinements (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`); each
-        checkpoint is scored under each, labelled ``label`` for ``"none"`` and
-        ``label+snap`` for the snap, so one comparison shows what each stage buys.
+        checkpoint decodes once and is scored under each, labelled ``label`` for ``"none"``
+        and ``label+snap`` for the snap, so one comparison shows what each stage buys.
     test_only : bool
         Refuse characters outside the test split (the paper's tables); ``False`` for a
         comparison on validation characters.
@@ -565,18 +565,18 @@ def evaluate_rig_checkpoints(
         options = SamplingOptions(constrained=constrained)
         if candidates > 1:
             options = dataclasses.replace(sampling, constrained=constrained)
-        for stage in refine:
-            report, extra, preds = evaluate_on_zoo(
-                model,
-                seed_start,
-                count,
-                options,
-                progress=progress,
-                candidates=candidates,
-                refine=stage,
-                reference=reference,
-                **(characters or {}),
-            )
+        stages = evaluate_refinements_on_zoo(
+            model,
+            seed_start,
+            count,
+            tuple(refine),
+            options,
+            progress=progress,
+            candidates=candidates,
+            reference=reference,
+            **(characters or {}),
+        )
+        for stage, (report, extra, preds) in stages.items():
             name = label if stage == "none" else f"{label}+{stage}"
             report.title = f"{name} on zoo seeds {seed_start}..{seed_start + count - 1}"
             out[name] = RigEvaluation(name, Path(directory), constrained, report, extra, preds)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -505,11 +506,56 @@ def evaluate_on_zoo(
     refiner=None,
     density: str | None = None,
 ):
-    """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` of a zoo
-    ``shape`` and ``pose`` (``make_character(..., pose=pose, shape=shape)``; ``"contact"``
-    poses are unlike the rest poses training sees: lesson 07's pose-shift test).
-    With a ``density``, the characters are the dense ones with their skeletons at that
-    density (:func:`~autoconnect_lite.pretrain.density.character_at_density`, rest pose) and the
+    """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` under one
+    joint refinement: :func:`evaluate_refinements_on_zoo` with ``refines=(refine,)``.
+
+    Returns
+    -------
+    report, extra, predictions
+        As :func:`evaluate_refinements_on_zoo` gives them for ``refine``.
+    """
+    return evaluate_refinements_on_zoo(
+        model,
+        seed_start,
+        count,
+        (refine,),
+        options,
+        batch,
+        progress,
+        candidates,
+        shape,
+        families,
+        pose,
+        reference,
+        refiner,
+        density,
+    )[refine]
+
+
+def evaluate_refinements_on_zoo(
+    model,
+    seed_start: int,
+    count: int,
+    refines: Sequence[str] = ("none",),
+    options: SamplingOptions | None = None,
+    batch: int = 16,
+    progress: bool = True,
+    candidates: int = 1,
+    shape: str = "base",
+    families=None,
+    pose: str = "rest",
+    reference=None,
+    refiner=None,
+    density: str | None = None,
+) -> dict[str, tuple[Report, dict[str, float], list[Prediction]]]:
+    """Predict zoo characters ``(FAMILIES[i % F], seed_start + i)`` once and score the
+    predictions under each joint refinement of ``refines``.
+
+    The characters are of a zoo ``shape`` and ``pose`` (``make_character(..., pose=pose,
+    shape=shape)``; ``"contact"`` poses are unlike the rest poses training sees: lesson 07's
+    pose-shift test). With a ``density``, the characters are the dense ones with their
+    skeletons at that density
+    (:func:`~autoconnect_lite.pretrain.density.character_at_density`, rest pose) and the
     model is asked for it (``options.density`` replaced).
 
     Each character's points are sampled with its own seed, so results are reproducible.
@@ -517,27 +563,32 @@ def evaluate_on_zoo(
     drawn with ``options`` (which must then sample), and the model's most likely one per
     token is scored (:func:`predict_chosen`, the ``rig`` command's rule), or with a DPO
     ``reference`` model the one of highest implicit reward (``--chooser implicit_reward``).
-    ``families``
-    (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
-    ``refine`` is the joint refinement applied to each decoded skeleton before it is scored
+    ``families`` (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
+    Each refinement of ``refines``
     (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"``,
-    ``"center"`` or ``"learned"``, the last with ``refiner``, by default the shipped one).
+    ``"center"`` or ``"learned"``, the last with ``refiner``, by default the shipped one) is
+    applied to the same decoded skeletons before they are scored, so the stages differ only
+    by the refinement.
 
     Returns
     -------
-    report : autoconnect_lite.scoring.reports.Report
-        One row per character (id ``family/seed``): the rig metrics, ``outside_rate`` (the
-        share of predicted joints outside the mesh, :mod:`autoconnect_lite.scoring.surface`),
-        ``joint_ratio`` (predicted joints over true joints), ``joints`` and ``true_joints``.
-    extra : dict
-        ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
-        batches of ``batch`` characters; building the zoo characters and scoring excluded)
-        and ``not_a_tree_rate`` (outputs that failed to decode or needed repairs).
-    predictions : list of Prediction
-        The decoded predictions, their skeletons refined as asked.
+    dict of refinement to (report, extra, predictions)
+        report : autoconnect_lite.scoring.reports.Report
+            One row per character (id ``family/seed``): the rig metrics, ``outside_rate``
+            (the share of predicted joints outside the mesh,
+            :mod:`autoconnect_lite.scoring.surface`), ``joint_ratio`` (predicted joints over
+            true joints), ``joints`` and ``true_joints``.
+        extra : dict
+            ``mean_tokens``, ``seconds_per_character`` (point sampling and generation, in
+            batches of ``batch`` characters; building the zoo characters, refining and
+            scoring excluded) and ``not_a_tree_rate`` (outputs that failed to decode or
+            needed repairs).
+        predictions : list of Prediction
+            The decoded predictions, their skeletons refined as that stage does.
     """
-    if refine not in REFINEMENTS:
-        raise ValueError(f"refine must be one of {REFINEMENTS}, got {refine!r}")
+    unknown = [r for r in refines if r not in REFINEMENTS]
+    if unknown or not refines:
+        raise ValueError(f"refine must be one of {REFINEMENTS}, got {list(refines)}")
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     options = options or SamplingOptions()
@@ -556,8 +607,9 @@ def evaluate_on_zoo(
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
     knobs = [f"{shape} shape"] * (shape != "base") + [f"{pose} pose"] * (pose != "rest")
     knobs += [f"{density} density, dense surfaces"] * (density is not None)
-    report = Report(title + (f" ({', '.join(knobs)})" if knobs else ""))
-    predictions, tokens = [], []
+    title += f" ({', '.join(knobs)})" if knobs else ""
+    stages: dict[str, tuple[Report, list[Prediction]]] = {s: (Report(title), []) for s in refines}
+    decoded_all, tokens = [], []
     seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
@@ -582,27 +634,33 @@ def evaluate_on_zoo(
             seconds += time.perf_counter() - t0
             for (family, s), c, decoded, points in zip(chunk, chars, preds, pts, strict=True):
                 field = SurfaceField.from_mesh(c.mesh)
-                pred = decoded
-                if pred.skeleton is not None and refine != "none":
-                    refined = refine_with_field(pred.skeleton, field, refine, points, refiner)
-                    pred = dataclasses.replace(pred, skeleton=refined)
-                skeleton = pred.skeleton
-                row = skeleton_report_row(skeleton, c.skeleton)
-                if skeleton is not None:
-                    row["outside_rate"] = outside_rate(skeleton.joints, field)
-                    row["joint_ratio"] = skeleton.n_joints / c.skeleton.n_joints
-                    row["joints"] = float(skeleton.n_joints)
-                row["true_joints"] = float(c.skeleton.n_joints)
-                report.add(f"{family}/{s}", row)
-                tokens.append(len(pred.tokens))
-                predictions.append(pred)
+                for stage, (report, predictions) in stages.items():
+                    pred = decoded
+                    if pred.skeleton is not None and stage != "none":
+                        refined = refine_with_field(pred.skeleton, field, stage, points, refiner)
+                        pred = dataclasses.replace(pred, skeleton=refined)
+                    report.add(f"{family}/{s}", _zoo_row(pred.skeleton, c.skeleton, field))
+                    predictions.append(pred)
+                tokens.append(len(decoded.tokens))
+                decoded_all.append(decoded)
             bar.update(len(chunk))
     extra = {
         "mean_tokens": float(np.mean(tokens)),
         "seconds_per_character": seconds / count,
-        "not_a_tree_rate": float(np.mean([not p.is_tree for p in predictions])),
+        "not_a_tree_rate": float(np.mean([not p.is_tree for p in decoded_all])),
     }
-    return report, extra, predictions
+    return {stage: (report, dict(extra), preds) for stage, (report, preds) in stages.items()}
+
+
+def _zoo_row(skeleton: Skeleton | None, truth: Skeleton, field: SurfaceField) -> dict:
+    """One character's row of :func:`evaluate_refinements_on_zoo`."""
+    row = skeleton_report_row(skeleton, truth)
+    if skeleton is not None:
+        row["outside_rate"] = outside_rate(skeleton.joints, field)
+        row["joint_ratio"] = skeleton.n_joints / truth.n_joints
+        row["joints"] = float(skeleton.n_joints)
+    row["true_joints"] = float(truth.n_joints)
+    return row
 
 
 __all__ = [
@@ -613,6 +671,7 @@ __all__ = [
     "decode_prediction",
     "evaluate_on_zoo",
     "evaluate_predictions",
+    "evaluate_refinements_on_zoo",
     "generate",
     "nucleus_mask",
     "predict_character",
