@@ -495,41 +495,31 @@ def evaluate_on_zoo(
     seed_start: int,
     count: int,
     options: SamplingOptions | None = None,
-    batch: int = 16,
-    progress: bool = True,
-    candidates: int = 1,
-    shape: str = "base",
-    families=None,
-    pose: str = "rest",
-    refine: str = "none",
-    reference=None,
-    refiner=None,
-    density: str | None = None,
+    refine="none",
+    **knobs,
 ):
     """Predict and score zoo characters ``(FAMILIES[i % F], seed_start + i)`` under one
     joint refinement: :func:`evaluate_refinements_on_zoo` with ``refines=(refine,)``.
+
+    Parameters
+    ----------
+    model, seed_start, count, options
+        As :func:`evaluate_refinements_on_zoo` takes them.
+    refine : str
+        The joint refinement (default ``"none"``: the model's own joints).
+    **knobs
+        The other keyword arguments of :func:`evaluate_refinements_on_zoo`: ``batch``,
+        ``progress``, ``candidates``, ``shape``, ``families``, ``pose``, ``reference``,
+        ``refiner``, ``density``.
 
     Returns
     -------
     report, extra, predictions
         As :func:`evaluate_refinements_on_zoo` gives them for ``refine``.
     """
-    return evaluate_refinements_on_zoo(
-        model,
-        seed_start,
-        count,
-        (refine,),
-        options,
-        batch,
-        progress,
-        candidates,
-        shape,
-        families,
-        pose,
-        reference,
-        refiner,
-        density,
-    )[refine]
+    return evaluate_refinements_on_zoo(model, seed_start, count, (refine,), options, **knobs)[
+        refine
+    ]
 
 
 def evaluate_refinements_on_zoo(
