@@ -170,38 +170,41 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
 
     folder = checkpoint_dir(DENSITY_RIGFORMER)
     config, meta = read_config(folder)
+    first, first_meta = read_config(folder / "stage1")  # the first stage's record
     base, _ = read_config(checkpoint_dir("rigformer"))
-    assert (
-        config.n_densities == len(DENSITIES)
-        and meta["init"] == "data_samples/checkpoints/rigformer"
-    )
-    # the same network as rigformer but for the condition and a longer position table
-    assert (
-        config.replace(
-            n_densities=0,
-            max_len=base.max_len,
-            max_steps=base.max_steps,
-            warmup_steps=base.warmup_steps,
-            lr=base.lr,
-            min_lr=base.min_lr,
-        )
-        == base
-    )
-    data = checkpoint_training_data(folder)
+    # two stages: rigformer -> the first stage (shipped at this folder before) -> this one
+    assert first_meta["init"] == "data_samples/checkpoints/rigformer"
+    assert meta["init"] == "data_samples/checkpoints/rigformer_density"
     plain = checkpoint_training_data(checkpoint_dir("rigformer"))
-    assert data.density_count > 0 and data.train_count <= plain.train_count
-    assert data.replace(density_count=0, train_count=plain.train_count) == plain
-    # the recipe the README gives is the one the config records
     readme = (folder / "README.md").read_text()
-    for flag in (
-        f"--steps {config.max_steps}",
-        f"--density-count {data.density_count}",
-        f"--train-count {data.train_count}",
-        f"--set max_len={config.max_len}",
-        f"--lr {config.lr:g}",
-        "--init data_samples/checkpoints/rigformer",
-    ):
-        assert flag in readme, flag
+    for stage, stage_folder in ((config, folder), (first, folder / "stage1")):
+        assert stage.n_densities == len(DENSITIES)
+        # the same network as rigformer but for the condition and a longer position table
+        assert (
+            stage.replace(
+                n_densities=0,
+                max_len=base.max_len,
+                max_steps=base.max_steps,
+                warmup_steps=base.warmup_steps,
+                lr=base.lr,
+                min_lr=base.min_lr,
+            )
+            == base
+        )
+        data = checkpoint_training_data(stage_folder)
+        assert data.density_count > 0 and data.train_count <= plain.train_count
+        assert data.replace(density_count=0, train_count=plain.train_count) == plain
+        # the recipe the README gives is the one the config records
+        for flag in (
+            f"--steps {stage.max_steps}",
+            f"--density-count {data.density_count}",
+            f"--train-count {data.train_count}",
+            f"--set max_len={stage.max_len}",
+            f"--lr {stage.lr:g}",
+        ):
+            assert flag in readme, flag
+    assert "--init data_samples/checkpoints/rigformer " in readme
+    assert "--init runs/density/stage1 " in readme
     # each density file scores the density it names, against the characters at it
     for density in DENSITIES:
         written = json.loads((folder / f"density_val128_{density}.json").read_text())
