@@ -43,7 +43,7 @@ import trimesh
 
 from autoconnect_lite import Character, Skeleton
 from autoconnect_lite.io import save_character
-from autoconnect_lite.pretrain.density import keep_joints
+from autoconnect_lite.pretrain.density import keep_character_joints
 
 #: The wheel the models come from (any platform's wheel carries the same models).
 WHEEL = "panda3d==1.10.16"
@@ -228,16 +228,11 @@ def deforming(character: Character) -> Character:
     """The character with only the joints that carry weight and their ancestors; a dropped
     joint's children go to its nearest kept ancestor (so do its weights, which are zero)."""
     sk = character.skeleton
-    keep = character.weights.sum(0) > 0
-    for j in np.flatnonzero(keep):
-        k = sk.parents[j]
-        while k >= 0 and not keep[k]:
-            keep[k] = True
-            k = sk.parents[k]
-    skeleton, owner = keep_joints(sk, keep)
-    weights = np.zeros((len(character.weights), skeleton.n_joints))
-    np.add.at(weights.T, owner, character.weights.T)
-    return Character(character.mesh, skeleton, weights)
+    weighted = np.flatnonzero(character.weights.sum(0) > 0)
+    keep = np.zeros(sk.n_joints, dtype=bool)
+    keep[weighted] = True
+    keep[[a for j in weighted for a in sk.ancestors(j)]] = True
+    return keep_character_joints(character, keep)
 
 
 def download_wheel(folder: Path) -> Path:

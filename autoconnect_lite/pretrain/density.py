@@ -143,13 +143,33 @@ def character_at_density(family: str, seed: int, density: str, shape: str = "bas
     density_index(density)
     dense = make_character(family, seed, detail="dense", shape=shape)
     keep = density_mask(dense.skeleton.names, joint_names(family, seed, shape=shape), density)
-    skeleton, owner = keep_joints(dense.skeleton, keep)
+    character = keep_character_joints(dense, keep)
     if density == "coarse":
-        skeleton, second = keep_joints(skeleton, coarse_mask(skeleton))
-        owner = second[owner]
-    weights = np.zeros((dense.weights.shape[0], skeleton.n_joints))
-    np.add.at(weights.T, owner, dense.weights.T)
-    return Character(dense.mesh, skeleton, weights, family=family)
+        character = keep_character_joints(character, coarse_mask(character.skeleton))
+    return character
+
+
+def keep_character_joints(character: Character, keep) -> Character:
+    """The character with some of its joints (:func:`keep_joints`): each cut joint's
+    children and skinning weights go to its nearest kept ancestor, so the weights still sum
+    to 1 on every vertex.
+
+    Parameters
+    ----------
+    character : Character
+        V vertices, J joints.
+    keep : (J,) array_like of bool
+        The joints to keep; the root must be one of them.
+
+    Returns
+    -------
+    Character
+        The same mesh and family, K joints, (V, K) weights.
+    """
+    skeleton, owner = keep_joints(character.skeleton, keep)
+    weights = np.zeros((len(character.weights), skeleton.n_joints))
+    np.add.at(weights.T, owner, character.weights.T)
+    return Character(character.mesh, skeleton, weights, family=character.family)
 
 
 __all__ = [
@@ -159,5 +179,6 @@ __all__ = [
     "character_at_density",
     "coarse_mask",
     "density_mask",
+    "keep_character_joints",
     "keep_joints",
 ]

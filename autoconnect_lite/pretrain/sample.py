@@ -599,7 +599,7 @@ def evaluate_refinements_on_zoo(
     knobs += [f"{density} density, dense surfaces"] * (density is not None)
     title += f" ({', '.join(knobs)})" if knobs else ""
     stages: dict[str, tuple[Report, list[Prediction]]] = {s: (Report(title), []) for s in refines}
-    decoded_all, tokens = [], []
+    decoded_all = []
     seconds = 0.0
     with tqdm(total=count, desc="evaluate-rig", disable=not progress) as bar:
         for start in range(0, count, batch):
@@ -631,11 +631,10 @@ def evaluate_refinements_on_zoo(
                         pred = dataclasses.replace(pred, skeleton=refined)
                     report.add(f"{family}/{s}", _zoo_row(pred.skeleton, c.skeleton, field))
                     predictions.append(pred)
-                tokens.append(len(decoded.tokens))
                 decoded_all.append(decoded)
             bar.update(len(chunk))
     extra = {
-        "mean_tokens": float(np.mean(tokens)),
+        "mean_tokens": float(np.mean([len(p.tokens) for p in decoded_all])),
         "seconds_per_character": seconds / count,
         "not_a_tree_rate": float(np.mean([not p.is_tree for p in decoded_all])),
     }
