@@ -299,3 +299,70 @@ def test_local_token_settings_are_checked():
         RigFormerConfig.preset("tiny", local_tokens=512)
     with pytest.raises(ValueError, match="local_tokens must be >= 0"):
         RigFormerConfig.preset("tiny", local_tokens=-1)
+
+
+def _zoo_tokens(families=("biped", "quadruped", "spider"), seed=3):
+    from autoconnect_lite.tokenizer import AutoConnectTokenizer
+    from autoconnect_lite.zoo import make_character
+
+    tok = AutoConnectTokenizer(bits=7)
+    seqs = [tok.encode(make_character(f, seed).skeleton) for f in families]
+    return tok, tok.batch_encode([tok.decode(s) for s in seqs])["tokens"], seqs
+
+
+def test_block_parents_name_the_joint_whose_children_come_next():
+    from autoconnect_lite.tokenizer.batched import block_parents
+
+    tok, batch, seqs = _zoo_tokens()
+    bins, known = block_parents(batch, 7)
+    for row, seq in enumerate(seqs):
+        skeleton = tok.decode(seq)
+        coords = [p for p, t in enumerate(seq) if t < 128]
+        triples = [seq[p : p + 3] for p in coords[::3]]
+        starts = coords[::3]
+        assert not known[row, : seq.index(tok.E2)].any()  # the root's level has no parent
+        for joint in range(1, len(triples)):  # the token before a joint: its parent's block
+            before = starts[joint] - 1
+            assert known[row, before]
+            assert bins[row, before].tolist() == triples[skeleton.parents[joint]]
+        # an E1 closes its parent's block: the next position names the next parent
+        e1 = [p for p, t in enumerate(seq) if t == tok.E1]
+        for k, p in enumerate(e1[:-1]):
+            assert bins[row, p].tolist() == triples[k + 1]
+        # the deepest level's E2 names its first joint, which EOS declines
+        assert bins[row, len(seq) - 2].tolist() == triples[len(e1)]
+    # a stream that names a parent not yet written has none there
+    broken = torch.tensor([[tok.BOS, 1, 2, 3, tok.E2, tok.E1, tok.E1, 5]])
+    assert block_parents(broken, 7)[1][0].tolist() == [False] * 4 + [True] + [False] * 3
+
+
+def test_a_parent_embedding_starts_where_its_checkpoint_was_and_caches(tiny, tmp_path):
+    save_checkpoint(tiny, tmp_path / "plain")
+    with_parent = RigFormer(tiny.config.replace(parent_embedding=True)).eval()
+    assert warm_start(with_parent, tmp_path / "plain") == ["parent_proj.bias", "parent_proj.weight"]
+    _, tokens, _ = _zoo_tokens()
+    tokens = tokens[:, :60]
+    levels = torch.zeros_like(tokens)
+    points = _inputs(tiny.config, b=3)[0]
+    torch.testing.assert_close(with_parent(points, tokens, levels), tiny(points, tokens, levels))
+    with torch.no_grad():
+        with_parent.parent_proj.weight.normal_()
+    full = with_parent(points, tokens, levels)
+    assert not torch.allclose(full, tiny(points, tokens, levels))
+    # the parent is read from the whole prefix: cached decoding, a token at a time, agrees
+    state = with_parent.start(with_parent.encode(points), use_cache=True)
+    pieces = [with_parent.decode(tokens[:, :9], levels[:, :9], state)]
+    pieces += [
+        with_parent.decode(tokens[:, t : t + 1], levels[:, t : t + 1], state) for t in range(9, 60)
+    ]
+    torch.testing.assert_close(torch.cat(pieces, 1), full, atol=1e-5, rtol=1e-4)
+    # the root's level has no parent: up to its E2 the outputs are the plain model's
+    e2 = int((tokens[0] == 129).nonzero()[0])
+    differ = (full - tiny(points, tokens, levels)).abs().amax(-1)[0] > 1e-4
+    assert not differ[:e2].any() and differ[e2:].all()
+    with pytest.raises(ValueError, match="needs Auto-Connect tokens"):
+        RigFormerConfig.preset(
+            "tiny", tokenizer="magic_hier", vocab_size=131, parent_embedding=True
+        )
+    with pytest.raises(ValueError, match="no parent embedding"):
+        tiny.parent_vectors(tokens)

@@ -67,6 +67,20 @@ def test_kv_cache_writes_the_same_tokens(model, points, temperature):
     assert a == b
 
 
+def test_a_parent_embedding_decodes_the_same_with_and_without_the_cache(model, points):
+    torch.manual_seed(1)
+    parent = RigFormer(model.config.replace(parent_embedding=True)).eval()
+    with torch.no_grad():
+        parent.parent_proj.weight.normal_()
+    options = SamplingOptions(temperature=1.0, max_length=80)
+    a = generate(parent, points, 2, options, seed=5)
+    b = generate(
+        parent, points, 2, SamplingOptions(temperature=1.0, max_length=80, use_cache=False), seed=5
+    )
+    assert a == b
+    assert all(p.valid for p in predict_skeletons(parent, points, 2, options, seed=5))
+
+
 def test_greedy_is_deterministic_and_tiny_top_p_is_greedy(model, points):
     greedy = generate(model, points, 1, SamplingOptions(max_length=60))
     assert greedy == generate(model, points, 1, SamplingOptions(max_length=60))

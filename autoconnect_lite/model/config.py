@@ -162,6 +162,10 @@ class RigFormerConfig:
         before them).
     local_k : int
         Surface points summarized by each local shape token.
+    parent_embedding : bool
+        Also tell the decoder, at every position, where the joint whose children it is
+        writing lies (:meth:`~autoconnect_lite.model.RigFormer.parent_vectors`; Auto-Connect
+        tokens only). ``False``: the checkpoints trained before it.
     n_densities : int
         Joint densities the model can be asked for (a learned vector per density added to
         the decoder's input at every position,
@@ -204,6 +208,7 @@ class RigFormerConfig:
     local_tokens: int = 0
     local_k: int = 32
     n_densities: int = 0
+    parent_embedding: bool = False
     batch_size: int = 32
     lr: float = 1e-3
     min_lr: float = 5e-5
@@ -257,6 +262,11 @@ class RigFormerConfig:
             )
         if self.n_densities > len(DENSITIES):
             problems.append(f"n_densities must be at most {len(DENSITIES)}, got {self.n_densities}")
+        if self.parent_embedding and not self.has_grammar:
+            problems.append(
+                f"parent_embedding needs Auto-Connect tokens (the parent of a block is known from "
+                f"where it is written), not {self.tokenizer!r}"
+            )
         if not 0 <= self.dropout < 1:
             problems.append(f"dropout must be in [0, 1), got {self.dropout}")
         if problems:

@@ -20,6 +20,14 @@ vector ``E_density[c]`` is added to the input of every position, ``h_t + E_densi
 starts at zero, so a model warm-started from one without it begins exactly where that one
 was).
 
+With ``parent_embedding`` in the config, the decoder is also told where the joint whose
+children it is writing lies: ``h_t + W_parent phi(p_t)``, with ``p_t`` the position of the
+joint ``k_t`` that owns the block the next token belongs to (the number of ``E1`` so far,
+:func:`~autoconnect_lite.tokenizer.batched.block_parents`; zero in the root's level) and
+``phi`` the Fourier features of the shape encoder. Without it the network can tell whose
+children it is writing only by counting ``E1`` tokens along a level. ``W_parent`` starts at
+zero, so a model warm-started from one without it begins exactly where that one was.
+
 With ``local_tokens > 0`` in the config, the shape condition also holds local shape tokens
 (:class:`~autoconnect_lite.model.encoder.LocalPatchEncoder`): :meth:`RigFormer.encode` returns
 the latents followed by the patch tokens, and every block cross-attends to the two in turn.
@@ -41,8 +49,9 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from ..tokenizer.batched import block_parents
 from .config import STANDARD_DENSITY, RigFormerConfig, density_index
-from .encoder import LocalPatchEncoder, PointEncoder
+from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder
 from .layers import DecoderBlock, LayerCache
 
 
@@ -106,6 +115,9 @@ class DecodeState:
     density : (B, d_model) tensor or None
         ``E_density`` of each sequence's joint density, added to every decoder input
         (``None`` for a model without the condition).
+    history : (B, position) long tensor or None
+        The tokens fed so far, kept by a cached state of a model with the parent embedding
+        (which reads the whole prefix to find each block's parent).
     """
 
     context_kv: list
@@ -113,6 +125,7 @@ class DecodeState:
     position: int = 0
     local_kv: list | None = None
     density: torch.Tensor | None = None
+    history: torch.Tensor | None = None
 
 
 class RigFormer(nn.Module):
@@ -142,6 +155,10 @@ class RigFormer(nn.Module):
         self.token_emb = nn.Embedding(config.vocab_size, d)
         self.pos_emb = nn.Embedding(config.max_len, d)
         self.level_emb = nn.Embedding(config.max_levels, d) if config.level_embedding else None
+        self.parent_features = FourierFeatures(config.n_freqs) if config.parent_embedding else None
+        self.parent_proj = (
+            nn.Linear(self.parent_features.out_dim, d) if self.parent_features is not None else None
+        )
         self.drop = nn.Dropout(config.dropout)
         self.blocks = nn.ModuleList(
             DecoderBlock(
@@ -160,6 +177,8 @@ class RigFormer(nn.Module):
                 nn.init.zeros_(block.local_attn.proj.weight)
         if self.density_emb is not None:  # so does the density condition
             nn.init.zeros_(self.density_emb.weight)
+        if self.parent_proj is not None:  # and the parent embedding
+            nn.init.zeros_(self.parent_proj.weight)
 
     @property
     def _decoder_blocks(self) -> list[DecoderBlock]:
@@ -246,6 +265,23 @@ class RigFormer(nn.Module):
             )
         return self.density_emb(density)
 
+    def parent_vectors(self, tokens: torch.Tensor) -> torch.Tensor:
+        """``W_parent phi(p_t)`` at every position of (B, T) tokens written from ``BOS``.
+
+        ``p_t`` is the dequantized position of the joint whose children the token after
+        position ``t`` belongs to (:func:`~autoconnect_lite.tokenizer.batched.block_parents`);
+        positions without one (the root's level) get zero.
+
+        Returns
+        -------
+        (B, T, d_model) tensor
+        """
+        if self.parent_proj is None or self.parent_features is None:
+            raise ValueError("this RigFormer has no parent embedding (parent_embedding = False)")
+        bins, known = block_parents(tokens, self.config.bits)
+        xyz = (bins.float() + 0.5) / 2**self.config.bits - 0.5
+        return self.parent_proj(self.parent_features(xyz)) * known[..., None]
+
     def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
         """Token + position + level embeddings of (B, T) tokens at positions start.. .
         (:attr:`decoder_input`, then dropout)."""
@@ -322,6 +358,13 @@ class RigFormer(nn.Module):
         x = self.embed(tokens, level_ids, start)
         if state.density is not None:
             x = x + state.density[:, None, :]
+        if self.parent_proj is not None:
+            prefix = tokens
+            if state.caches is not None:
+                if state.history is not None:
+                    prefix = torch.cat([state.history, tokens], dim=1)
+                state.history = prefix
+            x = x + self.parent_vectors(prefix)[:, -tokens.shape[1] :]
         for i, block in enumerate(self.blocks):
             cache = state.caches[i] if state.caches is not None else None
             local = state.local_kv[i] if state.local_kv is not None else None

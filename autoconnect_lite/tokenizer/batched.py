@@ -232,3 +232,58 @@ class BatchedGrammar:
 
 
 __all__ = ["BatchedGrammar"]
+
+
+def block_parents(tokens: torch.Tensor, bits: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Which joint's children the token after each position belongs to, and its bins.
+
+    In an Auto-Connect stream the blocks of children come in the order their parents were
+    written (the root's block, then those of level 1's joints, …), and every block but the
+    deepest level's ends with ``E1``. So after position ``t`` the next token writes (or
+    closes) the children of joint ``k_t = #E1 in tokens[:t+1]``, once the root's level is
+    closed (``E2`` seen). After the deepest level's ``E2`` that joint is the first of the
+    deepest level, whose children the model declines by writing ``EOS``.
+
+    Parameters
+    ----------
+    tokens : (B, T) long tensor
+        Auto-Connect ids at ``bits`` bits (``BOS`` first; ``PAD`` after ``EOS`` is ignored).
+    bits : int
+
+    Returns
+    -------
+    bins : (B, T, 3) long tensor
+        The quantized (x, y, z) of joint ``k_t`` (0 where there is none).
+    known : (B, T) bool tensor
+        Whether position ``t`` has such a joint: the root's level is closed and joint
+        ``k_t`` has all three coordinates in ``tokens[:t+1]`` (``False`` in the root's
+        level and, for a malformed stream, wherever ``k_t`` is not yet written).
+
+    Examples
+    --------
+    >>> import torch
+    >>> from autoconnect_lite.tokenizer import AutoConnectTokenizer
+    >>> tok = AutoConnectTokenizer(bits=7)
+    >>> E1, E2 = tok.E1, tok.E2
+    >>> seq = torch.tensor([[tok.BOS, 1, 2, 3, E2, 4, 5, 6, E1, E2, tok.EOS]])
+    >>> bins, known = block_parents(seq, 7)
+    >>> known[0].tolist()
+    [False, False, False, False, True, True, True, True, True, True, True]
+    >>> bins[0, 7].tolist(), bins[0, 9].tolist()
+    ([1, 2, 3], [4, 5, 6])
+    """
+    n = 2**bits
+    e1, e2 = n, n + 1
+    b, t = tokens.shape
+    coordinate = tokens < n
+    rank = coordinate.long().cumsum(1)  # coordinates up to and including t
+    # every joint's bins, in the order written: (B, J, 3)
+    joints = torch.zeros((b, t // 3 + 1, 3), dtype=torch.long, device=tokens.device)
+    slot = (rank - 1).clamp(min=0)
+    rows = torch.arange(b, device=tokens.device)[:, None].expand(b, t)
+    joints[rows[coordinate], slot[coordinate] // 3, slot[coordinate] % 3] = tokens[coordinate]
+    parent = (tokens == e1).long().cumsum(1)
+    known = ((tokens == e2).long().cumsum(1) > 0) & (rank >= 3 * (parent + 1))
+    parent = parent.clamp(max=joints.shape[1] - 1)
+    bins = joints.gather(1, parent[..., None].expand(b, t, 3))
+    return bins * known[..., None], known
