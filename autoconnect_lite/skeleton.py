@@ -46,18 +46,21 @@ def quantize(points: np.ndarray, bits: int = ORDER_BITS) -> np.ndarray:
     )
 
 
-def dequantize(bins: np.ndarray, bits: int = ORDER_BITS) -> np.ndarray:
+def dequantize(bins, bits: int = ORDER_BITS):
     """Bin centres of quantized coordinates: ``(d + 0.5) / n - 0.5``.
 
     Parameters
     ----------
-    bins : (..., 3) array of int
+    bins : (..., 3) array of int, or a torch tensor of them
     bits : int
 
     Returns
     -------
-    (..., 3) array of float64
+    (..., 3) array of float64; for a tensor, a float32 tensor on its device (the decoder's
+    parent embedding reads its parents' positions this way)
     """
+    if not isinstance(bins, np.ndarray) and hasattr(bins, "float"):  # a torch tensor
+        return (bins.float() + 0.5) / 2**bits - 0.5
     return (np.asarray(bins, dtype=np.float64) + 0.5) / 2**bits - 0.5
 
 

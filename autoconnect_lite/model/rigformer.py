@@ -49,6 +49,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from ..skeleton import dequantize
 from ..tokenizer.batched import block_parents
 from .config import STANDARD_DENSITY, RigFormerConfig, density_index
 from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder
@@ -279,7 +280,7 @@ class RigFormer(nn.Module):
         if self.parent_proj is None or self.parent_features is None:
             raise ValueError("this RigFormer has no parent embedding (parent_embedding = False)")
         bins, known = block_parents(tokens, self.config.bits)
-        xyz = (bins.float() + 0.5) / 2**self.config.bits - 0.5
+        xyz = dequantize(bins, self.config.bits)
         return self.parent_proj(self.parent_features(xyz)) * known[..., None]
 
     def embed(self, tokens: torch.Tensor, level_ids: torch.Tensor, start: int = 0) -> torch.Tensor:
