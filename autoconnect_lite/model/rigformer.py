@@ -266,20 +266,29 @@ class RigFormer(nn.Module):
             )
         return self.density_emb(density)
 
-    def parent_vectors(self, tokens: torch.Tensor) -> torch.Tensor:
-        """``W_parent phi(p_t)`` at every position of (B, T) tokens written from ``BOS``.
+    def parent_vectors(self, tokens: torch.Tensor, last: int | None = None) -> torch.Tensor:
+        """``W_parent phi(p_t)`` at the positions of (B, T) tokens written from ``BOS``.
 
         ``p_t`` is the dequantized position of the joint whose children the token after
         position ``t`` belongs to (:func:`~autoconnect_lite.tokenizer.batched.block_parents`);
         positions without one (the root's level) get zero.
 
+        Parameters
+        ----------
+        tokens : (B, T) long tensor
+            The whole prefix (the parents are found from all of it).
+        last : int, optional
+            Project only the last ``last`` positions (a cached decoding step's new tokens).
+
         Returns
         -------
-        (B, T, d_model) tensor
+        (B, T, d_model) tensor, or (B, last, d_model)
         """
         if self.parent_proj is None or self.parent_features is None:
             raise ValueError("this RigFormer has no parent embedding (parent_embedding = False)")
         bins, known = block_parents(tokens, self.config.bits)
+        if last is not None:
+            bins, known = bins[:, tokens.shape[1] - last :], known[:, tokens.shape[1] - last :]
         xyz = dequantize(bins, self.config.bits)
         return self.parent_proj(self.parent_features(xyz)) * known[..., None]
 
@@ -365,7 +374,7 @@ class RigFormer(nn.Module):
                 if state.history is not None:
                     prefix = torch.cat([state.history, tokens], dim=1)
                 state.history = prefix
-            x = x + self.parent_vectors(prefix)[:, -tokens.shape[1] :]
+            x = x + self.parent_vectors(prefix, last=tokens.shape[1])
         for i, block in enumerate(self.blocks):
             cache = state.caches[i] if state.caches is not None else None
             local = state.local_kv[i] if state.local_kv is not None else None

@@ -279,9 +279,9 @@ def block_parents(tokens: torch.Tensor, bits: int) -> tuple[torch.Tensor, torch.
     rank = coordinate.long().cumsum(1)  # coordinates up to and including t
     # every joint's bins, in the order written: (B, J, 3)
     joints = torch.zeros((b, t // 3 + 1, 3), dtype=torch.long, device=tokens.device)
-    slot = (rank - 1).clamp(min=0)
-    rows = torch.arange(b, device=tokens.device)[:, None].expand(b, t)
-    joints[rows[coordinate], slot[coordinate] // 3, slot[coordinate] % 3] = tokens[coordinate]
+    row, col = coordinate.nonzero(as_tuple=True)
+    slot = rank[row, col] - 1  # the coordinate's place among all written
+    joints[row, slot // 3, slot % 3] = tokens[row, col]
     parent = (tokens == e1).long().cumsum(1)
     known = ((tokens == e2).long().cumsum(1) > 0) & (rank >= 3 * (parent + 1))
     parent = parent.clamp(max=joints.shape[1] - 1)
