@@ -312,3 +312,17 @@ def test_every_appendix_opens_with_what_it_holds_and_the_lesson_it_extends(noteb
     lessons = {p.name[:2] for p in NOTEBOOKS}
     assert set(re.findall(r"\d\d", extends.group(0))) <= lessons, "it names existing lessons"
     assert len(intro.split()) >= 40, "the opening paragraph says what the appendix holds"
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS + APPENDICES, ids=lambda p: p.stem)
+def test_no_markdown_has_a_control_character_where_a_backslash_was_meant(notebook):
+    # "\big", "\frac" or "\text" written into the JSON with one backslash is read as a
+    # backspace, a form feed or a tab, and the equation renders broken ("fig(", "rac", "ext")
+    for i, cell in enumerate(cells(notebook)):
+        if cell["cell_type"] != "markdown":
+            continue
+        bad = re.search(r"[\x00-\x09\x0b-\x1f]", source(cell).replace("\r\n", "\n"))
+        assert bad is None, (
+            f"{notebook.name} cell {i}: control character {bad.group()!r} in the markdown "
+            "(a LaTeX backslash lost to a JSON escape?)"
+        )

@@ -467,3 +467,20 @@ def test_over_greedy_pairs_each_characters_best_sample_with_its_greedy_answer(
     assert len(set(prefs.pairs[:, 0].tolist())) == len(prefs.pairs)  # one pair per character
     with pytest.raises(ValueError, match="greedy_first"):
         PreferenceConfig(pairing="over_greedy", greedy_first=False)
+
+
+def test_compare_checkpoints_labels_the_medial_choice_and_needs_candidates(tiny_checkpoint):
+    from autoconnect_lite.paper.ablation import compare_checkpoints
+
+    result = compare_checkpoints(
+        [tiny_checkpoint, tiny_checkpoint],
+        count=2,
+        resamples=100,
+        progress=False,
+        candidates=2,
+        chooser=["likelihood", "medial"],
+    )
+    assert list(result["summaries"]) == ["tiny", "tiny+medial"]
+    assert result["characters"]["chooser"] == ["likelihood", "medial"]
+    with pytest.raises(ValueError, match="medial chooser chooses among candidates"):
+        compare_checkpoints([tiny_checkpoint], count=1, progress=False, chooser="medial")

@@ -12,11 +12,15 @@ from autoconnect_lite.pretrain.refine import (
     SnapOptions,
     bone_directions,
     center_joints,
+    level_siblings,
+    place_joints,
     refine_skeleton,
+    refine_with_field,
     snap_joints,
 )
-from autoconnect_lite.scoring.metrics import cd_j2j
+from autoconnect_lite.scoring.metrics import cd_j2j, tree_edit_distance
 from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
+from autoconnect_lite.skeleton import dequantize, quantize
 from autoconnect_lite.zoo import FAMILIES, make_character
 
 
@@ -157,3 +161,85 @@ def test_a_limbs_first_joint_keeps_its_place_beside_its_sibling():
     chain = Skeleton(joints[[0, 1]], [-1, 0])
     moved = _center_pass(chain, field, CenterOptions())
     assert abs(moved.joints[1, 1]) < abs(joints[1, 1])
+
+
+def test_siblings_written_at_one_height_stay_level_and_keep_their_order():
+    # a root whose two lower children were written in one height bin: a leg (two joints) and
+    # a leaf, the leg first (ties go by y, then x); the refinement lifts the leg's top and
+    # drops the leaf by 0.6 of a bin, which puts the leaf first (the order is by height first)
+    bin_ = 1.0 / 128
+    written = Skeleton(
+        dequantize(
+            np.array([[64, 64, 80], [60, 64, 50], [68, 64, 50], [60, 64, 30], [64, 64, 90]])
+        ),
+        [-1, 0, 0, 1, 0],
+    )
+    assert quantize(written.joints)[1, 2] == quantize(written.joints)[2, 2]
+    moved_joints = written.joints.copy()
+    moved_joints[1, 2] += 0.6 * bin_
+    moved_joints[2, 2] -= 0.6 * bin_
+    moved_joints[1, 0] += 0.004  # a move across the bone, kept
+    moved = written.with_joints(moved_joints)
+    assert tree_edit_distance(moved, written) > 0  # the moves alone reorder the tree
+    leveled = level_siblings(written, moved)
+    assert leveled.joints[1, 2] == leveled.joints[2, 2] == pytest.approx(written.joints[1, 2])
+    np.testing.assert_array_equal(leveled.joints[:, :2], moved.joints[:, :2])
+    np.testing.assert_array_equal(leveled.joints[[0, 3, 4]], moved.joints[[0, 3, 4]])
+    assert tree_edit_distance(leveled, written) == 0
+
+
+def test_a_spiders_legs_written_level_keep_their_tree_under_small_moves():
+    # the legs start at the thorax's height, in one bin; moves of up to 0.6 of a bin reorder them
+    truth = make_character("spider", 5).skeleton
+    written = truth.with_joints(dequantize(quantize(truth.joints)))
+    rng = np.random.default_rng(0)
+    moved = written.with_joints(written.joints + rng.uniform(-0.6, 0.6, truth.joints.shape) / 128)
+    assert tree_edit_distance(moved, written) > 0
+    leveled = level_siblings(written, moved)
+    assert tree_edit_distance(leveled, written) == 0
+    assert np.abs(leveled.joints - written.joints).max() <= 0.6 / 128  # no further than moved
+
+
+def test_leveling_needs_the_same_tree():
+    a = Skeleton(np.zeros((3, 3)) + [[0, 0, 0], [0, 0, 0.1], [0, 0, 0.2]], [-1, 0, 1])
+    b = Skeleton(a.joints, [-1, 0, 0])
+    with pytest.raises(ValueError, match="same tree"):
+        level_siblings(a, b)
+
+
+def test_a_joint_kept_out_of_the_mean_keeps_its_height():
+    written = Skeleton(
+        np.array([[0, 0, 0.1], [0.1, 0, 0], [-0.1, 0, 0], [0, 0.1, 0]]), [-1, 0, 0, 0]
+    )
+    moved = written.with_joints(
+        written.joints + [[0, 0, 0], [0, 0, 0.003], [0, 0, -0.003], [0, 0, 0.006]]
+    )
+    keep = np.array([False, False, False, True])
+    leveled = level_siblings(written, moved, keep=keep)
+    assert leveled.joints[1, 2] == leveled.joints[2, 2] == pytest.approx(0.0)
+    assert leveled.joints[3, 2] == moved.joints[3, 2]
+    with pytest.raises(ValueError, match="keep must be"):
+        level_siblings(written, moved, keep=keep[:2])
+
+
+def test_the_refinement_levels_its_moves_and_takes_no_joint_out_of_the_mesh():
+    character = make_character("spider", 5)
+    field = SurfaceField.from_mesh(character.mesh)
+    written = character.skeleton.with_joints(dequantize(quantize(character.skeleton.joints)))
+    rng = np.random.default_rng(1)
+    decoded = written.with_joints(
+        written.joints + rng.uniform(-0.6, 0.6, written.joints.shape) / 128
+    )
+    moved = place_joints(decoded, field, "center")
+    refined = refine_with_field(decoded, field, "center")
+    assert not (field.outside(refined.joints) & ~field.outside(moved.joints)).any()
+    height = quantize(decoded.joints)[:, 2]
+    legs = [
+        c
+        for c in decoded.children[decoded.root]
+        if height[c] == height[decoded.children[decoded.root][0]]
+    ]
+    assert len(legs) > 1
+    kept = field.outside(level_siblings(decoded, moved).joints) & ~field.outside(moved.joints)
+    level = [c for c in legs if not kept[c]]
+    assert np.ptp(refined.joints[level, 2]) < 1e-12

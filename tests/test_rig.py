@@ -442,6 +442,10 @@ def test_evaluate_rig_drops_end_joints_only_against_artists(capsys):
     assert main(["evaluate-rig", "--end-joints", "drop", "--count", "1"]) == 2
     err = capsys.readouterr().err
     assert "give it with --real-rigs" in err and len(err.strip().splitlines()) == 1
+    # a chooser keeps one of several candidates: with one there is nothing to choose
+    assert main(["evaluate-rig", "--chooser", "medial", "--count", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "give --candidates N > 1" in err and len(err.strip().splitlines()) == 1
 
 
 def test_rig_mesh_rejects_what_is_not_a_mesh():
@@ -540,3 +544,15 @@ def test_names_generic_keeps_joint_numbers(tmp_path, zoo_mesh, capsys):
     assert "names:" not in capsys.readouterr().out
     names = load_character(out).skeleton.names
     assert names == tuple(f"joint_{i}" for i in range(len(names)))
+
+
+def test_the_medial_chooser_keeps_the_candidate_closest_to_the_middle_of_the_body(zoo_mesh):
+    from autoconnect_lite.scoring.medial import medial_distance, medial_points
+
+    r = rig_mesh(zoo_mesh, candidates=3, seed=0, chooser="medial", progress=False)
+    axis = medial_points(r.normalized.mesh)
+    distances = [np.inf if c is None else medial_distance(c, axis) for c in r.candidates]
+    np.testing.assert_allclose(r.log_likelihoods, -np.asarray(distances))
+    assert r.chosen == int(np.argmin(distances))
+    assert np.array_equal(r.normalized.skeleton.parents, r.candidates[r.chosen].parents)
+    assert "minus medial distance" in r.summary()

@@ -13,7 +13,8 @@ as ``evaluate-rig`` does (lesson 07's held-out-family and pose-shift tests). ``-
 snap`` scores every checkpoint with and without the snap of joints into the mesh (``NAME`` and
 ``NAME+snap``), so the shape pathway and the refinement are measured separately.
 ``--candidates N`` decodes N skeletons per character as ``rig`` does and keeps one by
-``--chooser``: the most likely per token, or a DPO checkpoint's implicit reward.
+``--chooser``: the most likely per token, a DPO checkpoint's implicit reward, or the bones
+closest to the mesh's medial axis.
 """
 
 from __future__ import annotations
@@ -68,11 +69,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chooser",
         nargs="+",
-        choices=("likelihood", "implicit_reward"),
+        choices=("likelihood", "implicit_reward", "medial"),
         default=["likelihood"],
         help="how one of several candidates is kept: the highest mean log-probability per "
-        "token (default), or the DPO implicit reward against the checkpoint's DPO reference "
-        "(labelled NAME+implicit); one for all checkpoints or one per checkpoint",
+        "token (default), the DPO implicit reward against the checkpoint's DPO reference "
+        "(labelled NAME+implicit), or the bones closest to the mesh's medial axis (labelled "
+        "NAME+medial); one for all checkpoints or one per checkpoint",
     )
     parser.add_argument("--no-progress", action="store_true")
     add_character_arguments(parser)

@@ -64,6 +64,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--real-rigs the rig command's 4)",
     )
     parser.add_argument(
+        "--chooser",
+        choices=("likelihood", "medial"),
+        default="likelihood",
+        help="with --candidates (or --real-rigs): keep the most likely candidate per token "
+        "(the rig command's default) or the one whose bones follow the mesh's medial axis "
+        "most closely",
+    )
+    parser.add_argument(
         "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
     )
     parser.add_argument("--per-character", action="store_true", help="print every row")
@@ -122,6 +130,10 @@ def run(args: argparse.Namespace) -> int:
             "(the zoo's own skeletons keep their end joints)"
         )
     args.candidates = args.candidates or 1
+    if args.chooser != "likelihood" and args.candidates == 1:
+        raise UserError(
+            f"--chooser {args.chooser} keeps one of several candidates: give --candidates N > 1"
+        )
     constrained = not args.unconstrained and model.config.has_grammar
     if args.candidates > 1:  # the rig command's sampling unless told otherwise
         from ..rigging import RigOptions
@@ -146,8 +158,11 @@ def run(args: argparse.Namespace) -> int:
         pose=args.pose,
         refine=args.refine,
         density=density,
+        medial=args.chooser == "medial",
     )
     extra["candidates"] = args.candidates
+    if args.chooser != "likelihood":  # (the files of the default choice do not name it)
+        extra["chooser"] = args.chooser
     extra["refine"] = args.refine
     extra["density"] = args.density
     extra["dense_surfaces"] = density is not None
@@ -196,6 +211,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         end_joints=args.end_joints,
         refine=args.refine,
         density=args.density,
+        chooser=args.chooser,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
     keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total", "outside_rate"]
@@ -206,6 +222,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
             {
                 "rigs": shown,
                 "candidates": options.candidates,
+                **({"chooser": options.chooser} if options.chooser != "likelihood" else {}),
                 "end_joints": options.end_joints,
                 "refine": options.refine,
                 "density": options.density,

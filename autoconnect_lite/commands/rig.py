@@ -71,10 +71,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--chooser",
-        choices=("likelihood", "implicit_reward"),
+        choices=("likelihood", "implicit_reward", "medial"),
         default="likelihood",
         help="how one candidate is kept: the model's highest mean log-probability per token, "
-        "or (a DPO checkpoint) the implicit reward against the checkpoint it started from",
+        "(a DPO checkpoint) the implicit reward against the checkpoint it started from, or "
+        "the bones that follow the mesh's medial axis most closely",
     )
     parser.add_argument(
         "--rignet",

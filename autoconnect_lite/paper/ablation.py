@@ -60,8 +60,8 @@ def compare_checkpoints(
         greedy).
     chooser : str or sequence of str
         How one of several candidates is kept: one chooser for every checkpoint, or one per
-        checkpoint; a checkpoint chosen by ``implicit_reward`` is labelled ``NAME+implicit``,
-        so one folder may appear twice, once per chooser.
+        checkpoint; a checkpoint chosen by ``implicit_reward`` is labelled ``NAME+implicit``
+        and by ``medial`` ``NAME+medial``, so one folder may appear once per chooser.
 
     Returns
     -------
@@ -74,7 +74,7 @@ def compare_checkpoints(
             f"give one chooser, or one per checkpoint: {len(choosers)} for {len(checkpoints)}"
         )
     labels = [
-        Path(p).name + ("+implicit" if c == "implicit_reward" else "")
+        Path(p).name + {"implicit_reward": "+implicit", "medial": "+medial"}.get(c, "")
         for p, c in zip(checkpoints, choosers, strict=True)
     ]
     named = dict(zip(labels, checkpoints, strict=True))

@@ -550,8 +550,10 @@ def evaluate_rig_checkpoints(
             raise ValueError(
                 f"{label}: chooser must be one of {CHOOSERS}, got {choosers.get(label)!r}"
             )
-        if choosers[label] == "implicit_reward" and candidates < 2:
-            raise ValueError("the implicit reward chooses among candidates: give candidates > 1")
+        if choosers[label] != "likelihood" and candidates < 2:
+            raise ValueError(
+                f"the {choosers[label]} chooser chooses among candidates: give candidates > 1"
+            )
     sampling = sampling or CANDIDATE_SAMPLING
     out = {}
     for label, directory in checkpoints.items():
@@ -574,6 +576,7 @@ def evaluate_rig_checkpoints(
             progress=progress,
             candidates=candidates,
             reference=reference,
+            medial=choosers[label] == "medial",
             **(characters or {}),
         )
         for stage, (report, extra, preds) in stages.items():

@@ -46,7 +46,7 @@ from ..scoring.surface import SurfaceField
 from ..skeleton import Skeleton
 from ..tokenizer import TokenizationError
 from ..zoo import make_character
-from .refine import bone_directions, refine_with_field
+from .refine import bone_directions, place_joints
 
 #: The ``kind`` in a joint refiner checkpoint's config.json.
 REFINER_KIND = "autoconnect-lite/joint-refiner"
@@ -252,7 +252,7 @@ def examples_from_candidates(
 ) -> RefinerExamples:
     """Training examples from a RigFormer's candidates on zoo training characters.
 
-    Each candidate that decodes is centred (``refine_with_field(..., "center")``, what the
+    Each candidate that decodes is centred (``place_joints(..., "center")``, what the
     refiner follows) on its character's surface and paired with the character's true joints.
 
     Parameters
@@ -279,7 +279,7 @@ def examples_from_candidates(
                 skeleton = tokenizer.decode([int(t) for t in row if t != tokenizer.PAD])
             except TokenizationError:
                 continue
-            preds.append(refine_with_field(skeleton, field, "center"))
+            preds.append(place_joints(skeleton, field, "center"))
             truths.append(character.skeleton)
             clouds.append(pts)
     return RefinerExamples.from_predictions(preds, truths, clouds)

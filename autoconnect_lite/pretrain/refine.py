@@ -28,6 +28,11 @@ limb, so the truth moves little under it. The root (no bone of its own) and a li
 joint (one of several children, the top of a leg or an arm) are left where they are: the deepest point of the body it leaves is the
 body's middle, where two legs' roots would meet.
 
+Every refinement ends by keeping level the siblings the model wrote at one height
+(:func:`level_siblings`): a joint's children are ordered by height first (DESIGN §2), and
+moves of a fraction of a bin would otherwise reorder a spider's legs or a pair of hips, which
+changes the ordered tree the tree edit distance reads although no bone changed.
+
 Explained in lesson 02; a stage of ``rig`` and ``evaluate-rig`` (``--refine``).
 """
 
@@ -38,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scoring.surface import SurfaceField
-from ..skeleton import Skeleton
+from ..skeleton import ORDER_BITS, Skeleton, quantize
 
 #: The refinement stages ``rig`` and ``evaluate-rig`` offer (``--refine``): the model's
 #: joints, the snap, the centring across each bone followed by the snap, or the centring
@@ -225,10 +230,12 @@ def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions
     return skeleton.with_joints(joints)
 
 
-def refine_with_field(
+def place_joints(
     skeleton: Skeleton, field: SurfaceField, refine: str, points=None, refiner=None
 ) -> Skeleton:
-    """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``.
+    """The moves of one of :data:`REFINEMENTS` against a surface ``field``, before
+    :func:`level_siblings` (what the learned refiner is trained to follow and what
+    :func:`refine_with_field` levels).
 
     Parameters
     ----------
@@ -249,11 +256,82 @@ def refine_with_field(
             raise ValueError("the learned refinement reads the shape's surface points: pass points")
         from .joint_refiner import shipped_refiner
 
-        centred = refine_with_field(skeleton, field, "center")
+        centred = place_joints(skeleton, field, "center")
         skeleton = (refiner if refiner is not None else shipped_refiner()).refine(centred, points)
     elif refine == "center":
         skeleton = center_joints(skeleton, field)
     return snap_joints(skeleton, field)[0]
+
+
+def level_siblings(
+    written: Skeleton, moved: Skeleton, bits: int = ORDER_BITS, keep: np.ndarray | None = None
+) -> Skeleton:
+    """Keep level the children that the model wrote at one height.
+
+    Siblings whose written heights fall in one bin of the canonical order (DESIGN §2: a
+    joint's children sorted by quantized (z, y, x)) were written level: a left and a right
+    hip, a spider's legs around its body. The refinement moves each of them by its own
+    fraction of a bin, which reorders them by height and so changes the ordered tree that the
+    tree edit distance and the reward read, though no bone changed. Each such group gets the
+    mean of its members' moved heights, so it stays one height and keeps the written order
+    (by y, then x); the other coordinates, and every other joint, stay where they were moved.
+
+    Parameters
+    ----------
+    written : Skeleton
+        The decoded skeleton (J joints).
+    moved : Skeleton
+        The same tree after the refinement's moves.
+    bits : int
+        Bits of the canonical order's quantization.
+    keep : (J,) bool array, optional
+        Joints that keep their moved height and take no part in their group's mean.
+
+    Returns
+    -------
+    Skeleton
+        ``moved`` with each written-level group of siblings at its mean height.
+    """
+    if not np.array_equal(written.parents, moved.parents):
+        raise ValueError("level_siblings needs the same tree before and after the moves")
+    keep = np.zeros(written.n_joints, bool) if keep is None else np.asarray(keep, bool)
+    if keep.shape != (written.n_joints,):
+        raise ValueError(f"keep must be ({written.n_joints},) bool, got shape {keep.shape}")
+    height = quantize(written.joints, bits)[:, 2]
+    joints = np.array(moved.joints, dtype=np.float64)
+    for children in written.children:
+        kids = np.asarray([c for c in children if not keep[c]], dtype=np.int64)
+        for level in np.unique(height[kids]):
+            group = kids[height[kids] == level]
+            if len(group) > 1:
+                joints[group, 2] = joints[group, 2].mean()
+    return moved.with_joints(joints)
+
+
+def refine_with_field(
+    skeleton: Skeleton, field: SurfaceField, refine: str, points=None, refiner=None
+) -> Skeleton:
+    """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``:
+    :func:`place_joints`, then :func:`level_siblings`, where a joint that its group's mean
+    height would take out of the mesh keeps its own (``"none"`` returns the skeleton).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    field : SurfaceField
+    refine : str
+    points : (N, 6) float array, optional
+        The shape condition the skeleton was generated from (``"learned"`` reads it).
+    refiner : JointRefiner, optional
+        For ``"learned"``; the shipped one when not given.
+    """
+    if refine == "none":
+        return place_joints(skeleton, field, refine)  # checks the name
+    moved = place_joints(skeleton, field, refine, points, refiner)
+    leveled = level_siblings(skeleton, moved)
+    # a joint that its group's mean height would take out of the mesh keeps its own height
+    taken_out = field.outside(leveled.joints) & ~field.outside(moved.joints)
+    return level_siblings(skeleton, moved, keep=taken_out) if taken_out.any() else leveled
 
 
 def refine_skeleton(

@@ -25,6 +25,7 @@ from tqdm.auto import tqdm
 
 from ..model.config import density_index
 from ..model.likelihood import sequence_log_likelihoods
+from ..scoring.medial import medial_distance, medial_points
 from ..scoring.reports import Report, skeleton_report_row
 from ..scoring.surface import SurfaceField, outside_rate
 from ..skeleton import Skeleton
@@ -363,14 +364,23 @@ def predict_character(
 #: How a candidate is kept among N (``rig --chooser``): ``likelihood``, the highest mean
 #: log-probability per token under the model; ``implicit_reward``, the highest DPO implicit
 #: reward ``beta * (log pi(y) - log pi_ref(y))`` of a DPO-trained model against the checkpoint
-#: it started from (DESIGN §6; ``beta`` scales every candidate alike, so the log-ratio ranks).
-CHOOSERS = ("likelihood", "implicit_reward")
+#: it started from (DESIGN §6; ``beta`` scales every candidate alike, so the log-ratio ranks);
+#: ``medial``, the one whose bones follow the mesh's medial axis most closely
+#: (:func:`autoconnect_lite.scoring.medial.medial_distance`, read from the mesh alone).
+CHOOSERS = ("likelihood", "implicit_reward", "medial")
 
 
 def choose_candidate(
-    model, points: np.ndarray, token_lists, skeletons, reference=None, density: str = "standard"
+    model,
+    points: np.ndarray,
+    token_lists,
+    skeletons,
+    reference=None,
+    density: str = "standard",
+    medial: np.ndarray | None = None,
 ) -> tuple[int, np.ndarray]:
-    """The candidate the model itself prefers: the most likely, or the highest implicit reward.
+    """The candidate kept: the most likely, the highest implicit reward, or the one whose
+    bones follow the mesh's medial axis most closely.
 
     Parameters
     ----------
@@ -387,6 +397,11 @@ def choose_candidate(
         reward over beta).
     density : str
         The joint density the candidates were generated at (their condition).
+    medial : (M, 3) float array, optional
+        The mesh's medial points (:func:`~autoconnect_lite.scoring.medial.medial_points`,
+        normalized frame). With them each candidate scores minus its
+        :func:`~autoconnect_lite.scoring.medial.medial_distance` (``medial``); not with a
+        ``reference``.
 
     Returns
     -------
@@ -402,7 +417,13 @@ def choose_candidate(
 
     Explained in lessons 04 and 06.
     """
-    if reference is None:
+    if medial is not None and reference is not None:
+        raise ValueError("choose by the medial axis or by the implicit reward, not both")
+    if medial is not None:
+        scores = np.array(
+            [-np.inf if s is None else -medial_distance(s, medial) for s in skeletons], np.float64
+        )
+    elif reference is None:
         scores = np.asarray(
             sequence_log_likelihoods(model, points, token_lists, per_token=True, density=density),
             dtype=np.float64,
@@ -445,11 +466,18 @@ def evaluate_predictions(predictions, ground_truths) -> dict[str, float]:
 
 
 def predict_chosen(
-    model, points, candidates: int, sampled: SamplingOptions, seed: int = 0, reference=None
+    model,
+    points,
+    candidates: int,
+    sampled: SamplingOptions,
+    seed: int = 0,
+    reference=None,
+    medial=None,
 ) -> list[Prediction]:
     """One prediction per shape, chosen as ``rig`` chooses: a greedy candidate and
-    ``candidates - 1`` sampled ones, the one the model prefers (:func:`choose_candidate`:
-    the most likely per token, or with a DPO ``reference`` the highest implicit reward).
+    ``candidates - 1`` sampled ones, the one :func:`choose_candidate` keeps (the most likely
+    per token; with a DPO ``reference`` the highest implicit reward; with ``medial`` points
+    the closest to the medial axis).
 
     Parameters
     ----------
@@ -462,6 +490,8 @@ def predict_chosen(
     seed : int
     reference : RigFormer, optional
         The DPO reference of ``model`` (choose by implicit reward).
+    medial : sequence of S (M_s, 3) arrays, optional
+        Each shape's medial points (choose by the medial axis).
 
     Returns
     -------
@@ -485,6 +515,7 @@ def predict_chosen(
             [p.skeleton if p.valid else None for p in preds],
             reference,
             density=sampled.density,
+            medial=None if medial is None else medial[s],
         )
         chosen.append(preds[i])
     return chosen
@@ -537,6 +568,7 @@ def evaluate_refinements_on_zoo(
     reference=None,
     refiner=None,
     density: str | None = None,
+    medial: bool = False,
 ) -> dict[str, tuple[Report, dict[str, float], list[Prediction]]]:
     """Predict zoo characters ``(FAMILIES[i % F], seed_start + i)`` once and score the
     predictions under each joint refinement of ``refines``.
@@ -552,7 +584,10 @@ def evaluate_refinements_on_zoo(
     With ``candidates > 1`` each character gets a greedy candidate and ``candidates - 1``
     drawn with ``options`` (which must then sample), and the model's most likely one per
     token is scored (:func:`predict_chosen`, the ``rig`` command's rule), or with a DPO
-    ``reference`` model the one of highest implicit reward (``--chooser implicit_reward``).
+    ``reference`` model the one of highest implicit reward (``--chooser implicit_reward``),
+    or with ``medial`` the one whose bones follow the mesh's medial axis most closely
+    (``--chooser medial``: :func:`~autoconnect_lite.scoring.medial.medial_points` of each
+    character's mesh).
     ``families`` (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
     Each refinement of ``refines``
     (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"``,
@@ -587,8 +622,8 @@ def evaluate_refinements_on_zoo(
             f"candidates must be >= 1, and candidates after the first must be sampled "
             f"(temperature > 0); got {candidates} at temperature {options.temperature}"
         )
-    if reference is not None and candidates == 1:
-        raise ValueError("a DPO reference chooses among candidates: give candidates > 1")
+    if (reference is not None or medial) and candidates == 1:
+        raise ValueError("a chooser chooses among candidates: give candidates > 1")
     if density is not None:
         if pose != "rest":
             raise ValueError("the characters at a joint density are in the rest pose")
@@ -618,8 +653,9 @@ def evaluate_refinements_on_zoo(
             if candidates == 1:
                 preds = predict_skeletons(model, pts, 1, options)
             else:
+                axes = [medial_points(c.mesh) for c in chars] if medial else None
                 preds = predict_chosen(
-                    model, pts, candidates, options, seed_start + start, reference
+                    model, pts, candidates, options, seed_start + start, reference, axes
                 )
             seconds += time.perf_counter() - t0
             for (family, s), c, decoded, points in zip(chunk, chars, preds, pts, strict=True):

@@ -32,6 +32,10 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     with every token written and would always prefer the skeleton with the fewest joints.
     With ``chooser="implicit_reward"`` a DPO-trained model ranks them by DPO's implicit
     reward, ``log pi(y) - log pi_ref(y)`` against the checkpoint it was post-trained from.
+    With ``chooser="medial"`` the mesh judges them: the candidate whose bones follow the
+    middle of the body most closely wins (:mod:`autoconnect_lite.scoring.medial`: midpoints
+    of inward rays from the surface, and the mean distance both ways between them and the
+    bones).
 ``refine``
     Joint placement that respects the surface (:func:`autoconnect_lite.pretrain.refine.refine_skeleton`):
     with ``refine="center"`` each joint of the chosen skeleton first moves across its bone
@@ -76,6 +80,7 @@ from ..pretrain.sample import (
     shape_points,
 )
 from ..runs.devices import resolve_device
+from ..scoring.medial import medial_points
 from ..skeleton import Skeleton
 from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
@@ -136,7 +141,8 @@ class RigOptions:
         ``center``, ``snap`` or ``none``.
     chooser : str
         How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
-        ``likelihood`` or ``implicit_reward`` (a DPO checkpoint against its reference).
+        ``likelihood``, ``implicit_reward`` (a DPO checkpoint against its reference) or
+        ``medial`` (the bones closest to the mesh's medial axis).
     density : str
         The joint density asked for (:data:`~autoconnect_lite.model.config.DENSITIES`):
         ``standard``, or ``coarse`` (thinned spines, necks, tails, bodies and tentacles) and
@@ -198,13 +204,17 @@ class RigResult:
     tokens : list of list of int
         Every candidate's token sequence (BOS ... EOS).
     log_likelihoods : (N,) float64 array
-        Each candidate's mean log-probability per token (``-inf`` for undecodable ones).
+        Each candidate's score under the chooser, the highest kept (``-inf`` for undecodable
+        ones): its mean log-probability per token (``likelihood``), its implicit reward
+        (``implicit_reward``), or minus its medial distance (``medial``).
     seconds : dict of str to float
         Wall-clock seconds of each stage of :data:`RIG_STAGES`.
     notes : list of str
         What preparation changed (merged vertices, decimation).
     source : str
         The input file, or ``"(mesh)"`` for a mesh passed in memory.
+    chooser : str
+        The chooser that kept one candidate (:attr:`RigOptions.chooser`).
     """
 
     character: Character
@@ -217,6 +227,7 @@ class RigResult:
     seconds: dict
     notes: list = field(default_factory=list)
     source: str = "(mesh)"
+    chooser: str = "likelihood"
 
     @property
     def skeleton(self) -> Skeleton:
@@ -239,8 +250,10 @@ class RigResult:
             ("-" if not np.isfinite(s) else f"{s:.3f}") + ("*" if k == self.chosen else "")
             for k, s in enumerate(self.log_likelihoods)
         )
+        score = {"implicit_reward": "implicit reward", "medial": "minus medial distance"}
         lines.append(
-            f"  candidates: {len(self.candidates)}, mean log-prob per token "
+            f"  candidates: {len(self.candidates)}, "
+            f"{score.get(self.chooser, 'mean log-prob per token')} "
             f"[{scores}] (* chosen, candidate {self.chosen})"
         )
         lines.append(f"  {seconds_line(self.seconds)}")
@@ -384,8 +397,9 @@ def rig_mesh(
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
         clock.done("candidates")
+        axis = medial_points(norm_mesh) if options.chooser == "medial" else None
         chosen, scores = choose_candidate(
-            model, points, seqs, skeletons, ref_model, density=options.density
+            model, points, seqs, skeletons, ref_model, density=options.density, medial=axis
         )
         norm_skeleton = skeletons[chosen]
         assert norm_skeleton is not None  # choose_candidate never picks an invalid one
@@ -412,6 +426,7 @@ def rig_mesh(
         clock.seconds,
         notes,
         source,
+        options.chooser,
     )
 
 
