@@ -242,7 +242,7 @@ def test_candidates_must_be_sampled_after_the_first(model):
 
 
 def test_evaluate_on_zoo_reports_joints_outside_and_refines_when_asked(model):
-    from autoconnect_lite.pretrain.refine import snap_joints
+    from autoconnect_lite.pretrain.refine import refine_with_field, snap_joints
     from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
 
     opts = SamplingOptions(max_length=60)
@@ -258,8 +258,12 @@ def test_evaluate_on_zoo_reports_joints_outside_and_refines_when_asked(model):
         row = plain.rows[i].values
         assert row["outside_rate"] == outside_rate(raw[i].skeleton.joints, field)
         assert row["joint_ratio"] == raw[i].skeleton.n_joints / character.skeleton.n_joints
-        expected = snap_joints(raw[i].skeleton, field)[0]  # the same tree, its joints snapped
-        assert refined[i].skeleton == expected and refined[i].tokens == raw[i].tokens
+        # the same tree, its joints snapped (and siblings written level kept level: heights only)
+        snapped_only = snap_joints(raw[i].skeleton, field)[0]
+        assert refined[i].skeleton == refine_with_field(raw[i].skeleton, field, "snap")
+        assert np.array_equal(refined[i].skeleton.parents, raw[i].skeleton.parents)
+        np.testing.assert_array_equal(refined[i].skeleton.joints[:, :2], snapped_only.joints[:, :2])
+        assert refined[i].tokens == raw[i].tokens
         assert snapped.rows[i].values["outside_rate"] <= row["outside_rate"]
     with pytest.raises(ValueError, match="refine must be one of"):
         evaluate_on_zoo(model, TEST_SEED_START, 1, opts, progress=False, refine="sharpen")

@@ -66,10 +66,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chooser",
         choices=("likelihood", "medial"),
-        default="likelihood",
-        help="with --candidates (or --real-rigs): keep the most likely candidate per token "
-        "(the rig command's default) or the one whose bones follow the mesh's medial axis "
-        "most closely",
+        default=None,
+        help="with --candidates (or --real-rigs): keep the most likely candidate per token, "
+        "or the one whose bones follow the mesh's medial axis most closely (default: the "
+        "rig command's)",
     )
     parser.add_argument(
         "--unconstrained", action="store_true", help="do not mask the logits with the grammar"
@@ -130,17 +130,19 @@ def run(args: argparse.Namespace) -> int:
             "(the zoo's own skeletons keep their end joints)"
         )
     args.candidates = args.candidates or 1
-    if args.chooser != "likelihood" and args.candidates == 1:
+    if args.chooser is not None and args.candidates == 1:
         raise UserError(
             f"--chooser {args.chooser} keeps one of several candidates: give --candidates N > 1"
         )
     constrained = not args.unconstrained and model.config.has_grammar
-    if args.candidates > 1:  # the rig command's sampling unless told otherwise
+    chooser = "greedy"
+    if args.candidates > 1:  # the rig command's sampling and choice unless told otherwise
         from ..rigging import RigOptions
 
         rig = RigOptions()
         temperature = rig.temperature if args.temperature is None else args.temperature
         top_p = rig.top_p if args.top_p is None else args.top_p
+        chooser = args.chooser or rig.chooser
     else:
         temperature = args.temperature or 0.0
         top_p = 1.0 if args.top_p is None else args.top_p
@@ -158,11 +160,11 @@ def run(args: argparse.Namespace) -> int:
         pose=args.pose,
         refine=args.refine,
         density=density,
-        medial=args.chooser == "medial",
+        medial=chooser == "medial",
     )
     extra["candidates"] = args.candidates
-    if args.chooser != "likelihood":  # (the files of the default choice do not name it)
-        extra["chooser"] = args.chooser
+    if chooser not in ("greedy", "likelihood"):  # (files of the likelihood choice do not name it)
+        extra["chooser"] = chooser
     extra["refine"] = args.refine
     extra["density"] = args.density
     extra["dense_surfaces"] = density is not None
@@ -211,7 +213,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         end_joints=args.end_joints,
         refine=args.refine,
         density=args.density,
-        chooser=args.chooser,
+        chooser=args.chooser or rig.chooser,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
     keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total", "outside_rate"]

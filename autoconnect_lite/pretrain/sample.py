@@ -541,7 +541,7 @@ def evaluate_on_zoo(
     **knobs
         The other keyword arguments of :func:`evaluate_refinements_on_zoo`: ``batch``,
         ``progress``, ``candidates``, ``shape``, ``families``, ``pose``, ``reference``,
-        ``refiner``, ``density``.
+        ``refiner``, ``density``, ``medial``.
 
     Returns
     -------

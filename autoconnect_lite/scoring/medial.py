@@ -15,9 +15,8 @@ both ways,
 
 the first term large for a bone that cuts a corner or leaves the body, the second for a limb
 with no bone in it. ``rig --chooser medial`` keeps the candidate for which it is smallest
-(:func:`autoconnect_lite.pretrain.sample.choose_candidate`).
-
-Explained in lesson 06.
+(:func:`autoconnect_lite.pretrain.sample.choose_candidate`). It is not ``rig``'s default:
+measured against the likelihood in ``data_samples/checkpoints/rigformer/README.md``.
 """
 
 from __future__ import annotations
