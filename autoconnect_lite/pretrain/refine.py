@@ -312,22 +312,12 @@ def refine_with_field(
     skeleton: Skeleton, field: SurfaceField, refine: str, points=None, refiner=None
 ) -> Skeleton:
     """One of :data:`REFINEMENTS` applied to ``skeleton`` against a surface ``field``:
-    :func:`place_joints`, then :func:`level_siblings`, where a joint that its group's mean
-    height would take out of the mesh keeps its own (``"none"`` returns the skeleton).
-
-    Parameters
-    ----------
-    skeleton : Skeleton
-    field : SurfaceField
-    refine : str
-    points : (N, 6) float array, optional
-        The shape condition the skeleton was generated from (``"learned"`` reads it).
-    refiner : JointRefiner, optional
-        For ``"learned"``; the shipped one when not given.
-    """
-    if refine == "none":
-        return place_joints(skeleton, field, refine)  # checks the name
+    :func:`place_joints` (the same parameters), then :func:`level_siblings`, where a joint
+    that its group's mean height would take out of the mesh keeps its own (``"none"``
+    returns the skeleton)."""
     moved = place_joints(skeleton, field, refine, points, refiner)
+    if refine == "none":
+        return moved
     leveled = level_siblings(skeleton, moved)
     # a joint that its group's mean height would take out of the mesh keeps its own height
     taken_out = field.outside(leveled.joints) & ~field.outside(moved.joints)

@@ -30,7 +30,8 @@ from .surface import sample_surface
 
 #: Surface samples whose inward rays give the medial points.
 MEDIAL_SAMPLES = 3000
-#: How far inside the surface a ray starts, so that it does not meet its own face.
+#: How far inside the surface a ray starts, so that it does not meet its own face (in the
+#: mesh's units: a ten-thousandth of the normalized frame, where ``rig`` reads the points).
 RAY_START = 1e-4
 
 

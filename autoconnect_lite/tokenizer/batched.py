@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import torch
 
+from .autoconnect import AutoConnectTokenizer
 from .grammar import _AFTER_E2, _DONE, _LEVEL_E2, _ROOT, _ROOT_E2, _SEGMENT, _START
 
 #: The state tensors, each (B,) int64, and their values before ``BOS``.
@@ -231,9 +232,6 @@ class BatchedGrammar:
         )
 
 
-__all__ = ["BatchedGrammar"]
-
-
 def block_parents(tokens: torch.Tensor, bits: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Which joint's children the token after each position belongs to, and its bins.
 
@@ -272,10 +270,10 @@ def block_parents(tokens: torch.Tensor, bits: int) -> tuple[torch.Tensor, torch.
     >>> bins[0, 7].tolist(), bins[0, 9].tolist()
     ([1, 2, 3], [4, 5, 6])
     """
-    n = 2**bits
-    e1, e2 = n, n + 1
+    layout = AutoConnectTokenizer(bits)  # the vocabulary layout's one home
+    e1, e2 = layout.E1, layout.E2
     b, t = tokens.shape
-    coordinate = tokens < n
+    coordinate = tokens < layout.n_bins
     rank = coordinate.long().cumsum(1)  # coordinates up to and including t
     # every joint's bins, in the order written: (B, J, 3)
     joints = torch.zeros((b, t // 3 + 1, 3), dtype=torch.long, device=tokens.device)
@@ -287,3 +285,6 @@ def block_parents(tokens: torch.Tensor, bits: int) -> tuple[torch.Tensor, torch.
     parent = parent.clamp(max=joints.shape[1] - 1)
     bins = joints.gather(1, parent[..., None].expand(b, t, 3))
     return bins * known[..., None], known
+
+
+__all__ = ["BatchedGrammar", "block_parents"]
