@@ -14,7 +14,7 @@ from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES
 from autoconnect_lite.paths import CHECKPOINTS, checkpoint_dir
 from autoconnect_lite.scoring.registry import METRICS
-from autoconnect_lite.zoo import TEST_SEED_START
+from autoconnect_lite.zoo import TEST_SEED_START, VAL_SEED_START
 
 
 def stored(name: str, filename: str) -> dict:
@@ -312,3 +312,18 @@ def test_the_shape_pathway_effect_is_the_stored_equal_time_comparison():
     ):
         c, want = effect.change(label, "cd_j2j"), stored_file["changes"][name]["cd_j2j"]
         assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+
+
+def test_the_shape_encoder_effect_is_the_stored_comparison_of_the_two_runs():
+    stored_file = stored("shape_encoder", "rigformer_on_top_val128.json")
+    assert stored_file["characters"]["seed_start"] == VAL_SEED_START
+    effect = shipped.shape_encoder_effect()
+    assert effect.baseline == "from scratch" and effect.count == 128
+    assert effect.methods == ["from scratch, pre-trained shape encoder"]
+    for key in ("cd_j2j", "r_ted", "total", "outside_rate"):
+        c = effect.change("from scratch, pre-trained shape encoder", key)
+        want = stored_file["changes"]["scratch_shape"][key]
+        assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+    # the README gives the command that trains on top of the shipped shape encoder
+    readme = (CHECKPOINTS / "shape_encoder" / "README.md").read_text()
+    assert "--shape-encoder data_samples/checkpoints/shape_encoder" in readme

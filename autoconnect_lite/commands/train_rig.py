@@ -86,6 +86,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="start from this checkpoint's weights (a warm start; its architecture, plus the "
         "--set fields that add parts, such as local_tokens=128)",
     )
+    parser.add_argument(
+        "--shape-encoder",
+        metavar="CHECKPOINT",
+        help="start the point encoder from a shape pre-training checkpoint (train-shape), "
+        "the rest of the model from its initialization; not with --init",
+    )
     parser.add_argument("--log-every", type=int, default=10)
     parser.add_argument("--val-every", type=int, default=250)
     parser.add_argument("--save-every", type=int, default=250)
@@ -197,6 +203,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         device=str(device),
         init=args.init,
+        shape_encoder=args.shape_encoder,
         data=data,
     )
     summary = train(config, options)

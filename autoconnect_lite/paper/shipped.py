@@ -415,6 +415,28 @@ def shape_pathway_effect() -> ShippedComparison:
     )
 
 
+#: What the lessons call the runs of ``shape_encoder/rigformer_on_top_val128.json``.
+SHAPE_ENCODER_LABELS = {
+    "scratch_control": "from scratch",
+    "scratch_shape": "from scratch, pre-trained shape encoder",
+}
+
+
+def shape_encoder_effect() -> ShippedComparison:
+    """The shape encoder pre-trained on occupancy (``train-shape``), measured on top: two
+    ``course`` RigFormers trained from scratch for the same steps on the same batches, one
+    with its point encoder started from ``data_samples/checkpoints/shape_encoder``, on 128
+    validation characters, the models' own joints
+    (``shape_encoder/rigformer_on_top_val128.json``; the commands in that folder's
+    ``README.md``)."""
+    return shipped_comparison(
+        "shape_encoder/rigformer_on_top_val128.json",
+        SHAPE_ENCODER_LABELS,
+        ("cd_j2j", "r_ted", "total", "outside_rate"),
+        "validation characters",
+    )
+
+
 #: The equal-budget ablation checkpoints (``data_samples/checkpoints/ablations``) and what
 #: the lessons call them.
 ABLATION_LABELS = {
@@ -702,6 +724,7 @@ __all__ = [
     "REAL_RIG_SKINNING_EXTRA_LABELS",
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
+    "SHAPE_ENCODER_LABELS",
     "SHAPE_PATHWAY_LABELS",
     "SHORT_PRETRAINING",
     "SKINNING_LABELS",
@@ -720,6 +743,7 @@ __all__ = [
     "pretraining_budget",
     "real_rig_skinning",
     "refine_effect",
+    "shape_encoder_effect",
     "shape_pathway_effect",
     "shipped_comparison",
     "skinning_effect",

@@ -67,6 +67,7 @@ from .data import (
     make_batch,
     zoo_fingerprint,
 )
+from .occupancy import load_shape_encoder
 from .sample import SamplingOptions, evaluate_predictions, predict_skeletons
 from .training_data import PRESETS as DATA_PRESETS
 from .training_data import TrainingData
@@ -113,6 +114,11 @@ class TrainOptions:
         A checkpoint to start from (warm start, :func:`~autoconnect_lite.model.checkpoint.warm_start`):
         its weights, the config's own schedule from step 0; the model's parts the checkpoint
         lacks (local shape tokens) keep their initialization. Ignored when resuming.
+    shape_encoder : path-like or None
+        A shape pre-training checkpoint (``train-shape``,
+        :func:`~autoconnect_lite.pretrain.occupancy.load_shape_encoder`): the point encoder
+        starts from it, the rest of the model from its initialization. Not with ``init``;
+        ignored when resuming.
     keep_optimizer : bool
         Keep the resume point (``resume/`` and ``train_state.json``) after a completed run
         (it is always kept when a run stops early, so it can be resumed).
@@ -135,6 +141,7 @@ class TrainOptions:
     time_limit_min: float | None = None
     progress: bool = True
     init: str | Path | None = None
+    shape_encoder: str | Path | None = None
     keep_optimizer: bool = False
     device: str = "cpu"
     data: TrainingData | None = None
@@ -245,6 +252,8 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     rank, world, device = _distributed(resolve_device(options.device))
     if config.batch_size % world:
         raise ValueError(f"batch_size {config.batch_size} is not divisible by {world} processes")
+    if options.init is not None and options.shape_encoder is not None:
+        raise ValueError("start from a checkpoint (init) or from a shape encoder, not both")
     out = Path(options.out)
     torch.manual_seed(options.seed)
     tokenizer = make_tokenizer(config.tokenizer, config.bits)
@@ -310,6 +319,8 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
     point = load_resume_point(out, STATE) if options.resume else None
     if point is None and options.init is not None:
         warm_start(model, options.init)
+    if point is None and options.shape_encoder is not None:
+        load_shape_encoder(model, options.shape_encoder)
     if point is not None:
         state, files = point
         model.load_state_dict(load_checkpoint(files, device=device).state_dict())
@@ -419,6 +430,9 @@ def _save(run: _Run) -> None:
         "world_size": run.world,
         "seed": run.options.seed,
         "init": None if run.options.init is None else str(run.options.init),
+        "shape_encoder": None
+        if run.options.shape_encoder is None
+        else str(run.options.shape_encoder),
         "data": run.data.to_dict(),
     }
 
@@ -469,6 +483,9 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "train_characters": len(run.train_set),
             "zoo_shape": run.data.zoo_shape,
             "init": None if run.options.init is None else str(run.options.init),
+            "shape_encoder": None
+            if run.options.shape_encoder is None
+            else str(run.options.shape_encoder),
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
             "weights": CHECKPOINT_WEIGHTS,
