@@ -50,6 +50,7 @@ from ..runs import (
 )
 from ..scoring.surface import SurfaceField, sample_surface
 from ..zoo import VAL_SEED_START, character_specs, make_character
+from .sample import shape_points
 
 #: The ``kind`` of a shape pre-training checkpoint's ``config.json``.
 KIND = "autoconnect-lite/shape-encoder"
@@ -323,8 +324,6 @@ def occupancy_slice(
     """
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2, got {axis}")
-    from .sample import shape_points
-
     ticks = np.linspace(-half, half, resolution)
     rows, cols = np.meshgrid(ticks, ticks, indexing="ij")
     lower, higher = (a for a in range(3) if a != axis)
@@ -333,7 +332,7 @@ def occupancy_slice(
     grid[:, lower], grid[:, higher] = cols.ravel(), rows.ravel()
     points = torch.from_numpy(shape_points(mesh, n_points, seed))[None]
     with torch.no_grad():
-        logits = model.eval()(points, torch.from_numpy(grid.astype(np.float32))[None])[0]
+        logits = model(points, torch.from_numpy(grid.astype(np.float32))[None])[0]
     probability = torch.sigmoid(logits).numpy().reshape(resolution, resolution)
     inside = ~SurfaceField.from_mesh(mesh, seed=seed).outside(grid)
     return probability, inside.reshape(resolution, resolution)
@@ -344,10 +343,15 @@ def save_shape_encoder(model: OccupancyNet, directory, config: ShapePretrainConf
     return save_checkpoint_files(directory, model.state_dict(), KIND, asdict(config), meta)
 
 
+def _recipe(directory) -> ShapePretrainConfig:
+    """The recipe in a shape encoder checkpoint's ``config.json`` (its kind checked)."""
+    raw, _ = read_checkpoint_config(directory, KIND, "shape encoder")
+    return dataclass_from_dict(ShapePretrainConfig, raw, "ShapePretrainConfig")
+
+
 def load_occupancy_net(directory, device="cpu") -> tuple[OccupancyNet, ShapePretrainConfig]:
     """An occupancy checkpoint written by :func:`save_shape_encoder`, and its recipe."""
-    raw, _ = read_checkpoint_config(directory, KIND, "shape encoder")
-    config = dataclass_from_dict(ShapePretrainConfig, raw, "ShapePretrainConfig")
+    config = _recipe(directory)
     model = OccupancyNet(config.encoder_config())
     model.load_state_dict(read_checkpoint_weights(directory, device))
     return model.to(device).eval(), config
@@ -373,8 +377,7 @@ def load_shape_encoder(rigformer: RigFormer, directory) -> list[str]:
         When the checkpoint's encoder has another architecture than the RigFormer's (its
         preset named).
     """
-    raw, _ = read_checkpoint_config(directory, KIND, "shape encoder")
-    config = dataclass_from_dict(ShapePretrainConfig, raw, "ShapePretrainConfig")
+    config = _recipe(directory)
     state = read_checkpoint_weights(directory, next(rigformer.parameters()).device)
     encoder = {
         k[len(ENCODER_PREFIX) :]: v for k, v in state.items() if k.startswith(ENCODER_PREFIX)
@@ -436,7 +439,7 @@ def train_shape_encoder(
     initial = occupancy_scores(model, val_set, rig.n_points, config.queries)
     log.write({"step": 0, **{f"val_{k}": v for k, v in initial.items()}})
     start = time.perf_counter()
-    step, last = 0, initial
+    step, last, last_step = 0, initial, 0
     bar = tqdm(total=config.steps, desc="train-shape", disable=not progress)
     while step < config.steps:
         if time_limit_min is not None and time.perf_counter() - start > 60 * time_limit_min:
@@ -456,12 +459,12 @@ def train_shape_encoder(
         if step % log_every == 0:
             log.write({"step": step, "loss": loss.item(), "lr": lr})
         if step % val_every == 0 or step == config.steps:
-            last = occupancy_scores(model, val_set, rig.n_points, config.queries)
+            last, last_step = occupancy_scores(model, val_set, rig.n_points, config.queries), step
             log.write({"step": step, **{f"val_{k}": v for k, v in last.items()}})
             bar.set_postfix(iou=f"{last['iou']:.3f}")
     bar.close()
     seconds = time.perf_counter() - start
-    if last is initial or step % val_every:
+    if last_step != step:  # stopped by the time limit between validations
         last = occupancy_scores(model, val_set, rig.n_points, config.queries)
         log.write({"step": step, **{f"val_{k}": v for k, v in last.items()}})
     log.close()

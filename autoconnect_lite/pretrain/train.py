@@ -146,6 +146,13 @@ class TrainOptions:
     device: str = "cpu"
     data: TrainingData | None = None
 
+    def starting_points(self) -> dict[str, str | None]:
+        """``init`` and ``shape_encoder`` as the run's meta and summary record them."""
+        return {
+            name: None if value is None else str(value)
+            for name, value in (("init", self.init), ("shape_encoder", self.shape_encoder))
+        }
+
     def training_data(self, config: RigFormerConfig) -> TrainingData:
         """:attr:`data`, or the data of ``config``'s preset when it is None."""
         if self.data is not None:
@@ -429,10 +436,7 @@ def _save(run: _Run) -> None:
         "train_seconds": run.seconds,
         "world_size": run.world,
         "seed": run.options.seed,
-        "init": None if run.options.init is None else str(run.options.init),
-        "shape_encoder": None
-        if run.options.shape_encoder is None
-        else str(run.options.shape_encoder),
+        **run.options.starting_points(),
         "data": run.data.to_dict(),
     }
 
@@ -482,10 +486,7 @@ def _finish(run: _Run, last_val: dict | None, stopped_early: bool) -> dict:
             "parameters": run.model.n_parameters(),
             "train_characters": len(run.train_set),
             "zoo_shape": run.data.zoo_shape,
-            "init": None if run.options.init is None else str(run.options.init),
-            "shape_encoder": None
-            if run.options.shape_encoder is None
-            else str(run.options.shape_encoder),
+            **run.options.starting_points(),
             "final_train_loss": round(run.last_loss, 5),
             "val": last_val,
             "weights": CHECKPOINT_WEIGHTS,
