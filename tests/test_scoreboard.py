@@ -211,6 +211,18 @@ def test_the_catalogue_lists_every_shipped_checkpoint_from_its_files():
     assert "from `rigformer`" in by_name["rigformer_dpo"].recipe
     assert by_name["skinning_knn"].recipe.startswith("knn bone selection")
     assert by_name["ablations/no_augment"].title  # the group's README heading
+    encoder = json.loads((CHECKPOINTS / "shape_encoder" / "config.json").read_text())
+    assert by_name["shape_encoder"].kind == "shape encoder"
+    assert (
+        f"{encoder['meta']['step']:,} steps over {encoder['config']['train_count']:,}"
+        in by_name["shape_encoder"].recipe
+    )
+    assert "encoder from `shape_encoder`" in by_name["rigformer_shape"].recipe
+    # runs since the first ones record their characters in the run's data record
+    data = json.loads((CHECKPOINTS / "rigformer_density" / "config.json").read_text())
+    data = data["meta"]["data"]
+    count = data["train_count"] + data["density_count"]
+    assert f"over {count:,} characters" in by_name["rigformer_density"].recipe
     table = catalogue.catalogue_markdown(entries)
     assert len(table.splitlines()) == 2 + len(entries)
 

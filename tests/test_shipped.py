@@ -9,6 +9,7 @@ import json
 import pytest
 
 from autoconnect_lite.dpo.preferences import weights_digest
+from autoconnect_lite.model import RigFormerConfig
 from autoconnect_lite.model.checkpoint import dpo_reference
 from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES
@@ -327,3 +328,36 @@ def test_the_shape_encoder_effect_is_the_stored_comparison_of_the_two_runs():
     # the README gives the command that trains on top of the shipped shape encoder
     readme = (CHECKPOINTS / "shape_encoder" / "README.md").read_text()
     assert "--shape-encoder data_samples/checkpoints/shape_encoder" in readme
+
+
+@pytest.mark.parametrize("run", ["recipe", "recipe_refined"])
+def test_the_recipe_on_top_of_the_shape_encoder_is_the_stored_comparison(run):
+    source, _ = shipped.SHAPE_ENCODER_RUNS[run]
+    stored_file = stored(*source.split("/"))
+    assert stored_file["characters"]["seed_start"] == TEST_SEED_START
+    assert stored_file["characters"]["refine"] == (["none"] if run == "recipe" else ["learned"])
+    effect = shipped.shape_encoder_effect(run)
+    assert effect.baseline == "shipped rigformer" and effect.count == 256
+    label = "shipped recipe, pre-trained shape encoder"
+    assert effect.methods == [label]
+    (name,) = stored_file["changes"]
+    for key in ("cd_j2j", "r_ted", "total", "outside_rate"):
+        c, want = effect.change(label, key), stored_file["changes"][name][key]
+        assert (c.mean_diff, c.lo, c.hi) == (want["mean_change"], want["low"], want["high"])
+
+
+def test_rigformer_shape_is_the_shipped_recipe_started_from_the_shape_encoder():
+    ours, theirs = (stored(n, "summary.json") for n in ("rigformer_shape", "rigformer"))
+    recipe = ("preset", "tokenizer", "steps", "batch_size", "train_characters", "zoo_shape")
+    assert {k: ours[k] for k in recipe} == {k: theirs[k] for k in recipe}
+    assert ours["completed"] and ours["shape_encoder"] == "data_samples/checkpoints/shape_encoder"
+    assert ours["init"] is None
+    # the same model (the older config also holds data fields, and lacks later defaults)
+    configs = (stored(n, "config.json")["config"] for n in ("rigformer_shape", "rigformer"))
+    ours_config, their_config = (RigFormerConfig.from_dict(c) for c in configs)
+    assert ours_config == their_config, "the same architecture"
+
+
+def test_an_unknown_shape_encoder_run_is_named():
+    with pytest.raises(ValueError, match="equal_time"):
+        shipped.shape_encoder_effect("longest")

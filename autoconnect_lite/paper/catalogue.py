@@ -34,7 +34,8 @@ class CheckpointEntry:
         Its folder relative to ``data_samples/checkpoints`` (``"ablations/no_augment"``),
         the name every loader takes.
     kind : str
-        ``"RigFormer"``, ``"RigFormer + DPO"``, ``"skinning"`` or ``"joint refiner"``.
+        ``"RigFormer"``, ``"RigFormer + DPO"``, ``"skinning"``, ``"joint refiner"`` or
+        ``"shape encoder"``.
     title : str
         The first heading of its README (or its group's).
     recipe : str
@@ -61,17 +62,20 @@ def _title(folder: Path) -> str:
 
 def _recipe(config: dict) -> tuple[str, str]:
     """(kind, recipe in words) of a checkpoint's ``config.json``."""
+    c, meta = config.get("config", {}), config.get("meta", {})
     if config.get("kind") == "autoconnect-lite/skinning":
-        c = config.get("config", {})
         return "skinning", f"{c.get('selection')} bone selection, top {c.get('k')}"
     if config.get("kind") == "autoconnect-lite/joint-refiner":
-        c, meta = config.get("config", {}), config.get("meta", {})
         return "joint refiner", (
             f"PointNet {c.get('width')} wide on {c.get('neighbours')} points per joint, "
             f"{meta.get('steps', 0):,} steps on `{Path(str(meta.get('rigformer', '?'))).name}`'s "
             "predictions"
         )
-    c, meta = config.get("config", {}), config.get("meta", {})
+    if config.get("kind") == "autoconnect-lite/shape-encoder":
+        return "shape encoder", (
+            f"`{c.get('preset')}` point encoder pre-trained on occupancy, "
+            f"{meta.get('step', 0):,} steps over {c.get('train_count', 0):,} characters"
+        )
     shape = f"{c.get('d_model')} wide × {c.get('n_layers')} layers"
     if meta.get("stage"):
         kind = "RigFormer + DPO"
@@ -79,7 +83,14 @@ def _recipe(config: dict) -> tuple[str, str]:
         steps += f", {meta.get('steps', '?'):,} steps"
     else:
         kind = "RigFormer"
-        steps = f"{meta.get('step', 0):,} steps over {c.get('train_count', 0):,} characters"
+        # the training characters: in the config of the first checkpoints, in the run's
+        # data record (zoo characters plus the dense ones) since
+        data = meta.get("data", {})
+        count = c.get("train_count") or data.get("train_count", 0) + data.get("density_count", 0)
+        steps = f"{meta.get('step', 0):,} steps over {count:,} characters"
+        for key, words in (("init", "warm start from"), ("shape_encoder", "encoder from")):
+            if meta.get(key):
+                steps += f", {words} `{Path(str(meta[key])).name}`"
     return kind, f"`{c.get('name')}` preset, {c.get('tokenizer')} tokens, {shape}, {steps}"
 
 

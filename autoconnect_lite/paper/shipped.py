@@ -415,25 +415,43 @@ def shape_pathway_effect() -> ShippedComparison:
     )
 
 
-#: What the lessons call the runs of ``shape_encoder/rigformer_on_top_val128.json``.
+#: What the lessons call the RigFormers trained with and without the pre-trained shape encoder.
 SHAPE_ENCODER_LABELS = {
     "scratch_control": "from scratch",
     "scratch_shape": "from scratch, pre-trained shape encoder",
+    "rigformer": "shipped rigformer",
+    "rigformer_shape": "shipped recipe, pre-trained shape encoder",
+    "rigformer+learned": "shipped rigformer",
+    "rigformer_shape+learned": "shipped recipe, pre-trained shape encoder",
+}
+#: Each shipped measurement of the shape encoder: its file and which characters it decoded.
+#: ``equal_time``: two RigFormers from scratch for the same 50 minutes on the same batches;
+#: ``recipe``: the shipped ``rigformer``'s whole recipe (8,000 steps over 12,000 characters)
+#: run again on top of the encoder, ``rigformer_shape``, against ``rigformer``, the models'
+#: own joints; ``recipe_refined``: the same two with the learned refinement ``rig`` applies.
+SHAPE_ENCODER_RUNS = {
+    "equal_time": ("shape_encoder/rigformer_on_top_val128.json", "validation characters"),
+    "recipe": ("rigformer_shape/compare_test256.json", "test characters"),
+    "recipe_refined": ("rigformer_shape/compare_test256_learned.json", "test characters"),
 }
 
 
-def shape_encoder_effect() -> ShippedComparison:
-    """The shape encoder pre-trained on occupancy (``train-shape``), measured on top: two
-    ``course`` RigFormers trained from scratch for the same steps on the same batches, one
-    with its point encoder started from ``data_samples/checkpoints/shape_encoder``, on 128
-    validation characters, the models' own joints
-    (``shape_encoder/rigformer_on_top_val128.json``; the commands in that folder's
-    ``README.md``)."""
+def shape_encoder_effect(run: str = "equal_time") -> ShippedComparison:
+    """What the shape encoder pre-trained on occupancy (``train-shape``) buys a RigFormer
+    trained on top of it, one of :data:`SHAPE_ENCODER_RUNS`: ``"equal_time"`` (two ``course``
+    RigFormers from scratch for the same steps on the same batches, 128 validation
+    characters), ``"recipe"`` (the shipped recipe run again on top of the encoder, against the
+    shipped ``rigformer``, 256 test characters, the models' own joints) or
+    ``"recipe_refined"`` (the same with the learned refinement). The commands are in the
+    ``README.md`` beside each file."""
+    if run not in SHAPE_ENCODER_RUNS:
+        raise ValueError(f"unknown run {run!r}; choose one of {sorted(SHAPE_ENCODER_RUNS)}")
+    source, characters = SHAPE_ENCODER_RUNS[run]
     return shipped_comparison(
-        "shape_encoder/rigformer_on_top_val128.json",
+        source,
         SHAPE_ENCODER_LABELS,
         ("cd_j2j", "r_ted", "total", "outside_rate"),
-        "validation characters",
+        characters,
     )
 
 
@@ -725,6 +743,7 @@ __all__ = [
     "REAL_RIG_SKINNING_LABELS",
     "REFINE_LABELS",
     "SHAPE_ENCODER_LABELS",
+    "SHAPE_ENCODER_RUNS",
     "SHAPE_PATHWAY_LABELS",
     "SHORT_PRETRAINING",
     "SKINNING_LABELS",
