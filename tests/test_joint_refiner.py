@@ -11,6 +11,7 @@ from autoconnect_lite import Skeleton
 from autoconnect_lite.paths import CHECKPOINTS
 from autoconnect_lite.pretrain.joint_refiner import (
     DEFAULT_REFINER,
+    REFINER_KIND,
     JointRefiner,
     RefinerConfig,
     RefinerExamples,
@@ -18,7 +19,9 @@ from autoconnect_lite.pretrain.joint_refiner import (
     joint_neighbourhoods,
     load_refiner,
     mirrored,
+    refiner_for,
     save_refiner,
+    shipped_refiners,
     train_refiner,
 )
 from autoconnect_lite.pretrain.refine import REFINEMENTS, refine_skeleton
@@ -134,10 +137,29 @@ def test_learned_refinement_is_the_centring_plus_the_offsets():
 
 
 def test_the_shipped_refiner_belongs_to_the_shipped_rigformer():
-    from autoconnect_lite.dpo.preferences import weights_digest
+    from autoconnect_lite.model import weights_digest
 
     refiner = load_refiner(DEFAULT_REFINER)
     assert refiner.config.rigformer == weights_digest(CHECKPOINTS / "rigformer"), (
         "the refiner corrects one RigFormer's errors: retrain it (autoconnect-lite "
         "train-refiner, data_samples/checkpoints/joint_refiner/README.md) with the RigFormer"
     )
+
+
+def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
+    from autoconnect_lite.model import RigFormer, load_checkpoint, read_config
+    from autoconnect_lite.paths import REPO_ROOT
+    from autoconnect_lite.runs import read_checkpoint_config
+
+    refiners = shipped_refiners()
+    assert DEFAULT_REFINER in refiners.values()
+    for digest, folder in refiners.items():
+        # each names the shipped RigFormer it was trained on, whose weights it still matches
+        _, meta = read_checkpoint_config(folder, REFINER_KIND, "joint refiner")
+        model = load_checkpoint(REPO_ROOT / meta["rigformer"])
+        assert model.weights_digest == digest, f"retrain {folder.name} on {meta['rigformer']}"
+        assert refiner_for(model).config.rigformer == digest
+    config, _ = read_config(CHECKPOINTS / "rigformer")
+    in_memory = RigFormer(config)  # trained in memory, as in lesson 02: no refiner of its own
+    assert in_memory.weights_digest is None
+    assert refiner_for(in_memory).config == load_refiner(DEFAULT_REFINER).config

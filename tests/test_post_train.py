@@ -260,8 +260,8 @@ def test_compare_checkpoints_pairs_the_same_characters(tiny_checkpoint, tmp_path
 
 
 def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_checkpoint, tmp_path):
-    from autoconnect_lite.dpo.preferences import weights_digest
     from autoconnect_lite.dpo.rounds import post_train_rounds, read_recipe
+    from autoconnect_lite.model import weights_digest
 
     prefs_config = PreferenceConfig(count=2, candidates=3, threshold=0.0, margin=0.0)
     config = DPOConfig(steps=2, pairs_per_step=2, lr=1e-3)

@@ -8,8 +8,7 @@ import json
 
 import pytest
 
-from autoconnect_lite.dpo.preferences import weights_digest
-from autoconnect_lite.model import RigFormerConfig
+from autoconnect_lite.model import RigFormerConfig, weights_digest
 from autoconnect_lite.model.checkpoint import dpo_reference
 from autoconnect_lite.paper import shipped
 from autoconnect_lite.paper.tables import PAPER_TABLES

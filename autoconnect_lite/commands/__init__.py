@@ -63,7 +63,7 @@ def add_refine_argument(parser: argparse.ArgumentParser) -> None:
         choices=REFINEMENTS,
         default="learned",
         help="joint placement after decoding: center each joint in its limb's cross-section, "
-        "move it by the learned refiner's offset (data_samples/checkpoints/joint_refiner), "
+        "move it by the offset of the refiner trained on the model's errors, "
         "then snap joints outside or near the surface to the deepest point inside within "
         "4.5%% of the character's size (learned, the default); center without the offsets; "
         "snap alone; or none",

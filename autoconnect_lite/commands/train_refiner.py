@@ -48,8 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from ..dpo.preferences import PreferenceConfig, cached_preference_set, weights_digest
-    from ..model.checkpoint import read_config
+    from ..dpo.preferences import PreferenceConfig, cached_preference_set
+    from ..model.checkpoint import read_config, weights_digest
     from ..pretrain.joint_refiner import (
         RefinerConfig,
         RefinerTraining,

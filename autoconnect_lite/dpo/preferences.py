@@ -26,6 +26,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..model import load_checkpoint
+from ..model.checkpoint import weights_digest
 from ..pretrain.data import cache_dir, cached_character_set
 from ..pretrain.sample import SamplingOptions, decode_prediction, generate
 from ..runs import atomic_path
@@ -419,11 +420,6 @@ def build_preference_set(
         pad=int(tokenizer.PAD),
         config=dataclasses.asdict(config),
     )
-
-
-def weights_digest(checkpoint) -> str:
-    """First 12 hex digits of the SHA-256 of a checkpoint's ``model.safetensors``."""
-    return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
 #: Characters per cache file: a larger preference set is sampled and stored in chunks of this

@@ -4,7 +4,14 @@ and safetensors checkpoints.
 Explained in lesson 02.
 """
 
-from .checkpoint import dpo_reference, load_checkpoint, read_config, save_checkpoint, warm_start
+from .checkpoint import (
+    dpo_reference,
+    load_checkpoint,
+    read_config,
+    save_checkpoint,
+    warm_start,
+    weights_digest,
+)
 from .config import PRESETS, TOKENIZERS, Augmentation, RigFormerConfig
 from .encoder import FourierFeatures, LocalPatchEncoder, PointEncoder, farthest_point_indices
 from .rigformer import DecodeState, RigFormer, decoder_input, next_token_loss
@@ -27,4 +34,5 @@ __all__ = [
     "read_config",
     "save_checkpoint",
     "warm_start",
+    "weights_digest",
 ]

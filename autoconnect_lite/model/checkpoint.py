@@ -6,6 +6,7 @@ nothing is unpickled: weights are safetensors, the config is JSON (DESIGN §8).
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import torch
@@ -23,6 +24,12 @@ from .rigformer import RigFormer
 #: The ``kind`` of a RigFormer checkpoint's ``config.json`` (the shipped ones, written
 #: before kinds were recorded, have none and load as RigFormer's).
 RIGFORMER_KIND = "autoconnect-lite/rigformer"
+
+
+def weights_digest(checkpoint) -> str:
+    """First 12 hex digits of the SHA-256 of a checkpoint folder's ``model.safetensors``: what
+    names a RigFormer in the caches sampled from it and in the refiner trained on its errors."""
+    return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
 def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> Path:
@@ -84,6 +91,7 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
             f"{missing[:5]}, unexpected {unexpected[:5]}, wrong shape {bad_shape[:5]}"
         )
     model.load_state_dict(state)
+    model.weights_digest = weights_digest(directory)
     model.eval()
     return model
 

@@ -50,7 +50,8 @@ from .refine import bone_directions, place_joints
 
 #: The ``kind`` in a joint refiner checkpoint's config.json.
 REFINER_KIND = "autoconnect-lite/joint-refiner"
-#: The shipped refiner (trained on the shipped ``rigformer``'s predictions).
+#: The refiner used for a RigFormer no shipped refiner was trained on (:func:`refiner_for`):
+#: the one trained on the shipped ``rigformer``'s predictions.
 DEFAULT_REFINER = CHECKPOINTS / "joint_refiner"
 #: Per-joint features: position (3), to parent (3), bone direction (3), to children (3),
 #: number of children (1).
@@ -381,8 +382,39 @@ def load_refiner(directory=DEFAULT_REFINER) -> JointRefiner:
 
 @lru_cache(maxsize=1)
 def shipped_refiner() -> JointRefiner:
-    """The shipped refiner, loaded once (``--refine learned`` without ``--refiner``)."""
+    """The default shipped refiner (:data:`DEFAULT_REFINER`), loaded once."""
     return load_refiner(DEFAULT_REFINER)
+
+
+def shipped_refiners() -> dict[str, Path]:
+    """The refiners shipped under ``data_samples/checkpoints``, by the weights digest of the
+    RigFormer each was trained on (its config's ``rigformer``)."""
+    found = {}
+    for folder in sorted(CHECKPOINTS.iterdir()):
+        try:
+            config, _ = read_checkpoint_config(folder, REFINER_KIND, "joint refiner")
+        except (FileNotFoundError, ValueError):  # another kind of checkpoint, or not one
+            continue
+        if config.get("rigformer"):
+            found[config["rigformer"]] = folder
+    return found
+
+
+def refiner_for(model) -> JointRefiner:
+    """The learned refiner for a RigFormer: the shipped one trained on this model's own
+    errors (matched by :attr:`RigFormer.weights_digest`, the checkpoint it was loaded from),
+    else the default :func:`shipped_refiner` (a model trained in memory, as in lesson 02, or
+    a checkpoint no refiner was trained for).
+
+    ``rig``, ``evaluate-rig`` and ``compare-rigs`` refine each model's joints with its own.
+    """
+    folder = shipped_refiners().get(getattr(model, "weights_digest", None) or "")
+    return shipped_refiner() if folder is None else _loaded_refiner(folder)
+
+
+@lru_cache(maxsize=4)
+def _loaded_refiner(folder: Path) -> JointRefiner:
+    return load_refiner(folder)
 
 
 __all__ = [
@@ -395,7 +427,9 @@ __all__ = [
     "joint_neighbourhoods",
     "load_refiner",
     "mirrored",
+    "refiner_for",
     "save_refiner",
     "shipped_refiner",
+    "shipped_refiners",
     "train_refiner",
 ]

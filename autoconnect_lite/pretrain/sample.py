@@ -591,7 +591,8 @@ def evaluate_refinements_on_zoo(
     ``families`` (default all) take turns, as in :func:`~autoconnect_lite.zoo.character_specs`.
     Each refinement of ``refines``
     (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`: ``"none"``, ``"snap"``,
-    ``"center"`` or ``"learned"``, the last with ``refiner``, by default the shipped one) is
+    ``"center"`` or ``"learned"``, the last with ``refiner``, by default the one trained on
+    this model's errors, :func:`~autoconnect_lite.pretrain.joint_refiner.refiner_for`) is
     applied to the same decoded skeletons before they are scored, so the stages differ only
     by the refinement.
 
@@ -628,6 +629,10 @@ def evaluate_refinements_on_zoo(
         if pose != "rest":
             raise ValueError("the characters at a joint density are in the rest pose")
         options = dataclasses.replace(options, density=density)
+    if refiner is None and "learned" in refines:
+        from .joint_refiner import refiner_for
+
+        refiner = refiner_for(model)
     specs = character_specs(count, seed_start, families)
     title = f"{model.config.name} on zoo seeds {seed_start}..{seed_start + count - 1}"
     knobs = [f"{shape} shape"] * (shape != "base") + [f"{pose} pose"] * (pose != "rest")

@@ -42,9 +42,9 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     to the middle of the limb's cross-section (repeated until no joint moves), then, as
     with ``refine="snap"``, each joint that lies outside the mesh or near its surface moves
     to the deepest point inside within 4.5 % of the character's size; ``"learned"`` (the
-    default) adds, after the centring, the offset the shipped refiner reads from the
-    surface points around each joint (:mod:`autoconnect_lite.pretrain.joint_refiner`), then
-    snaps again. The tree is kept. ``"none"`` keeps the model's joints.
+    default) adds, after the centring, the offset a small network reads from the surface
+    points around each joint (the refiner trained on this RigFormer's errors,
+    :func:`autoconnect_lite.pretrain.joint_refiner.refiner_for`), then snaps again. The tree is kept. ``"none"`` keeps the model's joints.
 ``skinning``
     Geodesic-aware skin weights from a skinning checkpoint
     (:func:`autoconnect_lite.skinning.predict_weights`), in the normalized frame.
@@ -70,6 +70,7 @@ from ..model import dpo_reference
 from ..model import load_checkpoint as load_rigformer
 from ..model.config import STANDARD_DENSITY, density_index
 from ..paths import checkpoint_dir
+from ..pretrain.joint_refiner import refiner_for
 from ..pretrain.refine import REFINEMENTS, refine_skeleton
 from ..pretrain.sample import (
     CHOOSERS,
@@ -137,7 +138,7 @@ class RigOptions:
         beyond it.
     refine : str
         The joint refinement after the choice (:data:`~autoconnect_lite.pretrain.refine.REFINEMENTS`):
-        ``learned`` (the default: the centring, the shipped refiner's offsets, the snap),
+        ``learned`` (the default: the centring, the offsets of the model's refiner, the snap),
         ``center``, ``snap`` or ``none``.
     chooser : str
         How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
@@ -405,7 +406,8 @@ def rig_mesh(
         assert norm_skeleton is not None  # choose_candidate never picks an invalid one
         clock.done("choose")
         # refined with its tips, as the refiner was trained (the zoo's skeletons have them)
-        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points)
+        refiner = refiner_for(model) if options.refine == "learned" else None
+        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points, refiner)
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("refine")
