@@ -83,8 +83,8 @@ def _recipe(config: dict) -> tuple[str, str]:
         steps += f", {meta.get('steps', '?'):,} steps"
     else:
         kind = "RigFormer"
-        # the training characters: in the config of the first checkpoints, in the run's
-        # data record (zoo characters plus the dense ones) since
+        # the training characters: the first checkpoints keep their count in the config,
+        # later ones in the run's data record (zoo characters plus the dense ones)
         data = meta.get("data", {})
         count = c.get("train_count") or data.get("train_count", 0) + data.get("density_count", 0)
         steps = f"{meta.get('step', 0):,} steps over {count:,} characters"
