@@ -219,9 +219,13 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
 
 def test_rig_asked_for_a_coarse_snake_loads_the_density_checkpoint_and_thins_it():
     from autoconnect_lite.rigging import rig_mesh
-    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER, default_rigformer
+    from autoconnect_lite.rigging.pipeline import (
+        DEFAULT_RIGFORMER,
+        DENSITY_RIGFORMER,
+        default_rigformer,
+    )
 
-    assert default_rigformer("standard") == "rigformer"  # better there than the density model
+    assert default_rigformer("standard") == DEFAULT_RIGFORMER  # better there than the density model
     assert default_rigformer("coarse") == default_rigformer("digits") == DENSITY_RIGFORMER
     snake = make_character("snake", 1_000_004)  # a test character
     standard = rig_mesh(snake.mesh, progress=False)

@@ -357,6 +357,16 @@ def test_rigformer_shape_is_the_shipped_recipe_started_from_the_shape_encoder():
     assert ours_config == their_config, "the same architecture"
 
 
+def test_rig_defaults_to_the_shipped_rigformer_that_measured_best():
+    from autoconnect_lite.rigging import DEFAULT_RIGFORMER
+
+    for source, _ in (shipped.SHAPE_ENCODER_RUNS[r] for r in ("recipe", "recipe_refined")):
+        summaries = stored(*source.split("/"))["summaries"]
+        best = min(summaries, key=lambda name: summaries[name]["cd_j2j"])
+        assert best.split("+")[0] == DEFAULT_RIGFORMER
+        assert summaries[best]["valid_rate"] == 1.0
+
+
 def test_an_unknown_shape_encoder_run_is_named():
     with pytest.raises(ValueError, match="equal_time"):
         shipped.shape_encoder_effect("longest")

@@ -34,7 +34,10 @@ RULES = ("greedy", "model", "consensus", "oracle")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..zoo.splits import VAL_SEED_START
 
-    parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
+    parser.add_argument(
+        "--checkpoint",
+        help="checkpoint folder (default: rig's, data_samples/checkpoints/rigformer_shape)",
+    )
     parser.add_argument(
         "--zoo-seed-start",
         type=int,
@@ -106,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, choose_candidate, predict_skeletons, shape_points
+    from ..rigging.pipeline import DEFAULT_RIGFORMER
     from ..scoring.metrics import cd_j2j
     from ..zoo import character_specs, make_character
 
@@ -114,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if args.count < 1:
         raise SystemExit(f"error: --count must be >= 1, got {args.count}")
     sampled = SamplingOptions(temperature=args.temperature, top_p=args.top_p)
-    model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"))
+    model = load_checkpoint(args.checkpoint or checkpoint_dir(DEFAULT_RIGFORMER))
     specs = character_specs(args.count, args.zoo_seed_start)
     chosen_cd = {(n, r): [] for n in counts for r in RULES}
     chosen_ratio = {(n, r): [] for n in counts for r in RULES}
@@ -155,7 +159,7 @@ def run(args: argparse.Namespace) -> int:
                         chosen_cd[n, rule].append(truth[k])
                         chosen_ratio[n, rule].append(skeletons[k].n_joints / ch.skeleton.n_joints)
     seconds = time.perf_counter() - t0
-    name = Path(args.checkpoint).name if args.checkpoint else "rigformer"
+    name = Path(args.checkpoint).name if args.checkpoint else DEFAULT_RIGFORMER
     print(
         f"{name} on {args.count} zoo characters ({args.shape} shape, seeds from "
         f"{args.zoo_seed_start:,}); candidates 1.. sampled at temperature {args.temperature}, "

@@ -16,7 +16,10 @@ HELP = "tokens/s of RigFormer sampling with and without the KV cache"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
+    parser.add_argument(
+        "--checkpoint",
+        help="checkpoint folder (default: rig's, data_samples/checkpoints/rigformer_shape)",
+    )
     parser.add_argument("--candidates", type=int, default=4, help="sequences in the batch")
     parser.add_argument("--max-length", type=int, default=160, help="tokens per sequence")
     parser.add_argument("--seed", type=int, default=TEST_SEED_START, help="zoo seed of the shape")
@@ -26,9 +29,10 @@ def run(args: argparse.Namespace) -> int:
     from ..model import load_checkpoint
     from ..paths import checkpoint_dir
     from ..pretrain.sample import SamplingOptions, generate, shape_points
+    from ..rigging.pipeline import DEFAULT_RIGFORMER
     from ..zoo import FAMILIES, make_character
 
-    model = load_checkpoint(args.checkpoint or checkpoint_dir("rigformer"))
+    model = load_checkpoint(args.checkpoint or checkpoint_dir(DEFAULT_RIGFORMER))
     ch = make_character(FAMILIES[0], args.seed)
     pts = shape_points(ch.mesh, model.config.n_points, args.seed)
     results = {}

@@ -38,7 +38,10 @@ HELP = "evaluate a RigFormer checkpoint on zoo characters (mean rig metrics as J
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--checkpoint", help="checkpoint folder (default: the shipped rigformer)")
+    parser.add_argument(
+        "--checkpoint",
+        help="checkpoint folder (default: rig's, data_samples/checkpoints/rigformer_shape)",
+    )
     parser.add_argument(
         "--zoo-seed-start",
         type=int,

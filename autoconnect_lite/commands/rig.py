@@ -88,7 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--checkpoint",
         type=Path,
         default=None,
-        help="RigFormer checkpoint folder (default: the shipped rigformer)",
+        help="RigFormer checkpoint folder (default: data_samples/checkpoints/rigformer_shape)",
     )
     parser.add_argument(
         "--skinning",

@@ -36,7 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..dpo.post_train import LOSSES, SFT_DATA
     from ..dpo.preferences import PAIRINGS
 
-    parser.add_argument("--init", help="pre-trained checkpoint (default: the shipped rigformer)")
+    parser.add_argument(
+        "--init",
+        help="pre-trained checkpoint (default: rig's, data_samples/checkpoints/rigformer_shape)",
+    )
     parser.add_argument("--out", help="checkpoint and log folder (needed unless --prefs-only)")
     parser.add_argument("--loss", choices=LOSSES, default="reward_weighted")
     parser.add_argument("--beta", type=float, default=0.3)
@@ -123,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
     from ..dpo.preferences import PreferenceConfig, cached_preference_set
     from ..dpo.rounds import post_train_rounds
     from ..paths import checkpoint_dir
+    from ..rigging.pipeline import DEFAULT_RIGFORMER
     from ..runs import write_json
     from ..runs.devices import resolve_device
     from ..zoo.splits import VAL_SEED_START
@@ -130,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     device = resolve_device(args.device)
     if args.threads:
         torch.set_num_threads(args.threads)
-    init = Path(args.init) if args.init else checkpoint_dir("rigformer")
+    init = Path(args.init) if args.init else checkpoint_dir(DEFAULT_RIGFORMER)
     if not (init / "config.json").is_file():
         raise UserError(f"--init {init} is not a RigFormer checkpoint (no config.json)")
     if not args.prefs_only and not args.out:

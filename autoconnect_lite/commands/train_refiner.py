@@ -18,8 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rigformer",
         type=Path,
-        default=CHECKPOINTS / "rigformer",
-        help="the RigFormer checkpoint whose predictions it learns to correct",
+        default=CHECKPOINTS / "rigformer_shape",
+        help="the RigFormer checkpoint whose predictions it learns to correct (default: rig's)",
     )
     parser.add_argument("--out", type=Path, required=True, help="checkpoint folder to write")
     parser.add_argument(

@@ -51,7 +51,8 @@ from .refine import bone_directions, place_joints
 #: The ``kind`` in a joint refiner checkpoint's config.json.
 REFINER_KIND = "autoconnect-lite/joint-refiner"
 #: The refiner used for a RigFormer no shipped refiner was trained on (:func:`refiner_for`):
-#: the one trained on the shipped ``rigformer``'s predictions.
+#: the one trained on the shipped ``rigformer``'s predictions (``rigformer_shape``'s is
+#: ``joint_refiner_shape``).
 DEFAULT_REFINER = CHECKPOINTS / "joint_refiner"
 #: Per-joint features: position (3), to parent (3), bone direction (3), to children (3),
 #: number of children (1).

@@ -19,7 +19,16 @@ from .mesh import (
     load_mesh,
     prepare_mesh,
 )
-from .pipeline import RIG_STAGES, RigOptions, RigResult, choose_candidate, predict_weights, rig_mesh
+from .pipeline import (
+    DEFAULT_RIGFORMER,
+    RIG_STAGES,
+    RigOptions,
+    RigResult,
+    choose_candidate,
+    default_rigformer,
+    predict_weights,
+    rig_mesh,
+)
 from .real_rigs import RIGGED_CHARACTERS, RealRigResult, rig_real_characters
 from .skin import (
     OUTSIDE_TOLERANCE,
@@ -32,6 +41,7 @@ from .skin import (
 )
 
 __all__ = [
+    "DEFAULT_RIGFORMER",
     "MAX_VERTICES",
     "MESH_SUFFIXES",
     "OUTSIDE_TOLERANCE",
@@ -48,6 +58,7 @@ __all__ = [
     "check_skeleton_fits",
     "choose_candidate",
     "decimate",
+    "default_rigformer",
     "load_mesh",
     "load_skeleton_input",
     "predict_weights",

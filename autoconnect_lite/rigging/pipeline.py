@@ -272,10 +272,15 @@ def _reference(options: RigOptions, rigformer, reference, device: torch.device):
                 "chooser implicit_reward with a RigFormer passed as a model needs reference= "
                 "(the model it was DPO-trained from)"
             )
-        reference = dpo_reference(rigformer or checkpoint_dir("rigformer"))
+        reference = dpo_reference(rigformer or checkpoint_dir(default_rigformer(options.density)))
     return _rigformer(reference, device)
 
 
+#: The shipped RigFormer that ``rig``, ``evaluate-rig`` and ``train-dpo`` use at the standard
+#: density unless given another: ``rigformer``'s recipe trained on top of the pre-trained
+#: shape encoder (closer joints than ``rigformer`` on the test split and on the real
+#: characters, far fewer of them outside the mesh: its README).
+DEFAULT_RIGFORMER = "rigformer_shape"
 #: The shipped RigFormer with a density condition, which ``rig`` uses for a density other
 #: than ``standard`` unless given another checkpoint.
 DENSITY_RIGFORMER = "rigformer_density"
@@ -283,9 +288,11 @@ DENSITY_RIGFORMER = "rigformer_density"
 
 def default_rigformer(density: str = "standard") -> str:
     """The shipped checkpoint that rigs at a joint density unless another is given:
-    ``rigformer`` at the standard density (better there than the density model, which saw
-    fewer standard characters), :data:`DENSITY_RIGFORMER` for ``coarse`` and ``digits``."""
-    return "rigformer" if density_index(density) == STANDARD_DENSITY else DENSITY_RIGFORMER
+    :data:`DEFAULT_RIGFORMER` at the standard density (better there than the density model,
+    which saw fewer standard characters), :data:`DENSITY_RIGFORMER` for ``coarse`` and
+    ``digits``."""
+    standard = density_index(density) == STANDARD_DENSITY
+    return DEFAULT_RIGFORMER if standard else DENSITY_RIGFORMER
 
 
 def _rigformer(model, device: torch.device, density: str = "standard"):
@@ -336,8 +343,9 @@ def rig_mesh(
         Candidates, seed, sampling and vertex limit; keyword ``overrides`` replace fields
         (``rig_mesh(path, candidates=8)``).
     rigformer : RigFormer or path, optional
-        The skeleton model, or its checkpoint folder (default: the shipped ``rigformer``, or
-        :data:`DENSITY_RIGFORMER` for a density other than ``standard``).
+        The skeleton model, or its checkpoint folder (default: the shipped
+        :data:`DEFAULT_RIGFORMER`, or :data:`DENSITY_RIGFORMER` for a density other than
+        ``standard``).
     skinning : SkinningModel or path, optional
         The skinning model, or its checkpoint folder (default: the shipped
         :data:`DEFAULT_SKINNING`).

@@ -65,7 +65,7 @@ def rig_real_characters(
     options : RigOptions, optional
         How the meshes are rigged (default: the ``rig`` command's, 4 candidates).
     rigformer : RigFormer or path, optional
-        The skeleton model (default: the shipped ``rigformer``).
+        The skeleton model (default: ``rig``'s, :func:`~.pipeline.default_rigformer`).
     progress : bool
         A bar over the characters.
 
