@@ -147,7 +147,13 @@ def test_the_shipped_refiner_belongs_to_the_shipped_rigformer():
 
 
 def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
-    from autoconnect_lite.model import RigFormer, load_checkpoint, read_config
+    from autoconnect_lite.model import (
+        RigFormer,
+        dpo_reference,
+        load_checkpoint,
+        read_config,
+        weights_digest,
+    )
     from autoconnect_lite.paths import REPO_ROOT
     from autoconnect_lite.runs import read_checkpoint_config
 
@@ -157,9 +163,14 @@ def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
         # each names the shipped RigFormer it was trained on, whose weights it still matches
         _, meta = read_checkpoint_config(folder, REFINER_KIND, "joint refiner")
         model = load_checkpoint(REPO_ROOT / meta["rigformer"])
-        assert model.weights_digest == digest, f"retrain {folder.name} on {meta['rigformer']}"
+        assert weights_digest(model.source) == digest, (
+            f"retrain {folder.name} on {meta['rigformer']}"
+        )
         assert refiner_for(model).config.rigformer == digest
+    # a DPO checkpoint is refined by the refiner of the checkpoint it was post-trained from
+    dpo = load_checkpoint(CHECKPOINTS / "rigformer_dpo")
+    assert refiner_for(dpo).config.rigformer == weights_digest(dpo_reference(dpo.source))
     config, _ = read_config(CHECKPOINTS / "rigformer")
     in_memory = RigFormer(config)  # trained in memory, as in lesson 02: no refiner of its own
-    assert in_memory.weights_digest is None
+    assert in_memory.source is None
     assert refiner_for(in_memory).config == load_refiner(DEFAULT_REFINER).config

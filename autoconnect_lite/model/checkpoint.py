@@ -91,7 +91,7 @@ def load_checkpoint(directory, device: str | torch.device = "cpu") -> RigFormer:
             f"{missing[:5]}, unexpected {unexpected[:5]}, wrong shape {bad_shape[:5]}"
         )
     model.load_state_dict(state)
-    model.weights_digest = weights_digest(directory)
+    model.source = directory
     model.eval()
     return model
 

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import cast
 
 import torch
@@ -143,9 +144,8 @@ class RigFormer(nn.Module):
         (the default) is: replace it to run the model on another definition (lesson 07 runs
         the student's: ``paper.tables.evaluate_rig_checkpoints(decoder_input=)`` sets it on
         the models it loads).
-    weights_digest : str or None
-        The checkpoint it was loaded from, named by its weights
-        (:func:`~autoconnect_lite.model.checkpoint.weights_digest`, set by
+    source : Path or None
+        The checkpoint folder it was loaded from (set by
         :func:`~autoconnect_lite.model.checkpoint.load_checkpoint`); None for a model built
         or trained in memory. It picks the learned joint refiner trained on this model's
         errors (:func:`~autoconnect_lite.pretrain.joint_refiner.refiner_for`).
@@ -155,7 +155,7 @@ class RigFormer(nn.Module):
         super().__init__()
         self.config = config
         self.decoder_input: DecoderInput = decoder_input
-        self.weights_digest: str | None = None
+        self.source: Path | None = None
         d = config.d_model
         self.encoder = PointEncoder(config)
         self.patches = LocalPatchEncoder(config) if config.local_tokens else None

@@ -35,6 +35,7 @@ from scipy.spatial import cKDTree
 from torch import nn
 from tqdm.auto import tqdm
 
+from ..model.checkpoint import dpo_reference, weights_digest
 from ..paths import CHECKPOINTS
 from ..runs import (
     dataclass_from_dict,
@@ -403,14 +404,23 @@ def shipped_refiners() -> dict[str, Path]:
 
 def refiner_for(model) -> JointRefiner:
     """The learned refiner for a RigFormer: the shipped one trained on this model's own
-    errors (matched by :attr:`RigFormer.weights_digest`, the checkpoint it was loaded from),
-    else the default :func:`shipped_refiner` (a model trained in memory, as in lesson 02, or
-    a checkpoint no refiner was trained for).
+    errors (matched by the weights digest of :attr:`RigFormer.source`, the checkpoint it was
+    loaded from), else the one of the checkpoint it was DPO-trained from, and so on up its
+    post-training (DPO moves the joints little); else the default :func:`shipped_refiner` (a
+    model trained in memory, as in lesson 02, or a checkpoint no refiner was trained for).
 
     ``rig``, ``evaluate-rig`` and ``compare-rigs`` refine each model's joints with its own.
     """
-    folder = shipped_refiners().get(getattr(model, "weights_digest", None) or "")
-    return shipped_refiner() if folder is None else _loaded_refiner(folder)
+    refiners, folder = shipped_refiners(), getattr(model, "source", None)
+    while folder is not None:
+        found = refiners.get(weights_digest(folder))
+        if found is not None:
+            return _loaded_refiner(found)
+        try:
+            folder = dpo_reference(folder)
+        except ValueError:  # not post-trained from another checkpoint
+            folder = None
+    return shipped_refiner()
 
 
 @lru_cache(maxsize=4)
