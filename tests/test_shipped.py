@@ -80,29 +80,29 @@ def test_the_dpo_effect_is_the_stored_ablation():
         effect.change(label, "avg_l1")
 
 
-def test_the_shipped_dpo_checkpoint_was_post_trained_from_the_shipped_rigformer():
-    # its reference, its candidates' sampler and the ablation's baseline are today's rigformer
-    meta = stored("rigformer_dpo", "config.json")["meta"]
-    assert meta["stage"] == "dpo" and meta["init"] == "data_samples/checkpoints/rigformer"
-    assert (
-        dpo_reference(checkpoint_dir("rigformer_dpo")).resolve()
-        == checkpoint_dir("rigformer").resolve()
-    )
-    prefs = stored("rigformer_dpo", "preference_stats.json")
-    assert prefs["config"]["checkpoint_weights"] == weights_digest(checkpoint_dir("rigformer"))
+@pytest.mark.parametrize(
+    "dpo, start", [("rigformer_dpo", "rigformer"), ("rigformer_shape_dpo", "rigformer_shape")]
+)
+def test_a_shipped_dpo_checkpoint_was_post_trained_from_its_shipped_start(dpo, start):
+    # its reference, its candidates' sampler and the ablation's baseline are today's start
+    meta = stored(dpo, "config.json")["meta"]
+    assert meta["stage"] == "dpo" and meta["init"] == f"data_samples/checkpoints/{start}"
+    assert dpo_reference(checkpoint_dir(dpo)).resolve() == checkpoint_dir(start).resolve()
+    prefs = stored(dpo, "preference_stats.json")
+    assert prefs["config"]["checkpoint_weights"] == weights_digest(checkpoint_dir(start))
     # the course's variant: one pair per character, its best sample over the greedy answer
     assert prefs["config"]["pairing"] == "over_greedy" and prefs["config"]["greedy_first"]
     assert (
         prefs["greedy_preferred_pairs"] == 0 < prefs["greedy_dispreferred_pairs"] == prefs["pairs"]
     )
-    summary = stored("rigformer_dpo", "summary.json")
+    summary = stored(dpo, "summary.json")
     assert (
         summary["pairs"] == prefs["pairs"]
-        and summary["loss"] == stored("rigformer_dpo", "dpo_config.json")["loss"]
+        and summary["loss"] == stored(dpo, "dpo_config.json")["loss"]
     )
     # the recipe the README gives is the one the files record
-    readme = (checkpoint_dir("rigformer_dpo") / "README.md").read_text()
-    recipe = stored("rigformer_dpo", "dpo_config.json")
+    readme = (checkpoint_dir(dpo) / "README.md").read_text()
+    recipe = stored(dpo, "dpo_config.json")
     for flag in (
         f"--characters {prefs['config']['count']}",
         f"--candidates {prefs['config']['candidates']}",
@@ -114,6 +114,8 @@ def test_the_shipped_dpo_checkpoint_was_post_trained_from_the_shipped_rigformer(
         f"--lr {recipe['lr']:g}".replace("e-0", "e-"),
     ):
         assert flag in readme, flag
+    # both were trained with one recipe
+    assert recipe == stored("rigformer_dpo", "dpo_config.json")
 
 
 def test_the_skinning_effect_is_the_stored_evaluations_beside_table_2():

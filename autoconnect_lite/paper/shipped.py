@@ -49,7 +49,7 @@ from .tables import (
     stored_evaluation,
 )
 
-#: The default ``rigformer``'s shorter predecessor (5,400 steps over 2,000 characters): the
+#: ``rigformer``'s shorter predecessor (5,400 steps over 2,000 characters): the
 #: ``course`` preset's recipe, and the start of the course's first DPO runs, whose record
 #: (logs and comparisons, no weights) is :data:`FIRST_DPO`.
 SHORT_PRETRAINING = "rigformer_5400"
