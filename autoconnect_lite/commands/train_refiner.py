@@ -18,8 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rigformer",
         type=Path,
-        default=CHECKPOINTS / "rigformer_shape",
-        help="the RigFormer checkpoint whose predictions it learns to correct (default: rig's)",
+        help="the RigFormer checkpoint whose predictions it learns to correct (default: "
+        "rig's, data_samples/checkpoints/rigformer_shape)",
     )
     parser.add_argument("--out", type=Path, required=True, help="checkpoint folder to write")
     parser.add_argument(
@@ -57,8 +57,10 @@ def run(args: argparse.Namespace) -> int:
         save_refiner,
         train_refiner,
     )
+    from ..rigging.pipeline import DEFAULT_RIGFORMER
     from ..tokenizer import make_tokenizer
 
+    args.rigformer = args.rigformer or CHECKPOINTS / DEFAULT_RIGFORMER
     if not 1 <= args.use <= args.sampled:
         raise ValueError(f"--use must be between 1 and --sampled ({args.sampled}), got {args.use}")
     torch.set_num_threads(max(1, args.threads))

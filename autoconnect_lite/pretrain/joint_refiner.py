@@ -382,10 +382,9 @@ def load_refiner(directory=DEFAULT_REFINER) -> JointRefiner:
     return model.eval()
 
 
-@lru_cache(maxsize=1)
 def shipped_refiner() -> JointRefiner:
     """The default shipped refiner (:data:`DEFAULT_REFINER`), loaded once."""
-    return load_refiner(DEFAULT_REFINER)
+    return _loaded_refiner(DEFAULT_REFINER)
 
 
 def shipped_refiners() -> dict[str, Path]:
@@ -411,7 +410,7 @@ def refiner_for(model) -> JointRefiner:
 
     ``rig``, ``evaluate-rig`` and ``compare-rigs`` refine each model's joints with its own.
     """
-    refiners, folder = shipped_refiners(), getattr(model, "source", None)
+    refiners, folder = shipped_refiners(), model.source
     while folder is not None:
         found = refiners.get(weights_digest(folder))
         if found is not None:
@@ -425,6 +424,7 @@ def refiner_for(model) -> JointRefiner:
 
 @lru_cache(maxsize=4)
 def _loaded_refiner(folder: Path) -> JointRefiner:
+    """A shipped refiner, loaded once per folder."""
     return load_refiner(folder)
 
 

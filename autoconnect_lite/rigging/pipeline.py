@@ -44,7 +44,8 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
     to the deepest point inside within 4.5 % of the character's size; ``"learned"`` (the
     default) adds, after the centring, the offset a small network reads from the surface
     points around each joint (the refiner trained on this RigFormer's errors,
-    :func:`autoconnect_lite.pretrain.joint_refiner.refiner_for`), then snaps again. The tree is kept. ``"none"`` keeps the model's joints.
+    :func:`autoconnect_lite.pretrain.joint_refiner.refiner_for`), then snaps again. The
+    tree is kept. ``"none"`` keeps the model's joints.
 ``skinning``
     Geodesic-aware skin weights from a skinning checkpoint
     (:func:`autoconnect_lite.skinning.predict_weights`), in the normalized frame.
