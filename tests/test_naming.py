@@ -267,24 +267,52 @@ def _zoo_part(name: str) -> str:
     return "head" if name.startswith(("neck_", "head")) else "trunk"
 
 
-@pytest.mark.parametrize("seed", [1_000_000, 1_000_003])
-def test_a_rigged_zoo_biped_gets_bones_on_the_right_limbs(seed):
-    """``rig``'s skeleton of a test-split biped mesh, named from its shape: the zoo joint
-    nearest each required bone's joint lies on that bone's part of the body (the left leg
-    for ``leftFoot``, ...). Where on the limb is the model's accuracy, not the naming's:
-    a predicted foot may sit nearer the zoo's toe."""
+def test_rigged_zoo_bipeds_get_their_bones_on_the_right_limbs():
+    """The skeletons ``rig``'s model writes for the first 8 test-split biped meshes, named
+    from their shape: for each one named as a humanoid, each limb's named joints (upper,
+    lower, hand or foot) lie nearest that limb of the zoo skeleton (the left arm for the
+    left arm's names, of the four limbs), and the head nearest a head joint; a skeleton the
+    naming refuses (a predicted arm much longer than the other, say) keeps generic names and
+    says why, and most are named. The model's own joints are named here (``refine="none"``):
+    where on the limb they sit is the model's accuracy, not the naming's."""
     from autoconnect_lite.rigging import rig_mesh
 
-    character = make_character("biped", seed)
-    rigged = rig_mesh(character.mesh, candidates=2, seed=0, progress=False).character
-    naming = name_skeleton(rigged.skeleton)
-    assert naming.bone_map is not None and naming.bone_map.kind == "humanoid", naming.note
-    truth = zoo_biped_truth(character.skeleton.names)
-    zoo = character.skeleton
-    for bone in sorted(set(HUMANOID_REQUIRED) - {"hips", "spine"}):
-        predicted = rigged.skeleton.joints[naming.bone_map.bones[bone]]
-        nearest = zoo.names[int(np.argmin(np.linalg.norm(zoo.joints - predicted, axis=1)))]
-        assert _zoo_part(nearest) == _zoo_part(truth[bone]), f"{bone}: nearest zoo {nearest}"
+    limbs = {
+        f"{side}_{limb}": [f"{side}{bone}" for bone in bones]
+        for side in SIDES.values()
+        for limb, bones in (
+            ("arm", ("UpperArm", "LowerArm", "Hand")),
+            ("leg", ("UpperLeg", "LowerLeg", "Foot")),
+        )
+    }
+    named = 0
+    for seed in range(1_000_000, 1_000_008):
+        character = make_character("biped", seed)
+        rigged = rig_mesh(character.mesh, candidates=2, seed=0, progress=False, refine="none")
+        naming = name_skeleton(rigged.character.skeleton)
+        if naming.bone_map is None:
+            assert "no humanoid or quadruped map fits" in naming.note
+            continue
+        assert naming.bone_map.kind == "humanoid", f"biped {seed} named {naming.bone_map.kind}"
+        named += 1
+        truth = zoo_biped_truth(character.skeleton.names)
+        zoo = character.skeleton
+        parts = np.array([_zoo_part(n) for n in zoo.names])
+        joints = rigged.character.skeleton.joints
+        for names in limbs.values():
+            predicted = joints[[naming.bone_map.bones[b] for b in names]]
+            distance = {  # mean over the named joints of the distance to the limb's nearest joint
+                part: np.linalg.norm(predicted[:, None] - zoo.joints[parts == part], axis=2)
+                .min(axis=1)
+                .mean()
+                for part in {_zoo_part(truth[b]) for bs in limbs.values() for b in bs}
+            }
+            want = _zoo_part(truth[names[0]])
+            assert min(distance, key=distance.get) == want, f"biped {seed}, {names}: {distance}"
+        head = joints[naming.bone_map.bones["head"]]
+        nearest = zoo.names[int(np.argmin(np.linalg.norm(zoo.joints - head, axis=1)))]
+        assert _zoo_part(nearest) == "head", f"biped {seed}, head: nearest zoo {nearest}"
+    assert named >= 4, f"only {named} of 8 rigged bipeds got humanoid names"
 
 
 def test_every_name_the_shape_gives_is_a_name_of_its_map():

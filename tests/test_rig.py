@@ -24,6 +24,7 @@ from autoconnect_lite.model import load_checkpoint
 from autoconnect_lite.model.likelihood import sequence_log_likelihoods
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.rigging import (
+    DEFAULT_RIGFORMER,
     RIG_STAGES,
     RigInputError,
     RigOptions,
@@ -160,7 +161,7 @@ def test_blender_imports_one_armature_with_one_bone_per_joint(command_run):
 def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     r = unit_result
     assert len(r.candidates) == len(r.tokens) == len(r.log_likelihoods) == CANDIDATES
-    model = load_checkpoint(checkpoint_dir("rigformer"))
+    model = load_checkpoint(checkpoint_dir(DEFAULT_RIGFORMER))
     from autoconnect_lite.pretrain.sample import shape_points
 
     points = shape_points(r.normalized.mesh, model.config.n_points, 0)
@@ -168,12 +169,13 @@ def test_the_chosen_candidate_is_the_models_most_likely(unit_result):
     np.testing.assert_allclose(r.log_likelihoods, again, rtol=1e-5)
     assert r.chosen == int(np.argmax(again))
     # the chosen candidate's tree, its joints refined against the surface (centred, moved by
-    # the shipped refiner from the points the model read, snapped)
+    # the refiner trained on this model's errors from the points the model read, snapped)
+    from autoconnect_lite.pretrain.joint_refiner import refiner_for
     from autoconnect_lite.pretrain.refine import refine_skeleton
 
     chosen = r.candidates[r.chosen]
     assert np.array_equal(r.normalized.skeleton.parents, chosen.parents)
-    refined = refine_skeleton(chosen, r.normalized.mesh, "learned", points)
+    refined = refine_skeleton(chosen, r.normalized.mesh, "learned", points, refiner_for(model))
     assert r.normalized.skeleton.allclose(refined)
     assert not refined.allclose(refine_skeleton(chosen, r.normalized.mesh, "center"))
     np.testing.assert_allclose(
