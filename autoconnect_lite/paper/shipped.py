@@ -45,6 +45,7 @@ from .tables import (
     PAPER_TABLES,
     PairedChange,
     ablation_changes,
+    label_of,
     stored_ablation,
     stored_evaluation,
 )
@@ -318,9 +319,9 @@ def shipped_comparison(
     ablation = stored_ablation(folder, filename)
     if ablation is None:
         raise FileNotFoundError(f"{path} is missing (made by autoconnect-lite compare-rigs)")
-    summaries = {labels.get(k, k): v for k, v in ablation["summaries"].items()}
+    summaries = {label_of(labels, k): v for k, v in ablation["summaries"].items()}
     changes = ablation_changes(ablation, labels, keys=keys)
-    base = labels.get(ablation["baseline"], ablation["baseline"])
+    base = label_of(labels, ablation["baseline"])
     count = ablation["characters"]["count"]
     return ShippedComparison(
         source,
@@ -421,8 +422,6 @@ SHAPE_ENCODER_LABELS = {
     "scratch_shape": "from scratch, pre-trained shape encoder",
     "rigformer": "shipped rigformer",
     "rigformer_shape": "shipped recipe, pre-trained shape encoder",
-    "rigformer+learned": "shipped rigformer",
-    "rigformer_shape+learned": "shipped recipe, pre-trained shape encoder",
 }
 #: Each shipped measurement of the shape encoder: its file and which characters it decoded.
 #: ``equal_time``: two RigFormers from scratch for the same 50 minutes on the same batches;

@@ -708,13 +708,29 @@ def add_ablation_rows(
             table.add(labels[name], source, summary)
 
 
+def label_of(labels: Mapping[str, str], name: str) -> str:
+    """What the lessons call a ``compare-rigs`` entry: its label in ``labels``, else the label
+    of the checkpoint it refines (``NAME+STAGE`` reads ``NAME``'s), else its own name.
+
+    Examples
+    --------
+    >>> label_of({"rigformer": "shipped"}, "rigformer+learned")
+    'shipped'
+    >>> label_of({"rigformer+snap": "snapped"}, "rigformer+snap")
+    'snapped'
+    """
+    if name in labels:
+        return labels[name]
+    return labels.get(name.split("+")[0], name)
+
+
 def ablation_changes(
     ablation: Mapping, labels: Mapping[str, str], keys: Sequence[str] = ("total", "cd_j2j")
 ) -> list[PairedChange]:
     """The stored paired bootstrap intervals of a :func:`stored_ablation`, as
     :class:`~autoconnect_lite.scoring.reports.PairedChange` (``count`` = the characters it
     evaluated)."""
-    base = labels.get(ablation["baseline"], ablation["baseline"])
+    base = label_of(labels, ablation["baseline"])
     count = ablation["characters"]["count"]
     out = []
     for name, changes in ablation["changes"].items():
@@ -722,7 +738,7 @@ def ablation_changes(
             if key not in changes:
                 raise KeyError(f"the stored ablation has no interval for {key!r} of {name!r}")
             out.append(
-                PairedChange.from_entry(base, labels.get(name, name), key, changes[key], count)
+                PairedChange.from_entry(base, label_of(labels, name), key, changes[key], count)
             )
     return out
 
@@ -827,6 +843,7 @@ __all__ = [
     "check_test_seeds",
     "evaluate_rig_checkpoints",
     "evaluate_skinning_checkpoints",
+    "label_of",
     "paired_changes",
     "rig_table",
     "shipped_checkpoints",
