@@ -299,13 +299,14 @@ def test_rigged_zoo_bipeds_get_their_bones_on_the_right_limbs():
         zoo = character.skeleton
         parts = np.array([_zoo_part(n) for n in zoo.names])
         joints = rigged.character.skeleton.joints
+        four = {_zoo_part(truth[b]) for names in limbs.values() for b in names}  # the zoo's limbs
         for names in limbs.values():
             predicted = joints[[naming.bone_map.bones[b] for b in names]]
             distance = {  # mean over the named joints of the distance to the limb's nearest joint
                 part: np.linalg.norm(predicted[:, None] - zoo.joints[parts == part], axis=2)
                 .min(axis=1)
                 .mean()
-                for part in {_zoo_part(truth[b]) for bs in limbs.values() for b in bs}
+                for part in four
             }
             want = _zoo_part(truth[names[0]])
             assert min(distance, key=distance.get) == want, f"biped {seed}, {names}: {distance}"
