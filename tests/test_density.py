@@ -171,10 +171,15 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
     folder = checkpoint_dir(DENSITY_RIGFORMER)
     config, meta = read_config(folder)
     first, first_meta = read_config(folder / "stage1")  # the first stage's record
-    base, _ = read_config(checkpoint_dir("rigformer"))
+    base_dir = checkpoint_dir("rigformer")
+    base, _ = read_config(base_dir)
     # two stages: rigformer -> the first stage (shipped at this folder before) -> this one
     assert first_meta["init"] == "data_samples/checkpoints/rigformer"
     assert meta["init"] == "data_samples/checkpoints/rigformer_density"
+    from autoconnect_lite.model import ancestry, weights_digest
+
+    # its lineage, by weights: the first stage (shipped here once), then rigformer
+    assert ancestry(folder)[1:] == ancestry(folder / "stage1") == [weights_digest(base_dir)]
     plain = checkpoint_training_data(checkpoint_dir("rigformer"))
     readme = (folder / "README.md").read_text()
     for stage, stage_folder in ((config, folder), (first, folder / "stage1")):

@@ -149,6 +149,7 @@ def test_the_shipped_refiner_belongs_to_the_shipped_rigformer():
 def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
     from autoconnect_lite.model import (
         RigFormer,
+        ancestry,
         dpo_reference,
         load_checkpoint,
         read_config,
@@ -167,9 +168,13 @@ def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
             f"retrain {folder.name} on {meta['rigformer']}"
         )
         assert refiner_for(model).config.rigformer == digest
-    # a DPO checkpoint is refined by the refiner of the checkpoint it was post-trained from
+    # a DPO checkpoint is refined by the refiner of the checkpoint it was post-trained from,
+    # and a warm-started one (the density model) by its nearest refined ancestor's
     dpo = load_checkpoint(CHECKPOINTS / "rigformer_dpo")
     assert refiner_for(dpo).config.rigformer == weights_digest(dpo_reference(dpo.source))
+    density = load_checkpoint(CHECKPOINTS / "rigformer_density")
+    nearest = next(d for d in ancestry(density.source) if d in refiners)
+    assert refiner_for(density).config.rigformer == nearest
     config, _ = read_config(CHECKPOINTS / "rigformer")
     in_memory = RigFormer(config)  # trained in memory, as in lesson 02: no refiner of its own
     assert in_memory.source is None

@@ -283,6 +283,10 @@ def test_rounds_sample_each_round_from_the_previous_rounds_policy(cache, tiny_ch
     assert weights_digest(out / "round_1") in second["preferences"][0]
     assert weights_digest(out / "round_1") != weights_digest(tiny_checkpoint)
     assert weights_digest(out) == weights_digest(out / "round_2")
+    from autoconnect_lite.model import ancestry
+
+    chain = [weights_digest(out / "round_1"), weights_digest(tiny_checkpoint)]
+    assert ancestry(out / "round_2") == chain
     assert json.loads((out / "summary.json").read_text())["rounds"][1]["round"] == 2
     with pytest.raises(ValueError, match="rounds must be"):
         post_train_rounds(tiny_checkpoint, prefs_config, config, out, rounds=0)

@@ -569,6 +569,10 @@ def test_train_rig_warm_starts_a_model_with_local_tokens(cache, tmp_path):
             assert torch.equal(value, plain_state[name]), name
     summary = json.loads((local / "summary.json").read_text())
     assert summary["init"] == str(plain) and summary["steps"] == 2
+    # its lineage names what it was trained on top of by weights, so it survives a copy
+    from autoconnect_lite.model import ancestry, weights_digest
+
+    assert ancestry(plain) == [] and ancestry(local) == [weights_digest(plain)]
     # the warm-started model is evaluated like any other; the JSON names its refinement
     for refine in ("none", "snap", "center"):
         out_json = tmp_path / f"eval_{refine}.json"

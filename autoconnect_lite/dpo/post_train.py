@@ -38,7 +38,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from ..model import load_checkpoint, next_token_loss, save_checkpoint
+from ..model import lineage_from, load_checkpoint, next_token_loss, save_checkpoint
 from ..model.likelihood import batch_log_probs, sequence_batch
 from ..paths import shown_path
 from ..pretrain.data import CharacterSet, cached_character_set, make_batch
@@ -427,6 +427,7 @@ def post_train(
         extra={
             "stage": "dpo",
             "init": shown_path(init),
+            "lineage": lineage_from(init),
             "steps": total,
             "train_seconds": seconds,
             "data": checkpoint_training_data(init).to_dict(),  # what the policy was pre-trained on

@@ -5,7 +5,9 @@ Explained in lesson 02.
 """
 
 from .checkpoint import (
+    ancestry,
     dpo_reference,
+    lineage_from,
     load_checkpoint,
     read_config,
     save_checkpoint,
@@ -26,9 +28,11 @@ __all__ = [
     "PointEncoder",
     "RigFormer",
     "RigFormerConfig",
+    "ancestry",
     "decoder_input",
     "dpo_reference",
     "farthest_point_indices",
+    "lineage_from",
     "load_checkpoint",
     "next_token_loss",
     "read_config",

@@ -32,6 +32,26 @@ def weights_digest(checkpoint) -> str:
     return hashlib.sha256((Path(checkpoint) / "model.safetensors").read_bytes()).hexdigest()[:12]
 
 
+def ancestry(directory) -> list[str]:
+    """Weights digests (:func:`weights_digest`) of the checkpoints a checkpoint was trained on
+    top of, the nearest first: ``meta["lineage"]`` of its ``config.json``, which ``train-rig
+    --init`` and ``train-dpo`` write (:func:`lineage_from`); empty for one trained from
+    scratch. Digests, not folders, so a checkpoint copied or shipped elsewhere keeps them."""
+    _, meta = read_checkpoint_config(directory, RIGFORMER_KIND, "RigFormer", untagged=True)
+    lineage = meta.get("lineage", [])
+    if not isinstance(lineage, list) or not all(isinstance(d, str) for d in lineage):
+        raise ValueError(
+            f"{Path(directory) / CHECKPOINT_CONFIG}: meta lineage must be a list of digests"
+        )
+    return lineage
+
+
+def lineage_from(init) -> list[str]:
+    """The ``meta["lineage"]`` of a checkpoint trained on top of the checkpoint ``init``:
+    ``init``'s digest, then its own :func:`ancestry`."""
+    return [weights_digest(init), *ancestry(init)]
+
+
 def save_checkpoint(model: RigFormer, directory, extra: dict | None = None) -> Path:
     """Write a RigFormer checkpoint: ``model.safetensors`` and ``config.json`` (the config
     plus ``extra`` metadata), by :func:`autoconnect_lite.runs.save_checkpoint_files`.

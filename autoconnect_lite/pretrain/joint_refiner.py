@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from torch import nn
 from tqdm.auto import tqdm
 
-from ..model.checkpoint import dpo_reference, weights_digest
+from ..model.checkpoint import ancestry, weights_digest
 from ..paths import CHECKPOINTS
 from ..runs import (
     dataclass_from_dict,
@@ -404,21 +404,19 @@ def shipped_refiners() -> dict[str, Path]:
 def refiner_for(model) -> JointRefiner:
     """The learned refiner for a RigFormer: the shipped one trained on this model's own
     errors (matched by the weights digest of :attr:`RigFormer.source`, the checkpoint it was
-    loaded from), else the one of the checkpoint it was DPO-trained from, and so on up its
-    post-training (DPO moves the joints little); else the default :func:`shipped_refiner` (a
-    model trained in memory, as in lesson 02, or a checkpoint no refiner was trained for).
+    loaded from), else the one of the nearest checkpoint it was trained on top of (its
+    :func:`~autoconnect_lite.model.ancestry`: a DPO start or a warm start, which move the
+    joints little); else the default :func:`shipped_refiner` (a model trained in memory, as
+    in lesson 02, or one with no refined ancestor).
 
     ``rig``, ``evaluate-rig`` and ``compare-rigs`` refine each model's joints with its own.
     """
-    refiners, folder = shipped_refiners(), model.source
-    while folder is not None:
-        found = refiners.get(weights_digest(folder))
-        if found is not None:
-            return _loaded_refiner(found)
-        try:
-            folder = dpo_reference(folder)
-        except ValueError:  # not post-trained from another checkpoint
-            folder = None
+    if model.source is None:
+        return shipped_refiner()
+    refiners = shipped_refiners()
+    for digest in (weights_digest(model.source), *ancestry(model.source)):
+        if digest in refiners:
+            return _loaded_refiner(refiners[digest])
     return shipped_refiner()
 
 

@@ -44,7 +44,7 @@ from ..model import (
     next_token_loss,
     save_checkpoint,
 )
-from ..model.checkpoint import warm_start
+from ..model.checkpoint import lineage_from, warm_start
 from ..runs import (
     CHECKPOINT_WEIGHTS,
     RUN_LOG,
@@ -437,6 +437,7 @@ def _save(run: _Run) -> None:
         "world_size": run.world,
         "seed": run.options.seed,
         **run.options.starting_points(),
+        "lineage": [] if run.options.init is None else lineage_from(run.options.init),
         "data": run.data.to_dict(),
     }
 
