@@ -8,6 +8,7 @@ of bad input must fail with one line, exit code 2 and no file left behind.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -520,6 +521,10 @@ def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_a
     assert "CesiumMan" in capsys.readouterr().out
     again = Report.from_rows_json(out)
     assert again.ids == ["CesiumMan"]
+    # the file names the model that rigged them (rig's default here)
+    assert (
+        json.loads(out.read_text())["checkpoint"] == f"data_samples/checkpoints/{DEFAULT_RIGFORMER}"
+    )
     assert np.isclose(again.rows[0].values["cd_j2j"], row.values["cd_j2j"])
     assert main(["evaluate-rig", "--real-rigs", str(tmp_path / "none.glb")]) == 2
     assert "no such real rig" in capsys.readouterr().err

@@ -580,4 +580,5 @@ def test_train_rig_warm_starts_a_model_with_local_tokens(cache, tmp_path):
         assert main([*argv, "--refine", refine, "--json", str(out_json)]) == 0
         summary = json.loads(out_json.read_text())
         assert summary["refine"] == refine and 0 <= summary["outside_rate"] <= 1
+        assert summary["checkpoint"] == str(local)
         assert summary["joint_ratio"] > 0 and summary["count"] == 2

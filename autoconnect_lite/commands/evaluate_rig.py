@@ -23,7 +23,7 @@ import json
 import math
 
 from ..cli import UserError
-from ..paths import real_rig_files
+from ..paths import real_rig_files, shown_path
 from ..zoo.splits import TEST_SEED_START
 from . import (
     add_character_arguments,
@@ -165,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         density=density,
         medial=chooser == "medial",
     )
+    extra["checkpoint"] = shown_path(model.source)
     extra["candidates"] = args.candidates
     if chooser not in ("greedy", "likelihood"):  # (files of the likelihood choice do not name it)
         extra["chooser"] = chooser
@@ -225,6 +226,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         report.rows_to_json(
             args.json_out,
             {
+                "checkpoint": shown_path(model.source),
                 "rigs": shown,
                 "candidates": options.candidates,
                 **({"chooser": options.chooser} if options.chooser != "likelihood" else {}),
