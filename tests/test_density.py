@@ -162,29 +162,30 @@ def test_training_on_several_densities_needs_the_condition_then_evaluates_each(
         assert len(rows) == 2 and rows[1].values["true_joints"] == target
 
 
-def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condition():
-    from autoconnect_lite.model import read_config
+def test_the_shipped_density_checkpoint_is_rigs_default_warm_started_with_the_condition():
+    from pathlib import Path
+
+    from autoconnect_lite.model import ancestry, read_config, weights_digest
     from autoconnect_lite.paths import checkpoint_dir
     from autoconnect_lite.pretrain.training_data import checkpoint_training_data
-    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER
+    from autoconnect_lite.rigging.pipeline import DEFAULT_RIGFORMER, DENSITY_RIGFORMER
 
     folder = checkpoint_dir(DENSITY_RIGFORMER)
     config, meta = read_config(folder)
     first, first_meta = read_config(folder / "stage1")  # the first stage's record
-    base_dir = checkpoint_dir("rigformer")
+    base_dir = checkpoint_dir(DEFAULT_RIGFORMER)
     base, _ = read_config(base_dir)
-    # two stages: rigformer -> the first stage (shipped at this folder before) -> this one
-    assert first_meta["init"] == "data_samples/checkpoints/rigformer"
-    assert meta["init"] == "data_samples/checkpoints/rigformer_density"
-    from autoconnect_lite.model import ancestry, weights_digest
-
-    # its lineage, by weights: the first stage (shipped here once), then rigformer
+    # two stages: rig's default -> the first stage (its run folder) -> this one
+    assert first_meta["init"] == f"data_samples/checkpoints/{DEFAULT_RIGFORMER}"
+    stage1_run = Path(meta["init"])
+    assert stage1_run.name == "stage1"
+    # its lineage, by weights: the first stage, then rig's default
     assert ancestry(folder)[1:] == ancestry(folder / "stage1") == [weights_digest(base_dir)]
-    plain = checkpoint_training_data(checkpoint_dir("rigformer"))
+    plain = checkpoint_training_data(base_dir)
     readme = (folder / "README.md").read_text()
     for stage, stage_folder in ((config, folder), (first, folder / "stage1")):
         assert stage.n_densities == len(DENSITIES)
-        # the same network as rigformer but for the condition and a longer position table
+        # the same network as rig's default but for the condition and a longer position table
         assert (
             stage.replace(
                 n_densities=0,
@@ -208,8 +209,8 @@ def test_the_shipped_density_checkpoint_is_rigformer_warm_started_with_the_condi
             f"--lr {stage.lr:g}",
         ):
             assert flag in readme, flag
-    assert "--init data_samples/checkpoints/rigformer " in readme
-    assert "--init runs/density/stage1 " in readme
+    assert f"--init data_samples/checkpoints/{DEFAULT_RIGFORMER} " in readme
+    assert f"--init {meta['init']} " in readme
     # each density file scores the density it names, against the characters at it
     for density in DENSITIES:
         written = json.loads((folder / f"density_val128_{density}.json").read_text())

@@ -172,7 +172,9 @@ def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
     # and a warm-started one (the density model) by its nearest refined ancestor's
     dpo = load_checkpoint(CHECKPOINTS / "rigformer_dpo")
     assert refiner_for(dpo).config.rigformer == weights_digest(dpo_reference(dpo.source))
-    density = load_checkpoint(CHECKPOINTS / "rigformer_density")
+    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER
+
+    density = load_checkpoint(CHECKPOINTS / DENSITY_RIGFORMER)
     nearest = next(d for d in ancestry(density.source) if d in refiners)
     assert refiner_for(density).config.rigformer == nearest
     config, _ = read_config(CHECKPOINTS / "rigformer")

@@ -81,7 +81,7 @@ def add_density_argument(parser: argparse.ArgumentParser) -> None:
         help="joint density: standard (default); coarse (spines, necks, tails, bodies and "
         "tentacles at half their joints) or digits (with fingers, thumbs, toes and claws; "
         "the shipped checkpoint writes only part of them: see its README), from the "
-        "density-aware RigFormer (data_samples/checkpoints/rigformer_density) unless "
+        "density-aware RigFormer (data_samples/checkpoints/rigformer_shape_density) unless "
         "--checkpoint names another",
     )
 

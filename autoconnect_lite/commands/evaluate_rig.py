@@ -12,7 +12,7 @@ the surface into the mesh before scoring; ``--refine center`` leaves out the off
 it reports ``outside_rate`` (the share of predicted joints outside the mesh) and
 ``joint_ratio`` (predicted over true joints), and prints their means per family.
 ``--density coarse|digits`` asks a density-aware RigFormer (by default the shipped
-``rigformer_density``) for that density and scores it against the dense zoo characters'
+``rigformer_shape_density``) for that density and scores it against the dense zoo characters'
 skeletons at the same density (``--dense-surfaces`` does so at the standard density too).
 """
 

@@ -240,7 +240,7 @@ class RigFormer(nn.Module):
         if self.density_emb is None:
             raise ValueError(
                 f"density {density!r} needs a RigFormer trained with a density condition "
-                "(data_samples/checkpoints/rigformer_density); this checkpoint writes the "
+                "(data_samples/checkpoints/rigformer_shape_density); this checkpoint writes the "
                 "standard density only"
             )
         return torch.full((n,), index, dtype=torch.long, device=self.density_emb.weight.device)

@@ -283,8 +283,10 @@ def _reference(options: RigOptions, rigformer, reference, device: torch.device):
 #: characters, far fewer of them outside the mesh: its README).
 DEFAULT_RIGFORMER = "rigformer_shape"
 #: The shipped RigFormer with a density condition, which ``rig`` uses for a density other
-#: than ``standard`` unless given another checkpoint.
-DENSITY_RIGFORMER = "rigformer_density"
+#: than ``standard`` unless given another checkpoint: :data:`DEFAULT_RIGFORMER` warm-started
+#: with the condition (its README; ``rigformer_density``, the same from ``rigformer``, was
+#: the first).
+DENSITY_RIGFORMER = "rigformer_shape_density"
 
 
 def default_rigformer(density: str = "standard") -> str:
