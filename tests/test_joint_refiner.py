@@ -172,11 +172,12 @@ def test_each_model_is_refined_by_the_refiner_trained_on_its_errors():
     # and a warm-started one (the density model) by its nearest refined ancestor's
     dpo = load_checkpoint(CHECKPOINTS / "rigformer_dpo")
     assert refiner_for(dpo).config.rigformer == weights_digest(dpo_reference(dpo.source))
-    from autoconnect_lite.rigging.pipeline import DENSITY_RIGFORMER
+    from autoconnect_lite.rigging.pipeline import DEFAULT_RIGFORMER, DENSITY_RIGFORMER
 
     density = load_checkpoint(CHECKPOINTS / DENSITY_RIGFORMER)
-    nearest = next(d for d in ancestry(density.source) if d in refiners)
-    assert refiner_for(density).config.rigformer == nearest
+    default = weights_digest(CHECKPOINTS / DEFAULT_RIGFORMER)
+    assert default in ancestry(density.source) and weights_digest(density.source) not in refiners
+    assert refiner_for(density).config.rigformer == default
     config, _ = read_config(CHECKPOINTS / "rigformer")
     in_memory = RigFormer(config)  # trained in memory, as in lesson 02: no refiner of its own
     assert in_memory.source is None

@@ -244,6 +244,7 @@ class _Run:
     step: int
     t_start: float  # the clock of the whole run: now minus the training time before a resume
     lengths: np.ndarray  # (C,) joints of every training character, for length grouping
+    lineage: list[str]  # meta["lineage"]: the weights digests of init and its ancestry
     last_loss: float = float("nan")
     t_launch: float = field(default_factory=time.perf_counter)  # when this launch began
 
@@ -364,6 +365,7 @@ def _set_up(config: RigFormerConfig, options: TrainOptions) -> _Run:
         step,
         time.perf_counter() - elapsed,
         joint_counts(train_set),
+        [] if options.init is None else lineage_from(options.init),
     )
 
 
@@ -437,7 +439,7 @@ def _save(run: _Run) -> None:
         "world_size": run.world,
         "seed": run.options.seed,
         **run.options.starting_points(),
-        "lineage": [] if run.options.init is None else lineage_from(run.options.init),
+        "lineage": run.lineage,
         "data": run.data.to_dict(),
     }
 
