@@ -37,7 +37,7 @@ def ancestry(directory) -> list[str]:
     top of, the nearest first: ``meta["lineage"]`` of its ``config.json``, which ``train-rig
     --init`` and ``train-dpo`` write (:func:`lineage_from`); empty for one trained from
     scratch. Digests, not folders, so a checkpoint copied or shipped elsewhere keeps them."""
-    _, meta = read_checkpoint_config(directory, RIGFORMER_KIND, "RigFormer", untagged=True)
+    _, meta = read_config(directory)
     lineage = meta.get("lineage", [])
     if not isinstance(lineage, list) or not all(isinstance(d, str) for d in lineage):
         raise ValueError(
