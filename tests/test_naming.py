@@ -323,3 +323,35 @@ def test_every_name_the_shape_gives_is_a_name_of_its_map():
         bone_map = find_bone_map(make_character(family, seed, detail=detail).skeleton)
         extra = {b for b in bone_map.bones if b not in MAP_BONES[bone_map.kind]}
         assert {b for b in extra if not re.fullmatch(r"tail\d+", b)} == set()
+
+
+def test_a_rig_is_named_from_the_models_own_joints():
+    # the refinement moves each joint by itself: an upper arm pulled towards its shoulder breaks
+    # the mirror symmetry the naming looks for, though not the tree; so the rig's names are
+    # read from the chosen candidate as the model wrote it and given to the refined joints
+    from autoconnect_lite import Character, Similarity
+    from autoconnect_lite.rigging import RigResult
+
+    zoo = make_character("biped", 0)
+    own = zoo.skeleton
+    arm = name_skeleton(own).bone_map.bones["leftUpperArm"]
+    joints = own.joints.copy()
+    joints[arm] = joints[own.parents[arm]] + 0.2 * (joints[arm] - joints[own.parents[arm]])
+    refined = own.with_joints(joints)
+    assert name_skeleton(refined).bone_map is None  # named by itself it loses its map
+    rigged = Character(zoo.mesh, refined, zoo.weights)
+    result = RigResult(
+        rigged, rigged, Similarity(np.zeros(3), 1.0), 0, [own], [[]], np.zeros(1), {}
+    )
+    naming = result.named()
+    assert naming.bone_map is not None and naming.bone_map.kind == "humanoid"
+    assert naming.skeleton.names == name_skeleton(own).skeleton.names
+    np.testing.assert_array_equal(naming.skeleton.joints, refined.joints)
+    # a rig that dropped its end joints after the refinement is named on the same tree
+    dropped = Character(zoo.mesh, refined, zoo.weights).without_end_joints()
+    result = RigResult(
+        dropped, dropped, Similarity(np.zeros(3), 1.0), 0, [own], [[]], np.zeros(1), {}
+    )
+    naming = result.named()
+    assert naming.skeleton.names == name_skeleton(own.without_end_joints()).skeleton.names
+    assert result.named("generic").skeleton.names[0] == "joint_0"

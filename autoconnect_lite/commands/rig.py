@@ -188,7 +188,6 @@ def run(args: argparse.Namespace) -> int:
     from ..character import Character
     from ..io import save_character
     from ..rigging import RigOptions, rig_mesh
-    from ..rigging.naming import name_skeleton
     from ..runs.devices import resolve_device
 
     options = RigOptions(
@@ -225,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
         )
     except RuntimeError as exc:
         raise UserError(str(exc)) from None
-    naming = name_skeleton(result.character.skeleton, args.names)
+    naming = result.named(args.names)
     rigged = result.character
     character = Character(rigged.mesh, naming.skeleton, rigged.weights, rigged.family)
     writes = {args.output: lambda t: save_character(character, t[args.output])}

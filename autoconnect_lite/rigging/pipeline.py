@@ -61,6 +61,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -90,6 +91,9 @@ from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
+
+if TYPE_CHECKING:
+    from .naming import Naming
 
 #: The stages of :func:`rig_mesh`, in order.
 RIG_STAGES = (
@@ -239,6 +243,29 @@ class RigResult:
     @property
     def total_seconds(self) -> float:
         return float(sum(self.seconds.values()))
+
+    def named(self, scheme: str = "humanoid") -> Naming:
+        """The rig's skeleton with joint names (:func:`~autoconnect_lite.rigging.naming.name_skeleton`
+        under ``scheme``), the map chosen on the model's own joints.
+
+        The refinement moves each joint by itself and can break the mirror symmetry of a pair
+        of limbs that the naming looks for (an upper arm pulled towards its shoulder), but it
+        never changes the tree; so the map is read from the chosen candidate as the model wrote
+        it, and its names go to the refined joints.
+
+        Returns
+        -------
+        Naming
+            Its ``skeleton`` is :attr:`skeleton` (input frame, refined joints) with the names.
+        """
+        from .naming import Naming, name_skeleton
+
+        own = self.candidates[self.chosen]
+        if own.n_joints != self.skeleton.n_joints:  # the rig dropped its end joints
+            own = own.without_end_joints()
+        naming = name_skeleton(own, scheme)
+        named = naming.skeleton.with_joints(self.skeleton.joints)  # the same tree, refined
+        return Naming(named, naming.bone_map, naming.note)
 
     def summary(self) -> str:
         """A few lines: mesh, skeleton (joints, levels), the candidates, seconds per stage."""
