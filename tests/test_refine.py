@@ -10,6 +10,7 @@ from autoconnect_lite import Skeleton
 from autoconnect_lite.pretrain.refine import (
     CenterOptions,
     SnapOptions,
+    _center_pass,
     bone_directions,
     center_joints,
     level_siblings,
@@ -96,7 +97,7 @@ def test_centring_moves_a_joint_to_its_limbs_centre_line_and_never_along_it():
     # a tube along z of radius 0.1; a chain along it whose middle joint is off the axis
     tube = trimesh.creation.cylinder(radius=0.1, height=0.8, sections=48)
     field = SurfaceField.from_mesh(tube, samples=60_000)
-    joints = np.array([[0.0, 0, -0.3], [0.05, 0.02, 0.0], [0.0, 0.0, 0.3]])
+    joints = np.array([[0.0, 0, -0.3], [0.02, 0.015, 0.0], [0.0, 0.0, 0.3]])
     skeleton = Skeleton(joints, [-1, 0, 1])
     centred = center_joints(skeleton, field, CenterOptions(iterations=1))
     assert np.array_equal(centred.parents, skeleton.parents)
@@ -109,6 +110,50 @@ def test_centring_moves_a_joint_to_its_limbs_centre_line_and_never_along_it():
     assert field.signed_distance(centred.joints[1:2])[0] < field.signed_distance(joints[1:2])[0]
     step = CenterOptions().radius / CenterOptions().rings
     assert np.linalg.norm(center_joints(skeleton, field).joints[1, :2]) < step
+
+
+def test_centring_keeps_every_joint_within_its_radius_of_where_the_model_put_it():
+    # a joint 0.06 off the axis of a thick tube: the passes turn its bones and would carry it
+    # pass by pass towards the axis; the bound keeps it within the radius
+    tube = trimesh.creation.cylinder(radius=0.15, height=0.8, sections=48)
+    field = SurfaceField.from_mesh(tube, samples=60_000)
+    joints = np.array([[0.0, 0, -0.3], [0.06, 0.0, -0.1], [0.05, 0.02, 0.1], [0.0, 0.0, 0.3]])
+    skeleton = Skeleton(joints, [-1, 0, 1, 2])
+    options = CenterOptions()
+    centred = center_joints(skeleton, field, options)
+    assert (np.linalg.norm(centred.joints - joints, axis=1) <= options.radius + 1e-9).all()
+    assert np.linalg.norm(centred.joints[1, :2]) < np.linalg.norm(joints[1, :2])
+
+
+def test_a_joint_decoded_outside_is_carried_in_beyond_the_radius():
+    # a joint 0.03 outside a tube of radius 0.1: its decoded place is wrong anyway, so the
+    # bound on the total move does not hold it; pass by pass it walks in to the axis
+    tube = trimesh.creation.cylinder(radius=0.1, height=0.8, sections=48)
+    field = SurfaceField.from_mesh(tube, samples=60_000)
+    joints = np.array([[0.0, 0, -0.3], [0.13, 0.0, 0.0], [0.0, 0.0, 0.3]])
+    assert field.signed_distance(joints[1:2])[0] > 0
+    options = CenterOptions()
+    centred = center_joints(Skeleton(joints, [-1, 0, 1]), field, options)
+    assert np.linalg.norm(centred.joints[1] - joints[1]) > options.radius
+    assert np.linalg.norm(centred.joints[1, :2]) < options.radius / options.rings
+
+
+def test_a_hand_hanging_beside_the_torso_stays_in_the_arm():
+    # a thin arm (radius 0.015) hanging 0.004 from a deep torso's side (x = 0.15); the decoded
+    # hand sits in the arm, off its centre line towards the torso. The deepest point of the
+    # hand's cross-section lies in the torso; the centring walks only while it gets deeper,
+    # so it stops on the arm's centre line instead of crossing the gap into the torso
+    torso = trimesh.creation.box(extents=(0.3, 0.3, 0.6))
+    arm = trimesh.creation.cylinder(radius=0.015, height=0.5, sections=32)
+    arm.apply_translation([0.169, 0.0, 0.0])
+    field = SurfaceField.from_mesh(trimesh.util.concatenate([torso, arm]), samples=80_000)
+    joints = np.array([[0.169, 0.0, 0.2], [0.169, 0.0, 0.0], [0.16, 0.0, -0.2]])
+    skeleton = Skeleton(joints, [-1, 0, 1])
+    in_torso, arm_centre = [[0.13, 0.0, -0.2]], [[0.169, 0.0, -0.2]]
+    assert field.signed_distance(in_torso)[0] < field.signed_distance(arm_centre)[0]
+    hand = center_joints(skeleton, field).joints[2]
+    assert abs(hand[0] - 0.169) < CenterOptions().radius / CenterOptions().rings
+    assert field.signed_distance(hand[None])[0] < field.signed_distance(joints[2:3])[0]
 
 
 def test_bone_directions_of_the_root_point_to_its_children():
@@ -140,7 +185,8 @@ def test_repeated_passes_stop_where_no_joint_moves():
         np.linalg.norm(settled.joints[1:, :2], axis=1).max()
         <= np.linalg.norm(once.joints[1:, :2], axis=1).max()
     )
-    again = center_joints(settled, field, CenterOptions(iterations=1))
+    # one more pass from where the model put the joints moves none of them
+    again = _center_pass(settled, field, CenterOptions(), bent.joints, np.ones(3, bool))
     np.testing.assert_array_equal(again.joints, settled.joints)
 
 
@@ -156,10 +202,8 @@ def test_a_limbs_first_joint_keeps_its_place_beside_its_sibling():
     centred = center_joints(skeleton, field)
     np.testing.assert_array_equal(centred.joints[:3], joints[:3])  # the root and the limb roots
     # the rule is what keeps them: one pass of the disc search alone would pull them inwards
-    from autoconnect_lite.pretrain.refine import _center_pass
-
     chain = Skeleton(joints[[0, 1]], [-1, 0])
-    moved = _center_pass(chain, field, CenterOptions())
+    moved = _center_pass(chain, field, CenterOptions(), chain.joints, np.ones(2, bool))
     assert abs(moved.joints[1, 1]) < abs(joints[1, 1])
 
 

@@ -16,17 +16,23 @@ character is left (almost) alone. It needs no training and about a tenth of a se
 
 The centring goes further, since the model's error across a bone is larger than along it:
 each joint moves, within the plane through it perpendicular to its bone (from its parent;
-the root's towards its children), to the deepest point of that cross-section within
-``radius``,
+the root's towards its children), to the deepest point of that cross-section it can reach,
 
-    j' = argmin_{x in D(j, n_j, radius)} d(x),     D = the disc at j with normal n_j,
+    j' = argmin_{x in D(j, n_j, radius), x reachable} d(x),
 
-which puts a limb's joint on the limb's centre line and keeps where along the limb the model
-put it. Each move turns the bones next to it, so the centring repeats (``iterations``, until
-no joint moves) before the snap follows. An artist's (and the zoo's) joints sit near the middle of the
+``D`` the disc at j with normal n_j. Reachable means on a ray from j along which ``d`` falls
+at every step: the walk stops at the limb's centre line, where the depth of a cross-section
+peaks, and so never crosses the shallower crease into a deeper body part beside it (a hand
+hanging against the torso stays in the arm). This puts a limb's joint on the limb's centre
+line and keeps where along the limb the model put it. Each move turns the bones next to it,
+so the centring repeats (``iterations``, until no joint moves) before the snap follows; over
+all the passes a joint the model put inside the mesh stays within ``radius`` of that place
+``j_0`` (|x - j_0| <= radius), since the turning bones would otherwise let it drift along
+the body, pass by pass, while one put outside, already off its place, walks in as far as the
+passes take it. An artist's (and the zoo's) joints sit near the middle of the
 limb, so the truth moves little under it. The root (no bone of its own) and a limb's first
-joint (one of several children, the top of a leg or an arm) are left where they are: the deepest point of the body it leaves is the
-body's middle, where two legs' roots would meet.
+joint (one of several children, the top of a leg or an arm) are left where they are: the
+deepest point of the body it leaves is the body's middle, where two legs' roots would meet.
 
 Every refinement ends by keeping level the siblings the model wrote at one height
 (:func:`level_siblings`): a joint's children are ordered by height first (DESIGN §2), and
@@ -132,30 +138,34 @@ class CenterOptions:
     Attributes
     ----------
     radius : float
-        How far a joint may move within its cross-section, per pass.
+        How far a joint may move within its cross-section in one pass, and, for a joint the
+        model put inside the mesh, from where the model put it over all the passes (a joint
+        put outside is already off its place: it may travel on until it is inside).
     rings : int
-        Rings of candidate positions in the disc (plus its centre, the joint itself).
+        Candidate positions on each ray of the disc (evenly spaced out to ``radius``).
+    rays : int
+        Rays of the disc, at even angles.
     iterations : int
         Passes at most; they stop early when no joint moves.
     """
 
     radius: float = 0.03
     rings: int = 4
+    rays: int = 24
     iterations: int = 10
 
     def __post_init__(self):
         _check("centre radius", self.radius, np.isfinite(self.radius) and self.radius > 0, "> 0")
         _check("centre rings", self.rings, self.rings >= 1, ">= 1")
+        _check("centre rays", self.rays, self.rays >= 3, ">= 3")
         _check("centre iterations", self.iterations, self.iterations >= 1, ">= 1")
 
     def disc(self) -> np.ndarray:
-        """(G, 2) candidate offsets in the disc's plane: its centre and ``rings`` rings."""
-        points = [np.zeros((1, 2))]
-        for k in range(1, self.rings + 1):
-            angles = np.linspace(0.0, 2.0 * np.pi, 6 * k + 4, endpoint=False)
-            r = self.radius * k / self.rings
-            points.append(np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1))
-        return np.concatenate(points)
+        """(rays, rings, 2) candidate offsets in the disc's plane, ray by ray from the centre
+        (the joint itself, not among them) outwards."""
+        angles = np.linspace(0.0, 2.0 * np.pi, self.rays, endpoint=False)
+        r = self.radius * np.arange(1, self.rings + 1) / self.rings
+        return np.stack([np.cos(angles)[:, None] * r, np.sin(angles)[:, None] * r], axis=-1)
 
 
 def bone_directions(skeleton: Skeleton) -> np.ndarray:
@@ -179,7 +189,9 @@ def bone_directions(skeleton: Skeleton) -> np.ndarray:
 def center_joints(
     skeleton: Skeleton, field: SurfaceField, options: CenterOptions | None = None
 ) -> Skeleton:
-    """Move every joint to the deepest point of its cross-section across its bone.
+    """Move every joint to the deepest point of its cross-section across its bone that it
+    reaches by getting deeper, within ``options.radius`` of where the model put it when that
+    was inside the mesh.
 
     Parameters
     ----------
@@ -193,20 +205,32 @@ def center_joints(
     -------
     Skeleton
         The same tree; in each pass every joint with a bone direction moves within the plane
-        through it perpendicular to that direction (never along it) to the candidate of
-        least signed distance, itself included.
+        through it perpendicular to that direction (never along it) to the reachable
+        candidate of least signed distance, itself included; no joint that was inside the
+        mesh (signed distance <= 0) in ``skeleton`` ends farther than ``options.radius`` from
+        its place there.
     """
     options = options or CenterOptions()
+    origin = np.asarray(skeleton.joints, dtype=np.float64)
+    bounded = field.signed_distance(origin) <= 0  # (J,) decoded inside: kept near its place
     for _ in range(options.iterations):
-        moved = _center_pass(skeleton, field, options)
+        moved = _center_pass(skeleton, field, options, origin, bounded)
         if np.array_equal(moved.joints, skeleton.joints):
             break
         skeleton = moved
     return skeleton
 
 
-def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions) -> Skeleton:
-    """One pass of :func:`center_joints`: each joint to the deepest point of its disc."""
+def _center_pass(
+    skeleton: Skeleton,
+    field: SurfaceField,
+    options: CenterOptions,
+    origin: np.ndarray,
+    bounded: np.ndarray,
+) -> Skeleton:
+    """One pass of :func:`center_joints`: each joint to the deepest reachable point of its
+    disc, which for a ``bounded`` joint ((J,) bool) lies within ``options.radius`` of its
+    ``origin`` ((J, 3))."""
     joints = np.array(skeleton.joints, dtype=np.float64)
     normal = bone_directions(skeleton)
     # a limb's first joint (one of several children) stays: the middle of the body it leaves
@@ -221,12 +245,28 @@ def _center_pass(skeleton: Skeleton, field: SurfaceField, options: CenterOptions
     u = np.cross(n, helper)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     v = np.cross(n, u)
-    disc = options.disc()  # (G, 2), the first the joint itself
+    disc = options.disc()  # (A, K, 2): A rays of K candidates, from the centre outwards
     candidates = (
-        joints[has, None, :] + disc[None, :, :1] * u[:, None, :] + disc[None, :, 1:] * v[:, None, :]
-    )  # (M, G, 3)
-    d = field.signed_distance(candidates.reshape(-1, 3)).reshape(len(has), -1)
-    joints[has] = candidates[np.arange(len(has)), d.argmin(axis=1)]
+        joints[has, None, None, :]
+        + disc[None, ..., :1] * u[:, None, None, :]
+        + disc[None, ..., 1:] * v[:, None, None, :]
+    )  # (M, A, K, 3)
+    here = field.signed_distance(joints[has])  # (M,)
+    d = field.signed_distance(candidates.reshape(-1, 3)).reshape(candidates.shape[:3])
+    before = np.concatenate(
+        [np.broadcast_to(here[:, None, None], d.shape[:2] + (1,)), d[..., :-1]], 2
+    )
+    # reachable: deeper at every step out along the ray; and, for a joint decoded inside,
+    # within the radius of where it was decoded
+    reachable = np.cumprod(d < before, axis=2).astype(bool)
+    near = (
+        np.linalg.norm(candidates - origin[has, None, None, :], axis=-1) <= options.radius + 1e-12
+    )
+    reachable &= near | ~bounded[has, None, None]
+    d = np.where(reachable, d, np.inf).reshape(len(has), -1)
+    best = d.argmin(axis=1)
+    deeper = d[np.arange(len(has)), best] < here
+    joints[has[deeper]] = candidates.reshape(len(has), -1, 3)[deeper, best[deeper]]
     return skeleton.with_joints(joints)
 
 
