@@ -3,6 +3,7 @@ whose encoder starts from it."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -49,6 +50,17 @@ def test_the_labels_tell_inside_from_outside():
     field = SurfaceField.from_mesh(make_character("biped", 0).mesh)
     assert field.outside(p[0] + 0.01 * n[0]).mean() > 0.9
     assert field.outside(p[0] - 0.01 * n[0]).mean() < 0.1
+
+
+def test_solid_pieces_relabel_only_the_varied_characters():
+    # the first half of the set is base shape (one closed surface each), the rest varied
+    one = build_occupancy_set(16, 0, TINY, progress=False)
+    union = build_occupancy_set(16, 0, dataclasses.replace(TINY, solid_pieces=True), progress=False)
+    np.testing.assert_array_equal(one.queries, union.queries)
+    np.testing.assert_array_equal(one.inside[:8], union.inside[:8])
+    # inside a body next to a piece pushed into it: outside for the one vote, inside for the union
+    assert (union.inside[8:] & ~one.inside[8:]).any()
+    assert not (one.inside[8:] & ~union.inside[8:]).any()
 
 
 def test_the_network_gives_one_logit_per_query():

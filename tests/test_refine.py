@@ -20,7 +20,7 @@ from autoconnect_lite.pretrain.refine import (
     snap_joints,
 )
 from autoconnect_lite.scoring.metrics import cd_j2j, tree_edit_distance
-from autoconnect_lite.scoring.surface import SurfaceField, outside_rate
+from autoconnect_lite.scoring.surface import SurfaceField, closed_pieces, outside_rate
 from autoconnect_lite.skeleton import dequantize, quantize
 from autoconnect_lite.zoo import FAMILIES, make_character
 
@@ -57,10 +57,70 @@ def test_bad_queries_and_samples_are_named(sphere_field):
         SurfaceField(np.zeros((4, 3)), np.zeros((3, 3)))
 
 
+def _box(extents, centre=(0.0, 0.0, 0.0)):
+    return trimesh.creation.box(extents=extents).apply_translation(centre)
+
+
+def test_inside_a_torso_near_a_plate_pushed_into_it_is_inside():
+    # a plate pushed halfway into a torso: just behind the plate's inner face the nearest
+    # samples are the plate's, whose vote says "outside"; the union of the two solids does not
+    torso, plate = _box((0.4, 0.2, 0.6)), _box((0.3, 0.06, 0.3), (0.0, -0.1, 0.0))
+    mesh = trimesh.util.concatenate([torso, plate])
+    behind = np.array([[0.0, -0.06, 0.0], [0.05, -0.055, 0.05]])  # in the torso, off the plate
+    away = np.array([[0.0, -0.3, 0.0], [0.35, 0.0, 0.0]])  # outside both
+    one_surface = SurfaceField.from_mesh(mesh, solids=False)
+    assert one_surface.outside(behind).all()
+    field = SurfaceField.from_mesh(mesh)
+    assert not field.outside(behind).any()
+    assert field.outside(away).all()
+    np.testing.assert_allclose(field.signed_distance(behind), [-0.04, -0.045], atol=0.01)
+
+
+def test_an_open_piece_does_not_claim_the_space_behind_it():
+    # an open dome over a ball: a point just outside the ball is behind the dome's faces and
+    # within its box; the dome is no solid, so the point stays outside
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.2)
+    shell = trimesh.creation.icosphere(subdivisions=3, radius=0.5)
+    dome = trimesh.Trimesh(shell.vertices, shell.faces[shell.triangles_center[:, 2] > 0.1])
+    field = SurfaceField.from_mesh(trimesh.util.concatenate([ball, dome]))
+    assert field.outside(np.array([[0.0, 0.0, 0.24]])).tolist() == [True]
+    assert field.outside(np.array([[0.0, 0.0, 0.15]])).tolist() == [False]
+
+
+def test_closed_pieces_are_found_through_split_vertices_and_by_their_winding():
+    a, b = _box((0.2, 0.2, 0.2)), _box((0.2, 0.2, 0.2), (0.5, 0.0, 0.0))
+    inverted = _box((0.2, 0.2, 0.2), (-0.5, 0.0, 0.0))
+    inverted.invert()
+    sheet = trimesh.Trimesh([[0, 0, 1.0], [1, 0, 1], [0, 1, 1]], [[0, 1, 2]])
+    mesh = trimesh.util.concatenate([a, b, inverted, sheet])
+    # every face on its own three vertices, as a glTF splits them along UV seams
+    soup = trimesh.Trimesh(
+        mesh.triangles.reshape(-1, 3), np.arange(3 * len(mesh.faces)).reshape(-1, 3), process=False
+    )
+    label = closed_pieces(soup)
+    n = len(a.faces)
+    assert set(label[:n]) == {0} and set(label[n : 2 * n]) == {1}
+    assert set(label[2 * n :]) == {-1}  # the inverted box and the sheet
+
+
+@pytest.mark.parametrize("family", ["biped", "octopus"])
+def test_a_character_of_one_closed_surface_reads_the_same_either_way(family):
+    mesh = make_character(family, 3).mesh
+    assert set(closed_pieces(mesh)) == {0}
+    x = np.random.default_rng(0).uniform(-0.5, 0.5, size=(500, 3))
+    np.testing.assert_array_equal(
+        SurfaceField.from_mesh(mesh).signed_distance(x),
+        SurfaceField.from_mesh(mesh, solids=False).signed_distance(x),
+    )
+
+
+@pytest.mark.parametrize("shape", ["base", "varied"])
 @pytest.mark.parametrize("family", FAMILIES)
-def test_no_ground_truth_joint_of_the_zoo_lies_outside(family):
+def test_no_ground_truth_joint_of_the_zoo_lies_outside(family, shape):
+    # varied characters are bodies with plates, belts and helmets pushed into them: read as
+    # one surface, up to a tenth of their joints seemed outside
     for seed in (900_000, 900_001):
-        character = make_character(family, seed)
+        character = make_character(family, seed, shape=shape)
         field = SurfaceField.from_mesh(character.mesh)
         assert outside_rate(character.skeleton.joints, field) == 0.0
 

@@ -29,6 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--batch-size", type=int, default=d.batch_size)
     parser.add_argument("--queries", type=int, default=d.queries, help="queries per character")
     parser.add_argument("--lr", type=float, default=d.lr)
+    parser.add_argument(
+        "--solid-pieces",
+        action="store_true",
+        help="label a mesh of several pieces by the union of its closed pieces, as rig and "
+        "outside_rate read it (the shipped shape_encoder was labelled without)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     parser.add_argument(
@@ -52,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         batch_size=args.batch_size,
         queries=args.queries,
         lr=args.lr,
+        solid_pieces=args.solid_pieces,
     )
     summary = train_shape_encoder(
         config,

@@ -83,6 +83,12 @@ class ShapePretrainConfig:
         (normalized units).
     box : float
         Half side of the cube the uniform queries fill (the normalized frame spans 0.5).
+    solid_pieces : bool
+        Label the queries of a mesh of several pieces by the union of its closed pieces
+        (:class:`~autoconnect_lite.scoring.surface.SurfaceField`, ``solids=True``, as
+        ``outside_rate`` and ``rig`` read meshes) instead of one vote over all its samples.
+        It only changes ``varied`` characters (a base-shape character is one closed
+        surface). ``False`` is how the shipped ``shape_encoder`` was labelled.
     batch_size, steps : int
     lr, min_lr : float
         Peak and final learning rate (linear warm-up, cosine decay).
@@ -98,6 +104,7 @@ class ShapePretrainConfig:
     near_fraction: float = 0.5
     near_sigma: float = 0.02
     box: float = 0.55
+    solid_pieces: bool = False
     batch_size: int = 16
     steps: int = 3000
     lr: float = 5e-4
@@ -215,7 +222,8 @@ def build_occupancy_set(
             ]
         )
         queries[i] = q
-        inside[i] = ~SurfaceField.from_mesh(mesh, seed=seed).outside(q)
+        field = SurfaceField.from_mesh(mesh, seed=seed, solids=config.solid_pieces)
+        inside[i] = ~field.outside(q)
     return OccupancySet(points, queries, inside, near)
 
 

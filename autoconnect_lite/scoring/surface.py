@@ -15,14 +15,31 @@ point clouds) with outward normals ``n_i``:
 the distance to the nearest sample, signed by the mean side of the ``k`` nearest samples'
 tangent planes (negative inside). With ``k > 1`` one badly oriented face cannot flip it.
 
+A game character is often several pieces that intersect: a torso with a belt, plates and a
+head pushed into it. Inside the torso but near a plate's outer face, the nearest samples are
+the plate's and they vote "outside". The solid such a mesh models is the union of its closed
+pieces, and the signed distance of a union is the least of its parts', so the field also
+reads each *closed* piece ``s`` (a connected piece every edge of which joins two faces, of
+positive volume) on its own samples, and takes
+
+    d(x) = min( d_all(x), min_{s : x in box(s)} d_s(x) ),
+
+``d_s`` voted by the ``k`` nearest samples of piece ``s`` alone and counted only inside the
+piece's bounding box. Open pieces (sheets, capes, cuffs) keep only the vote of all the
+samples, where they cannot claim the space behind them. A mesh of one closed surface (every
+zoo character of the base shape) reads exactly as without this (:meth:`SurfaceField.from_mesh`
+with ``solids=False`` skips it).
+
 Explained in lesson 02.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 #: Surface samples of a field: dense enough that a sample lies within a fraction of a
@@ -50,6 +67,17 @@ def sample_surface(mesh, n: int, rng: np.random.Generator, weights: np.ndarray |
     normals : (n, 3) float64, unit
     point_weights : (n, J) float64 or None
     """
+    points, normals, face, bary = _sample_faces(mesh, n, rng)
+    point_weights = None
+    if weights is not None:
+        faces = np.asarray(mesh.faces)
+        point_weights = np.einsum("nk,nkj->nj", bary, np.asarray(weights)[faces[face]])
+    return points, normals, point_weights
+
+
+def _sample_faces(mesh, n: int, rng: np.random.Generator):
+    """:func:`sample_surface`'s points and normals, with each one's face (n,) and
+    barycentric coordinates (n, 3)."""
     vertices = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces)
     tri = vertices[faces]  # (F, 3, 3)
@@ -64,10 +92,45 @@ def sample_surface(mesh, n: int, rng: np.random.Generator, weights: np.ndarray |
     bary = np.stack([1 - u - v, u, v], axis=1)  # (n, 3)
     points = np.einsum("nk,nkd->nd", bary, tri[face])
     normals = cross[face] / np.maximum(area[face], 1e-12)[:, None]
-    point_weights = None
-    if weights is not None:
-        point_weights = np.einsum("nk,nkj->nj", bary, np.asarray(weights)[faces[face]])
-    return points, normals, point_weights
+    return points, normals, face, bary
+
+
+def closed_pieces(mesh) -> np.ndarray:
+    """Which connected piece of ``mesh`` each face belongs to, ``-1`` for open pieces.
+
+    Vertices at the same position are merged first (a glTF splits them along UV seams), so
+    a piece is what a modeller would call one. A piece is closed when every one of its edges
+    joins exactly two of its faces and its signed volume is positive (faces wound outward).
+
+    Returns
+    -------
+    (F,) int array
+        ``0 … P-1`` for the ``P`` closed pieces, ``-1`` for the faces of open ones.
+    """
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    index = np.unique(np.round(vertices, 9), axis=0, return_inverse=True)[1]
+    merged = index.reshape(-1)[faces]  # (F, 3) vertex ids after merging
+    edges = np.sort(merged[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)  # (3F, 2)
+    edge_id, edge_count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)[1:]
+    edge_id = edge_id.reshape(-1)
+    face_of_edge = np.repeat(np.arange(len(faces)), 3)
+    # faces sharing an edge are one piece
+    graph = coo_matrix(
+        (np.ones(len(edges)), (face_of_edge, len(faces) + edge_id)),
+        shape=(len(faces) + len(edge_count),) * 2,
+    )
+    label = connected_components(graph, directed=False)[1][: len(faces)]
+    open_piece = np.zeros(label.max() + 1, bool)
+    open_piece[label[face_of_edge[edge_count[edge_id] != 2]]] = True
+    tri = vertices[faces]
+    volume = np.bincount(
+        label, np.einsum("fd,fd->f", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
+    )
+    closed = ~open_piece & (volume > 0)
+    renumber = np.full(len(closed), -1)
+    renumber[closed] = np.arange(closed.sum())
+    return renumber[label]
 
 
 @dataclass
@@ -82,11 +145,17 @@ class SurfaceField:
         Their unit outward normals.
     k : int
         Samples whose planes vote on the sign.
+    piece : (S,) int array, optional
+        The closed piece each sample lies on (:func:`closed_pieces`), ``-1`` on open pieces;
+        with two pieces or more the field is the union of the closed ones' (module
+        docstring). ``None``: one surface.
     """
 
     points: np.ndarray
     normals: np.ndarray
     k: int = SIGN_NEIGHBOURS
+    piece: np.ndarray | None = None
+    _solids: list = field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self):
         self.points = np.asarray(self.points, dtype=np.float64)
@@ -101,16 +170,44 @@ class SurfaceField:
             raise ValueError("surface samples and normals must be finite (found NaN or inf)")
         self.k = max(1, min(int(self.k), len(self.points)))
         self._tree = cKDTree(self.points)
+        self._solids = []
+        if self.piece is None:
+            return
+        self.piece = np.asarray(self.piece).reshape(-1)
+        if self.piece.shape != (len(self.points),):
+            raise ValueError(
+                f"piece must give one id per sample ({len(self.points)}), got {self.piece.shape}"
+            )
+        ids = np.unique(self.piece)
+        if len(ids) < 2:  # one surface, closed or open: the vote of all the samples
+            return
+        for s in ids[ids >= 0]:
+            on = self.piece == s
+            if on.sum() < self.k:  # too small to hold a joint, or to vote
+                continue
+            points = self.points[on]
+            self._solids.append(
+                (cKDTree(points), points, self.normals[on], points.min(0), points.max(0))
+            )
 
     @classmethod
     def from_mesh(
-        cls, mesh, samples: int = SURFACE_SAMPLES, seed: int = 0, k: int = SIGN_NEIGHBOURS
+        cls,
+        mesh,
+        samples: int = SURFACE_SAMPLES,
+        seed: int = 0,
+        k: int = SIGN_NEIGHBOURS,
+        solids: bool = True,
     ) -> SurfaceField:
-        """The field of a trimesh mesh, from ``samples`` area-uniform points (seeded)."""
+        """The field of a trimesh mesh, from ``samples`` area-uniform points (seeded).
+
+        ``solids``: read the mesh as the union of its closed pieces (module docstring);
+        ``False`` reads it as one surface. The samples are the same either way."""
         if len(np.asarray(mesh.faces)) == 0:
             raise ValueError("the mesh has no faces to read a surface from")
-        points, normals, _ = sample_surface(mesh, samples, np.random.default_rng(seed))
-        return cls(points, normals, k)
+        points, normals, face, _ = _sample_faces(mesh, samples, np.random.default_rng(seed))
+        piece = closed_pieces(mesh)[face] if solids else None
+        return cls(points, normals, k, piece)
 
     def signed_distance(self, x: np.ndarray) -> np.ndarray:
         """(Q, 3) query points -> (Q,) signed distances (negative inside)."""
@@ -121,15 +218,25 @@ class SurfaceField:
             raise ValueError("query points must be finite (found NaN or inf)")
         if len(x) == 0:
             return np.zeros(0)
-        dist, idx = self._tree.query(x, k=self.k)
-        dist, idx = np.asarray(dist).reshape(len(x), -1), np.asarray(idx).reshape(len(x), -1)
-        side = np.einsum("qkd,qkd->qk", x[:, None] - self.points[idx], self.normals[idx])
-        sign = np.where(side.mean(axis=1) > 0, 1.0, -1.0)
-        return sign * dist[:, 0]
+        d = _vote(self._tree, self.points, self.normals, self.k, x)
+        for tree, points, normals, low, high in self._solids:
+            box = ((x >= low) & (x <= high)).all(axis=1)
+            if box.any():
+                d[box] = np.minimum(d[box], _vote(tree, points, normals, self.k, x[box]))
+        return d
 
     def outside(self, x: np.ndarray) -> np.ndarray:
         """(Q, 3) points -> (Q,) bool: which lie outside the surface."""
         return self.signed_distance(x) > 0
+
+
+def _vote(tree, points, normals, k: int, x: np.ndarray) -> np.ndarray:
+    """Distance from each of ``x`` (Q, 3) to the nearest of ``points``, signed by the mean
+    side of its ``k`` nearest samples' tangent planes: (Q,)."""
+    dist, idx = tree.query(x, k=k)
+    dist, idx = np.asarray(dist).reshape(len(x), -1), np.asarray(idx).reshape(len(x), -1)
+    side = np.einsum("qkd,qkd->qk", x[:, None] - points[idx], normals[idx])
+    return np.where(side.mean(axis=1) > 0, 1.0, -1.0) * dist[:, 0]
 
 
 def outside_rate(joints: np.ndarray, field: SurfaceField) -> float:
