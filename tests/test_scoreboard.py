@@ -19,8 +19,12 @@ NOTEBOOKS = REPO_ROOT / "notebooks"
 #: Each claim's shipped file, its baseline and method as the file names them, and the
 #: metric the row compares.
 SOURCES = {
-    "tokens": ("rigformer_magic_hier/ablation.json", "rigformer_magic_hier", "rigformer"),
-    "tokenization": ("rigformer_magic_hier/ablation.json", "rigformer_magic_hier", "rigformer"),
+    "tokens": ("rigformer_magic_hier/ablation.json", "rigformer_magic_hier", "rigformer_shape"),
+    "tokenization": (
+        "rigformer_magic_hier/ablation.json",
+        "rigformer_magic_hier",
+        "rigformer_shape",
+    ),
     "dpo": ("rigformer_dpo/ablation.json", "rigformer", "rigformer_dpo"),
     "skinning": ("skinning/mix_compare_rest.json", "mix_knn", "mix_geodesic"),
 }
@@ -183,11 +187,11 @@ def test_a_missing_shipped_file_is_named(key, tmp_path, monkeypatch):
 def test_a_file_without_the_figure_is_refused(tmp_path, monkeypatch):
     source = SOURCES["tokens"][0]
     raw = stored(source)
-    del raw["summaries"]["rigformer"]["mean_tokens"]
+    del raw["summaries"]["rigformer_shape"]["mean_tokens"]
     (tmp_path / source).parent.mkdir(parents=True)
     (tmp_path / source).write_text(json.dumps(raw))
     monkeypatch.setattr(scoreboard, "CHECKPOINTS", tmp_path)
-    with pytest.raises(ValueError, match=r"has no mean_tokens for rigformer$"):
+    with pytest.raises(ValueError, match=r"has no mean_tokens for rigformer_shape$"):
         scoreboard.claim("tokens")[0].shipped()
 
 

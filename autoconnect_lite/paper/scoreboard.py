@@ -152,7 +152,8 @@ def _shipped_tokenization() -> Figure:
     comparison = shipped_comparison(
         "rigformer_magic_hier/ablation.json", TOKENIZATION_ABLATION, ("cd_j2j",), "test characters"
     )
-    change = comparison.change(TOKENIZATION_ABLATION["rigformer"], "cd_j2j")
+    ours = next(iter(TOKENIZATION_ABLATION.values()))  # the Auto-Connect side comes first
+    change = comparison.change(ours, "cd_j2j")
     return _from_change(change, comparison.summaries, comparison.source)
 
 
@@ -194,7 +195,7 @@ CLAIMS: tuple[Claim, ...] = (
         "tokenization",
         "the tokenization gives more accurate skeletons than MagicArticulate's (Table 1)",
         {
-            "02": "`rigformer` − `rigformer_magic_hier` (unconstrained), greedy, decoded live "
+            "02": "`rigformer_shape` − `rigformer_magic_hier` (unconstrained), greedy, decoded live "
             "on the lesson's test characters"
         },
         "cd_j2j",

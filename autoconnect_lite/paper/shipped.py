@@ -59,7 +59,7 @@ FIRST_DPO = f"{SHORT_PRETRAINING}/dpo_first"
 #: The checkpoint the shipped ``rigformer_dpo`` was post-trained from (and its DPO reference).
 DPO_START = "rigformer"
 #: The tokenization ablation's two checkpoints (same steps, data and batch) and their labels.
-TOKENIZATION_ABLATION = {"rigformer": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
+TOKENIZATION_ABLATION = {"rigformer_shape": "Auto-Connect", "rigformer_magic_hier": "Magic-hier"}
 #: The DPO ablation's checkpoints and what the lessons call them.
 DPO_LABELS = {DPO_START: "pre-trained", "rigformer_dpo": "DPO"}
 #: The metrics whose change the DPO ablation reports (in ``ablation.json``), in this order.
