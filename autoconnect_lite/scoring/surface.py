@@ -38,8 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+import trimesh
 from scipy.spatial import cKDTree
 
 #: Surface samples of a field: dense enough that a sample lies within a fraction of a
@@ -100,30 +99,22 @@ def closed_pieces(mesh) -> np.ndarray:
 
     Vertices at the same position are merged first (a glTF splits them along UV seams), so
     a piece is what a modeller would call one. A piece is closed when every one of its edges
-    joins exactly two of its faces and its signed volume is positive (faces wound outward).
+    joins exactly two faces and its signed volume is positive (faces wound outward).
 
     Returns
     -------
     (F,) int array
         ``0 … P-1`` for the ``P`` closed pieces, ``-1`` for the faces of open ones.
     """
-    vertices = np.asarray(mesh.vertices, dtype=np.float64)
-    faces = np.asarray(mesh.faces)
-    index = np.unique(np.round(vertices, 9), axis=0, return_inverse=True)[1]
-    merged = index.reshape(-1)[faces]  # (F, 3) vertex ids after merging
-    edges = np.sort(merged[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)  # (3F, 2)
-    edge_id, edge_count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)[1:]
-    edge_id = edge_id.reshape(-1)
-    face_of_edge = np.repeat(np.arange(len(faces)), 3)
-    # faces sharing an edge are one piece
-    graph = coo_matrix(
-        (np.ones(len(edges)), (face_of_edge, len(faces) + edge_id)),
-        shape=(len(faces) + len(edge_count),) * 2,
+    welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    welded.merge_vertices()  # re-indexes the faces, keeping their order
+    label = trimesh.graph.connected_component_labels(
+        welded.face_adjacency, node_count=len(welded.faces)
     )
-    label = connected_components(graph, directed=False)[1][: len(faces)]
+    faces_on_edge = np.bincount(welded.edges_unique_inverse)[welded.edges_unique_inverse]
     open_piece = np.zeros(label.max() + 1, bool)
-    open_piece[label[face_of_edge[edge_count[edge_id] != 2]]] = True
-    tri = vertices[faces]
+    open_piece[label[welded.edges_face[faces_on_edge != 2]]] = True
+    tri = welded.triangles
     volume = np.bincount(
         label, np.einsum("fd,fd->f", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
     )
@@ -185,10 +176,7 @@ class SurfaceField:
             on = self.piece == s
             if on.sum() < self.k:  # too small to hold a joint, or to vote
                 continue
-            points = self.points[on]
-            self._solids.append(
-                (cKDTree(points), points, self.normals[on], points.min(0), points.max(0))
-            )
+            self._solids.append((cKDTree(self.points[on]), self.normals[on]))
 
     @classmethod
     def from_mesh(
@@ -218,11 +206,11 @@ class SurfaceField:
             raise ValueError("query points must be finite (found NaN or inf)")
         if len(x) == 0:
             return np.zeros(0)
-        d = _vote(self._tree, self.points, self.normals, self.k, x)
-        for tree, points, normals, low, high in self._solids:
-            box = ((x >= low) & (x <= high)).all(axis=1)
+        d = _vote(self._tree, self.normals, self.k, x)
+        for tree, normals in self._solids:  # the union: the least of the closed pieces'
+            box = ((x >= tree.mins) & (x <= tree.maxes)).all(axis=1)
             if box.any():
-                d[box] = np.minimum(d[box], _vote(tree, points, normals, self.k, x[box]))
+                d[box] = np.minimum(d[box], _vote(tree, normals, self.k, x[box]))
         return d
 
     def outside(self, x: np.ndarray) -> np.ndarray:
@@ -230,12 +218,13 @@ class SurfaceField:
         return self.signed_distance(x) > 0
 
 
-def _vote(tree, points, normals, k: int, x: np.ndarray) -> np.ndarray:
-    """Distance from each of ``x`` (Q, 3) to the nearest of ``points``, signed by the mean
-    side of its ``k`` nearest samples' tangent planes: (Q,)."""
+def _vote(tree: cKDTree, normals: np.ndarray, k: int, x: np.ndarray) -> np.ndarray:
+    """Distance from each of ``x`` (Q, 3) to the nearest sample of ``tree`` (its ``data``,
+    (S, 3), with ``normals`` (S, 3)), signed by the mean side of its ``k`` nearest samples'
+    tangent planes: (Q,)."""
     dist, idx = tree.query(x, k=k)
     dist, idx = np.asarray(dist).reshape(len(x), -1), np.asarray(idx).reshape(len(x), -1)
-    side = np.einsum("qkd,qkd->qk", x[:, None] - points[idx], normals[idx])
+    side = np.einsum("qkd,qkd->qk", x[:, None] - tree.data[idx], normals[idx])
     return np.where(side.mean(axis=1) > 0, 1.0, -1.0) * dist[:, 0]
 
 
