@@ -441,10 +441,7 @@ def test_dropping_end_joints_skins_the_chosen_skeleton_without_its_tips(unit_res
         RigOptions(end_joints="tips")
 
 
-def test_evaluate_rig_drops_end_joints_only_against_artists(capsys):
-    assert main(["evaluate-rig", "--end-joints", "drop", "--count", "1"]) == 2
-    err = capsys.readouterr().err
-    assert "give it with --real-rigs" in err and len(err.strip().splitlines()) == 1
+def test_evaluate_rig_asks_for_candidates_before_a_chooser(capsys):
     # a chooser keeps one of several candidates: with one there is nothing to choose
     assert main(["evaluate-rig", "--chooser", "medial", "--count", "1"]) == 2
     err = capsys.readouterr().err
@@ -510,10 +507,18 @@ def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_a
     assert row.id == "CesiumMan" and row.values["artist_joints"] == own.skeleton.n_joints
     # the artist's joints are carried into the rig's normalized frame, where both are scored
     assert np.allclose(result.rigged.transform.apply(own.skeleton.joints), result.artist.joints)
+    # scored in the artist's convention: the rig's tip joints left out, the rest as written
     predicted = result.rigged.normalized.skeleton
-    assert row.values["joints"] == predicted.n_joints
-    assert np.isclose(row.values["joint_ratio"], predicted.n_joints / own.skeleton.n_joints)
-    assert np.isclose(row.values["cd_j2j"], cd_j2j(predicted, result.artist))
+    assert result.scored == predicted.without_end_joints()
+    assert row.values["tip_joints"] == predicted.n_joints - result.scored.n_joints > 0
+    assert row.values["joints"] == result.scored.n_joints
+    assert np.isclose(row.values["joint_ratio"], result.scored.n_joints / own.skeleton.n_joints)
+    assert np.isclose(row.values["cd_j2j"], cd_j2j(result.scored, result.artist))
+    # a rig that drops its tips itself is scored the same
+    dropped, _ = rig_real_characters([path], RigOptions(candidates=1, end_joints="drop"))
+    assert dropped.rows[0].values["tip_joints"] == 0
+    for key in ("cd_j2j", "cd_b2b", "tree_edit_distance", "joints"):
+        assert np.isclose(dropped.rows[0].values[key], row.values[key]), key
 
     out = tmp_path / "real.json"
     argv = ["evaluate-rig", "--real-rigs", str(path), "--candidates", "1", "--no-progress"]
@@ -528,6 +533,23 @@ def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_a
     assert np.isclose(again.rows[0].values["cd_j2j"], row.values["cd_j2j"])
     assert main(["evaluate-rig", "--real-rigs", str(tmp_path / "none.glb")]) == 2
     assert "no such real rig" in capsys.readouterr().err
+
+
+def test_a_reference_with_tip_joints_is_scored_against_the_rig_with_its_tips(tmp_path):
+    from autoconnect_lite.rigging import keeps_tip_joints, rig_real_characters, scored_skeleton
+
+    character = make_character("biped", 900_000)  # the zoo's convention: weightless tips
+    path = tmp_path / "biped.glb"
+    save_character(character, path)  # the course's files keep their complete skeleton
+    own = load_character(path)
+    assert keeps_tip_joints(own) and not keeps_tip_joints(own.without_end_joints())
+    sk = own.skeleton
+    assert scored_skeleton(sk, own) is sk
+    assert scored_skeleton(sk, own.without_end_joints()) == sk.without_end_joints()
+    assert scored_skeleton(sk, own.without_end_joints(), end_joints="drop") is sk
+    report, results = rig_real_characters([path], RigOptions(candidates=1))
+    assert report.rows[0].values["tip_joints"] == 0
+    assert results["biped"].scored is results["biped"].rigged.normalized.skeleton
 
 
 @pytest.mark.parametrize("command", ["evaluate-rig", "evaluate-skin"])

@@ -29,7 +29,6 @@ from . import (
     add_character_arguments,
     add_density_argument,
     add_device_argument,
-    add_end_joints_argument,
     add_real_rigs_argument,
     add_refine_argument,
 )
@@ -95,9 +94,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "instead of zoo characters, rig the bare meshes of these rigged glTF files as "
         "the rig command does and score against the artists' skeletons; no FILE: the "
         "characters of ../shared/real_rigs (or the fetch-real-rigs cache). --json writes "
-        "every row. The zoo options are not used",
+        "every row. The rig's tip joints are scored only against a rig that has them "
+        "(the artists' have none: each row counts those left out). The zoo options are not used",
     )
-    add_end_joints_argument(parser, "with --real-rigs: ")
     add_refine_argument(parser)
     add_density_argument(parser)
     parser.add_argument(
@@ -127,11 +126,6 @@ def run(args: argparse.Namespace) -> int:
     model = load_checkpoint(args.checkpoint or default, device=device)
     if args.real_rigs is not None:
         return _run_real_rigs(args, model)
-    if args.end_joints != "keep":
-        raise UserError(
-            "--end-joints drop scores skeletons against artists' ones: give it with --real-rigs "
-            "(the zoo's own skeletons keep their end joints)"
-        )
     args.candidates = args.candidates or 1
     if args.chooser is not None and args.candidates == 1:
         raise UserError(
@@ -214,14 +208,13 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         temperature=args.temperature or rig.temperature,
         top_p=rig.top_p if args.top_p is None else args.top_p,
         device=str(next(model.parameters()).device),
-        end_joints=args.end_joints,
         refine=args.refine,
         density=args.density,
         chooser=args.chooser or rig.chooser,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
     keys = ["cd_j2j", "cd_j2b", "cd_b2b", "iou", "tree_edit_distance", "total", "outside_rate"]
-    print(report.table(per_character=True, keys=keys + ["artist_joints", "joints"]))
+    print(report.table(per_character=True, keys=keys + ["artist_joints", "joints", "tip_joints"]))
     if args.json_out:
         report.rows_to_json(
             args.json_out,
@@ -230,7 +223,6 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
                 "rigs": shown,
                 "candidates": options.candidates,
                 **({"chooser": options.chooser} if options.chooser != "likelihood" else {}),
-                "end_joints": options.end_joints,
                 "refine": options.refine,
                 "density": options.density,
                 "mean": report.means(),

@@ -4,7 +4,8 @@
 - :mod:`.pipeline`: :func:`rig_mesh`, its stages, options and result;
 - :mod:`.skin`: :func:`skin_mesh`, skin weights for a skeleton the mesh already has;
 - :mod:`.real_rigs`: :func:`rig_real_characters`, real characters rigged from their bare
-  meshes and scored against their artists' skeletons;
+  meshes and scored against their artists' skeletons, in the artists' convention
+  (:func:`scored_skeleton`);
 - :mod:`.stages`: the stage timing both share.
 
 Explained in lesson 06.
@@ -29,7 +30,13 @@ from .pipeline import (
     predict_weights,
     rig_mesh,
 )
-from .real_rigs import RIGGED_CHARACTERS, RealRigResult, rig_real_characters
+from .real_rigs import (
+    RIGGED_CHARACTERS,
+    RealRigResult,
+    keeps_tip_joints,
+    rig_real_characters,
+    scored_skeleton,
+)
 from .skin import (
     OUTSIDE_TOLERANCE,
     SKIN_STAGES,
@@ -59,11 +66,13 @@ __all__ = [
     "choose_candidate",
     "decimate",
     "default_rigformer",
+    "keeps_tip_joints",
     "load_mesh",
     "load_skeleton_input",
     "predict_weights",
     "prepare_mesh",
     "rig_mesh",
     "rig_real_characters",
+    "scored_skeleton",
     "skin_mesh",
 ]
