@@ -547,6 +547,8 @@ def test_a_reference_with_tip_joints_is_scored_against_the_rig_with_its_tips(tmp
     assert scored_skeleton(sk, own) is sk
     assert scored_skeleton(sk, own.without_end_joints()) == sk.without_end_joints()
     assert scored_skeleton(sk, own.without_end_joints(), end_joints="drop") is sk
+    with pytest.raises(ValueError, match="end_joints must be one of"):
+        scored_skeleton(sk, own, end_joints="tips")
     report, results = rig_real_characters([path], RigOptions(candidates=1))
     assert report.rows[0].values["tip_joints"] == 0
     assert results["biped"].scored is results["biped"].rigged.normalized.skeleton

@@ -32,6 +32,7 @@ from ..paths import RIGGED_CHARACTERS
 from ..scoring.reports import Report, skeleton_report_row
 from ..scoring.surface import SurfaceField, outside_rate
 from ..skeleton import Skeleton
+from ..skinning.features import check_end_joints
 from .pipeline import RigOptions, RigResult, rig_mesh
 
 
@@ -101,7 +102,7 @@ def scored_skeleton(
         ``predicted`` itself when the reference keeps tips or the rig dropped its own,
         otherwise ``predicted.without_end_joints()`` (J' <= J joints).
     """
-    if end_joints == "drop" or keeps_tip_joints(reference):
+    if check_end_joints(end_joints) == "drop" or keeps_tip_joints(reference):
         return predicted
     return predicted.without_end_joints()
 
