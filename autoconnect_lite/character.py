@@ -139,6 +139,17 @@ class Character:
         """(V, J) bool: joint j influences vertex v when its weight is ``>= threshold``."""
         return self.weights >= threshold
 
+    @property
+    def end_joints(self) -> list[int]:
+        """The weightless leaves, the root excepted: the tip joints of the zoo's convention.
+
+        Empty for an artist's rig as :func:`~autoconnect_lite.io.load_character` reads it (it
+        keeps only joints that carry weight); every chain's end for a zoo character.
+        """
+        sk = self.skeleton
+        weightless = np.flatnonzero(self.weights.max(axis=0) <= 0)
+        return [int(j) for j in np.intersect1d(sk.leaves, weightless) if j != sk.root]
+
     def without_end_joints(self) -> Character:
         """This character as game rigs are usually exported: weightless leaves removed.
 
@@ -146,18 +157,15 @@ class Character:
         that owns no part and carries no weight; an artist's deforming joints usually stop
         one joint earlier, so the last joint of a chain (head, hand, foot) is a leaf whose
         handle is its own point (DESIGN §7) and which moves the whole part beyond it. Here
-        every leaf with zero weight on all vertices is dropped; mesh and weights of the
-        other joints are unchanged.
+        every leaf with zero weight on all vertices (:attr:`end_joints`) is dropped; mesh and
+        weights of the other joints are unchanged.
 
         Returns
         -------
         Character
             The same mesh, J' <= J joints, weights (V, J') (the dropped columns were 0).
         """
-        sk = self.skeleton
-        weightless = np.flatnonzero(self.weights.max(axis=0) <= 0)
-        ends = [int(j) for j in np.intersect1d(sk.leaves, weightless) if j != sk.root]
-        skeleton, kept = sk.without_leaves(ends)
+        skeleton, kept = self.skeleton.without_leaves(self.end_joints)
         return Character(self.mesh, skeleton, self.weights[:, kept], self.family)
 
     def __repr__(self) -> str:

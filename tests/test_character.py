@@ -108,6 +108,7 @@ def test_without_end_joints_drops_the_weightless_tips_only(family):
     bare = ch.without_end_joints()
     tips = [j for j in ch.skeleton.leaves if ch.weights[:, j].max() == 0]
     assert tips, "zoo chains end in tip joints that carry no weight"
+    assert ch.end_joints == sorted(int(j) for j in tips) and bare.end_joints == []
     assert bare.skeleton.n_joints == ch.skeleton.n_joints - len(tips)
     kept = [j for j in range(ch.skeleton.n_joints) if j not in tips]
     np.testing.assert_allclose(bare.weights, ch.weights[:, kept], atol=1e-12)

@@ -536,13 +536,13 @@ def test_real_characters_are_rigged_from_their_meshes_and_scored_against_their_a
 
 
 def test_a_reference_with_tip_joints_is_scored_against_the_rig_with_its_tips(tmp_path):
-    from autoconnect_lite.rigging import keeps_tip_joints, rig_real_characters, scored_skeleton
+    from autoconnect_lite.rigging import rig_real_characters, scored_skeleton
 
     character = make_character("biped", 900_000)  # the zoo's convention: weightless tips
     path = tmp_path / "biped.glb"
     save_character(character, path)  # the course's files keep their complete skeleton
     own = load_character(path)
-    assert keeps_tip_joints(own) and not keeps_tip_joints(own.without_end_joints())
+    assert own.end_joints and not own.without_end_joints().end_joints
     sk = own.skeleton
     assert scored_skeleton(sk, own) is sk
     assert scored_skeleton(sk, own.without_end_joints()) == sk.without_end_joints()

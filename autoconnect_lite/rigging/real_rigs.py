@@ -70,17 +70,6 @@ class RealRigResult:
         return self.rigged.normalized.skeleton.n_joints - self.scored.n_joints
 
 
-def keeps_tip_joints(reference: Character) -> bool:
-    """Whether a loaded rig has weightless leaves (tip joints, the zoo's convention).
-
-    :func:`~autoconnect_lite.io.load_character` keeps only an artist's deforming joints, so a
-    game rig never has them; a file this course wrote declares its complete skeleton and keeps
-    its tips.
-    """
-    leaves = [int(j) for j in reference.skeleton.leaves if j != reference.skeleton.root]
-    return bool(leaves) and bool((reference.weights[:, leaves].max(axis=0) <= 0).any())
-
-
 def scored_skeleton(
     predicted: Skeleton, reference: Character, end_joints: str = "keep"
 ) -> Skeleton:
@@ -92,7 +81,8 @@ def scored_skeleton(
         The rig's skeleton (J joints), every chain ending in a tip joint unless the rig
         dropped them (``end_joints="drop"``).
     reference : Character
-        The loaded reference rig (:func:`keeps_tip_joints` says whether it has tips).
+        The loaded reference rig; its :attr:`~autoconnect_lite.character.Character.end_joints`
+        say whether it has tips (none for an artist's rig as the loader reads it).
     end_joints : str
         What the rig did with its end joints (:attr:`~.pipeline.RigOptions.end_joints`).
 
@@ -102,7 +92,7 @@ def scored_skeleton(
         ``predicted`` itself when the reference keeps tips or the rig dropped its own,
         otherwise ``predicted.without_end_joints()`` (J' <= J joints).
     """
-    if check_end_joints(end_joints) == "drop" or keeps_tip_joints(reference):
+    if check_end_joints(end_joints) == "drop" or reference.end_joints:
         return predicted
     return predicted.without_end_joints()
 
@@ -171,7 +161,6 @@ def rig_real_characters(
 __all__ = [
     "RIGGED_CHARACTERS",
     "RealRigResult",
-    "keeps_tip_joints",
     "rig_real_characters",
     "scored_skeleton",
 ]
