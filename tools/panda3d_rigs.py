@@ -235,13 +235,14 @@ def deforming(character: Character) -> Character:
     return keep_character_joints(character, keep)
 
 
-def download_wheel(folder: Path) -> Path:
-    """pip-download :data:`WHEEL` (no dependencies) into ``folder``; the wheel's path."""
+def download_wheel(folder: Path, wheel: str = WHEEL, pattern: str = "panda3d-*.whl") -> Path:
+    """pip-download the ``wheel`` requirement (no dependencies) into ``folder``; the path of
+    the file matching ``pattern`` (``dm_control_rigs.py`` fetches its wheel the same way)."""
     subprocess.run(
-        [sys.executable, "-m", "pip", "download", WHEEL, "--no-deps", "-q", "-d", str(folder)],
+        [sys.executable, "-m", "pip", "download", wheel, "--no-deps", "-q", "-d", str(folder)],
         check=True,
     )
-    return next(folder.glob("panda3d-*.whl"))
+    return next(folder.glob(pattern))
 
 
 def write_characters(wheel: Path, dest: Path) -> list[Path]:

@@ -54,6 +54,20 @@ def add_end_joints_argument(parser: argparse.ArgumentParser, when: str = "") -> 
     )
 
 
+def add_facing_argument(parser: argparse.ArgumentParser) -> None:
+    """``--facing given|search``: :attr:`~autoconnect_lite.rigging.RigOptions.facing`."""
+    from ..rigging.facing import FACINGS
+
+    parser.add_argument(
+        "--facing",
+        choices=FACINGS,
+        default="given",
+        help="read the mesh as it comes (given: it stands z up facing -y, as the zoo's "
+        "characters and loaded glTF files do) or try the four quarter turns about z and keep "
+        "the one the model finds most likely (search: a mesh of unknown orientation)",
+    )
+
+
 def add_refine_argument(parser: argparse.ArgumentParser) -> None:
     """``--refine none|snap|center|learned``: :attr:`~autoconnect_lite.rigging.RigOptions.refine`."""
     from ..pretrain.refine import REFINEMENTS

@@ -29,6 +29,7 @@ from . import (
     add_character_arguments,
     add_density_argument,
     add_device_argument,
+    add_facing_argument,
     add_real_rigs_argument,
     add_refine_argument,
 )
@@ -98,6 +99,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(the artists' have none: each row counts those left out). The zoo options are not used",
     )
     add_refine_argument(parser)
+    add_facing_argument(parser)
     add_density_argument(parser)
     parser.add_argument(
         "--dense-surfaces",
@@ -126,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
     model = load_checkpoint(args.checkpoint or default, device=device)
     if args.real_rigs is not None:
         return _run_real_rigs(args, model)
+    if args.facing != "given":
+        raise UserError(
+            "--facing search turns a mesh of unknown orientation as rig does: give it with "
+            "--real-rigs (the zoo's characters face the way the model learned)"
+        )
     args.candidates = args.candidates or 1
     if args.chooser is not None and args.candidates == 1:
         raise UserError(
@@ -210,6 +217,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
         device=str(next(model.parameters()).device),
         refine=args.refine,
         density=args.density,
+        facing=args.facing,
         chooser=args.chooser or rig.chooser,
     )
     report, _ = rig_real_characters(paths, options, model, progress=not args.no_progress)
@@ -223,6 +231,7 @@ def _run_real_rigs(args: argparse.Namespace, model) -> int:
                 "rigs": shown,
                 "candidates": options.candidates,
                 **({"chooser": options.chooser} if options.chooser != "likelihood" else {}),
+                **({"facing": options.facing} if options.facing != "given" else {}),
                 "refine": options.refine,
                 "density": options.density,
                 "mean": report.means(),

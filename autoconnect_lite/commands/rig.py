@@ -16,6 +16,7 @@ from ..cli import UserError
 from . import (
     add_density_argument,
     add_end_joints_argument,
+    add_facing_argument,
     add_refine_argument,
     add_rigging_run_arguments,
 )
@@ -55,6 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the points and the sampling")
     add_end_joints_argument(parser)
     add_refine_argument(parser)
+    add_facing_argument(parser)
     add_density_argument(parser)
     parser.add_argument(
         "--names",
@@ -199,6 +201,7 @@ def run(args: argparse.Namespace) -> int:
         device=str(resolve_device(args.device)),
         end_joints=args.end_joints,
         refine=args.refine,
+        facing=args.facing,
         chooser=args.chooser,
         density=args.density,
     )

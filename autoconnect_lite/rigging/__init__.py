@@ -2,6 +2,7 @@
 
 - :mod:`.mesh`: loading any mesh file z up, checking and preparing it (cleaning, decimation);
 - :mod:`.pipeline`: :func:`rig_mesh`, its stages, options and result;
+- :mod:`.facing`: the quarter turn about the vertical a mesh is best read in (``--facing search``);
 - :mod:`.skin`: :func:`skin_mesh`, skin weights for a skeleton the mesh already has;
 - :mod:`.real_rigs`: :func:`rig_real_characters`, real characters rigged from their bare
   meshes and scored against their artists' skeletons, in the artists' convention
@@ -33,7 +34,6 @@ from .pipeline import (
 from .real_rigs import (
     RIGGED_CHARACTERS,
     RealRigResult,
-    keeps_tip_joints,
     rig_real_characters,
     scored_skeleton,
 )
@@ -66,7 +66,6 @@ __all__ = [
     "choose_candidate",
     "decimate",
     "default_rigformer",
-    "keeps_tip_joints",
     "load_mesh",
     "load_skeleton_input",
     "predict_weights",

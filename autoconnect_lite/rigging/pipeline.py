@@ -20,7 +20,9 @@ The stages of :func:`rig_mesh`, each timed (:attr:`RigResult.seconds`):
 ``points``
     ``n_points`` surface points with normals (:func:`autoconnect_lite.pretrain.sample.shape_points`).
 ``candidates``
-    N skeletons by grammar-constrained decoding (:func:`autoconnect_lite.pretrain.sample.generate`):
+    With ``facing="search"`` first the quarter turn about z whose greedy skeleton is most
+    likely (:mod:`.facing`); the mesh and its points are rigged in that turn and every
+    skeleton is turned back at the end. Then N skeletons by grammar-constrained decoding (:func:`autoconnect_lite.pretrain.sample.generate`):
     candidate 0 is the greedy one, the others are sampled at ``temperature`` with nucleus
     ``top_p``. Constrained decoding makes every finished sequence a connected tree.
 ``choose``
@@ -89,6 +91,7 @@ from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
 from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer
+from .facing import check_facing, most_likely_turn, turn_matrix, turn_points, turn_skeleton
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
@@ -149,6 +152,11 @@ class RigOptions:
         How one candidate is kept (:data:`~autoconnect_lite.pretrain.sample.CHOOSERS`):
         ``likelihood``, ``implicit_reward`` (a DPO checkpoint against its reference) or
         ``medial`` (the bones closest to the mesh's medial axis).
+    facing : str
+        ``given`` (the default): the mesh is read as it comes, which suits a character that
+        stands z up and faces −y as the zoo's do (a glTF file does once loaded);
+        ``search``: the four quarter turns about z are tried and the most likely kept
+        (:func:`~.facing.most_likely_turn`), for a mesh of unknown orientation.
     density : str
         The joint density asked for (:data:`~autoconnect_lite.model.config.DENSITIES`):
         ``standard``, or ``coarse`` (thinned spines, necks, tails, bodies and tentacles) and
@@ -166,6 +174,7 @@ class RigOptions:
     end_joints: str = "keep"
     refine: str = "learned"
     chooser: str = "likelihood"
+    facing: str = "given"
     density: str = "standard"
 
     def __post_init__(self):
@@ -184,6 +193,7 @@ class RigOptions:
         if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
             raise ValueError(f"threads must be a whole number >= 1 or None, got {self.threads}")
         check_end_joints(self.end_joints)
+        check_facing(self.facing)
         if self.refine not in REFINEMENTS:
             raise ValueError(f"refine must be one of {REFINEMENTS}, got {self.refine!r}")
         density_index(self.density)
@@ -427,7 +437,20 @@ def rig_mesh(
         clock.done("normalize")
         points = shape_points(norm_mesh, model.config.n_points, options.seed)
         clock.done("points")
-        seqs = generate(model, points, 1, SamplingOptions(temperature=0.0, density=options.density))
+        greedy = SamplingOptions(temperature=0.0, density=options.density)
+        turn, work_mesh = 0, norm_mesh  # the mesh as rigged: turned when the search says so
+        if options.facing == "search":
+            turn, firsts, _ = most_likely_turn(
+                model, points, lambda p: generate(model, p, 1, greedy), options.density
+            )
+            seqs = [firsts[turn]]
+            if turn:
+                points = turn_points(points, turn)
+                work_mesh = norm_mesh.copy()
+                work_mesh.vertices = norm_mesh.vertices @ turn_matrix(turn).T
+                notes.append(f"rigged turned {90 * turn} degrees about z (--facing search)")
+        else:
+            seqs = generate(model, points, 1, greedy)
         if options.candidates > 1:
             sampled = SamplingOptions(
                 temperature=options.temperature, top_p=options.top_p, density=options.density
@@ -436,7 +459,7 @@ def rig_mesh(
         tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
         skeletons = [decode_prediction(s, tokenizer).skeleton for s in seqs]
         clock.done("candidates")
-        axis = medial_points(norm_mesh) if options.chooser == "medial" else None
+        axis = medial_points(work_mesh) if options.chooser == "medial" else None
         chosen, scores = choose_candidate(
             model, points, seqs, skeletons, ref_model, density=options.density, medial=axis
         )
@@ -445,12 +468,15 @@ def rig_mesh(
         clock.done("choose")
         # refined with its tips, as the refiner was trained (the zoo's skeletons have them)
         refiner = refiner_for(model) if options.refine == "learned" else None
-        norm_skeleton = refine_skeleton(norm_skeleton, norm_mesh, options.refine, points, refiner)
+        norm_skeleton = refine_skeleton(norm_skeleton, work_mesh, options.refine, points, refiner)
         if options.end_joints == "drop":
             norm_skeleton = norm_skeleton.without_end_joints()
         clock.done("refine")
-        weights = predict_weights(skin_model, norm_mesh, norm_skeleton, path_lengths)
+        weights = predict_weights(skin_model, work_mesh, norm_skeleton, path_lengths)
         clock.done("skinning")
+        if turn:  # back into the mesh's own orientation (the weights follow their vertices)
+            norm_skeleton = turn_skeleton(norm_skeleton, -turn)
+            skeletons = [None if s is None else turn_skeleton(s, -turn) for s in skeletons]
         normalized = Character(norm_mesh, norm_skeleton, weights)
         skeleton = norm_skeleton.with_joints(transform.invert(norm_skeleton.joints))
         character = Character(mesh, skeleton, weights)
