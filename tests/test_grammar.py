@@ -257,7 +257,9 @@ def test_the_batched_grammar_follows_the_grammar_state_for_state(seed, max_lengt
     b = 8
     singles = [AutoConnectGrammar(TOK, max_length=max_length) for _ in range(b)]
     batched = BatchedGrammar(TOK, b, max_length=max_length)
-    for _ in range(max_length or 400):
+    # without a length limit a random walk ends with probability 1, but 2 % of these
+    # eight-stream walks need more than 400 steps (the longest of 300 seeds: 713)
+    for _ in range(max_length or 5000):
         masks = np.stack([g.allowed_mask() if not g.done else _pad_only() for g in singles])
         assert np.array_equal(batched.allowed_mask().numpy(), masks)
         if all(g.done for g in singles):

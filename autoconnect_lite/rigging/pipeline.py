@@ -218,7 +218,8 @@ class RigResult:
         Every candidate's skeleton (normalized frame); ``None`` where the sequence did not
         decode (it never closed within the length limit).
     tokens : list of list of int
-        Every candidate's token sequence (BOS ... EOS).
+        Every candidate's token sequence (BOS ... EOS), as the model wrote it: in the turn
+        it was read in when ``facing="search"`` turned the mesh (a note says which).
     log_likelihoods : (N,) float64 array
         Each candidate's score under the chooser, the highest kept (``-inf`` for undecodable
         ones): its mean log-probability per token (``likelihood``), its implicit reward
@@ -226,7 +227,8 @@ class RigResult:
     seconds : dict of str to float
         Wall-clock seconds of each stage of :data:`RIG_STAGES`.
     notes : list of str
-        What preparation changed (merged vertices, decimation).
+        What preparation changed (merged vertices, decimation), and the turn a
+        ``facing="search"`` rig was made in.
     source : str
         The input file, or ``"(mesh)"`` for a mesh passed in memory.
     chooser : str
