@@ -1,13 +1,27 @@
-"""Shared fixtures: a small hand-made character, and the shared real rigs when present."""
+"""Shared fixtures: a small hand-made character, the shared real rigs when present, and the
+repository's tools loaded as modules."""
 
 from __future__ import annotations
+
+import importlib.util
+import sys
 
 import numpy as np
 import pytest
 import trimesh
 
 from autoconnect_lite import Character, Skeleton
-from autoconnect_lite.paths import real_rigs_dir
+from autoconnect_lite.paths import REPO_ROOT, real_rigs_dir
+
+
+def load_tool(name: str):
+    """``tools/<name>.py`` as a module, registered in ``sys.modules`` under ``name`` (a
+    dataclass, or a worker process, looks its module up by name)."""
+    spec = importlib.util.spec_from_file_location(name, REPO_ROOT / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def make_tube_character(n_joints: int = 4, radius: float = 0.08) -> Character:

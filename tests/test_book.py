@@ -5,19 +5,15 @@ failed."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import nbformat
 import pytest
+from conftest import load_tool
 
 REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("build_book", REPO / "tools" / "build_book.py")
-build_book = importlib.util.module_from_spec(spec)
-sys.modules["build_book"] = build_book  # its worker processes find execute() by name
-spec.loader.exec_module(build_book)
+build_book = load_tool("build_book")  # registered by name: its worker processes find execute()
 
 
 @pytest.fixture

@@ -4,25 +4,16 @@ made in the tests)."""
 
 from __future__ import annotations
 
-import importlib.util
 import struct
-import sys
 
 import numpy as np
 import pytest
-
-from autoconnect_lite.paths import REPO_ROOT
+from conftest import load_tool
 
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location(
-        "dm_control_rigs", REPO_ROOT / "tools" / "dm_control_rigs.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["dm_control_rigs"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("dm_control_rigs")
 
 
 # A torso with a leg below it through an unskinned helper body, and a weightless tail tip.

@@ -10,13 +10,13 @@ from __future__ import annotations
 import functools
 import hashlib
 import http.server
-import importlib.util
 import json
 import re
 import socket
 import threading
 
 import pytest
+from conftest import load_tool
 
 from autoconnect_lite.cli import main
 from autoconnect_lite.io import load_character, real_rigs
@@ -28,16 +28,7 @@ from autoconnect_lite.io.real_rigs import (
     sha256_of,
     source_url,
 )
-from autoconnect_lite.paths import REPO_ROOT, real_rigs_cache_dir, real_rigs_dir, shared_dir
-
-
-def load_tool():
-    spec = importlib.util.spec_from_file_location(
-        "real_rigs_table", REPO_ROOT / "tools" / "real_rigs_table.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from autoconnect_lite.paths import real_rigs_cache_dir, real_rigs_dir, shared_dir
 
 
 @pytest.fixture
@@ -51,7 +42,7 @@ def shared_rigs():
 # ---------------------------------------------------------------------- the table
 def test_table_is_the_one_made_from_the_shared_manifest(shared_rigs):
     manifest = json.loads((shared_rigs / "manifest.json").read_text())
-    made = load_tool().table(manifest)
+    made = load_tool("real_rigs_table").table(manifest)
     assert made == load_table()
     assert json.dumps(made, indent=1) + "\n" == real_rigs.TABLE.read_text()
 
@@ -92,12 +83,12 @@ def test_an_extra_file_must_be_named_in_its_source_path():
         "extra_files": ["A/A0.bin"],
         "source_path": "models/A.gltf (+A0.bin)",
     }
-    assert load_tool().source_paths(item) == {
+    assert load_tool("real_rigs_table").source_paths(item) == {
         "A/A.gltf": "models/A.gltf",
         "A/A0.bin": "models/A0.bin",
     }
     with pytest.raises(ValueError, match=r"A/B0\.bin is not named"):
-        load_tool().source_paths({**item, "extra_files": ["A/B0.bin"]})
+        load_tool("real_rigs_table").source_paths({**item, "extra_files": ["A/B0.bin"]})
 
 
 # ---------------------------------------------------------------------- a loopback server
@@ -180,7 +171,7 @@ def small(tmp_path, serve):
             ),
         ],
     }
-    table = load_tool().table(manifest)
+    table = load_tool("real_rigs_table").table(manifest)
     site = tmp_path / "site"
     for entry in table["files"]:
         path = site / entry["source"]

@@ -4,24 +4,14 @@ the tests)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import numpy as np
 import pytest
-
-from autoconnect_lite.paths import REPO_ROOT
+from conftest import load_tool
 
 
 @pytest.fixture(scope="module")
 def tool():
-    spec = importlib.util.spec_from_file_location(
-        "panda3d_rigs", REPO_ROOT / "tools" / "panda3d_rigs.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["panda3d_rigs"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("panda3d_rigs")
 
 
 # A y-up character: a quad (two triangles) bound to a hip joint and a leg joint below a

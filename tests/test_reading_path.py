@@ -4,24 +4,17 @@ README links it."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 
 import pytest
+from conftest import load_tool
 
 from autoconnect_lite.paths import REPO_ROOT
 
 
 @pytest.fixture(scope="module")
 def rp():
-    spec = importlib.util.spec_from_file_location(
-        "reading_path", REPO_ROOT / "tools" / "reading_path.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["reading_path"] = module  # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
+    return load_tool("reading_path")
 
 
 @pytest.fixture(scope="module")

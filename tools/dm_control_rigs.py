@@ -14,7 +14,7 @@ folder), checks each file's sha256 and writes, in ``DIR``:
 - ``dm_control_dog.glb`` and ``dm_control_rat.glb``: the skin's mesh, one joint per body the
   skin binds (at its bind position) with the body tree of the XML as the hierarchy, and the
   skin's weights; joints with no weight and nothing weighted below them are dropped, as in
-  ``panda3d_rigs.py``;
+  ``panda3d_rigs.py`` (``wheel_rigs.deforming``);
 - ``LICENSE-dm_control.txt``, the wheel's licence.
 
 Then ``autoconnect-lite evaluate-rig --real-rigs DIR/*.glb`` rigs their bare meshes and scores
@@ -29,11 +29,8 @@ course is (DESIGN §1), and its lengths are metres.
 
 from __future__ import annotations
 
-import argparse
-import hashlib
 import struct
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -45,7 +42,8 @@ from autoconnect_lite import Character, Skeleton
 from autoconnect_lite.io import save_character
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from panda3d_rigs import deforming, download_wheel  # the sibling tool's
+import wheel_rigs  # the tools that read a wheel share it
+from wheel_rigs import check_sha256, deforming
 
 #: The wheel the models come from.
 WHEEL = "dm_control==1.0.54"
@@ -161,21 +159,15 @@ def skinned_character(xml_text: str, skin: bytes) -> Character:
     return Character(mesh, skeleton, weights, family="quadruped")
 
 
-def _checked(z: zipfile.ZipFile, member: str, sha256: str) -> bytes:
-    data = z.read(member)
-    digest = hashlib.sha256(data).hexdigest()
-    if digest != sha256:
-        raise ValueError(f"{member} has sha256 {digest}, not {sha256}")
-    return data
-
-
 def write_characters(wheel: Path, dest: Path) -> list[Path]:
     """Convert the dog and the rat of ``wheel`` into ``dest`` (see the module's docstring)."""
     written = []
     with zipfile.ZipFile(wheel) as z:
         for name, (xml_member, xml_sha), (skin_member, skin_sha) in MODELS:
-            xml_text = _checked(z, xml_member, xml_sha).decode()
-            full = skinned_character(xml_text, _checked(z, skin_member, skin_sha))
+            xml_text = check_sha256(z.read(xml_member), xml_sha, xml_member).decode()
+            full = skinned_character(
+                xml_text, check_sha256(z.read(skin_member), skin_sha, skin_member)
+            )
             kept = deforming(full)
             written.append(save_character(kept, dest / f"{name}.glb"))
             print(f"{name}: {full.skeleton.n_joints} joints, {kept.skeleton.n_joints} deforming")
@@ -185,14 +177,7 @@ def write_characters(wheel: Path, dest: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dest", type=Path, required=True, help="folder to write to")
-    parser.add_argument("--wheel", type=Path, help=f"a downloaded {WHEEL} wheel")
-    args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        wheel = args.wheel or download_wheel(Path(tmp), WHEEL, "dm_control-*.whl")
-        write_characters(wheel, args.dest)
-    return 0
+    return wheel_rigs.main(argv, __doc__.splitlines()[0], WHEEL, write_characters)
 
 
 if __name__ == "__main__":

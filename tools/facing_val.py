@@ -14,7 +14,8 @@ character's own (CD-J2J, the model's own joints, normalized frame), which gives:
 - *search*: the skeleton of the most likely turn, which is the same whichever way the
   character arrived.
 
-It prints the means with paired 95 % intervals, per family, and writes them with every row.
+It prints the means with paired 95 % bootstrap intervals (``scoring.reports.paired_change``), per
+family, and writes them with every row.
 """
 
 from __future__ import annotations
@@ -31,25 +32,15 @@ from autoconnect_lite.metrics import cd_j2j
 from autoconnect_lite.model import load_checkpoint
 from autoconnect_lite.paths import checkpoint_dir
 from autoconnect_lite.pretrain.sample import (
-    SamplingOptions,
     decode_prediction,
-    generate,
     shape_points,
 )
 from autoconnect_lite.rigging import DEFAULT_RIGFORMER
 from autoconnect_lite.rigging.facing import QUARTER_TURNS, most_likely_turn, turn_skeleton
+from autoconnect_lite.scoring.reports import paired_change
 from autoconnect_lite.tokenizer import make_tokenizer
 from autoconnect_lite.zoo import FAMILIES, make_character
 from autoconnect_lite.zoo.splits import VAL_SEED_START
-
-
-def paired(d: np.ndarray) -> dict:
-    se = d.std(ddof=1) / np.sqrt(len(d))
-    return {
-        "mean": float(d.mean()),
-        "low": float(d.mean() - 1.96 * se),
-        "high": float(d.mean() + 1.96 * se),
-    }
 
 
 def main(argv=None) -> int:
@@ -60,16 +51,13 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     model = load_checkpoint(checkpoint_dir(DEFAULT_RIGFORMER))
     tokenizer = make_tokenizer(model.config.tokenizer, model.config.bits)
-    greedy = SamplingOptions(temperature=0.0)
     rows = []
     for i in range(args.count):
         family, seed = FAMILIES[i % len(FAMILIES)], VAL_SEED_START + i
         character = make_character(family, seed, shape=args.shape)
         mesh, truth, _ = normalize(character.mesh, character.skeleton)
         points = shape_points(mesh, model.config.n_points, 0)
-        k, sequences, scores = most_likely_turn(
-            model, points, lambda p: generate(model, p, 1, greedy)
-        )
+        k, sequences, scores = most_likely_turn(model, points)
         cds = []
         for turn, seq in zip(QUARTER_TURNS, sequences, strict=True):
             skeleton = decode_prediction(seq, tokenizer).skeleton
@@ -90,8 +78,8 @@ def main(argv=None) -> int:
         "given": float(cd[:, 0].mean()),
         "given_turned": float(cd.mean(axis=1).mean()),
         "search": float(search.mean()),
-        "search_minus_given": paired(search - cd[:, 0]),
-        "search_minus_given_turned": paired(search - cd.mean(axis=1)),
+        "search_minus_given": paired_change(cd[:, 0], search),
+        "search_minus_given_turned": paired_change(cd.mean(axis=1), search),
         "families": {
             f: {
                 "turns_kept": np.bincount(picked[m], minlength=4).tolist(),

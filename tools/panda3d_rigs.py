@@ -28,12 +28,8 @@ row vectors) and ``<VertexRef>`` memberships; a ``Y-Up`` file is turned to z up 
 
 from __future__ import annotations
 
-import argparse
-import hashlib
 import re
-import subprocess
 import sys
-import tempfile
 import zipfile
 import zlib
 from pathlib import Path
@@ -43,7 +39,10 @@ import trimesh
 
 from autoconnect_lite import Character, Skeleton
 from autoconnect_lite.io import save_character
-from autoconnect_lite.pretrain.density import keep_character_joints
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import wheel_rigs  # the tools that read a wheel share it
+from wheel_rigs import check_sha256, deforming
 
 #: The wheel the models come from (any platform's wheel carries the same models).
 WHEEL = "panda3d==1.10.16"
@@ -224,36 +223,13 @@ def egg_character(text: str) -> Character:
     return Character(mesh, Skeleton(joints_a, np.array(parents), names), weights)
 
 
-def deforming(character: Character) -> Character:
-    """The character with only the joints that carry weight and their ancestors; a dropped
-    joint's children go to its nearest kept ancestor (so do its weights, which are zero)."""
-    sk = character.skeleton
-    weighted = np.flatnonzero(character.weights.sum(0) > 0)
-    keep = np.zeros(sk.n_joints, dtype=bool)
-    keep[weighted] = True
-    keep[[a for j in weighted for a in sk.ancestors(j)]] = True
-    return keep_character_joints(character, keep)
-
-
-def download_wheel(folder: Path, wheel: str = WHEEL, pattern: str = "panda3d-*.whl") -> Path:
-    """pip-download the ``wheel`` requirement (no dependencies) into ``folder``; the path of
-    the file matching ``pattern`` (``dm_control_rigs.py`` fetches its wheel the same way)."""
-    subprocess.run(
-        [sys.executable, "-m", "pip", "download", wheel, "--no-deps", "-q", "-d", str(folder)],
-        check=True,
-    )
-    return next(folder.glob(pattern))
-
-
 def write_characters(wheel: Path, dest: Path) -> list[Path]:
     """Convert the two pandas of ``wheel`` into ``dest`` (see the module's docstring)."""
     written = []
     with zipfile.ZipFile(wheel) as z:
         for member, name, sha256 in MODELS:
-            text = zlib.decompress(z.read(member)).decode()
-            digest = hashlib.sha256(text.encode()).hexdigest()
-            if digest != sha256:
-                raise ValueError(f"{member} in {wheel.name} has sha256 {digest}, not {sha256}")
+            text = zlib.decompress(z.read(member))
+            text = check_sha256(text, sha256, f"{member} in {wheel.name}").decode()
             full = egg_character(text)
             save_character(full, dest / "all_joints" / f"{name}.glb")
             kept = deforming(full)
@@ -265,14 +241,7 @@ def write_characters(wheel: Path, dest: Path) -> list[Path]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dest", type=Path, required=True, help="folder to write to")
-    parser.add_argument("--wheel", type=Path, help=f"a downloaded {WHEEL} wheel")
-    args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        wheel = args.wheel or download_wheel(Path(tmp))
-        write_characters(wheel, args.dest)
-    return 0
+    return wheel_rigs.main(argv, __doc__.splitlines()[0], WHEEL, write_characters)
 
 
 if __name__ == "__main__":

@@ -19,8 +19,10 @@ every side). So ``given`` stays the default
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 
 from ..model.likelihood import sequence_log_likelihoods
+from ..pretrain.sample import SamplingOptions, generate
 from ..skeleton import Skeleton
 
 #: :attr:`~.pipeline.RigOptions.facing`: the mesh as it comes, or the most likely quarter turn.
@@ -57,7 +59,14 @@ def turn_skeleton(skeleton: Skeleton, k: int) -> Skeleton:
     return skeleton.with_joints(skeleton.joints @ turn_matrix(k).T)
 
 
-def most_likely_turn(model, points: np.ndarray, generate_greedy, density: str = "standard"):
+def turn_mesh(mesh: trimesh.Trimesh, k: int) -> trimesh.Trimesh:
+    """A copy of ``mesh`` turned by ``k`` quarter turns about +z (the same faces, in order)."""
+    turned = mesh.copy()
+    turned.vertices = np.asarray(mesh.vertices) @ turn_matrix(k).T
+    return turned
+
+
+def most_likely_turn(model, points: np.ndarray, density: str = "standard"):
     """The quarter turn whose greedy skeleton the model finds most likely.
 
     Parameters
@@ -65,10 +74,8 @@ def most_likely_turn(model, points: np.ndarray, generate_greedy, density: str = 
     model : RigFormer
     points : (N, 6) float array
         The mesh's surface points with normals, normalized frame, as the mesh comes.
-    generate_greedy : callable
-        ``generate_greedy(points) -> [tokens]``: one greedy sequence for a point cloud.
     density : str
-        The joint density asked for (the condition of the likelihood).
+        The joint density asked for (the condition of the decoding and the likelihood).
 
     Returns
     -------
@@ -80,10 +87,11 @@ def most_likely_turn(model, points: np.ndarray, generate_greedy, density: str = 
     scores : (4,) float64 array
         Each turn's mean log-probability per token.
     """
+    greedy = SamplingOptions(temperature=0.0, density=density)
     sequences, likelihoods = [], []
     for k in QUARTER_TURNS:
         turned = turn_points(points, k)
-        (seq,) = generate_greedy(turned)
+        (seq,) = generate(model, turned, 1, greedy)
         sequences.append(seq)
         likelihoods.append(
             sequence_log_likelihoods(model, turned, [seq], per_token=True, density=density)[0]
@@ -98,6 +106,7 @@ __all__ = [
     "check_facing",
     "most_likely_turn",
     "turn_matrix",
+    "turn_mesh",
     "turn_points",
     "turn_skeleton",
 ]

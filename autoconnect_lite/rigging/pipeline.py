@@ -91,7 +91,7 @@ from ..skinning import load_skinning_model as load_skinning
 from ..skinning import predict_weights
 from ..skinning.features import check_end_joints
 from ..tokenizer import make_tokenizer
-from .facing import check_facing, most_likely_turn, turn_matrix, turn_points, turn_skeleton
+from .facing import check_facing, most_likely_turn, turn_mesh, turn_points, turn_skeleton
 from .mesh import MAX_VERTICES, RigInputError, load_mesh, prepare_mesh
 from .stages import seconds_line, timed_stages
 
@@ -439,20 +439,17 @@ def rig_mesh(
         clock.done("normalize")
         points = shape_points(norm_mesh, model.config.n_points, options.seed)
         clock.done("points")
-        greedy = SamplingOptions(temperature=0.0, density=options.density)
         turn, work_mesh = 0, norm_mesh  # the mesh as rigged: turned when the search says so
         if options.facing == "search":
-            turn, firsts, _ = most_likely_turn(
-                model, points, lambda p: generate(model, p, 1, greedy), options.density
-            )
+            turn, firsts, _ = most_likely_turn(model, points, options.density)
             seqs = [firsts[turn]]
             if turn:
-                points = turn_points(points, turn)
-                work_mesh = norm_mesh.copy()
-                work_mesh.vertices = norm_mesh.vertices @ turn_matrix(turn).T
+                points, work_mesh = turn_points(points, turn), turn_mesh(norm_mesh, turn)
                 notes.append(f"rigged turned {90 * turn} degrees about z (--facing search)")
         else:
-            seqs = generate(model, points, 1, greedy)
+            seqs = generate(
+                model, points, 1, SamplingOptions(temperature=0.0, density=options.density)
+            )
         if options.candidates > 1:
             sampled = SamplingOptions(
                 temperature=options.temperature, top_p=options.top_p, density=options.density
